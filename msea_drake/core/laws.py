@@ -1,0 +1,163 @@
+"""Scalar impedance-control laws of the paper, eqs. (4)-(6), (12), (13), (20), (21).
+
+All functions work on one motion direction: ``error_m`` is x_V - x_R, the
+virtual-spring elongation, and ``velocity_m_per_s`` is xdot_R. The same
+functions serve an n-DOF arm applied along one task-space direction with the
+effective mass along it (see ``msea_drake.core.params``), which is why nothing
+here is named for 1-DOF.
+
+The paper's energy laws (12) and (20) switch between the nominal stiffness and
+the energy-capped one by testing E_tot. Following
+``shared/design/interpretation.md`` the test uses the *nominal* stiffness
+(testing with the applied k would toggle every tick) and the capped stiffness
+is clipped to [0, k_nominal]; where the kinetic energy alone exceeds the limit
+the spring is switched off (k = 0).
+"""
+
+import math
+
+# Below this speed (m/s) the power law (21) cannot be evaluated (P_c -> 0 as
+# v -> 0 anyway, so no damping correction is needed there).
+_MIN_SPEED_FOR_POWER_LAW_M_PER_S = 1e-9
+
+
+def impedance_force_N(
+    stiffness_N_per_m: float,
+    damping_N_s_per_m: float,
+    error_m: float,
+    velocity_m_per_s: float,
+) -> float:
+    """Impedance-control force, eq. (4): F_C = k (x_V - x_R) - b xdot_R.
+
+    Args:
+        stiffness_N_per_m: k.
+        damping_N_s_per_m: b.
+        error_m: x_V - x_R.
+        velocity_m_per_s: xdot_R.
+
+    Returns:
+        F_C in N.
+    """
+    return stiffness_N_per_m * error_m - damping_N_s_per_m * velocity_m_per_s
+
+
+def total_energy_J(
+    mass_kg: float, stiffness_N_per_m: float, error_m: float, velocity_m_per_s: float
+) -> float:
+    """Total energy of the robot and virtual spring, eq. (5), in J."""
+    return 0.5 * mass_kg * velocity_m_per_s * velocity_m_per_s + 0.5 * stiffness_N_per_m * (
+        error_m * error_m
+    )
+
+
+def controller_power_W(force_N: float, velocity_m_per_s: float) -> float:
+    """Controller output power, eq. (6): P_c = F_C xdot_R, in W."""
+    return force_N * velocity_m_per_s
+
+
+def energy_limited_stiffness_N_per_m(
+    nominal_stiffness_N_per_m: float,
+    energy_limit_J: float,
+    mass_kg: float,
+    error_m: float,
+    velocity_m_per_s: float,
+) -> float:
+    """Energy-capped stiffness, eq. (12) (Stage I) and eq. (20) (Stage III).
+
+    Args:
+        nominal_stiffness_N_per_m: k_M (Stage I) or k_0 (Stage III, SEA).
+        energy_limit_J: E_max (Stage I) or E_SAFE (Stage III, SEA).
+        mass_kg: m_R (or the effective mass along the direction).
+        error_m: x_V - x_R.
+        velocity_m_per_s: xdot_R.
+
+    Returns:
+        k in [0, nominal] such that E_tot(k) <= energy_limit whenever the
+        kinetic energy alone is below the limit.
+    """
+    kinetic_J = 0.5 * mass_kg * velocity_m_per_s * velocity_m_per_s
+    spring_sq_m2 = error_m * error_m
+    if kinetic_J + 0.5 * nominal_stiffness_N_per_m * spring_sq_m2 <= energy_limit_J:
+        return nominal_stiffness_N_per_m
+    # E_tot(k_nominal) > limit implies spring_sq_m2 > 0 or kinetic > limit.
+    if kinetic_J >= energy_limit_J or spring_sq_m2 <= 0.0:
+        return 0.0
+    capped = 2.0 * (energy_limit_J - kinetic_J) / spring_sq_m2
+    return min(max(capped, 0.0), nominal_stiffness_N_per_m)
+
+
+def critical_damping_N_s_per_m(mass_kg: float, stiffness_N_per_m: float) -> float:
+    """Critical damping b = 2 sqrt(m k), eq. (13), in N s/m."""
+    return 2.0 * math.sqrt(mass_kg * max(stiffness_N_per_m, 0.0))
+
+
+def power_limited_damping_N_s_per_m(
+    mass_kg: float,
+    stiffness_N_per_m: float,
+    power_limit_W: float,
+    error_m: float,
+    velocity_m_per_s: float,
+    max_damping_N_s_per_m: float = math.inf,
+) -> float:
+    """Power-limited damping, eq. (21).
+
+    Starts from critical damping; if the controller power P_c (eq. 6) would
+    exceed the limit, chooses b so that P_c equals it exactly. The result is
+    never below critical damping, so never negative.
+
+    Args:
+        mass_kg: m_R.
+        stiffness_N_per_m: the k applied in the same tick.
+        power_limit_W: P_SAFE (Stage III) or the SEA power limit.
+        error_m: x_V - x_R.
+        velocity_m_per_s: xdot_R.
+        max_damping_N_s_per_m: upper clip, e.g. the discrete-time stability
+            bound m / T_R.
+
+    Returns:
+        b in N s/m.
+    """
+    damping = critical_damping_N_s_per_m(mass_kg, stiffness_N_per_m)
+    velocity_sq = velocity_m_per_s * velocity_m_per_s
+    if velocity_sq > _MIN_SPEED_FOR_POWER_LAW_M_PER_S**2:
+        spring_power_W = stiffness_N_per_m * error_m * velocity_m_per_s
+        if spring_power_W - damping * velocity_sq > power_limit_W:
+            damping = (spring_power_W - power_limit_W) / velocity_sq
+    return min(damping, max_damping_N_s_per_m)
+
+
+def tracking_damping_N_s_per_m(
+    stiffness_N_per_m: float,
+    error_m: float,
+    velocity_m_per_s: float,
+    desired_force_N: float,
+    saturation_N_s_per_m: float,
+) -> float:
+    """Stage II damping that realises a planned force, eq. (18) with Remark 7.
+
+    b_raw = (k (x_V - x_R) - F_Cp) / xdot_R makes eq. (4) produce the planned
+    force F_Cp. Remark 7's hyperbolic-tangent saturation is read as
+    b = b_sat tanh(max(b_raw, 0) / b_sat): it is smooth, never negative and
+    never above b_sat. For xdot_R ~ 0 (or moving away with a braking plan),
+    b_raw diverges and the saturation gives b_sat.
+
+    Args:
+        stiffness_N_per_m: k from eq. (17).
+        error_m: x_V - x_R.
+        velocity_m_per_s: xdot_R.
+        desired_force_N: F_Cp(t_k) from eq. (16).
+        saturation_N_s_per_m: b_sat > 0.
+
+    Returns:
+        b in [0, b_sat].
+    """
+    numerator_N = stiffness_N_per_m * error_m - desired_force_N
+    if abs(velocity_m_per_s) < _MIN_SPEED_FOR_POWER_LAW_M_PER_S:
+        raw = math.inf if numerator_N > 0.0 else 0.0
+    else:
+        raw = numerator_N / velocity_m_per_s
+    if raw <= 0.0:
+        return 0.0
+    if raw == math.inf:
+        return saturation_N_s_per_m
+    return saturation_N_s_per_m * math.tanh(raw / saturation_N_s_per_m)

@@ -1,0 +1,124 @@
+"""The dynamic safety metric d, eq. (7), with Remarks 2 and 4.
+
+d(t_k) = dbar(t_k) - (d_R(t_k) + d_O(t_k)), dbar = min(d_S, d_P).
+
+- d_R is the robot's braking bubble (``msea_drake.core.braking``, eqs. 8-9).
+  While the obstacle is perceived (d_S < d_P) it is computed from the closing
+  speed estimated from the range window (Remark 2); otherwise from the
+  robot's own velocity (Remark 4). The acceleration is the robot's own.
+- d_O is the obstacle bubble (``msea_drake.core.bubble``, eq. 10) while
+  perceived, its nominal dbar_O otherwise (Remark 4).
+- d_S is the held 3-sigma estimate (``msea_drake.core.estimator``, eq. 11).
+
+Fault policy (safe side): with no sample, or a sample older than the
+estimator's ``max_sample_age_s``, or a non-finite d_S, the obstacle is assumed
+adjacent (d_S = 0), so d < 0 and the FSM expects a collision.
+"""
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+from msea_drake.core.braking import BrakingLimits, braking_distance_m
+from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
+from msea_drake.core.estimator import EstimatorParams
+
+
+class SafetyMetric(NamedTuple):
+    """The parts of eq. (7) at one tick, all in m (speed in m/s).
+
+    Attributes:
+        safety_metric_m: d.
+        perceived_distance_m: dbar = min(d_S, d_P).
+        braking_distance_m: d_R.
+        obstacle_bubble_m: d_O.
+        available_distance_m: dbar - d_O, the room for Stage II braking.
+        approach_speed_m_per_s: the speed d_R was computed with.
+        perceived: True when the obstacle is within d_P with fresh data.
+    """
+
+    safety_metric_m: float
+    perceived_distance_m: float
+    braking_distance_m: float
+    obstacle_bubble_m: float
+    available_distance_m: float
+    approach_speed_m_per_s: float
+    perceived: bool
+
+
+@dataclasses.dataclass(frozen=True)
+class SafetyMetricParams:
+    """What eq. (7) needs besides the measurements.
+
+    Attributes:
+        braking: a_m, j_m and T_R of the robot (eqs. 8-9).
+        bubble: the obstacle bubble's K functions and dbar_O (eq. 10).
+        estimator: T_s, d_P and the staleness limit of the range estimate.
+    """
+
+    braking: BrakingLimits
+    bubble: ObstacleBubbleParams = dataclasses.field(default_factory=ObstacleBubbleParams)
+    estimator: EstimatorParams = dataclasses.field(default_factory=EstimatorParams)
+
+    def __post_init__(self):
+        for name, kind in (
+            ("braking", BrakingLimits),
+            ("bubble", ObstacleBubbleParams),
+            ("estimator", EstimatorParams),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(
+                    f"{name} = {getattr(self, name)!r} is not allowed: it must be a {kind.__name__}"
+                )
+
+
+def safety_metric(
+    distance_estimate_m: float,
+    closing_speed_m_per_s: float,
+    num_samples: int,
+    sample_age_s: float,
+    robot_velocity_m_per_s: float,
+    robot_acceleration_m_per_s2: float,
+    params: SafetyMetricParams,
+) -> SafetyMetric:
+    """Evaluates eq. (7).
+
+    Args:
+        distance_estimate_m: held d_S from eq. (11).
+        closing_speed_m_per_s: held closing speed (positive: gap shrinks).
+        num_samples: samples behind the estimate (0: no estimate).
+        sample_age_s: time since the newest sample.
+        robot_velocity_m_per_s: xdot_R along the approach direction.
+        robot_acceleration_m_per_s2: xddot_R along the approach direction.
+        params: limits and models.
+
+    Returns:
+        The metric and its parts.
+    """
+    estimator = params.estimator
+    fresh = (
+        num_samples >= 1
+        and sample_age_s <= estimator.max_sample_age_s
+        and math.isfinite(distance_estimate_m)
+    )
+    distance = distance_estimate_m if fresh else 0.0
+    perceived = fresh and distance < estimator.perception_range_m
+    if perceived and num_samples >= 2 and math.isfinite(closing_speed_m_per_s):
+        speed = closing_speed_m_per_s  # Remark 2.
+    else:
+        speed = robot_velocity_m_per_s  # Remark 4.
+    if perceived or not fresh:
+        bubble = obstacle_bubble_m(speed, estimator.sample_period_s, params.bubble)
+    else:
+        bubble = params.bubble.nominal_bubble_m  # Remark 4.
+    braking = braking_distance_m(speed, robot_acceleration_m_per_s2, params.braking)
+    perceived_distance = min(distance, estimator.perception_range_m)
+    return SafetyMetric(
+        perceived_distance - (braking + bubble),  # eq. (7)
+        perceived_distance,
+        braking,
+        bubble,
+        perceived_distance - bubble,
+        speed,
+        perceived,
+    )

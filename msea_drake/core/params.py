@@ -1,0 +1,216 @@
+"""Parameters of the robot and of the three controllers (IC, SEA, MSEA).
+
+Each container is a frozen dataclass that validates itself at construction:
+a bad value raises ``ValueError`` naming the parameter, its value and the
+allowed range. Defaults are the Section V values of the paper plus the
+choices of ``shared/design/interpretation.md`` for what the paper leaves
+unstated.
+"""
+
+import dataclasses
+import math
+
+from msea_drake.core.braking_plan import BRAKING_PLAN_MODES
+from msea_drake.core.fsm import StageSwitchingParams
+from msea_drake.core.validation import (
+    require_choice,
+    require_finite,
+    require_in_range,
+    require_non_negative,
+    require_positive,
+)
+
+STIFFNESS_RAMP_TARGETS = ("handover", "contact_stiffness")
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotLimits:
+    """Robot mass, actuator limits and control rate.
+
+    Attributes:
+        mass_kg: m_R > 0 (for an n-DOF arm: the effective mass along the
+            controlled direction).
+        max_force_N: F_m > 0, |F_C| <= F_m.
+        max_jerk_m_per_s3: j_m > 0, the jerk limit of rapid braking (Fig. 4)
+            and of the Stage II profile (eq. 16).
+        control_period_s: T_R > 0, the controller's sampling time (eq. 9).
+    """
+
+    mass_kg: float = 1.0
+    max_force_N: float = 100.0
+    max_jerk_m_per_s3: float = 1000.0
+    control_period_s: float = 1e-3
+
+    def __post_init__(self):
+        require_positive("mass_kg", self.mass_kg)
+        require_positive("max_force_N", self.max_force_N)
+        require_positive("max_jerk_m_per_s3", self.max_jerk_m_per_s3)
+        require_in_range("control_period_s", self.control_period_s, 0.0, 1.0, low_inclusive=False)
+
+    @property
+    def max_acceleration_m_per_s2(self) -> float:
+        """a_m = F_m / m_R, eq. (8)."""
+        return self.max_force_N / self.mass_kg
+
+    @property
+    def max_stable_damping_N_s_per_m(self) -> float:
+        """m_R / T_R: above it, damping held over one period overshoots.
+
+        A zero-order-held damping force -b v with b T_R / m_R >= 2 makes the
+        sampled velocity diverge; half that bound keeps the velocity from
+        reversing within one period.
+        """
+        return self.mass_kg / self.control_period_s
+
+
+@dataclasses.dataclass(frozen=True)
+class ImpedanceGains:
+    """Constant impedance control (IC), eq. (4).
+
+    Attributes:
+        stiffness_N_per_m: k_0 >= 0 (Section V: 100).
+        damping_N_s_per_m: b_0 >= 0 (Section V: 20).
+    """
+
+    stiffness_N_per_m: float = 100.0
+    damping_N_s_per_m: float = 20.0
+
+    def __post_init__(self):
+        require_non_negative("stiffness_N_per_m", self.stiffness_N_per_m)
+        require_non_negative("damping_N_s_per_m", self.damping_N_s_per_m)
+
+
+@dataclasses.dataclass(frozen=True)
+class SeaLimits:
+    """Energy- and power-limited impedance control of [14] (the SEA baseline).
+
+    The energy law (eq. 12/20 form) and the power law (eq. 21 form) are active
+    at all times, with no stages and no perception.
+
+    Attributes:
+        stiffness_N_per_m: nominal k_0 > 0 (Section V: 100).
+        energy_limit_J: E limit > 0 (Section V: 3 J, from HIC [11]).
+        power_limit_W: P limit > 0 (Section V: 5 W).
+    """
+
+    stiffness_N_per_m: float = 100.0
+    energy_limit_J: float = 3.0
+    power_limit_W: float = 5.0
+
+    def __post_init__(self):
+        require_positive("stiffness_N_per_m", self.stiffness_N_per_m)
+        require_positive("energy_limit_J", self.energy_limit_J)
+        require_positive("power_limit_W", self.power_limit_W)
+
+
+@dataclasses.dataclass(frozen=True)
+class MseaParams:
+    """The multi-stage energy-aware controller (Section IV).
+
+    Attributes:
+        free_motion_stiffness_N_per_m: k_M > 0, Stage I nominal (eq. 12).
+        contact_stiffness_N_per_m: k_0 in (0, k_M], Stage III nominal (eq. 20).
+        max_energy_J: E_max > E_SAFE, Stage I energy limit (eq. 12).
+        safe_energy_J: E_SAFE > 0, Stage II target (eq. 14) and Stage III limit
+            (eq. 20).
+        safe_power_W: P_SAFE > 0, Stage III power limit (eq. 21).
+        damping_saturation_N_s_per_m: b_sat > 0 of Remark 7.
+        initial_tank_state: s(0) > 0; H(0) = s(0)^2 / 2 (eq. 23).
+        min_tank_energy_J: eps in (0, H(0)) (eq. 23).
+        max_tank_energy_J: H_max >= H(0); None means H(0).
+        min_braking_time_s: >= 0; the eq. (17) stiffness ramp lasts at least
+            this long even if the braking profile is shorter.
+        stiffness_blend_time_s: >= 0; after a stage switch the stiffness may
+            rise towards the new stage's nominal value only linearly over this
+            time, so the force has no step (decreases apply at once: they are
+            the safe direction).
+        braking_plan_mode: "exact" (default) or "literal" (eq. 15), see
+            ``msea_drake.core.braking_plan``.
+        stiffness_ramp_target: "handover" (default: ramp to the eq. 20
+            stiffness at the current state) or "contact_stiffness" (literal
+            eq. 17: ramp to k_0).
+        switching: Remark 8 thresholds for the FSM.
+    """
+
+    free_motion_stiffness_N_per_m: float = 400.0
+    contact_stiffness_N_per_m: float = 100.0
+    max_energy_J: float = 10.0
+    safe_energy_J: float = 1.0
+    safe_power_W: float = 0.5
+    damping_saturation_N_s_per_m: float = 200.0
+    initial_tank_state: float = 5.0
+    min_tank_energy_J: float = 0.1
+    max_tank_energy_J: float | None = None
+    min_braking_time_s: float = 0.05
+    stiffness_blend_time_s: float = 0.2
+    braking_plan_mode: str = "exact"
+    stiffness_ramp_target: str = "handover"
+    switching: StageSwitchingParams = dataclasses.field(default_factory=StageSwitchingParams)
+
+    def __post_init__(self):
+        k_M = require_positive("free_motion_stiffness_N_per_m", self.free_motion_stiffness_N_per_m)
+        require_in_range(
+            "contact_stiffness_N_per_m",
+            self.contact_stiffness_N_per_m,
+            0.0,
+            k_M,
+            low_inclusive=False,
+        )
+        E_safe = require_positive("safe_energy_J", self.safe_energy_J)
+        require_in_range("max_energy_J", self.max_energy_J, E_safe, math.inf, low_inclusive=False)
+        require_positive("safe_power_W", self.safe_power_W)
+        require_positive("damping_saturation_N_s_per_m", self.damping_saturation_N_s_per_m)
+        s0 = require_positive("initial_tank_state", self.initial_tank_state)
+        H0 = 0.5 * s0 * s0
+        require_in_range(
+            "min_tank_energy_J",
+            self.min_tank_energy_J,
+            0.0,
+            H0,
+            low_inclusive=False,
+            high_inclusive=False,
+        )
+        if self.max_tank_energy_J is not None:
+            require_in_range("max_tank_energy_J", self.max_tank_energy_J, H0, math.inf)
+        require_non_negative("min_braking_time_s", self.min_braking_time_s)
+        require_non_negative("stiffness_blend_time_s", self.stiffness_blend_time_s)
+        require_choice("braking_plan_mode", self.braking_plan_mode, BRAKING_PLAN_MODES)
+        require_choice("stiffness_ramp_target", self.stiffness_ramp_target, STIFFNESS_RAMP_TARGETS)
+        if not isinstance(self.switching, StageSwitchingParams):
+            raise ValueError(
+                f"switching = {self.switching!r} is not allowed: it must be a StageSwitchingParams"
+            )
+
+    @property
+    def initial_tank_energy_J(self) -> float:
+        """H(0) = s(0)^2 / 2, in J."""
+        return 0.5 * self.initial_tank_state**2
+
+    @property
+    def tank_capacity_J(self) -> float:
+        """H_max, in J."""
+        if self.max_tank_energy_J is None:
+            return self.initial_tank_energy_J
+        return self.max_tank_energy_J
+
+    def check_reference_speed(self, mass_kg: float, max_reference_speed_m_per_s: float) -> None:
+        """Remark 5: refuses a scenario whose reference cannot respect E_max.
+
+        Remark 5 is read as 1/2 m_R max|xdot_V|^2 < E_max: a reference faster
+        than that cannot be tracked in Stage I without hitting the energy cap.
+
+        Args:
+            mass_kg: m_R.
+            max_reference_speed_m_per_s: max |xdot_V| over the run.
+
+        Raises:
+            ValueError: when the condition is violated.
+        """
+        speed = require_finite("max_reference_speed_m_per_s", max_reference_speed_m_per_s)
+        kinetic_J = 0.5 * mass_kg * speed * speed
+        if kinetic_J >= self.max_energy_J:
+            raise ValueError(
+                f"max_energy_J = {self.max_energy_J!r} violates Remark 5: the reference's "
+                f"kinetic energy 1/2 m_R max|xdot_V|^2 = {kinetic_J:.6g} J must be < max_energy_J "
+                f"(max |xdot_V| = {speed:.6g} m/s, m_R = {mass_kg:.6g} kg)"
+            )

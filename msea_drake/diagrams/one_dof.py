@@ -1,0 +1,327 @@
+"""Builds the Section V diagram: 1-DOF arm, moving obstacle, sensor, controller.
+
+``build_one_dof_diagram(scenario, "MSEA")`` wires::
+
+    obstacle path -> plant (robot + obstacle, point contact) -> SceneGraph
+    SceneGraph -> RangeSensor (+ seeded noise) -> PerceptionEstimator
+    estimator, robot state, F_C, F_I -> StageFsm (eq. 7, Remark 8)
+    x_V(t), robot state, stage, dbar - d_O -> TankImpedanceController -> plant
+
+IC, SEA and MSEA use the identical diagram; only the controller's law
+differs. Loggers record everything the figures and ``metrics`` need.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    Adder,
+    ConstantVectorSource,
+    LogVectorOutput,
+    Sine,
+    VectorLogSink,
+)
+
+from msea_drake.diagrams.one_dof_scene import OneDofScene, OneDofSceneConfig, add_one_dof_scene
+from msea_drake.scenario import Scenario, ValidatedScenario
+from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
+from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
+from msea_drake.systems.range_sensor import add_range_sensor
+from msea_drake.systems.stage_fsm import METRIC_FIELDS, StageFsm
+
+
+@dataclasses.dataclass
+class OneDofDiagram:
+    """A built diagram and the handles to run and read it.
+
+    Attributes:
+        diagram: the Diagram.
+        scenario: the scenario it was built from.
+        params: the validated core parameters.
+        controller_name: "IC", "SEA" or "MSEA".
+        scene: plant, scene graph and their ports.
+        controller: the TankImpedanceController.
+        fsm: the StageFsm.
+        estimator: the PerceptionEstimator.
+        loggers: VectorLogSinks by name (see ``RunLog``).
+        visualizer: the MeshcatVisualizer, or None without Meshcat.
+        meshcat: the Meshcat instance, or None.
+    """
+
+    diagram: Diagram
+    scenario: Scenario
+    params: ValidatedScenario
+    controller_name: str
+    scene: OneDofScene
+    controller: TankImpedanceController
+    fsm: StageFsm
+    estimator: PerceptionEstimator
+    loggers: dict[str, VectorLogSink]
+    visualizer: object | None = None
+    meshcat: Meshcat | None = None
+
+
+@dataclasses.dataclass
+class RunLog:
+    """Logged signals of one run.
+
+    Arrays have one entry per control-period log time ``time_s``, except
+    ``range_m`` and ``estimate``, logged at the sensor times ``sensor_time_s``.
+    """
+
+    controller_name: str
+    time_s: np.ndarray
+    robot_position_m: np.ndarray
+    robot_velocity_m_per_s: np.ndarray
+    reference_position_m: np.ndarray
+    obstacle_position_m: np.ndarray
+    interaction_force_N: np.ndarray
+    telemetry: dict[str, np.ndarray]
+    metric: dict[str, np.ndarray]
+    sensor_time_s: np.ndarray
+    range_m: np.ndarray
+    estimate: dict[str, np.ndarray]
+    fsm_stage: np.ndarray
+    wall_time_s: float
+
+
+def scene_config(scenario: Scenario) -> OneDofSceneConfig:
+    """The OneDofSceneConfig of a scenario."""
+    path = scenario.obstacle.path
+    # The scene writes its path as offset - A sin(w t + phase).
+    amplitude = path.amplitude_m
+    phase = path.phase_rad + (np.pi if amplitude > 0 else 0.0)
+    return OneDofSceneConfig(
+        robot_mass_kg=scenario.robot.mass_kg,
+        max_force_N=scenario.robot.max_force_N,
+        contact_stiffness_N_per_m=scenario.contact.stiffness_N_per_m,
+        contact_dissipation_s_per_m=scenario.contact.dissipation_s_per_m,
+        plant_time_step_s=scenario.contact.plant_time_step_s,
+        robot_initial_position_m=scenario.robot.initial_position_m,
+        obstacle_mass_kg=scenario.obstacle.mass_kg,
+        obstacle_offset_m=path.offset_m,
+        obstacle_amplitude_m=abs(amplitude),
+        obstacle_angular_frequency_rad_per_s=path.angular_frequency_rad_per_s,
+        obstacle_phase_rad=phase,
+    )
+
+
+def _add_reference(builder: DiagramBuilder, scenario: Scenario):
+    """x_V(t) = offset + A sin(w t + phase) from Drake's C++ Sine (fast)."""
+    reference = scenario.reference
+    sine = builder.AddNamedSystem(
+        "reference_sine",
+        Sine(
+            amplitude=reference.amplitude_m,
+            frequency=reference.angular_frequency_rad_per_s,
+            phase=reference.phase_rad,
+            size=1,
+        ),
+    )
+    offset = builder.AddNamedSystem("reference_offset", ConstantVectorSource([reference.offset_m]))
+    adder = builder.AddNamedSystem("reference_position_m", Adder(2, 1))
+    builder.Connect(sine.get_output_port(0), adder.get_input_port(0))
+    builder.Connect(offset.get_output_port(), adder.get_input_port(1))
+    return adder.get_output_port()
+
+
+def build_one_dof_diagram(
+    scenario: Scenario,
+    controller_name: str,
+    *,
+    meshcat: Meshcat | None = None,
+    log_period_s: float | None = None,
+) -> OneDofDiagram:
+    """Builds the diagram for one controller.
+
+    Args:
+        scenario: the experiment (validated here).
+        controller_name: "IC", "SEA" or "MSEA".
+        meshcat: optional Meshcat to visualise in (robot, obstacle, contact
+            force, safety bubbles, stage colours).
+        log_period_s: logger period (s); default the control period.
+
+    Returns:
+        The diagram and its handles.
+    """
+    params = scenario.validate()
+    core_controller = params.make_controller(controller_name)
+    period_s = params.robot.control_period_s
+    log_period_s = period_s if log_period_s is None else log_period_s
+    sensor_period_s = scenario.sensor.sample_period_s
+
+    builder = DiagramBuilder()
+    scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
+    sensor = add_range_sensor(
+        builder,
+        scene,
+        sigma_m=scenario.sensor.noise_sigma_m,
+        sample_period_s=scenario.sensor.sample_period_s,
+        dropout_probability=scenario.sensor.dropout_probability,
+    )
+    estimator = builder.AddNamedSystem(
+        "perception_estimator", PerceptionEstimator(params.estimator)
+    )
+    builder.Connect(sensor.GetOutputPort("range_m"), estimator.GetInputPort("range_m"))
+    builder.Connect(sensor.GetOutputPort("valid"), estimator.GetInputPort("range_valid"))
+
+    fsm = builder.AddNamedSystem(
+        "stage_fsm",
+        StageFsm(params.metric, params.msea.switching, params.robot.mass_kg, period_s),
+    )
+    controller = builder.AddNamedSystem(
+        f"{controller_name.lower()}_controller", TankImpedanceController(core_controller)
+    )
+    reference_port = _add_reference(builder, scenario)
+
+    builder.Connect(estimator.GetOutputPort("estimate"), fsm.GetInputPort("perception"))
+    builder.Connect(scene.robot_state_output_port, fsm.GetInputPort("robot_state"))
+    builder.Connect(
+        controller.GetOutputPort("applied_force_N"), fsm.GetInputPort("control_force_N")
+    )
+    builder.Connect(scene.interaction_force_output_port, fsm.GetInputPort("interaction_force_N"))
+    builder.Connect(scene.robot_state_output_port, controller.GetInputPort("robot_state"))
+    builder.Connect(reference_port, controller.GetInputPort("reference_position_m"))
+    builder.Connect(fsm.GetOutputPort("stage"), controller.GetInputPort("stage"))
+    builder.Connect(
+        fsm.GetOutputPort("available_distance_m"),
+        controller.GetInputPort("available_distance_m"),
+    )
+    builder.Connect(controller.GetOutputPort("force_N"), scene.robot_actuation_input_port)
+
+    loggers = {
+        "robot_state": LogVectorOutput(scene.robot_state_output_port, builder, log_period_s),
+        "obstacle_state": LogVectorOutput(scene.obstacle_state_output_port, builder, log_period_s),
+        "interaction_force": LogVectorOutput(
+            scene.interaction_force_output_port, builder, log_period_s
+        ),
+        "reference": LogVectorOutput(reference_port, builder, log_period_s),
+        # The sensor and the estimate change only at multiples of T_s.
+        "range": LogVectorOutput(sensor.GetOutputPort("range_m"), builder, sensor_period_s),
+        "telemetry": LogVectorOutput(controller.GetOutputPort("telemetry"), builder, log_period_s),
+        "metric": LogVectorOutput(fsm.GetOutputPort("safety_metric"), builder, log_period_s),
+        "fsm_stage": LogVectorOutput(fsm.GetOutputPort("stage"), builder, log_period_s),
+        "estimate": LogVectorOutput(estimator.GetOutputPort("estimate"), builder, sensor_period_s),
+    }
+    for name, logger in loggers.items():
+        logger.set_name(f"log_{name}")
+
+    visualizer = None
+    if meshcat is not None:
+        from msea_drake.diagrams.visualization import add_visualization
+
+        visualizer = add_visualization(builder, scene, fsm, controller, scenario, params, meshcat)
+
+    diagram = builder.Build()
+    diagram.set_name(f"one_dof_{controller_name.lower()}")
+    return OneDofDiagram(
+        diagram=diagram,
+        scenario=scenario,
+        params=params,
+        controller_name=controller_name,
+        scene=scene,
+        controller=controller,
+        fsm=fsm,
+        estimator=estimator,
+        loggers=loggers,
+        visualizer=visualizer,
+        meshcat=meshcat,
+    )
+
+
+def simulate(
+    built: OneDofDiagram,
+    *,
+    seed: int | None = None,
+    duration_s: float | None = None,
+    record: bool = False,
+    realtime_rate: float = 0.0,
+) -> RunLog:
+    """Runs a built diagram from its initial state and returns the logs.
+
+    Args:
+        built: from ``build_one_dof_diagram``.
+        seed: sensor-noise seed (default: the scenario's).
+        duration_s: simulated time (default: the scenario's).
+        record: record a Meshcat animation (needs a Meshcat).
+        realtime_rate: Simulator target realtime rate (0: as fast as possible).
+
+    Returns:
+        The logs.
+    """
+    from pydrake.common import RandomGenerator
+
+    scenario = built.scenario
+    seed = scenario.seed if seed is None else seed
+    duration_s = scenario.duration_s if duration_s is None else duration_s
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    built.scene.set_initial_state(context)
+    simulator.set_target_realtime_rate(realtime_rate)
+    if record and built.visualizer is not None:
+        built.visualizer.StartRecording()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration_s)
+    wall_time_s = time.perf_counter() - start
+    if record and built.visualizer is not None:
+        built.visualizer.StopRecording()
+        built.visualizer.PublishRecording()
+    return read_logs(built, context, wall_time_s)
+
+
+def _align_latched(telemetry: np.ndarray, time_s: np.ndarray) -> np.ndarray:
+    """Re-times the controller's latched telemetry onto its tick times.
+
+    A logger publishing at t_k+1 sees what the tick at t_k commanded (the
+    update at t_k+1 runs after the publish). Column i of the result is the
+    tick at time_s[i]; the last tick's values are only published at the next
+    time, so the final column repeats the previous one.
+    """
+    tick_time_s = telemetry[0]
+    aligned = np.empty_like(telemetry)
+    aligned[:, :-1] = telemetry[:, 1:]
+    aligned[:, -1] = telemetry[:, -1]
+    if aligned.shape[1] > 1 and not np.allclose(aligned[0, :-1], time_s[:-1], atol=1e-9):
+        raise RuntimeError("controller telemetry is not latched one log period behind")
+    del tick_time_s
+    return aligned
+
+
+def read_logs(built: OneDofDiagram, context, wall_time_s: float) -> RunLog:
+    """Copies the loggers' data out of a Context into a RunLog."""
+
+    def data(name):
+        log = built.loggers[name].FindLog(context)
+        return log.sample_times().copy(), log.data().copy()
+
+    time_s, robot = data("robot_state")
+    _, obstacle = data("obstacle_state")
+    _, force = data("interaction_force")
+    _, reference = data("reference")
+    sensor_time_s, range_m = data("range")
+    _, telemetry = data("telemetry")
+    telemetry = _align_latched(telemetry, time_s)
+    _, metric = data("metric")
+    _, stage = data("fsm_stage")
+    _, estimate = data("estimate")
+    return RunLog(
+        controller_name=built.controller_name,
+        time_s=time_s,
+        robot_position_m=robot[0],
+        robot_velocity_m_per_s=robot[1],
+        reference_position_m=reference[0],
+        obstacle_position_m=obstacle[0],
+        interaction_force_N=force[0],
+        sensor_time_s=sensor_time_s,
+        range_m=range_m[0],
+        telemetry={name: telemetry[i] for i, name in enumerate(TELEMETRY_FIELDS)},
+        metric={name: metric[i] for i, name in enumerate(METRIC_FIELDS)},
+        estimate={name: estimate[i] for i, name in enumerate(ESTIMATE_FIELDS)},
+        fsm_stage=stage[0],
+        wall_time_s=wall_time_s,
+    )

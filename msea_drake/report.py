@@ -1,0 +1,180 @@
+"""Comparison table and the figures equivalent to the paper's Figs. 8-12."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+CONTROLLER_COLORS = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green"}
+STAGE_SHADES = {"II": ("gold", 0.30), "III": ("tab:red", 0.15)}
+
+TABLE_COLUMNS = (
+    ("peak_interaction_force_N", "peak |F_I| [N]", "{:.2f}"),
+    ("contact_impulse_Ns", "impulse [N s]", "{:.2f}"),
+    ("tracking_rmse_m", "RMSE [m]", "{:.3f}"),
+    ("tracking_rmse_free_m", "RMSE free [m]", "{:.3f}"),
+    ("max_energy_in_contact_J", "max E contact [J]", "{:.2f}"),
+    ("max_energy_stage3_J", "max E III [J]", "{:.2f}"),
+    ("min_tank_energy_J", "min tank [J]", "{:.2f}"),
+    ("stage_switches", "switches", "{:d}"),
+    ("wall_time_s", "wall [s]", "{:.2f}"),
+)
+
+
+def comparison_table(summary: dict) -> str:
+    """A fixed-width text table of the main metrics, one row per controller."""
+    names = list(summary["controllers"])
+    header = ["metric".ljust(20)] + [name.rjust(10) for name in names]
+    lines = [" ".join(header)]
+    for key, label, fmt in TABLE_COLUMNS:
+        cells = [label.ljust(20)]
+        for name in names:
+            value = summary["controllers"][name].get(key)
+            cells.append(("-" if value is None else fmt.format(value)).rjust(10))
+        lines.append(" ".join(cells))
+    return "\n".join(lines)
+
+
+def _shade_stages(axis, msea_metrics: dict | None) -> None:
+    """Stage II/III shading and contact start/end lines of the MSEA run."""
+    if not msea_metrics:
+        return
+    for item in msea_metrics.get("stage_intervals") or []:
+        if item["stage"] in STAGE_SHADES:
+            color, alpha = STAGE_SHADES[item["stage"]]
+            axis.axvspan(item["start_s"], item["end_s"], color=color, alpha=alpha, lw=0)
+    for start, end in msea_metrics.get("contact_intervals_s") or []:
+        for time in (start, end):
+            axis.axvline(time, color="tab:red", lw=0.8, ls="--")
+
+
+def _figure(title: str, ylabel: str):
+    figure, axis = plt.subplots(figsize=(9, 4.2), dpi=110)
+    axis.set_title(title)
+    axis.set_xlabel("time [s]")
+    axis.set_ylabel(ylabel)
+    axis.grid(True, alpha=0.3)
+    return figure, axis
+
+
+def _finish(figure, axis, path, note):
+    axis.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    figure.text(0.01, 0.01, note, fontsize=7, color="0.35")
+    figure.tight_layout(rect=(0, 0.03, 1, 1))
+    figure.savefig(path)
+    plt.close(figure)
+    return path
+
+
+SHADE_NOTE = "shaded: MSEA Stage II (yellow), Stage III (red); dashed: MSEA contact start/end"
+
+
+def write_figures(logs: dict, summary: dict, out_dir, params) -> list:
+    """Writes positions, force, energy, stiffness and damping PNGs.
+
+    Args:
+        logs: RunLog by controller name.
+        summary: the summary dict (for stage intervals and contacts).
+        out_dir: a pathlib.Path folder.
+        params: ValidatedScenario (for the limit lines).
+
+    Returns:
+        The written paths.
+    """
+    msea = summary["controllers"].get("MSEA")
+    any_log = next(iter(logs.values()))
+    paths = []
+
+    figure, axis = _figure("Fig. 8: positions", "x [m]")
+    _shade_stages(axis, msea)
+    axis.plot(any_log.time_s, any_log.reference_position_m, "k:", lw=1.2, label="x_V reference")
+    axis.plot(
+        any_log.time_s, any_log.obstacle_position_m, color="0.4", lw=1.5, label="x_O obstacle"
+    )
+    for name, log in logs.items():
+        axis.plot(
+            log.time_s, log.robot_position_m, color=CONTROLLER_COLORS[name], label=f"x_R {name}"
+        )
+    paths.append(_finish(figure, axis, out_dir / "positions.png", SHADE_NOTE))
+
+    figure, axis = _figure("Fig. 9: interaction force", "F_I [N]")
+    _shade_stages(axis, msea)
+    for name, log in logs.items():
+        axis.plot(log.time_s, log.interaction_force_N, color=CONTROLLER_COLORS[name], label=name)
+    paths.append(_finish(figure, axis, out_dir / "interaction_force.png", SHADE_NOTE))
+
+    figure, axis = _figure("Fig. 10: total energy E_tot (eq. 5) and tank energy", "energy [J]")
+    _shade_stages(axis, msea)
+    for name, log in logs.items():
+        axis.plot(
+            log.time_s,
+            log.telemetry["total_energy_J"],
+            color=CONTROLLER_COLORS[name],
+            label=f"E_tot {name}",
+        )
+    if "MSEA" in logs:
+        axis.plot(
+            logs["MSEA"].time_s,
+            logs["MSEA"].telemetry["tank_energy_J"],
+            color="tab:purple",
+            lw=1.2,
+            ls="-.",
+            label="tank H(s) MSEA",
+        )
+    axis.axhline(params.msea.max_energy_J, color="green", lw=1, label="E_max")
+    axis.axhline(params.msea.safe_energy_J, color="green", lw=1, ls="--", label="E_SAFE")
+    if "SEA" in logs:
+        axis.axhline(
+            params.sea.energy_limit_J, color="tab:orange", lw=0.8, ls=":", label="SEA limit"
+        )
+    paths.append(_finish(figure, axis, out_dir / "energy.png", SHADE_NOTE))
+
+    figure, axis = _figure("Fig. 11: stiffness k", "k [N/m]")
+    _shade_stages(axis, msea)
+    for name, log in logs.items():
+        axis.plot(
+            log.time_s,
+            log.telemetry["stiffness_N_per_m"],
+            color=CONTROLLER_COLORS[name],
+            label=name,
+        )
+    paths.append(_finish(figure, axis, out_dir / "stiffness.png", SHADE_NOTE))
+
+    figure, axis = _figure("Fig. 12: damping b", "b [N s/m]")
+    _shade_stages(axis, msea)
+    for name, log in logs.items():
+        axis.plot(
+            log.time_s,
+            log.telemetry["damping_N_s_per_m"],
+            color=CONTROLLER_COLORS[name],
+            label=name,
+        )
+    axis.axhline(
+        params.msea.damping_saturation_N_s_per_m, color="green", lw=1, label="b_sat (Remark 7)"
+    )
+    paths.append(_finish(figure, axis, out_dir / "damping.png", SHADE_NOTE))
+
+    if "MSEA" in logs:
+        log = logs["MSEA"]
+        figure, axis = _figure("MSEA safety metric d (eq. 7) and its parts", "[m]")
+        _shade_stages(axis, msea)
+        axis.plot(log.time_s, log.metric["safety_metric_m"], color="k", label="d")
+        axis.plot(
+            log.time_s,
+            log.metric["perceived_distance_m"],
+            color="tab:blue",
+            label="dbar = min(d_S, d_P)",
+        )
+        axis.plot(log.time_s, log.metric["braking_distance_m"], color="tab:red", label="d_R")
+        axis.plot(log.time_s, log.metric["obstacle_bubble_m"], color="tab:orange", label="d_O")
+        axis.axhline(0.0, color="0.3", lw=0.8)
+        axis.set_ylim(-0.6, 1.7)
+        paths.append(_finish(figure, axis, out_dir / "safety_metric.png", SHADE_NOTE))
+    return paths
+
+
+def stage_array(log) -> np.ndarray:
+    """The applied stage of a run as integers."""
+    return np.rint(log.telemetry["applied_stage"]).astype(int)

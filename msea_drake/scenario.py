@@ -94,7 +94,7 @@ class ContactConfig:
     """Compliant point contact: k_m of eq. (3) and a little dissipation."""
 
     stiffness_N_per_m: float = 100.0
-    dissipation_s_per_m: float = 0.01
+    dissipation_s_per_m: float = 0.001
     plant_time_step_s: float = 1e-3
 
 

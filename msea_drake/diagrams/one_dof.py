@@ -214,7 +214,7 @@ def build_one_dof_diagram(
     if meshcat is not None:
         from msea_drake.diagrams.visualization import add_visualization
 
-        visualizer = add_visualization(builder, scene, fsm, controller, scenario, params, meshcat)
+        visualizer = add_visualization(builder, scene, fsm, controller, params, meshcat)
 
     diagram = builder.Build()
     diagram.set_name(f"one_dof_{controller_name.lower()}")

@@ -28,7 +28,7 @@ obstacle:
   meeting_angle_rad: 3.141592653589793   # frontal
 contact:
   stiffness_N_per_m: 100.0    # k_m, eq. (3)
-  dissipation_s_per_m: 0.01   # Hunt-Crossley, just enough for the solver
+  dissipation_s_per_m: 0.001  # Hunt-Crossley, just enough for the solver (-0.2 % on the peak)
   plant_time_step_s: 0.001
 sensor:
   sample_period_s: 0.02       # T_s

@@ -1,0 +1,146 @@
+"""The paper job: run IC, SEA and MSEA on a scenario and write the results.
+
+``run_paper(...)`` is what ``msea-drake paper`` calls. It writes into the
+output folder:
+
+- ``summary.json``: ``{"scenario": ..., "controllers": {"IC": M, "SEA": M,
+  "MSEA": M}, "claims": ..., "versions": ...}`` with M from
+  :func:`msea_drake.metrics.run_metrics`;
+- the figure PNGs equivalent to the paper's Figs. 8-12 (and the MSEA
+  safety metric);
+- ``replay.html``: a self-contained Meshcat replay of the MSEA run.
+"""
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+from msea_drake import __version__
+from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
+from msea_drake.metrics import run_metrics
+from msea_drake.report import comparison_table, write_figures
+from msea_drake.scenario import CONTROLLER_NAMES, Scenario
+
+
+def _jsonable(value):
+    """Replaces non-finite floats (not valid JSON) by None, recursively."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: _jsonable(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(item) for item in value]
+    return value
+
+
+def paper_claims(controllers: dict, safe_energy_J: float) -> dict:
+    """The paper's Section V claims, evaluated on the metrics (None if n/a)."""
+    ic, sea, msea = (controllers.get(name) for name in CONTROLLER_NAMES)
+    claims = {}
+    if ic and msea:
+        claims["msea_peak_force_over_ic"] = (
+            msea["peak_interaction_force_N"] / ic["peak_interaction_force_N"]
+        )
+        claims["msea_free_rmse_over_ic"] = msea["tracking_rmse_free_m"] / ic["tracking_rmse_free_m"]
+    if sea and msea:
+        claims["msea_free_rmse_over_sea"] = (
+            msea["tracking_rmse_free_m"] / sea["tracking_rmse_free_m"]
+        )
+    if msea and msea["max_energy_stage3_J"] is not None:
+        claims["msea_stage3_energy_over_safe"] = msea["max_energy_stage3_J"] / safe_energy_J
+    return claims
+
+
+class PaperResult(NamedTuple):
+    """What ``run_paper`` produced.
+
+    Attributes:
+        summary: the dict written to summary.json.
+        logs: the RunLog of each controller.
+        paths: every file written.
+    """
+
+    summary: dict
+    logs: dict
+    paths: list
+
+
+def run_paper(
+    scenario: Scenario,
+    out_dir: Path,
+    *,
+    controllers: tuple[str, ...] = CONTROLLER_NAMES,
+    replay: bool = True,
+    figures: bool = True,
+    meshcat=None,
+    printer=print,
+) -> PaperResult:
+    """Runs the comparison and writes summary.json, figures and the replay.
+
+    Args:
+        scenario: the experiment (seed and duration included).
+        out_dir: output folder (created).
+        controllers: subset of ("IC", "SEA", "MSEA").
+        replay: write replay.html (needs "MSEA" in controllers).
+        figures: write the PNG figures.
+        meshcat: an existing Meshcat to show the MSEA run in (the replay is
+            recorded there); None creates a private one on localhost.
+        printer: where progress and the table go.
+
+    Returns:
+        The summary (also written to summary.json), the logs and the paths.
+    """
+    params = scenario.validate()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    period_s = params.robot.control_period_s
+    logs = {}
+    metrics = {}
+    for name in controllers:
+        built = build_one_dof_diagram(scenario, name)
+        log = simulate(built)
+        logs[name] = log
+        metrics[name] = run_metrics(log, period_s)
+        printer(f"{name}: simulated {scenario.duration_s:.3f} s in {log.wall_time_s:.2f} s")
+    summary = {
+        "scenario": dataclasses.asdict(scenario),
+        "controllers": metrics,
+        "claims": paper_claims(metrics, params.msea.safe_energy_J),
+        "versions": {"msea_drake": __version__, "drake": _drake_version()},
+    }
+    summary_path = out_dir / "summary.json"
+    summary_path.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+    paths = [summary_path]
+    printer(comparison_table(summary))
+    for key, value in summary["claims"].items():
+        printer(f"{key}: {value:.3f}")
+    if figures:
+        paths += write_figures(logs, summary, out_dir, params)
+    if replay and "MSEA" in controllers:
+        paths.append(write_replay(scenario, out_dir / "replay.html", meshcat=meshcat))
+    for path in paths:
+        printer(f"wrote {path}")
+    return PaperResult(summary, logs, paths)
+
+
+def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: str = "MSEA"):
+    """Records one run in Meshcat and saves it as a self-contained HTML file."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    if meshcat is None:
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    built = build_one_dof_diagram(scenario, controller, meshcat=meshcat)
+    simulate(built, record=True)
+    Path(path).write_text(meshcat.StaticHtml())
+    return Path(path)
+
+
+def _drake_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("drake")
+    except Exception:
+        return "unknown"

@@ -1,0 +1,21 @@
+"""Shared fixtures: the paper scenario is simulated once per test session."""
+
+import pytest
+
+from msea_drake.scenario import load_scenario
+
+
+@pytest.fixture(scope="session")
+def paper_scenario():
+    """The packaged Section V scenario."""
+    return load_scenario()
+
+
+@pytest.fixture(scope="session")
+def paper_result(paper_scenario, tmp_path_factory):
+    """IC, SEA and MSEA on the paper scenario, with figures and replay."""
+    from msea_drake.paper import run_paper
+
+    out_dir = tmp_path_factory.mktemp("paper")
+    result = run_paper(paper_scenario, out_dir, printer=lambda *_: None)
+    return out_dir, result

@@ -1,0 +1,218 @@
+"""Closed-loop checks of the paper's Section V scenario (issue: physics and claims).
+
+The scenario is simulated once per session (``paper_result`` in conftest.py):
+IC, SEA and MSEA in identical diagrams, 4 pi s each.
+"""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from msea_drake.metrics import CONTACT_FORCE_THRESHOLD_N
+
+PERIOD_S = 1e-3
+
+
+@pytest.fixture(scope="module")
+def logs(paper_result):
+    return paper_result[1].logs
+
+
+@pytest.fixture(scope="module")
+def summary(paper_result):
+    return paper_result[1].summary
+
+
+def test_contact_force_is_series_spring_times_penetration(logs, paper_scenario):
+    """Eqs. (2)-(3): F_I = -k_m (x_R - x_O) in contact, within 2 %."""
+    k_m = paper_scenario.contact.stiffness_N_per_m
+    for name, log in logs.items():
+        penetration = log.robot_position_m - log.obstacle_position_m
+        force = log.interaction_force_N
+        # Away from the contact onset (where the plant's contact detection is
+        # one 1 ms step behind the penetration) the spring law must hold.
+        deep = penetration > 0.01
+        assert np.count_nonzero(deep) > 100, name
+        np.testing.assert_allclose(force[deep], -k_m * penetration[deep], rtol=0.02, err_msg=name)
+        # No force without penetration (eq. 2); F_I pushes back (<= 0).
+        assert np.all(np.abs(force[penetration < -1e-3]) <= CONTACT_FORCE_THRESHOLD_N), name
+        assert np.all(force <= 1e-9), name
+
+
+def _integrate_ic(scenario, duration_s, dt_s=1e-4):
+    """Independent RK4 integration of eqs. (1), (2), (4) with the IC gains."""
+    m = scenario.robot.mass_kg
+    k0, b0 = scenario.ic.stiffness_N_per_m, scenario.ic.damping_N_s_per_m
+    k_m = scenario.contact.stiffness_N_per_m
+
+    def acceleration(t, x, v):
+        x_v = scenario.reference.position_m(t)
+        x_o = scenario.obstacle.path.position_m(t)
+        f_i = -k_m * (x - x_o) if x > x_o else 0.0  # eq. (2)
+        f_c = k0 * (x_v - x) - b0 * v  # eq. (4)
+        return (f_c + f_i) / m  # eq. (1)
+
+    steps = round(duration_s / dt_s)
+    times = np.arange(steps + 1) * dt_s
+    xs = np.empty(steps + 1)
+    forces = np.empty(steps + 1)
+    x, v = scenario.robot.initial_position_m, 0.0
+    for i, t in enumerate(times):
+        xs[i] = x
+        x_o = scenario.obstacle.path.position_m(t)
+        forces[i] = -k_m * (x - x_o) if x > x_o else 0.0
+        a1 = acceleration(t, x, v)
+        a2 = acceleration(t + dt_s / 2, x + v * dt_s / 2, v + a1 * dt_s / 2)
+        v2 = v + a1 * dt_s / 2
+        v3 = v + a2 * dt_s / 2
+        a3 = acceleration(t + dt_s / 2, x + v2 * dt_s / 2, v3)
+        v4 = v + a3 * dt_s
+        a4 = acceleration(t + dt_s, x + v3 * dt_s, v4)
+        x += dt_s / 6 * (v + 2 * v2 + 2 * v3 + v4)
+        v += dt_s / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    return times, xs, forces
+
+
+def test_ic_matches_independent_integration(logs, paper_scenario):
+    """The Drake IC run equals a numpy RK4 of eqs. (1), (2), (4) within 2 %."""
+    log = logs["IC"]
+    times, xs, forces = _integrate_ic(paper_scenario, log.time_s[-1])
+    x_reference = np.interp(log.time_s, times, xs)
+    # 2 % of the motion's amplitude (max |x_R| ~ 2 m): the 1 ms zero-order
+    # hold of the sampled controller differs from the continuous law by
+    # O(dt) ~ 1e-3 relative.
+    amplitude = np.max(np.abs(xs))
+    assert np.max(np.abs(log.robot_position_m - x_reference)) <= 0.02 * amplitude
+    peak_drake = np.max(np.abs(log.interaction_force_N))
+    peak_numpy = np.max(np.abs(forces))
+    assert peak_drake == pytest.approx(peak_numpy, rel=0.02)
+
+
+def test_msea_halves_the_peak_force_of_ic(summary):
+    controllers = summary["controllers"]
+    assert (
+        controllers["MSEA"]["peak_interaction_force_N"]
+        <= 0.5 * controllers["IC"]["peak_interaction_force_N"]
+    )
+
+
+def test_msea_tracks_better_than_sea_and_ic_outside_contact(summary):
+    controllers = summary["controllers"]
+    msea = controllers["MSEA"]["tracking_rmse_free_m"]
+    assert msea <= 0.5 * controllers["SEA"]["tracking_rmse_free_m"]
+    assert msea <= 1.0 * controllers["IC"]["tracking_rmse_free_m"]
+
+
+def test_msea_energy_in_stage3_respects_safe_energy(summary, paper_scenario):
+    safe_energy = paper_scenario.msea.safe_energy_J
+    assert summary["controllers"]["MSEA"]["max_energy_stage3_J"] <= 1.05 * safe_energy
+
+
+def test_each_contact_visits_stages_without_chattering(summary, logs):
+    """I -> II -> III -> ... -> I around every contact, no switches within 50 ms."""
+    msea = summary["controllers"]["MSEA"]
+    contacts = msea["contact_intervals_s"]
+    assert len(contacts) == 2  # 4 pi s of the Section V scenario: two contacts.
+    stages = msea["stage_intervals"]
+    names = [item["stage"] for item in stages]
+    starts = np.array([item["start_s"] for item in stages])
+    assert names[0] == "I" and names[-1] == "I"
+    # Stage III is applied whenever |F_I| >= F_delta (Remark 8), allowing the
+    # pipeline latency of two control periods (FSM tick, then controller).
+    log = logs["MSEA"]
+    applied = np.rint(log.telemetry["applied_stage"]).astype(int)
+    pressing = np.abs(log.interaction_force_N) >= 0.5
+    settled = pressing & np.roll(pressing, 1) & np.roll(pressing, 2)
+    settled[:2] = False
+    assert np.count_nonzero(settled) > 1000
+    assert np.all(applied[settled] == 3)
+    # Between the free-motion intervals, every excursion is II -> III -> ... -> I.
+    excursions = "".join({"I": "1", "II": "2", "III": "3"}[name] for name in names).split("1")
+    excursions = [item for item in excursions if item]
+    assert len(excursions) == len(contacts)
+    for excursion in excursions:
+        assert excursion.startswith("23"), excursions
+    assert np.all(np.diff(starts) >= 0.05), np.diff(starts).min()
+    # The applied stage in the log agrees with the summary.
+    assert np.count_nonzero(np.diff(applied)) == msea["stage_switches"]
+
+
+def test_tank_never_below_floor_and_no_nan(summary, logs, paper_scenario):
+    msea = summary["controllers"]["MSEA"]
+    assert msea["min_tank_energy_J"] >= paper_scenario.msea.min_tank_energy_J
+    for name, metrics in summary["controllers"].items():
+        assert metrics["all_finite"], name
+    for name, log in logs.items():
+        for values in (*log.telemetry.values(), *log.metric.values()):
+            assert np.all(np.isfinite(values)), name
+
+
+SUMMARY_FIELDS = (
+    "peak_interaction_force_N",
+    "contact_impulse_Ns",
+    "tracking_rmse_m",
+    "tracking_rmse_free_m",
+    "max_energy_in_contact_J",
+    "max_energy_stage3_J",
+    "stage_time_s",
+    "stage_switches",
+    "min_tank_energy_J",
+    "wall_time_s",
+    "sim_time_s",
+)
+
+
+def test_summary_json_has_every_documented_field(paper_result):
+    out_dir, _ = paper_result
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert set(summary) >= {"scenario", "controllers"}
+    assert set(summary["controllers"]) == {"IC", "SEA", "MSEA"}
+    for name, metrics in summary["controllers"].items():
+        missing = [field for field in SUMMARY_FIELDS if field not in metrics]
+        assert not missing, (name, missing)
+    assert set(summary["controllers"]["MSEA"]["stage_time_s"]) == {"I", "II", "III"}
+    stage_time = sum(summary["controllers"]["MSEA"]["stage_time_s"].values())
+    assert stage_time == pytest.approx(summary["controllers"]["MSEA"]["sim_time_s"], abs=2e-3)
+    assert summary["controllers"]["IC"]["stage_time_s"] is None
+
+
+def test_figures_are_written(paper_result):
+    out_dir, _ = paper_result
+    for name in ("positions", "interaction_force", "energy", "stiffness", "damping"):
+        path = out_dir / f"{name}.png"
+        assert path.stat().st_size > 20_000, path  # a real plot, not an empty canvas
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_replay_is_self_contained_and_animated(paper_result):
+    out_dir, _ = paper_result
+    html = (out_dir / "replay.html").read_text()
+    # Offline: no external script or stylesheet.
+    assert re.search(r"<script[^>]*\bsrc\s*=", html, re.IGNORECASE) is None
+    assert re.search(r"<link[^>]*\bhref\s*=\s*[\"']http", html, re.IGNORECASE) is None
+    # The recording is embedded: the animation and the bubble objects.
+    assert "animation" in html.lower()
+    assert "msea" in html
+    assert len(html) > 1_000_000
+
+
+def test_same_seed_same_summary(paper_scenario, tmp_path):
+    """Determinism: two MSEA runs with one seed give the same metrics."""
+    from msea_drake.paper import run_paper
+
+    def metrics(folder):
+        result = run_paper(
+            paper_scenario,
+            folder,
+            controllers=("MSEA",),
+            replay=False,
+            figures=False,
+            printer=lambda *_: None,
+        )
+        values = dict(result.summary["controllers"]["MSEA"])
+        values.pop("wall_time_s")
+        return values
+
+    assert metrics(tmp_path / "a") == metrics(tmp_path / "b")

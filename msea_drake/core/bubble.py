@@ -146,9 +146,7 @@ class ObstacleBubbleParams:
         object.__setattr__(
             self,
             "frontal_impact_gain",
-            require_in_range(
-                "frontal_impact_gain", self.frontal_impact_gain, 1.0, math.inf
-            ),
+            require_in_range("frontal_impact_gain", self.frontal_impact_gain, 1.0, math.inf),
         )
 
     @classmethod
@@ -189,9 +187,7 @@ class ObstacleBubbleParams:
         """K_m = 1 + m_O / (m_O + m_ref) (1 if m_O is None)."""
         if self.obstacle_mass_kg is None:
             return 1.0
-        return 1.0 + self.obstacle_mass_kg / (
-            self.obstacle_mass_kg + self.mass_reference_kg
-        )
+        return 1.0 + self.obstacle_mass_kg / (self.obstacle_mass_kg + self.mass_reference_kg)
 
     def curvature_gain(self) -> float:
         """K_C = 1 + C_r / C_ref (1 if C_r is None)."""
@@ -203,9 +199,7 @@ class ObstacleBubbleParams:
         """K_s = sqrt(1 + k_O / k_ref) (1 if k_O is None)."""
         if self.obstacle_stiffness_n_per_m is None:
             return 1.0
-        return math.sqrt(
-            1.0 + self.obstacle_stiffness_n_per_m / self.stiffness_reference_n_per_m
-        )
+        return math.sqrt(1.0 + self.obstacle_stiffness_n_per_m / self.stiffness_reference_n_per_m)
 
     def meeting_angle_gain(self, meeting_angle_rad: float) -> float:
         """1 + (K_a - 1) max(0, -cos phi) for a finite phi in rad (DEVIATION).
@@ -301,10 +295,6 @@ def obstacle_bubble_m(
     return (
         params._constant_gain
         * _checked_gain("speed_gain", params.speed_gain(closing_speed_m_per_s))
-        * _checked_gain(
-            "sample_period_gain", params.sample_period_gain(sample_period_s)
-        )
-        * _checked_gain(
-            "meeting_angle_gain", params.meeting_angle_gain(meeting_angle_rad)
-        )
+        * _checked_gain("sample_period_gain", params.sample_period_gain(sample_period_s))
+        * _checked_gain("meeting_angle_gain", params.meeting_angle_gain(meeting_angle_rad))
     )

@@ -180,9 +180,7 @@ class EstimatorParams:
         if self.max_sample_age_s is None:
             max_sample_age_s = 3.0 * sample_period_s
         else:
-            max_sample_age_s = require_positive(
-                "max_sample_age_s", self.max_sample_age_s
-            )
+            max_sample_age_s = require_positive("max_sample_age_s", self.max_sample_age_s)
             if max_sample_age_s < sample_period_s:
                 raise ValueError(
                     f"max_sample_age_s = {max_sample_age_s!r} is out of range: it must"
@@ -271,9 +269,7 @@ def estimate_from_window(
         if n > 2:
             ssr = 0.0
             for time_s, range_m in zip(times, ranges, strict=True):
-                residual = (
-                    range_m - mean_range_m - slope_m_per_s * (time_s - mean_time_s)
-                )
+                residual = range_m - mean_range_m - slope_m_per_s * (time_s - mean_time_s)
                 ssr += residual * residual
             sigma_window_m = math.sqrt(ssr / (n - 2))
         else:
@@ -296,9 +292,7 @@ def estimate_from_window(
         and math.isfinite(sigma_m)
     ):
         return FAIL_SAFE_ESTIMATE
-    return RangeEstimate(
-        float(distance_m), float(closing_speed_m_per_s), float(sigma_m), n
-    )
+    return RangeEstimate(float(distance_m), float(closing_speed_m_per_s), float(sigma_m), n)
 
 
 def estimate_at_time(
@@ -477,9 +471,7 @@ class RangeEstimator:
 
     def reset(self) -> None:
         """Empties the window (the next estimate is the fail-safe one)."""
-        self._times_s, self._ranges_m, self._count = empty_window(
-            self._params.window_size
-        )
+        self._times_s, self._ranges_m, self._count = empty_window(self._params.window_size)
 
     def push(self, time_s: float, range_m: float, valid: bool = True) -> bool:
         """Offers one sensor sample to the window.
@@ -512,6 +504,4 @@ class RangeEstimator:
         Args:
             now_s: current time in s.
         """
-        return estimate_at_time(
-            self._times_s, self._ranges_m, self._count, now_s, self._params
-        )
+        return estimate_at_time(self._times_s, self._ranges_m, self._count, now_s, self._params)

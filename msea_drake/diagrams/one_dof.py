@@ -233,6 +233,47 @@ def build_one_dof_diagram(
     )
 
 
+def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | None = None):
+    """The same scene, reference and plant loggers with Drake's C++ PidController.
+
+    The PID (kp = k_0, kd = b_0 on the desired state [x_V, 0]) is exactly the
+    IC law of eq. (4) with no Python in the loop: the speed baseline of
+    ``benchmarks/paper_speed.py``.
+
+    Returns:
+        (diagram, scene).
+    """
+    from pydrake.systems.controllers import PidController
+    from pydrake.systems.primitives import Multiplexer
+
+    params = scenario.validate()
+    period_s = params.robot.control_period_s
+    log_period_s = period_s if log_period_s is None else log_period_s
+    builder = DiagramBuilder()
+    scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
+    reference_port = _add_reference(builder, scenario)
+    desired = builder.AddNamedSystem("desired_state", Multiplexer([1, 1]))
+    zero_velocity = builder.AddNamedSystem("zero_velocity", ConstantVectorSource([0.0]))
+    builder.Connect(reference_port, desired.get_input_port(0))
+    builder.Connect(zero_velocity.get_output_port(), desired.get_input_port(1))
+    pid = builder.AddNamedSystem(
+        "cpp_pid",
+        PidController(kp=[params.ic.stiffness_N_per_m], ki=[0.0], kd=[params.ic.damping_N_s_per_m]),
+    )
+    builder.Connect(scene.robot_state_output_port, pid.get_input_port_estimated_state())
+    builder.Connect(desired.get_output_port(), pid.get_input_port_desired_state())
+    builder.Connect(pid.get_output_port_control(), scene.robot_actuation_input_port)
+    for port in (
+        scene.robot_state_output_port,
+        scene.obstacle_state_output_port,
+        scene.interaction_force_output_port,
+        reference_port,
+    ):
+        LogVectorOutput(port, builder, log_period_s)
+    diagram = builder.Build()
+    return diagram, scene
+
+
 def simulate(
     built: OneDofDiagram,
     *,

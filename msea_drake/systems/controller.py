@@ -120,7 +120,13 @@ class TankImpedanceController(LeafSystem):
         )
         # What the last tick commanded, latched in the state: reading these
         # never re-runs the controller (loggers, the FSM).
-        self._latched_index = self.DeclareDiscreteState(len(TELEMETRY_FIELDS))
+        # Before the first tick: the initial stage and stiffness, no force.
+        initial = controller.initial_state()
+        latched = np.zeros(len(TELEMETRY_FIELDS))
+        latched[TELEMETRY_FIELDS.index("stiffness_N_per_m")] = initial.stiffness_N_per_m
+        latched[TELEMETRY_FIELDS.index("tank_energy_J")] = initial.tank_energy_J
+        latched[TELEMETRY_FIELDS.index("applied_stage")] = initial.stage
+        self._latched_index = self.DeclareDiscreteState(BasicVector(latched))
         self._applied_force_index = self.DeclareDiscreteState(1)
         self.DeclareStateOutputPort("applied_force_N", self._applied_force_index)
         latched_ticket = {self.discrete_state_ticket(self._latched_index)}

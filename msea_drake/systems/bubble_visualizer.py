@@ -1,0 +1,526 @@
+"""BubbleVisualizer: draws the safety bubbles, the stage and the energies in Meshcat.
+
+Scene paths (``prefix`` defaults to ``/msea``; all are stable API, tests and
+replays look them up; ``bubble_visualizer_paths(prefix)`` lists them):
+
+- ``{prefix}/robot_bubble``: robot braking bubble, spans [x_R, x_R + d_R] in x.
+- ``{prefix}/robot_bubble/stage_N``: one coloured copy per stage, N = 0 (no
+  stages, grey-blue), 1 (green, Stage I), 2 (yellow, II), 3 (red, III);
+  exactly one is visible while the bubble is shown.
+- ``{prefix}/obstacle_bubble`` and ``.../stage_N``: obstacle bubble, spans
+  [x_O - d_O, x_O], coloured like the robot bubble.
+- ``{prefix}/energy_bar``: bar of height ``bar_height_m * E_tot / E_ref``;
+  ``{prefix}/energy_limit``: static plate at the height of E_ref.
+- ``{prefix}/tank_bar``: bar of height ``bar_height_m * H / H_ref``;
+  ``{prefix}/tank_limit``: static plate at the height of H_ref.
+- ``{prefix}/force_arrow`` (with ``shaft`` and ``head``): arrow starting at
+  x_R, pointing along sign(F_I) x, shaft length ``force_scale_m_per_N |F_I|``.
+
+Recording. Drake 1.51's Meshcat animation (three.js AnimationMixer) replays
+``position``, ``quaternion``, ``scale`` and ``visible``, but *not* ``color``:
+a ``SetProperty(path, "color", rgba, time)`` is stored in the recording as a
+``.color`` track that three.js cannot bind ("PropertyBinding: Trying to update
+property for track: .color but it wasn't found"), so a replay would show only
+the last colour. Measured in headless Chromium with ``tests/browser.py``. Hence
+each bubble has one child per stage colour and the stage toggles ``visible``;
+sizes use the ``scale`` property on a node whose transform is never set with
+``SetTransform`` (a live ``SetTransform`` decomposes the matrix and would reset
+the node's scale to 1).
+
+Every value drawn comes from the input ports of the Context being published;
+the system has no Python state that changes during a simulation (the only
+attributes are construction-time constants), so one instance can serve
+several simulations. Geometry is (re)created by the initialization event (and
+by a forced publish when it is missing), so ``Meshcat.Delete()`` between runs is
+harmless. Each publish makes 23 ``SetProperty`` calls (about 2 us each); a
+whole publish measured 66 us live and 106 us while recording (drake 1.51), and
+the recording grows a ``StaticHtml`` by about 55 KB per simulated second.
+"""
+
+import dataclasses
+import math
+
+from pydrake.geometry import (
+    Box,
+    Cylinder,
+    Ellipsoid,
+    Meshcat,
+    MeshcatCone,
+    MeshcatVisualizerParams,
+    Rgba,
+)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from msea_drake.core.fsm import Stage
+from msea_drake.core.validation import (
+    require_choice,
+    require_finite,
+    require_in_range,
+    require_non_negative,
+    require_positive,
+)
+
+#: Display colours (r, g, b) per stage index; 0 = "no stages" (IC, SEA).
+STAGE_COLORS_RGB = {
+    0: (0.45, 0.55, 0.80),  # grey-blue: controller without stages
+    int(Stage.FREE_MOTION): (0.10, 0.80, 0.20),  # green, Stage I
+    int(Stage.COLLISION_EXPECTED): (1.00, 0.85, 0.10),  # yellow, Stage II
+    int(Stage.AT_CONTACT): (0.90, 0.10, 0.10),  # red, Stage III
+}
+STAGE_INDICES = tuple(sorted(STAGE_COLORS_RGB))
+
+ROBOT_BUBBLE = "robot_bubble"
+OBSTACLE_BUBBLE = "obstacle_bubble"
+ENERGY_BAR = "energy_bar"
+ENERGY_LIMIT = "energy_limit"
+TANK_BAR = "tank_bar"
+TANK_LIMIT = "tank_limit"
+FORCE_ARROW = "force_arrow"
+ELEMENT_NAMES = (
+    ROBOT_BUBBLE,
+    OBSTACLE_BUBBLE,
+    ENERGY_BAR,
+    ENERGY_LIMIT,
+    TANK_BAR,
+    TANK_LIMIT,
+    FORCE_ARROW,
+)
+BUBBLE_SHAPES = ("ellipsoid", "box")
+
+ENERGY_BAR_RGBA = (0.55, 0.30, 0.85, 0.9)
+TANK_BAR_RGBA = (0.10, 0.65, 0.80, 0.9)
+LIMIT_PLATE_RGBA = (0.15, 0.15, 0.15, 0.8)
+FORCE_ARROW_RGBA = (0.05, 0.05, 0.05, 1.0)  # near black: the obstacle cube is orange
+
+#: Sizes below this are drawn at this size: a zero scale makes three.js's
+#: normal matrix singular.
+_MIN_DRAWN_SIZE_M = 1e-4
+# Quaternions (x, y, z, w), three.js order, turning the arrow's local +z axis
+# onto world +x (rotation +90 deg about y) or world -x (-90 deg about y).
+_HALF_SQRT2 = math.sqrt(0.5)
+_ARROW_TO_POSITIVE_X = [0.0, _HALF_SQRT2, 0.0, _HALF_SQRT2]
+_ARROW_TO_NEGATIVE_X = [0.0, -_HALF_SQRT2, 0.0, _HALF_SQRT2]
+
+
+def bubble_visualizer_paths(prefix: str = "/msea") -> list[str]:
+    """Returns every Meshcat path a BubbleVisualizer with this prefix creates.
+
+    For existence checks in tests of diagrams that do not expose the system
+    (e.g. a replay ``StaticHtml``): see the table in the module docstring.
+
+    Args:
+        prefix: ``BubbleVisualizerParams.prefix``.
+    """
+    root = prefix.rstrip("/")
+    paths = []
+    for name in ELEMENT_NAMES:
+        paths.append(f"{root}/{name}")
+        if name in (ROBOT_BUBBLE, OBSTACLE_BUBBLE):
+            paths.extend(f"{root}/{name}/{stage_child_name(i)}" for i in STAGE_INDICES)
+    paths.extend([f"{root}/{FORCE_ARROW}/shaft", f"{root}/{FORCE_ARROW}/head"])
+    return paths
+
+
+def stage_child_name(stage_index: int) -> str:
+    """Returns the child name (``"stage_N"``) of a bubble's copy for a stage.
+
+    Args:
+        stage_index: 0 (no stages), 1, 2 or 3.
+    """
+    return f"stage_{int(stage_index)}"
+
+
+def stage_index_from_input(stage_value: float) -> int:
+    """Maps the ``stage`` input to a colour index 0..3.
+
+    Args:
+        stage_value: 1.0, 2.0 or 3.0 for Stages I-III (rounded to the nearest
+            integer); anything else, NaN included, means "no stages" (0).
+
+    Returns:
+        The stage index used for the colour.
+    """
+    if not math.isfinite(stage_value):
+        return 0
+    index = round(stage_value)
+    return index if index in STAGE_COLORS_RGB else 0
+
+
+@dataclasses.dataclass(frozen=True)
+class BubbleVisualizerParams:
+    """Appearance and placement of the bubble visualisation.
+
+    Attributes:
+        publish_period_s: > 0, period of the drawing event (s). Keep it equal
+            to the MeshcatVisualizer's ``publish_period`` (default 1/64 s) so
+            that every publish lands on its own recording frame (the recording
+            runs at 1 / publish_period frames per second).
+        prefix: Meshcat path under which everything is drawn (starts with /).
+        robot_surface_offset_m: added to the ``robot_position_m`` input to get
+            the robot's contact surface x_R (m); 0 when the input already is
+            the surface.
+        obstacle_surface_offset_m: added to ``obstacle_position_m`` to get the
+            obstacle's contact surface x_O (m).
+        axis_y_m: world y of the 1-DOF axis along which the bubbles lie (m).
+        axis_z_m: world z of that axis (m).
+        bubble_radius_m: > 0, half-width of the bubbles in y and z (m).
+        bubble_alpha: opacity of the bubbles, in (0, 1].
+        bubble_shape: ``"ellipsoid"`` (tips at the span ends) or ``"box"``.
+        max_bubble_length_m: > 0, longer bubbles are drawn at this length (m)
+            so a fault cannot fill the view.
+        energy_reference_J: > 0, E_ref: the energy bar is ``bar_height_m``
+            tall at E_tot = E_ref (e.g. E_max); a plate marks that height.
+        tank_reference_J: > 0, H_ref: same for the tank bar (e.g. H(0)).
+        bar_height_m: > 0, bar height at the reference value (m).
+        bar_width_m: > 0, bar width (m).
+        max_bar_ratio: >= 1, bars are clipped at this multiple of the
+            reference so a runaway energy stays on screen.
+        indicator_origin_m: world (x, y, z) of the energy bar's foot (m); the
+            tank bar stands ``3 * bar_width_m`` further along x.
+        force_scale_m_per_N: > 0, arrow shaft length per newton of |F_I|.
+        max_arrow_length_m: > 0, the shaft is clipped at this length (m).
+        arrow_radius_m: > 0, shaft radius (m); the head is 2.5x wider.
+        arrow_height_m: world-z offset of the arrow above the axis (m), so it
+            is not hidden inside the bubbles.
+        min_force_N: >= 0, the arrow is hidden while |F_I| <= min_force_N.
+    """
+
+    publish_period_s: float = MeshcatVisualizerParams().publish_period
+    prefix: str = "/msea"
+    robot_surface_offset_m: float = 0.0
+    obstacle_surface_offset_m: float = 0.0
+    axis_y_m: float = 0.0
+    axis_z_m: float = 0.0
+    bubble_radius_m: float = 0.12
+    bubble_alpha: float = 0.35
+    bubble_shape: str = "ellipsoid"
+    max_bubble_length_m: float = 10.0
+    energy_reference_J: float = 10.0
+    tank_reference_J: float = 12.5
+    bar_height_m: float = 0.5
+    bar_width_m: float = 0.05
+    max_bar_ratio: float = 2.0
+    indicator_origin_m: tuple[float, float, float] = (-2.5, 0.0, 0.0)
+    force_scale_m_per_N: float = 0.005
+    max_arrow_length_m: float = 1.5
+    arrow_radius_m: float = 0.012
+    arrow_height_m: float = 0.25
+    min_force_N: float = 1e-3
+
+    def __post_init__(self):
+        require_in_range("publish_period_s", self.publish_period_s, 0.0, 10.0, low_inclusive=False)
+        if not isinstance(self.prefix, str) or not self.prefix.startswith("/"):
+            raise ValueError(
+                f"prefix = {self.prefix!r} is not allowed: it must be a Meshcat path "
+                "starting with '/'"
+            )
+        for name in (
+            "robot_surface_offset_m",
+            "obstacle_surface_offset_m",
+            "axis_y_m",
+            "axis_z_m",
+            "arrow_height_m",
+        ):
+            require_finite(name, getattr(self, name))
+        for name in (
+            "bubble_radius_m",
+            "max_bubble_length_m",
+            "energy_reference_J",
+            "tank_reference_J",
+            "bar_height_m",
+            "bar_width_m",
+            "force_scale_m_per_N",
+            "max_arrow_length_m",
+            "arrow_radius_m",
+        ):
+            require_positive(name, getattr(self, name))
+        require_in_range("bubble_alpha", self.bubble_alpha, 0.0, 1.0, low_inclusive=False)
+        require_choice("bubble_shape", self.bubble_shape, BUBBLE_SHAPES)
+        require_in_range("max_bar_ratio", self.max_bar_ratio, 1.0, math.inf)
+        require_non_negative("min_force_N", self.min_force_N)
+        if len(self.indicator_origin_m) != 3:
+            raise ValueError(
+                f"indicator_origin_m = {self.indicator_origin_m!r} is not allowed: "
+                "it must have 3 entries (x, y, z) in m"
+            )
+        for axis, value in zip("xyz", self.indicator_origin_m, strict=True):
+            require_finite(f"indicator_origin_m[{axis}]", value)
+
+
+class BubbleVisualizer(LeafSystem):
+    """Publishes the safety bubbles of eq. (7), the stage and the energies to Meshcat.
+
+    The robot bubble is the braking distance d_R of eqs. (8)-(9) laid out
+    ahead of the robot's contact surface, [x_R, x_R + d_R]; the obstacle
+    bubble is d_O of eq. (10) laid out in front of the obstacle's contact
+    surface, [x_O - d_O, x_O]. When the perceived distance dbar equals the
+    true gap x_O - x_R, the safety metric d of eq. (7) is the gap between the
+    two bubbles (negative when they overlap).
+    Both bubbles take the stage colour (green I, yellow II, red III; grey-blue
+    without stages). The energy bar shows E_tot (eqs. 12 and 20) against
+    E_ref, the tank bar the tank energy H = s^2 / 2 (defined with eq. 23)
+    against H_ref,
+    and the arrow the interaction force F_I of eq. (2).
+
+    Every input port is optional: an unconnected port hides what it draws
+    (robot bubble and arrow without ``robot_position_m``, obstacle bubble
+    without ``obstacle_position_m``, a bar without its energy, the arrow
+    without ``interaction_force_N``); an unconnected ``braking_distance_m`` /
+    ``obstacle_bubble_m`` is a zero-length bubble and an unconnected
+    ``stage`` means "no stages". Non-finite inputs degrade the same way (never
+    a NaN sent to the browser): NaN position or energy hides the element, NaN
+    or negative bubble length draws zero length, NaN stage is "no stages".
+
+    Input ports (each of size 1):
+        robot_position_m: robot position (m), + ``robot_surface_offset_m`` =
+            x_R, the robot's contact surface.
+        obstacle_position_m: obstacle position (m), + ``obstacle_surface_offset_m``
+            = x_O, the obstacle's contact surface.
+        braking_distance_m: d_R >= 0 (m), eqs. (8)-(9).
+        obstacle_bubble_m: d_O >= 0 (m), eq. (10).
+        stage: 1.0, 2.0, 3.0 = Stage I, II, III; 0.0 = no stages.
+        tank_energy_J: H (J).
+        total_energy_J: E_tot (J).
+        interaction_force_N: F_I (N) on the robot, + = along +x.
+
+    No output ports. Meshcat side effects only, in a periodic publish event
+    (``publish_period_s``), a forced publish event and an initialization
+    publish event; every Meshcat call passes ``time_in_recording =
+    context.get_time()`` so the drawing is part of a Meshcat recording.
+    """
+
+    def __init__(self, meshcat: Meshcat, params: BubbleVisualizerParams | None = None):
+        """Creates the visualizer.
+
+        Args:
+            meshcat: the Meshcat instance to draw in (kept alive by this
+                system).
+            params: appearance and placement; default ``BubbleVisualizerParams()``.
+
+        Raises:
+            ValueError: if ``params`` is not a BubbleVisualizerParams.
+        """
+        super().__init__()
+        if params is None:
+            params = BubbleVisualizerParams()
+        if not isinstance(params, BubbleVisualizerParams):
+            raise ValueError(
+                f"params = {params!r} is not allowed: it must be a BubbleVisualizerParams"
+            )
+        self._meshcat = meshcat
+        self._params = params
+        prefix = params.prefix.rstrip("/")
+        self._paths = {name: f"{prefix}/{name}" for name in ELEMENT_NAMES}
+        self._stage_child_paths = {
+            bubble: [f"{self._paths[bubble]}/{stage_child_name(i)}" for i in STAGE_INDICES]
+            for bubble in (ROBOT_BUBBLE, OBSTACLE_BUBBLE)
+        }
+        x0, y0, z0 = (float(v) for v in params.indicator_origin_m)
+        self._energy_bar_foot = [x0, y0, z0]
+        self._tank_bar_foot = [x0 + 3.0 * params.bar_width_m, y0, z0]
+        self._arrow_shaft_path = f"{self._paths[FORCE_ARROW]}/shaft"
+        self._arrow_head_path = f"{self._paths[FORCE_ARROW]}/head"
+        self._arrow_head_length_m = 6.0 * params.arrow_radius_m
+
+        self._robot_port = self.DeclareVectorInputPort("robot_position_m", 1)
+        self._obstacle_port = self.DeclareVectorInputPort("obstacle_position_m", 1)
+        self._braking_port = self.DeclareVectorInputPort("braking_distance_m", 1)
+        self._obstacle_bubble_port = self.DeclareVectorInputPort("obstacle_bubble_m", 1)
+        self._stage_port = self.DeclareVectorInputPort("stage", 1)
+        self._tank_port = self.DeclareVectorInputPort("tank_energy_J", 1)
+        self._energy_port = self.DeclareVectorInputPort("total_energy_J", 1)
+        self._force_port = self.DeclareVectorInputPort("interaction_force_N", 1)
+
+        self.DeclareInitializationPublishEvent(self._on_initialize)
+        self.DeclarePeriodicPublishEvent(params.publish_period_s, 0.0, self._on_periodic)
+        self.DeclareForcedPublishEvent(self._on_forced)
+
+    # ------------------------------------------------------------------ API
+
+    @property
+    def params(self) -> BubbleVisualizerParams:
+        """The construction parameters."""
+        return self._params
+
+    def path(self, name: str) -> str:
+        """Returns the Meshcat path of an element.
+
+        Args:
+            name: one of ``robot_bubble``, ``obstacle_bubble``, ``energy_bar``,
+                ``energy_limit``, ``tank_bar``, ``tank_limit``, ``force_arrow``.
+        """
+        require_choice("name", name, tuple(self._paths))
+        return self._paths[name]
+
+    def scene_paths(self) -> list[str]:
+        """Returns every Meshcat path this system creates (for existence tests)."""
+        return bubble_visualizer_paths(self._params.prefix)
+
+    def create_geometry(self) -> None:
+        """(Re)creates all Meshcat objects; idempotent, not recorded (static)."""
+        p = self._params
+        meshcat = self._meshcat
+        radius = p.bubble_radius_m
+        for bubble in (ROBOT_BUBBLE, OBSTACLE_BUBBLE):
+            for stage_index, child in zip(
+                STAGE_INDICES, self._stage_child_paths[bubble], strict=True
+            ):
+                # Unit length along x; the parent's x scale is the span length.
+                shape = (
+                    Ellipsoid(0.5, radius, radius)
+                    if p.bubble_shape == "ellipsoid"
+                    else Box(1.0, 2.0 * radius, 2.0 * radius)
+                )
+                meshcat.SetObject(
+                    child, shape, Rgba(*STAGE_COLORS_RGB[stage_index], p.bubble_alpha)
+                )
+        width = p.bar_width_m
+        for bar, limit, foot, rgba in (
+            (ENERGY_BAR, ENERGY_LIMIT, self._energy_bar_foot, ENERGY_BAR_RGBA),
+            (TANK_BAR, TANK_LIMIT, self._tank_bar_foot, TANK_BAR_RGBA),
+        ):
+            # Unit-height box standing on the bar node's origin; the node's z
+            # scale is the bar height.
+            body = f"{self._paths[bar]}/body"
+            meshcat.SetObject(body, Box(width, width, 1.0), Rgba(*rgba))
+            meshcat.SetTransform(body, RigidTransform([0.0, 0.0, 0.5]))
+            meshcat.SetProperty(self._paths[bar], "position", list(foot))
+            meshcat.SetObject(
+                self._paths[limit],
+                Box(2.0 * width, 2.0 * width, 0.1 * width),
+                Rgba(*LIMIT_PLATE_RGBA),
+            )
+            meshcat.SetTransform(
+                self._paths[limit],
+                RigidTransform([foot[0], foot[1], foot[2] + p.bar_height_m]),
+            )
+        # Arrow along its local +z: a unit shaft scaled in z, then a cone head
+        # whose apex points along +z (MeshcatCone opens along +z from its apex,
+        # so it is flipped about x and lifted by its length).
+        arrow_rgba = Rgba(*FORCE_ARROW_RGBA)
+        shaft_body = f"{self._arrow_shaft_path}/body"
+        meshcat.SetObject(shaft_body, Cylinder(p.arrow_radius_m, 1.0), arrow_rgba)
+        meshcat.SetTransform(shaft_body, RigidTransform([0.0, 0.0, 0.5]))
+        head_body = f"{self._arrow_head_path}/body"
+        head_radius = 2.5 * p.arrow_radius_m
+        meshcat.SetObject(
+            head_body,
+            MeshcatCone(self._arrow_head_length_m, head_radius, head_radius),
+            arrow_rgba,
+        )
+        meshcat.SetTransform(
+            head_body,
+            RigidTransform(RollPitchYaw(math.pi, 0.0, 0.0), [0.0, 0.0, self._arrow_head_length_m]),
+        )
+
+    def draw(self, context) -> None:
+        """Sends the current state of ``context`` to Meshcat (and its recording)."""
+        p = self._params
+        time_s = context.get_time()
+        robot_x = self._value(self._robot_port, context, math.nan)
+        if math.isfinite(robot_x):
+            robot_x += p.robot_surface_offset_m
+        obstacle_x = self._value(self._obstacle_port, context, math.nan)
+        if math.isfinite(obstacle_x):
+            obstacle_x += p.obstacle_surface_offset_m
+        braking_m = _length_or_zero(self._value(self._braking_port, context, 0.0))
+        obstacle_bubble_m = _length_or_zero(self._value(self._obstacle_bubble_port, context, 0.0))
+        stage_index = stage_index_from_input(self._value(self._stage_port, context, 0.0))
+
+        self._draw_bubble(ROBOT_BUBBLE, robot_x, braking_m, stage_index, time_s)
+        self._draw_bubble(
+            OBSTACLE_BUBBLE, obstacle_x - obstacle_bubble_m, obstacle_bubble_m, stage_index, time_s
+        )
+        self._draw_bar(
+            ENERGY_BAR,
+            self._value(self._energy_port, context, math.nan),
+            p.energy_reference_J,
+            time_s,
+        )
+        self._draw_bar(
+            TANK_BAR, self._value(self._tank_port, context, math.nan), p.tank_reference_J, time_s
+        )
+        self._draw_arrow(robot_x, self._value(self._force_port, context, math.nan), time_s)
+
+    # ------------------------------------------------------------- internals
+
+    @staticmethod
+    def _value(port, context, missing: float) -> float:
+        if not port.HasValue(context):
+            return missing
+        return float(port.Eval(context)[0])
+
+    def _draw_bubble(
+        self, bubble: str, start_x: float, length_m: float, stage_index: int, time_s: float
+    ) -> None:
+        meshcat = self._meshcat
+        path = self._paths[bubble]
+        shown = math.isfinite(start_x)
+        meshcat.SetProperty(path, "visible", shown, time_s)
+        if shown:
+            p = self._params
+            drawn_m = min(max(length_m, _MIN_DRAWN_SIZE_M), p.max_bubble_length_m)
+            meshcat.SetProperty(
+                path, "position", [start_x + 0.5 * drawn_m, p.axis_y_m, p.axis_z_m], time_s
+            )
+            meshcat.SetProperty(path, "scale", [drawn_m, 1.0, 1.0], time_s)
+        else:
+            stage_index = -1  # hide every coloured copy as well
+        for index, child in zip(STAGE_INDICES, self._stage_child_paths[bubble], strict=True):
+            meshcat.SetProperty(child, "visible", index == stage_index, time_s)
+
+    def _draw_bar(self, bar: str, value: float, reference: float, time_s: float) -> None:
+        p = self._params
+        path = self._paths[bar]
+        shown = math.isfinite(value)
+        self._meshcat.SetProperty(path, "visible", shown, time_s)
+        if shown:
+            ratio = min(max(value / reference, 0.0), p.max_bar_ratio)
+            height_m = max(ratio * p.bar_height_m, _MIN_DRAWN_SIZE_M)
+            self._meshcat.SetProperty(path, "scale", [1.0, 1.0, height_m], time_s)
+
+    def _draw_arrow(self, robot_x: float, force_N: float, time_s: float) -> None:
+        p = self._params
+        meshcat = self._meshcat
+        path = self._paths[FORCE_ARROW]
+        shown = math.isfinite(robot_x) and math.isfinite(force_N) and abs(force_N) > p.min_force_N
+        meshcat.SetProperty(path, "visible", shown, time_s)
+        if not shown:
+            return
+        shaft_m = max(
+            min(abs(force_N) * p.force_scale_m_per_N, p.max_arrow_length_m), _MIN_DRAWN_SIZE_M
+        )
+        meshcat.SetProperty(
+            path, "position", [robot_x, p.axis_y_m, p.axis_z_m + p.arrow_height_m], time_s
+        )
+        meshcat.SetProperty(
+            path,
+            "quaternion",
+            _ARROW_TO_POSITIVE_X if force_N > 0.0 else _ARROW_TO_NEGATIVE_X,
+            time_s,
+        )
+        meshcat.SetProperty(self._arrow_shaft_path, "scale", [1.0, 1.0, shaft_m], time_s)
+        meshcat.SetProperty(self._arrow_head_path, "position", [0.0, 0.0, shaft_m], time_s)
+
+    def _on_initialize(self, context) -> EventStatus:
+        self.create_geometry()
+        self.draw(context)
+        return EventStatus.Succeeded()
+
+    def _on_periodic(self, context) -> EventStatus:
+        self.draw(context)
+        return EventStatus.Succeeded()
+
+    def _on_forced(self, context) -> EventStatus:
+        if not self._meshcat.HasPath(self._stage_child_paths[ROBOT_BUBBLE][0]):
+            self.create_geometry()
+        self.draw(context)
+        return EventStatus.Succeeded()
+
+
+def _length_or_zero(length_m: float) -> float:
+    """A bubble length for display: NaN or negative -> 0 (the conservative
+    reading would be "unknown", but drawing a huge bubble from a fault hides
+    the scene; the controller, not this display, is responsible for safety)."""
+    return length_m if length_m > 0.0 and math.isfinite(length_m) else 0.0

@@ -498,3 +498,11 @@ def test_fast_path_equals_profile_and_sampling_bound(
     assert d_sampled <= (
         d_continuous + profile.peak_speed_m_per_s * control_period_s + 1e-12 + 1e-15 * d_continuous
     )
+
+
+def test_denormal_acceleration_does_not_overflow_the_sampling_stretch():
+    """Regression: a0 ~ 1e-308 gave t_b ~ 1e-310 and an infinite eq. (9) factor."""
+    limits = BrakingLimits(1.0, 80.0, 0.03125)
+    distance = braking_distance_m(0.0, 1.374604420383069e-308, limits)
+    assert math.isfinite(distance) and 0.0 <= distance < 1e-12
+    assert plan_stop(0.0, 1.374604420383069e-308, limits).forward_travel_m < 1e-12

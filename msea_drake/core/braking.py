@@ -77,6 +77,10 @@ from msea_drake.core.validation import (
 # be charged an extra control period.
 _CEIL_RELATIVE_TOLERANCE = 1e-12
 
+# Stops shorter than this (s) are not stretched by eq. (9) (see
+# _sampled_time_scale); 1e-15 s is far below any control period.
+_NEGLIGIBLE_STOP_TIME_S = 1e-15
+
 _NEGATIVE_INFINITY = -math.inf
 
 # Policies for an initial |a0| > a_m, see the module docstring.
@@ -469,9 +473,12 @@ def _sampled_time_scale(t_b: float, control_period_s: float) -> float:
 
     Returns 1 for continuous time (T_R = 0) or a zero-length stop. The factor
     is kept >= 1 (the ceil tolerance can make n_b T_R a hair below t_b) so
-    that sampling never shortens the bubble.
+    that sampling never shortens the bubble. A stop shorter than
+    ``_NEGLIGIBLE_STOP_TIME_S`` counts as zero-length: stretching a
+    (sub)denormal duration to a whole period would overflow the factor, and
+    such a stop covers no distance anyway.
     """
-    if control_period_s <= 0.0 or t_b <= 0.0:
+    if control_period_s <= 0.0 or t_b <= _NEGLIGIBLE_STOP_TIME_S:
         return 1.0
     n_b = _control_period_count(t_b, control_period_s)
     return max(n_b * control_period_s / t_b, 1.0)

@@ -68,6 +68,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="show the MSEA run in a live Meshcat, print its URL and keep it open until Ctrl-C",
     )
     _add_scenario_options(paper)
+    view = commands.add_parser(
+        "view",
+        help="run a scenario live in Meshcat with sliders and buttons, until Ctrl-C",
+    )
+    view.add_argument(
+        "which",
+        nargs="?",
+        default="paper",
+        choices=("paper",),
+        help="the scenario to view (default: paper; see also --scenario)",
+    )
+    view.add_argument("--host", default="localhost", help="Meshcat host ('*': all interfaces)")
+    view.add_argument("--port", type=int, default=None, help="Meshcat port (default: 7000+)")
+    view.add_argument(
+        "--rate", type=float, default=1.0, help="real-time rate (0: as fast as possible)"
+    )
+    view.add_argument(
+        "--controller", choices=CONTROLLER_NAMES, default="MSEA", help="controller to start with"
+    )
+    view.add_argument(
+        "--max-wall", type=float, default=None, help="stop after this many wall seconds"
+    )
+    _add_scenario_options(view)
     describe = commands.add_parser("describe", help="print the scenario and the core's parameters")
     _add_scenario_options(describe)
     return parser
@@ -89,6 +112,18 @@ def main(argv: list[str] | None = None) -> int:
         print(scenario)
         for field in ("robot", "ic", "sea", "msea", "metric"):
             print(f"{field}: {getattr(params, field)}")
+        return 0
+    if args.command == "view":
+        from msea_drake.viewer import LiveViewer
+
+        viewer = LiveViewer(
+            scenario,
+            args.controller,
+            host=args.host,
+            port=args.port,
+            realtime_rate=args.rate,
+        )
+        viewer.run(max_wall_s=args.max_wall)
         return 0
     from msea_drake.paper import run_paper
 

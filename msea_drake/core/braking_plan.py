@@ -21,6 +21,10 @@ Two ways to pick a* and the plateau dt2:
   target end speed is v_end = sqrt(max(v0^2 - 2 dE / m, 0)). a* and dt2 are
   chosen so that the profile removes exactly v0 - v_end and covers exactly D
   (bisection on a*: the covered distance decreases monotonically with a*).
+  One exception: when the deceleration already applied at entry, ramped
+  down at j_m, removes more than v0 - v_end by itself, the plan is that ramp
+  and removes more speed than asked (the safe side; the eq. 18 damping never
+  turns negative, so the robot is not pushed backwards).
   If D is too short even at the largest feasible a* (<= a_m), the shortest
   profile is used; if D is longer than needed, the plateau stretches.
 - ``"literal"``: eq. (15), a* = (dE - F_Cp0 d_d / 2) / (m (D - d_a - d_d)) with

@@ -20,8 +20,9 @@ MSEA details fixed by ``shared/design/interpretation.md``:
   a switch by comparing it with the stage it applied last tick.
 - After any switch the stiffness may rise towards the new stage's nominal
   value only linearly over ``stiffness_blend_time_s``; decreases apply at once.
-- Non-finite measurements take the safe side: a non-finite position or
-  velocity gives zero force; a non-finite reference gives pure damping.
+- Non-finite measurements take the safe side: a non-finite position,
+  velocity or time gives zero force; a non-finite reference gives pure
+  damping; an unknown stage command is applied as Stage III.
 """
 
 import math
@@ -125,7 +126,11 @@ def _clip_force(force_N: float, max_force_N: float) -> float:
 
 
 def _unsafe_inputs(inputs: ControllerInput) -> bool:
-    return not (math.isfinite(inputs.position_m) and math.isfinite(inputs.velocity_m_per_s))
+    return not (
+        math.isfinite(inputs.position_m)
+        and math.isfinite(inputs.velocity_m_per_s)
+        and math.isfinite(inputs.time_s)
+    )
 
 
 class _ControllerBase:
@@ -359,10 +364,10 @@ class MseaController(_ControllerBase):
         params = self.params
         robot = self.robot
         mass = robot.mass_kg
-        if state.initialized < 0.5:
-            state = state._replace(position_m=inputs.position_m, stage_entry_time_s=inputs.time_s)
         if _unsafe_inputs(inputs):
             return self._safe_output(state, inputs)
+        if state.initialized < 0.5:
+            state = state._replace(position_m=inputs.position_m, stage_entry_time_s=inputs.time_s)
         error = self._error(inputs)
         velocity = inputs.velocity_m_per_s
         time_s = inputs.time_s
@@ -379,10 +384,9 @@ class MseaController(_ControllerBase):
                 )
             )
 
-        stage = int(inputs.stage)
-        if stage not in (1, 2, 3):
-            # An unknown stage command takes the most conservative stage.
-            stage = int(Stage.AT_CONTACT)
+        # An unknown stage command (not exactly 1, 2 or 3, e.g. NaN) takes the
+        # most conservative stage.
+        stage = int(inputs.stage) if inputs.stage in (1, 2, 3) else int(Stage.AT_CONTACT)
         if stage != state.stage:
             state = self._enter_stage(state, inputs, stage, error)
 
@@ -408,16 +412,29 @@ class MseaController(_ControllerBase):
             stiffness = start + (target - start) * fraction  # eq. (17)
             stiffness = max(stiffness, 0.0)
             plan = self.plan_of(state, robot.max_jerk_m_per_s3)
-            if plan is not None and elapsed <= plan.duration_s:
-                damping = laws.tracking_damping_N_s_per_m(
+            critical = laws.critical_damping_N_s_per_m(mass, stiffness)
+            if plan is None:
+                damping = critical
+            else:
+                # Eq. (18) with Remark 7 realises F_Cp(tau); once the profile
+                # has ended (F_Cp = 0) the damping blends into critical damping
+                # over the blend time, so the force has no step there.
+                tracking = laws.tracking_damping_N_s_per_m(
                     stiffness,
                     error,
                     velocity,
                     plan.force_N(elapsed, mass),
                     params.damping_saturation_N_s_per_m,
-                )  # eq. (18), Remark 7
-            else:
-                damping = laws.critical_damping_N_s_per_m(mass, stiffness)
+                )
+                after_s = elapsed - plan.duration_s
+                blend_s = params.stiffness_blend_time_s
+                if after_s <= 0.0:
+                    damping = tracking
+                elif blend_s <= 0.0 or after_s >= blend_s:
+                    damping = critical
+                else:
+                    weight = after_s / blend_s
+                    damping = (1.0 - weight) * tracking + weight * critical
             damping = min(damping, robot.max_stable_damping_N_s_per_m)
             return self._finish(state, inputs, stiffness, damping, error)
 
@@ -443,6 +460,7 @@ class MseaController(_ControllerBase):
             state.tank_energy_J,
             params.min_tank_energy_J,
             robot.control_period_s,
+            robot.max_acceleration_m_per_s2,
         )
         new_state = state._replace(
             force_N=command.force_N,

@@ -103,7 +103,11 @@ def power_limited_damping_N_s_per_m(
 
     Starts from critical damping; if the controller power P_c (eq. 6) would
     exceed the limit, chooses b so that P_c equals it exactly. The result is
-    never below critical damping, so never negative.
+    never below critical damping (so never negative), except where the upper
+    clip ``max_damping_N_s_per_m`` is lower; the power limit then holds only
+    when k (x_V - x_R) xdot_R - P <= b_max xdot_R^2. With the energy cap
+    k e^2 <= 2 E this needs at most b = k E / (2 P) (Section V Stage III:
+    100 N s/m, far below m_R / T_R = 1000 N s/m).
 
     Args:
         mass_kg: m_R.
@@ -138,8 +142,9 @@ def tracking_damping_N_s_per_m(
     b_raw = (k (x_V - x_R) - F_Cp) / xdot_R makes eq. (4) produce the planned
     force F_Cp. Remark 7's hyperbolic-tangent saturation is read as
     b = b_sat tanh(max(b_raw, 0) / b_sat): it is smooth, never negative and
-    never above b_sat. For xdot_R ~ 0 (or moving away with a braking plan),
-    b_raw diverges and the saturation gives b_sat.
+    never above b_sat. For xdot_R ~ 0 with k (x_V - x_R) > F_Cp, b_raw
+    diverges and the saturation gives b_sat; a negative b_raw (e.g. moving
+    away from the obstacle) gives b = 0: damping never pushes.
 
     Args:
         stiffness_N_per_m: k from eq. (17).

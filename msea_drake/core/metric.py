@@ -19,9 +19,22 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-from msea_drake.core.braking import BrakingLimits, braking_distance_m
+from msea_drake.core.braking import (
+    DEFAULT_NAN_SPEED_M_PER_S,
+    BrakingLimits,
+    braking_distance_m,
+)
 from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
 from msea_drake.core.estimator import EstimatorParams
+
+_MAX_SPEED_M_PER_S = 1000.0
+
+
+def _clip(value: float, limit: float, nan_value: float) -> float:
+    """Clips to [-limit, limit]; NaN becomes ``nan_value``."""
+    if value != value:  # NaN
+        return nan_value
+    return min(max(value, -limit), limit)
 
 
 class SafetyMetric(NamedTuple):
@@ -96,6 +109,15 @@ def safety_metric(
         The metric and its parts.
     """
     estimator = params.estimator
+    a_max = params.braking.max_acceleration_m_per_s2
+    # Physically impossible magnitudes (a sensor glitch) are clipped so that
+    # the metric stays finite: beyond 1000 a_m, or beyond 1000 m/s, d_R is
+    # already far larger than any perception range (d < 0: collision expected).
+    # NaN takes the braking module's worst case (see braking_distance_m).
+    robot_acceleration_m_per_s2 = _clip(robot_acceleration_m_per_s2, 1000.0 * a_max, a_max)
+    robot_velocity_m_per_s = _clip(
+        robot_velocity_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S
+    )
     fresh = (
         num_samples >= 1
         and sample_age_s <= estimator.max_sample_age_s

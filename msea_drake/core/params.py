@@ -157,7 +157,12 @@ class MseaParams:
             low_inclusive=False,
         )
         E_safe = require_positive("safe_energy_J", self.safe_energy_J)
-        require_in_range("max_energy_J", self.max_energy_J, E_safe, math.inf, low_inclusive=False)
+        E_max = require_finite("max_energy_J", self.max_energy_J)
+        if E_max <= E_safe:
+            raise ValueError(
+                f"max_energy_J = {E_max!r} is out of range: it must be > safe_energy_J = "
+                f"{E_safe!r} (E_SAFE < E_max, eq. 19)"
+            )
         require_positive("safe_power_W", self.safe_power_W)
         require_positive("damping_saturation_N_s_per_m", self.damping_saturation_N_s_per_m)
         s0 = require_positive("initial_tank_state", self.initial_tank_state)
@@ -206,6 +211,7 @@ class MseaParams:
         Raises:
             ValueError: when the condition is violated.
         """
+        mass_kg = require_positive("mass_kg", mass_kg)
         speed = require_finite("max_reference_speed_m_per_s", max_reference_speed_m_per_s)
         kinetic_J = 0.5 * mass_kg * speed * speed
         if kinetic_J >= self.max_energy_J:

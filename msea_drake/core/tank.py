@@ -18,8 +18,8 @@ Deviations (both on the safe side, written down here on purpose):
   exchanged with the robot, so the tank is passive in discrete time.
 - Budgeted gating. Literal eq. (23) only gates once H is already below eps,
   so one tick can overshoot below the floor. Here a force whose predicted draw
-  over the next period, P_c T_R, would take H below eps is scaled down to use
-  exactly the remaining budget H - eps; when H <= eps this is eq. (23)'s
+  over the next period, F (v T_R + a_m T_R^2 / 2), would take H below eps is
+  scaled down to use at most the remaining budget H - eps; when H <= eps this is eq. (23)'s
   u = 0. The tank is also bounded above by H_max (eq. 22 alone is unbounded).
 """
 
@@ -78,8 +78,13 @@ def gate_force(
     tank_energy_now_J: float,
     min_tank_energy_J: float,
     control_period_s: float,
+    max_acceleration_m_per_s2: float = 0.0,
 ) -> TankCommand:
     """Eqs. (23)-(24) with the budgeted gating described in the module doc.
+
+    The draw over the next period is predicted as F (v T_R + a_max T_R^2 / 2):
+    the held force does work over the displacement, which the robot's own
+    acceleration (at most a_m = F_m / m_R) lengthens beyond v T_R.
 
     Args:
         desired_force_N: the stage law's F_C.
@@ -87,6 +92,7 @@ def gate_force(
         tank_energy_now_J: H(s) now.
         min_tank_energy_J: eps > 0.
         control_period_s: T_R > 0 (the prediction horizon of the draw).
+        max_acceleration_m_per_s2: a_m >= 0 for the second-order term.
 
     Returns:
         The force passed through (eq. 24) or reduced (eq. 23).
@@ -95,7 +101,9 @@ def gate_force(
     if power_W <= 0.0:
         return TankCommand(desired_force_N, power_W, False)
     budget_J = tank_energy_now_J - min_tank_energy_J
-    draw_J = power_W * control_period_s
+    draw_J = power_W * control_period_s + abs(desired_force_N) * (
+        0.5 * max_acceleration_m_per_s2 * control_period_s * control_period_s
+    )
     if draw_J <= budget_J:
         return TankCommand(desired_force_N, power_W, False)
     if budget_J <= 0.0:

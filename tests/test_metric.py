@@ -1,0 +1,176 @@
+"""Tests of the dynamic safety metric, eq. (7) (msea_drake.core.metric)."""
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from msea_drake.core.braking import DEFAULT_NAN_SPEED_M_PER_S, BrakingLimits, braking_distance_m
+from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
+from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.metric import SafetyMetricParams, safety_metric
+
+BRAKING = BrakingLimits.from_force_limit(1.0, 100.0, 1000.0, 1e-3)
+PARAMS = SafetyMetricParams(braking=BRAKING)
+ESTIMATOR = PARAMS.estimator
+D_P = ESTIMATOR.perception_range_m  # 1.5 m
+T_S = ESTIMATOR.sample_period_s  # 20 ms
+NOMINAL_BUBBLE = PARAMS.bubble.nominal_bubble_m  # dbar_O = 0.05 m
+
+
+def _metric(distance, closing, samples=5, age=0.0, velocity=0.5, acceleration=0.0):
+    return safety_metric(distance, closing, samples, age, velocity, acceleration, PARAMS)
+
+
+def test_perceived_uses_closing_speed_and_eq10_bubble():
+    # d_S = 0.8 m < d_P: Remark 2, the closing speed from the range window
+    # (1.2 m/s), not the robot's own 0.3 m/s, drives both bubbles.
+    metric = _metric(0.8, 1.2, velocity=0.3, acceleration=2.0)
+    assert metric.perceived
+    assert metric.approach_speed_m_per_s == 1.2
+    assert metric.perceived_distance_m == 0.8
+    assert metric.braking_distance_m == braking_distance_m(1.2, 2.0, BRAKING)
+    assert metric.obstacle_bubble_m == obstacle_bubble_m(1.2, T_S, PARAMS.bubble)
+    assert metric.obstacle_bubble_m > NOMINAL_BUBBLE
+    assert metric.braking_distance_m > 0.0
+
+
+@pytest.mark.parametrize("distance", [D_P, 2.0, 100.0])
+def test_not_perceived_remark_4(distance):
+    # d_S >= d_P: own velocity, nominal bubble, dbar clipped at d_P.
+    metric = _metric(distance, 1.2, velocity=0.3, acceleration=-1.0)
+    assert not metric.perceived
+    assert metric.approach_speed_m_per_s == 0.3
+    assert metric.obstacle_bubble_m == NOMINAL_BUBBLE
+    assert metric.perceived_distance_m == D_P
+    assert metric.braking_distance_m == braking_distance_m(0.3, -1.0, BRAKING)
+    assert metric.safety_metric_m == pytest.approx(
+        D_P - metric.braking_distance_m - NOMINAL_BUBBLE, abs=1e-15
+    )
+
+
+@pytest.mark.parametrize("closing", [math.nan, math.inf, -math.inf])
+def test_perceived_with_bad_closing_speed_falls_back_to_own_velocity(closing):
+    metric = _metric(0.8, closing, velocity=0.4)
+    assert metric.perceived
+    assert metric.approach_speed_m_per_s == 0.4
+    assert math.isfinite(metric.safety_metric_m)
+
+
+def test_single_sample_uses_own_velocity():
+    # One sample has no slope (the estimator reports 0): Remark 4 speed.
+    metric = _metric(0.8, 0.0, samples=1, velocity=0.7)
+    assert metric.perceived
+    assert metric.approach_speed_m_per_s == 0.7
+
+
+@pytest.mark.parametrize(
+    "samples, age, distance",
+    [
+        (0, 0.0, 1.0),  # no estimate yet
+        (5, 3.0 * T_S + 1e-6, 1.0),  # stale: older than max_sample_age_s
+        (5, math.nan, 1.0),  # unknown age
+        (5, 0.0, math.nan),  # unusable estimate
+        (5, 0.0, math.inf),
+        (5, 0.0, -math.inf),
+    ],
+)
+def test_fail_safe_without_fresh_data(samples, age, distance):
+    # d_S is treated as 0 (obstacle adjacent): d < 0, so the FSM expects a
+    # collision; the bubble is eq. (10) at the robot's speed, not nominal.
+    metric = _metric(distance, 1.0, samples=samples, age=age, velocity=0.6)
+    assert not metric.perceived
+    assert metric.perceived_distance_m == 0.0
+    assert metric.approach_speed_m_per_s == 0.6
+    assert metric.obstacle_bubble_m == obstacle_bubble_m(0.6, T_S, PARAMS.bubble)
+    assert metric.safety_metric_m < 0.0
+    assert metric.available_distance_m < 0.0
+
+
+def test_sample_at_the_age_limit_is_fresh():
+    metric = _metric(1.0, 1.0, age=ESTIMATOR.max_sample_age_s)
+    assert metric.perceived
+    assert metric.perceived_distance_m == 1.0
+
+
+def test_moving_away_has_no_braking_bubble():
+    # Remark 1: d_R = 0 when moving away.
+    metric = _metric(0.8, -0.5, velocity=-0.5, acceleration=-1.0)
+    assert metric.braking_distance_m == 0.0
+    assert metric.safety_metric_m == pytest.approx(0.8 - metric.obstacle_bubble_m, abs=1e-15)
+
+
+# Finite values within physical reach (|a| <= 1e6 m/s^2, |v| <= 1e3 m/s)
+# plus the non-finite ones; absurd finite values: see
+# test_absurd_finite_acceleration_keeps_the_metric_finite.
+specials = st.sampled_from([math.nan, math.inf, -math.inf])
+
+
+def _values(low, high):
+    return st.one_of(st.floats(min_value=low, max_value=high), specials)
+
+
+@settings(deadline=None, derandomize=True, max_examples=500)
+@given(
+    distance=_values(-1.0, 5.0),
+    closing=_values(-1e3, 1e3),
+    samples=st.integers(min_value=0, max_value=5),
+    age=_values(0.0, 0.2),
+    velocity=_values(-1e3, 1e3),
+    acceleration=_values(-1e6, 1e6),
+)
+def test_eq7_identity_and_finiteness(distance, closing, samples, age, velocity, acceleration):
+    metric = safety_metric(distance, closing, samples, age, velocity, acceleration, PARAMS)
+    assert all(math.isfinite(value) for value in metric[:6])
+    # The speed used is the closing speed or the robot's own (a NaN robot
+    # velocity is read as braking.py's worst-case fault speed, and speeds are
+    # clipped at the metric's 1000 m/s sanity bound).
+    own_speed = DEFAULT_NAN_SPEED_M_PER_S if math.isnan(velocity) else velocity
+    own_speed = min(max(own_speed, -1000.0), 1000.0)
+    assert metric.approach_speed_m_per_s in (own_speed, closing)
+    # Eq. (7): d = dbar - (d_R + d_O); rounding of two operations on values
+    # below ~100 m: 1e-12 m is ~50 ulp.
+    assert metric.safety_metric_m == pytest.approx(
+        metric.perceived_distance_m - (metric.braking_distance_m + metric.obstacle_bubble_m),
+        abs=1e-12,
+    )
+    assert metric.available_distance_m == pytest.approx(
+        metric.perceived_distance_m - metric.obstacle_bubble_m, abs=1e-12
+    )
+    assert metric.perceived_distance_m <= D_P  # dbar = min(d_S, d_P)
+    assert metric.braking_distance_m >= 0.0
+    assert metric.obstacle_bubble_m >= NOMINAL_BUBBLE
+    if metric.perceived:
+        assert metric.perceived_distance_m == distance
+
+
+@settings(deadline=None, derandomize=True, max_examples=300)
+@given(
+    near=st.floats(min_value=0.0, max_value=1.4),
+    far=st.floats(min_value=0.0, max_value=1.4),
+    closing=st.floats(min_value=-3.0, max_value=3.0),
+    velocity=st.floats(min_value=-3.0, max_value=3.0),
+)
+def test_metric_is_monotone_in_the_distance(near, far, closing, velocity):
+    # Same speeds, larger measured gap: never a smaller d.
+    near, far = sorted((near, far))
+    assert (
+        _metric(near, closing, velocity=velocity).safety_metric_m
+        <= _metric(far, closing, velocity=velocity).safety_metric_m
+    )
+
+
+@pytest.mark.parametrize("velocity, acceleration", [(0.5, 1e200), (1e200, 0.0), (0.5, 1e100)])
+def test_absurd_finite_acceleration_keeps_the_metric_finite(velocity, acceleration):
+    metric = _metric(0.8, 0.0, samples=1, velocity=velocity, acceleration=acceleration)
+    assert all(math.isfinite(value) for value in metric[:5])
+
+
+def test_params_type_checks():
+    with pytest.raises(ValueError, match="braking"):
+        SafetyMetricParams(braking=None)
+    with pytest.raises(ValueError, match="bubble"):
+        SafetyMetricParams(braking=BRAKING, bubble=EstimatorParams())
+    with pytest.raises(ValueError, match="estimator"):
+        SafetyMetricParams(braking=BRAKING, estimator=ObstacleBubbleParams())

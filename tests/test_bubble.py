@@ -34,9 +34,7 @@ def bubble_params(draw):
 def test_section_v_defaults():
     params = ObstacleBubbleParams()
     # K_v = 1 + 2/1 = 3, K_t = 1 + 0.02/0.1 = 1.2, every other K = 1.
-    assert obstacle_bubble_m(2.0, 0.02, params) == pytest.approx(
-        0.05 * 3.0 * 1.2, rel=1e-12
-    )
+    assert obstacle_bubble_m(2.0, 0.02, params) == pytest.approx(0.05 * 3.0 * 1.2, rel=1e-12)
     assert obstacle_bubble_m(0.0, 0.02, params) == pytest.approx(0.05 * 1.2, rel=1e-12)
     assert obstacle_bubble_m(0.0, 0.0, params) == pytest.approx(0.05, rel=1e-12)
     # Moving apart: K_v = 1.
@@ -76,16 +74,12 @@ def test_meeting_angle_factor():
     assert params.meeting_angle_gain(math.pi) == pytest.approx(2.5)
     assert params.meeting_angle_gain(math.pi / 2) == pytest.approx(1.0)
     assert params.meeting_angle_gain(0.0) == 1.0  # diverging: never below 1
-    assert params.meeting_angle_gain(0.75 * math.pi) == pytest.approx(
-        1.0 + 1.5 * math.sqrt(0.5)
-    )
+    assert params.meeting_angle_gain(0.75 * math.pi) == pytest.approx(1.0 + 1.5 * math.sqrt(0.5))
     shear_m = obstacle_bubble_m(1.0, 0.02, params, math.pi / 2)
     assert obstacle_bubble_m(1.0, 0.02, params, math.pi) == pytest.approx(2.5 * shear_m)
     # The default angle is frontal, the worst case; so is a NaN angle.
     assert obstacle_bubble_m(1.0, 0.02, params) == pytest.approx(2.5 * shear_m)
-    assert obstacle_bubble_m(1.0, 0.02, params, float("nan")) == pytest.approx(
-        2.5 * shear_m
-    )
+    assert obstacle_bubble_m(1.0, 0.02, params, float("nan")) == pytest.approx(2.5 * shear_m)
 
 
 def test_non_finite_speed_uses_documented_worst_case():
@@ -104,19 +98,12 @@ def test_obstacle_property_gains():
     assert params.mass_gain() == pytest.approx(1.5)  # m_O = m_ref: mu / m_R = 1/2
     assert params.curvature_gain() == pytest.approx(2.0)
     assert params.stiffness_gain() == pytest.approx(math.sqrt(2.0))
-    assert obstacle_bubble_m(0.0, 0.0, params) == pytest.approx(
-        0.05 * 1.5 * 2.0 * math.sqrt(2.0)
-    )
+    assert obstacle_bubble_m(0.0, 0.0, params) == pytest.approx(0.05 * 1.5 * 2.0 * math.sqrt(2.0))
     # Massless obstacle: K_m = 1; an immovable one stays below 2.
     assert ObstacleBubbleParams(obstacle_mass_kg=0.0).mass_gain() == 1.0
     assert 1.99 < ObstacleBubbleParams(obstacle_mass_kg=1e6).mass_gain() < 2.0
     defaults = ObstacleBubbleParams()
-    assert (
-        defaults.mass_gain()
-        == defaults.curvature_gain()
-        == defaults.stiffness_gain()
-        == 1.0
-    )
+    assert defaults.mass_gain() == defaults.curvature_gain() == defaults.stiffness_gain() == 1.0
 
 
 def test_iso_ts_15066_presets():
@@ -145,9 +132,7 @@ class _BrokenGainBubble(ObstacleBubbleParams):
 
 
 def test_gains_can_be_overridden_and_are_checked():
-    assert obstacle_bubble_m(2.0, 0.0, _QuadraticSpeedBubble()) == pytest.approx(
-        0.05 * 5.0
-    )
+    assert obstacle_bubble_m(2.0, 0.0, _QuadraticSpeedBubble()) == pytest.approx(0.05 * 5.0)
     broken = _BrokenGainBubble()
     assert obstacle_bubble_m(0.0, 0.5, broken) == 0.05  # a gain < 1 is raised to 1
     with pytest.raises(ValueError, match="sample_period_gain"):

@@ -27,9 +27,7 @@ NUM_READINGS = 10_000
 def _student_t3_cdf(x: float) -> float:
     """Closed-form CDF of Student's t with 3 degrees of freedom."""
     return (
-        0.5
-        + (x / (math.sqrt(3.0) * (1.0 + x * x / 3.0)) + math.atan(x / math.sqrt(3.0)))
-        / math.pi
+        0.5 + (x / (math.sqrt(3.0) * (1.0 + x * x / 3.0)) + math.atan(x / math.sqrt(3.0))) / math.pi
     )
 
 
@@ -85,10 +83,7 @@ def test_line_fit_three_sigma_bound_and_unbiased_speed(signal):
     speed_error = estimates[full, 1] - closing_true[full]
     mean_error = float(np.mean(speed_error))
     rms_error = float(np.sqrt(np.mean(speed_error**2)))
-    print(
-        f"{signal}: closing speed mean error {mean_error:.2e} m/s,"
-        f" rms {rms_error:.4f} m/s"
-    )
+    print(f"{signal}: closing speed mean error {mean_error:.2e} m/s, rms {rms_error:.4f} m/s")
     # Overlapping windows make the noise telescope out of the mean slope (the
     # slope weights of one sample sum to zero), leaving only end effects of
     # ~1e-4 m/s; the sinusoid adds a cubic-term bias of <2e-3 m/s amplitude
@@ -148,9 +143,7 @@ def test_flat_vector_path_equals_stateful_estimator():
     rng = np.random.default_rng(5)
     for k in range(40):
         time_s = k * params.sample_period_s
-        reading_m = (
-            float("nan") if k % 7 == 3 else 1.2 - 0.4 * time_s + rng.normal(0, 0.005)
-        )
+        reading_m = float("nan") if k % 7 == 3 else 1.2 - 0.4 * time_s + rng.normal(0, 0.005)
         estimator.push(time_s, reading_m)
         window = window_from_vector(np.array(vector), params.window_size)
         vector = window_to_vector(*push_to_window(*window, time_s, reading_m, params))
@@ -243,10 +236,7 @@ def test_non_finite_window_gives_fail_safe_estimate():
     times = (0.0, 0.02, 0.04, 0.06, 0.08)
     ranges = (1.0, 1.0, float("nan"), 1.0, 1.0)
     assert estimate_from_window(times, ranges, 5, params) == FAIL_SAFE_ESTIMATE
-    assert (
-        estimate_from_window(times, (1.0,) * 4 + (math.inf,), 1, params)
-        == FAIL_SAFE_ESTIMATE
-    )
+    assert estimate_from_window(times, (1.0,) * 4 + (math.inf,), 1, params) == FAIL_SAFE_ESTIMATE
 
 
 def test_one_and_two_samples():

@@ -19,7 +19,6 @@ from msea_drake.core.controllers import (
     MseaController,
     SeaController,
 )
-from msea_drake.core.fsm import Stage
 
 #: Layout of the ``telemetry`` output port.
 TELEMETRY_FIELDS = (
@@ -162,13 +161,14 @@ class TankImpedanceController(LeafSystem):
             float(robot_state[0]),
             float(robot_state[1]),
             float(self._reference_port.Eval(context)[0]),
-            int(stage) if math.isfinite(stage) else int(Stage.AT_CONTACT),
+            stage,
             distance,
         )
         value.set_value(self._controller.step(state, inputs))
 
     def _update(self, context, discrete_state):
         new_state, out = self._tick.Eval(context)
-        discrete_state.set_value(self._state_index, np.asarray(new_state, dtype=float))
-        discrete_state.set_value(self._latched_index, [context.get_time(), *out, new_state.stage])
+        discrete_state.set_value(self._state_index, new_state)
+        discrete_state.set_value(self._latched_index, (context.get_time(), *out, new_state.stage))
+        discrete_state.set_value(self._applied_force_index, (out.force_N,))
         return EventStatus.Succeeded()

@@ -1,0 +1,269 @@
+"""Each LeafSystem alone with FixValue inputs, and one small closed loop."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from msea_drake.core.braking import BrakingLimits
+from msea_drake.core.controllers import (
+    ControllerInput,
+    ImpedanceController,
+    MseaController,
+    SeaController,
+)
+from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.fsm import Stage, StageSwitchingParams
+from msea_drake.core.metric import SafetyMetricParams, safety_metric
+from msea_drake.core.params import RobotLimits
+from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
+from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
+from msea_drake.systems.stage_fsm import METRIC_FIELDS, StageFsm
+
+ROBOT = RobotLimits()
+ESTIMATOR = EstimatorParams()
+METRIC = SafetyMetricParams(
+    BrakingLimits.from_force_limit(1.0, 100.0, 1000.0, 1e-3), estimator=ESTIMATOR
+)
+
+
+def _advance(system, context, time_s):
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(time_s)
+    return simulator
+
+
+# ----------------------------------------------------------- PerceptionEstimator
+
+
+def test_perception_estimator_holds_a_static_range():
+    system = PerceptionEstimator(ESTIMATOR)
+    context = system.CreateDefaultContext()
+    system.GetInputPort("range_m").FixValue(context, [0.8])
+    system.GetInputPort("range_valid").FixValue(context, [1.0])
+    _advance(system, context, 0.105)
+    estimate = system.GetOutputPort("estimate").Eval(context)
+    # Noise-free line fit: d_S = 0.8 - 3 sigma_floor (the floor: 5 mm).
+    assert estimate[0] == pytest.approx(0.8 - 3 * ESTIMATOR.noise_sigma_floor_m, abs=1e-12)
+    assert estimate[1] == pytest.approx(0.0, abs=1e-9)
+    assert estimate[3] == ESTIMATOR.window_size
+    # Newest sample at the last multiple of T_s (0.1 s); age 5 ms.
+    assert estimate[ESTIMATE_FIELDS.index("newest_sample_time_s")] == pytest.approx(0.1)
+    assert system.GetOutputPort("sample_age_s").Eval(context)[0] == pytest.approx(0.005)
+
+
+def test_perception_estimator_sample_and_hold_and_closing_speed():
+    """Outputs change only at multiples of T_s; the slope gives the closing speed."""
+    from pydrake.systems.primitives import Adder, Sine
+
+    builder = DiagramBuilder()
+    # range(t) = 1.0 - 0.5 t (a ramp made of a constant and a slow sine's
+    # derivative would be overkill: use 1 + 0.5 sin(-t) ~ 1 - 0.5 t near 0).
+    sine = builder.AddSystem(Sine(amplitude=0.5, frequency=-1.0, phase=0.0, size=1))
+    offset = builder.AddSystem(ConstantVectorSource([1.0]))
+    adder = builder.AddSystem(Adder(2, 1))
+    valid = builder.AddSystem(ConstantVectorSource([1.0]))
+    estimator = builder.AddSystem(PerceptionEstimator(ESTIMATOR))
+    builder.Connect(sine.get_output_port(0), adder.get_input_port(0))
+    builder.Connect(offset.get_output_port(), adder.get_input_port(1))
+    builder.Connect(adder.get_output_port(), estimator.GetInputPort("range_m"))
+    builder.Connect(valid.get_output_port(), estimator.GetInputPort("range_valid"))
+    logger = LogVectorOutput(estimator.GetOutputPort("estimate"), builder, 1e-3)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.3)
+    log = logger.FindLog(simulator.get_context())
+    times, data = log.sample_times(), log.data()
+    changed = np.flatnonzero(np.any(np.diff(data[:4], axis=1) != 0, axis=0)) + 1
+    # Every change happens at a multiple of T_s = 20 ms. A logger publishing
+    # at t sees the state before the discrete update at t, so a change made
+    # at k T_s shows up in the sample at k T_s + 1 ms.
+    phase = np.mod(times[changed] - 1e-3 + 1e-9, ESTIMATOR.sample_period_s)
+    assert np.all(phase < 1e-6), times[changed]
+    assert len(changed) >= 10
+    # Closing speed ~ 0.5 cos(t) at the window's mean time (t - 40 ms).
+    assert data[1, -1] == pytest.approx(0.5 * math.cos(0.3 - 0.04), rel=0.02)
+
+
+def test_perception_estimator_fails_safe_on_dropped_samples():
+    system = PerceptionEstimator(ESTIMATOR)
+    context = system.CreateDefaultContext()
+    system.GetInputPort("range_m").FixValue(context, [0.8])
+    system.GetInputPort("range_valid").FixValue(context, [1.0])
+    simulator = _advance(system, context, 0.1)
+    system.GetInputPort("range_valid").FixValue(context, [0.0])
+    system.GetInputPort("range_m").FixValue(context, [math.nan])
+    simulator.AdvanceTo(0.2)
+    estimate = system.GetOutputPort("estimate").Eval(context)
+    # The newest valid sample is 100 ms old (> 3 T_s): fail-safe, distance 0.
+    assert estimate[0] == 0.0 and estimate[3] == 0.0
+    assert np.all(np.isfinite(estimate))
+
+
+# -------------------------------------------------------------------- StageFsm
+
+
+def _fsm_context(system, distance_m, closing_m_per_s, velocity, force_N=0.0, contact_N=0.0):
+    context = system.CreateDefaultContext()
+    system.GetInputPort("perception").FixValue(
+        context, [distance_m, closing_m_per_s, 0.005, 5.0, 0.0]
+    )
+    system.GetInputPort("robot_state").FixValue(context, [0.0, velocity])
+    system.GetInputPort("control_force_N").FixValue(context, [force_N])
+    system.GetInputPort("interaction_force_N").FixValue(context, [contact_N])
+    return context
+
+
+def test_stage_fsm_computes_eq7_and_switches():
+    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    # Far: Stage I, and the metric output equals the core's eq. (7).
+    context = _fsm_context(system, 1.0, 1.0, 1.0)
+    _advance(system, context, 0.0105)
+    assert system.GetOutputPort("stage").Eval(context)[0] == Stage.FREE_MOTION
+    expected = safety_metric(1.0, 1.0, 5, context.get_time() - 1e-3 * 10, 1.0, 0.0, METRIC)
+    metric = system.GetOutputPort("safety_metric").Eval(context)
+    np.testing.assert_allclose(metric[:5], expected[:5], atol=1e-12)
+    assert METRIC_FIELDS[0] == "safety_metric_m"
+    # Close and fast: d <= 0 -> Stage II.
+    context = _fsm_context(system, 0.2, 2.0, 2.0)
+    _advance(system, context, 0.002)
+    assert system.GetOutputPort("stage").Eval(context)[0] == Stage.COLLISION_EXPECTED
+    assert system.GetOutputPort("safety_metric_m").Eval(context)[0] < 0.0
+    assert system.GetOutputPort("num_switches").Eval(context)[0] == 1
+    # Contact force above F_delta -> Stage III.
+    context = _fsm_context(system, 0.0, 0.0, 0.0, contact_N=-1.0)
+    _advance(system, context, 0.002)
+    assert system.GetOutputPort("stage").Eval(context)[0] == Stage.AT_CONTACT
+
+
+def test_stage_fsm_nan_inputs_go_conservative():
+    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    context = _fsm_context(system, math.nan, math.nan, math.nan, math.nan, math.nan)
+    _advance(system, context, 0.005)
+    assert system.GetOutputPort("stage").Eval(context)[0] == Stage.AT_CONTACT
+    assert np.all(np.isfinite(system.GetOutputPort("safety_metric").Eval(context)))
+
+
+# ------------------------------------------------------ TankImpedanceController
+
+
+@pytest.mark.parametrize(
+    "core", [ImpedanceController(ROBOT), SeaController(ROBOT), MseaController(ROBOT)]
+)
+def test_controller_force_equals_the_core_step(core):
+    system = TankImpedanceController(core)
+    context = system.CreateDefaultContext()
+    system.GetInputPort("robot_state").FixValue(context, [0.1, 0.5])
+    system.GetInputPort("reference_position_m").FixValue(context, [0.4])
+    system.GetInputPort("stage").FixValue(context, [1.0])
+    system.GetInputPort("available_distance_m").FixValue(context, [1.0])
+    force = system.GetOutputPort("force_N").Eval(context)[0]
+    _, expected = core.step(core.initial_state(), ControllerInput(0.0, 0.1, 0.5, 0.4, 1, 1.0))
+    assert force == pytest.approx(expected.force_N, abs=1e-12)
+    # After one tick the latched telemetry holds that tick.
+    _advance(system, context, 0.0005)
+    telemetry = system.GetOutputPort("telemetry").Eval(context)
+    assert telemetry[TELEMETRY_FIELDS.index("force_N")] == pytest.approx(expected.force_N)
+    assert system.GetOutputPort("applied_force_N").Eval(context)[0] == pytest.approx(
+        expected.force_N
+    )
+
+
+def test_controller_nan_state_gives_zero_force():
+    system = TankImpedanceController(MseaController(ROBOT))
+    context = system.CreateDefaultContext()
+    system.GetInputPort("robot_state").FixValue(context, [math.nan, 0.5])
+    system.GetInputPort("reference_position_m").FixValue(context, [0.4])
+    system.GetInputPort("stage").FixValue(context, [math.nan])
+    system.GetInputPort("available_distance_m").FixValue(context, [math.nan])
+    assert system.GetOutputPort("force_N").Eval(context)[0] == 0.0
+    _advance(system, context, 0.01)
+    assert np.all(np.isfinite(system.GetOutputPort("telemetry").Eval(context)))
+
+
+def test_bad_construction_is_refused():
+    with pytest.raises(ValueError, match="controller"):
+        TankImpedanceController("MSEA")
+    with pytest.raises(ValueError, match="control_period_s"):
+        TankImpedanceController(ImpedanceController(ROBOT), control_period_s=0.0)
+    with pytest.raises(ValueError, match="params"):
+        PerceptionEstimator(object())
+    with pytest.raises(ValueError, match="mass_kg"):
+        StageFsm(METRIC, StageSwitchingParams(), 0.0, 1e-3)
+
+
+# ------------------------------------------------------------ small closed loop
+
+
+def _closed_loop(duration_s=1.5):
+    """A point mass (Drake double integrator) under MSEA, FSM and estimator."""
+    from pydrake.systems.primitives import Integrator, Multiplexer
+
+    builder = DiagramBuilder()
+    velocity = builder.AddSystem(Integrator(1))
+    position = builder.AddSystem(Integrator(1))
+    state = builder.AddSystem(Multiplexer([1, 1]))
+    controller = builder.AddSystem(TankImpedanceController(MseaController(ROBOT)))
+    fsm = builder.AddSystem(StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3))
+    estimator = builder.AddSystem(PerceptionEstimator(ESTIMATOR))
+    wall = builder.AddSystem(ConstantVectorSource([1.0]))  # obstacle at x = 1 m
+    reference = builder.AddSystem(ConstantVectorSource([1.5]))  # behind the wall
+    valid = builder.AddSystem(ConstantVectorSource([1.0]))
+    from pydrake.systems.primitives import Adder, Gain
+
+    negate = builder.AddSystem(Gain(-1.0, 1))
+    gap = builder.AddSystem(Adder(2, 1))
+    zero = builder.AddSystem(ConstantVectorSource([0.0]))
+    builder.Connect(controller.GetOutputPort("force_N"), velocity.get_input_port())
+    builder.Connect(velocity.get_output_port(), position.get_input_port())
+    builder.Connect(position.get_output_port(), state.get_input_port(0))
+    builder.Connect(velocity.get_output_port(), state.get_input_port(1))
+    builder.Connect(position.get_output_port(), negate.get_input_port())
+    builder.Connect(wall.get_output_port(), gap.get_input_port(0))
+    builder.Connect(negate.get_output_port(), gap.get_input_port(1))
+    builder.Connect(gap.get_output_port(), estimator.GetInputPort("range_m"))
+    builder.Connect(valid.get_output_port(), estimator.GetInputPort("range_valid"))
+    builder.Connect(estimator.GetOutputPort("estimate"), fsm.GetInputPort("perception"))
+    builder.Connect(state.get_output_port(), fsm.GetInputPort("robot_state"))
+    builder.Connect(
+        controller.GetOutputPort("applied_force_N"), fsm.GetInputPort("control_force_N")
+    )
+    builder.Connect(zero.get_output_port(), fsm.GetInputPort("interaction_force_N"))
+    builder.Connect(state.get_output_port(), controller.GetInputPort("robot_state"))
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference_position_m"))
+    builder.Connect(fsm.GetOutputPort("stage"), controller.GetInputPort("stage"))
+    builder.Connect(
+        fsm.GetOutputPort("available_distance_m"), controller.GetInputPort("available_distance_m")
+    )
+    stage_log = LogVectorOutput(fsm.GetOutputPort("stage"), builder, 1e-3)
+    state_log = LogVectorOutput(state.get_output_port(), builder, 1e-3)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(duration_s)
+    context = simulator.get_context()
+    return stage_log.FindLog(context).data()[0], state_log.FindLog(context).data()
+
+
+def test_small_closed_loop_brakes_before_a_wall():
+    """Reference 0.5 m behind a wall at 1 m: Stage II engages and the robot
+    slows down before the wall (no contact model here: the point mass would
+    pass through, so reaching the wall slowly is the check)."""
+    stages, states = _closed_loop()
+    assert stages[0] == Stage.FREE_MOTION
+    assert Stage.COLLISION_EXPECTED in stages
+    entry = int(np.argmax(stages == Stage.COLLISION_EXPECTED))
+    # Speed at the wall (x = 1) is well below the free-motion peak speed.
+    peak_speed = np.max(states[1, :entry])
+    at_wall = np.flatnonzero(states[0] >= 1.0)
+    speed_at_wall = states[1, at_wall[0]] if at_wall.size else 0.0
+    assert speed_at_wall < 0.5 * peak_speed
+
+
+def test_closed_loop_is_deterministic():
+    """All run state lives in the Context: two runs give identical logs."""
+    first = _closed_loop(0.5)
+    second = _closed_loop(0.5)
+    np.testing.assert_array_equal(first[1], second[1])

@@ -1,7 +1,6 @@
 """StageFsm: the safety metric of eq. (7) and the stage FSM of Remark 8."""
 
 import numpy as np
-from pydrake.common.value import Value
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from msea_drake.core.fsm import Stage, StageSwitchingParams, next_stage
@@ -21,10 +20,11 @@ class StageFsm(LeafSystem):
     xddot_R = (F_C + F_I) / m_R, with the commanded force and the measured
     interaction force; no acceleration sensor is needed.
 
-    The stage and metric outputs are state outputs (updated at each tick),
-    so there is no direct feedthrough and no algebraic loop with the
+    The stage and metric outputs are state output ports (updated at each
+    tick), so there is no direct feedthrough and no algebraic loop with the
     controller. The controller therefore sees the stage decided at the
     previous tick (one control period of latency, as in a pipelined loop).
+    All state is in the Context (discrete state, see the constructor).
 
     Input ports:
         perception: PerceptionEstimator ``estimate`` vector
@@ -34,7 +34,7 @@ class StageFsm(LeafSystem):
         interaction_force_N: F_I (N), measured.
 
     Output ports:
-        stage: 1, 2 or 3 (``Stage``).
+        stage: 1.0, 2.0 or 3.0 (``Stage``).
         safety_metric: ``METRIC_FIELDS`` (m, m/s, 1.0/0.0 for perceived).
         safety_metric_m: d of eq. (7) (m).
         available_distance_m: dbar - d_O (m), the room for Stage II braking.
@@ -66,62 +66,52 @@ class StageFsm(LeafSystem):
         self._state_port = self.DeclareVectorInputPort("robot_state", 2)
         self._force_port = self.DeclareVectorInputPort("control_force_N", 1)
         self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", 1)
-        # The stage is the abstract state (an IntEnum, cheap to copy); the
-        # bookkeeping and the metric of the last tick are a discrete vector:
-        # [stage entry time (s), number of switches, METRIC_FIELDS...].
+        # State (all discrete, updated together once per tick): the stage, the
+        # metric of the last tick, dbar - d_O for the controller, and
+        # [stage entry time (s), number of switches]. DEVIATION from the
+        # architecture's "abstract state": an abstract stage needs an
+        # unrestricted update, which runs before the discrete updates and
+        # invalidates every cache in the diagram, so the controller's force was
+        # computed twice per tick (measured: the 4 pi s MSEA run took 2.57 s
+        # instead of 2.14 s). As discrete state, every output is a state output
+        # port (no Python call to read it) and all systems see the same
+        # pre-update Context at a tick.
         # Before the first tick the metric is unknown; report "far, nothing
         # perceived" and let the first tick (at t = 0) evaluate it.
         far = metric_params.estimator.perception_range_m
         initial_metric = SafetyMetric(far, far, 0.0, 0.0, far, 0.0, False)
-        self._stage_index = self.DeclareAbstractState(Value[object](Stage(initial_stage)))
-        self._data_index = self.DeclareDiscreteState(
-            BasicVector(np.array([0.0, 0.0, *map(float, initial_metric)]))
+        self._stage_index = self.DeclareDiscreteState(BasicVector([float(initial_stage)]))
+        self._metric_index = self.DeclareDiscreteState(
+            BasicVector(np.array([float(value) for value in initial_metric]))
         )
-        self.DeclarePeriodicUnrestrictedUpdateEvent(control_period_s, 0.0, self._update)
-        stage_ticket = {self.abstract_state_ticket(self._stage_index)}
-        data_ticket = {self.discrete_state_ticket(self._data_index)}
-        self.DeclareVectorOutputPort(
-            "stage",
-            1,
-            lambda context, output: output.SetAtIndex(0, float(self._stage(context))),
-            prerequisites_of_calc=stage_ticket,
-        )
-        self.DeclareVectorOutputPort(
-            "safety_metric",
-            len(METRIC_FIELDS),
-            lambda context, output: output.SetFromVector(self._data(context)[2:]),
-            prerequisites_of_calc=data_ticket,
-        )
+        self._distance_index = self.DeclareDiscreteState(BasicVector([far]))
+        self._bookkeeping_index = self.DeclareDiscreteState(BasicVector([0.0, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("stage", self._stage_index)
+        self.DeclareStateOutputPort("safety_metric", self._metric_index)
+        self.DeclareStateOutputPort("available_distance_m", self._distance_index)
         self.DeclareVectorOutputPort(
             "safety_metric_m",
             1,
-            lambda context, output: output.SetAtIndex(0, self._data(context)[2]),
-            prerequisites_of_calc=data_ticket,
-        )
-        self.DeclareVectorOutputPort(
-            "available_distance_m",
-            1,
             lambda context, output: output.SetAtIndex(
-                0, self._data(context)[2 + _AVAILABLE_DISTANCE_INDEX]
+                0, context.get_discrete_state(self._metric_index).GetAtIndex(0)
             ),
-            prerequisites_of_calc=data_ticket,
+            prerequisites_of_calc={self.discrete_state_ticket(self._metric_index)},
         )
         self.DeclareVectorOutputPort(
             "num_switches",
             1,
-            lambda context, output: output.SetAtIndex(0, self._data(context)[1]),
-            prerequisites_of_calc=data_ticket,
+            lambda context, output: output.SetAtIndex(
+                0, context.get_discrete_state(self._bookkeeping_index).GetAtIndex(1)
+            ),
+            prerequisites_of_calc={self.discrete_state_ticket(self._bookkeeping_index)},
         )
 
-    def _stage(self, context) -> Stage:
-        return context.get_abstract_state(self._stage_index).get_value()
-
-    def _data(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._data_index).get_value()
-
     def _update(self, context, state):
-        previous_stage = self._stage(context)
-        entry_time_s, num_switches = self._data(context)[:2].tolist()
+        previous_stage = Stage(int(context.get_discrete_state(self._stage_index).GetAtIndex(0)))
+        entry_time_s, num_switches = (
+            context.get_discrete_state(self._bookkeeping_index).get_value().tolist()
+        )
         now_s = context.get_time()
         estimate = self._perception_port.Eval(context).tolist()
         velocity = float(self._state_port.Eval(context)[1])
@@ -147,8 +137,8 @@ class StageFsm(LeafSystem):
         )
         if stage != previous_stage:
             entry_time_s, num_switches = now_s, num_switches + 1
-            state.get_mutable_abstract_state(self._stage_index).set_value(stage)
-        state.get_mutable_discrete_state(self._data_index).set_value(
-            [entry_time_s, num_switches, *metric]
-        )
+            state.set_value(self._stage_index, (float(stage),))
+            state.set_value(self._bookkeeping_index, (entry_time_s, num_switches))
+        state.set_value(self._metric_index, metric)
+        state.set_value(self._distance_index, (metric.available_distance_m,))
         return EventStatus.Succeeded()

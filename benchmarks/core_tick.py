@@ -85,7 +85,7 @@ def _ic_loop(params, ticks):
 
 
 def main():
-    params = load_scenario().validate()
+    params = load_scenario()
     msea = []
     ic = []
     for _ in range(REPEATS):

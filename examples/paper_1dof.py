@@ -35,9 +35,8 @@ def main():
     parser.add_argument("--meshcat", action="store_true", help="show the run in Meshcat")
     args = parser.parse_args()
 
-    # 1. Parameters: the Section V scenario, validated into core objects.
+    # 1. Parameters: the Section V scenario (validated core objects).
     scenario = load_scenario()
-    params = scenario.validate()
     duration_s = args.duration or scenario.duration_s
 
     builder = DiagramBuilder()
@@ -47,16 +46,16 @@ def main():
     # 3. A noisy range sensor (SceneGraph signed distance, 5 mm, 50 Hz) and the
     #    3-sigma estimator of eq. (11).
     sensor = add_range_sensor(builder, scene, sigma_m=0.005, sample_period_s=0.02)
-    estimator = builder.AddSystem(PerceptionEstimator(params.estimator))
+    estimator = builder.AddSystem(PerceptionEstimator(scenario.estimator))
     builder.Connect(sensor.GetOutputPort("range_m"), estimator.GetInputPort("range_m"))
     builder.Connect(sensor.GetOutputPort("valid"), estimator.GetInputPort("range_valid"))
     # 4. The safety metric of eq. (7) and the three-stage FSM (Remark 8).
     fsm = builder.AddSystem(
-        StageFsm(params.metric, params.msea.switching, params.robot.mass_kg, 1e-3)
+        StageFsm(scenario.metric, scenario.msea.switching, scenario.robot.mass_kg, 1e-3)
     )
     # 5. The multi-stage energy-aware controller with its energy tank.
     controller = builder.AddSystem(
-        TankImpedanceController(MseaController(params.robot, params.msea))
+        TankImpedanceController(MseaController(scenario.robot, scenario.msea))
     )
     reference = builder.AddSystem(Sine(amplitude=2.0, frequency=1.0, phase=0.0, size=1))
 
@@ -85,7 +84,7 @@ def main():
         from msea_drake.diagrams.visualization import add_visualization
 
         meshcat = Meshcat()
-        add_visualization(builder, scene, fsm, controller, params, meshcat)
+        add_visualization(builder, scene, fsm, controller, scenario, meshcat)
         print(f"Meshcat: {meshcat.web_url()}")
 
     diagram = builder.Build()

@@ -31,12 +31,12 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
 
 def _scenario(args):
     scenario = load_scenario(args.scenario)
+    changes = {}
     if args.seed is not None:
-        scenario.seed = args.seed
+        changes["seed"] = args.seed
     if args.duration is not None:
-        scenario.duration_s = args.duration
-    scenario.validate()
-    return scenario
+        changes["duration_s"] = args.duration
+    return scenario.with_values(changes)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -108,10 +108,11 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as error:
         parser.error(str(error))
     if args.command == "describe":
-        params = scenario.validate()
-        print(scenario)
-        for field in ("robot", "ic", "sea", "msea", "metric"):
-            print(f"{field}: {getattr(params, field)}")
+        import dataclasses
+
+        for field in dataclasses.fields(scenario):
+            print(f"{field.name}: {getattr(scenario, field.name)}")
+        print(f"metric: {scenario.metric}")
         return 0
     if args.command == "view":
         from msea_drake.viewer import LiveViewer

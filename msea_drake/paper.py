@@ -11,7 +11,6 @@ output folder:
 - ``replay.html``: a self-contained Meshcat replay of the MSEA run.
 """
 
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -21,7 +20,7 @@ from msea_drake import __version__
 from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
 from msea_drake.report import comparison_table, write_figures
-from msea_drake.scenario import CONTROLLER_NAMES, Scenario
+from msea_drake.scenario import CONTROLLER_NAMES, Scenario, scenario_to_dict
 
 
 def _jsonable(value):
@@ -92,10 +91,9 @@ def run_paper(
     Returns:
         The summary (also written to summary.json), the logs and the paths.
     """
-    params = scenario.validate()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    period_s = params.robot.control_period_s
+    period_s = scenario.robot.control_period_s
     logs = {}
     metrics = {}
     for name in controllers:
@@ -105,9 +103,9 @@ def run_paper(
         metrics[name] = run_metrics(log, period_s)
         printer(f"{name}: simulated {scenario.duration_s:.3f} s in {log.wall_time_s:.2f} s")
     summary = {
-        "scenario": dataclasses.asdict(scenario),
+        "scenario": scenario_to_dict(scenario),
         "controllers": metrics,
-        "claims": paper_claims(metrics, params.msea.safe_energy_J),
+        "claims": paper_claims(metrics, scenario.msea.safe_energy_J),
         "versions": {"msea_drake": __version__, "drake": _drake_version()},
     }
     summary_path = out_dir / "summary.json"
@@ -117,7 +115,7 @@ def run_paper(
     for key, value in summary["claims"].items():
         printer(f"{key}: {value:.3f}")
     if figures:
-        paths += write_figures(logs, summary, out_dir, params)
+        paths += write_figures(logs, summary, out_dir, scenario)
     if replay and "MSEA" in controllers:
         paths.append(write_replay(scenario, out_dir / "replay.html", meshcat=meshcat))
     for path in paths:

@@ -71,14 +71,14 @@ def _finish(figure, axis, path, note):
 SHADE_NOTE = "shaded: MSEA Stage II (yellow), Stage III (red); dashed: MSEA contact start/end"
 
 
-def write_figures(logs: dict, summary: dict, out_dir, params) -> list:
+def write_figures(logs: dict, summary: dict, out_dir, scenario) -> list:
     """Writes positions, force, energy, stiffness and damping PNGs.
 
     Args:
         logs: RunLog by controller name.
         summary: the summary dict (for stage intervals and contacts).
         out_dir: a pathlib.Path folder.
-        params: ValidatedScenario (for the limit lines).
+        scenario: the Scenario (for the limit lines).
 
     Returns:
         The written paths.
@@ -123,11 +123,11 @@ def write_figures(logs: dict, summary: dict, out_dir, params) -> list:
             ls="-.",
             label="tank H(s) MSEA",
         )
-    axis.axhline(params.msea.max_energy_J, color="green", lw=1, label="E_max")
-    axis.axhline(params.msea.safe_energy_J, color="green", lw=1, ls="--", label="E_SAFE")
+    axis.axhline(scenario.msea.max_energy_J, color="green", lw=1, label="E_max")
+    axis.axhline(scenario.msea.safe_energy_J, color="green", lw=1, ls="--", label="E_SAFE")
     if "SEA" in logs:
         axis.axhline(
-            params.sea.energy_limit_J, color="tab:orange", lw=0.8, ls=":", label="SEA limit"
+            scenario.sea.energy_limit_J, color="tab:orange", lw=0.8, ls=":", label="SEA limit"
         )
     paths.append(_finish(figure, axis, out_dir / "energy.png", SHADE_NOTE))
 
@@ -152,7 +152,7 @@ def write_figures(logs: dict, summary: dict, out_dir, params) -> list:
             label=name,
         )
     axis.axhline(
-        params.msea.damping_saturation_N_s_per_m, color="green", lw=1, label="b_sat (Remark 7)"
+        scenario.msea.damping_saturation_N_s_per_m, color="green", lw=1, label="b_sat (Remark 7)"
     )
     paths.append(_finish(figure, axis, out_dir / "damping.png", SHADE_NOTE))
 

@@ -2,34 +2,35 @@
 
 A :class:`Scenario` describes one 1-DOF experiment: robot, reference, moving
 obstacle, contact, range sensor and the parameters of the three controllers.
-It is a tree of plain dataclasses so that ``pydrake.common.yaml`` can load it
-(unknown keys are refused); :meth:`Scenario.validate` converts it into the
-validated, frozen core parameter objects and raises ``ValueError`` naming the
-offending parameter. ``msea_drake/scenarios/paper.yaml`` holds the Section V
+Its sections *are* the validated, frozen core parameter objects
+(:class:`~msea_drake.core.params.RobotLimits`,
+:class:`~msea_drake.core.params.MseaParams`, ...), so every value is checked
+once, at construction, and a bad one raises ``ValueError`` naming it.
+:func:`load_scenario` reads YAML whose keys are the dataclass fields (unknown
+keys are refused); ``msea_drake/scenarios/paper.yaml`` holds the Section V
 values.
 """
 
 import dataclasses
 import math
+import typing
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_load_data
 
 from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.bubble import ObstacleBubbleParams
-from msea_drake.core.controllers import (
-    ImpedanceController,
-    MseaController,
-    SeaController,
-)
+from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
 from msea_drake.core.estimator import EstimatorParams
-from msea_drake.core.fsm import StageSwitchingParams
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.validation import (
     require_choice,
+    require_finite,
+    require_in_range,
+    require_int_at_least,
     require_non_negative,
     require_positive,
 )
@@ -37,18 +38,7 @@ from msea_drake.core.validation import (
 CONTROLLER_NAMES = ("IC", "SEA", "MSEA")
 
 
-@dataclasses.dataclass
-class RobotConfig:
-    """The robot (Section III.A): mass, actuator limits, control period."""
-
-    mass_kg: float = 1.0
-    max_force_N: float = 100.0
-    max_jerk_m_per_s3: float = 1000.0
-    control_period_s: float = 1e-3
-    initial_position_m: float = 0.0
-
-
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class SinusoidConfig:
     """x(t) = offset + amplitude sin(omega t + phase), in m."""
 
@@ -57,14 +47,18 @@ class SinusoidConfig:
     angular_frequency_rad_per_s: float = 1.0
     phase_rad: float = 0.0
 
+    def __post_init__(self):
+        for field in dataclasses.fields(self):
+            require_finite(field.name, getattr(self, field.name))
+
     def position_m(self, time_s):
-        """x(t) (works on floats and numpy arrays)."""
+        """x(t) (floats or numpy arrays)."""
         return self.offset_m + self.amplitude_m * np.sin(
             self.angular_frequency_rad_per_s * np.asarray(time_s) + self.phase_rad
         )
 
     def velocity_m_per_s(self, time_s):
-        """xdot(t) (works on floats and numpy arrays)."""
+        """xdot(t) (floats or numpy arrays)."""
         omega = self.angular_frequency_rad_per_s
         return self.amplitude_m * omega * np.cos(omega * np.asarray(time_s) + self.phase_rad)
 
@@ -74,90 +68,139 @@ class SinusoidConfig:
         return abs(self.amplitude_m * self.angular_frequency_rad_per_s)
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class ObstacleConfig:
-    """The moving obstacle: path, mass, and its safety-bubble model (eq. 10)."""
+    """The moving obstacle: its path, its body mass and its bubble model (eq. 10).
 
-    path: SinusoidConfig = dataclasses.field(
-        default_factory=lambda: SinusoidConfig(offset_m=2.5, amplitude_m=-1.0)
-    )
+    Attributes:
+        path: x_O(t), the obstacle's contact surface (Section V: 2.5 - sin t).
+        mass_kg: the body's mass; it is driven by a stiff PD, so it barely
+            matters for the motion and does not enter eq. (10) unless
+            ``bubble.obstacle_mass_kg`` is set.
+        bubble: the K functions and dbar_O of eq. (10).
+    """
+
+    path: SinusoidConfig = SinusoidConfig(offset_m=2.5, amplitude_m=-1.0)
     mass_kg: float = 5.0
-    nominal_bubble_m: float = 0.05
-    speed_reference_m_per_s: float = 1.0
-    sample_period_reference_s: float = 0.1
-    frontal_gain: float = 1.0
-    meeting_angle_rad: float = math.pi
+    bubble: ObstacleBubbleParams = ObstacleBubbleParams()
+
+    def __post_init__(self):
+        require_positive("obstacle.mass_kg", self.mass_kg)
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(frozen=True)
 class ContactConfig:
-    """Compliant point contact: k_m of eq. (3) and a little dissipation."""
+    """Compliant point contact: k_m of eq. (3) and a little dissipation.
+
+    Attributes:
+        stiffness_N_per_m: k_m > 0, the series combination of eq. (3).
+        dissipation_s_per_m: Hunt-Crossley d >= 0, just enough for the solver.
+        plant_time_step_s: the discrete plant's step; must equal T_R (the
+            controller's zero-order hold is evaluated once per plant step).
+    """
 
     stiffness_N_per_m: float = 100.0
     dissipation_s_per_m: float = 0.001
     plant_time_step_s: float = 1e-3
 
+    def __post_init__(self):
+        require_positive("contact.stiffness_N_per_m", self.stiffness_N_per_m)
+        require_non_negative("contact.dissipation_s_per_m", self.dissipation_s_per_m)
+        require_positive("contact.plant_time_step_s", self.plant_time_step_s)
 
-@dataclasses.dataclass
+
+@dataclasses.dataclass(frozen=True)
 class SensorConfig:
-    """Range sensor and the eq. (11) estimator."""
+    """The simulated range sensor (its period is ``estimator.sample_period_s``).
 
-    sample_period_s: float = 0.02
+    Attributes:
+        noise_sigma_m: Gaussian range noise, >= 0.
+        dropout_probability: probability in [0, 1) that a sample is lost.
+    """
+
     noise_sigma_m: float = 0.005
-    window_size: int = 5
-    perception_range_m: float = 1.5
     dropout_probability: float = 0.0
-    estimator_mode: str = "line_fit"
+
+    def __post_init__(self):
+        require_non_negative("sensor.noise_sigma_m", self.noise_sigma_m)
+        require_in_range(
+            "sensor.dropout_probability",
+            self.dropout_probability,
+            0.0,
+            1.0,
+            high_inclusive=False,
+        )
 
 
-@dataclasses.dataclass
-class IcConfig:
-    """Constant impedance control, eq. (4)."""
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """One 1-DOF experiment (the defaults are the paper's Section V).
 
-    stiffness_N_per_m: float = 100.0
-    damping_N_s_per_m: float = 20.0
+    Attributes:
+        name: a label.
+        duration_s: simulated time (s), > 0 (Section V: 4 pi).
+        seed: sensor-noise seed, >= 0.
+        robot: m_R, F_m, j_m and T_R.
+        robot_initial_position_m: x_R(0) (m).
+        reference: x_V(t) (Section V: 2 sin t).
+        obstacle: x_O(t), its mass and bubble model.
+        contact: k_m, dissipation and the plant step.
+        sensor: range noise and dropout.
+        estimator: eq. (11): T_s, window, sigma floor, d_P, mode.
+        ic: k_0, b_0 of the IC baseline.
+        sea: limits of the SEA baseline.
+        msea: the multi-stage controller and its FSM thresholds.
+    """
 
+    name: str = "paper"
+    duration_s: float = 4.0 * math.pi
+    seed: int = 0
+    robot: RobotLimits = RobotLimits()
+    robot_initial_position_m: float = 0.0
+    reference: SinusoidConfig = SinusoidConfig()
+    obstacle: ObstacleConfig = ObstacleConfig()
+    contact: ContactConfig = ContactConfig()
+    sensor: SensorConfig = SensorConfig()
+    estimator: EstimatorParams = EstimatorParams()
+    ic: ImpedanceGains = ImpedanceGains()
+    sea: SeaLimits = SeaLimits()
+    msea: MseaParams = MseaParams()
 
-@dataclasses.dataclass
-class SeaConfig:
-    """The SEA baseline of [14]: energy and power limits at all times."""
+    def __post_init__(self):
+        require_positive("duration_s", self.duration_s)
+        require_int_at_least("seed", self.seed, 0)
+        require_finite("robot_initial_position_m", self.robot_initial_position_m)
+        for field in dataclasses.fields(self):
+            expected = _field_types(type(self))[field.name]
+            value = getattr(self, field.name)
+            if dataclasses.is_dataclass(expected) and not isinstance(value, expected):
+                raise ValueError(
+                    f"{field.name} = {value!r} is not allowed: it must be a {expected.__name__}"
+                )
+        if not math.isclose(
+            self.contact.plant_time_step_s, self.robot.control_period_s, rel_tol=1e-9
+        ):
+            raise ValueError(
+                f"contact.plant_time_step_s = {self.contact.plant_time_step_s!r} is not "
+                f"allowed: it must equal robot.control_period_s = "
+                f"{self.robot.control_period_s!r} (the controller's zero-order hold is "
+                "evaluated once per plant step)"
+            )
+        # Remark 5: the reference must be trackable within E_max.
+        self.msea.check_reference_speed(self.robot.mass_kg, self.reference.max_speed_m_per_s)
 
-    stiffness_N_per_m: float = 100.0
-    energy_limit_J: float = 3.0
-    power_limit_W: float = 5.0
-
-
-@dataclasses.dataclass
-class MseaConfig:
-    """The multi-stage controller (Section IV) and its FSM (Remark 8)."""
-
-    free_motion_stiffness_N_per_m: float = 400.0
-    contact_stiffness_N_per_m: float = 100.0
-    max_energy_J: float = 10.0
-    safe_energy_J: float = 1.0
-    safe_power_W: float = 0.5
-    damping_saturation_N_s_per_m: float = 200.0
-    initial_tank_state: float = 5.0
-    min_tank_energy_J: float = 0.1
-    min_braking_time_s: float = 0.05
-    stiffness_blend_time_s: float = 0.2
-    braking_plan_mode: str = "exact"
-    stiffness_ramp_target: str = "handover"
-    distance_margin_m: float = 0.1
-    force_margin_N: float = 0.5
-    min_dwell_s: float = 0.05
-
-
-@dataclasses.dataclass
-class ValidatedScenario:
-    """The core parameter objects a Scenario turns into."""
-
-    robot: RobotLimits
-    ic: ImpedanceGains
-    sea: SeaLimits
-    msea: MseaParams
-    metric: SafetyMetricParams
-    estimator: EstimatorParams
+    @property
+    def metric(self) -> SafetyMetricParams:
+        """What eq. (7) needs: braking limits, bubble model, estimator."""
+        return SafetyMetricParams(
+            braking=BrakingLimits(
+                max_acceleration_m_per_s2=self.robot.max_acceleration_m_per_s2,
+                max_jerk_m_per_s3=self.robot.max_jerk_m_per_s3,
+                control_period_s=self.robot.control_period_s,
+            ),
+            bubble=self.obstacle.bubble,
+            estimator=self.estimator,
+        )
 
     def make_controller(self, name: str):
         """The core controller for "IC", "SEA" or "MSEA"."""
@@ -168,104 +211,69 @@ class ValidatedScenario:
             return SeaController(self.robot, self.sea)
         return MseaController(self.robot, self.msea)
 
+    def with_values(self, values: dict) -> "Scenario":
+        """A copy with some fields changed, by dotted path.
 
-@dataclasses.dataclass
-class Scenario:
-    """One 1-DOF experiment (the default is the paper's Section V)."""
+        Args:
+            values: e.g. ``{"seed": 3, "msea.max_energy_J": 20.0}``.
 
-    name: str = "paper"
-    duration_s: float = 4.0 * math.pi
-    seed: int = 0
-    robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
-    reference: SinusoidConfig = dataclasses.field(default_factory=SinusoidConfig)
-    obstacle: ObstacleConfig = dataclasses.field(default_factory=ObstacleConfig)
-    contact: ContactConfig = dataclasses.field(default_factory=ContactConfig)
-    sensor: SensorConfig = dataclasses.field(default_factory=SensorConfig)
-    ic: IcConfig = dataclasses.field(default_factory=IcConfig)
-    sea: SeaConfig = dataclasses.field(default_factory=SeaConfig)
-    msea: MseaConfig = dataclasses.field(default_factory=MseaConfig)
+        Raises:
+            ValueError: for an unknown path or an invalid result.
+        """
+        scenario = self
+        for path, value in values.items():
+            scenario = _replace_path(scenario, path.split("."), value, path)
+        return scenario
 
-    def validate(self) -> ValidatedScenario:
-        """Builds the core parameters; raises ValueError on a bad value."""
-        require_positive("duration_s", self.duration_s)
-        require_non_negative("seed", self.seed)
-        robot = RobotLimits(
-            mass_kg=self.robot.mass_kg,
-            max_force_N=self.robot.max_force_N,
-            max_jerk_m_per_s3=self.robot.max_jerk_m_per_s3,
-            control_period_s=self.robot.control_period_s,
-        )
-        require_positive("contact.stiffness_N_per_m", self.contact.stiffness_N_per_m)
-        require_non_negative("contact.dissipation_s_per_m", self.contact.dissipation_s_per_m)
-        if not math.isclose(self.contact.plant_time_step_s, robot.control_period_s, rel_tol=1e-9):
-            raise ValueError(
-                f"contact.plant_time_step_s = {self.contact.plant_time_step_s!r} is not allowed: "
-                f"it must equal robot.control_period_s = {robot.control_period_s!r} (the "
-                "controller's zero-order hold is evaluated once per plant step)"
-            )
-        require_non_negative("sensor.noise_sigma_m", self.sensor.noise_sigma_m)
-        if not 0.0 <= self.sensor.dropout_probability < 1.0:
-            raise ValueError(
-                f"sensor.dropout_probability = {self.sensor.dropout_probability!r} is out of "
-                "range: it must lie in [0, 1)"
-            )
-        estimator = EstimatorParams(
-            sample_period_s=self.sensor.sample_period_s,
-            window_size=self.sensor.window_size,
-            noise_sigma_floor_m=self.sensor.noise_sigma_m,
-            perception_range_m=self.sensor.perception_range_m,
-            mode=self.sensor.estimator_mode,
-        )
-        bubble = ObstacleBubbleParams(
-            nominal_bubble_m=self.obstacle.nominal_bubble_m,
-            speed_reference_m_per_s=self.obstacle.speed_reference_m_per_s,
-            sample_period_reference_s=self.obstacle.sample_period_reference_s,
-            frontal_impact_gain=self.obstacle.frontal_gain,
-            default_meeting_angle_rad=self.obstacle.meeting_angle_rad,
-        )
-        metric = SafetyMetricParams(
-            braking=BrakingLimits(
-                max_acceleration_m_per_s2=robot.max_acceleration_m_per_s2,
-                max_jerk_m_per_s3=robot.max_jerk_m_per_s3,
-                control_period_s=robot.control_period_s,
-            ),
-            bubble=bubble,
-            estimator=estimator,
-        )
-        m = self.msea
-        msea = MseaParams(
-            free_motion_stiffness_N_per_m=m.free_motion_stiffness_N_per_m,
-            contact_stiffness_N_per_m=m.contact_stiffness_N_per_m,
-            max_energy_J=m.max_energy_J,
-            safe_energy_J=m.safe_energy_J,
-            safe_power_W=m.safe_power_W,
-            damping_saturation_N_s_per_m=m.damping_saturation_N_s_per_m,
-            initial_tank_state=m.initial_tank_state,
-            min_tank_energy_J=m.min_tank_energy_J,
-            min_braking_time_s=m.min_braking_time_s,
-            stiffness_blend_time_s=m.stiffness_blend_time_s,
-            braking_plan_mode=m.braking_plan_mode,
-            stiffness_ramp_target=m.stiffness_ramp_target,
-            switching=StageSwitchingParams(
-                distance_margin_m=m.distance_margin_m,
-                force_margin_N=m.force_margin_N,
-                min_dwell_s=m.min_dwell_s,
-            ),
-        )
-        # Remark 5: the reference must be trackable within E_max.
-        msea.check_reference_speed(robot.mass_kg, self.reference.max_speed_m_per_s)
-        return ValidatedScenario(
-            robot=robot,
-            ic=ImpedanceGains(self.ic.stiffness_N_per_m, self.ic.damping_N_s_per_m),
-            sea=SeaLimits(
-                self.sea.stiffness_N_per_m,
-                self.sea.energy_limit_J,
-                self.sea.power_limit_W,
-            ),
-            msea=msea,
-            metric=metric,
-            estimator=estimator,
-        )
+
+def _field_types(cls) -> dict:
+    return typing.get_type_hints(cls)
+
+
+def _replace_path(obj, names, value, full_path):
+    name = names[0]
+    if not dataclasses.is_dataclass(obj) or name not in {f.name for f in dataclasses.fields(obj)}:
+        raise ValueError(f"{full_path!r} is not a scenario field")
+    if len(names) > 1:
+        value = _replace_path(getattr(obj, name), names[1:], value, full_path)
+    return dataclasses.replace(obj, **{name: value})
+
+
+def _from_data(cls, data, path: str):
+    """Builds a (nested) frozen dataclass from YAML data, refusing unknown keys."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{path or 'scenario'} = {data!r} is not allowed: it must be a mapping")
+    types = _field_types(cls)
+    names = [field.name for field in dataclasses.fields(cls) if field.init]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        where = path or "scenario"
+        raise ValueError(f"{where}: unknown keys {unknown}; the allowed keys are {names}")
+    kwargs = {}
+    for key, value in data.items():
+        expected = types[key]
+        child = f"{path}.{key}" if path else key
+        if dataclasses.is_dataclass(expected):
+            value = _from_data(expected, value, child)
+        elif expected is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        kwargs[key] = value
+    try:
+        return cls(**kwargs)
+    except ValueError as error:
+        if not path:
+            raise
+        raise ValueError(f"{path}: {error}") from error
+
+
+def scenario_from_yaml(text: str) -> Scenario:
+    """A Scenario from YAML text (keys as in the dataclasses).
+
+    Raises:
+        ValueError: on unknown keys or invalid values.
+    """
+    data = yaml_load_data(text) or {}
+    return _from_data(Scenario, data, "")
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
@@ -279,8 +287,11 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
     else:
         text = Path(path).read_text()
     try:
-        scenario = yaml_load_typed(schema=Scenario, data=text)
-    except RuntimeError as error:
+        return scenario_from_yaml(text)
+    except ValueError as error:
         raise ValueError(f"scenario {path or 'paper.yaml'}: {error}") from error
-    scenario.validate()
-    return scenario
+
+
+def scenario_to_dict(scenario: Scenario) -> dict:
+    """A JSON-ready dict of every field (for summary.json)."""
+    return dataclasses.asdict(scenario)

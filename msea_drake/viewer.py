@@ -19,7 +19,6 @@ Meshcat is served by Drake's own thread; everything else, including
 :meth:`LiveViewer.step`, runs in the caller's thread.
 """
 
-import copy
 import dataclasses
 import time
 
@@ -66,19 +65,11 @@ def _get(scenario, field):
     return value
 
 
-def _set(scenario, field, value):
-    *parents, name = field.split(".")
-    target = scenario
-    for parent in parents:
-        target = getattr(target, parent)
-    setattr(target, name, value)
-
-
 class LiveViewer:
     """Runs a scenario live in Meshcat with sliders and buttons.
 
     Args:
-        scenario: the scenario to run (a private copy is kept).
+        scenario: the scenario to run (the sliders start at its values).
         controller: "IC", "SEA" or "MSEA" to start with.
         meshcat: an existing Meshcat, or None to create one on host/port.
         host: Meshcat host when creating one (e.g. "localhost", or "*" for
@@ -106,8 +97,7 @@ class LiveViewer:
         require_choice("controller", controller, CONTROLLER_NAMES)
         require_non_negative("realtime_rate", realtime_rate)
         require_positive("chunk_s", chunk_s)
-        scenario.validate()
-        self._base_scenario = copy.deepcopy(scenario)
+        self._base_scenario = scenario
         self.controller = controller
         self.realtime_rate = realtime_rate
         self.chunk_s = chunk_s
@@ -145,11 +135,9 @@ class LiveViewer:
         Raises:
             ValueError: if the combination is not a valid scenario.
         """
-        scenario = copy.deepcopy(self._base_scenario)
-        for spec in SLIDERS:
-            _set(scenario, spec.field, float(self.meshcat.GetSliderValue(spec.label)))
-        scenario.validate()
-        return scenario
+        return self._base_scenario.with_values(
+            {spec.field: float(self.meshcat.GetSliderValue(spec.label)) for spec in SLIDERS}
+        )
 
     def restart(self) -> None:
         """(Re)builds the diagram from the sliders and starts at t = 0."""

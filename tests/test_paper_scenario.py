@@ -58,7 +58,7 @@ def _integrate_ic(scenario, duration_s, dt_s=1e-4):
     times = np.arange(steps + 1) * dt_s
     xs = np.empty(steps + 1)
     forces = np.empty(steps + 1)
-    x, v = scenario.robot.initial_position_m, 0.0
+    x, v = scenario.robot_initial_position_m, 0.0
     for i, t in enumerate(times):
         xs[i] = x
         x_o = scenario.obstacle.path.position_m(t)

@@ -27,7 +27,7 @@ from pydrake.systems.primitives import (
 )
 
 from msea_drake.diagrams.one_dof_scene import OneDofScene, OneDofSceneConfig, add_one_dof_scene
-from msea_drake.scenario import Scenario, ValidatedScenario
+from msea_drake.scenario import Scenario
 from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
 from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
 from msea_drake.systems.range_sensor import add_range_sensor
@@ -41,7 +41,6 @@ class OneDofDiagram:
     Attributes:
         diagram: the Diagram.
         scenario: the scenario it was built from.
-        params: the validated core parameters.
         controller_name: "IC", "SEA" or "MSEA".
         scene: plant, scene graph and their ports.
         controller: the TankImpedanceController.
@@ -54,7 +53,6 @@ class OneDofDiagram:
 
     diagram: Diagram
     scenario: Scenario
-    params: ValidatedScenario
     controller_name: str
     scene: OneDofScene
     controller: TankImpedanceController
@@ -101,7 +99,7 @@ def scene_config(scenario: Scenario) -> OneDofSceneConfig:
         contact_stiffness_N_per_m=scenario.contact.stiffness_N_per_m,
         contact_dissipation_s_per_m=scenario.contact.dissipation_s_per_m,
         plant_time_step_s=scenario.contact.plant_time_step_s,
-        robot_initial_position_m=scenario.robot.initial_position_m,
+        robot_initial_position_m=scenario.robot_initial_position_m,
         obstacle_mass_kg=scenario.obstacle.mass_kg,
         obstacle_offset_m=path.offset_m,
         obstacle_amplitude_m=abs(amplitude),
@@ -139,7 +137,7 @@ def build_one_dof_diagram(
     """Builds the diagram for one controller.
 
     Args:
-        scenario: the experiment (validated here).
+        scenario: the experiment.
         controller_name: "IC", "SEA" or "MSEA".
         meshcat: optional Meshcat to visualise in (robot, obstacle, contact
             force, safety bubbles, stage colours).
@@ -148,11 +146,10 @@ def build_one_dof_diagram(
     Returns:
         The diagram and its handles.
     """
-    params = scenario.validate()
-    core_controller = params.make_controller(controller_name)
-    period_s = params.robot.control_period_s
+    core_controller = scenario.make_controller(controller_name)
+    period_s = scenario.robot.control_period_s
     log_period_s = period_s if log_period_s is None else log_period_s
-    sensor_period_s = scenario.sensor.sample_period_s
+    sensor_period_s = scenario.estimator.sample_period_s
 
     builder = DiagramBuilder()
     scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
@@ -160,18 +157,18 @@ def build_one_dof_diagram(
         builder,
         scene,
         sigma_m=scenario.sensor.noise_sigma_m,
-        sample_period_s=scenario.sensor.sample_period_s,
+        sample_period_s=sensor_period_s,
         dropout_probability=scenario.sensor.dropout_probability,
     )
     estimator = builder.AddNamedSystem(
-        "perception_estimator", PerceptionEstimator(params.estimator)
+        "perception_estimator", PerceptionEstimator(scenario.estimator)
     )
     builder.Connect(sensor.GetOutputPort("range_m"), estimator.GetInputPort("range_m"))
     builder.Connect(sensor.GetOutputPort("valid"), estimator.GetInputPort("range_valid"))
 
     fsm = builder.AddNamedSystem(
         "stage_fsm",
-        StageFsm(params.metric, params.msea.switching, params.robot.mass_kg, period_s),
+        StageFsm(scenario.metric, scenario.msea.switching, scenario.robot.mass_kg, period_s),
     )
     controller = builder.AddNamedSystem(
         f"{controller_name.lower()}_controller", TankImpedanceController(core_controller)
@@ -214,14 +211,13 @@ def build_one_dof_diagram(
     if meshcat is not None:
         from msea_drake.diagrams.visualization import add_visualization
 
-        visualizer = add_visualization(builder, scene, fsm, controller, params, meshcat)
+        visualizer = add_visualization(builder, scene, fsm, controller, scenario, meshcat)
 
     diagram = builder.Build()
     diagram.set_name(f"one_dof_{controller_name.lower()}")
     return OneDofDiagram(
         diagram=diagram,
         scenario=scenario,
-        params=params,
         controller_name=controller_name,
         scene=scene,
         controller=controller,
@@ -246,8 +242,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
     from pydrake.systems.controllers import PidController
     from pydrake.systems.primitives import Multiplexer
 
-    params = scenario.validate()
-    period_s = params.robot.control_period_s
+    period_s = scenario.robot.control_period_s
     log_period_s = period_s if log_period_s is None else log_period_s
     builder = DiagramBuilder()
     scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
@@ -258,7 +253,9 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
     builder.Connect(zero_velocity.get_output_port(), desired.get_input_port(1))
     pid = builder.AddNamedSystem(
         "cpp_pid",
-        PidController(kp=[params.ic.stiffness_N_per_m], ki=[0.0], kd=[params.ic.damping_N_s_per_m]),
+        PidController(
+            kp=[scenario.ic.stiffness_N_per_m], ki=[0.0], kd=[scenario.ic.damping_N_s_per_m]
+        ),
     )
     builder.Connect(scene.robot_state_output_port, pid.get_input_port_estimated_state())
     builder.Connect(desired.get_output_port(), pid.get_input_port_desired_state())

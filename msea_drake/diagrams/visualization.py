@@ -31,7 +31,7 @@ def _demux(builder, port, name):
     return demux
 
 
-def add_visualization(builder, scene, fsm, controller, params, meshcat):
+def add_visualization(builder, scene, fsm, controller, scenario, meshcat):
     """Adds the Meshcat visualisation of a one-DOF diagram.
 
     Args:
@@ -39,7 +39,7 @@ def add_visualization(builder, scene, fsm, controller, params, meshcat):
         scene: the OneDofScene.
         fsm: the StageFsm.
         controller: the TankImpedanceController.
-        params: the ValidatedScenario (energy and tank references).
+        scenario: the Scenario (energy and tank references).
         meshcat: the Meshcat to draw in.
 
     Returns:
@@ -62,8 +62,8 @@ def add_visualization(builder, scene, fsm, controller, params, meshcat):
                 axis_z_m=BUBBLE_LANE_HEIGHT_M,
                 bubble_radius_m=0.22,
                 indicator_origin_m=(-3.6, 0.0, -0.5),
-                energy_reference_J=params.msea.max_energy_J,
-                tank_reference_J=params.msea.initial_tank_energy_J,
+                energy_reference_J=scenario.msea.max_energy_J,
+                tank_reference_J=scenario.msea.initial_tank_energy_J,
             ),
         ),
     )

@@ -1,5 +1,7 @@
 # Section V of the paper, with the defaults of shared/design/interpretation.md
-# for what the paper leaves unstated. Units are in the key names.
+# for what the paper leaves unstated. Keys are the fields of
+# msea_drake.scenario.Scenario and of the core parameter classes; units are in
+# the key names.
 name: paper
 duration_s: 12.566370614359172   # 4 pi: two contacts
 seed: 0
@@ -8,7 +10,7 @@ robot:
   max_force_N: 100.0          # F_m (a_m = 100 m/s^2, eq. 8)
   max_jerk_m_per_s3: 1000.0   # j_m
   control_period_s: 0.001     # T_R
-  initial_position_m: 0.0     # x_R(0)
+robot_initial_position_m: 0.0 # x_R(0)
 reference:                    # x_V(t) = 2 sin t
   offset_m: 0.0
   amplitude_m: 2.0
@@ -20,23 +22,26 @@ obstacle:
     amplitude_m: -1.0
     angular_frequency_rad_per_s: 1.0
     phase_rad: 0.0
-  mass_kg: 5.0                # driven by a stiff PD; does not enter eq. (10)
-  nominal_bubble_m: 0.05      # dbar_O
-  speed_reference_m_per_s: 1.0      # K_v = 1 + v / 1 m/s
-  sample_period_reference_s: 0.1    # K_t = 1 + T_s / 0.1 s
-  frontal_gain: 1.0           # K_a
-  meeting_angle_rad: 3.141592653589793   # frontal
+  mass_kg: 5.0                # driven by a stiff PD
+  bubble:                     # eq. (10)
+    nominal_bubble_m: 0.05            # dbar_O
+    speed_reference_m_per_s: 1.0      # K_v = 1 + v / (1 m/s)
+    sample_period_reference_s: 0.1    # K_t = 1 + T_s / (0.1 s)
+    frontal_impact_gain: 1.0          # K_a
+    default_meeting_angle_rad: 3.141592653589793   # frontal
 contact:
   stiffness_N_per_m: 100.0    # k_m, eq. (3)
   dissipation_s_per_m: 0.001  # Hunt-Crossley, just enough for the solver (-0.2 % on the peak)
   plant_time_step_s: 0.001
 sensor:
-  sample_period_s: 0.02       # T_s
   noise_sigma_m: 0.005
-  window_size: 5              # l = 4
-  perception_range_m: 1.5     # d_P
   dropout_probability: 0.0
-  estimator_mode: line_fit
+estimator:                    # eq. (11)
+  sample_period_s: 0.02       # T_s
+  window_size: 5              # l = 4
+  noise_sigma_floor_m: 0.005  # the sensor's rated noise
+  perception_range_m: 1.5     # d_P
+  mode: line_fit
 ic:
   stiffness_N_per_m: 100.0    # k_0
   damping_N_s_per_m: 20.0     # b_0
@@ -57,6 +62,7 @@ msea:
   stiffness_blend_time_s: 0.2
   braking_plan_mode: exact
   stiffness_ramp_target: handover
-  distance_margin_m: 0.1                 # d_delta
-  force_margin_N: 0.5                    # F_delta
-  min_dwell_s: 0.05
+  switching:                             # Remark 8
+    distance_margin_m: 0.1               # d_delta
+    force_margin_N: 0.5                  # F_delta
+    min_dwell_s: 0.05

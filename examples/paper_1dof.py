@@ -42,7 +42,7 @@ def main():
     builder = DiagramBuilder()
     # 2. The physical scene: 1-DOF robot, moving obstacle, point contact with
     #    k_m = 100 N/m (eqs. 2-3).
-    scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
+    scene = add_one_dof_scene(builder, scene_config(scenario))
     # 3. A noisy range sensor (SceneGraph signed distance, 5 mm, 50 Hz) and the
     #    3-sigma estimator of eq. (11).
     sensor = add_range_sensor(builder, scene, sigma_m=0.005, sample_period_s=0.02)

@@ -17,7 +17,6 @@ import typing
 from importlib import resources
 from pathlib import Path
 
-import numpy as np
 from pydrake.common.yaml import yaml_load_data
 
 from msea_drake.core.braking import BrakingLimits
@@ -26,6 +25,7 @@ from msea_drake.core.controllers import ImpedanceController, MseaController, Sea
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
+from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -36,36 +36,6 @@ from msea_drake.core.validation import (
 )
 
 CONTROLLER_NAMES = ("IC", "SEA", "MSEA")
-
-
-@dataclasses.dataclass(frozen=True)
-class SinusoidConfig:
-    """x(t) = offset + amplitude sin(omega t + phase), in m."""
-
-    offset_m: float = 0.0
-    amplitude_m: float = 2.0
-    angular_frequency_rad_per_s: float = 1.0
-    phase_rad: float = 0.0
-
-    def __post_init__(self):
-        for field in dataclasses.fields(self):
-            require_finite(field.name, getattr(self, field.name))
-
-    def position_m(self, time_s):
-        """x(t) (floats or numpy arrays)."""
-        return self.offset_m + self.amplitude_m * np.sin(
-            self.angular_frequency_rad_per_s * np.asarray(time_s) + self.phase_rad
-        )
-
-    def velocity_m_per_s(self, time_s):
-        """xdot(t) (floats or numpy arrays)."""
-        omega = self.angular_frequency_rad_per_s
-        return self.amplitude_m * omega * np.cos(omega * np.asarray(time_s) + self.phase_rad)
-
-    @property
-    def max_speed_m_per_s(self) -> float:
-        """max |xdot| over time."""
-        return abs(self.amplitude_m * self.angular_frequency_rad_per_s)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,7 +50,7 @@ class ObstacleConfig:
         bubble: the K functions and dbar_O of eq. (10).
     """
 
-    path: SinusoidConfig = SinusoidConfig(offset_m=2.5, amplitude_m=-1.0)
+    path: Sinusoid = Sinusoid(offset_m=2.5, amplitude_m=-1.0)
     mass_kg: float = 5.0
     bubble: ObstacleBubbleParams = ObstacleBubbleParams()
 
@@ -157,7 +127,7 @@ class Scenario:
     seed: int = 0
     robot: RobotLimits = RobotLimits()
     robot_initial_position_m: float = 0.0
-    reference: SinusoidConfig = SinusoidConfig()
+    reference: Sinusoid = Sinusoid()
     obstacle: ObstacleConfig = ObstacleConfig()
     contact: ContactConfig = ContactConfig()
     sensor: SensorConfig = SensorConfig()

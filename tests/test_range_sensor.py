@@ -9,8 +9,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
+from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.diagrams.one_dof_scene import OneDofSceneConfig, add_one_dof_scene
 from msea_drake.systems.range_sensor import RangeSensor, add_range_sensor
+
+#: The Section V obstacle held still at x_O = 2.5 m.
+STATIC_OBSTACLE = Sinusoid(offset_m=2.5, amplitude_m=0.0)
 
 SAMPLE_PERIOD_S = 0.02  # T_s of the Section V defaults
 NOISE_STD_M = 0.005  # sigma of the Section V defaults
@@ -79,7 +83,7 @@ def test_noise_free_range_equals_gap_from_plant_positions():
 
 def test_noise_free_range_is_minus_penetration_in_contact():
     # 20 N into a static obstacle: the gap ends near -0.2 m (penetration).
-    config = OneDofSceneConfig(obstacle_amplitude_m=0.0, robot_initial_position_m=2.4)
+    config = OneDofSceneConfig(obstacle_path=STATIC_OBSTACLE, robot_initial_position_m=2.4)
     range_m, valid, gap_m = _SensorRig(config, 0.0, 0.0, push_force_N=20.0).run(1.0)
     assert np.min(gap_m) < -0.1
     assert np.all(valid == 1.0)

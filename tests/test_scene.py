@@ -16,17 +16,20 @@ from pydrake.systems.primitives import (
     MatrixGain,
 )
 
+from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.diagrams.one_dof_scene import (
     DEFAULT_URDF_DIRECTORY,
     MAX_CLEAN_PENETRATION_M,
     OBSTACLE_URDF_FILENAME,
     ROBOT_URDF_FILENAME,
     OneDofSceneConfig,
-    SinusoidalObstaclePath,
     add_one_dof_scene,
     series_stiffness_N_per_m,
     split_contact_stiffness_N_per_m,
 )
+
+#: The Section V obstacle held still at x_O = 2.5 m.
+STATIC_OBSTACLE = Sinusoid(offset_m=2.5, amplitude_m=0.0)
 
 
 def _simulate(config, push_force_N, damping_N_s_per_m, duration_s):
@@ -75,7 +78,7 @@ def test_static_push_force_is_series_stiffness_times_penetration(stiffness_N_per
     config = OneDofSceneConfig(
         contact_stiffness_N_per_m=stiffness_N_per_m,
         robot_to_obstacle_stiffness_ratio=ratio,
-        obstacle_amplitude_m=0.0,
+        obstacle_path=STATIC_OBSTACLE,
         robot_initial_position_m=2.5,  # touching the static obstacle
     )
     # b = 20 N s/m damps the contact oscillation (zeta >= 0.63) so that 3 s
@@ -107,7 +110,7 @@ def test_static_push_force_is_series_stiffness_times_penetration(stiffness_N_per
 def test_impact_force_follows_contact_law_at_every_step():
     # The robot starts 0.2 m away at rest and is pushed by 20 N (no damper):
     # it hits at 2 m/s and penetrates ~0.55 m, a harder contact than Section V's.
-    config = OneDofSceneConfig(obstacle_amplitude_m=0.0, robot_initial_position_m=2.3)
+    config = OneDofSceneConfig(obstacle_path=STATIC_OBSTACLE, robot_initial_position_m=2.3)
     _, x_R, x_O, _, force_N, _, _ = _simulate(config, 20.0, 0.0, 1.0)
     penetration_m = np.maximum(x_R - x_O, 0.0)
     spring_force_N = -config.contact_stiffness_N_per_m * penetration_m
@@ -129,7 +132,7 @@ def test_obstacle_tracks_path_and_free_robot_stays_at_rest():
     config = OneDofSceneConfig()
     times_s, x_R, x_O, xdot_O, force_N, _, _ = _simulate(config, 0.0, 0.0, 4.0 * math.pi)
     assert times_s[-1] == pytest.approx(4.0 * math.pi, abs=2e-3)
-    path = config.obstacle_path()
+    path = config.obstacle_path
     expected_m = np.array([path.position_m(t) for t in times_s])
     expected_m_per_s = np.array([path.velocity_m_per_s(t) for t in times_s])
     # Required < 1 mm; with the one-step lookahead the PD tracks to ~5e-10 m
@@ -147,7 +150,7 @@ def test_obstacle_tracks_path_while_in_contact():
     # rides it for half a period, penetration ~0.3 m.
     config = OneDofSceneConfig(robot_initial_position_m=2.5)
     times_s, x_R, x_O, _, force_N, _, _ = _simulate(config, 30.0, 20.0, math.pi)
-    path = config.obstacle_path()
+    path = config.obstacle_path
     expected_m = np.array([path.position_m(t) for t in times_s])
     in_contact = force_N < 0.0
     assert np.mean(in_contact) > 0.9
@@ -161,7 +164,7 @@ def test_set_initial_state_sets_velocities_and_positions():
     config = OneDofSceneConfig(
         robot_initial_position_m=0.3,
         robot_initial_velocity_m_per_s=0.7,
-        obstacle_phase_rad=0.5,
+        obstacle_path=Sinusoid(offset_m=2.5, amplitude_m=-1.0, phase_rad=0.5),
     )
     builder = DiagramBuilder()
     scene = add_one_dof_scene(builder, config)
@@ -186,7 +189,7 @@ def test_set_initial_state_sets_velocities_and_positions():
 def test_actuation_is_clamped_to_max_force():
     # 150 N asked, F_m = 100 N: free flight for 0.2 s covers a t^2 / 2 = 2 m
     # with a = 100 m/s^2, i.e. before the robot reaches the obstacle.
-    config = OneDofSceneConfig(obstacle_amplitude_m=0.0, obstacle_offset_m=10.0)
+    config = OneDofSceneConfig(obstacle_path=Sinusoid(offset_m=10.0, amplitude_m=0.0))
     times_s, x_R, *_ = _simulate(config, 150.0, 0.0, 0.2)
     # Symplectic Euler: x_n = a dt^2 n (n + 1) / 2, exact for F_m = 100 N.
     step_count = round(times_s[-1] / config.plant_time_step_s)
@@ -226,9 +229,7 @@ def test_default_urdf_files_parse_and_hold_the_default_numbers():
         ("plant_time_step_s", 0.0, "plant_time_step_s"),
         ("robot_initial_position_m", math.inf, "robot_initial_position_m"),
         ("obstacle_mass_kg", 0.0, "obstacle_mass_kg"),
-        ("obstacle_amplitude_m", -1.0, "amplitude_m"),
-        ("obstacle_angular_frequency_rad_per_s", -1.0, "angular_frequency"),
-        ("obstacle_offset_m", math.nan, "offset_m"),
+        ("obstacle_path", (2.5, -1.0, 1.0, 0.0), "obstacle_path"),
         ("obstacle_position_gain_N_per_m", 0.0, "obstacle_position_gain"),
         ("obstacle_velocity_gain_N_s_per_m", -1.0, "obstacle_velocity_gain"),
         # x_O(0) = 2.5: starting 1.0 m deep is not a clean x contact.
@@ -244,8 +245,8 @@ def test_config_is_frozen_and_path_matches_paper():
     config = OneDofSceneConfig()
     with pytest.raises(dataclasses.FrozenInstanceError):
         config.robot_mass_kg = 2.0  # type: ignore[misc]
-    path = config.obstacle_path()
-    assert path == SinusoidalObstaclePath(2.5, 1.0, 1.0, 0.0)
+    path = config.obstacle_path
+    assert path == Sinusoid(offset_m=2.5, amplitude_m=-1.0, angular_frequency_rad_per_s=1.0)
     for time_s in (0.0, 0.3, 2.0, 4.0 * math.pi):
         assert path.position_m(time_s) == 2.5 - math.sin(time_s)
         assert path.velocity_m_per_s(time_s) == -math.cos(time_s)

@@ -89,10 +89,6 @@ class RunLog:
 
 def scene_config(scenario: Scenario) -> OneDofSceneConfig:
     """The OneDofSceneConfig of a scenario."""
-    path = scenario.obstacle.path
-    # The scene writes its path as offset - A sin(w t + phase).
-    amplitude = path.amplitude_m
-    phase = path.phase_rad + (np.pi if amplitude > 0 else 0.0)
     return OneDofSceneConfig(
         robot_mass_kg=scenario.robot.mass_kg,
         max_force_N=scenario.robot.max_force_N,
@@ -101,10 +97,7 @@ def scene_config(scenario: Scenario) -> OneDofSceneConfig:
         plant_time_step_s=scenario.contact.plant_time_step_s,
         robot_initial_position_m=scenario.robot_initial_position_m,
         obstacle_mass_kg=scenario.obstacle.mass_kg,
-        obstacle_offset_m=path.offset_m,
-        obstacle_amplitude_m=abs(amplitude),
-        obstacle_angular_frequency_rad_per_s=path.angular_frequency_rad_per_s,
-        obstacle_phase_rad=phase,
+        obstacle_path=scenario.obstacle.path,
     )
 
 
@@ -152,7 +145,7 @@ def build_one_dof_diagram(
     sensor_period_s = scenario.estimator.sample_period_s
 
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
+    scene = add_one_dof_scene(builder, scene_config(scenario))
     sensor = add_range_sensor(
         builder,
         scene,
@@ -245,7 +238,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
     period_s = scenario.robot.control_period_s
     log_period_s = period_s if log_period_s is None else log_period_s
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, scene_config(scenario), obstacle_path=scenario.obstacle.path)
+    scene = add_one_dof_scene(builder, scene_config(scenario))
     reference_port = _add_reference(builder, scenario)
     desired = builder.AddNamedSystem("desired_state", Multiplexer([1, 1]))
     zero_velocity = builder.AddNamedSystem("zero_velocity", ConstantVectorSource([0.0]))

@@ -73,6 +73,7 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.primitives import AffineSystem
 
+from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -153,40 +154,6 @@ class ObstaclePath(Protocol):
 
 
 @dataclasses.dataclass(frozen=True)
-class SinusoidalObstaclePath:
-    """x_O(t) = offset - amplitude sin(omega t + phase) (Section V: 2.5 - sin t).
-
-    Attributes:
-        offset_m: Mean position (m).
-        amplitude_m: Amplitude (m), >= 0.
-        angular_frequency_rad_per_s: omega (rad/s), >= 0.
-        phase_rad: Phase (rad).
-    """
-
-    offset_m: float = 2.5
-    amplitude_m: float = 1.0
-    angular_frequency_rad_per_s: float = 1.0
-    phase_rad: float = 0.0
-
-    def __post_init__(self) -> None:
-        require_finite("offset_m", self.offset_m)
-        require_non_negative("amplitude_m", self.amplitude_m)
-        require_non_negative("angular_frequency_rad_per_s", self.angular_frequency_rad_per_s)
-        require_finite("phase_rad", self.phase_rad)
-
-    def position_m(self, time_s: float) -> float:
-        """x_O(t) (m)."""
-        angle = self.angular_frequency_rad_per_s * time_s + self.phase_rad
-        return self.offset_m - self.amplitude_m * math.sin(angle)
-
-    def velocity_m_per_s(self, time_s: float) -> float:
-        """xdot_O(t) (m/s)."""
-        omega = self.angular_frequency_rad_per_s
-        angle = omega * time_s + self.phase_rad
-        return -self.amplitude_m * omega * math.cos(angle)
-
-
-@dataclasses.dataclass(frozen=True)
 class OneDofSceneConfig:
     """Parameters of the Section V scene (defaults: the paper's numbers).
 
@@ -213,11 +180,8 @@ class OneDofSceneConfig:
         robot_initial_velocity_m_per_s: xdot_R(0) (m/s), applied by
             ``OneDofScene.set_initial_state``.
         obstacle_mass_kg: m_O (kg); barely matters under the stiff PD.
-        obstacle_offset_m: Path offset (m); also the obstacle joint's
-            reference x_ref (q_O = x_O - x_ref).
-        obstacle_amplitude_m: Path amplitude (m), >= 0 (0: static obstacle).
-        obstacle_angular_frequency_rad_per_s: Path omega (rad/s), >= 0.
-        obstacle_phase_rad: Path phase (rad).
+        obstacle_path: x_O(t) (Section V: 2.5 - sin t); its offset is also
+            the obstacle joint's reference x_ref (q_O = x_O - x_ref).
         obstacle_position_gain_N_per_m: Obstacle PD proportional gain (N/m).
         obstacle_velocity_gain_N_s_per_m: Obstacle PD derivative gain (N s/m).
     """
@@ -233,10 +197,7 @@ class OneDofSceneConfig:
     robot_initial_position_m: float = 0.0
     robot_initial_velocity_m_per_s: float = 0.0
     obstacle_mass_kg: float = 5.0
-    obstacle_offset_m: float = 2.5
-    obstacle_amplitude_m: float = 1.0
-    obstacle_angular_frequency_rad_per_s: float = 1.0
-    obstacle_phase_rad: float = 0.0
+    obstacle_path: Sinusoid = Sinusoid(offset_m=2.5, amplitude_m=-1.0)
     obstacle_position_gain_N_per_m: float = 1e7
     obstacle_velocity_gain_N_s_per_m: float = 1e4
 
@@ -261,7 +222,11 @@ class OneDofSceneConfig:
         require_positive("obstacle_mass_kg", self.obstacle_mass_kg)
         require_positive("obstacle_position_gain_N_per_m", self.obstacle_position_gain_N_per_m)
         require_positive("obstacle_velocity_gain_N_s_per_m", self.obstacle_velocity_gain_N_s_per_m)
-        path = self.obstacle_path()  # Validates the path parameters.
+        if not isinstance(self.obstacle_path, Sinusoid):
+            raise ValueError(
+                f"obstacle_path = {self.obstacle_path!r} is not allowed: it must be a Sinusoid"
+            )
+        path = self.obstacle_path
         initial_gap_m = path.position_m(0.0) - self.robot_initial_position_m
         if initial_gap_m <= -MAX_CLEAN_PENETRATION_M:
             raise ValueError(
@@ -270,15 +235,6 @@ class OneDofSceneConfig:
                 f"{path.position_m(0.0) + MAX_CLEAN_PENETRATION_M!r} (deeper "
                 "initial penetration is not a clean x-direction contact)"
             )
-
-    def obstacle_path(self) -> SinusoidalObstaclePath:
-        """The obstacle path x_O(t) these parameters describe."""
-        return SinusoidalObstaclePath(
-            offset_m=self.obstacle_offset_m,
-            amplitude_m=self.obstacle_amplitude_m,
-            angular_frequency_rad_per_s=self.obstacle_angular_frequency_rad_per_s,
-            phase_rad=self.obstacle_phase_rad,
-        )
 
     def contact_stiffnesses_N_per_m(self) -> tuple[float, float]:
         """(k_R, k_O) in N/m whose series combination is k_m (eq. (3))."""
@@ -518,7 +474,7 @@ def obstacle_urdf_text(
     origin = root.find("joint/origin")
     if origin is None:
         raise ValueError("URDF obstacle joint/origin not found")
-    origin.set("xyz", f"{config.obstacle_offset_m!r} 0 0")
+    origin.set("xyz", f"{config.obstacle_path.offset_m!r} 0 0")
     gains = root.find(f"transmission/actuator/{_drake_tag('controller_gains')}")
     if gains is None:
         raise ValueError("URDF obstacle drake:controller_gains not found")
@@ -545,7 +501,7 @@ def add_one_dof_scene(
         config: Scene parameters (default: the paper's).
         obstacle_path: Optional path x_O(t) replacing the config's sinusoid
             (any object with ``position_m(t)`` and ``velocity_m_per_s(t)``).
-            The joint reference x_ref stays ``config.obstacle_offset_m``: keep
+            The joint reference x_ref stays ``config.obstacle_path.offset_m``: keep
             the obstacle's resting positions near it (see module docstring).
         urdf_directory: Folder holding the two URDFs.
 
@@ -554,7 +510,7 @@ def add_one_dof_scene(
     """
     if config is None:
         config = OneDofSceneConfig()
-    path = config.obstacle_path() if obstacle_path is None else obstacle_path
+    path = config.obstacle_path if obstacle_path is None else obstacle_path
     plant_config = MultibodyPlantConfig(
         time_step=config.plant_time_step_s,
         contact_model="point",
@@ -568,7 +524,7 @@ def add_one_dof_scene(
     )
     robot_joint = plant.GetJointByName("robot_x", robot_model)
     obstacle_joint = plant.GetJointByName("obstacle_x", obstacle_model)
-    reference_m = config.obstacle_offset_m
+    reference_m = config.obstacle_path.offset_m
     robot_joint.set_default_translation(config.robot_initial_position_m)
     obstacle_joint.set_default_translation(path.position_m(0.0) - reference_m)
     plant.Finalize()

@@ -1,8 +1,16 @@
 """Shared fixtures: the paper scenario is simulated once per test session."""
 
+import hypothesis
 import pytest
 
 from msea_drake.scenario import load_scenario
+
+# Property tests are deterministic (same examples every run, no database) and
+# have no deadline: the machines are shared and timings are not tested.
+hypothesis.settings.register_profile(
+    "msea", derandomize=True, deadline=None, database=None, print_blob=True
+)
+hypothesis.settings.load_profile("msea")
 
 
 @pytest.fixture(scope="session")

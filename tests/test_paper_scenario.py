@@ -26,18 +26,26 @@ def summary(paper_result):
 
 
 def test_contact_force_is_series_spring_times_penetration(logs, paper_scenario):
-    """Eqs. (2)-(3): F_I = -k_m (x_R - x_O) in contact, within 2 %."""
+    """Eqs. (2)-(3): F_I = -k_m (x_R - x_O) in contact, within 2 %.
+
+    Drake's discrete contact is implicit: the force applied over the step
+    [t_k, t_k+1] is k_m times the penetration at t_k+1, and the plant (with
+    unsampled output ports) reports that force at t_k. So F_I[k] is compared
+    with the penetration one log sample later.
+    """
     k_m = paper_scenario.contact.stiffness_N_per_m
     for name, log in logs.items():
         penetration = log.robot_position_m - log.obstacle_position_m
-        force = log.interaction_force_N
-        # Away from the contact onset (where the plant's contact detection is
-        # one 1 ms step behind the penetration) the spring law must hold.
-        deep = penetration > 0.01
+        force = log.interaction_force_N[:-1]
+        penetration_end = penetration[1:]
+        deep = penetration_end > 0.01
         assert np.count_nonzero(deep) > 100, name
-        np.testing.assert_allclose(force[deep], -k_m * penetration[deep], rtol=0.02, err_msg=name)
+        np.testing.assert_allclose(
+            force[deep], -k_m * penetration_end[deep], rtol=0.02, err_msg=name
+        )
         # No force without penetration (eq. 2); F_I pushes back (<= 0).
-        assert np.all(np.abs(force[penetration < -1e-3]) <= CONTACT_FORCE_THRESHOLD_N), name
+        apart = (penetration_end < -1e-3) & (penetration[:-1] < -1e-3)
+        assert np.all(np.abs(force[apart]) <= CONTACT_FORCE_THRESHOLD_N), name
         assert np.all(force <= 1e-9), name
 
 

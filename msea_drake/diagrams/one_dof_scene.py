@@ -17,13 +17,17 @@ controller diagram needs:
   clamped by the plant to the effort limit F_m.
 - ``interaction_force_output_port``: F_I (N, along +x: negative when the
   obstacle pushes the robot back). It is the plant's generalized contact force
-  on the robot's single DOF. With the plant's sampled output ports (the
-  MultibodyPlantConfig default) it is the contact force of the step that
-  produced the current state, which Drake's implicit contact model makes
-  k_m times the current penetration (measured: 4e-11 relative in steady
-  contact; during an impact the dissipation term, see
-  ``contact_dissipation_s_per_m``, and the step in which contact begins or
-  ends add <= 0.3 % of the peak). It reads 0 before the first plant step.
+  on the robot's single DOF. The plant runs with *unsampled* output ports
+  (not the MultibodyPlantConfig default), so this is the contact force of the
+  step about to be taken from the current state and actuation; Drake's
+  implicit contact model makes it k_m times the penetration at the end of
+  that step (measured: 4e-11 relative in steady contact; during an impact the
+  dissipation term, see ``contact_dissipation_s_per_m``, and the step in
+  which contact begins or ends add <= 0.3 % of the peak). Unsampled ports
+  also let a Python controller run once per step: with sampled ports the
+  plant's discrete update invalidated the controller's cached force, which
+  was then computed twice (measured: 4 pi s MSEA run 2.14 s -> 1.83 s, the
+  C++ PID baseline 0.94 s -> 0.79 s).
 - ``robot_state_output_port``: [x_R (m), xdot_R (m/s)].
 - ``obstacle_state_output_port``: [x_O (m), xdot_O (m/s)] in world
   coordinates (the obstacle's joint coordinate is shifted, see below).
@@ -515,6 +519,8 @@ def add_one_dof_scene(
         time_step=config.plant_time_step_s,
         contact_model="point",
         discrete_contact_approximation=config.discrete_contact_approximation,
+        # See the module docstring (F_I, and one controller evaluation a step).
+        use_sampled_output_ports=False,
     )
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     parser = Parser(plant)

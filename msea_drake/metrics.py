@@ -5,8 +5,6 @@ All metrics are computed from a :class:`msea_drake.diagrams.one_dof.RunLog`
 force is exactly zero without penetration).
 """
 
-import math
-
 import numpy as np
 
 from msea_drake.core.fsm import Stage
@@ -107,24 +105,3 @@ def run_metrics(log, period_s: float) -> dict:
         metrics["min_tank_energy_J"] = float(np.min(log.telemetry["tank_energy_J"]))
         metrics["stage_intervals"] = stage_intervals(applied_stage, time_s, period_s)
     return metrics
-
-
-def stage_sequence_per_contact(metrics: dict) -> list[list[str]]:
-    """For each contact, the stages visited from the approach to the release.
-
-    Each entry lists the stage names of the intervals that overlap the window
-    from the end of the previous contact to the start of the next one.
-    """
-    contacts = metrics["contact_intervals_s"]
-    stages = metrics["stage_intervals"] or []
-    sequences = []
-    for index in range(len(contacts)):
-        window_start = contacts[index - 1][1] if index > 0 else -math.inf
-        window_end = contacts[index + 1][0] if index + 1 < len(contacts) else math.inf
-        visited = [
-            item["stage"]
-            for item in stages
-            if item["end_s"] > window_start and item["start_s"] < window_end
-        ]
-        sequences.append(visited)
-    return sequences

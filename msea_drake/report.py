@@ -5,7 +5,6 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 CONTROLLER_COLORS = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green"}
 STAGE_SHADES = {"II": ("gold", 0.30), "III": ("tab:red", 0.15)}
@@ -173,8 +172,3 @@ def write_figures(logs: dict, summary: dict, out_dir, scenario) -> list:
         axis.set_ylim(-0.6, 1.7)
         paths.append(_finish(figure, axis, out_dir / "safety_metric.png", SHADE_NOTE))
     return paths
-
-
-def stage_array(log) -> np.ndarray:
-    """The applied stage of a run as integers."""
-    return np.rint(log.telemetry["applied_stage"]).astype(int)

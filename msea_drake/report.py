@@ -7,6 +7,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 CONTROLLER_COLORS = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green"}
+#: Limit lines (the paper draws its constraints in green; the MSEA curve is
+#: green here, so the limits are dark green and dashed).
+LIMIT_COLOR = "darkgreen"
 STAGE_SHADES = {"II": ("gold", 0.30), "III": ("tab:red", 0.15)}
 
 TABLE_COLUMNS = (
@@ -70,8 +73,16 @@ def _finish(figure, axis, path, note):
 SHADE_NOTE = "shaded: MSEA Stage II (yellow), Stage III (red); dashed: MSEA contact start/end"
 
 
+def _plot_each(axis, logs: dict, signal, label_prefix: str = "") -> None:
+    """One line per controller: ``signal(log)`` against time."""
+    for name, log in logs.items():
+        axis.plot(
+            log.time_s, signal(log), color=CONTROLLER_COLORS[name], label=f"{label_prefix}{name}"
+        )
+
+
 def write_figures(logs: dict, summary: dict, out_dir, scenario) -> list:
-    """Writes positions, force, energy, stiffness and damping PNGs.
+    """Writes positions, force, energy, stiffness, damping and metric PNGs.
 
     Args:
         logs: RunLog by controller name.
@@ -86,33 +97,28 @@ def write_figures(logs: dict, summary: dict, out_dir, scenario) -> list:
     any_log = next(iter(logs.values()))
     paths = []
 
-    figure, axis = _figure("Fig. 8: positions", "x [m]")
-    _shade_stages(axis, msea)
+    def new_figure(title, ylabel):
+        figure, axis = _figure(title, ylabel)
+        _shade_stages(axis, msea)
+        return figure, axis
+
+    def save(figure, axis, name):
+        paths.append(_finish(figure, axis, out_dir / name, SHADE_NOTE))
+
+    figure, axis = new_figure("Fig. 8: positions", "x [m]")
     axis.plot(any_log.time_s, any_log.reference_position_m, "k:", lw=1.2, label="x_V reference")
     axis.plot(
         any_log.time_s, any_log.obstacle_position_m, color="0.4", lw=1.5, label="x_O obstacle"
     )
-    for name, log in logs.items():
-        axis.plot(
-            log.time_s, log.robot_position_m, color=CONTROLLER_COLORS[name], label=f"x_R {name}"
-        )
-    paths.append(_finish(figure, axis, out_dir / "positions.png", SHADE_NOTE))
+    _plot_each(axis, logs, lambda log: log.robot_position_m, "x_R ")
+    save(figure, axis, "positions.png")
 
-    figure, axis = _figure("Fig. 9: interaction force", "F_I [N]")
-    _shade_stages(axis, msea)
-    for name, log in logs.items():
-        axis.plot(log.time_s, log.interaction_force_N, color=CONTROLLER_COLORS[name], label=name)
-    paths.append(_finish(figure, axis, out_dir / "interaction_force.png", SHADE_NOTE))
+    figure, axis = new_figure("Fig. 9: interaction force", "F_I [N]")
+    _plot_each(axis, logs, lambda log: log.interaction_force_N)
+    save(figure, axis, "interaction_force.png")
 
-    figure, axis = _figure("Fig. 10: total energy E_tot (eq. 5) and tank energy", "energy [J]")
-    _shade_stages(axis, msea)
-    for name, log in logs.items():
-        axis.plot(
-            log.time_s,
-            log.telemetry["total_energy_J"],
-            color=CONTROLLER_COLORS[name],
-            label=f"E_tot {name}",
-        )
+    figure, axis = new_figure("Fig. 10: total energy E_tot (eq. 5) and tank energy", "energy [J]")
+    _plot_each(axis, logs, lambda log: log.telemetry["total_energy_J"], "E_tot ")
     if "MSEA" in logs:
         axis.plot(
             logs["MSEA"].time_s,
@@ -122,53 +128,40 @@ def write_figures(logs: dict, summary: dict, out_dir, scenario) -> list:
             ls="-.",
             label="tank H(s) MSEA",
         )
-    axis.axhline(scenario.msea.max_energy_J, color="green", lw=1, label="E_max")
-    axis.axhline(scenario.msea.safe_energy_J, color="green", lw=1, ls="--", label="E_SAFE")
+    axis.axhline(scenario.msea.max_energy_J, color=LIMIT_COLOR, lw=1.2, ls="-.", label="E_max")
+    axis.axhline(scenario.msea.safe_energy_J, color=LIMIT_COLOR, lw=1.2, ls="--", label="E_SAFE")
     if "SEA" in logs:
         axis.axhline(
             scenario.sea.energy_limit_J, color="tab:orange", lw=0.8, ls=":", label="SEA limit"
         )
-    paths.append(_finish(figure, axis, out_dir / "energy.png", SHADE_NOTE))
+    save(figure, axis, "energy.png")
 
-    figure, axis = _figure("Fig. 11: stiffness k", "k [N/m]")
-    _shade_stages(axis, msea)
-    for name, log in logs.items():
-        axis.plot(
-            log.time_s,
-            log.telemetry["stiffness_N_per_m"],
-            color=CONTROLLER_COLORS[name],
-            label=name,
-        )
-    paths.append(_finish(figure, axis, out_dir / "stiffness.png", SHADE_NOTE))
+    figure, axis = new_figure("Fig. 11: stiffness k", "k [N/m]")
+    _plot_each(axis, logs, lambda log: log.telemetry["stiffness_N_per_m"])
+    save(figure, axis, "stiffness.png")
 
-    figure, axis = _figure("Fig. 12: damping b", "b [N s/m]")
-    _shade_stages(axis, msea)
-    for name, log in logs.items():
-        axis.plot(
-            log.time_s,
-            log.telemetry["damping_N_s_per_m"],
-            color=CONTROLLER_COLORS[name],
-            label=name,
-        )
+    figure, axis = new_figure("Fig. 12: damping b", "b [N s/m]")
+    _plot_each(axis, logs, lambda log: log.telemetry["damping_N_s_per_m"])
     axis.axhline(
-        scenario.msea.damping_saturation_N_s_per_m, color="green", lw=1, label="b_sat (Remark 7)"
+        scenario.msea.damping_saturation_N_s_per_m,
+        color=LIMIT_COLOR,
+        lw=1.2,
+        ls="-.",
+        label="b_sat (Remark 7)",
     )
-    paths.append(_finish(figure, axis, out_dir / "damping.png", SHADE_NOTE))
+    save(figure, axis, "damping.png")
 
     if "MSEA" in logs:
         log = logs["MSEA"]
-        figure, axis = _figure("MSEA safety metric d (eq. 7) and its parts", "[m]")
-        _shade_stages(axis, msea)
-        axis.plot(log.time_s, log.metric["safety_metric_m"], color="k", label="d")
-        axis.plot(
-            log.time_s,
-            log.metric["perceived_distance_m"],
-            color="tab:blue",
-            label="dbar = min(d_S, d_P)",
-        )
-        axis.plot(log.time_s, log.metric["braking_distance_m"], color="tab:red", label="d_R")
-        axis.plot(log.time_s, log.metric["obstacle_bubble_m"], color="tab:orange", label="d_O")
+        figure, axis = new_figure("MSEA safety metric d (eq. 7) and its parts", "[m]")
+        for key, color, label in (
+            ("safety_metric_m", "k", "d"),
+            ("perceived_distance_m", "tab:blue", "dbar = min(d_S, d_P)"),
+            ("braking_distance_m", "tab:red", "d_R"),
+            ("obstacle_bubble_m", "tab:orange", "d_O"),
+        ):
+            axis.plot(log.time_s, log.metric[key], color=color, label=label)
         axis.axhline(0.0, color="0.3", lw=0.8)
         axis.set_ylim(-0.6, 1.7)
-        paths.append(_finish(figure, axis, out_dir / "safety_metric.png", SHADE_NOTE))
+        save(figure, axis, "safety_metric.png")
     return paths

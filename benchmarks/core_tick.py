@@ -28,6 +28,8 @@ def _msea_loop(params, ticks):
     """Runs a closed loop on a point mass; returns per-tick times (s)."""
     controller = MseaController(params.robot, params.msea)
     estimator = params.estimator
+    metric_params = params.metric
+    switching = params.msea.switching
     state = controller.initial_state()
     times, ranges, count = (0.0,) * estimator.window_size, (0.0,) * estimator.window_size, 0
     stage = 1
@@ -49,11 +51,9 @@ def _msea_loop(params, ticks):
             0.0,
             v,
             force,
-            params.metric,
+            metric_params,
         )
-        new_stage = next_stage(
-            stage, t - entry_s, metric.safety_metric_m, 0.0, params.msea.switching
-        )
+        new_stage = next_stage(stage, t - entry_s, metric.safety_metric_m, 0.0, switching)
         if new_stage != stage:
             stage, entry_s = new_stage, t
         state, out = controller.step(

@@ -12,6 +12,7 @@ values.
 """
 
 import dataclasses
+import functools
 import math
 import typing
 from importlib import resources
@@ -159,9 +160,9 @@ class Scenario:
         # Remark 5: the reference must be trackable within E_max.
         self.msea.check_reference_speed(self.robot.mass_kg, self.reference.max_speed_m_per_s)
 
-    @property
+    @functools.cached_property
     def metric(self) -> SafetyMetricParams:
-        """What eq. (7) needs: braking limits, bubble model, estimator."""
+        """What eq. (7) needs: braking limits, bubble model, estimator (built once)."""
         return SafetyMetricParams(
             braking=BrakingLimits(
                 max_acceleration_m_per_s2=self.robot.max_acceleration_m_per_s2,

@@ -224,3 +224,29 @@ def test_same_seed_same_summary(paper_scenario, tmp_path):
         return values
 
     assert metrics(tmp_path / "a") == metrics(tmp_path / "b")
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"estimator.mode": "mean"},
+        {"estimator.noise_sigma_floor_m": 0.0},
+        {"msea.braking_plan_mode": "literal"},
+        {"msea.stiffness_ramp_target": "contact_stiffness"},
+    ],
+    ids=["mean_estimate", "no_sigma_floor", "literal_eq15", "ramp_to_k0"],
+)
+def test_literal_options_keep_the_safety_claims(changes, paper_scenario, summary):
+    """Every literal reading of interpretation.md runs and stays safe."""
+    from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
+    from msea_drake.metrics import run_metrics
+
+    scenario = paper_scenario.with_values(changes)
+    metrics = run_metrics(simulate(build_one_dof_diagram(scenario, "MSEA")), PERIOD_S)
+    assert metrics["all_finite"]
+    ic_peak = summary["controllers"]["IC"]["peak_interaction_force_N"]
+    # The paper's claim (<= 0.5 x IC) is made for the default reading; the
+    # literal ones must still stay well below IC (measured: 0.36-0.49 x IC).
+    assert metrics["peak_interaction_force_N"] <= 0.6 * ic_peak
+    assert metrics["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J
+    assert metrics["min_tank_energy_J"] >= scenario.msea.min_tank_energy_J

@@ -180,7 +180,7 @@ class _ControllerBase:
         )
         return new_state, output
 
-    def _safe_output(self, state: ControllerState, inputs: ControllerInput):
+    def _safe_output(self, state: ControllerState):
         """Zero force for a non-finite robot state (nothing to react to)."""
         new_state = state._replace(force_N=0.0, initialized=1.0)
         return new_state, ControlOutput(
@@ -211,7 +211,7 @@ class ImpedanceController(_ControllerBase):
     def step(self, state: ControllerState, inputs: ControllerInput):
         """One control tick; returns (new state, output)."""
         if _unsafe_inputs(inputs):
-            return self._safe_output(state, inputs)
+            return self._safe_output(state)
         return self._finish(
             state,
             inputs,
@@ -238,7 +238,7 @@ class SeaController(_ControllerBase):
     def step(self, state: ControllerState, inputs: ControllerInput):
         """One control tick; returns (new state, output)."""
         if _unsafe_inputs(inputs):
-            return self._safe_output(state, inputs)
+            return self._safe_output(state)
         mass = self.robot.mass_kg
         error = self._error(inputs)
         velocity = inputs.velocity_m_per_s
@@ -365,7 +365,7 @@ class MseaController(_ControllerBase):
         robot = self.robot
         mass = robot.mass_kg
         if _unsafe_inputs(inputs):
-            return self._safe_output(state, inputs)
+            return self._safe_output(state)
         if state.initialized < 0.5:
             state = state._replace(position_m=inputs.position_m, stage_entry_time_s=inputs.time_s)
         error = self._error(inputs)
@@ -419,21 +419,19 @@ class MseaController(_ControllerBase):
                 # Eq. (18) with Remark 7 realises F_Cp(tau); once the profile
                 # has ended (F_Cp = 0) the damping blends into critical damping
                 # over the blend time, so the force has no step there.
-                tracking = laws.tracking_damping_N_s_per_m(
-                    stiffness,
-                    error,
-                    velocity,
-                    plan.force_N(elapsed, mass),
-                    params.damping_saturation_N_s_per_m,
-                )
                 after_s = elapsed - plan.duration_s
                 blend_s = params.stiffness_blend_time_s
-                if after_s <= 0.0:
-                    damping = tracking
-                elif blend_s <= 0.0 or after_s >= blend_s:
+                weight = 1.0 if blend_s <= 0.0 else min(max(after_s / blend_s, 0.0), 1.0)
+                if weight >= 1.0:
                     damping = critical
                 else:
-                    weight = after_s / blend_s
+                    tracking = laws.tracking_damping_N_s_per_m(
+                        stiffness,
+                        error,
+                        velocity,
+                        plan.force_N(elapsed, mass),
+                        params.damping_saturation_N_s_per_m,
+                    )
                     damping = (1.0 - weight) * tracking + weight * critical
             damping = min(damping, robot.max_stable_damping_N_s_per_m)
             return self._finish(state, inputs, stiffness, damping, error)

@@ -313,13 +313,11 @@ def _align_latched(telemetry: np.ndarray, time_s: np.ndarray) -> np.ndarray:
     tick at time_s[i]; the last tick's values are only published at the next
     time, so the final column repeats the previous one.
     """
-    tick_time_s = telemetry[0]
     aligned = np.empty_like(telemetry)
     aligned[:, :-1] = telemetry[:, 1:]
     aligned[:, -1] = telemetry[:, -1]
     if aligned.shape[1] > 1 and not np.allclose(aligned[0, :-1], time_s[:-1], atol=1e-9):
         raise RuntimeError("controller telemetry is not latched one log period behind")
-    del tick_time_s
     return aligned
 
 

@@ -14,7 +14,7 @@ import math
 import statistics
 import time
 
-from msea_drake.core.controllers import ControllerInput, ImpedanceController, MseaController
+from msea_drake.core.controllers import ImpedanceController, MseaController, slider_input
 from msea_drake.core.estimator import estimate_at_time, push_to_window
 from msea_drake.core.fsm import next_stage
 from msea_drake.core.metric import safety_metric
@@ -58,7 +58,9 @@ def _msea_loop(params, ticks):
             stage, entry_s = new_stage, t
         state, out = controller.step(
             state,
-            ControllerInput(t, x, v, 2.0 * math.sin(t), int(stage), metric.available_distance_m),
+            slider_input(
+                params.robot, t, x, v, 2.0 * math.sin(t), int(stage), metric.available_distance_m
+            ),
         )
         durations.append(clock() - start)
         force = out.force_N
@@ -77,7 +79,7 @@ def _ic_loop(params, ticks):
     for k in range(ticks):
         t = k * dt
         start = clock()
-        state, out = controller.step(state, ControllerInput(t, x, v, 2.0 * math.sin(t)))
+        state, out = controller.step(state, slider_input(params.robot, t, x, v, 2.0 * math.sin(t)))
         durations.append(clock() - start)
         v += out.force_N * dt
         x += v * dt

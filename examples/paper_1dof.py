@@ -1,99 +1,86 @@
 """The paper's Section V, built step by step: the template for your own robot.
 
-Builds the MSEA diagram with msea_drake's public pieces (Drake plant and
-contact, range sensor, PerceptionEstimator, StageFsm, TankImpedanceController,
-Meshcat), simulates it and prints the metrics. ``msea_drake.diagrams.one_dof``
-does the same wiring for all three controllers; this file spells it out.
+Builds the MSEA diagram from msea_drake's public pieces (the slider scene with
+Drake contact, the MSEA stack: range sensor, PerceptionEstimator, StageFsm,
+TankImpedanceController; Meshcat), simulates it and prints the metrics. Every
+number comes from the scenario (``msea_drake/scenarios/paper.yaml`` or
+``--scenario``). ``msea_drake.diagrams.one_dof`` does the same wiring for all
+three controllers, with more loggers.
 
 Run:
-    python examples/paper_1dof.py                 # 4 pi s, prints metrics
-    python examples/paper_1dof.py --meshcat       # also shows it in a browser
-    python examples/paper_1dof.py --duration 2.0
+    python examples/paper_1dof.py                      # 4 pi s, prints metrics
+    python examples/paper_1dof.py --meshcat            # also shows it in a browser
+    python examples/paper_1dof.py --duration 2.0 --controller IC
 """
 
 import argparse
+import time
 
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, Sine
+from pydrake.systems.primitives import LogVectorOutput
 
-from msea_drake.core.controllers import MseaController
+from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.diagrams.one_dof import scene_config
 from msea_drake.diagrams.one_dof_scene import add_one_dof_scene
-from msea_drake.scenario import load_scenario
-from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
-from msea_drake.systems.perception import PerceptionEstimator
-from msea_drake.systems.range_sensor import add_range_sensor
-from msea_drake.systems.stage_fsm import StageFsm
+from msea_drake.scenario import CONTROLLER_NAMES, load_scenario
+from msea_drake.systems.controller import TELEMETRY_FIELDS
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default=None, help="scenario YAML (default: the paper's)")
+    parser.add_argument("--controller", default="MSEA", choices=CONTROLLER_NAMES)
     parser.add_argument("--duration", type=float, default=None, help="simulated time (s)")
-    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
-    parser.add_argument("--meshcat", action="store_true", help="show the run in Meshcat")
+    parser.add_argument("--seed", type=int, default=None, help="sensor-noise seed")
+    parser.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="show the run in Meshcat in real time; keep the page open until Ctrl-C",
+    )
     args = parser.parse_args()
 
-    # 1. Parameters: the Section V scenario (validated core objects).
-    scenario = load_scenario()
-    duration_s = args.duration or scenario.duration_s
+    # 1. Parameters: a validated scenario (the Section V values by default).
+    scenario = load_scenario(args.scenario)
+    duration_s = scenario.duration_s if args.duration is None else args.duration
+    seed = scenario.seed if args.seed is None else args.seed
+    period_s = scenario.robot.control_period_s
 
     builder = DiagramBuilder()
-    # 2. The physical scene: 1-DOF robot, moving obstacle, point contact with
-    #    k_m = 100 N/m (eqs. 2-3).
+    # 2. The physical scene: the 1-DOF robot, the moving obstacle, compliant
+    #    contact with k_m from the scenario (eqs. 2-3), the reference x_V(t).
     scene = add_one_dof_scene(builder, scene_config(scenario))
-    # 3. A noisy range sensor (SceneGraph signed distance, 5 mm, 50 Hz) and the
-    #    3-sigma estimator of eq. (11).
-    sensor = add_range_sensor(builder, scene, sigma_m=0.005, sample_period_s=0.02)
-    estimator = builder.AddSystem(PerceptionEstimator(scenario.estimator))
-    builder.Connect(sensor.GetOutputPort("range_m"), estimator.GetInputPort("range_m"))
-    builder.Connect(sensor.GetOutputPort("valid"), estimator.GetInputPort("range_valid"))
-    # 4. The safety metric of eq. (7) and the three-stage FSM (Remark 8).
-    fsm = builder.AddSystem(
-        StageFsm(scenario.metric, scenario.msea.switching, scenario.robot.mass_kg, 1e-3)
-    )
-    # 5. The multi-stage energy-aware controller with its energy tank.
-    controller = builder.AddSystem(
-        TankImpedanceController(MseaController(scenario.robot, scenario.msea))
-    )
-    reference = builder.AddSystem(Sine(amplitude=2.0, frequency=1.0, phase=0.0, size=1))
+    # 3. The stack: noisy range sensor -> eq. (11) estimator -> eq. (7)
+    #    metric and the three-stage FSM (Remark 8) -> the controller with its
+    #    energy tank (eqs. 12-24), acting along each obstacle's contact axis.
+    stack = add_msea_stack(builder, scene, scenario, args.controller)
 
-    builder.Connect(estimator.GetOutputPort("estimate"), fsm.GetInputPort("perception"))
-    builder.Connect(scene.robot_state_output_port, fsm.GetInputPort("robot_state"))
-    builder.Connect(
-        controller.GetOutputPort("applied_force_N"), fsm.GetInputPort("control_force_N")
-    )
-    builder.Connect(scene.interaction_force_output_port, fsm.GetInputPort("interaction_force_N"))
-    builder.Connect(scene.robot_state_output_port, controller.GetInputPort("robot_state"))
-    builder.Connect(reference.get_output_port(0), controller.GetInputPort("reference_position_m"))
-    builder.Connect(fsm.GetOutputPort("stage"), controller.GetInputPort("stage"))
-    builder.Connect(
-        fsm.GetOutputPort("available_distance_m"), controller.GetInputPort("available_distance_m")
-    )
-    builder.Connect(controller.GetOutputPort("force_N"), scene.robot_actuation_input_port)
+    force_log = LogVectorOutput(scene.interaction_force_output_port, builder, period_s)
+    telemetry_log = LogVectorOutput(stack.controller.GetOutputPort("telemetry"), builder, period_s)
 
-    force_log = LogVectorOutput(scene.interaction_force_output_port, builder, 1e-3)
-    telemetry_log = LogVectorOutput(controller.GetOutputPort("telemetry"), builder, 1e-3)
-
-    # 6. Optional: Meshcat with the safety bubbles coloured by stage.
-    meshcat = None
+    # 4. Optional: Meshcat with the safety bubbles coloured by stage.
+    meshcat = visualizer = None
     if args.meshcat:
         from pydrake.geometry import Meshcat
 
         from msea_drake.diagrams.visualization import add_visualization
 
         meshcat = Meshcat()
-        add_visualization(builder, scene, fsm, controller, scenario, meshcat)
-        print(f"Meshcat: {meshcat.web_url()}")
+        visualizer = add_visualization(
+            builder, scene, stack.fsm, stack.controller, scenario, meshcat
+        )
+        print(f"Meshcat: {meshcat.web_url()} (open it now; the run starts in 3 s)")
+        time.sleep(3.0)
 
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
-    diagram.SetRandomContext(context, RandomGenerator(args.seed))
+    diagram.SetRandomContext(context, RandomGenerator(seed))
     scene.set_initial_state(context)
-    if meshcat is not None:
+    if visualizer is not None:
         simulator.set_target_realtime_rate(1.0)
+        visualizer.StartRecording()
     simulator.AdvanceTo(duration_s)
 
     forces = force_log.FindLog(context).data()[0]
@@ -101,10 +88,21 @@ def main():
     telemetry = telemetry_log.FindLog(context).data()[:, 1:]
     stage = telemetry[TELEMETRY_FIELDS.index("applied_stage")]
     tank = telemetry[TELEMETRY_FIELDS.index("tank_energy_J")]
-    print(f"simulated {duration_s:.3f} s")
-    print(f"peak |F_I|      = {abs(forces).max():.2f} N")
-    print(f"stage switches  = {int((stage[1:] != stage[:-1]).sum())}")
-    print(f"min tank energy = {tank.min():.3f} J")
+    print(f"{args.controller} on scenario '{scenario.name}', seed {seed}")
+    print(f"  simulated time   {duration_s:8.3f} s")
+    print(f"  peak |F_I|       {abs(forces).max():8.2f} N")
+    print(f"  stage switches   {int((stage[1:] != stage[:-1]).sum()):8d}")
+    print(f"  min tank energy  {tank.min():8.3f} J")
+
+    if visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+        print(f"Replay with the animation controls at {meshcat.web_url()}; Ctrl-C to quit.")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
 
 
 if __name__ == "__main__":

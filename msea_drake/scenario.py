@@ -36,7 +36,15 @@ from msea_drake.core.validation import (
     require_positive,
 )
 
-CONTROLLER_NAMES = ("IC", "SEA", "MSEA")
+#: The controllers a scenario can name, and how each is built from it.
+CONTROLLER_FACTORIES = {
+    "IC": lambda scenario: ImpedanceController(scenario.robot, scenario.ic),
+    "SEA": lambda scenario: SeaController(scenario.robot, scenario.sea),
+    "MSEA": lambda scenario: MseaController(scenario.robot, scenario.msea),
+}
+CONTROLLER_NAMES = tuple(CONTROLLER_FACTORIES)
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,23 +69,42 @@ class ObstacleConfig:
 
 @dataclasses.dataclass(frozen=True)
 class ContactConfig:
-    """Compliant point contact: k_m of eq. (3) and a little dissipation.
+    """Compliant contact: k_m of eq. (3), the contact model, a little dissipation.
 
     Attributes:
         stiffness_N_per_m: k_m > 0, the series combination of eq. (3).
         dissipation_s_per_m: Hunt-Crossley d >= 0, just enough for the solver.
         plant_time_step_s: the discrete plant's step; must equal T_R (the
             controller's zero-order hold is evaluated once per plant step).
+        contact_model: Drake's ``MultibodyPlantConfig.contact_model``:
+            "point" (default, the paper's eq. 2), "hydroelastic" or
+            "hydroelastic_with_fallback" (a compliant hydroelastic obstacle).
+        discrete_contact_approximation: Drake's
+            ``MultibodyPlantConfig.discrete_contact_approximation``: "lagged"
+            (default), "similar" or "sap".
+        hydroelastic_modulus_Pa: the obstacle's hydroelastic modulus E > 0;
+            None: the E that gives a flat contact the stiffness k_m.
     """
 
     stiffness_N_per_m: float = 100.0
     dissipation_s_per_m: float = 0.001
     plant_time_step_s: float = 1e-3
+    contact_model: str = "point"
+    discrete_contact_approximation: str = "lagged"
+    hydroelastic_modulus_Pa: float | None = None
 
     def __post_init__(self):
         require_positive("contact.stiffness_N_per_m", self.stiffness_N_per_m)
         require_non_negative("contact.dissipation_s_per_m", self.dissipation_s_per_m)
         require_positive("contact.plant_time_step_s", self.plant_time_step_s)
+        require_choice("contact.contact_model", self.contact_model, CONTACT_MODELS)
+        require_choice(
+            "contact.discrete_contact_approximation",
+            self.discrete_contact_approximation,
+            DISCRETE_CONTACT_APPROXIMATIONS,
+        )
+        if self.hydroelastic_modulus_Pa is not None:
+            require_positive("contact.hydroelastic_modulus_Pa", self.hydroelastic_modulus_Pa)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,6 +142,8 @@ class Scenario:
         robot_initial_position_m: x_R(0) (m).
         reference: x_V(t) (Section V: 2 sin t).
         obstacle: x_O(t), its mass and bubble model.
+        extra_obstacles: further obstacles (the slider's approach from the
+            right too); the FSM acts on the most critical one.
         contact: k_m, dissipation and the plant step.
         sensor: range noise and dropout.
         estimator: eq. (11): T_s, window, sigma floor, d_P, mode.
@@ -130,6 +159,7 @@ class Scenario:
     robot_initial_position_m: float = 0.0
     reference: Sinusoid = Sinusoid()
     obstacle: ObstacleConfig = ObstacleConfig()
+    extra_obstacles: tuple[ObstacleConfig, ...] = ()
     contact: ContactConfig = ContactConfig()
     sensor: SensorConfig = SensorConfig()
     estimator: EstimatorParams = EstimatorParams()
@@ -148,6 +178,13 @@ class Scenario:
                 raise ValueError(
                     f"{field.name} = {value!r} is not allowed: it must be a {expected.__name__}"
                 )
+        if not isinstance(self.extra_obstacles, tuple) or not all(
+            isinstance(extra, ObstacleConfig) for extra in self.extra_obstacles
+        ):
+            raise ValueError(
+                f"extra_obstacles = {self.extra_obstacles!r} is not allowed: it must be a "
+                "list of obstacle sections"
+            )
         if not math.isclose(
             self.contact.plant_time_step_s, self.robot.control_period_s, rel_tol=1e-9
         ):
@@ -173,14 +210,30 @@ class Scenario:
             estimator=self.estimator,
         )
 
+    @property
+    def obstacles(self) -> tuple[ObstacleConfig, ...]:
+        """Every obstacle, the first one (``obstacle``) first."""
+        return (self.obstacle, *self.extra_obstacles)
+
+    def obstacle_metrics(self, count: int | None = None) -> tuple[SafetyMetricParams, ...]:
+        """Eq. (7)'s parameters per obstacle: each with its own bubble model.
+
+        Args:
+            count: the scene's number of obstacles (None: this scenario's).
+                A scene with more obstacles than the scenario describes uses
+                the first obstacle's bubble model for the rest.
+        """
+        obstacles = self.obstacles
+        count = len(obstacles) if count is None else count
+        return tuple(
+            dataclasses.replace(self.metric, bubble=obstacles[min(i, len(obstacles) - 1)].bubble)
+            for i in range(count)
+        )
+
     def make_controller(self, name: str):
-        """The core controller for "IC", "SEA" or "MSEA"."""
+        """The core controller named ``name`` (``CONTROLLER_NAMES``)."""
         require_choice("controller", name, CONTROLLER_NAMES)
-        if name == "IC":
-            return ImpedanceController(self.robot, self.ic)
-        if name == "SEA":
-            return SeaController(self.robot, self.sea)
-        return MseaController(self.robot, self.msea)
+        return CONTROLLER_FACTORIES[name](self)
 
     def with_values(self, values: dict) -> "Scenario":
         """A copy with some fields changed, by dotted path.
@@ -199,6 +252,15 @@ class Scenario:
 
 def _field_types(cls) -> dict:
     return typing.get_type_hints(cls)
+
+
+def _tuple_item_type(annotation):
+    """The dataclass T of ``tuple[T, ...]``, else None."""
+    if typing.get_origin(annotation) is tuple:
+        args = typing.get_args(annotation)
+        if len(args) == 2 and args[1] is Ellipsis and dataclasses.is_dataclass(args[0]):
+            return args[0]
+    return None
 
 
 def _replace_path(obj, names, value, full_path):
@@ -224,8 +286,15 @@ def _from_data(cls, data, path: str):
     for key, value in data.items():
         expected = types[key]
         child = f"{path}.{key}" if path else key
+        item_type = _tuple_item_type(expected)
         if dataclasses.is_dataclass(expected):
             value = _from_data(expected, value, child)
+        elif item_type is not None:
+            if not isinstance(value, list):
+                raise ValueError(f"{child} = {value!r} is not allowed: it must be a list")
+            value = tuple(
+                _from_data(item_type, item, f"{child}[{index}]") for index, item in enumerate(value)
+            )
         elif expected is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         kwargs[key] = value

@@ -22,6 +22,7 @@ from msea_drake.core.controllers import (
     ImpedanceController,
     MseaController,
     SeaController,
+    slider_input,
 )
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 
@@ -73,8 +74,8 @@ def simulate(
     ticks = []
     for k in range(round(duration_s / PERIOD)):
         time_s = k * PERIOD
-        inputs = ControllerInput(
-            time_s, position, velocity, reference(time_s), stage(time_s), distance(time_s)
+        inputs = slider_input(
+            ROBOT, time_s, position, velocity, reference(time_s), stage(time_s), distance(time_s)
         )
         if corrupt is not None:
             inputs = corrupt(k, inputs)
@@ -119,9 +120,13 @@ def test_ic_is_eq4_exactly():
     # The run stays below F_m (max 24.5 N); the actuator limit separately:
     # eq. (4) asks 100 * 2 - 20 * (-1) = 220 N, clipped to F_m = 100 N.
     controller = ImpedanceController(ROBOT, gains)
-    _, output = controller.step(controller.initial_state(), ControllerInput(0.0, 0.0, -1.0, 2.0))
+    _, output = controller.step(
+        controller.initial_state(), slider_input(ROBOT, 0.0, 0.0, -1.0, 2.0)
+    )
     assert output.force_N == ROBOT.max_force_N
-    _, output = controller.step(controller.initial_state(), ControllerInput(0.0, 0.0, 1.0, -2.0))
+    _, output = controller.step(
+        controller.initial_state(), slider_input(ROBOT, 0.0, 0.0, 1.0, -2.0)
+    )
     assert output.force_N == -ROBOT.max_force_N
 
 
@@ -162,7 +167,9 @@ def test_msea_stage_one_energy_cap(amplitude):
     capped = 0
     for k in range(int(4.0 * math.pi / PERIOD)):
         time_s = k * PERIOD
-        inputs = ControllerInput(time_s, position, velocity, amplitude * math.sin(3.0 * time_s), 1)
+        inputs = slider_input(
+            ROBOT, time_s, position, velocity, amplitude * math.sin(3.0 * time_s), 1
+        )
         state, output = controller.step(state, inputs)
         kinetic = 0.5 * MASS * velocity * velocity
         assert 0.0 <= output.stiffness_N_per_m <= params.free_motion_stiffness_N_per_m
@@ -340,7 +347,7 @@ def test_stage_two_follows_the_planned_profile():
         tau = tick.inputs.time_s - entry_s
         velocity = tick.inputs.velocity_m_per_s
         # Eq. (17): linear ramp to the stiffness Stage III would apply now.
-        target_k = controller.handover_stiffness_N_per_m(error_m(tick), velocity)
+        target_k = controller.handover_stiffness_N_per_m(MASS, error_m(tick), velocity)
         expected_k = start_k + (target_k - start_k) * min(tau / ramp_s, 1.0)
         assert tick.output.stiffness_N_per_m == pytest.approx(expected_k, rel=1e-12)
         if tau > plan.duration_s:
@@ -392,7 +399,7 @@ CASES = [(name, stage) for name in CONTROLLERS for stage in ((1, 2, 3) if name =
 def test_non_finite_robot_state_gives_zero_force(name, stage, field, bad):
     controller = CONTROLLERS[name]()
     state, position, velocity, time_s = _warm_state(controller, stage)
-    inputs = ControllerInput(time_s, position, velocity, reference(time_s), stage, 0.5)
+    inputs = slider_input(ROBOT, time_s, position, velocity, reference(time_s), stage, 0.5)
     new_state, output = controller.step(state, inputs._replace(**{field: bad}))
     assert output.force_N == 0.0
     assert _all_finite(output)
@@ -407,7 +414,7 @@ def test_non_finite_robot_state_gives_zero_force(name, stage, field, bad):
 def test_non_finite_reference_gives_pure_damping(name, stage, bad):
     controller = CONTROLLERS[name]()
     state, position, velocity, time_s = _warm_state(controller, stage)
-    inputs = ControllerInput(time_s, position, velocity, bad, stage, 0.5)
+    inputs = slider_input(ROBOT, time_s, position, velocity, bad, stage, 0.5)
     _, output = controller.step(state, inputs)
     assert _all_finite(output)
     assert output.damping_N_s_per_m >= 0.0
@@ -426,8 +433,8 @@ def test_bad_available_distance_is_finite(stage, bad):
     controller = MseaController(ROBOT)
     state, position, velocity, time_s = _warm_state(controller, 1)
     for k in range(100):
-        inputs = ControllerInput(
-            time_s + k * PERIOD, position, velocity, reference(time_s), stage, bad
+        inputs = slider_input(
+            ROBOT, time_s + k * PERIOD, position, velocity, reference(time_s), stage, bad
         )
         state, output = controller.step(state, inputs)
         assert _all_finite(output)
@@ -439,7 +446,7 @@ def test_bad_available_distance_is_finite(stage, bad):
 def test_unknown_stage_is_treated_as_contact(unknown):
     controller = MseaController(ROBOT)
     state, position, velocity, time_s = _warm_state(controller, 1)
-    inputs = ControllerInput(time_s, position, velocity, reference(time_s), unknown, 0.5)
+    inputs = slider_input(ROBOT, time_s, position, velocity, reference(time_s), unknown, 0.5)
     as_contact = controller.step(state, inputs._replace(stage=3))
     assert controller.step(state, inputs) == as_contact
 
@@ -450,7 +457,7 @@ def test_non_finite_stage_does_not_raise(bad):
     # MseaController.step. A Drake port carries the stage as a double.
     controller = MseaController(ROBOT)
     state, position, velocity, time_s = _warm_state(controller, 1)
-    inputs = ControllerInput(time_s, position, velocity, reference(time_s), bad, 0.5)
+    inputs = slider_input(ROBOT, time_s, position, velocity, reference(time_s), bad, 0.5)
     new_state, output = controller.step(state, inputs)
     assert _all_finite(output)
     # The safe side is the most conservative stage, as for unknown stages.
@@ -460,7 +467,7 @@ def test_non_finite_stage_does_not_raise(bad):
 def test_non_finite_time_in_stage_two_is_finite():
     controller = MseaController(ROBOT)
     state, position, velocity, time_s = _warm_state(controller, 2)
-    inputs = ControllerInput(math.nan, position, velocity, reference(time_s), 2, 0.5)
+    inputs = slider_input(ROBOT, math.nan, position, velocity, reference(time_s), 2, 0.5)
     _, output = controller.step(state, inputs)
     assert _all_finite(output)
 
@@ -500,7 +507,7 @@ def test_first_tick_fault(field, stage):
     # into state.position_m; it is overwritten before the tank uses it.)
     controller = MseaController(ROBOT)
     state = controller.initial_state()
-    inputs = ControllerInput(0.0, 0.1, 0.5, 0.2, stage, 0.5)
+    inputs = slider_input(ROBOT, 0.0, 0.1, 0.5, 0.2, stage, 0.5)
     state, output = controller.step(state, inputs._replace(**{field: math.nan}))
     assert output.force_N == 0.0
     assert _all_finite(output)
@@ -533,3 +540,37 @@ def test_state_layout():
 def test_wrong_parameter_types_raise(build, name):
     with pytest.raises(ValueError, match=name):
         build()
+
+
+def test_stage_two_arrival_never_speeds_the_approach_up():
+    """After the braking profile, while closing in, the control force never
+    pushes the robot towards the obstacle (eq. 18 with F_Cp(T) = 0, floored at
+    critical damping): the closing speed does not grow again before contact.
+    Stage II from 0.6 s on, with room D = 0.3 m (plan T = 0.34 s)."""
+    controller = MseaController(ROBOT)
+    ticks = simulate(controller, 1.6, stage=lambda t: 1 if t < 0.6 else 2, distance=lambda t: 0.3)
+    entry = next(i for i, tick in enumerate(ticks) if tick.state.stage == 2)
+    plan = MseaController.plan_of(ticks[entry].state, ROBOT.max_jerk_m_per_s3)
+    assert plan is not None
+    after = [
+        tick
+        for tick in ticks[entry:]
+        if tick.inputs.time_s - ticks[entry].inputs.time_s > plan.duration_s
+        and tick.inputs.velocity_m_per_s > 0.0
+    ]
+    assert len(after) > 50  # the check covers a real stretch of closing in
+    # F_C = k e - b v with b = b_sat tanh(r / b_sat), r = k e / v: Remark 7's
+    # saturation keeps b a little below r, so F_C = v (r - b_sat tanh(r /
+    # b_sat)) <= v r^3 / (3 b_sat^2) (x - tanh x <= x^3 / 3): a few mN here.
+    b_sat = MseaParams().damping_saturation_N_s_per_m
+    for tick in after:
+        velocity = tick.inputs.velocity_m_per_s
+        spring_N = tick.output.stiffness_N_per_m * (
+            tick.inputs.reference_position_m - tick.inputs.position_m
+        )
+        raw = max(spring_N / velocity, 0.0)
+        assert tick.output.force_N <= velocity * raw**3 / (3.0 * b_sat**2) + 1e-9
+    speeds = [tick.inputs.velocity_m_per_s for tick in after]
+    # Without the hold, the spring pulled the robot in from about 0.2 to 0.45 m/s.
+    # Measured: +2 % from the tanh deficit above.
+    assert max(speeds) <= 1.05 * speeds[0]

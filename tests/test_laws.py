@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from msea_drake.core import laws
+from msea_drake.core.controllers import max_stable_damping_N_s_per_m
 from msea_drake.core.params import MseaParams, RobotLimits, SeaLimits
 
 # Absolute tolerance of the energy caps, as fixed by the issue. The capped
@@ -145,10 +146,17 @@ def test_power_limit_holds_with_the_controllers_damping_clip(law, error, velocit
     mass = robot.mass_kg
     nominal, energy_limit = SECTION_V_ENERGY_LAWS[law]
     power_limit = _MSEA.safe_power_W if law == "stage_III_eq20" else _SEA.power_limit_W
-    assert nominal * energy_limit / (2.0 * power_limit) <= (robot.max_stable_damping_N_s_per_m)
+    assert nominal * energy_limit / (2.0 * power_limit) <= (
+        max_stable_damping_N_s_per_m(mass, robot.control_period_s)
+    )
     k = laws.energy_limited_stiffness_N_per_m(nominal, energy_limit, mass, error, velocity)
     b = laws.power_limited_damping_N_s_per_m(
-        mass, k, power_limit, error, velocity, robot.max_stable_damping_N_s_per_m
+        mass,
+        k,
+        power_limit,
+        error,
+        velocity,
+        max_stable_damping_N_s_per_m(mass, robot.control_period_s),
     )
     power_W = laws.impedance_force_N(k, b, error, velocity) * velocity
     # Rounding of (k e v - P) / v^2 * v^2 with |k e v| <= sqrt(2 k E) * 3 < 100 W.

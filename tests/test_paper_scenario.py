@@ -99,10 +99,15 @@ def test_ic_matches_independent_integration(logs, paper_scenario):
 
 
 def test_msea_halves_the_peak_force_of_ic(summary):
+    """The paper's claim (<= 0.5), and <= 0.35 with the Stage II arrival damping.
+
+    Measured: 7.63 N / 24.82 N = 0.31 (blending into critical damping after
+    the braking profile gave 0.39).
+    """
     controllers = summary["controllers"]
     assert (
         controllers["MSEA"]["peak_interaction_force_N"]
-        <= 0.5 * controllers["IC"]["peak_interaction_force_N"]
+        <= 0.35 * controllers["IC"]["peak_interaction_force_N"]
     )
 
 

@@ -11,6 +11,7 @@ import math
 import pytest
 
 from msea_drake.core import validation
+from msea_drake.core.controllers import max_stable_damping_N_s_per_m
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.fsm import StageSwitchingParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
@@ -29,7 +30,10 @@ def test_section_v_defaults():
     robot = RobotLimits()
     assert (robot.mass_kg, robot.max_force_N, robot.control_period_s) == (1.0, 100.0, 1e-3)
     assert robot.max_acceleration_m_per_s2 == 100.0  # a_m = F_m / m_R, eq. (8)
-    assert robot.max_stable_damping_N_s_per_m == pytest.approx(1000.0)  # m_R / T_R
+    # m_R / T_R, the damping clip the controllers apply per tick with m_u.
+    assert max_stable_damping_N_s_per_m(robot.mass_kg, robot.control_period_s) == pytest.approx(
+        1000.0
+    )
     gains = ImpedanceGains()
     assert (gains.stiffness_N_per_m, gains.damping_N_s_per_m) == (100.0, 20.0)
     sea = SeaLimits()

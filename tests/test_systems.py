@@ -1,5 +1,6 @@
 """Each LeafSystem alone with FixValue inputs, and one small closed loop."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,6 +15,7 @@ from msea_drake.core.controllers import (
     ImpedanceController,
     MseaController,
     SeaController,
+    slider_input,
 )
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.fsm import Stage, StageSwitchingParams
@@ -21,7 +23,7 @@ from msea_drake.core.metric import SafetyMetricParams, safety_metric
 from msea_drake.core.params import RobotLimits
 from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
 from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
-from msea_drake.systems.stage_fsm import METRIC_FIELDS, StageFsm
+from msea_drake.systems.stage_fsm import DECISION_FIELDS, METRIC_FIELDS, StageFsm
 
 ROBOT = RobotLimits()
 ESTIMATOR = EstimatorParams()
@@ -106,19 +108,26 @@ def test_perception_estimator_fails_safe_on_dropped_samples():
 # -------------------------------------------------------------------- StageFsm
 
 
+def _axis(velocity, mass=1.0, max_force=100.0, position=0.0, reference=0.0):
+    return [mass, max_force, position, velocity, reference]
+
+
 def _fsm_context(system, distance_m, closing_m_per_s, velocity, force_N=0.0, contact_N=0.0):
+    """One obstacle; the approach acceleration is (F_C + F_I) / m_R (eq. 1)."""
     context = system.CreateDefaultContext()
     system.GetInputPort("perception").FixValue(
         context, [distance_m, closing_m_per_s, 0.005, 5.0, 0.0]
     )
-    system.GetInputPort("robot_state").FixValue(context, [0.0, velocity])
-    system.GetInputPort("control_force_N").FixValue(context, [force_N])
+    system.GetInputPort("contact_axes").FixValue(context, _axis(velocity))
+    system.GetInputPort("approach_acceleration_m_per_s2").FixValue(
+        context, [(force_N + contact_N) / ROBOT.mass_kg]
+    )
     system.GetInputPort("interaction_force_N").FixValue(context, [contact_N])
     return context
 
 
 def test_stage_fsm_computes_eq7_and_switches():
-    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
     # Far: Stage I, and the metric output equals the core's eq. (7).
     context = _fsm_context(system, 1.0, 1.0, 1.0)
     _advance(system, context, 0.0105)
@@ -139,9 +148,54 @@ def test_stage_fsm_computes_eq7_and_switches():
     assert system.GetOutputPort("stage").Eval(context)[0] == Stage.AT_CONTACT
 
 
+def test_stage_fsm_uses_the_axis_force_limit_per_tick():
+    """a_m = F_m,u / m_u of the input (eq. 8), not a constant robot mass."""
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
+    braking = []
+    for mass_kg in (1.0, 4.0):
+        context = _fsm_context(system, 1.0, 1.0, 1.0)
+        system.GetInputPort("contact_axes").FixValue(context, _axis(1.0, mass=mass_kg))
+        _advance(system, context, 0.0105)
+        braking.append(
+            system.GetOutputPort("safety_metric").Eval(context)[
+                METRIC_FIELDS.index("braking_distance_m")
+            ]
+        )
+        limits = BrakingLimits.from_force_limit(mass_kg, 100.0, 1000.0, 1e-3)
+        expected = safety_metric(
+            1.0, 1.0, 5, 0.01, 1.0, 0.0, dataclasses.replace(METRIC, braking=limits)
+        )
+        assert braking[-1] == pytest.approx(expected.braking_distance_m, rel=1e-12)
+    # Four times the mass, a quarter of the deceleration: a longer stop.
+    assert braking[1] > braking[0]
+
+
+def test_stage_fsm_picks_the_most_critical_obstacle():
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3, num_obstacles=2)
+    context = system.CreateDefaultContext()
+    far = [1.2, 0.5, 0.005, 5.0, 0.0]
+    near = [0.4, 0.5, 0.005, 5.0, 0.0]
+    system.GetInputPort("perception").FixValue(context, far + near)
+    system.GetInputPort("contact_axes").FixValue(context, _axis(0.5) + _axis(0.5))
+    system.GetInputPort("approach_acceleration_m_per_s2").FixValue(context, [0.0, 0.0])
+    system.GetInputPort("interaction_force_N").FixValue(context, [0.0])
+    _advance(system, context, 0.0015)
+    assert system.GetOutputPort("critical_obstacle").Eval(context)[0] == 1
+    metric = system.GetOutputPort("safety_metric").Eval(context)
+    assert metric[METRIC_FIELDS.index("perceived_distance_m")] == pytest.approx(0.4)
+    decision = system.GetOutputPort("decision").Eval(context)
+    assert decision[DECISION_FIELDS.index("critical_obstacle")] == 1
+    # Swap them: the first one is now critical.
+    system.GetInputPort("perception").FixValue(context, near + far)
+    _advance(system, context, 0.003)
+    assert system.GetOutputPort("critical_obstacle").Eval(context)[0] == 0
+
+
 def test_stage_fsm_nan_inputs_go_conservative():
-    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
     context = _fsm_context(system, math.nan, math.nan, math.nan, math.nan, math.nan)
+    system.GetInputPort("perception").FixValue(context, [math.nan] * 5)
+    system.GetInputPort("contact_axes").FixValue(context, [math.nan] * 5)
     _advance(system, context, 0.005)
     assert system.GetOutputPort("stage").Eval(context)[0] == Stage.AT_CONTACT
     assert np.all(np.isfinite(system.GetOutputPort("safety_metric").Eval(context)))
@@ -150,18 +204,22 @@ def test_stage_fsm_nan_inputs_go_conservative():
 # ------------------------------------------------------ TankImpedanceController
 
 
+def _decision(stage, available_m=math.inf, critical=0.0):
+    metric = dict.fromkeys(METRIC_FIELDS, 0.0)
+    metric["available_distance_m"] = available_m
+    return [stage, critical, *metric.values()]
+
+
 @pytest.mark.parametrize(
     "core", [ImpedanceController(ROBOT), SeaController(ROBOT), MseaController(ROBOT)]
 )
 def test_controller_force_equals_the_core_step(core):
     system = TankImpedanceController(core)
     context = system.CreateDefaultContext()
-    system.GetInputPort("robot_state").FixValue(context, [0.1, 0.5])
-    system.GetInputPort("reference_position_m").FixValue(context, [0.4])
-    system.GetInputPort("stage").FixValue(context, [1.0])
-    system.GetInputPort("available_distance_m").FixValue(context, [1.0])
+    system.GetInputPort("contact_axes").FixValue(context, _axis(0.5, position=0.1, reference=0.4))
+    system.GetInputPort("decision").FixValue(context, _decision(1.0, 1.0))
     force = system.GetOutputPort("force_N").Eval(context)[0]
-    _, expected = core.step(core.initial_state(), ControllerInput(0.0, 0.1, 0.5, 0.4, 1, 1.0))
+    _, expected = core.step(core.initial_state(), slider_input(ROBOT, 0.0, 0.1, 0.5, 0.4, 1, 1.0))
     assert force == pytest.approx(expected.force_N, abs=1e-12)
     # After one tick the latched telemetry holds that tick.
     _advance(system, context, 0.0005)
@@ -172,16 +230,45 @@ def test_controller_force_equals_the_core_step(core):
     )
 
 
+def test_controller_acts_along_the_critical_axis():
+    """Two axes: the decision's critical index selects m_u, F_m,u and the state."""
+    core = ImpedanceController(ROBOT)
+    system = TankImpedanceController(core, num_obstacles=2)
+    context = system.CreateDefaultContext()
+    first = _axis(0.5, position=0.1, reference=0.4)
+    second = _axis(-0.2, max_force=3.0, position=0.0, reference=1.0)
+    system.GetInputPort("contact_axes").FixValue(context, first + second)
+    for critical, (position, velocity, reference, limit) in (
+        (0, (0.1, 0.5, 0.4, 100.0)),
+        (1, (0.0, -0.2, 1.0, 3.0)),
+    ):
+        system.GetInputPort("decision").FixValue(context, _decision(1.0, critical=critical))
+        force = system.GetOutputPort("force_N").Eval(context)[0]
+        _, expected = core.step(
+            core.initial_state(),
+            ControllerInput(0.0, position, velocity, reference, 1.0, limit),
+        )
+        assert force == pytest.approx(expected.force_N, abs=1e-12)
+    assert abs(force) == 3.0  # the second axis's force limit
+
+
 def test_controller_nan_state_gives_zero_force():
     system = TankImpedanceController(MseaController(ROBOT))
     context = system.CreateDefaultContext()
-    system.GetInputPort("robot_state").FixValue(context, [math.nan, 0.5])
-    system.GetInputPort("reference_position_m").FixValue(context, [0.4])
-    system.GetInputPort("stage").FixValue(context, [math.nan])
-    system.GetInputPort("available_distance_m").FixValue(context, [math.nan])
+    system.GetInputPort("contact_axes").FixValue(context, _axis(0.5, position=math.nan))
+    system.GetInputPort("decision").FixValue(context, [math.nan] * len(DECISION_FIELDS))
     assert system.GetOutputPort("force_N").Eval(context)[0] == 0.0
     _advance(system, context, 0.01)
     assert np.all(np.isfinite(system.GetOutputPort("telemetry").Eval(context)))
+
+
+@pytest.mark.parametrize("bad_mass", [0.0, -1.0, math.nan, math.inf])
+def test_controller_bad_effective_mass_gives_zero_force(bad_mass):
+    system = TankImpedanceController(MseaController(ROBOT))
+    context = system.CreateDefaultContext()
+    system.GetInputPort("contact_axes").FixValue(context, _axis(0.5, mass=bad_mass, reference=1))
+    system.GetInputPort("decision").FixValue(context, _decision(1.0))
+    assert system.GetOutputPort("force_N").Eval(context)[0] == 0.0
 
 
 def test_bad_construction_is_refused():
@@ -189,10 +276,14 @@ def test_bad_construction_is_refused():
         TankImpedanceController("MSEA")
     with pytest.raises(ValueError, match="control_period_s"):
         TankImpedanceController(ImpedanceController(ROBOT), control_period_s=0.0)
+    with pytest.raises(ValueError, match="num_obstacles"):
+        TankImpedanceController(ImpedanceController(ROBOT), num_obstacles=0)
     with pytest.raises(ValueError, match="params"):
         PerceptionEstimator(object())
-    with pytest.raises(ValueError, match="mass_kg"):
-        StageFsm(METRIC, StageSwitchingParams(), 0.0, 1e-3)
+    with pytest.raises(ValueError, match="control_period_s"):
+        StageFsm(METRIC, StageSwitchingParams(), 0.0)
+    with pytest.raises(ValueError, match="metric_params"):
+        StageFsm((METRIC,), StageSwitchingParams(), 1e-3, num_obstacles=2)
 
 
 # ------------------------------------------------------------ small closed loop
@@ -200,20 +291,29 @@ def test_bad_construction_is_refused():
 
 def _closed_loop(duration_s=1.5):
     """A point mass (Drake double integrator) under MSEA, FSM and estimator."""
-    from pydrake.systems.primitives import Integrator, Multiplexer
+    from pydrake.systems.primitives import Adder, AffineSystem, Gain, Integrator, Multiplexer
 
     builder = DiagramBuilder()
     velocity = builder.AddSystem(Integrator(1))
     position = builder.AddSystem(Integrator(1))
     state = builder.AddSystem(Multiplexer([1, 1]))
     controller = builder.AddSystem(TankImpedanceController(MseaController(ROBOT)))
-    fsm = builder.AddSystem(StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3))
+    fsm = builder.AddSystem(StageFsm(METRIC, StageSwitchingParams(), 1e-3))
     estimator = builder.AddSystem(PerceptionEstimator(ESTIMATOR))
     wall = builder.AddSystem(ConstantVectorSource([1.0]))  # obstacle at x = 1 m
-    reference = builder.AddSystem(ConstantVectorSource([1.5]))  # behind the wall
     valid = builder.AddSystem(ConstantVectorSource([1.0]))
-    from pydrake.systems.primitives import Adder, Gain
-
+    # Identity projection: [m, F_m, x, v, x_V = 1.5 (behind the wall)].
+    axes = builder.AddSystem(
+        AffineSystem(
+            A=np.zeros((0, 0)),
+            B=np.zeros((0, 2)),
+            f0=np.zeros(0),
+            C=np.zeros((5, 0)),
+            D=np.array([[0, 0], [0, 0], [1, 0], [0, 1], [0, 0]], dtype=float),
+            y0=np.array([ROBOT.mass_kg, ROBOT.max_force_N, 0.0, 0.0, 1.5]),
+        )
+    )
+    acceleration = builder.AddSystem(Gain(1.0 / ROBOT.mass_kg, 1))
     negate = builder.AddSystem(Gain(-1.0, 1))
     gap = builder.AddSystem(Adder(2, 1))
     zero = builder.AddSystem(ConstantVectorSource([0.0]))
@@ -226,18 +326,16 @@ def _closed_loop(duration_s=1.5):
     builder.Connect(negate.get_output_port(), gap.get_input_port(1))
     builder.Connect(gap.get_output_port(), estimator.GetInputPort("range_m"))
     builder.Connect(valid.get_output_port(), estimator.GetInputPort("range_valid"))
+    builder.Connect(state.get_output_port(), axes.get_input_port())
+    builder.Connect(controller.GetOutputPort("applied_force_N"), acceleration.get_input_port())
     builder.Connect(estimator.GetOutputPort("estimate"), fsm.GetInputPort("perception"))
-    builder.Connect(state.get_output_port(), fsm.GetInputPort("robot_state"))
+    builder.Connect(axes.get_output_port(), fsm.GetInputPort("contact_axes"))
     builder.Connect(
-        controller.GetOutputPort("applied_force_N"), fsm.GetInputPort("control_force_N")
+        acceleration.get_output_port(), fsm.GetInputPort("approach_acceleration_m_per_s2")
     )
     builder.Connect(zero.get_output_port(), fsm.GetInputPort("interaction_force_N"))
-    builder.Connect(state.get_output_port(), controller.GetInputPort("robot_state"))
-    builder.Connect(reference.get_output_port(), controller.GetInputPort("reference_position_m"))
-    builder.Connect(fsm.GetOutputPort("stage"), controller.GetInputPort("stage"))
-    builder.Connect(
-        fsm.GetOutputPort("available_distance_m"), controller.GetInputPort("available_distance_m")
-    )
+    builder.Connect(axes.get_output_port(), controller.GetInputPort("contact_axes"))
+    builder.Connect(fsm.GetOutputPort("decision"), controller.GetInputPort("decision"))
     stage_log = LogVectorOutput(fsm.GetOutputPort("stage"), builder, 1e-3)
     state_log = LogVectorOutput(state.get_output_port(), builder, 1e-3)
     diagram = builder.Build()

@@ -17,12 +17,12 @@
   state [q_O, qdot_O] on plant.get_desired_state_input_port(obstacle). The
   effort limit is large so that the PD is never saturated.
 
-  Collision geometry: a 1 m cube whose left face is at x_O, so against the
-  robot's sphere the signed distance is exactly x_O - x_R.
+  Collision geometry (registered in code with its contact properties by
+  msea_drake.diagrams.one_dof_scene): a 1 m cube whose left face is at x_O, so
+  against the robot's sphere the signed distance is exactly x_O - x_R.
 
-  The numbers below are the defaults (m_O = 5 kg, k_O = 200 N/m for
-  k_m = 100 N/m, eq. (3)); msea_drake.diagrams.one_dof_scene rewrites them
-  before parsing.
+  The numbers below are the defaults (m_O = 5 kg); msea_drake.diagrams.one_dof_scene
+  rewrites mass, joint origin and PD gains before parsing.
 -->
 <robot name="obstacle" xmlns:drake="http://drake.mit.edu">
   <link name="world"/>
@@ -42,19 +42,6 @@
         <color rgba="0.9 0.5 0.1 0.8"/>
       </material>
     </visual>
-    <collision name="obstacle_collision">
-      <origin xyz="0.5 0 0" rpy="0 0 0"/>
-      <geometry>
-        <box size="1.0 1.0 1.0"/>
-      </geometry>
-      <drake:proximity_properties>
-        <drake:point_contact_stiffness value="200.0"/>
-        <drake:hunt_crossley_dissipation value="0.001"/>
-        <drake:relaxation_time value="5e-05"/>
-        <drake:mu_dynamic value="0.0"/>
-        <drake:mu_static value="0.0"/>
-      </drake:proximity_properties>
-    </collision>
   </link>
   <joint name="obstacle_x" type="prismatic">
     <parent link="world"/>

@@ -5,19 +5,21 @@
   the robot's contact point (its front, facing the obstacle on its right).
   Gravity acts along -z, across the joint, so it never enters the x motion.
 
-  Collision geometry: a sphere of radius r = 0.5 m whose centre sits at
+  Collision geometry (registered in code with its contact properties by
+  msea_drake.diagrams.one_dof_scene, so point or hydroelastic contact can be
+  chosen per scenario): with point contact a sphere of radius r = 0.5 m whose centre sits at
   x_R - r, so its front point is exactly x_R. Against the obstacle's 1 m cube
   the signed distance is exactly x_O - x_R (sphere-box is an analytic query),
   and the contact normal stays exactly -x on the robot while the penetration
   is below r + 0.5 m = 1.0 m (= F_m / k_m at the defaults): beyond that the
   sphere centre would be nearer another face of the cube.
 
+  With hydroelastic contact, a rigid 0.5 m cube whose front face is at x_R.
+
   The numbers below are the defaults: m_R = 1 kg, F_m = 100 N (the effort
-  limit, which the discrete plant enforces on the actuation), k_R = 200 N/m so
-  that k_m = 100 N/m with the obstacle's k_O = 200 N/m (eq. (3)), friction 0
-  and a small dissipation for the contact solver.
-  msea_drake.diagrams.one_dof_scene rewrites mass, inertia, effort limit,
-  stiffness and dissipation from its OneDofSceneConfig before parsing.
+  limit, which the discrete plant enforces on the actuation).
+  msea_drake.diagrams.one_dof_scene rewrites mass, inertia and effort limit
+  from its OneDofSceneConfig before parsing.
 -->
 <robot name="one_dof_robot" xmlns:drake="http://drake.mit.edu">
   <link name="world"/>
@@ -37,19 +39,6 @@
         <color rgba="0.2 0.4 0.9 1.0"/>
       </material>
     </visual>
-    <collision name="robot_collision">
-      <origin xyz="-0.5 0 0" rpy="0 0 0"/>
-      <geometry>
-        <sphere radius="0.5"/>
-      </geometry>
-      <drake:proximity_properties>
-        <drake:point_contact_stiffness value="200.0"/>
-        <drake:hunt_crossley_dissipation value="0.001"/>
-        <drake:relaxation_time value="5e-05"/>
-        <drake:mu_dynamic value="0.0"/>
-        <drake:mu_static value="0.0"/>
-      </drake:proximity_properties>
-    </collision>
   </link>
   <joint name="robot_x" type="prismatic">
     <parent link="world"/>

@@ -548,6 +548,7 @@ def braking_distance_m(
     limits: BrakingLimits,
     *,
     nan_speed_m_per_s: float = DEFAULT_NAN_SPEED_M_PER_S,
+    max_acceleration_m_per_s2: float | None = None,
 ) -> float:
     """The robot's safety bubble d_R in eq. (7), the fast per-tick path.
 
@@ -573,6 +574,9 @@ def braking_distance_m(
         limits: a_m (eq. (8)), j_m and T_R (eq. (9)).
         nan_speed_m_per_s: worst-case speed, m/s (>= 0), used only on the
             fault path (and only validated there, to keep the tick cheap).
+        max_acceleration_m_per_s2: a_m of this tick (eq. 8 along the contact
+            axis, F_m,u / m_u), m/s^2; None uses ``limits``. The caller
+            guarantees it is finite and > 0 (``msea_drake.core.metric`` does).
 
     Returns:
         d_R, m: finite and >= 0; 0 when moving away (v0 <= 0 and a0 <= 0,
@@ -583,7 +587,11 @@ def braking_distance_m(
     # Remark 1 shortcut; the bounds keep NaN and -inf for the fault path.
     if _NEGATIVE_INFINITY < v0 <= 0.0 and _NEGATIVE_INFINITY < a0 <= 0.0:
         return 0.0
-    a_m = limits.max_acceleration_m_per_s2
+    a_m = (
+        limits.max_acceleration_m_per_s2
+        if max_acceleration_m_per_s2 is None
+        else max_acceleration_m_per_s2
+    )
     j_m = limits.max_jerk_m_per_s3
     control_period_s = limits.control_period_s
     if not (math.isfinite(v0) and math.isfinite(a0)):

@@ -10,7 +10,16 @@ A step takes the state after the previous tick and the measurements of this
 tick and returns the new state and the force to hold over the next control
 period (zero-order hold).
 
-MSEA details fixed by ``shared/design/interpretation.md``:
+The laws act along one direction, the *contact axis* u. Every tick the
+caller passes the axis quantities in :class:`ControllerInput`: the position
+and velocity along u (approach positive), the reference along u, the
+effective mass m_u and the force limit F_m,u along it. For the paper's slider
+u is +x and the projection is the identity (m_u = m_R, F_m,u = F_m); for an
+arm ``msea_drake.core.projection`` computes them from the Jacobian at the
+closest point. No controller reads a constant robot mass: eq. (8) becomes
+a_m = F_m,u / m_u per tick.
+
+MSEA details (see docs/interpretation.md):
 
 - Stage I: eqs. (12)-(13). Stage II: eqs. (14)-(18) with Remark 7, planned
   once at entry by :func:`msea_drake.core.braking_plan.plan_braking`.
@@ -20,13 +29,28 @@ MSEA details fixed by ``shared/design/interpretation.md``:
   a switch by comparing it with the stage it applied last tick.
 - After any switch the stiffness may rise towards the new stage's nominal
   value only linearly over ``stiffness_blend_time_s``; decreases apply at once.
+  Entering Stage I or III, the damping may fall from its value at the switch
+  only linearly over the same time (more damping only dissipates, so eq. 21's
+  power cap and the tank still hold), so leaving the Stage II arrival damping
+  does not step the force.
+- Stage II arrival: once the braking profile has ended, while the robot is
+  still closing in, eq. (18) goes on with the profile's final force
+  F_Cp(T) = 0, floored at critical damping: b = max(b_crit, (k e) / v)
+  (Remark 7 saturation), so the spring cannot speed the approach up again
+  and contact starts at the lowest closing speed the plan reached. Holding
+  the last profile tick's b instead brakes on (measured on the paper
+  scenario: peak F_I 6.2 N instead of 7.6 N) but lags the reference more
+  (free-motion RMSE 0.1656 m instead of 0.1639 m); blending into critical
+  damping, the earlier reading, let the spring pull the robot in at 0.45 m/s
+  (9.7 N, RMSE 0.1625 m).
 - Non-finite measurements take the safe side: a non-finite position,
-  velocity or time gives zero force; a non-finite reference gives pure
-  damping; an unknown stage command is applied as Stage III.
+  velocity, time, effective mass or force limit (or a non-positive mass or
+  limit) gives zero force; a non-finite reference gives pure damping; an
+  unknown stage command is applied as Stage III.
 """
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 from msea_drake.core import laws, tank
 from msea_drake.core.braking_plan import BrakingPlan, plan_braking
@@ -44,6 +68,7 @@ class ControllerState(NamedTuple):
         stage: the stage applied last tick (0 for IC / SEA).
         stage_entry_time_s: when the current stage began.
         stiffness_at_switch_N_per_m: applied k just before that switch.
+        damping_at_switch_N_s_per_m: applied b just before that switch.
         force_N: F_C held since the last tick.
         stiffness_N_per_m: k applied last tick.
         damping_N_s_per_m: b applied last tick.
@@ -62,6 +87,7 @@ class ControllerState(NamedTuple):
     stage: float = NO_STAGE
     stage_entry_time_s: float = 0.0
     stiffness_at_switch_N_per_m: float = 0.0
+    damping_at_switch_N_s_per_m: float = 0.0
     force_N: float = 0.0
     stiffness_N_per_m: float = 0.0
     damping_N_s_per_m: float = 0.0
@@ -102,23 +128,95 @@ class ControlOutput(NamedTuple):
 
 
 class ControllerInput(NamedTuple):
-    """Measurements of one tick.
+    """Measurements of one tick, along the contact axis u.
 
     Attributes:
-        time_s: t_k.
-        position_m: x_R.
-        velocity_m_per_s: xdot_R.
-        reference_position_m: x_V.
+        time_s: t_k (s).
+        position_m: robot position along u (m; x_R on the slider). Any origin:
+            only its change over one tick is used (the tank's exact work).
+        velocity_m_per_s: robot velocity along u (m/s), positive towards the
+            obstacle (xdot_R on the slider).
+        reference_position_m: x_V along u (m), same origin as ``position_m``.
+        effective_mass_kg: m_u = 1 / (J_u M^-1 J_u^T) (kg; m_R on the slider).
+        max_force_N: F_m,u, the largest force the actuators can apply along
+            u (N; F_m on the slider).
         stage: the FSM's stage (ignored by IC / SEA).
-        available_distance_m: D = dbar - d_O, the room for Stage II braking.
+        available_distance_m: D = dbar - d_O (m), the room for Stage II
+            braking.
+        separation_distance_m: dbar = min(d_S, d_P) (m), for controllers that
+            act on the separation itself (SSM).
+        closing_speed_m_per_s: estimated closing speed (m/s, positive when the
+            gap shrinks), for SSM.
     """
 
     time_s: float
     position_m: float
     velocity_m_per_s: float
     reference_position_m: float
+    effective_mass_kg: float
+    max_force_N: float
     stage: int = NO_STAGE
     available_distance_m: float = math.inf
+    separation_distance_m: float = math.inf
+    closing_speed_m_per_s: float = 0.0
+
+
+class Controller(Protocol):
+    """What every controller offers (IC, SEA, MSEA, and your own).
+
+    ``step`` is a pure function of (state, inputs): the caller keeps the
+    state (a Drake Context, or a variable in a real control loop).
+    """
+
+    #: True when the controller reads ``ControllerInput.stage`` (MSEA).
+    has_stages: bool
+
+    def initial_state(self) -> ControllerState:
+        """The state before the first tick."""
+        ...
+
+    def step(
+        self, state: ControllerState, inputs: ControllerInput
+    ) -> tuple[ControllerState, ControlOutput]:
+        """One control tick: the new state and the output to hold."""
+        ...
+
+
+def slider_input(
+    robot: RobotLimits,
+    time_s: float,
+    position_m: float,
+    velocity_m_per_s: float,
+    reference_position_m: float,
+    stage: int = NO_STAGE,
+    available_distance_m: float = math.inf,
+) -> ControllerInput:
+    """The inputs of the paper's 1-DOF slider: the identity projection.
+
+    On the slider the contact axis is +x, so m_u = m_R and F_m,u = F_m.
+
+    Args:
+        robot: the slider's m_R and F_m.
+        time_s: t_k (s).
+        position_m: x_R (m).
+        velocity_m_per_s: xdot_R (m/s).
+        reference_position_m: x_V (m).
+        stage: the FSM's stage.
+        available_distance_m: dbar - d_O (m).
+
+    Returns:
+        The ControllerInput.
+    """
+    return ControllerInput(
+        time_s,
+        position_m,
+        velocity_m_per_s,
+        reference_position_m,
+        robot.mass_kg,
+        robot.max_force_N,
+        stage,
+        available_distance_m,
+    )
 
 
 def _clip_force(force_N: float, max_force_N: float) -> float:
@@ -126,11 +224,24 @@ def _clip_force(force_N: float, max_force_N: float) -> float:
 
 
 def _unsafe_inputs(inputs: ControllerInput) -> bool:
+    """True when the tick cannot be trusted: zero force is the safe side."""
     return not (
         math.isfinite(inputs.position_m)
         and math.isfinite(inputs.velocity_m_per_s)
         and math.isfinite(inputs.time_s)
+        and 0.0 < inputs.effective_mass_kg < math.inf
+        and 0.0 < inputs.max_force_N < math.inf
     )
+
+
+def max_stable_damping_N_s_per_m(mass_kg: float, control_period_s: float) -> float:
+    """m_u / T_R: above it, damping held over one period overshoots.
+
+    A zero-order-held damping force -b v with b T_R / m >= 2 makes the
+    sampled velocity diverge; half that bound keeps the velocity from
+    reversing within one period.
+    """
+    return mass_kg / control_period_s
 
 
 class _ControllerBase:
@@ -159,8 +270,7 @@ class _ControllerBase:
     ) -> tuple[ControllerState, ControlOutput]:
         velocity = inputs.velocity_m_per_s
         force = _clip_force(
-            laws.impedance_force_N(stiffness, damping, error_m, velocity),
-            self.robot.max_force_N,
+            laws.impedance_force_N(stiffness, damping, error_m, velocity), inputs.max_force_N
         )
         new_state = state._replace(
             force_N=force,
@@ -174,7 +284,7 @@ class _ControllerBase:
             force,
             stiffness,
             damping,
-            laws.total_energy_J(self.robot.mass_kg, stiffness, error_m, velocity),
+            laws.total_energy_J(inputs.effective_mass_kg, stiffness, error_m, velocity),
             force * velocity,
             new_state.tank_energy_J,
         )
@@ -191,6 +301,9 @@ class _ControllerBase:
             0.0,
             state.tank_energy_J,
         )
+
+    def _max_damping(self, inputs: ControllerInput) -> float:
+        return max_stable_damping_N_s_per_m(inputs.effective_mass_kg, self.robot.control_period_s)
 
     @staticmethod
     def _error(inputs: ControllerInput) -> float:
@@ -239,7 +352,7 @@ class SeaController(_ControllerBase):
         """One control tick; returns (new state, output)."""
         if _unsafe_inputs(inputs):
             return self._safe_output(state)
-        mass = self.robot.mass_kg
+        mass = inputs.effective_mass_kg
         error = self._error(inputs)
         velocity = inputs.velocity_m_per_s
         stiffness = laws.energy_limited_stiffness_N_per_m(
@@ -255,13 +368,19 @@ class SeaController(_ControllerBase):
             self.limits.power_limit_W,
             error,
             velocity,
-            self.robot.max_stable_damping_N_s_per_m,
+            self._max_damping(inputs),
         )
         return self._finish(state, inputs, stiffness, damping, error)
 
 
 class MseaController(_ControllerBase):
-    """The multi-stage energy-aware controller of Section IV (see module doc)."""
+    """The multi-stage energy-aware controller of Section IV (see module doc).
+
+    ``step`` handles what every tick shares (faults, the tank's charge, stage
+    switches) and hands over to one method per stage:
+    :meth:`free_motion_step` (Stage I), :meth:`collision_expected_step`
+    (Stage II) and :meth:`at_contact_step` (Stage III).
+    """
 
     has_stages = True
     has_tank = True
@@ -282,13 +401,21 @@ class MseaController(_ControllerBase):
             tank_energy_J=params.initial_tank_energy_J,
         )
 
-    def handover_stiffness_N_per_m(self, error_m: float, velocity_m_per_s: float) -> float:
-        """The stiffness Stage III would apply now, eq. (20)."""
+    def handover_stiffness_N_per_m(
+        self, mass_kg: float, error_m: float, velocity_m_per_s: float
+    ) -> float:
+        """The stiffness Stage III would apply now, eq. (20).
+
+        Args:
+            mass_kg: m_u (kg).
+            error_m: x_V - x_R along u (m).
+            velocity_m_per_s: velocity along u (m/s).
+        """
         params = self.params
         return laws.energy_limited_stiffness_N_per_m(
             params.contact_stiffness_N_per_m,
             params.safe_energy_J,
-            self.robot.mass_kg,
+            mass_kg,
             error_m,
             velocity_m_per_s,
         )
@@ -304,6 +431,14 @@ class MseaController(_ControllerBase):
             return nominal
         return start + (nominal - start) * (elapsed / blend_s)
 
+    def _damping_floor(self, state: ControllerState, time_s: float) -> float:
+        """Lower bound on b after a switch: linear decay from the switch value."""
+        blend_s = self.params.stiffness_blend_time_s
+        elapsed = time_s - state.stage_entry_time_s
+        if blend_s <= 0.0 or elapsed >= blend_s:
+            return 0.0
+        return state.damping_at_switch_N_s_per_m * (1.0 - elapsed / blend_s)
+
     def _enter_stage(
         self, state: ControllerState, inputs: ControllerInput, stage: int, error: float
     ) -> ControllerState:
@@ -311,6 +446,7 @@ class MseaController(_ControllerBase):
             stage=float(stage),
             stage_entry_time_s=inputs.time_s,
             stiffness_at_switch_N_per_m=state.stiffness_N_per_m,
+            damping_at_switch_N_s_per_m=state.damping_N_s_per_m,
             plan_active=0.0,
         )
         if stage == Stage.COLLISION_EXPECTED:
@@ -320,17 +456,17 @@ class MseaController(_ControllerBase):
     def _plan_stage2(self, state: ControllerState, inputs: ControllerInput, error: float):
         """Eqs. (14)-(16) at Stage II entry: the braking plan and ramp length."""
         params = self.params
-        robot = self.robot
+        mass = inputs.effective_mass_kg
         velocity = inputs.velocity_m_per_s
-        energy = laws.total_energy_J(robot.mass_kg, state.stiffness_N_per_m, error, velocity)
+        energy = laws.total_energy_J(mass, state.stiffness_N_per_m, error, velocity)
         plan = plan_braking(
             velocity,
             state.force_N,
             energy - params.safe_energy_J,
             inputs.available_distance_m,
-            robot.mass_kg,
-            robot.max_acceleration_m_per_s2,
-            robot.max_jerk_m_per_s3,
+            mass,
+            inputs.max_force_N / mass,  # eq. (8) along u
+            self.robot.max_jerk_m_per_s3,
             params.braking_plan_mode,
         )
         if plan is None:
@@ -361,16 +497,12 @@ class MseaController(_ControllerBase):
 
     def step(self, state: ControllerState, inputs: ControllerInput):
         """One control tick; returns (new state, output)."""
-        params = self.params
-        robot = self.robot
-        mass = robot.mass_kg
         if _unsafe_inputs(inputs):
             return self._safe_output(state)
+        params = self.params
         if state.initialized < 0.5:
             state = state._replace(position_m=inputs.position_m, stage_entry_time_s=inputs.time_s)
         error = self._error(inputs)
-        velocity = inputs.velocity_m_per_s
-        time_s = inputs.time_s
 
         # Eq. (22): charge the tank with the exact work of the held force over
         # the last period, while in Stage III.
@@ -389,76 +521,99 @@ class MseaController(_ControllerBase):
         stage = int(inputs.stage) if inputs.stage in (1, 2, 3) else int(Stage.AT_CONTACT)
         if stage != state.stage:
             state = self._enter_stage(state, inputs, stage, error)
-
         if stage == Stage.FREE_MOTION:
-            nominal = params.free_motion_stiffness_N_per_m
-            stiffness = laws.energy_limited_stiffness_N_per_m(
-                nominal, params.max_energy_J, mass, error, velocity
-            )  # eq. (12)
-            stiffness = min(stiffness, self._blend_cap(state, time_s, nominal))
-            damping = laws.critical_damping_N_s_per_m(mass, stiffness)  # eq. (13)
-            return self._finish(state, inputs, stiffness, damping, error)
-
+            return self.free_motion_step(state, inputs, error)
         if stage == Stage.COLLISION_EXPECTED:
-            elapsed = time_s - state.stage_entry_time_s
-            if params.stiffness_ramp_target == "handover":
-                target = self.handover_stiffness_N_per_m(error, velocity)
-            else:
-                target = params.contact_stiffness_N_per_m
-            start = state.stiffness_at_switch_N_per_m
-            fraction = (
-                min(elapsed / state.ramp_duration_s, 1.0) if state.ramp_duration_s > 0 else 1.0
-            )
-            stiffness = start + (target - start) * fraction  # eq. (17)
-            stiffness = max(stiffness, 0.0)
-            plan = self.plan_of(state, robot.max_jerk_m_per_s3)
-            critical = laws.critical_damping_N_s_per_m(mass, stiffness)
-            if plan is None:
-                damping = critical
-            else:
-                # Eq. (18) with Remark 7 realises F_Cp(tau); once the profile
-                # has ended (F_Cp = 0) the damping blends into critical damping
-                # over the blend time, so the force has no step there.
-                after_s = elapsed - plan.duration_s
-                blend_s = params.stiffness_blend_time_s
-                weight = 1.0 if blend_s <= 0.0 else min(max(after_s / blend_s, 0.0), 1.0)
-                if weight >= 1.0:
-                    damping = critical
-                else:
-                    tracking = laws.tracking_damping_N_s_per_m(
-                        stiffness,
-                        error,
-                        velocity,
-                        plan.force_N(elapsed, mass),
-                        params.damping_saturation_N_s_per_m,
-                    )
-                    damping = (1.0 - weight) * tracking + weight * critical
-            damping = min(damping, robot.max_stable_damping_N_s_per_m)
-            return self._finish(state, inputs, stiffness, damping, error)
+            return self.collision_expected_step(state, inputs, error)
+        return self.at_contact_step(state, inputs, error)
 
-        # Stage III, eqs. (19)-(21), then the tank, eqs. (23)-(24).
+    def free_motion_step(self, state: ControllerState, inputs: ControllerInput, error_m: float):
+        """Stage I: eqs. (12)-(13), after the switch blend."""
+        params = self.params
+        mass = inputs.effective_mass_kg
+        nominal = params.free_motion_stiffness_N_per_m
+        stiffness = laws.energy_limited_stiffness_N_per_m(
+            nominal, params.max_energy_J, mass, error_m, inputs.velocity_m_per_s
+        )  # eq. (12)
+        stiffness = min(stiffness, self._blend_cap(state, inputs.time_s, nominal))
+        damping = laws.critical_damping_N_s_per_m(mass, stiffness)  # eq. (13)
+        damping = min(
+            max(damping, self._damping_floor(state, inputs.time_s)), self._max_damping(inputs)
+        )
+        return self._finish(state, inputs, stiffness, damping, error_m)
+
+    def collision_expected_step(
+        self, state: ControllerState, inputs: ControllerInput, error_m: float
+    ):
+        """Stage II: the eq. (17) stiffness ramp and the eq. (18) damping."""
+        params = self.params
+        mass = inputs.effective_mass_kg
+        velocity = inputs.velocity_m_per_s
+        elapsed = inputs.time_s - state.stage_entry_time_s
+        if params.stiffness_ramp_target == "handover":
+            target = self.handover_stiffness_N_per_m(mass, error_m, velocity)
+        else:
+            target = params.contact_stiffness_N_per_m
+        start = state.stiffness_at_switch_N_per_m
+        fraction = min(elapsed / state.ramp_duration_s, 1.0) if state.ramp_duration_s > 0 else 1.0
+        stiffness = max(start + (target - start) * fraction, 0.0)  # eq. (17)
+        critical = laws.critical_damping_N_s_per_m(mass, stiffness)
+        plan = self.plan_of(state, self.robot.max_jerk_m_per_s3)
+        if plan is None:
+            damping = critical
+        elif elapsed < plan.duration_s:
+            # Eq. (18) with Remark 7 realises F_Cp(tau).
+            damping = laws.tracking_damping_N_s_per_m(
+                stiffness,
+                error_m,
+                velocity,
+                plan.force_N(elapsed, mass),
+                params.damping_saturation_N_s_per_m,
+            )
+        elif velocity > 0.0:
+            # The profile has ended but the robot is still closing in: eq.
+            # (18) with the final F_Cp(T) = 0 keeps the net control force
+            # from accelerating the approach again (see the module doc).
+            damping = max(
+                critical,
+                laws.tracking_damping_N_s_per_m(
+                    stiffness, error_m, velocity, 0.0, params.damping_saturation_N_s_per_m
+                ),
+            )
+        else:
+            damping = critical
+        damping = min(damping, self._max_damping(inputs))
+        return self._finish(state, inputs, stiffness, damping, error_m)
+
+    def at_contact_step(self, state: ControllerState, inputs: ControllerInput, error_m: float):
+        """Stage III: eqs. (19)-(21), then the tank, eqs. (23)-(24)."""
+        params = self.params
+        mass = inputs.effective_mass_kg
+        velocity = inputs.velocity_m_per_s
         nominal = params.contact_stiffness_N_per_m
-        stiffness = self.handover_stiffness_N_per_m(error, velocity)  # eq. (20)
-        stiffness = min(stiffness, self._blend_cap(state, time_s, nominal))
+        stiffness = self.handover_stiffness_N_per_m(mass, error_m, velocity)  # eq. (20)
+        stiffness = min(stiffness, self._blend_cap(state, inputs.time_s, nominal))
         damping = laws.power_limited_damping_N_s_per_m(
             mass,
             stiffness,
             params.safe_power_W,
-            error,
+            error_m,
             velocity,
-            robot.max_stable_damping_N_s_per_m,
+            self._max_damping(inputs),
         )  # eq. (21)
+        damping = min(
+            max(damping, self._damping_floor(state, inputs.time_s)), self._max_damping(inputs)
+        )
         desired = _clip_force(
-            laws.impedance_force_N(stiffness, damping, error, velocity),
-            robot.max_force_N,
+            laws.impedance_force_N(stiffness, damping, error_m, velocity), inputs.max_force_N
         )
         command = tank.gate_force(
             desired,
             velocity,
             state.tank_energy_J,
             params.min_tank_energy_J,
-            robot.control_period_s,
-            robot.max_acceleration_m_per_s2,
+            self.robot.control_period_s,
+            inputs.max_force_N / mass,
         )
         new_state = state._replace(
             force_N=command.force_N,
@@ -471,7 +626,7 @@ class MseaController(_ControllerBase):
             command.force_N,
             stiffness,
             damping,
-            laws.total_energy_J(mass, stiffness, error, velocity),
+            laws.total_energy_J(mass, stiffness, error_m, velocity),
             command.predicted_power_W,
             new_state.tank_energy_J,
         )

@@ -93,6 +93,7 @@ def safety_metric(
     robot_velocity_m_per_s: float,
     robot_acceleration_m_per_s2: float,
     params: SafetyMetricParams,
+    max_acceleration_m_per_s2: float | None = None,
 ) -> SafetyMetric:
     """Evaluates eq. (7).
 
@@ -104,16 +105,29 @@ def safety_metric(
         robot_velocity_m_per_s: xdot_R along the approach direction.
         robot_acceleration_m_per_s2: xddot_R along the approach direction.
         params: limits and models.
+        max_acceleration_m_per_s2: a_m = F_m,u / m_u of this tick along the
+            contact axis (eq. 8), m/s^2; None uses ``params.braking``. A
+            non-finite or non-positive value means the robot cannot brake
+            along the axis: d_R is then taken as the perception range d_P,
+            so d < 0 (collision expected).
 
     Returns:
         The metric and its parts.
     """
     estimator = params.estimator
-    a_max = params.braking.max_acceleration_m_per_s2
+    if max_acceleration_m_per_s2 is None:
+        a_max = params.braking.max_acceleration_m_per_s2
+    elif 0.0 < max_acceleration_m_per_s2 < math.inf:
+        a_max = max_acceleration_m_per_s2
+    else:
+        a_max = math.nan
     # Physically impossible magnitudes (a sensor glitch) are clipped so that
     # the metric stays finite: beyond 1000 a_m, or beyond 1000 m/s, d_R is
     # already far larger than any perception range (d < 0: collision expected).
     # NaN takes the braking module's worst case (see braking_distance_m).
+    cannot_brake = a_max != a_max
+    if cannot_brake:
+        a_max = params.braking.max_acceleration_m_per_s2
     robot_acceleration_m_per_s2 = _clip(robot_acceleration_m_per_s2, 1000.0 * a_max, a_max)
     robot_velocity_m_per_s = _clip(
         robot_velocity_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S
@@ -133,7 +147,12 @@ def safety_metric(
         bubble = obstacle_bubble_m(speed, estimator.sample_period_s, params.bubble)
     else:
         bubble = params.bubble.nominal_bubble_m  # Remark 4.
-    braking = braking_distance_m(speed, robot_acceleration_m_per_s2, params.braking)
+    if cannot_brake:
+        braking = estimator.perception_range_m
+    else:
+        braking = braking_distance_m(
+            speed, robot_acceleration_m_per_s2, params.braking, max_acceleration_m_per_s2=a_max
+        )
     perceived_distance = min(distance, estimator.perception_range_m)
     return SafetyMetric(
         perceived_distance - (braking + bubble),  # eq. (7)

@@ -3,7 +3,7 @@
 Each container is a frozen dataclass that validates itself at construction:
 a bad value raises ``ValueError`` naming the parameter, its value and the
 allowed range. Defaults are the Section V values of the paper plus the
-choices of ``shared/design/interpretation.md`` for what the paper leaves
+choices of docs/interpretation.md for what the paper leaves
 unstated.
 """
 
@@ -25,12 +25,18 @@ STIFFNESS_RAMP_TARGETS = ("handover", "contact_stiffness")
 
 @dataclasses.dataclass(frozen=True)
 class RobotLimits:
-    """Robot mass, actuator limits and control rate.
+    """The slider robot's mass and force limit, the jerk limit and control rate.
+
+    The controllers do not read ``mass_kg`` or ``max_force_N``: every tick they
+    receive the effective mass m_u and the force limit F_m,u along the
+    contact axis (``msea_drake.core.controllers.ControllerInput``). On the
+    paper's 1-DOF slider the projection is the identity, so the scene passes
+    these two values; an arm scene computes them per tick
+    (``msea_drake.core.projection``).
 
     Attributes:
-        mass_kg: m_R > 0 (for an n-DOF arm: the effective mass along the
-            controlled direction).
-        max_force_N: F_m > 0, |F_C| <= F_m.
+        mass_kg: m_R > 0 of the slider (eq. 1).
+        max_force_N: F_m > 0 of the slider's actuator, |F_C| <= F_m.
         max_jerk_m_per_s3: j_m > 0, the jerk limit of rapid braking (Fig. 4)
             and of the Stage II profile (eq. 16).
         control_period_s: T_R > 0, the controller's sampling time (eq. 9).
@@ -49,18 +55,8 @@ class RobotLimits:
 
     @property
     def max_acceleration_m_per_s2(self) -> float:
-        """a_m = F_m / m_R, eq. (8)."""
+        """a_m = F_m / m_R of the slider, eq. (8)."""
         return self.max_force_N / self.mass_kg
-
-    @property
-    def max_stable_damping_N_s_per_m(self) -> float:
-        """m_R / T_R: above it, damping held over one period overshoots.
-
-        A zero-order-held damping force -b v with b T_R / m_R >= 2 makes the
-        sampled velocity diverge; half that bound keeps the velocity from
-        reversing within one period.
-        """
-        return self.mass_kg / self.control_period_s
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,11 +1,15 @@
 """Builds the Section V diagram: 1-DOF arm, moving obstacle, sensor, controller.
 
-``build_one_dof_diagram(scenario, "MSEA")`` wires::
+``build_one_dof_diagram(scenario, "MSEA")`` adds the slider scene
+(``msea_drake.diagrams.one_dof_scene``: plant, obstacles and their paths,
+x_V(t), point or hydroelastic contact) and the MSEA stack
+(``msea_drake.diagrams.msea_stack.add_msea_stack``)::
 
-    obstacle path -> plant (robot + obstacle, point contact) -> SceneGraph
+    obstacle paths -> plant (robot + obstacles) -> SceneGraph
     SceneGraph -> RangeSensor (+ seeded noise) -> PerceptionEstimator
-    estimator, robot state, F_C, F_I -> StageFsm (eq. 7, Remark 8)
-    x_V(t), robot state, stage, dbar - d_O -> TankImpedanceController -> plant
+    estimates, contact axes, accelerations, F_I -> StageFsm (eq. 7, Remark 8)
+    contact axes (x_R, xdot_R, x_V, m_R, F_m), decision
+        -> TankImpedanceController -> plant
 
 IC, SEA and MSEA use the identical diagram; only the controller's law
 differs. Loggers record everything the figures and ``metrics`` need.
@@ -19,14 +23,18 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
-    Adder,
     ConstantVectorSource,
     LogVectorOutput,
-    Sine,
     VectorLogSink,
 )
 
-from msea_drake.diagrams.one_dof_scene import OneDofScene, OneDofSceneConfig, add_one_dof_scene
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
+from msea_drake.diagrams.one_dof_scene import (
+    OneDofScene,
+    OneDofSceneConfig,
+    SliderObstacle,
+    add_one_dof_scene,
+)
 from msea_drake.scenario import Scenario
 from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
 from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
@@ -46,6 +54,7 @@ class OneDofDiagram:
         controller: the TankImpedanceController.
         fsm: the StageFsm.
         estimator: the PerceptionEstimator.
+        stack: every handle of the MSEA stack (sensor, axes, ...).
         loggers: VectorLogSinks by name (see ``RunLog``).
         visualizer: the MeshcatVisualizer, or None without Meshcat.
         meshcat: the Meshcat instance, or None.
@@ -58,6 +67,7 @@ class OneDofDiagram:
     controller: TankImpedanceController
     fsm: StageFsm
     estimator: PerceptionEstimator
+    stack: MseaStack
     loggers: dict[str, VectorLogSink]
     visualizer: object | None = None
     meshcat: Meshcat | None = None
@@ -94,30 +104,34 @@ def scene_config(scenario: Scenario) -> OneDofSceneConfig:
         max_force_N=scenario.robot.max_force_N,
         contact_stiffness_N_per_m=scenario.contact.stiffness_N_per_m,
         contact_dissipation_s_per_m=scenario.contact.dissipation_s_per_m,
+        contact_model=scenario.contact.contact_model,
+        discrete_contact_approximation=scenario.contact.discrete_contact_approximation,
+        hydroelastic_modulus_Pa=scenario.contact.hydroelastic_modulus_Pa,
         plant_time_step_s=scenario.contact.plant_time_step_s,
         robot_initial_position_m=scenario.robot_initial_position_m,
         obstacle_mass_kg=scenario.obstacle.mass_kg,
         obstacle_path=scenario.obstacle.path,
-    )
-
-
-def _add_reference(builder: DiagramBuilder, scenario: Scenario):
-    """x_V(t) = offset + A sin(w t + phase) from Drake's C++ Sine (fast)."""
-    reference = scenario.reference
-    sine = builder.AddNamedSystem(
-        "reference_sine",
-        Sine(
-            amplitude=reference.amplitude_m,
-            frequency=reference.angular_frequency_rad_per_s,
-            phase=reference.phase_rad,
-            size=1,
+        extra_obstacles=tuple(
+            SliderObstacle(extra.path, extra.mass_kg) for extra in scenario.extra_obstacles
         ),
+        reference=scenario.reference,
     )
-    offset = builder.AddNamedSystem("reference_offset", ConstantVectorSource([reference.offset_m]))
-    adder = builder.AddNamedSystem("reference_position_m", Adder(2, 1))
-    builder.Connect(sine.get_output_port(0), adder.get_input_port(0))
-    builder.Connect(offset.get_output_port(), adder.get_input_port(1))
-    return adder.get_output_port()
+
+
+def _add_loggers(builder, scene, stack_ports: dict, log_period_s: float, sensor_period_s: float):
+    """The loggers every diagram of this module has (the same in the baseline)."""
+    ports = {
+        "robot_state": (scene.robot_state_output_port, log_period_s),
+        "obstacle_state": (scene.obstacle_state_output_port, log_period_s),
+        "interaction_force": (scene.interaction_force_output_port, log_period_s),
+        "reference": (scene.reference_output_port, log_period_s),
+        **stack_ports,
+    }
+    loggers = {}
+    for name, (port, period_s) in ports.items():
+        loggers[name] = LogVectorOutput(port, builder, period_s)
+        loggers[name].set_name(f"log_{name}")
+    return loggers
 
 
 def build_one_dof_diagram(
@@ -139,72 +153,35 @@ def build_one_dof_diagram(
     Returns:
         The diagram and its handles.
     """
-    core_controller = scenario.make_controller(controller_name)
     period_s = scenario.robot.control_period_s
     log_period_s = period_s if log_period_s is None else log_period_s
     sensor_period_s = scenario.estimator.sample_period_s
 
     builder = DiagramBuilder()
     scene = add_one_dof_scene(builder, scene_config(scenario))
-    sensor = add_range_sensor(
+    stack = add_msea_stack(builder, scene, scenario, controller_name)
+    loggers = _add_loggers(
         builder,
         scene,
-        sigma_m=scenario.sensor.noise_sigma_m,
-        sample_period_s=sensor_period_s,
-        dropout_probability=scenario.sensor.dropout_probability,
+        {
+            # The sensor and the estimate change only at multiples of T_s.
+            "range": (stack.sensor.GetOutputPort("range_m"), sensor_period_s),
+            "telemetry": (stack.controller.GetOutputPort("telemetry"), log_period_s),
+            "metric": (stack.fsm.GetOutputPort("safety_metric"), log_period_s),
+            "fsm_stage": (stack.fsm.GetOutputPort("stage"), log_period_s),
+            "estimate": (stack.estimator.GetOutputPort("estimate"), sensor_period_s),
+        },
+        log_period_s,
+        sensor_period_s,
     )
-    estimator = builder.AddNamedSystem(
-        "perception_estimator", PerceptionEstimator(scenario.estimator)
-    )
-    builder.Connect(sensor.GetOutputPort("range_m"), estimator.GetInputPort("range_m"))
-    builder.Connect(sensor.GetOutputPort("valid"), estimator.GetInputPort("range_valid"))
-
-    fsm = builder.AddNamedSystem(
-        "stage_fsm",
-        StageFsm(scenario.metric, scenario.msea.switching, scenario.robot.mass_kg, period_s),
-    )
-    controller = builder.AddNamedSystem(
-        f"{controller_name.lower()}_controller", TankImpedanceController(core_controller)
-    )
-    reference_port = _add_reference(builder, scenario)
-
-    builder.Connect(estimator.GetOutputPort("estimate"), fsm.GetInputPort("perception"))
-    builder.Connect(scene.robot_state_output_port, fsm.GetInputPort("robot_state"))
-    builder.Connect(
-        controller.GetOutputPort("applied_force_N"), fsm.GetInputPort("control_force_N")
-    )
-    builder.Connect(scene.interaction_force_output_port, fsm.GetInputPort("interaction_force_N"))
-    builder.Connect(scene.robot_state_output_port, controller.GetInputPort("robot_state"))
-    builder.Connect(reference_port, controller.GetInputPort("reference_position_m"))
-    builder.Connect(fsm.GetOutputPort("stage"), controller.GetInputPort("stage"))
-    builder.Connect(
-        fsm.GetOutputPort("available_distance_m"),
-        controller.GetInputPort("available_distance_m"),
-    )
-    builder.Connect(controller.GetOutputPort("force_N"), scene.robot_actuation_input_port)
-
-    loggers = {
-        "robot_state": LogVectorOutput(scene.robot_state_output_port, builder, log_period_s),
-        "obstacle_state": LogVectorOutput(scene.obstacle_state_output_port, builder, log_period_s),
-        "interaction_force": LogVectorOutput(
-            scene.interaction_force_output_port, builder, log_period_s
-        ),
-        "reference": LogVectorOutput(reference_port, builder, log_period_s),
-        # The sensor and the estimate change only at multiples of T_s.
-        "range": LogVectorOutput(sensor.GetOutputPort("range_m"), builder, sensor_period_s),
-        "telemetry": LogVectorOutput(controller.GetOutputPort("telemetry"), builder, log_period_s),
-        "metric": LogVectorOutput(fsm.GetOutputPort("safety_metric"), builder, log_period_s),
-        "fsm_stage": LogVectorOutput(fsm.GetOutputPort("stage"), builder, log_period_s),
-        "estimate": LogVectorOutput(estimator.GetOutputPort("estimate"), builder, sensor_period_s),
-    }
-    for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
 
     visualizer = None
     if meshcat is not None:
         from msea_drake.diagrams.visualization import add_visualization
 
-        visualizer = add_visualization(builder, scene, fsm, controller, scenario, meshcat)
+        visualizer = add_visualization(
+            builder, scene, stack.fsm, stack.controller, scenario, meshcat
+        )
 
     diagram = builder.Build()
     diagram.set_name(f"one_dof_{controller_name.lower()}")
@@ -213,9 +190,10 @@ def build_one_dof_diagram(
         scenario=scenario,
         controller_name=controller_name,
         scene=scene,
-        controller=controller,
-        fsm=fsm,
-        estimator=estimator,
+        controller=stack.controller,
+        fsm=stack.fsm,
+        estimator=stack.estimator,
+        stack=stack,
         loggers=loggers,
         visualizer=visualizer,
         meshcat=meshcat,
@@ -223,11 +201,15 @@ def build_one_dof_diagram(
 
 
 def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | None = None):
-    """The same scene, reference and plant loggers with Drake's C++ PidController.
+    """The same diagram with only the three msea systems replaced by C++.
 
-    The PID (kp = k_0, kd = b_0 on the desired state [x_V, 0]) is exactly the
-    IC law of eq. (4) with no Python in the loop: the speed baseline of
-    ``benchmarks/paper_speed.py``.
+    Scene (plant, obstacle paths, x_V(t)), range sensor with its random
+    sources and the same number of loggers at the same rates as
+    ``build_one_dof_diagram``; the PerceptionEstimator, StageFsm and
+    TankImpedanceController are replaced by Drake's C++ ``PidController``
+    (kp = k_0, kd = b_0 on the desired state [x_V, 0]: exactly the IC law of
+    eq. (4)) and constant sources standing in for their logged outputs. The
+    speed baseline of ``benchmarks/paper_speed.py``.
 
     Returns:
         (diagram, scene).
@@ -237,12 +219,19 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
 
     period_s = scenario.robot.control_period_s
     log_period_s = period_s if log_period_s is None else log_period_s
+    sensor_period_s = scenario.estimator.sample_period_s
     builder = DiagramBuilder()
     scene = add_one_dof_scene(builder, scene_config(scenario))
-    reference_port = _add_reference(builder, scenario)
+    sensor = add_range_sensor(
+        builder,
+        scene,
+        sigma_m=scenario.sensor.noise_sigma_m,
+        sample_period_s=sensor_period_s,
+        dropout_probability=scenario.sensor.dropout_probability,
+    )
     desired = builder.AddNamedSystem("desired_state", Multiplexer([1, 1]))
     zero_velocity = builder.AddNamedSystem("zero_velocity", ConstantVectorSource([0.0]))
-    builder.Connect(reference_port, desired.get_input_port(0))
+    builder.Connect(scene.reference_output_port, desired.get_input_port(0))
     builder.Connect(zero_velocity.get_output_port(), desired.get_input_port(1))
     pid = builder.AddNamedSystem(
         "cpp_pid",
@@ -253,13 +242,26 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
     builder.Connect(scene.robot_state_output_port, pid.get_input_port_estimated_state())
     builder.Connect(desired.get_output_port(), pid.get_input_port_desired_state())
     builder.Connect(pid.get_output_port_control(), scene.robot_actuation_input_port)
-    for port in (
-        scene.robot_state_output_port,
-        scene.obstacle_state_output_port,
-        scene.interaction_force_output_port,
-        reference_port,
-    ):
-        LogVectorOutput(port, builder, log_period_s)
+
+    def constant(name, size):
+        return builder.AddNamedSystem(name, ConstantVectorSource([0.0] * size)).get_output_port()
+
+    _add_loggers(
+        builder,
+        scene,
+        {
+            "range": (sensor.GetOutputPort("range_m"), sensor_period_s),
+            "telemetry": (constant("telemetry_stand_in", len(TELEMETRY_FIELDS)), log_period_s),
+            "metric": (constant("metric_stand_in", len(METRIC_FIELDS)), log_period_s),
+            "fsm_stage": (constant("stage_stand_in", 1), log_period_s),
+            "estimate": (
+                constant("estimate_stand_in", len(ESTIMATE_FIELDS) * sensor.num_obstacles),
+                sensor_period_s,
+            ),
+        },
+        log_period_s,
+        sensor_period_s,
+    )
     diagram = builder.Build()
     return diagram, scene
 
@@ -347,9 +349,10 @@ def read_logs(built: OneDofDiagram, context, wall_time_s: float) -> RunLog:
         obstacle_position_m=obstacle[0],
         interaction_force_N=force[0],
         sensor_time_s=sensor_time_s,
-        range_m=range_m[0],
+        range_m=range_m[0],  # obstacle 0
         telemetry={name: telemetry[i] for i, name in enumerate(TELEMETRY_FIELDS)},
         metric={name: metric[i] for i, name in enumerate(METRIC_FIELDS)},
+        # Obstacle 0's estimate (the slider's default single obstacle).
         estimate={name: estimate[i] for i, name in enumerate(ESTIMATE_FIELDS)},
         fsm_stage=stage[0],
         wall_time_s=wall_time_s,

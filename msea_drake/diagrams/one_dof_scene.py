@@ -2,16 +2,25 @@
 
 A 1-DOF robot (mass m_R on a prismatic joint along world x, eq. (1)) faces an
 obstacle on its right that follows a prescribed path x_O(t) = offset -
-amplitude sin(omega t + phase) (Section V: 2.5 - sin t). Contact is Drake point
+amplitude sin(omega t + phase) (Section V: 2.5 - sin t). By default contact is Drake point
 contact whose per-geometry stiffnesses k_R, k_O combine in series to the
 paper's k_m (eq. (3)), so the force on the robot is F_I = -k_m (x_R - x_O)
 while x_R > x_O and 0 otherwise (eq. (2), with the obstacle pushing back).
+With ``contact_model="hydroelastic"`` (or "hydroelastic_with_fallback") the
+robot's front is a rigid flat face of area A pressed into a compliant
+hydroelastic obstacle; its modulus E = k_m h / A (h: the obstacle's half
+thickness) gives the same k_m for a flat contact.
 
 ``add_one_dof_scene(builder, config)`` adds a MultibodyPlant + SceneGraph, the
-two models (parsed from ``urdf/one_dof_robot.urdf`` and ``urdf/obstacle.urdf``
-after the config's numbers are written into them), the obstacle's path source,
-finalizes the plant and returns a ``OneDofScene`` with the handles and ports a
-controller diagram needs:
+models (parsed from ``urdf/one_dof_robot.urdf`` and ``urdf/obstacle.urdf``
+after the config's mass, effort and PD numbers are written into them; the
+collision geometry and its contact properties are registered in code with
+``ProximityProperties``), each obstacle's path source, the reference x_V(t),
+finalizes the plant and returns a ``OneDofScene``: the slider implementation
+of ``msea_drake.diagrams.scene.Scene``. Extra obstacles (``extra_obstacles``)
+approach from the right too, so every contact axis is u = +x and the
+projection is the identity (m_u = m_R, F_m,u = F_m); obstacles do not
+collide with one another. Ports:
 
 - ``robot_actuation_input_port``: the force F_C on the robot (N, along +x),
   clamped by the plant to the effort limit F_m.
@@ -53,30 +62,46 @@ Deviations from a literal model, with reasons:
 """
 
 import dataclasses
-import math
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
-from typing import Protocol
 
 import numpy as np
-from pydrake.geometry import GeometryId, SceneGraph
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Box,
+    CollisionFilterDeclaration,
+    GeometryId,
+    GeometrySet,
+    ProximityProperties,
+    SceneGraph,
+    Sphere,
+)
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
+    CoulombFriction,
     MultibodyPlant,
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import ModelInstanceIndex, PrismaticJoint, RigidBody
-from pydrake.systems.framework import (
-    BasicVector,
-    Context,
-    DiagramBuilder,
-    InputPort,
-    LeafSystem,
-    OutputPort,
+from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import (
+    Adder,
+    AffineSystem,
+    ConstantVectorSource,
+    Multiplexer,
+    Sine,
 )
-from pydrake.systems.primitives import AffineSystem
 
+from msea_drake.core.axis import AXIS_FIELDS, AXIS_SIZE
+from msea_drake.core.contact import (
+    hydroelastic_modulus_Pa,
+    series_stiffness_N_per_m,  # noqa: F401 (re-exported: the scene's eq. 3)
+    split_contact_stiffness_N_per_m,
+)
 from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.core.validation import (
     require_choice,
@@ -84,14 +109,19 @@ from msea_drake.core.validation import (
     require_non_negative,
     require_positive,
 )
+from msea_drake.diagrams.scene_types import SceneObstacle
+from msea_drake.systems.obstacle_path import ObstaclePath, ObstaclePathSource
 
 #: Folder holding the default URDFs (the repository's ``urdf/``).
 DEFAULT_URDF_DIRECTORY = Path(__file__).resolve().parents[2] / "urdf"
 ROBOT_URDF_FILENAME = "one_dof_robot.urdf"
 OBSTACLE_URDF_FILENAME = "obstacle.urdf"
 
-#: Radius of the robot's collision sphere (m), centred at x_R - r.
+#: Radius of the robot's collision sphere (m), centred at x_R - r (point contact).
 ROBOT_SPHERE_RADIUS_M = 0.5
+#: Edge of the robot's collision cube (m) with hydroelastic contact: a rigid
+#: flat front face of area A = edge^2 at x_R.
+ROBOT_BOX_EDGE_M = 0.5
 #: Edge of the obstacle's collision cube (m), its left face at x_O.
 OBSTACLE_CUBE_EDGE_M = 1.0
 #: Penetration (m) up to which the contact stays a clean x-direction contact
@@ -100,6 +130,7 @@ OBSTACLE_CUBE_EDGE_M = 1.0
 MAX_CLEAN_PENETRATION_M = ROBOT_SPHERE_RADIUS_M + 0.5 * OBSTACLE_CUBE_EDGE_M
 
 DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
 
 _DRAKE_NAMESPACE = "http://drake.mit.edu"
 ElementTree.register_namespace("drake", _DRAKE_NAMESPACE)
@@ -109,52 +140,22 @@ def _drake_tag(name: str) -> str:
     return f"{{{_DRAKE_NAMESPACE}}}{name}"
 
 
-def series_stiffness_N_per_m(
-    robot_stiffness_N_per_m: float, obstacle_stiffness_N_per_m: float
-) -> float:
-    """Aggregated material stiffness of two springs in series, eq. (3).
+@dataclasses.dataclass(frozen=True)
+class SliderObstacle:
+    """A further obstacle on the slider's x axis.
 
-    Args:
-        robot_stiffness_N_per_m: k_R (N/m), > 0.
-        obstacle_stiffness_N_per_m: k_O (N/m), > 0.
-
-    Returns:
-        k_m = (1/k_R + 1/k_O)^-1 (N/m).
+    Attributes:
+        path: x_O(t) of its left face (must start right of the robot).
+        mass_kg: its mass (kg), > 0.
     """
-    k_R = require_positive("robot_stiffness_N_per_m", robot_stiffness_N_per_m)
-    k_O = require_positive("obstacle_stiffness_N_per_m", obstacle_stiffness_N_per_m)
-    return k_R * k_O / (k_R + k_O)
 
+    path: Sinusoid = Sinusoid(offset_m=2.5, amplitude_m=-1.0)
+    mass_kg: float = 5.0
 
-def split_contact_stiffness_N_per_m(
-    contact_stiffness_N_per_m: float, robot_to_obstacle_ratio: float = 1.0
-) -> tuple[float, float]:
-    """Per-body stiffnesses k_R, k_O whose series combination (eq. (3)) is k_m.
-
-    With rho = k_R / k_O: k_R = k_m (1 + rho), k_O = k_m (1 + 1/rho).
-
-    Args:
-        contact_stiffness_N_per_m: k_m (N/m), > 0.
-        robot_to_obstacle_ratio: rho = k_R / k_O (dimensionless), > 0.
-
-    Returns:
-        (k_R, k_O) in N/m.
-    """
-    k_m = require_positive("contact_stiffness_N_per_m", contact_stiffness_N_per_m)
-    rho = require_positive("robot_to_obstacle_ratio", robot_to_obstacle_ratio)
-    return k_m * (1.0 + rho), k_m * (1.0 + 1.0 / rho)
-
-
-class ObstaclePath(Protocol):
-    """A prescribed obstacle path x_O(t) with its exact derivative."""
-
-    def position_m(self, time_s: float) -> float:
-        """x_O(t) (m), the x of the obstacle's left face."""
-        ...
-
-    def velocity_m_per_s(self, time_s: float) -> float:
-        """xdot_O(t) (m/s)."""
-        ...
+    def __post_init__(self) -> None:
+        if not isinstance(self.path, Sinusoid):
+            raise ValueError(f"path = {self.path!r} is not allowed: it must be a Sinusoid")
+        require_positive("mass_kg", self.mass_kg)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -175,6 +176,11 @@ class OneDofSceneConfig:
             at 3 m/s approach speed and not at all at the force peak
             (deltadot = 0). The paper's eq. (2) has none; the solver converged
             in every case tried with 0 too, but Drake advises some.
+        contact_model: "point" (default, the paper's), "hydroelastic" or
+            "hydroelastic_with_fallback" (Drake's MultibodyPlantConfig names).
+        hydroelastic_modulus_Pa: the obstacles' hydroelastic modulus E (Pa);
+            None: E = k_m h / A, the flat-contact stiffness k_m (see module
+            docstring).
         contact_relaxation_time_s: SAP's dissipation time scale tau (s), used
             only by "sap" (force k (delta + tau deltadot)); half is written on
             each geometry because Drake adds them.
@@ -188,6 +194,9 @@ class OneDofSceneConfig:
             the obstacle joint's reference x_ref (q_O = x_O - x_ref).
         obstacle_position_gain_N_per_m: Obstacle PD proportional gain (N/m).
         obstacle_velocity_gain_N_s_per_m: Obstacle PD derivative gain (N s/m).
+        extra_obstacles: further obstacles (``SliderObstacle``), each driven
+            along its own path; all approach from the right (+x).
+        reference: x_V(t), the robot's reference (Section V: 2 sin t).
     """
 
     robot_mass_kg: float = 1.0
@@ -195,6 +204,8 @@ class OneDofSceneConfig:
     contact_stiffness_N_per_m: float = 100.0
     robot_to_obstacle_stiffness_ratio: float = 1.0
     contact_dissipation_s_per_m: float = 1e-3
+    contact_model: str = "point"
+    hydroelastic_modulus_Pa: float | None = None
     contact_relaxation_time_s: float = 1e-4
     discrete_contact_approximation: str = "lagged"
     plant_time_step_s: float = 1e-3
@@ -204,6 +215,8 @@ class OneDofSceneConfig:
     obstacle_path: Sinusoid = Sinusoid(offset_m=2.5, amplitude_m=-1.0)
     obstacle_position_gain_N_per_m: float = 1e7
     obstacle_velocity_gain_N_s_per_m: float = 1e4
+    extra_obstacles: tuple = ()
+    reference: Sinusoid = Sinusoid()
 
     def __post_init__(self) -> None:
         require_positive("robot_mass_kg", self.robot_mass_kg)
@@ -215,6 +228,9 @@ class OneDofSceneConfig:
         )
         require_non_negative("contact_dissipation_s_per_m", self.contact_dissipation_s_per_m)
         require_non_negative("contact_relaxation_time_s", self.contact_relaxation_time_s)
+        require_choice("contact_model", self.contact_model, CONTACT_MODELS)
+        if self.hydroelastic_modulus_Pa is not None:
+            require_positive("hydroelastic_modulus_Pa", self.hydroelastic_modulus_Pa)
         require_choice(
             "discrete_contact_approximation",
             self.discrete_contact_approximation,
@@ -230,15 +246,36 @@ class OneDofSceneConfig:
             raise ValueError(
                 f"obstacle_path = {self.obstacle_path!r} is not allowed: it must be a Sinusoid"
             )
-        path = self.obstacle_path
-        initial_gap_m = path.position_m(0.0) - self.robot_initial_position_m
-        if initial_gap_m <= -MAX_CLEAN_PENETRATION_M:
+        if not isinstance(self.reference, Sinusoid):
             raise ValueError(
-                f"robot_initial_position_m = {self.robot_initial_position_m!r} is "
-                f"out of range: it must be < x_O(0) + {MAX_CLEAN_PENETRATION_M} = "
-                f"{path.position_m(0.0) + MAX_CLEAN_PENETRATION_M!r} (deeper "
-                "initial penetration is not a clean x-direction contact)"
+                f"reference = {self.reference!r} is not allowed: it must be a Sinusoid"
             )
+        if not isinstance(self.extra_obstacles, tuple) or not all(
+            isinstance(extra, SliderObstacle) for extra in self.extra_obstacles
+        ):
+            raise ValueError(
+                f"extra_obstacles = {self.extra_obstacles!r} is not allowed: it must be a "
+                "tuple of SliderObstacle"
+            )
+        for path in self.obstacle_paths:
+            initial_gap_m = path.position_m(0.0) - self.robot_initial_position_m
+            if initial_gap_m <= -MAX_CLEAN_PENETRATION_M:
+                raise ValueError(
+                    f"robot_initial_position_m = {self.robot_initial_position_m!r} is "
+                    f"out of range: it must be < x_O(0) + {MAX_CLEAN_PENETRATION_M} = "
+                    f"{path.position_m(0.0) + MAX_CLEAN_PENETRATION_M!r} (deeper "
+                    "initial penetration is not a clean x-direction contact)"
+                )
+
+    @property
+    def obstacle_paths(self) -> tuple[Sinusoid, ...]:
+        """The path of every obstacle, the first one first."""
+        return (self.obstacle_path, *(extra.path for extra in self.extra_obstacles))
+
+    @property
+    def obstacle_masses_kg(self) -> tuple[float, ...]:
+        """The mass of every obstacle (kg), the first one first."""
+        return (self.obstacle_mass_kg, *(extra.mass_kg for extra in self.extra_obstacles))
 
     def contact_stiffnesses_N_per_m(self) -> tuple[float, float]:
         """(k_R, k_O) in N/m whose series combination is k_m (eq. (3))."""
@@ -247,91 +284,41 @@ class OneDofSceneConfig:
         )
 
 
-class ObstaclePathSource(LeafSystem):
-    """Desired obstacle joint state for the plant's implicit PD.
-
-    Output port ``desired_state``: [q_O,d (m), qdot_O,d (m/s)] =
-    [x_O(t + lookahead) - x_ref, xdot_O(t + lookahead)], computed analytically
-    from the path. The lookahead (one plant step) compensates the discrete PD,
-    which drives the state at t_{n+1} toward the desired value read at t_n.
-    """
-
-    def __init__(
-        self,
-        path: ObstaclePath,
-        lookahead_s: float,
-        joint_reference_position_m: float,
-    ) -> None:
-        """Builds the source.
-
-        Args:
-            path: The prescribed path x_O(t).
-            lookahead_s: Time (s) the output leads the path, >= 0 (use the
-                plant time step).
-            joint_reference_position_m: x_ref (m), with q_O = x_O - x_ref.
-
-        Raises:
-            ValueError: If a parameter is out of range or the path is not
-                finite at t = 0.
-        """
-        super().__init__()
-        self._path = path
-        self._lookahead_s = require_non_negative("lookahead_s", lookahead_s)
-        self._reference_m = require_finite("joint_reference_position_m", joint_reference_position_m)
-        require_finite("path.position_m(0)", path.position_m(0.0))
-        require_finite("path.velocity_m_per_s(0)", path.velocity_m_per_s(0.0))
-        self.DeclareVectorOutputPort(
-            "desired_state",
-            2,
-            self._calc_desired_state,
-            prerequisites_of_calc={self.time_ticket()},
-        )
-
-    @property
-    def path(self) -> ObstaclePath:
-        """The prescribed path x_O(t)."""
-        return self._path
-
-    def _calc_desired_state(self, context: Context, output: BasicVector) -> None:
-        time_s = context.get_time() + self._lookahead_s
-        position_m = float(self._path.position_m(time_s))
-        velocity_m_per_s = float(self._path.velocity_m_per_s(time_s))
-        if not (math.isfinite(position_m) and math.isfinite(velocity_m_per_s)):
-            # A non-finite target would make the plant's PD, hence the whole
-            # simulation, NaN; that is a bug in the user's path, not a fault
-            # to ride through.
-            raise RuntimeError(
-                f"obstacle path is not finite at t = {time_s!r} s: "
-                f"x_O = {position_m!r}, xdot_O = {velocity_m_per_s!r}"
-            )
-        output.SetAtIndex(0, position_m - self._reference_m)
-        output.SetAtIndex(1, velocity_m_per_s)
-
-
 @dataclasses.dataclass(frozen=True)
 class OneDofScene:
-    """Handles to the scene that ``add_one_dof_scene`` built.
+    """Handles to the scene that ``add_one_dof_scene`` built (a ``Scene``).
 
     Attributes:
         config: The configuration used.
         plant: The finalized MultibodyPlant.
         scene_graph: Its SceneGraph.
         robot_model: Robot model instance.
-        obstacle_model: Obstacle model instance.
+        obstacle_model: First obstacle's model instance.
         robot_joint: Robot prismatic joint (position = x_R).
-        obstacle_joint: Obstacle prismatic joint (position = x_O - x_ref).
+        obstacle_joint: First obstacle's prismatic joint (x_O - x_ref).
         robot_body: Robot body.
-        obstacle_body: Obstacle body.
-        robot_geometry_id: Robot collision geometry (sphere).
-        obstacle_geometry_id: Obstacle collision geometry (cube).
-        obstacle_source: The ObstaclePathSource driving the obstacle PD.
-        obstacle_joint_reference_m: x_ref (m).
+        obstacle_body: First obstacle's body.
+        robot_geometry_id: Robot collision geometry (sphere, or a box with
+            hydroelastic contact).
+        obstacle_geometry_id: First obstacle's collision geometry (cube).
+        obstacle_source: The ObstaclePathSource driving the first obstacle.
+        obstacle_joint_reference_m: x_ref (m) of the first obstacle.
         robot_contact_stiffness_N_per_m: k_R (N/m).
         obstacle_contact_stiffness_N_per_m: k_O (N/m).
         robot_actuation_input_port: F_C (N, along +x), clamped to +-F_m.
         interaction_force_output_port: F_I (N, along +x), eq. (2).
         robot_state_output_port: [x_R (m), xdot_R (m/s)].
-        obstacle_state_output_port: [x_O (m), xdot_O (m/s)] in world x.
+        obstacle_state_output_port: [x_O (m), xdot_O (m/s)] of the first
+            obstacle in world x.
+        contact_results_output_port: the plant's ContactResults.
+        reference_output_port: x_V(t) (m).
+        robot_geometry_ids: (robot_geometry_id,).
+        obstacles: every obstacle (SceneObstacle; state ports in world x).
+        obstacle_joints: every obstacle's joint, the first one first.
+        obstacle_sources: every obstacle's path source.
+        obstacle_joint_references_m: every obstacle's x_ref (m).
+        hydroelastic_modulus_Pa: the obstacles' E (Pa), or None with point
+            contact.
     """
 
     config: OneDofSceneConfig
@@ -353,12 +340,20 @@ class OneDofScene:
     interaction_force_output_port: OutputPort
     robot_state_output_port: OutputPort
     obstacle_state_output_port: OutputPort
+    contact_results_output_port: OutputPort
+    reference_output_port: OutputPort
+    robot_geometry_ids: tuple
+    obstacles: tuple
+    obstacle_joints: tuple
+    obstacle_sources: tuple
+    obstacle_joint_references_m: tuple
+    hydroelastic_modulus_Pa: float | None
 
     def set_initial_state(self, root_context: Context) -> None:
         """Writes the config's initial state into a diagram Context.
 
         Positions already are the plant defaults; this also sets the
-        velocities xdot_R(0) from the config and xdot_O(0) from the path,
+        velocities xdot_R(0) from the config and xdot_O(0) from the paths,
         which a default Context lacks (Drake 1.51 has no default joint
         velocity). Call it on every fresh Context before
         ``Simulator.Initialize``.
@@ -367,25 +362,87 @@ class OneDofScene:
             root_context: The Context of the Diagram containing the plant.
         """
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
-        path = self.obstacle_source.path
         self.robot_joint.set_translation(plant_context, self.config.robot_initial_position_m)
         self.robot_joint.set_translation_rate(
             plant_context, self.config.robot_initial_velocity_m_per_s
         )
-        self.obstacle_joint.set_translation(
-            plant_context, path.position_m(0.0) - self.obstacle_joint_reference_m
-        )
-        self.obstacle_joint.set_translation_rate(plant_context, path.velocity_m_per_s(0.0))
+        for joint, source, reference_m in zip(
+            self.obstacle_joints,
+            self.obstacle_sources,
+            self.obstacle_joint_references_m,
+            strict=True,
+        ):
+            joint.set_translation(plant_context, source.path.position_m(0.0) - reference_m)
+            joint.set_translation_rate(plant_context, source.path.velocity_m_per_s(0.0))
 
     def robot_position_m(self, root_context: Context) -> float:
         """x_R (m) in a diagram Context."""
         plant_context = self.plant.GetMyContextFromRoot(root_context)
         return self.robot_joint.get_translation(plant_context)
 
-    def obstacle_position_m(self, root_context: Context) -> float:
-        """x_O (m), the obstacle's left face, in a diagram Context."""
+    def obstacle_position_m(self, root_context: Context, index: int = 0) -> float:
+        """x_O (m) of obstacle ``index``, its left face, in a diagram Context."""
         plant_context = self.plant.GetMyContextFromRoot(root_context)
-        return self.obstacle_joint.get_translation(plant_context) + self.obstacle_joint_reference_m
+        joint = self.obstacle_joints[index]
+        return joint.get_translation(plant_context) + self.obstacle_joint_references_m[index]
+
+    def add_contact_axes(self, builder: DiagramBuilder, range_sensor=None) -> OutputPort:
+        """The identity projection: every row is [m_R, F_m, x_R, xdot_R, x_V].
+
+        A stateless affine map of the robot state and the reference (C++,
+        no Python call per tick). ``range_sensor`` is not needed on the slider.
+        """
+        count = len(self.obstacles)
+        mux = builder.AddNamedSystem("robot_state_and_reference", Multiplexer([2, 1]))
+        builder.Connect(self.robot_state_output_port, mux.get_input_port(0))
+        builder.Connect(self.reference_output_port, mux.get_input_port(1))
+        D = np.zeros((AXIS_SIZE * count, 3))
+        y0 = np.zeros(AXIS_SIZE * count)
+        for row in range(count):
+            base = AXIS_SIZE * row
+            y0[base + AXIS_FIELDS.index("effective_mass_kg")] = self.config.robot_mass_kg
+            y0[base + AXIS_FIELDS.index("max_force_N")] = self.config.max_force_N
+            D[base + AXIS_FIELDS.index("position_m"), 0] = 1.0
+            D[base + AXIS_FIELDS.index("velocity_m_per_s"), 1] = 1.0
+            D[base + AXIS_FIELDS.index("reference_position_m"), 2] = 1.0
+        axes = builder.AddNamedSystem("contact_axes", _static_affine(D, y0))
+        builder.Connect(mux.get_output_port(), axes.get_input_port())
+        return axes.get_output_port()
+
+    def add_approach_acceleration(self, builder: DiagramBuilder, controller) -> OutputPort:
+        """xddot_R = (F_C + F_I) / m_R (eq. 1) along every axis (C++ affine map).
+
+        F_C is the force the controller has held since its last tick, F_I the
+        contact force of the step about to be taken.
+        """
+        count = len(self.obstacles)
+        mux = builder.AddNamedSystem("control_and_interaction_force", Multiplexer([1, 1]))
+        builder.Connect(controller.GetOutputPort("applied_force_N"), mux.get_input_port(0))
+        builder.Connect(self.interaction_force_output_port, mux.get_input_port(1))
+        inverse_mass = 1.0 / self.config.robot_mass_kg
+        acceleration = builder.AddNamedSystem(
+            "approach_acceleration",
+            _static_affine(np.full((count, 2), inverse_mass), np.zeros(count)),
+        )
+        builder.Connect(mux.get_output_port(), acceleration.get_input_port())
+        return acceleration.get_output_port()
+
+    def connect_actuation(self, builder: DiagramBuilder, controller) -> None:
+        """The force along u = +x is the actuation itself."""
+        builder.Connect(controller.GetOutputPort("force_N"), self.robot_actuation_input_port)
+
+
+def _static_affine(D: np.ndarray, y0: np.ndarray) -> AffineSystem:
+    """y = D u + y0 as a stateless C++ system."""
+    outputs, inputs = D.shape
+    return AffineSystem(
+        A=np.zeros((0, 0)),
+        B=np.zeros((0, inputs)),
+        f0=np.zeros(0),
+        C=np.zeros((outputs, 0)),
+        D=D,
+        y0=y0,
+    )
 
 
 def _set_value(element: ElementTree.Element, path: str, value: float) -> None:
@@ -395,15 +452,7 @@ def _set_value(element: ElementTree.Element, path: str, value: float) -> None:
     found.set("value", repr(float(value)))
 
 
-def _rewrite_body(
-    root: ElementTree.Element,
-    *,
-    mass_kg: float,
-    inertia_per_kg_m2: float,
-    stiffness_N_per_m: float,
-    dissipation_s_per_m: float,
-    relaxation_time_s: float,
-) -> None:
+def _rewrite_inertia(root: ElementTree.Element, *, mass_kg: float, inertia_per_kg_m2: float):
     inertial = root.find("link/inertial")
     if inertial is None:
         raise ValueError("URDF link/inertial not found")
@@ -414,20 +463,12 @@ def _rewrite_body(
     moment_kg_m2 = repr(mass_kg * inertia_per_kg_m2)
     for axis in ("ixx", "iyy", "izz"):
         inertia.set(axis, moment_kg_m2)
-    properties = root.find(f"link/collision/{_drake_tag('proximity_properties')}")
-    if properties is None:
-        raise ValueError("URDF collision proximity properties not found")
-    _set_value(properties, _drake_tag("point_contact_stiffness"), stiffness_N_per_m)
-    _set_value(properties, _drake_tag("hunt_crossley_dissipation"), dissipation_s_per_m)
-    _set_value(properties, _drake_tag("relaxation_time"), relaxation_time_s)
-    _set_value(properties, _drake_tag("mu_dynamic"), 0.0)
-    _set_value(properties, _drake_tag("mu_static"), 0.0)
 
 
 def robot_urdf_text(
     config: OneDofSceneConfig, urdf_directory: Path = DEFAULT_URDF_DIRECTORY
 ) -> str:
-    """The robot URDF with the config's numbers written in.
+    """The robot URDF with the config's mass and effort limit written in.
 
     Args:
         config: Scene parameters.
@@ -437,14 +478,8 @@ def robot_urdf_text(
         URDF text for ``Parser.AddModelsFromString(text, "urdf")``.
     """
     root = ElementTree.parse(urdf_directory / ROBOT_URDF_FILENAME).getroot()
-    k_R, _ = config.contact_stiffnesses_N_per_m()
-    _rewrite_body(
-        root,
-        mass_kg=config.robot_mass_kg,
-        inertia_per_kg_m2=0.4 * ROBOT_SPHERE_RADIUS_M**2,
-        stiffness_N_per_m=k_R,
-        dissipation_s_per_m=config.contact_dissipation_s_per_m,
-        relaxation_time_s=0.5 * config.contact_relaxation_time_s,
+    _rewrite_inertia(
+        root, mass_kg=config.robot_mass_kg, inertia_per_kg_m2=0.4 * ROBOT_SPHERE_RADIUS_M**2
     )
     limit = root.find("joint/limit")
     if limit is None:
@@ -454,37 +489,69 @@ def robot_urdf_text(
 
 
 def obstacle_urdf_text(
-    config: OneDofSceneConfig, urdf_directory: Path = DEFAULT_URDF_DIRECTORY
+    config: OneDofSceneConfig,
+    urdf_directory: Path = DEFAULT_URDF_DIRECTORY,
+    *,
+    index: int = 0,
 ) -> str:
-    """The obstacle URDF with the config's numbers written in.
+    """An obstacle URDF with the config's mass, joint origin and PD gains.
 
     Args:
         config: Scene parameters.
         urdf_directory: Folder holding ``obstacle.urdf``.
+        index: which obstacle (0: the first, ``config.obstacle_path``).
 
     Returns:
         URDF text for ``Parser.AddModelsFromString(text, "urdf")``.
     """
     root = ElementTree.parse(urdf_directory / OBSTACLE_URDF_FILENAME).getroot()
-    _, k_O = config.contact_stiffnesses_N_per_m()
-    _rewrite_body(
+    if index > 0:
+        root.set("name", f"obstacle_{index}")
+    _rewrite_inertia(
         root,
-        mass_kg=config.obstacle_mass_kg,
+        mass_kg=config.obstacle_masses_kg[index],
         inertia_per_kg_m2=OBSTACLE_CUBE_EDGE_M**2 / 6.0,
-        stiffness_N_per_m=k_O,
-        dissipation_s_per_m=config.contact_dissipation_s_per_m,
-        relaxation_time_s=0.5 * config.contact_relaxation_time_s,
     )
     origin = root.find("joint/origin")
     if origin is None:
         raise ValueError("URDF obstacle joint/origin not found")
-    origin.set("xyz", f"{config.obstacle_path.offset_m!r} 0 0")
+    origin.set("xyz", f"{config.obstacle_paths[index].offset_m!r} 0 0")
     gains = root.find(f"transmission/actuator/{_drake_tag('controller_gains')}")
     if gains is None:
         raise ValueError("URDF obstacle drake:controller_gains not found")
     gains.set("p", repr(config.obstacle_position_gain_N_per_m))
     gains.set("d", repr(config.obstacle_velocity_gain_N_s_per_m))
     return ElementTree.tostring(root, encoding="unicode")
+
+
+def _proximity_properties(
+    config: OneDofSceneConfig, point_stiffness_N_per_m: float, hydroelastic: str | None
+) -> ProximityProperties:
+    """Contact properties of one geometry.
+
+    Point contact: Drake combines the per-geometry stiffnesses in series,
+    eq. (3). Dissipation: Hunt-Crossley d for "lagged"/"similar" (Drake
+    combines d_R, d_O as (k_O d_R + k_R d_O)/(k_R + k_O), so d on both is
+    d), and half of SAP's relaxation time on each (Drake adds them).
+    Frictionless, as the paper's 1-DOF model.
+    """
+    properties = ProximityProperties()
+    AddContactMaterial(
+        dissipation=config.contact_dissipation_s_per_m,
+        point_stiffness=point_stiffness_N_per_m,
+        friction=CoulombFriction(0.0, 0.0),
+        properties=properties,
+    )
+    properties.AddProperty("material", "relaxation_time", 0.5 * config.contact_relaxation_time_s)
+    if hydroelastic == "rigid":
+        AddRigidHydroelasticProperties(properties=properties)
+    elif hydroelastic is not None:
+        AddCompliantHydroelasticProperties(
+            resolution_hint=OBSTACLE_CUBE_EDGE_M,
+            hydroelastic_modulus=float(hydroelastic),
+            properties=properties,
+        )
+    return properties
 
 
 def add_one_dof_scene(
@@ -497,16 +564,17 @@ def add_one_dof_scene(
     """Adds the Section V scene to a DiagramBuilder and finalizes the plant.
 
     The robot's actuation input port is left unconnected (the caller connects
-    its controller); the obstacle's desired-state port is connected to an
-    ``ObstaclePathSource``.
+    its controller, e.g. with ``OneDofScene.connect_actuation``); each
+    obstacle's desired-state port is connected to an ``ObstaclePathSource``.
 
     Args:
         builder: The builder to add to.
         config: Scene parameters (default: the paper's).
-        obstacle_path: Optional path x_O(t) replacing the config's sinusoid
-            (any object with ``position_m(t)`` and ``velocity_m_per_s(t)``).
-            The joint reference x_ref stays ``config.obstacle_path.offset_m``: keep
-            the obstacle's resting positions near it (see module docstring).
+        obstacle_path: Optional path x_O(t) replacing the first obstacle's
+            sinusoid (any object with ``position_m(t)`` and
+            ``velocity_m_per_s(t)``). The joint reference x_ref stays
+            ``config.obstacle_path.offset_m``: keep the obstacle's resting
+            positions near it (see module docstring).
         urdf_directory: Folder holding the two URDFs.
 
     Returns:
@@ -514,10 +582,12 @@ def add_one_dof_scene(
     """
     if config is None:
         config = OneDofSceneConfig()
-    path = config.obstacle_path if obstacle_path is None else obstacle_path
+    paths = list(config.obstacle_paths)
+    if obstacle_path is not None:
+        paths[0] = obstacle_path
     plant_config = MultibodyPlantConfig(
         time_step=config.plant_time_step_s,
-        contact_model="point",
+        contact_model=config.contact_model,
         discrete_contact_approximation=config.discrete_contact_approximation,
         # See the module docstring (F_I, and one controller evaluation a step).
         use_sampled_output_ports=False,
@@ -525,68 +595,140 @@ def add_one_dof_scene(
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
     parser = Parser(plant)
     (robot_model,) = parser.AddModelsFromString(robot_urdf_text(config, urdf_directory), "urdf")
-    (obstacle_model,) = parser.AddModelsFromString(
-        obstacle_urdf_text(config, urdf_directory), "urdf"
-    )
+    obstacle_models = [
+        parser.AddModelsFromString(obstacle_urdf_text(config, urdf_directory, index=i), "urdf")[0]
+        for i in range(len(paths))
+    ]
     robot_joint = plant.GetJointByName("robot_x", robot_model)
-    obstacle_joint = plant.GetJointByName("obstacle_x", obstacle_model)
-    reference_m = config.obstacle_path.offset_m
     robot_joint.set_default_translation(config.robot_initial_position_m)
-    obstacle_joint.set_default_translation(path.position_m(0.0) - reference_m)
+    robot_body = plant.GetBodyByName("robot_body", robot_model)
+    obstacle_joints = [plant.GetJointByName("obstacle_x", model) for model in obstacle_models]
+    obstacle_bodies = [plant.GetBodyByName("obstacle_body", model) for model in obstacle_models]
+    references_m = [path.offset_m for path in config.obstacle_paths]
+    for joint, path, reference_m in zip(obstacle_joints, paths, references_m, strict=True):
+        joint.set_default_translation(path.position_m(0.0) - reference_m)
+
+    # Collision geometry with its contact properties, in code.
+    k_R, k_O = config.contact_stiffnesses_N_per_m()
+    hydroelastic = config.contact_model != "point"
+    modulus_Pa = None
+    if hydroelastic:
+        modulus_Pa = config.hydroelastic_modulus_Pa
+        if modulus_Pa is None:
+            modulus_Pa = hydroelastic_modulus_Pa(
+                config.contact_stiffness_N_per_m,
+                ROBOT_BOX_EDGE_M**2,
+                0.5 * OBSTACLE_CUBE_EDGE_M,
+            )
+        robot_shape = Box(ROBOT_BOX_EDGE_M, ROBOT_BOX_EDGE_M, ROBOT_BOX_EDGE_M)
+        robot_offset_m = -0.5 * ROBOT_BOX_EDGE_M
+    else:
+        robot_shape = Sphere(ROBOT_SPHERE_RADIUS_M)
+        robot_offset_m = -ROBOT_SPHERE_RADIUS_M
+    robot_geometry_id = plant.RegisterCollisionGeometry(
+        robot_body,
+        RigidTransform([robot_offset_m, 0.0, 0.0]),
+        robot_shape,
+        "robot_collision",
+        _proximity_properties(config, k_R, "rigid" if hydroelastic else None),
+    )
+    obstacle_geometry_ids = [
+        plant.RegisterCollisionGeometry(
+            body,
+            RigidTransform([0.5 * OBSTACLE_CUBE_EDGE_M, 0.0, 0.0]),
+            Box(OBSTACLE_CUBE_EDGE_M, OBSTACLE_CUBE_EDGE_M, OBSTACLE_CUBE_EDGE_M),
+            "obstacle_collision",
+            _proximity_properties(config, k_O, repr(modulus_Pa) if hydroelastic else None),
+        )
+        for body in obstacle_bodies
+    ]
+    if len(obstacle_geometry_ids) > 1:
+        # Obstacles pass through one another: only robot-obstacle contact.
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeWithin(GeometrySet(obstacle_geometry_ids))
+        )
     plant.Finalize()
 
-    robot_body = plant.GetBodyByName("robot_body", robot_model)
-    obstacle_body = plant.GetBodyByName("obstacle_body", obstacle_model)
-    (robot_geometry_id,) = plant.GetCollisionGeometriesForBody(robot_body)
-    (obstacle_geometry_id,) = plant.GetCollisionGeometriesForBody(obstacle_body)
+    sources = []
+    states = []
+    for i, (model, path, reference_m) in enumerate(
+        zip(obstacle_models, paths, references_m, strict=True)
+    ):
+        suffix = "" if i == 0 else f"_{i}"
+        source = builder.AddNamedSystem(
+            f"obstacle_path_source{suffix}",
+            ObstaclePathSource(
+                path,
+                lookahead_s=config.plant_time_step_s,
+                joint_reference_position_m=reference_m,
+            ),
+        )
+        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
+        # [q_O, qdot_O] -> [x_O, xdot_O]: a stateless affine map (C++, cheap).
+        in_world = builder.AddNamedSystem(
+            f"obstacle_state_in_world{suffix}",
+            _static_affine(np.eye(2), np.array([reference_m, 0.0])),
+        )
+        builder.Connect(plant.get_state_output_port(model), in_world.get_input_port())
+        sources.append(source)
+        states.append(in_world.get_output_port())
 
-    obstacle_source = builder.AddNamedSystem(
-        "obstacle_path_source",
-        ObstaclePathSource(
-            path,
-            lookahead_s=config.plant_time_step_s,
-            joint_reference_position_m=reference_m,
-        ),
+    obstacles = tuple(
+        SceneObstacle(
+            name=plant.GetModelInstanceName(model),
+            model_instance=model,
+            body=body,
+            geometry_ids=(geometry_id,),
+            state_output_port=state,
+        )
+        for model, body, geometry_id, state in zip(
+            obstacle_models, obstacle_bodies, obstacle_geometry_ids, states, strict=True
+        )
     )
-    builder.Connect(
-        obstacle_source.get_output_port(),
-        plant.get_desired_state_input_port(obstacle_model),
-    )
-    # [q_O, qdot_O] -> [x_O, xdot_O]: a stateless affine map (C++, cheap).
-    obstacle_state_in_world = builder.AddNamedSystem(
-        "obstacle_state_in_world",
-        AffineSystem(
-            A=np.zeros((0, 0)),
-            B=np.zeros((0, 2)),
-            f0=np.zeros(0),
-            C=np.zeros((2, 0)),
-            D=np.eye(2),
-            y0=np.array([reference_m, 0.0]),
-        ),
-    )
-    builder.Connect(
-        plant.get_state_output_port(obstacle_model),
-        obstacle_state_in_world.get_input_port(),
-    )
-    k_R, k_O = config.contact_stiffnesses_N_per_m()
     return OneDofScene(
         config=config,
         plant=plant,
         scene_graph=scene_graph,
         robot_model=robot_model,
-        obstacle_model=obstacle_model,
+        obstacle_model=obstacle_models[0],
         robot_joint=robot_joint,
-        obstacle_joint=obstacle_joint,
+        obstacle_joint=obstacle_joints[0],
         robot_body=robot_body,
-        obstacle_body=obstacle_body,
+        obstacle_body=obstacle_bodies[0],
         robot_geometry_id=robot_geometry_id,
-        obstacle_geometry_id=obstacle_geometry_id,
-        obstacle_source=obstacle_source,
-        obstacle_joint_reference_m=reference_m,
+        obstacle_geometry_id=obstacle_geometry_ids[0],
+        obstacle_source=sources[0],
+        obstacle_joint_reference_m=references_m[0],
         robot_contact_stiffness_N_per_m=k_R,
         obstacle_contact_stiffness_N_per_m=k_O,
         robot_actuation_input_port=plant.get_actuation_input_port(robot_model),
         interaction_force_output_port=plant.get_generalized_contact_forces_output_port(robot_model),
         robot_state_output_port=plant.get_state_output_port(robot_model),
-        obstacle_state_output_port=obstacle_state_in_world.get_output_port(),
+        obstacle_state_output_port=states[0],
+        contact_results_output_port=plant.get_contact_results_output_port(),
+        reference_output_port=_add_reference(builder, config.reference),
+        robot_geometry_ids=(robot_geometry_id,),
+        obstacles=obstacles,
+        obstacle_joints=tuple(obstacle_joints),
+        obstacle_sources=tuple(sources),
+        obstacle_joint_references_m=tuple(references_m),
+        hydroelastic_modulus_Pa=modulus_Pa,
     )
+
+
+def _add_reference(builder: DiagramBuilder, reference: Sinusoid) -> OutputPort:
+    """x_V(t) = offset + A sin(w t + phase) from Drake's C++ Sine (fast)."""
+    sine = builder.AddNamedSystem(
+        "reference_sine",
+        Sine(
+            amplitude=reference.amplitude_m,
+            frequency=reference.angular_frequency_rad_per_s,
+            phase=reference.phase_rad,
+            size=1,
+        ),
+    )
+    offset = builder.AddNamedSystem("reference_offset", ConstantVectorSource([reference.offset_m]))
+    adder = builder.AddNamedSystem("reference_position_m", Adder(2, 1))
+    builder.Connect(sine.get_output_port(0), adder.get_input_port(0))
+    builder.Connect(offset.get_output_port(), adder.get_input_port(1))
+    return adder.get_output_port()

@@ -11,14 +11,14 @@ from pydrake.systems.framework import (
     ValueProducer,
 )
 
+from msea_drake.core.axis import AXIS_SIZE
 from msea_drake.core.controllers import (
     NO_STAGE,
     ControllerInput,
     ControllerState,
-    ImpedanceController,
-    MseaController,
-    SeaController,
 )
+from msea_drake.core.validation import require_int_at_least
+from msea_drake.systems.stage_fsm import DECISION_FIELDS
 
 #: Layout of the ``telemetry`` output port.
 TELEMETRY_FIELDS = (
@@ -32,40 +32,46 @@ TELEMETRY_FIELDS = (
     "applied_stage",
 )
 
-CONTROLLER_TYPES = (ImpedanceController, SeaController, MseaController)
+_DECISION_SIZE = len(DECISION_FIELDS)
+_AVAILABLE = DECISION_FIELDS.index("available_distance_m")
+_SEPARATION = DECISION_FIELDS.index("perceived_distance_m")
+_CLOSING = DECISION_FIELDS.index("approach_speed_m_per_s")
 
 
 class TankImpedanceController(LeafSystem):
-    """Wraps one of the core controllers (IC, SEA, MSEA) as a LeafSystem.
+    """Wraps one core controller (IC, SEA, MSEA or your own) as a LeafSystem.
 
-    Every control period T_R the core controller's ``step`` runs once; its
-    state (stage bookkeeping, Stage II plan, energy tank) lives in the
-    Context's discrete state. The force is computed from the robot state of
-    the same tick and held until the next one (zero-order hold, no extra
-    delay), like Drake's own C++ controllers. It is evaluated through one
-    cache entry, so the plant, the loggers and the periodic update share a
-    single computation per tick. Run the plant with a time step equal to T_R
-    so the force is evaluated exactly once per period.
+    Every control period T_R the core controller's ``step`` runs once, along
+    the contact axis of the critical obstacle; its state (stage bookkeeping,
+    Stage II plan, energy tank) lives in the Context's discrete state. The
+    force is computed from the robot state of the same tick and held until
+    the next one (zero-order hold, no extra delay), like Drake's own C++
+    controllers. It is evaluated through one cache entry, so the plant, the
+    loggers and the periodic update share a single computation per tick. Run
+    the plant with a time step equal to T_R so the force is evaluated exactly
+    once per period.
 
-    All three controllers have the same ports, so they drop into identical
-    diagrams; IC and SEA ignore ``stage`` and ``available_distance_m`` (they
-    may be left unconnected).
+    All controllers have the same ports, so they drop into identical
+    diagrams; IC and SEA ignore the stage.
 
     Input ports:
-        robot_state: [x_R (m), xdot_R (m/s)].
-        reference_position_m: x_V (m).
-        stage: 1, 2 or 3 from the StageFsm (required for MSEA; IC and SEA
-            ignore it, so it may stay unconnected there). A value other than
-            1, 2, 3 (e.g. NaN) is applied as Stage III, the conservative one.
-        available_distance_m: dbar - d_O (m) for Stage II planning
-            (required for MSEA, ignored by IC and SEA).
+        contact_axes: N rows of ``AXIS_FIELDS`` (``msea_drake.core.axis``):
+            m_u, F_m,u, position, velocity (approach positive) and reference
+            along each obstacle's contact axis.
+        decision: the StageFsm's ``decision`` (``DECISION_FIELDS``): the
+            stage (1, 2 or 3; another value, e.g. NaN, is applied as Stage
+            III), the critical obstacle whose axis the law acts along, and
+            its metric (dbar - d_O for Stage II planning). Required for MSEA
+            and whenever N > 1; IC and SEA with N = 1 may leave it
+            unconnected.
 
     Output ports:
-        force_N: F_C (N) for the current tick, to the actuator (computed from
-            the inputs of this tick: direct feedthrough).
+        force_N: F_C (N) along the critical axis for the current tick, to the
+            actuator (computed from the inputs of this tick: direct
+            feedthrough). On the slider the axis is +x.
         applied_force_N: F_C (N) commanded at the last tick, i.e. the force
             held since then (use this one for estimates such as the robot
-            acceleration in the StageFsm: it never re-runs the controller).
+            acceleration: it never re-runs the controller).
         stiffness_N_per_m, damping_N_s_per_m: k and b (eqs. 12-21) of the
             last tick.
         total_energy_J: E_tot, eq. (5), of the last tick.
@@ -76,23 +82,27 @@ class TankImpedanceController(LeafSystem):
             values above, latched in the state (a state output port).
     """
 
-    def __init__(self, controller, control_period_s: float | None = None):
+    def __init__(self, controller, control_period_s: float | None = None, num_obstacles: int = 1):
         super().__init__()
-        if not isinstance(controller, CONTROLLER_TYPES):
-            raise ValueError(
-                f"controller = {controller!r} is not allowed: it must be one of "
-                f"{[kind.__name__ for kind in CONTROLLER_TYPES]}"
-            )
+        for attribute in ("initial_state", "step", "has_stages"):
+            if not hasattr(controller, attribute):
+                raise ValueError(
+                    f"controller = {controller!r} is not allowed: it must follow the "
+                    "msea_drake.core.controllers.Controller protocol (initial_state, step, "
+                    "has_stages)"
+                )
         self._controller = controller
-        period_s = (
-            controller.robot.control_period_s if control_period_s is None else control_period_s
-        )
+        if control_period_s is None:
+            control_period_s = controller.robot.control_period_s
+        period_s = control_period_s
         if not (math.isfinite(period_s) and period_s > 0.0):
             raise ValueError(f"control_period_s = {period_s!r} is out of range: it must be > 0")
-        self._robot_state_port = self.DeclareVectorInputPort("robot_state", 2)
-        self._reference_port = self.DeclareVectorInputPort("reference_position_m", 1)
-        self._stage_port = self.DeclareVectorInputPort("stage", 1)
-        self._distance_port = self.DeclareVectorInputPort("available_distance_m", 1)
+        self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
+        self._reads_decision = controller.has_stages or self._num_obstacles > 1
+        self._axes_port = self.DeclareVectorInputPort(
+            "contact_axes", AXIS_SIZE * self._num_obstacles
+        )
+        self._decision_port = self.DeclareVectorInputPort("decision", _DECISION_SIZE)
         self._state_index = self.DeclareDiscreteState(
             BasicVector(np.array(controller.initial_state(), dtype=float))
         )
@@ -105,10 +115,8 @@ class TankImpedanceController(LeafSystem):
             prerequisites_of_calc={
                 self.time_ticket(),
                 self.discrete_state_ticket(self._state_index),
-                self._robot_state_port.ticket(),
-                self._reference_port.ticket(),
-                self._stage_port.ticket(),
-                self._distance_port.ticket(),
+                self._axes_port.ticket(),
+                self._decision_port.ticket(),
             },
         )
         self.DeclareVectorOutputPort(
@@ -140,35 +148,58 @@ class TankImpedanceController(LeafSystem):
             )
         self.DeclareStateOutputPort("telemetry", self._latched_index)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+        #: Diagnostics only (not state): how often the law ran. A test checks
+        #: that it runs exactly once per plant step.
+        self.num_ticks_computed = 0
 
     @property
     def controller(self):
         """The wrapped core controller."""
         return self._controller
 
+    @property
+    def num_obstacles(self) -> int:
+        """N, the number of contact axes on the input."""
+        return self._num_obstacles
+
     def _calc_tick(self, context, value):
+        self.num_ticks_computed += 1
         state = ControllerState._make(
             context.get_discrete_state(self._state_index).get_value().tolist()
         )
-        robot_state = self._robot_state_port.Eval(context)
-        if self._controller.has_stages:
-            stage = float(self._stage_port.Eval(context)[0])
-            distance = float(self._distance_port.Eval(context)[0])
+        axes = self._axes_port.Eval(context).tolist()
+        if self._reads_decision:
+            decision = self._decision_port.Eval(context).tolist()
+            stage = decision[0]
+            critical = decision[1]
+            # A bad index (NaN, out of range) falls back to the first axis.
+            row = int(critical) if 0 <= critical < self._num_obstacles else 0
+            distance = decision[_AVAILABLE]
+            separation = decision[_SEPARATION]
+            closing = decision[_CLOSING]
         else:
-            stage, distance = float(NO_STAGE), math.inf
+            stage, row, distance, separation, closing = float(NO_STAGE), 0, math.inf, math.inf, 0.0
+        start = AXIS_SIZE * row
+        mass, max_force, position, velocity, reference = axes[start : start + AXIS_SIZE]
         inputs = ControllerInput(
             context.get_time(),
-            float(robot_state[0]),
-            float(robot_state[1]),
-            float(self._reference_port.Eval(context)[0]),
+            position,
+            velocity,
+            reference,
+            mass,
+            max_force,
             stage,
             distance,
+            separation,
+            closing,
         )
         value.set_value(self._controller.step(state, inputs))
 
     def _update(self, context, discrete_state):
         new_state, out = self._tick.Eval(context)
-        discrete_state.set_value(self._state_index, new_state)
-        discrete_state.set_value(self._latched_index, (context.get_time(), *out, new_state.stage))
-        discrete_state.set_value(self._applied_force_index, (out.force_N,))
+        discrete_state.set_value(self._state_index, np.array(new_state))
+        discrete_state.set_value(
+            self._latched_index, np.array((context.get_time(), *out, new_state.stage))
+        )
+        discrete_state.set_value(self._applied_force_index, np.array((out.force_N,)))
         return EventStatus.Succeeded()

@@ -13,6 +13,7 @@ from msea_drake.core.estimator import (
     window_from_vector,
     window_to_vector,
 )
+from msea_drake.core.validation import require_int_at_least
 
 #: Reported sample age (s) before any sample was received: finite, and far
 #: beyond any staleness limit.
@@ -27,22 +28,26 @@ ESTIMATE_FIELDS = (
     "num_samples",
     "newest_sample_time_s",
 )
+#: Floats per obstacle in the ``estimate`` port.
+ESTIMATE_SIZE = len(ESTIMATE_FIELDS)
 
 
 class PerceptionEstimator(LeafSystem):
-    """Samples a range sensor every T_s and holds the eq. (11) estimate.
+    """Samples N range readings every T_s and holds the eq. (11) estimates.
 
-    The window of the last ``window_size`` valid samples lives in the
-    Context's discrete state, so a Context fully describes a run. Samples are
-    taken at initialization and then periodically at T_s (sample-and-hold:
-    the outputs change only at multiples of T_s, except ``sample_age_s``).
+    One window of the last ``window_size`` valid samples per obstacle lives in
+    the Context's discrete state, so a Context fully describes a run. Samples
+    are taken at initialization and then periodically at T_s
+    (sample-and-hold: the outputs change only at multiples of T_s, except
+    ``sample_age_s``).
 
     Input ports:
-        range_m: raw range reading (m); NaN or +-inf are handled by the
-            estimator's sample policy.
-        range_valid: 1.0 for a valid sample, 0.0 for a dropped one.
+        range_m: raw range reading per obstacle (m, size N); NaN or +-inf are
+            handled by the estimator's sample policy.
+        range_valid: per obstacle 1.0 for a valid sample, 0.0 for a dropped
+            one (size N).
 
-    Output ports:
+    Output ports (size N each, obstacle i at index i):
         distance_estimate_m: held d_S (m), 0.0 (fail-safe) without fresh data.
         closing_speed_m_per_s: held closing speed (m/s), positive when the
             gap shrinks.
@@ -50,42 +55,43 @@ class PerceptionEstimator(LeafSystem):
         num_samples: samples behind the estimate (0: fail-safe).
         sample_age_s: time since the newest accepted sample (s);
             ``NO_SAMPLE_AGE_S`` before the first one.
-        estimate: the held state [d_S, closing speed, sigma, num_samples,
-            newest sample time (s)] as one vector (``ESTIMATE_FIELDS``), for
-            loggers and the StageFsm; a state output port.
+        estimate: the held state, N rows of ``ESTIMATE_FIELDS`` [d_S, closing
+            speed, sigma, num_samples, newest sample time (s)] (size 5 N),
+            for loggers and the StageFsm; a state output port.
     """
 
-    def __init__(self, params: EstimatorParams = EstimatorParams()):
+    def __init__(self, params: EstimatorParams = EstimatorParams(), num_obstacles: int = 1):
         super().__init__()
         if not isinstance(params, EstimatorParams):
             raise ValueError(f"params = {params!r} is not allowed: it must be an EstimatorParams")
+        self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
         self._params = params
-        self._range_port = self.DeclareVectorInputPort("range_m", 1)
-        self._valid_port = self.DeclareVectorInputPort("range_valid", 1)
-        times, ranges, count = empty_window(params.window_size)
-        self._window_index = self.DeclareDiscreteState(
-            BasicVector(np.array(window_to_vector(times, ranges, count)))
-        )
-        # [d_S, closing speed, sigma, num_samples, newest sample time]
-        self._held_index = self.DeclareDiscreteState(
-            BasicVector(np.array([0.0, 0.0, 0.0, 0.0, -NO_SAMPLE_AGE_S]))
-        )
+        count = self._num_obstacles
+        self._range_port = self.DeclareVectorInputPort("range_m", count)
+        self._valid_port = self.DeclareVectorInputPort("range_valid", count)
+        times, ranges, samples = empty_window(params.window_size)
+        empty = window_to_vector(times, ranges, samples)
+        self._window_size = len(empty)
+        self._window_index = self.DeclareDiscreteState(BasicVector(np.array(empty * count)))
+        held = [0.0, 0.0, 0.0, 0.0, -NO_SAMPLE_AGE_S] * count
+        self._held_index = self.DeclareDiscreteState(BasicVector(np.array(held)))
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
         self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period_s, 0.0, self._sample)
         held_ticket = {self.discrete_state_ticket(self._held_index)}
         for offset, name in enumerate(ESTIMATE_FIELDS[:4]):
             self.DeclareVectorOutputPort(
                 name,
-                1,
-                lambda context, output, i=offset: output.SetAtIndex(0, self._held(context)[i]),
+                count,
+                lambda context, output, i=offset: output.SetFromVector(
+                    self._held(context)[i::ESTIMATE_SIZE]
+                ),
                 prerequisites_of_calc=held_ticket,
             )
-        age_tickets = held_ticket | {self.time_ticket()}
         self.DeclareVectorOutputPort(
             "sample_age_s",
-            1,
-            lambda context, output: output.SetAtIndex(0, self._age_s(context)),
-            prerequisites_of_calc=age_tickets,
+            count,
+            lambda context, output: output.SetFromVector(self._age_s(context)),
+            prerequisites_of_calc=held_ticket | {self.time_ticket()},
         )
         self.DeclareStateOutputPort("estimate", self._held_index)
 
@@ -94,38 +100,48 @@ class PerceptionEstimator(LeafSystem):
         """The estimator parameters."""
         return self._params
 
+    @property
+    def num_obstacles(self) -> int:
+        """N, the number of range channels."""
+        return self._num_obstacles
+
     def _held(self, context) -> np.ndarray:
         return context.get_discrete_state(self._held_index).get_value()
 
-    def _age_s(self, context) -> float:
+    def _age_s(self, context) -> np.ndarray:
         held = self._held(context)
-        if held[3] < 0.5:
-            return NO_SAMPLE_AGE_S
-        return context.get_time() - held[4]
+        ages = context.get_time() - held[4::ESTIMATE_SIZE]
+        ages[held[3::ESTIMATE_SIZE] < 0.5] = NO_SAMPLE_AGE_S
+        return ages
 
     def _sample(self, context, discrete_state):
         params = self._params
         now_s = context.get_time()
-        range_m = float(self._range_port.Eval(context)[0])
-        valid = float(self._valid_port.Eval(context)[0]) > 0.5
-        times, ranges, count = window_from_vector(
-            context.get_discrete_state(self._window_index).get_value(),
-            params.window_size,
-        )
-        times, ranges, count = push_to_window(
-            times, ranges, count, now_s, range_m, params, valid=valid
-        )
-        estimate = estimate_at_time(times, ranges, count, now_s, params)
-        newest_s = times[-1] if count > 0 else -NO_SAMPLE_AGE_S
-        discrete_state.set_value(self._window_index, window_to_vector(times, ranges, count))
-        discrete_state.set_value(
-            self._held_index,
-            [
-                estimate.distance_m,
-                estimate.closing_speed_m_per_s,
-                estimate.sigma_m,
-                float(estimate.num_samples),
-                newest_s if math.isfinite(newest_s) else -NO_SAMPLE_AGE_S,
-            ],
-        )
+        ranges_m = self._range_port.Eval(context).tolist()
+        valid = self._valid_port.Eval(context).tolist()
+        windows = context.get_discrete_state(self._window_index).get_value().tolist()
+        size = self._window_size
+        new_windows = []
+        held = []
+        for i in range(self._num_obstacles):
+            times, ranges, count = window_from_vector(
+                windows[i * size : (i + 1) * size], params.window_size
+            )
+            times, ranges, count = push_to_window(
+                times, ranges, count, now_s, ranges_m[i], params, valid=valid[i] > 0.5
+            )
+            estimate = estimate_at_time(times, ranges, count, now_s, params)
+            newest_s = times[-1] if count > 0 else -NO_SAMPLE_AGE_S
+            new_windows.extend(window_to_vector(times, ranges, count))
+            held.extend(
+                (
+                    estimate.distance_m,
+                    estimate.closing_speed_m_per_s,
+                    estimate.sigma_m,
+                    float(estimate.num_samples),
+                    newest_s if math.isfinite(newest_s) else -NO_SAMPLE_AGE_S,
+                )
+            )
+        discrete_state.set_value(self._window_index, np.array(new_windows))
+        discrete_state.set_value(self._held_index, np.array(held))
         return EventStatus.Succeeded()

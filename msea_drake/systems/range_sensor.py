@@ -26,11 +26,11 @@ tick, taken at its own tick time, with no added delay.
 import math
 from typing import Protocol
 
+import numpy as np
 from pydrake.common import RandomDistribution
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import GeometryId, QueryObject, SceneGraph
 from pydrake.systems.framework import (
-    BasicVector,
     Context,
     DiagramBuilder,
     InputPort,
@@ -47,24 +47,48 @@ from msea_drake.core.validation import (
 )
 
 
+def _geometry_tuple(name: str, ids) -> tuple:
+    if isinstance(ids, GeometryId):
+        return (ids,)
+    ids = tuple(ids)
+    if not ids or not all(isinstance(one, GeometryId) for one in ids):
+        raise ValueError(f"{name} = {ids!r} is not allowed: it must be GeometryIds (at least one)")
+    return ids
+
+
 class RangeSensor(LeafSystem):
-    """Noisy, dropping range sensor between two geometries.
+    """Noisy, dropping range sensor from the robot to each of N obstacles.
+
+    For obstacle i the range is the smallest signed distance between any of
+    the robot's geometries and any of the obstacle's geometries; the closest
+    pair also gives the unit contact normal u_i (from the robot towards the
+    obstacle) and the two witness points. Noise and dropouts apply to the
+    range only; the geometry outputs are the noise-free closest pair (the
+    arm's projection needs the point and the direction, not a range).
 
     Input ports:
         geometry_query: SceneGraph's QueryObject (abstract).
-        noise: Standard normal sample n (dimensionless), held per period.
-        dropout_uniform: Uniform sample u in [0, 1), held per period.
+        noise: Standard normal samples n (dimensionless, size N), held per
+            period.
+        dropout_uniform: Uniform samples in [0, 1) (size N), held per period.
 
     Output ports:
-        range_m: d_S = signed distance + sigma n (m), or NaN when invalid.
-        valid: 1.0 for a measurement, 0.0 when the sample is dropped
-            (u < p) or the true gap exceeds ``max_range_m``.
+        range_m: d_S,i = signed distance + sigma n_i (m, size N), NaN where
+            invalid.
+        valid: 1.0 for a measurement, 0.0 where the sample is dropped
+            (u < p) or the true gap exceeds ``max_range_m`` (size N).
+        contact_normal_W: u_i, unit vector in world from the robot's witness
+            point towards the obstacle's (size 3 N).
+        robot_witness_W: the robot's closest point to obstacle i, in world
+            (m, size 3 N).
+        obstacle_witness_W: obstacle i's closest point to the robot, in world
+            (m, size 3 N).
     """
 
     def __init__(
         self,
-        robot_geometry_id: GeometryId,
-        obstacle_geometry_id: GeometryId,
+        robot_geometry_ids,
+        obstacle_geometry_ids,
         noise_std_m: float = 0.0,
         dropout_probability: float = 0.0,
         max_range_m: float = math.inf,
@@ -72,8 +96,11 @@ class RangeSensor(LeafSystem):
         """Builds the sensor.
 
         Args:
-            robot_geometry_id: Robot geometry (proximity role).
-            obstacle_geometry_id: Obstacle geometry (proximity role).
+            robot_geometry_ids: The robot's geometries (proximity role): one
+                GeometryId or a sequence of them.
+            obstacle_geometry_ids: Per obstacle, its geometries: one
+                GeometryId (one obstacle), or a sequence whose items are a
+                GeometryId or a sequence of GeometryIds (one per obstacle).
             noise_std_m: sigma (m), >= 0.
             dropout_probability: p in [0, 1].
             max_range_m: Largest measurable true gap (m), > 0 (inf: none).
@@ -82,8 +109,22 @@ class RangeSensor(LeafSystem):
             ValueError: If a parameter is out of range.
         """
         super().__init__()
-        self._robot_geometry_id = robot_geometry_id
-        self._obstacle_geometry_id = obstacle_geometry_id
+        self._robot_geometry_ids = _geometry_tuple("robot_geometry_ids", robot_geometry_ids)
+        if isinstance(obstacle_geometry_ids, GeometryId):
+            obstacle_geometry_ids = [obstacle_geometry_ids]
+        self._obstacle_geometry_ids = tuple(
+            _geometry_tuple(f"obstacle_geometry_ids[{i}]", ids)
+            for i, ids in enumerate(obstacle_geometry_ids)
+        )
+        if not self._obstacle_geometry_ids:
+            raise ValueError(
+                "obstacle_geometry_ids = () is not allowed: give at least one obstacle"
+            )
+        self._pairs = tuple(
+            tuple((robot, obstacle) for robot in self._robot_geometry_ids for obstacle in ids)
+            for ids in self._obstacle_geometry_ids
+        )
+        count = len(self._obstacle_geometry_ids)
         self._noise_std_m = require_non_negative("noise_std_m", noise_std_m)
         self._dropout_probability = require_in_range(
             "dropout_probability", dropout_probability, 0.0, 1.0
@@ -95,29 +136,60 @@ class RangeSensor(LeafSystem):
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
-        self._noise_port = self.DeclareVectorInputPort("noise", 1)
-        self._dropout_port = self.DeclareVectorInputPort("dropout_uniform", 1)
-        # Both outputs share one computation per context change.
-        self._measurement_cache = self.DeclareCacheEntry(
-            description="range measurement [range_m, valid]",
+        self._noise_port = self.DeclareVectorInputPort("noise", count)
+        self._dropout_port = self.DeclareVectorInputPort("dropout_uniform", count)
+        # The closest pairs (noise-free) and the measurements share one
+        # computation per context change.
+        self._geometry_cache = self.DeclareCacheEntry(
+            description="closest pairs [gap, u (3), robot point (3), obstacle point (3)] x N",
             value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make(BasicVector(2)),
+                allocate=lambda: AbstractValue.Make(np.zeros(10 * count)),
+                calc=self._calc_geometry,
+            ),
+            prerequisites_of_calc={self._query_port.ticket()},
+        )
+        self._measurement_cache = self.DeclareCacheEntry(
+            description="range measurement [range_m x N, valid x N]",
+            value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make(np.zeros(2 * count)),
                 calc=self._calc_measurement_value,
             ),
             prerequisites_of_calc={self.all_input_ports_ticket()},
         )
         self._range_port = self.DeclareVectorOutputPort(
             "range_m",
-            1,
-            lambda context, output: output.SetAtIndex(0, self._measurement(context)[0]),
+            count,
+            lambda context, output: output.SetFromVector(
+                self._measurement_cache.Eval(context)[:count]
+            ),
             prerequisites_of_calc={self._measurement_cache.ticket()},
         )
         self._valid_port = self.DeclareVectorOutputPort(
             "valid",
-            1,
-            lambda context, output: output.SetAtIndex(0, self._measurement(context)[1]),
+            count,
+            lambda context, output: output.SetFromVector(
+                self._measurement_cache.Eval(context)[count:]
+            ),
             prerequisites_of_calc={self._measurement_cache.ticket()},
         )
+        for name, offset in (
+            ("contact_normal_W", 1),
+            ("robot_witness_W", 4),
+            ("obstacle_witness_W", 7),
+        ):
+            self.DeclareVectorOutputPort(
+                name,
+                3 * count,
+                lambda context, output, o=offset: output.SetFromVector(
+                    self._geometry_cache.Eval(context).reshape(count, 10)[:, o : o + 3].ravel()
+                ),
+                prerequisites_of_calc={self._geometry_cache.ticket()},
+            )
+
+    @property
+    def num_obstacles(self) -> int:
+        """N, the number of range channels."""
+        return len(self._obstacle_geometry_ids)
 
     @property
     def noise_std_m(self) -> float:
@@ -154,39 +226,55 @@ class RangeSensor(LeafSystem):
         """1.0 for a valid measurement, else 0.0."""
         return self._valid_port
 
-    def true_gap_m(self, context: Context) -> float:
-        """The noise-free signed distance (m) between the two geometries."""
-        query_object = self._query_port.Eval(context)
-        pair = query_object.ComputeSignedDistancePairClosestPoints(
-            self._robot_geometry_id, self._obstacle_geometry_id
-        )
-        return pair.distance
+    def true_gap_m(self, context: Context, index: int = 0) -> float:
+        """The noise-free signed distance (m) to obstacle ``index``."""
+        return float(self._geometry_cache.Eval(context)[10 * index])
 
-    def _measurement(self, context: Context) -> tuple[float, float]:
-        measurement = self._measurement_cache.Eval(context)
-        return measurement[0], measurement[1]
+    def _calc_geometry(self, context: Context, value) -> None:
+        query_object = self._query_port.Eval(context)
+        rows = []
+        for pairs in self._pairs:
+            best = None
+            for robot_id, obstacle_id in pairs:
+                pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+                if best is None or pair.distance < best.distance:
+                    best = pair
+            # best.id_A is the robot geometry (the first argument): the
+            # normal nhat_BA_W points from the obstacle to the robot.
+            X_WA = query_object.GetPoseInWorld(best.id_A)
+            X_WB = query_object.GetPoseInWorld(best.id_B)
+            rows.append(best.distance)
+            rows.extend((-best.nhat_BA_W).tolist())
+            rows.extend((X_WA @ best.p_ACa).tolist())
+            rows.extend((X_WB @ best.p_BCb).tolist())
+        value.set_value(np.array(rows))
 
     def _calc_measurement_value(self, context: Context, value) -> None:
-        gap_m = self.true_gap_m(context)
-        noise = float(self._noise_port.Eval(context)[0])
-        uniform = float(self._dropout_port.Eval(context)[0])
-        # A NaN draw (never expected from RandomSource) counts as dropped, the
-        # safe side for the consumer.
-        dropped = not (uniform >= self._dropout_probability) or not math.isfinite(noise)
-        out_of_range = not (gap_m <= self._max_range_m)
-        measurement = value.get_mutable_value()
-        if dropped or out_of_range:
-            measurement.SetFromVector([math.nan, 0.0])
-        else:
-            measurement.SetFromVector([gap_m + self._noise_std_m * noise, 1.0])
+        geometry = self._geometry_cache.Eval(context)
+        noise = self._noise_port.Eval(context)
+        uniform = self._dropout_port.Eval(context)
+        count = self.num_obstacles
+        measurement = np.empty(2 * count)
+        for i in range(count):
+            gap_m = float(geometry[10 * i])
+            # A NaN draw (never expected from RandomSource) counts as dropped,
+            # the safe side for the consumer.
+            dropped = not (uniform[i] >= self._dropout_probability) or not math.isfinite(noise[i])
+            out_of_range = not (gap_m <= self._max_range_m)
+            if dropped or out_of_range:
+                measurement[i], measurement[count + i] = math.nan, 0.0
+            else:
+                measurement[i] = gap_m + self._noise_std_m * float(noise[i])
+                measurement[count + i] = 1.0
+        value.set_value(measurement)
 
 
 class RangeSensorScene(Protocol):
-    """What ``add_range_sensor`` needs from a scene (e.g. ``OneDofScene``)."""
+    """What ``add_range_sensor`` needs from a scene (any ``Scene``)."""
 
     scene_graph: SceneGraph
-    robot_geometry_id: GeometryId
-    obstacle_geometry_id: GeometryId
+    robot_geometry_ids: tuple
+    obstacles: tuple
 
 
 def add_range_sensor(
@@ -203,7 +291,8 @@ def add_range_sensor(
 
     Args:
         builder: The builder holding ``scene``.
-        scene: Provides the SceneGraph and the two geometry ids.
+        scene: Provides the SceneGraph, the robot's geometries and the
+            obstacles' (``robot_geometry_ids``, ``obstacles[i].geometry_ids``).
         sigma_m: Noise standard deviation (m), >= 0.
         sample_period_s: Sensor period T_s (s), > 0: a new noise and dropout
             draw every T_s.
@@ -219,8 +308,8 @@ def add_range_sensor(
     sensor = builder.AddNamedSystem(
         name,
         RangeSensor(
-            scene.robot_geometry_id,
-            scene.obstacle_geometry_id,
+            scene.robot_geometry_ids,
+            [obstacle.geometry_ids for obstacle in scene.obstacles],
             noise_std_m=sigma_m,
             dropout_probability=dropout_probability,
             max_range_m=max_range_m,
@@ -228,11 +317,11 @@ def add_range_sensor(
     )
     noise_source = builder.AddNamedSystem(
         f"{name}_noise",
-        RandomSource(RandomDistribution.kGaussian, 1, sample_period_s),
+        RandomSource(RandomDistribution.kGaussian, sensor.num_obstacles, sample_period_s),
     )
     dropout_source = builder.AddNamedSystem(
         f"{name}_dropout",
-        RandomSource(RandomDistribution.kUniform, 1, sample_period_s),
+        RandomSource(RandomDistribution.kUniform, sensor.num_obstacles, sample_period_s),
     )
     builder.Connect(
         scene.scene_graph.get_query_output_port(),

@@ -1,42 +1,61 @@
 """StageFsm: the safety metric of eq. (7) and the stage FSM of Remark 8."""
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
+from msea_drake.core.axis import AXIS_FIELDS, AXIS_SIZE
 from msea_drake.core.fsm import Stage, StageSwitchingParams, next_stage
 from msea_drake.core.metric import SafetyMetric, SafetyMetricParams, safety_metric
-from msea_drake.core.validation import require_positive
-from msea_drake.systems.perception import ESTIMATE_FIELDS
+from msea_drake.core.validation import require_int_at_least, require_positive
+from msea_drake.systems.perception import ESTIMATE_FIELDS, ESTIMATE_SIZE
 
 #: Layout of the ``safety_metric`` output port (SafetyMetric field order).
 METRIC_FIELDS = SafetyMetric._fields
-_AVAILABLE_DISTANCE_INDEX = METRIC_FIELDS.index("available_distance_m")
+#: Layout of the ``decision`` output port: the stage, the index of the
+#: critical obstacle, then the metric of that obstacle.
+DECISION_FIELDS = ("stage", "critical_obstacle", *METRIC_FIELDS)
+_METRIC_OFFSET = 2
+_AXIS_MASS = AXIS_FIELDS.index("effective_mass_kg")
+_AXIS_FORCE = AXIS_FIELDS.index("max_force_N")
+_AXIS_VELOCITY = AXIS_FIELDS.index("velocity_m_per_s")
+_ESTIMATE_AGE_BASE = ESTIMATE_FIELDS.index("newest_sample_time_s")
 
 
 class StageFsm(LeafSystem):
-    """Evaluates eq. (7) every control period and switches stages (Fig. 7).
+    """Evaluates eq. (7) per obstacle every control period and switches stages.
 
-    The robot acceleration used by d_R (Remark 3) is taken from eq. (1):
-    xddot_R = (F_C + F_I) / m_R, with the commanded force and the measured
-    interaction force; no acceleration sensor is needed.
+    Every tick, for each of the N obstacles, eq. (7) is evaluated (with that
+    obstacle's bubble model, ``metric_params``) along that
+    obstacle's contact axis (its effective mass, force limit, approach
+    velocity and acceleration: a_m = F_m,u / m_u, eq. 8); the obstacle with
+    the smallest d is the critical one, and its d drives the transition table
+    of Fig. 7 / Remark 8 (``msea_drake.core.fsm``).
 
-    The stage and metric outputs are state output ports (updated at each
-    tick), so there is no direct feedthrough and no algebraic loop with the
-    controller. The controller therefore sees the stage decided at the
-    previous tick (one control period of latency, as in a pipelined loop).
-    All state is in the Context (discrete state, see the constructor).
+    The outputs are state output ports (updated at each tick), so there is no
+    direct feedthrough and no algebraic loop with the controller: the
+    controller sees the stage decided at the previous tick (one control
+    period of latency, as in a pipelined loop). All state is in the Context.
 
     Input ports:
-        perception: PerceptionEstimator ``estimate`` vector
-            (``ESTIMATE_FIELDS``).
-        robot_state: [x_R (m), xdot_R (m/s)] along the approach direction.
-        control_force_N: F_C (N) commanded by the controller.
-        interaction_force_N: F_I (N), measured.
+        perception: PerceptionEstimator ``estimate`` (N rows of
+            ``ESTIMATE_FIELDS``).
+        contact_axes: N rows of ``AXIS_FIELDS`` (``msea_drake.core.axis``):
+            the robot's state along each obstacle's contact axis.
+        approach_acceleration_m_per_s2: the robot's acceleration along each
+            axis (m/s^2, size N), used by d_R (Remark 3).
+        interaction_force_N: the magnitude of the contact force on the robot
+            (N; its sign is ignored).
 
     Output ports:
+        decision: ``DECISION_FIELDS``: stage, critical obstacle index and its
+            metric, as one vector (what the controller reads).
         stage: 1.0, 2.0 or 3.0 (``Stage``).
-        safety_metric: ``METRIC_FIELDS`` (m, m/s, 1.0/0.0 for perceived).
-        safety_metric_m: d of eq. (7) (m).
+        critical_obstacle: index of the obstacle with the smallest d.
+        safety_metric: ``METRIC_FIELDS`` of the critical obstacle (m, m/s,
+            1.0/0.0 for perceived).
+        safety_metric_m: d of eq. (7) (m) of the critical obstacle.
         available_distance_m: dbar - d_O (m), the room for Stage II braking.
         num_switches: stage switches so far.
     """
@@ -45,59 +64,84 @@ class StageFsm(LeafSystem):
         self,
         metric_params: SafetyMetricParams,
         switching: StageSwitchingParams,
-        mass_kg: float,
         control_period_s: float,
+        num_obstacles: int = 1,
         initial_stage: Stage = Stage.FREE_MOTION,
     ):
         super().__init__()
-        if not isinstance(metric_params, SafetyMetricParams):
+        self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
+        count = self._num_obstacles
+        if isinstance(metric_params, SafetyMetricParams):
+            metric_params = (metric_params,) * count
+        if (
+            not isinstance(metric_params, tuple | list)
+            or len(metric_params) != count
+            or not all(isinstance(params, SafetyMetricParams) for params in metric_params)
+        ):
             raise ValueError(
-                f"metric_params = {metric_params!r} is not allowed: it must be a SafetyMetricParams"
+                f"metric_params = {metric_params!r} is not allowed: it must be a "
+                f"SafetyMetricParams or {count} of them (one per obstacle)"
             )
+        metric_params = tuple(metric_params)
         if not isinstance(switching, StageSwitchingParams):
             raise ValueError(
                 f"switching = {switching!r} is not allowed: it must be a StageSwitchingParams"
             )
         self._metric_params = metric_params
         self._switching = switching
-        self._inverse_mass = 1.0 / require_positive("mass_kg", mass_kg)
         require_positive("control_period_s", control_period_s)
-        self._perception_port = self.DeclareVectorInputPort("perception", len(ESTIMATE_FIELDS))
-        self._state_port = self.DeclareVectorInputPort("robot_state", 2)
-        self._force_port = self.DeclareVectorInputPort("control_force_N", 1)
+        self._perception_port = self.DeclareVectorInputPort("perception", ESTIMATE_SIZE * count)
+        self._axes_port = self.DeclareVectorInputPort("contact_axes", AXIS_SIZE * count)
+        self._acceleration_port = self.DeclareVectorInputPort(
+            "approach_acceleration_m_per_s2", count
+        )
         self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", 1)
-        # State (all discrete, updated together once per tick): the stage, the
-        # metric of the last tick, dbar - d_O for the controller, and
-        # [stage entry time (s), number of switches]. DEVIATION from the
-        # architecture's "abstract state": an abstract stage needs an
-        # unrestricted update, which runs before the discrete updates and
-        # invalidates every cache in the diagram, so the controller's force was
-        # computed twice per tick (measured: the 4 pi s MSEA run took 2.57 s
-        # instead of 2.14 s). As discrete state, every output is a state output
-        # port (no Python call to read it) and all systems see the same
-        # pre-update Context at a tick.
+        # State (all discrete, updated together once per tick): the decision
+        # [stage, critical index, metric of the last tick] and the bookkeeping
+        # [stage entry time (s), number of switches]. DEVIATION from an
+        # "abstract state" stage: an abstract stage needs an unrestricted
+        # update, which runs before the discrete updates and invalidates every
+        # cache in the diagram, so the controller's force was computed twice
+        # per tick (measured: the 4 pi s MSEA run took 2.57 s instead of
+        # 2.14 s). As discrete state, every output is a state output port (no
+        # Python call to read it) and all systems see the same pre-update
+        # Context at a tick.
         # Before the first tick the metric is unknown; report "far, nothing
         # perceived" and let the first tick (at t = 0) evaluate it.
-        far = metric_params.estimator.perception_range_m
+        far = metric_params[0].estimator.perception_range_m
         initial_metric = SafetyMetric(far, far, 0.0, 0.0, far, 0.0, False)
-        self._stage_index = self.DeclareDiscreteState(BasicVector([float(initial_stage)]))
-        self._metric_index = self.DeclareDiscreteState(
-            BasicVector(np.array([float(value) for value in initial_metric]))
-        )
-        self._distance_index = self.DeclareDiscreteState(BasicVector([far]))
+        decision = [float(initial_stage), 0.0, *(float(value) for value in initial_metric)]
+        self._decision_index = self.DeclareDiscreteState(BasicVector(np.array(decision)))
         self._bookkeeping_index = self.DeclareDiscreteState(BasicVector([0.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
-        self.DeclareStateOutputPort("stage", self._stage_index)
-        self.DeclareStateOutputPort("safety_metric", self._metric_index)
-        self.DeclareStateOutputPort("available_distance_m", self._distance_index)
+        self.DeclareStateOutputPort("decision", self._decision_index)
+        decision_ticket = {self.discrete_state_ticket(self._decision_index)}
         self.DeclareVectorOutputPort(
-            "safety_metric_m",
+            "stage",
             1,
-            lambda context, output: output.SetAtIndex(
-                0, context.get_discrete_state(self._metric_index).GetAtIndex(0)
-            ),
-            prerequisites_of_calc={self.discrete_state_ticket(self._metric_index)},
+            lambda context, output: output.SetAtIndex(0, self._decision(context)[0]),
+            prerequisites_of_calc=decision_ticket,
         )
+        self.DeclareVectorOutputPort(
+            "critical_obstacle",
+            1,
+            lambda context, output: output.SetAtIndex(0, self._decision(context)[1]),
+            prerequisites_of_calc=decision_ticket,
+        )
+        self.DeclareVectorOutputPort(
+            "safety_metric",
+            len(METRIC_FIELDS),
+            lambda context, output: output.SetFromVector(self._decision(context)[_METRIC_OFFSET:]),
+            prerequisites_of_calc=decision_ticket,
+        )
+        for name in ("safety_metric_m", "available_distance_m"):
+            index = DECISION_FIELDS.index(name)
+            self.DeclareVectorOutputPort(
+                name,
+                1,
+                lambda context, output, i=index: output.SetAtIndex(0, self._decision(context)[i]),
+                prerequisites_of_calc=decision_ticket,
+            )
         self.DeclareVectorOutputPort(
             "num_switches",
             1,
@@ -107,27 +151,45 @@ class StageFsm(LeafSystem):
             prerequisites_of_calc={self.discrete_state_ticket(self._bookkeeping_index)},
         )
 
+    @property
+    def num_obstacles(self) -> int:
+        """N, the number of obstacles whose metric is evaluated."""
+        return self._num_obstacles
+
+    def _decision(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._decision_index).get_value()
+
     def _update(self, context, state):
-        previous_stage = Stage(int(context.get_discrete_state(self._stage_index).GetAtIndex(0)))
+        previous_stage = Stage(int(context.get_discrete_state(self._decision_index).GetAtIndex(0)))
         entry_time_s, num_switches = (
             context.get_discrete_state(self._bookkeeping_index).get_value().tolist()
         )
         now_s = context.get_time()
-        estimate = self._perception_port.Eval(context).tolist()
-        velocity = float(self._state_port.Eval(context)[1])
+        estimates = self._perception_port.Eval(context).tolist()
+        axes = self._axes_port.Eval(context).tolist()
+        accelerations = self._acceleration_port.Eval(context).tolist()
         interaction_N = float(self._interaction_port.Eval(context)[0])
-        acceleration = (float(self._force_port.Eval(context)[0]) + interaction_N) * (
-            self._inverse_mass
-        )  # eq. (1)
-        metric = safety_metric(
-            estimate[0],
-            estimate[1],
-            int(estimate[3]),
-            now_s - estimate[4],
-            velocity,
-            acceleration,
-            self._metric_params,
-        )
+        metric = None
+        critical = 0
+        for i in range(self._num_obstacles):
+            e = ESTIMATE_SIZE * i
+            a = AXIS_SIZE * i
+            mass_kg = axes[a + _AXIS_MASS]
+            num_samples = estimates[e + 3]
+            candidate = safety_metric(
+                estimates[e],
+                estimates[e + 1],
+                # A non-finite count is no estimate (the safe side).
+                int(num_samples) if math.isfinite(num_samples) else 0,
+                now_s - estimates[e + _ESTIMATE_AGE_BASE],
+                axes[a + _AXIS_VELOCITY],
+                accelerations[i],
+                self._metric_params[i],
+                axes[a + _AXIS_FORCE] / mass_kg if mass_kg > 0.0 else math.nan,  # eq. (8)
+            )
+            # NaN d (never expected from safety_metric) counts as critical.
+            if metric is None or not (candidate.safety_metric_m >= metric.safety_metric_m):
+                metric, critical = candidate, i
         stage = next_stage(
             previous_stage,
             now_s - entry_time_s,
@@ -136,9 +198,8 @@ class StageFsm(LeafSystem):
             self._switching,
         )
         if stage != previous_stage:
-            entry_time_s, num_switches = now_s, num_switches + 1
-            state.set_value(self._stage_index, (float(stage),))
-            state.set_value(self._bookkeeping_index, (entry_time_s, num_switches))
-        state.set_value(self._metric_index, metric)
-        state.set_value(self._distance_index, (metric.available_distance_m,))
+            state.set_value(self._bookkeeping_index, (now_s, num_switches + 1))
+        state.set_value(
+            self._decision_index, np.array((float(stage), float(critical), *metric), dtype=float)
+        )
         return EventStatus.Succeeded()

@@ -1,0 +1,100 @@
+"""``add_msea_stack``: sensor -> estimator -> FSM -> controller, for any scene.
+
+The stack is the same on every scene (``msea_drake.diagrams.scene.Scene``)::
+
+    SceneGraph -> RangeSensor (N obstacles, seeded noise and dropout)
+               -> PerceptionEstimator (one eq. (11) window per obstacle)
+    estimates, contact axes, approach accelerations, |F_I|
+               -> StageFsm (eq. (7) per obstacle, the critical one, Remark 8)
+    contact axes, FSM decision -> TankImpedanceController -> scene actuation
+
+Only the scene's projection (``Scene.add_contact_axes``,
+``add_approach_acceleration``, ``connect_actuation``) differs between the
+slider and an arm. IC, SEA and MSEA use the identical stack: only the
+controller's law differs (IC and SEA ignore the stage).
+"""
+
+import dataclasses
+
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+
+from msea_drake.scenario import Scenario
+from msea_drake.systems.controller import TankImpedanceController
+from msea_drake.systems.perception import PerceptionEstimator
+from msea_drake.systems.range_sensor import RangeSensor, add_range_sensor
+from msea_drake.systems.stage_fsm import StageFsm
+
+
+@dataclasses.dataclass(frozen=True)
+class MseaStack:
+    """Handles to the systems ``add_msea_stack`` added.
+
+    Attributes:
+        sensor: the RangeSensor (N channels).
+        estimator: the PerceptionEstimator.
+        fsm: the StageFsm.
+        controller: the TankImpedanceController.
+        contact_axes_output_port: the scene's projection (N rows of
+            ``msea_drake.core.axis.AXIS_FIELDS``).
+        approach_acceleration_output_port: the robot's acceleration along
+            each axis (m/s^2).
+    """
+
+    sensor: RangeSensor
+    estimator: PerceptionEstimator
+    fsm: StageFsm
+    controller: TankImpedanceController
+    contact_axes_output_port: OutputPort
+    approach_acceleration_output_port: OutputPort
+
+
+def add_msea_stack(
+    builder: DiagramBuilder, scene, scenario: Scenario, controller_name: str
+) -> MseaStack:
+    """Adds and wires the perception, FSM and controller for one controller.
+
+    Args:
+        builder: the builder that already holds ``scene``.
+        scene: any ``msea_drake.diagrams.scene.Scene``.
+        scenario: sensor, estimator, metric, switching and controller
+            parameters.
+        controller_name: one of ``msea_drake.scenario.CONTROLLER_NAMES``.
+
+    Returns:
+        The stack's handles. The robot's actuation is connected; the
+        controller's period is ``scenario.robot.control_period_s``.
+    """
+    count = len(scene.obstacles)
+    period_s = scenario.robot.control_period_s
+    sensor = add_range_sensor(
+        builder,
+        scene,
+        sigma_m=scenario.sensor.noise_sigma_m,
+        sample_period_s=scenario.estimator.sample_period_s,
+        dropout_probability=scenario.sensor.dropout_probability,
+    )
+    estimator = builder.AddNamedSystem(
+        "perception_estimator", PerceptionEstimator(scenario.estimator, count)
+    )
+    fsm = builder.AddNamedSystem(
+        "stage_fsm",
+        StageFsm(scenario.obstacle_metrics(count), scenario.msea.switching, period_s, count),
+    )
+    controller = builder.AddNamedSystem(
+        f"{controller_name.lower()}_controller",
+        TankImpedanceController(
+            scenario.make_controller(controller_name), period_s, num_obstacles=count
+        ),
+    )
+    axes = scene.add_contact_axes(builder, sensor)
+    acceleration = scene.add_approach_acceleration(builder, controller)
+    builder.Connect(sensor.GetOutputPort("range_m"), estimator.GetInputPort("range_m"))
+    builder.Connect(sensor.GetOutputPort("valid"), estimator.GetInputPort("range_valid"))
+    builder.Connect(estimator.GetOutputPort("estimate"), fsm.GetInputPort("perception"))
+    builder.Connect(axes, fsm.GetInputPort("contact_axes"))
+    builder.Connect(acceleration, fsm.GetInputPort("approach_acceleration_m_per_s2"))
+    builder.Connect(scene.interaction_force_output_port, fsm.GetInputPort("interaction_force_N"))
+    builder.Connect(axes, controller.GetInputPort("contact_axes"))
+    builder.Connect(fsm.GetOutputPort("decision"), controller.GetInputPort("decision"))
+    scene.connect_actuation(builder, controller)
+    return MseaStack(sensor, estimator, fsm, controller, axes, acceleration)

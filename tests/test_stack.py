@@ -1,0 +1,85 @@
+"""The MSEA stack on the slider scene: one tick per step, contact models, N obstacles."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from msea_drake.core.sinusoid import Sinusoid
+from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
+from msea_drake.metrics import run_metrics
+from msea_drake.scenario import ObstacleConfig
+
+
+@pytest.mark.parametrize("controller_name", ["IC", "MSEA"])
+def test_exactly_one_controller_tick_per_plant_step(paper_scenario, controller_name):
+    """The law runs once per control period: the plant, the loggers and the
+    update share the cached tick (no second evaluation per step)."""
+    duration_s = 1.0
+    built = build_one_dof_diagram(paper_scenario, controller_name)
+    simulate(built, duration_s=duration_s)
+    steps = round(duration_s / paper_scenario.robot.control_period_s)
+    # Ticks at t = 0, T_R, ..., T (the logger's final publish reads one more).
+    assert steps <= built.controller.num_ticks_computed <= steps + 2
+
+
+@pytest.mark.slow
+def test_hydroelastic_slider_contact_force_is_E_A_over_h(paper_scenario):
+    """A compliant hydroelastic obstacle pressed by a rigid flat face: the
+    steady force is E A / h times the penetration (Drake's pressure field
+    E delta / h over the face area A); with E derived from k_m the run
+    resembles the point-contact one."""
+    scenario = paper_scenario.with_values({"contact.contact_model": "hydroelastic"})
+    built = build_one_dof_diagram(scenario, "IC")
+    assert built.scene.hydroelastic_modulus_Pa == pytest.approx(200.0)  # 100 N/m * 0.5 m / 0.25
+    log = simulate(built, duration_s=3.0)
+    penetration_m = log.robot_position_m - log.obstacle_position_m
+    # F_I is the implicit force of the step about to be taken (penetration at
+    # its end), so while the penetration changes by up to v T_R = 3 mm a step
+    # the comparison is checked where the penetration is at least 5 cm.
+    deep = penetration_m > 0.05
+    assert deep.sum() > 500
+    k_eff = 200.0 * 0.25 / 0.5  # E A / h
+    # The one-step lead is v T_R / delta <= 1.5 m/s * 1 ms / 5 cm = 3 %
+    # (measured max 3.0 %, median well below 1 %).
+    np.testing.assert_allclose(
+        -log.interaction_force_N[deep], k_eff * penetration_m[deep], rtol=0.035
+    )
+    ratio = -log.interaction_force_N[deep] / penetration_m[deep]
+    assert np.median(ratio) == pytest.approx(k_eff, rel=0.01)
+    point = run_metrics(
+        simulate(build_one_dof_diagram(paper_scenario, "IC"), duration_s=3.0),
+        paper_scenario.robot.control_period_s,
+    )
+    hydro = run_metrics(log, scenario.robot.control_period_s)
+    assert hydro["peak_interaction_force_N"] == pytest.approx(
+        point["peak_interaction_force_N"], rel=0.05
+    )
+
+
+@pytest.mark.slow
+def test_two_obstacles_the_critical_one_drives_the_stages(paper_scenario):
+    """A second, static obstacle at 1.2 m is nearer than the paper's moving
+    one (>= 1.5 m): the FSM's critical obstacle is the static one, the robot
+    meets it and MSEA keeps the Stage III energy limit."""
+    static = ObstacleConfig(path=Sinusoid(offset_m=1.2, amplitude_m=0.0))
+    scenario = paper_scenario.with_values({"extra_obstacles": (static,), "duration_s": 3.0})
+    built = build_one_dof_diagram(scenario, "MSEA")
+    assert built.fsm.num_obstacles == 2
+    assert built.stack.sensor.num_obstacles == 2
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.scene.set_initial_state(context)
+    simulator.AdvanceTo(1.0)
+    critical = built.fsm.GetOutputPort("critical_obstacle").Eval(
+        built.fsm.GetMyContextFromRoot(context)
+    )[0]
+    assert critical == 1
+    log = simulate(built)
+    assert log.robot_position_m.max() < 1.2 + 0.5  # stopped by the static obstacle
+    stage = log.telemetry["applied_stage"]
+    assert 3 in stage
+    energy = log.telemetry["total_energy_J"][stage == 3]
+    assert energy.max() <= 1.05 * scenario.msea.safe_energy_J
+    assert all(math.isfinite(v) for v in log.interaction_force_N)

@@ -1,0 +1,39 @@
+"""Types shared by the scene builders (slider and arm).
+
+A scene hands the controller stack its obstacles as :class:`SceneObstacle`
+records: what the range sensor measures against (the geometries), what the
+safety bubble needs (the obstacle's state and ISO/TS 15066 body region), and
+the Drake handles to look anything else up.
+"""
+
+import dataclasses
+
+from pydrake.geometry import GeometryId
+from pydrake.multibody.tree import ModelInstanceIndex, RigidBody
+from pydrake.systems.framework import OutputPort
+
+from msea_drake.core.body_regions import BodyRegion
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneObstacle:
+    """One obstacle of a scene.
+
+    Attributes:
+        name: Unique name within the scene (e.g. ``"human_hand"``).
+        model_instance: The obstacle's model instance in the scene's plant.
+        body: The body carrying its collision geometries.
+        geometry_ids: Its collision geometries (the range sensor measures the
+            signed distance from the robot's geometries to these).
+        state_output_port: Its state [q (m), qdot (m/s)] as the plant reports
+            it (for the arm's human parts: [x, y, z, xdot, ydot, zdot] of the
+            body relative to its joint reference, see the scene's docs).
+        body_region: The ISO/TS 15066 figures of the body region it models.
+    """
+
+    name: str
+    model_instance: ModelInstanceIndex
+    body: RigidBody
+    geometry_ids: tuple[GeometryId, ...]
+    state_output_port: OutputPort
+    body_region: BodyRegion

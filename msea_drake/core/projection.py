@@ -1,0 +1,382 @@
+"""The contact axis of a many-DOF robot: projections onto u and the task torque.
+
+The paper's laws (eqs. (4)-(24)) act along one direction. On an arm that
+direction is the unit vector u from the robot's closest point C to the
+critical obstacle. Every tick, :meth:`ContactAxisProjector.project` turns the
+robot's model at the current state into the scalar quantities the laws need
+along u, and the task torque functions below turn the law's result back into
+joint torques:
+
+- J_u = u^T J_C (1 x n), with J_C the translational Jacobian of the point C
+  (3 x n, world frame);
+- the effective mass along u, m_u = 1 / (J_u M^-1 J_u^T) (kg): the mass a
+  force along u at C "feels" (Khatib's operational-space inertia, one row);
+- the force limit along u, F_m,u = min_i tau_max,i / |J_u,i| (N): the largest
+  force along u at C that the joint torques J_u^T F can hold without any
+  joint exceeding its limit; a_m = F_m,u / m_u is then the braking
+  acceleration of eq. (8) along u;
+- the approach speed v_u = J_u v (m/s, positive while C moves toward the
+  obstacle);
+- the dynamically consistent null-space projection of a posture torque tau_0:
+  N^T tau_0 = tau_0 - J_E^T Lambda_E J_E M^-1 tau_0 with
+  Lambda_E = (J_E M^-1 J_E^T)^-1 and J_E the task (TCP) Jacobian, so the
+  posture term causes no task-space acceleration.
+
+The task force at the TCP keeps the nominal impedance (k_p, b_p) orthogonal to
+u and applies the axis law along u:
+F = k_p e + (k_u - k_p) u (u . e) - b_p xdot - (b_u - b_p) u (u . xdot)
+(:func:`axis_impedance_force_N`), or, when the law yields a force rather
+than gains, F = (I - u u^T)(k_p e - b_p xdot) + u F_u
+(:func:`axis_force_with_orthogonal_impedance_N`); tau = J_E^T F + N^T tau_0
+(:func:`task_joint_torque_N_m`). For the slider everything is the identity:
+n = 1, J = [1], so m_u = m_R, F_m,u = F_m and v_u = xdot_R.
+
+Speed: one Cholesky factorization of M and one triangular-system solve with
+all right-hand sides stacked (J_E^T, J_u^T, tau_0) per tick; every quantity
+is then an entry of the Gram matrix Y^T Y with Y = L^-1 [J_E^T, J_u^T,
+tau_0]. Small numpy calls dominate a 1 kHz Python controller (an ``inv`` of
+a 7 x 7 costs ~6 us, a naive null-space projector ~16 us), so nothing here
+forms M^-1 or an n x n projector.
+
+Guards (runtime faults never raise and never return NaN; see
+:class:`AxisProjection`):
+
+- J_u ~ 0 (C on the welded base, or u = 0): C cannot move along u, its
+  effective mass is unbounded. m_u is capped at ``max_effective_mass_kg``
+  (continuously: m_u = 1 / max(J_u M^-1 J_u^T, 1 / m_cap)), which is the
+  conservative side for the laws (a larger kinetic energy along u, a smaller
+  braking acceleration F_m,u / m_u). In F_m,u each |J_u,i| is floored at
+  ``min_axis_jacobian_norm_m``, so it stays finite; v_u = J_u v is then ~0.
+- M not positive definite, not finite, or ill-conditioned (the estimate
+  (max_i L_ii / min_i L_ii)^2 <= cond(M) of the Cholesky factor L exceeds
+  ``max_mass_matrix_condition``): m_u = m_cap, the null-space torque is 0
+  (the posture term is dropped rather than applied without dynamic
+  consistency), F_m,u and v_u (which do not need M) are kept.
+- A singular task Jacobian (the arm at a kinematic singularity): J_E M^-1
+  J_E^T is regularized by ``task_regularization`` times its mean diagonal.
+  The null-space torque stays bounded: |N^T tau_0| <= (1 + sqrt(cond M))
+  |tau_0|, because Lambda_E's ridge solution never amplifies L^-1 tau_0.
+- Non-finite J_C, v or u: v_u = 0, m_u = m_cap, F_m,u floored as above (or
+  the smallest torque limit over ``min_axis_jacobian_norm_m`` if that is not
+  finite either) and a zero null-space torque, flagged so the caller can
+  treat the tick as a sensing fault.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from msea_drake.core.validation import require_finite, require_positive
+
+#: :attr:`AxisProjection.status` bits (0 = every quantity is exact).
+STATUS_OK = 0
+#: |J_u| < ``min_axis_jacobian_norm_m`` or m_u was capped: C barely moves along u.
+STATUS_AXIS_DEGENERATE = 1
+#: M was not usable (see the module docstring); m_u = m_cap, no posture term.
+STATUS_MASS_MATRIX_INVALID = 2
+#: An input was not finite; v_u = 0, m_u = m_cap, no posture term.
+STATUS_NON_FINITE_INPUT = 4
+
+
+class AxisProjection(NamedTuple):
+    """The robot's quantities along the contact axis u at one instant.
+
+    Attributes:
+        effective_mass_kg: m_u = 1 / (J_u M^-1 J_u^T) (kg), capped at the
+            projector's ``max_effective_mass_kg``.
+        max_force_N: F_m,u = min_i tau_max,i / |J_u,i| (N).
+        velocity_m_per_s: v_u = J_u v (m/s), positive while the point C
+            moves along u (toward the obstacle).
+        axis_jacobian: J_u = u^T J_C (n,) (m/rad for revolute joints).
+        null_space_torque_N_m: N^T tau_0 (n,) (N m), the posture torque
+            projected into the task's dynamically consistent null space.
+        status: Bitwise OR of the ``STATUS_*`` flags; 0 when all is exact.
+    """
+
+    effective_mass_kg: float
+    max_force_N: float
+    velocity_m_per_s: float
+    axis_jacobian: np.ndarray
+    null_space_torque_N_m: np.ndarray
+    status: int
+
+
+class ContactAxisProjector:
+    """Projects a robot's dynamics onto a contact axis u (see module docstring)."""
+
+    def __init__(
+        self,
+        torque_limits_N_m,
+        *,
+        max_effective_mass_kg: float = 1e3,
+        min_axis_jacobian_norm_m: float = 1e-6,
+        max_mass_matrix_condition: float = 1e8,
+        task_regularization: float = 1e-9,
+    ) -> None:
+        """Validates and stores the limits.
+
+        Args:
+            torque_limits_N_m: tau_max (n,), each > 0 (N m for revolute,
+                N for prismatic joints); n >= 1.
+            max_effective_mass_kg: m_cap (kg), > 0: the value of m_u when the
+                point cannot move along u (J_u ~ 0) or M is unusable.
+            min_axis_jacobian_norm_m: Threshold (m/rad), > 0, below which
+                |J_u| counts as zero, and the floor of each |J_u,i| in F_m,u.
+            max_mass_matrix_condition: Largest accepted estimate of cond(M),
+                > 1.
+            task_regularization: Ridge factor (dimensionless), > 0, times the
+                mean diagonal of J_E M^-1 J_E^T, added to its diagonal.
+
+        Raises:
+            ValueError: If a parameter is out of range.
+        """
+        limits = np.asarray(torque_limits_N_m, dtype=float)
+        if limits.ndim != 1 or limits.size < 1:
+            raise ValueError(
+                f"torque_limits_N_m = {torque_limits_N_m!r} is not allowed: "
+                "it must be a non-empty 1-D sequence"
+            )
+        for index, value in enumerate(limits):
+            require_positive(f"torque_limits_N_m[{index}]", value)
+        self._torque_limits = limits.copy()
+        self._torque_limits.setflags(write=False)
+        self._max_mass_kg = require_positive("max_effective_mass_kg", max_effective_mass_kg)
+        self._min_jacobian = require_positive("min_axis_jacobian_norm_m", min_axis_jacobian_norm_m)
+        condition = require_finite("max_mass_matrix_condition", max_mass_matrix_condition)
+        if condition <= 1.0:
+            raise ValueError(
+                f"max_mass_matrix_condition = {condition!r} is out of range: it must be > 1"
+            )
+        self._max_condition = condition
+        self._regularization = require_positive("task_regularization", task_regularization)
+        self._fallback_force_N = float(limits.min()) / self._min_jacobian
+        self._zero_torque = np.zeros(limits.size)
+        self._zero_torque.setflags(write=False)
+
+    @property
+    def num_velocities(self) -> int:
+        """n, the number of joints (velocities) the projector expects."""
+        return self._torque_limits.size
+
+    @property
+    def torque_limits_N_m(self) -> np.ndarray:
+        """tau_max (n,), read-only."""
+        return self._torque_limits
+
+    @property
+    def max_effective_mass_kg(self) -> float:
+        """m_cap (kg)."""
+        return self._max_mass_kg
+
+    def project(
+        self,
+        contact_jacobian: np.ndarray,
+        task_jacobian: np.ndarray,
+        mass_matrix: np.ndarray,
+        velocity: np.ndarray,
+        axis: np.ndarray,
+        posture_torque_N_m: np.ndarray,
+    ) -> AxisProjection:
+        """Projects the robot onto the contact axis (one factorization of M).
+
+        Args:
+            contact_jacobian: J_C (3, n), translational Jacobian of the closest
+                point C, world frame (Drake: ``CalcJacobianTranslationalVelocity``
+                with ``JacobianWrtVariable.kV``).
+            task_jacobian: J_E (m, n), 1 <= m <= n: the task (TCP) Jacobian
+                whose null space the posture torque is projected into (3 rows
+                for a translational task, 6 for a spatial one).
+            mass_matrix: M (n, n) (kg m^2, symmetric positive definite).
+            velocity: v (n,) (rad/s).
+            axis: u (3,), unit vector from C toward the obstacle, world frame.
+            posture_torque_N_m: tau_0 (n,) (N m), e.g. from
+                :func:`posture_torque_N_m`.
+
+        Returns:
+            The projection; see :class:`AxisProjection` and the guards in the
+            module docstring.
+        """
+        axis_jacobian = axis @ contact_jacobian
+        velocity_m_per_s = float(axis_jacobian @ velocity)
+        lever = np.abs(axis_jacobian)
+        max_force_N = float(np.min(self._torque_limits / np.maximum(lever, self._min_jacobian)))
+        if not (math.isfinite(velocity_m_per_s) and math.isfinite(max_force_N)):
+            return self._non_finite(axis_jacobian)
+        status = STATUS_OK
+        if float(lever.max()) < self._min_jacobian:
+            status = STATUS_AXIS_DEGENERATE
+
+        try:
+            factor = np.linalg.cholesky(mass_matrix)
+        except np.linalg.LinAlgError:
+            factor = None
+        if factor is not None:
+            diagonal = np.diagonal(factor)
+            smallest = float(diagonal.min())
+            largest = float(diagonal.max())
+            usable = (
+                math.isfinite(smallest)
+                and math.isfinite(largest)
+                and smallest > 0.0
+                and (largest / smallest) ** 2 <= self._max_condition
+            )
+            if not usable:
+                factor = None
+        if factor is None:
+            return AxisProjection(
+                self._max_mass_kg,
+                max_force_N,
+                velocity_m_per_s,
+                axis_jacobian,
+                self._zero_torque,
+                status | STATUS_MASS_MATRIX_INVALID,
+            )
+
+        # Y = L^-1 [J_E^T, J_u^T, tau_0]; G = Y^T Y = R^T M^-1 R holds every
+        # quadratic form needed below.
+        num_task_rows = task_jacobian.shape[0]
+        right_hand_sides = np.concatenate(
+            (task_jacobian, axis_jacobian[np.newaxis], posture_torque_N_m[np.newaxis])
+        ).T
+        solved = np.linalg.solve(factor, right_hand_sides)
+        gram = solved.T @ solved
+
+        inverse_mass = float(gram[num_task_rows, num_task_rows])
+        if inverse_mass * self._max_mass_kg < 1.0:
+            inverse_mass = 1.0 / self._max_mass_kg
+            status |= STATUS_AXIS_DEGENERATE
+        effective_mass_kg = 1.0 / inverse_mass
+
+        task_gram = gram[:num_task_rows, :num_task_rows]
+        ridge = self._regularization * float(np.trace(task_gram)) / num_task_rows
+        task_gram.flat[:: num_task_rows + 1] += ridge
+        task_multiplier = np.linalg.solve(task_gram, gram[:num_task_rows, num_task_rows + 1])
+        null_space_torque = posture_torque_N_m - task_multiplier @ task_jacobian
+        if not (math.isfinite(effective_mass_kg) and np.isfinite(null_space_torque).all()):
+            return self._non_finite(axis_jacobian)
+        return AxisProjection(
+            effective_mass_kg,
+            max_force_N,
+            velocity_m_per_s,
+            axis_jacobian,
+            null_space_torque,
+            status,
+        )
+
+    def _non_finite(self, axis_jacobian: np.ndarray) -> AxisProjection:
+        if np.isfinite(axis_jacobian).all():
+            lever = np.maximum(np.abs(axis_jacobian), self._min_jacobian)
+            max_force_N = float(np.min(self._torque_limits / lever))
+        else:
+            max_force_N = self._fallback_force_N
+        return AxisProjection(
+            self._max_mass_kg,
+            max_force_N,
+            0.0,
+            np.nan_to_num(axis_jacobian, nan=0.0, posinf=0.0, neginf=0.0),
+            self._zero_torque,
+            STATUS_NON_FINITE_INPUT,
+        )
+
+
+def posture_torque_N_m(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    posture_position: np.ndarray,
+    stiffness_N_m_per_rad: float,
+    damping_N_m_s_per_rad: float,
+) -> np.ndarray:
+    """Joint-space posture torque tau_0 = k_q (q_0 - q) - b_q v.
+
+    Args:
+        position: q (n,) (rad).
+        velocity: v (n,) (rad/s).
+        posture_position: q_0 (n,) (rad), the preferred posture.
+        stiffness_N_m_per_rad: k_q (N m/rad), >= 0 (0: damping only).
+        damping_N_m_s_per_rad: b_q (N m s/rad), >= 0.
+
+    Returns:
+        tau_0 (n,) (N m); project it with :meth:`ContactAxisProjector.project`.
+    """
+    return stiffness_N_m_per_rad * (posture_position - position) - damping_N_m_s_per_rad * velocity
+
+
+def axis_impedance_force_N(
+    position_error_m: np.ndarray,
+    velocity_m_per_s: np.ndarray,
+    axis: np.ndarray,
+    stiffness_N_per_m: float,
+    damping_N_s_per_m: float,
+    axis_stiffness_N_per_m: float,
+    axis_damping_N_s_per_m: float,
+) -> np.ndarray:
+    """Task force with the nominal impedance orthogonal to u and (k_u, b_u) along it.
+
+    F = k_p e + (k_u - k_p) u (u . e) - b_p xdot - (b_u - b_p) u (u . xdot).
+
+    Args:
+        position_error_m: e = x_ref - x (3,) (m) of the TCP.
+        velocity_m_per_s: xdot (3,) (m/s) of the TCP.
+        axis: u (3,), unit.
+        stiffness_N_per_m: k_p (N/m), nominal, orthogonal to u.
+        damping_N_s_per_m: b_p (N s/m), nominal, orthogonal to u.
+        axis_stiffness_N_per_m: k_u (N/m), the axis law's stiffness.
+        axis_damping_N_s_per_m: b_u (N s/m), the axis law's damping.
+
+    Returns:
+        F (3,) (N), world frame.
+    """
+    along = (axis_stiffness_N_per_m - stiffness_N_per_m) * float(axis @ position_error_m) - (
+        axis_damping_N_s_per_m - damping_N_s_per_m
+    ) * float(axis @ velocity_m_per_s)
+    return (
+        stiffness_N_per_m * position_error_m - damping_N_s_per_m * velocity_m_per_s + along * axis
+    )
+
+
+def axis_force_with_orthogonal_impedance_N(
+    position_error_m: np.ndarray,
+    velocity_m_per_s: np.ndarray,
+    axis: np.ndarray,
+    stiffness_N_per_m: float,
+    damping_N_s_per_m: float,
+    axis_force_N: float,
+) -> np.ndarray:
+    """Task force F = (I - u u^T)(k_p e - b_p xdot) + u F_u.
+
+    Equal to :func:`axis_impedance_force_N` when
+    F_u = k_u (u . e) - b_u (u . xdot).
+
+    Args:
+        position_error_m: e = x_ref - x (3,) (m) of the TCP.
+        velocity_m_per_s: xdot (3,) (m/s) of the TCP.
+        axis: u (3,), unit.
+        stiffness_N_per_m: k_p (N/m), nominal, orthogonal to u.
+        damping_N_s_per_m: b_p (N s/m), nominal, orthogonal to u.
+        axis_force_N: F_u (N), the axis law's force along u.
+
+    Returns:
+        F (3,) (N), world frame.
+    """
+    nominal = stiffness_N_per_m * position_error_m - damping_N_s_per_m * velocity_m_per_s
+    return nominal + (axis_force_N - float(axis @ nominal)) * axis
+
+
+def task_joint_torque_N_m(
+    task_jacobian: np.ndarray, task_force: np.ndarray, null_space_torque_N_m: np.ndarray
+) -> np.ndarray:
+    """tau = J_E^T F + N^T tau_0 (without gravity compensation).
+
+    Args:
+        task_jacobian: J_E (m, n), the rows matching ``task_force`` (3 for a
+            force, 6 for a Drake spatial Jacobian with [moment; force]).
+        task_force: F (m,) (N, or [N m; N]).
+        null_space_torque_N_m: N^T tau_0 (n,) from
+            :meth:`ContactAxisProjector.project`.
+
+    Returns:
+        tau (n,) (N m). Add gravity compensation; the plant clamps to the
+        effort limits.
+    """
+    return task_force @ task_jacobian + null_space_torque_N_m

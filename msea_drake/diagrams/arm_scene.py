@@ -1,0 +1,888 @@
+"""The 7-DOF arm scene: a Panda on a table, a human hand and forearm, contact.
+
+``add_arm_scene(builder, config)`` adds a MultibodyPlant + SceneGraph (from
+the config's ``MultibodyPlantConfig``), the Panda of ``urdf/panda.urdf``
+welded on the table top, the table, and the human: a hand and a forearm,
+each a capsule on its own x/y/z prismatic joints, held by a soft PD on a
+periodic path that reaches into the robot's workspace. It finalizes the plant
+and returns an :class:`ArmScene` with the ports and handles a controller
+stack needs. ``make_arm_control_plant()`` builds the robot-only plant a
+controller evaluates M(q), Jacobians and gravity on (as
+RussTedrake/manipulation's station does).
+
+Human model (ISO/TS 15066's two-mass, one-spring transient contact):
+
+- Each body region is a separate body with the region's effective mass m_H
+  (hand 0.6 kg, forearm 2 kg, ``msea_drake.core.body_regions``) on three
+  prismatic joints, so a contact on the hand meets exactly m_H (the standard's
+  model), not the whole arm. Gravity is disabled on the human: the person
+  holds the arm up; the path is where the person wants the hand to be.
+- Drake has no kinematic bodies: the path is imposed by the plant's implicit
+  PD (``<drake:controller_gains>`` on the transmissions), fed the desired
+  state from C++ ``Sine`` sources. The hold is soft, about 1e3 N/m and
+  critically damped: a stiff PD (the slider's 1e7 N/m) would set the contact
+  force itself; a person's arm yields. At 1e3 N/m against the region
+  stiffness (40-75 N/mm) the PD changes an impact peak by < 2 %.
+- The joint coordinates are relative to a reference point (the path
+  midpoint; for the forearm shifted back along the reach axis), so they stay
+  small (see ``urdf/obstacle.urdf`` for why that matters for SAP). The
+  obstacles' state ports are in world coordinates.
+- The hand and forearm do not collide with each other; the robot does not
+  collide with itself (``CollisionFilterDeclaration().ExcludeWithin``).
+
+Contact (properties set with ``ProximityProperties`` in code):
+
+- "hydroelastic_with_fallback" (default) or "hydroelastic": the robot's
+  capsules are rigid hydroelastic (with a resolution hint: without
+  rigid-hydroelastic properties the robot's contacts silently fall back to
+  point contact); the human capsules are compliant hydroelastic. The
+  modulus is chosen so that the contact is ISO-like (see
+  :func:`human_hydroelastic_modulus_Pa`): hydroelastic contact between a
+  rigid capsule (radius r) crossing a compliant capsule (radius R, pressure
+  E x depth / R) at right angles is not a linear spring but
+  F = c delta^2 with c = pi E sqrt(r / R) (small-penetration integral of the
+  pressure over the elliptic patch). E is chosen so that at the region's
+  transient force limit F_T the contact has stored exactly the ISO energy
+  F_T^2 / (2 k), i.e. c = 4 k^2 / (9 F_T). An impact that peaks at F_T then
+  peaks exactly where the ISO transient model F = v sqrt(mu k) says; at
+  other speeds the quadratic law gives
+  F = (3/2 mu v^2 sqrt(c))^(2/3) (:func:`quadratic_contact_peak_force_N`),
+  i.e. (F_lin / F_T)^(1/3) times the linear prediction F_lin (0.79 at
+  F_lin = F_T / 2). r is a reference radius (default 4 cm, the Panda hand's
+  and wrist's); other robot capsules change c by sqrt(r / r_ref).
+- "point": the human's point stiffness is set so that in series with the
+  robot's (eq. (3)) it is exactly the region's k; a linear spring, so the
+  ISO transient model holds at every speed.
+- Hunt-Crossley dissipation (used by "lagged" and "similar") and a SAP
+  relaxation time on every geometry: contact without dissipation failed to
+  converge on fast impacts (see the slider scene).
+"""
+
+import dataclasses
+import importlib.metadata
+import math
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    CollisionFilterDeclaration,
+    GeometryId,
+    GeometrySet,
+    ProximityProperties,
+    RoleAssign,
+    SceneGraph,
+)
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import Frame, ModelInstanceIndex
+from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.primitives import AffineSystem, Multiplexer, Sine
+
+from msea_drake.core.body_regions import BodyRegion, body_region
+from msea_drake.core.validation import (
+    require_choice,
+    require_finite,
+    require_in_range,
+    require_non_negative,
+    require_positive,
+)
+from msea_drake.diagrams.scene_types import SceneObstacle
+
+#: Folder holding the default URDFs (the repository's ``urdf/``).
+DEFAULT_URDF_DIRECTORY = Path(__file__).resolve().parents[2] / "urdf"
+PANDA_URDF_FILENAME = "panda.urdf"
+
+PANDA_NUM_JOINTS = 7
+PANDA_BASE_FRAME = "panda_link0"
+#: Tool centre point frame, 0.1034 m beyond the flange.
+PANDA_TCP_FRAME = "panda_tcp"
+#: Franka's "ready" posture (rad): TCP at (0.307, 0, 0.487) m, pointing down.
+PANDA_HOME_POSITION_RAD = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
+#: Joint position limits (rad) of urdf/panda.urdf (Franka's published values).
+PANDA_POSITION_LIMITS_RAD = (
+    (-2.8973, 2.8973),
+    (-1.7628, 1.7628),
+    (-2.8973, 2.8973),
+    (-3.0718, -0.0698),
+    (-2.8973, 2.8973),
+    (-0.0175, 3.7525),
+    (-2.8973, 2.8973),
+)
+#: Joint torque limits (N m) of urdf/panda.urdf.
+PANDA_TORQUE_LIMITS_N_M = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+#: Links whose visuals ``mesh_visuals`` swaps for the real meshes.
+PANDA_MESH_LINKS = (*(f"panda_link{index}" for index in range(8)), "panda_hand")
+
+CONTACT_MODELS = ("hydroelastic_with_fallback", "hydroelastic", "point")
+DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
+MESH_VISUAL_CHOICES = ("capsules", "meshes", "auto")
+
+#: Distribution and folder of the optional real Panda meshes (``[meshes]`` extra).
+_MESH_DISTRIBUTION = "example-robot-data"
+_MESH_FOLDER = "cmeel.prefix/share/example-robot-data/robots/panda_description/meshes/visual"
+_DRAKE_NAMESPACE = "http://drake.mit.edu"
+
+
+def _vector3(name: str, value) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(item) for item in value)
+    except TypeError:
+        values = ()
+    if len(values) != 3:
+        raise ValueError(f"{name} = {value!r} is not allowed: it must be 3 numbers")
+    for index, item in enumerate(values):
+        require_finite(f"{name}[{index}]", item)
+    return values
+
+
+def default_plant_config() -> MultibodyPlantConfig:
+    """The arm scene's plant settings (see :class:`ArmSceneConfig`)."""
+    return MultibodyPlantConfig(
+        time_step=1e-3,
+        contact_model="hydroelastic_with_fallback",
+        discrete_contact_approximation="lagged",
+        use_sampled_output_ports=False,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanPathConfig:
+    """The hand's periodic path: out, into the workspace, out again.
+
+    p_H(t) = (p_r + p_e) / 2 - (p_e - p_r) / 2 cos(2 pi t / T + phi): at
+    t = 0 (phi = 0) the hand is at the retracted point p_r, at T / 2 at the
+    extended point p_e (where the TCP passes), with the peak speed
+    pi |p_e - p_r| / T halfway. The forearm follows at a fixed offset behind
+    the hand along the reach axis (p_e - p_r), which is also the capsules'
+    axis.
+
+    Attributes:
+        hand_retracted_position_m: p_r (m), world, the hand's centre.
+        hand_extended_position_m: p_e (m), world; |p_e - p_r| in
+            [0.01, 2] m.
+        period_s: T (s), in [0.5, 120].
+        phase_rad: phi (rad), finite.
+    """
+
+    hand_retracted_position_m: tuple[float, float, float] = (0.95, 0.0, 0.25)
+    hand_extended_position_m: tuple[float, float, float] = (0.55, 0.0, 0.25)
+    period_s: float = 6.0
+    phase_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        retracted = _vector3("hand_retracted_position_m", self.hand_retracted_position_m)
+        extended = _vector3("hand_extended_position_m", self.hand_extended_position_m)
+        object.__setattr__(self, "hand_retracted_position_m", retracted)
+        object.__setattr__(self, "hand_extended_position_m", extended)
+        stroke_m = float(np.linalg.norm(np.subtract(extended, retracted)))
+        if not 0.01 <= stroke_m <= 2.0:
+            raise ValueError(
+                f"hand_extended_position_m = {extended!r} is out of range: its distance "
+                f"from hand_retracted_position_m = {retracted!r} is {stroke_m!r} m, it "
+                "must lie in [0.01, 2] m"
+            )
+        require_in_range("period_s", self.period_s, 0.5, 120.0)
+        require_finite("phase_rad", self.phase_rad)
+
+    @property
+    def midpoint_m(self) -> np.ndarray:
+        """(p_r + p_e) / 2 (m)."""
+        return 0.5 * (np.array(self.hand_retracted_position_m) + self.hand_extended_position_m)
+
+    @property
+    def half_stroke_m(self) -> np.ndarray:
+        """(p_e - p_r) / 2 (m), the per-axis amplitude."""
+        return 0.5 * (np.array(self.hand_extended_position_m) - self.hand_retracted_position_m)
+
+    @property
+    def reach_direction(self) -> np.ndarray:
+        """Unit vector from p_r to p_e (the forearm-to-fingers axis)."""
+        stroke = self.half_stroke_m
+        return stroke / np.linalg.norm(stroke)
+
+    @property
+    def angular_frequency_rad_per_s(self) -> float:
+        """2 pi / T (rad/s)."""
+        return 2.0 * math.pi / self.period_s
+
+    def hand_position_m(self, time_s: float) -> np.ndarray:
+        """p_H(t) (m), the hand's centre."""
+        angle = self.angular_frequency_rad_per_s * time_s + self.phase_rad
+        return self.midpoint_m - self.half_stroke_m * math.cos(angle)
+
+    def hand_velocity_m_per_s(self, time_s: float) -> np.ndarray:
+        """dp_H/dt (m/s)."""
+        omega = self.angular_frequency_rad_per_s
+        return self.half_stroke_m * omega * math.sin(omega * time_s + self.phase_rad)
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanPartConfig:
+    """One body region of the human, a capsule.
+
+    Attributes:
+        region: Name in ``msea_drake.core.body_regions.BODY_REGIONS``.
+        radius_m: Capsule radius (m), in [0.005, 0.2].
+        length_m: Capsule cylinder length (m, without the caps), in [0, 1].
+    """
+
+    region: str
+    radius_m: float
+    length_m: float
+
+    def __post_init__(self) -> None:
+        body_region(self.region)
+        require_in_range("radius_m", self.radius_m, 0.005, 0.2)
+        require_in_range("length_m", self.length_m, 0.0, 1.0)
+
+    @property
+    def body_region(self) -> BodyRegion:
+        """The region's ISO/TS 15066 figures."""
+        return body_region(self.region)
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmSceneConfig:
+    """Parameters of the arm scene.
+
+    Attributes:
+        plant: Drake's plant settings. ``time_step`` > 0 (a discrete plant),
+            ``contact_model`` one of ``CONTACT_MODELS``,
+            ``discrete_contact_approximation`` one of "lagged", "similar",
+            "sap", and ``use_sampled_output_ports`` must be False (the
+            contact results are those of the step about to be taken, and a
+            Python controller runs once per step; see the slider scene).
+        robot_initial_position_rad: q(0) (rad), 7 values within the joint
+            limits (default: Franka's ready posture).
+        robot_base_position_m: Where panda_link0 is welded (m), world; the
+            table's top is at its z.
+        mesh_visuals: "capsules" (default), "meshes" (the real Panda meshes
+            from the optional ``example-robot-data`` package; ValueError at
+            build time if it is missing) or "auto" (meshes when installed).
+        hand: The human hand (ISO region "hand").
+        forearm: The human forearm (ISO region "forearm").
+        human_path: The hand's path; the forearm keeps a fixed offset.
+        human_hold_stiffness_N_per_m: PD stiffness (N/m) of the soft hold,
+            in [1, 1e5].
+        human_hold_damping_ratio: Damping ratio of that PD per body (b =
+            2 zeta sqrt(k m_H)), in [0, 10].
+        friction_coefficient: Coulomb friction (static = dynamic) on every
+            geometry, in [0, 2].
+        hunt_crossley_dissipation_s_per_m: d (s/m) on every geometry, >= 0.
+        relaxation_time_s: SAP's tau (s) on every geometry, >= 0.
+        robot_point_stiffness_N_per_m: The robot's point-contact stiffness
+            (N/m), > 1.01 x the stiffest human region (75 N/mm).
+        robot_resolution_hint_m: Rigid-hydroelastic mesh resolution of the
+            robot's capsules (m), in [0.002, 0.1].
+        human_resolution_hint_m: Compliant-hydroelastic mesh resolution of
+            the human's capsules (m), in [0.002, 0.1].
+        hydroelastic_reference_robot_radius_m: r_ref (m) in the modulus
+            calibration (module docstring), in [0.005, 0.2].
+        table_size_m: Table top box (m), each in (0, 5].
+        table_center_xy_m: Table top centre (m), world x, y.
+        table_hydroelastic_modulus_Pa: The table's (compliant) modulus (Pa).
+        table_point_stiffness_N_per_m: The table's point stiffness (N/m).
+    """
+
+    plant: MultibodyPlantConfig = dataclasses.field(default_factory=default_plant_config)
+    robot_initial_position_rad: tuple[float, ...] = PANDA_HOME_POSITION_RAD
+    robot_base_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    mesh_visuals: str = "capsules"
+    hand: HumanPartConfig = HumanPartConfig("hand", 0.03, 0.10)
+    forearm: HumanPartConfig = HumanPartConfig("forearm", 0.04, 0.22)
+    human_path: HumanPathConfig = HumanPathConfig()
+    human_hold_stiffness_N_per_m: float = 1e3
+    human_hold_damping_ratio: float = 1.0
+    friction_coefficient: float = 0.2
+    hunt_crossley_dissipation_s_per_m: float = 0.2
+    relaxation_time_s: float = 0.01
+    robot_point_stiffness_N_per_m: float = 1e8
+    robot_resolution_hint_m: float = 0.02
+    human_resolution_hint_m: float = 0.01
+    hydroelastic_reference_robot_radius_m: float = 0.04
+    table_size_m: tuple[float, float, float] = (1.2, 1.2, 0.04)
+    table_center_xy_m: tuple[float, float] = (0.3, 0.0)
+    table_hydroelastic_modulus_Pa: float = 1e8
+    table_point_stiffness_N_per_m: float = 1e6
+
+    def __post_init__(self) -> None:
+        plant = self.plant
+        if not isinstance(plant, MultibodyPlantConfig):
+            raise ValueError(f"plant = {plant!r} is not allowed: it must be a MultibodyPlantConfig")
+        require_positive("plant.time_step", plant.time_step)
+        require_choice("plant.contact_model", plant.contact_model, CONTACT_MODELS)
+        require_choice(
+            "plant.discrete_contact_approximation",
+            plant.discrete_contact_approximation,
+            DISCRETE_CONTACT_APPROXIMATIONS,
+        )
+        if plant.use_sampled_output_ports:
+            raise ValueError(
+                "plant.use_sampled_output_ports = True is not allowed: it must be False "
+                "(contact results of the current step; one controller tick per step)"
+            )
+        initial = tuple(float(value) for value in self.robot_initial_position_rad)
+        if len(initial) != PANDA_NUM_JOINTS:
+            raise ValueError(
+                f"robot_initial_position_rad = {self.robot_initial_position_rad!r} is not "
+                f"allowed: it must have {PANDA_NUM_JOINTS} values"
+            )
+        for index, (value, (low, high)) in enumerate(
+            zip(initial, PANDA_POSITION_LIMITS_RAD, strict=True)
+        ):
+            require_in_range(f"robot_initial_position_rad[{index}]", value, low, high)
+        object.__setattr__(self, "robot_initial_position_rad", initial)
+        base = _vector3("robot_base_position_m", self.robot_base_position_m)
+        object.__setattr__(self, "robot_base_position_m", base)
+        require_choice("mesh_visuals", self.mesh_visuals, MESH_VISUAL_CHOICES)
+        for name in ("hand", "forearm", "human_path"):
+            expected = HumanPathConfig if name == "human_path" else HumanPartConfig
+            if not isinstance(getattr(self, name), expected):
+                raise ValueError(
+                    f"{name} = {getattr(self, name)!r} is not allowed: it must be a "
+                    f"{expected.__name__}"
+                )
+        require_in_range("human_hold_stiffness_N_per_m", self.human_hold_stiffness_N_per_m, 1, 1e5)
+        require_in_range("human_hold_damping_ratio", self.human_hold_damping_ratio, 0.0, 10.0)
+        require_in_range("friction_coefficient", self.friction_coefficient, 0.0, 2.0)
+        require_non_negative(
+            "hunt_crossley_dissipation_s_per_m", self.hunt_crossley_dissipation_s_per_m
+        )
+        require_non_negative("relaxation_time_s", self.relaxation_time_s)
+        stiffest_N_per_m = max(
+            self.hand.body_region.stiffness_N_per_m, self.forearm.body_region.stiffness_N_per_m
+        )
+        require_in_range(
+            "robot_point_stiffness_N_per_m",
+            self.robot_point_stiffness_N_per_m,
+            1.01 * stiffest_N_per_m,
+            1e12,
+        )
+        require_in_range("robot_resolution_hint_m", self.robot_resolution_hint_m, 0.002, 0.1)
+        require_in_range("human_resolution_hint_m", self.human_resolution_hint_m, 0.002, 0.1)
+        require_in_range(
+            "hydroelastic_reference_robot_radius_m",
+            self.hydroelastic_reference_robot_radius_m,
+            0.005,
+            0.2,
+        )
+        size = _vector3("table_size_m", self.table_size_m)
+        for index, value in enumerate(size):
+            require_in_range(f"table_size_m[{index}]", value, 0.0, 5.0, low_inclusive=False)
+        object.__setattr__(self, "table_size_m", size)
+        center = tuple(float(value) for value in self.table_center_xy_m)
+        if len(center) != 2:
+            raise ValueError(
+                f"table_center_xy_m = {self.table_center_xy_m!r} is not allowed: "
+                "it must be 2 numbers"
+            )
+        for index, value in enumerate(center):
+            require_finite(f"table_center_xy_m[{index}]", value)
+        object.__setattr__(self, "table_center_xy_m", center)
+        require_positive("table_hydroelastic_modulus_Pa", self.table_hydroelastic_modulus_Pa)
+        require_positive("table_point_stiffness_N_per_m", self.table_point_stiffness_N_per_m)
+
+    @property
+    def forearm_offset_m(self) -> np.ndarray:
+        """Forearm centre minus hand centre (m): back along the reach axis.
+
+        Capsule end to capsule end the two overlap by about a hand radius at
+        the wrist (they do not collide with each other).
+        """
+        distance_m = 0.5 * (self.hand.length_m + self.forearm.length_m) + self.forearm.radius_m
+        return -distance_m * self.human_path.reach_direction
+
+
+def energy_equivalent_contact_coefficient_N_per_m2(region: BodyRegion) -> float:
+    """c (N/m^2) of F = c delta^2 storing F_T^2 / (2 k) at F = F_T.
+
+    Args:
+        region: The body region (k, F_T).
+
+    Returns:
+        c = 4 k^2 / (9 F_T).
+    """
+    return 4.0 * region.stiffness_N_per_m**2 / (9.0 * region.transient_force_limit_N)
+
+
+def human_hydroelastic_modulus_Pa(
+    region: BodyRegion, human_radius_m: float, robot_radius_m: float
+) -> float:
+    """Hydroelastic modulus E (Pa) of a compliant human capsule (module docstring).
+
+    A rigid capsule of radius r crossing a compliant capsule of radius R at
+    right angles gives F = pi E sqrt(r / R) delta^2 at small penetration
+    delta; E is chosen so that this equals
+    :func:`energy_equivalent_contact_coefficient_N_per_m2`.
+
+    Args:
+        region: The body region (k, F_T).
+        human_radius_m: R (m), > 0.
+        robot_radius_m: r (m), > 0, the robot capsule it is calibrated for.
+
+    Returns:
+        E (Pa).
+    """
+    R = require_positive("human_radius_m", human_radius_m)
+    r = require_positive("robot_radius_m", robot_radius_m)
+    return energy_equivalent_contact_coefficient_N_per_m2(region) / (math.pi * math.sqrt(r / R))
+
+
+def quadratic_contact_peak_force_N(
+    closing_speed_m_per_s: float, reduced_mass_kg: float, contact_coefficient_N_per_m2: float
+) -> float:
+    """Impact peak of a contact F = c delta^2 (energy balance, no dissipation).
+
+    (1/2) mu v^2 = c delta^3 / 3 at the peak, so F = (3/2 mu v^2 sqrt(c))^(2/3).
+    Compare with the linear ISO model F = v sqrt(mu k).
+
+    Args:
+        closing_speed_m_per_s: v (m/s), >= 0.
+        reduced_mass_kg: mu = m_u m_H / (m_u + m_H) (kg), > 0.
+        contact_coefficient_N_per_m2: c (N/m^2), > 0.
+
+    Returns:
+        The peak force (N).
+    """
+    v = require_non_negative("closing_speed_m_per_s", closing_speed_m_per_s)
+    mu = require_positive("reduced_mass_kg", reduced_mass_kg)
+    c = require_positive("contact_coefficient_N_per_m2", contact_coefficient_N_per_m2)
+    return (1.5 * mu * v * v * math.sqrt(c)) ** (2.0 / 3.0)
+
+
+def panda_mesh_directory() -> Path | None:
+    """Folder of the real Panda visual meshes, or None if not installed.
+
+    They come with the optional ``example-robot-data`` package
+    (``pip install msea_drake[meshes]``); nothing but the visuals uses them.
+    """
+    try:
+        distribution = importlib.metadata.distribution(_MESH_DISTRIBUTION)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    folder = Path(str(distribution.locate_file(_MESH_FOLDER)))
+    if not (folder / "link0.dae").is_file():
+        return None
+    return folder
+
+
+def panda_urdf_text(
+    mesh_directory: Path | None = None, urdf_directory: Path = DEFAULT_URDF_DIRECTORY
+) -> str:
+    """The Panda URDF, optionally with the real meshes as visuals.
+
+    Args:
+        mesh_directory: None: keep the capsule visuals. Otherwise a folder
+            with ``link0.dae`` ... ``link7.dae`` and ``hand.dae`` (see
+            :func:`panda_mesh_directory`); each link's visuals are replaced
+            by its mesh (the meshes are drawn in the link frames; the hand's
+            fingers, fixed here, are not drawn). Collision geometry is
+            unchanged.
+        urdf_directory: Folder holding ``panda.urdf``.
+
+    Returns:
+        URDF text for ``Parser.AddModelsFromString(text, "urdf")``.
+    """
+    path = urdf_directory / PANDA_URDF_FILENAME
+    if mesh_directory is None:
+        return path.read_text()
+    ElementTree.register_namespace("drake", _DRAKE_NAMESPACE)
+    root = ElementTree.parse(path).getroot()
+    for link in root.findall("link"):
+        name = link.get("name")
+        if name not in PANDA_MESH_LINKS:
+            continue
+        for visual in link.findall("visual"):
+            link.remove(visual)
+        mesh_name = "hand.dae" if name == "panda_hand" else f"{name.removeprefix('panda_')}.dae"
+        visual = ElementTree.SubElement(link, "visual", name=f"{name}_mesh")
+        geometry = ElementTree.SubElement(visual, "geometry")
+        mesh_path = (Path(mesh_directory) / mesh_name).resolve()
+        ElementTree.SubElement(geometry, "mesh", filename=mesh_path.as_uri())
+    return ElementTree.tostring(root, encoding="unicode")
+
+
+def _resolve_mesh_directory(choice: str) -> Path | None:
+    if choice == "capsules":
+        return None
+    directory = panda_mesh_directory()
+    if directory is None and choice == "meshes":
+        raise ValueError(
+            "mesh_visuals = 'meshes' is not allowed: the optional package "
+            f"{_MESH_DISTRIBUTION!r} is not installed (pip install msea_drake[meshes])"
+        )
+    return directory
+
+
+def _human_urdf_text(
+    name: str,
+    part: HumanPartConfig,
+    direction: np.ndarray,
+    reference_m: np.ndarray,
+    hold_stiffness_N_per_m: float,
+    hold_damping_N_s_per_m: float,
+) -> str:
+    """A capsule on x/y/z prismatic joints (zero at reference_m) with PD actuators."""
+    rpy = RollPitchYaw(RotationMatrix.MakeFromOneVector(direction, 2)).vector()
+    origin = f'<origin xyz="0 0 0" rpy="{" ".join(repr(float(a)) for a in rpy)}"/>'
+    mass_kg = part.body_region.effective_mass_kg
+    # Solid-cylinder moments; the body never rotates, so they do not matter.
+    moment_kg_m2 = mass_kg * (3 * part.radius_m**2 + part.length_m**2) / 12.0
+    capsule = f'<drake:capsule radius="{part.radius_m!r}" length="{part.length_m!r}"/>'
+    links = [f'<link name="{name}_x"/>', f'<link name="{name}_y"/>']
+    links.append(
+        f'<link name="{name}"><inertial><mass value="{mass_kg!r}"/>'
+        f'<inertia ixx="{moment_kg_m2!r}" iyy="{moment_kg_m2!r}" izz="{moment_kg_m2!r}" '
+        'ixy="0" ixz="0" iyz="0"/></inertial>'
+        f'<visual name="{name}_visual">{origin}<geometry>{capsule}</geometry>'
+        '<material name="skin"><color rgba="0.93 0.72 0.6 1"/></material></visual>'
+        f'<collision name="{name}_collision">{origin}<geometry>{capsule}</geometry>'
+        "</collision></link>"
+    )
+    joints = []
+    transmissions = []
+    chain = ("world", f"{name}_x", f"{name}_y", name)
+    for index, axis in enumerate(("1 0 0", "0 1 0", "0 0 1")):
+        joint = f"{name}_{'xyz'[index]}"
+        offset = " ".join(repr(float(value)) for value in reference_m) if index == 0 else "0 0 0"
+        joints.append(
+            f'<joint name="{joint}" type="prismatic"><parent link="{chain[index]}"/>'
+            f'<child link="{chain[index + 1]}"/><origin xyz="{offset}"/><axis xyz="{axis}"/>'
+            '<limit effort="10000"/></joint>'
+        )
+        transmissions.append(
+            f'<transmission name="{joint}_transmission">'
+            "<type>transmission_interface/SimpleTransmission</type>"
+            f'<joint name="{joint}"><hardwareInterface>EffortJointInterface'
+            f'</hardwareInterface></joint><actuator name="{joint}_actuator">'
+            f'<drake:controller_gains p="{hold_stiffness_N_per_m!r}" '
+            f'd="{hold_damping_N_s_per_m!r}"/></actuator></transmission>'
+        )
+    return (
+        f'<robot name="{name}" xmlns:drake="{_DRAKE_NAMESPACE}"><link name="world"/>'
+        + "".join(links + joints + transmissions)
+        + "</robot>"
+    )
+
+
+def _table_urdf_text(config: ArmSceneConfig) -> str:
+    size = " ".join(repr(value) for value in config.table_size_m)
+    x_m, y_m = config.table_center_xy_m
+    z_m = config.robot_base_position_m[2] - 0.5 * config.table_size_m[2]
+    origin = f'<origin xyz="{x_m!r} {y_m!r} {z_m!r}"/>'
+    return (
+        f'<robot name="table" xmlns:drake="{_DRAKE_NAMESPACE}"><link name="table">'
+        '<inertial><mass value="20"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" '
+        'iyz="0"/></inertial>'
+        f'<visual name="table_visual">{origin}<geometry><box size="{size}"/></geometry>'
+        '<material name="wood"><color rgba="0.6 0.45 0.3 1"/></material></visual>'
+        f'<collision name="table_collision">{origin}<geometry><box size="{size}"/>'
+        "</geometry></collision></link></robot>"
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmScene:
+    """Handles to the scene that :func:`add_arm_scene` built.
+
+    Attributes:
+        plant: The finalized MultibodyPlant.
+        scene_graph: Its SceneGraph.
+        robot_model: The Panda's model instance.
+        robot_actuation_input_port: Joint torques (7,) (N m), clamped by the
+            plant to the effort limits.
+        robot_state_output_port: [q (rad), v (rad/s)] (14,).
+        contact_results_output_port: The plant's ContactResults (abstract).
+        robot_geometry_ids: The Panda's collision geometries (13 capsules).
+        obstacles: The human hand and forearm, in that order.
+    """
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    robot_model: ModelInstanceIndex
+    robot_actuation_input_port: InputPort
+    robot_state_output_port: OutputPort
+    contact_results_output_port: OutputPort
+    robot_geometry_ids: tuple[GeometryId, ...]
+    obstacles: tuple[SceneObstacle, ...]
+    initial_velocities: dataclasses.InitVar[tuple[tuple[ModelInstanceIndex, np.ndarray], ...]] = ()
+
+    def __post_init__(self, initial_velocities) -> None:
+        object.__setattr__(self, "_initial_velocities", tuple(initial_velocities))
+
+    def set_initial_state(self, root_context: Context) -> None:
+        """Sets the plant's state to the configured initial state.
+
+        Positions are the plant's defaults (the robot's q(0), the human on
+        its path at t = 0); a default Context has zero velocities (Drake
+        1.51 has no default joint velocity), so the human's path velocity at
+        t = 0 is set here.
+
+        Args:
+            root_context: A Context of the diagram that contains the scene.
+        """
+        plant_context = self.plant.GetMyContextFromRoot(root_context)
+        self.plant.SetDefaultState(plant_context, plant_context.get_mutable_state())
+        for model_instance, velocity in self._initial_velocities:
+            self.plant.SetVelocities(plant_context, model_instance, velocity)
+
+
+def _set_proximity(
+    scene_graph: SceneGraph, plant: MultibodyPlant, geometry_id: GeometryId, properties
+) -> None:
+    scene_graph.AssignRole(plant.get_source_id(), geometry_id, properties, RoleAssign.kReplace)
+
+
+def _contact_material(config: ArmSceneConfig, point_stiffness_N_per_m: float):
+    properties = ProximityProperties()
+    mu = config.friction_coefficient
+    AddContactMaterial(
+        dissipation=config.hunt_crossley_dissipation_s_per_m,
+        point_stiffness=point_stiffness_N_per_m,
+        friction=CoulombFriction(mu, mu),
+        properties=properties,
+    )
+    properties.AddProperty("material", "relaxation_time", config.relaxation_time_s)
+    return properties
+
+
+def add_arm_scene(
+    builder: DiagramBuilder,
+    config: ArmSceneConfig | None = None,
+    *,
+    urdf_directory: Path = DEFAULT_URDF_DIRECTORY,
+) -> ArmScene:
+    """Adds the arm scene to a DiagramBuilder and finalizes the plant.
+
+    The robot's actuation input is left unconnected (the caller connects its
+    controller); the human's desired-state inputs are connected to the path
+    sources.
+
+    Args:
+        builder: The builder to add to.
+        config: Scene parameters (default :class:`ArmSceneConfig`).
+        urdf_directory: Folder holding ``panda.urdf``.
+
+    Returns:
+        The scene's handles and ports.
+
+    Raises:
+        ValueError: If ``mesh_visuals = "meshes"`` and the meshes are missing.
+    """
+    if config is None:
+        config = ArmSceneConfig()
+    mesh_directory = _resolve_mesh_directory(config.mesh_visuals)
+    plant, scene_graph = AddMultibodyPlant(config.plant, builder)
+    parser = Parser(plant)
+    (robot_model,) = parser.AddModelsFromString(
+        panda_urdf_text(mesh_directory, urdf_directory), "urdf"
+    )
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName(PANDA_BASE_FRAME, robot_model),
+        RigidTransform(config.robot_base_position_m),
+    )
+    (table_model,) = parser.AddModelsFromString(_table_urdf_text(config), "urdf")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table_model))
+
+    path = config.human_path
+    direction = path.reach_direction
+    hold_k = config.human_hold_stiffness_N_per_m
+    parts = (
+        ("human_hand", config.hand, path.midpoint_m),
+        ("human_forearm", config.forearm, path.midpoint_m + config.forearm_offset_m),
+    )
+    human = []
+    for name, part, reference_m in parts:
+        mass_kg = part.body_region.effective_mass_kg
+        damping = 2.0 * config.human_hold_damping_ratio * math.sqrt(hold_k * mass_kg)
+        (model,) = parser.AddModelsFromString(
+            _human_urdf_text(name, part, direction, reference_m, hold_k, damping), "urdf"
+        )
+        # The human holds its arm up: the path is where the hand is meant to be.
+        plant.set_gravity_enabled(model, False)
+        joints = [plant.GetJointByName(f"{name}_{axis}", model) for axis in "xyz"]
+        initial_m = path.hand_position_m(0.0) - path.midpoint_m
+        for joint, value in zip(joints, initial_m, strict=True):
+            joint.set_default_translation(float(value))
+        human.append((name, part, model, reference_m))
+
+    robot_joints = [
+        plant.GetJointByName(f"panda_joint{index + 1}", robot_model)
+        for index in range(PANDA_NUM_JOINTS)
+    ]
+    for joint, value in zip(robot_joints, config.robot_initial_position_rad, strict=True):
+        joint.set_default_angle(value)
+
+    robot_geometry_ids = _set_contact_properties(config, plant, scene_graph, robot_model, human)
+    plant.Finalize()
+
+    # Desired state of both human parts: q_d = -A cos(omega t + phi) relative to
+    # their references (C++ Sine: value and first derivative), [q_d, qdot_d].
+    omega = path.angular_frequency_rad_per_s
+    sine = builder.AddNamedSystem(
+        "human_path",
+        Sine(
+            amplitudes=path.half_stroke_m,
+            frequencies=np.full(3, omega),
+            phases=np.full(3, path.phase_rad - 0.5 * math.pi),
+            is_time_based=True,
+        ),
+    )
+    desired_state = builder.AddNamedSystem("human_desired_state", Multiplexer([3, 3]))
+    builder.Connect(sine.get_output_port(0), desired_state.get_input_port(0))
+    builder.Connect(sine.get_output_port(1), desired_state.get_input_port(1))
+
+    obstacles = []
+    initial_velocities = []
+    for name, part, model, reference_m in human:
+        builder.Connect(desired_state.get_output_port(), plant.get_desired_state_input_port(model))
+        # [q, v] relative to the reference -> world [p, pdot] (stateless, C++).
+        to_world = builder.AddNamedSystem(
+            f"{name}_state_in_world",
+            AffineSystem(
+                A=np.zeros((0, 0)),
+                B=np.zeros((0, 6)),
+                f0=np.zeros(0),
+                C=np.zeros((6, 0)),
+                D=np.eye(6),
+                y0=np.concatenate((reference_m, np.zeros(3))),
+            ),
+        )
+        builder.Connect(plant.get_state_output_port(model), to_world.get_input_port())
+        body = plant.GetBodyByName(name, model)
+        obstacles.append(
+            SceneObstacle(
+                name=name,
+                model_instance=model,
+                body=body,
+                geometry_ids=tuple(plant.GetCollisionGeometriesForBody(body)),
+                state_output_port=to_world.get_output_port(),
+                body_region=part.body_region,
+            )
+        )
+        initial_velocities.append((model, path.hand_velocity_m_per_s(0.0)))
+
+    return ArmScene(
+        plant=plant,
+        scene_graph=scene_graph,
+        robot_model=robot_model,
+        robot_actuation_input_port=plant.get_actuation_input_port(robot_model),
+        robot_state_output_port=plant.get_state_output_port(robot_model),
+        contact_results_output_port=plant.get_contact_results_output_port(),
+        robot_geometry_ids=robot_geometry_ids,
+        obstacles=tuple(obstacles),
+        initial_velocities=tuple(initial_velocities),
+    )
+
+
+def _set_contact_properties(
+    config: ArmSceneConfig,
+    plant: MultibodyPlant,
+    scene_graph: SceneGraph,
+    robot_model: ModelInstanceIndex,
+    human: list,
+) -> tuple[GeometryId, ...]:
+    """Assigns every geometry's proximity properties and the collision filters."""
+    robot_ids = []
+    for body_index in plant.GetBodyIndices(robot_model):
+        robot_ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+    for geometry_id in robot_ids:
+        properties = _contact_material(config, config.robot_point_stiffness_N_per_m)
+        AddRigidHydroelasticProperties(config.robot_resolution_hint_m, properties)
+        _set_proximity(scene_graph, plant, geometry_id, properties)
+
+    human_ids = []
+    k_robot = config.robot_point_stiffness_N_per_m
+    for name, part, model, _ in human:
+        region = part.body_region
+        # In series with the robot's stiffness (eq. (3)) this is exactly k.
+        k_human = region.stiffness_N_per_m * k_robot / (k_robot - region.stiffness_N_per_m)
+        modulus_Pa = human_hydroelastic_modulus_Pa(
+            region, part.radius_m, config.hydroelastic_reference_robot_radius_m
+        )
+        for geometry_id in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, model)):
+            properties = _contact_material(config, k_human)
+            AddCompliantHydroelasticProperties(
+                config.human_resolution_hint_m, modulus_Pa, properties
+            )
+            _set_proximity(scene_graph, plant, geometry_id, properties)
+            human_ids.append(geometry_id)
+
+    table_body = plant.GetBodyByName("table")
+    for geometry_id in plant.GetCollisionGeometriesForBody(table_body):
+        properties = _contact_material(config, config.table_point_stiffness_N_per_m)
+        AddCompliantHydroelasticProperties(
+            max(config.table_size_m), config.table_hydroelastic_modulus_Pa, properties
+        )
+        _set_proximity(scene_graph, plant, geometry_id, properties)
+
+    manager = scene_graph.collision_filter_manager()
+    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_ids)))
+    manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(human_ids)))
+    return tuple(robot_ids)
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmControlPlant:
+    """The robot-only plant a controller evaluates its model on.
+
+    Attributes:
+        plant: A finalized continuous MultibodyPlant with only the Panda
+            (welded like in the scene, no geometry).
+        robot_model: The Panda's model instance.
+        tcp_frame: The TCP frame (``panda_tcp``).
+        torque_limits_N_m: tau_max (7,) (N m), the actuators' effort limits.
+    """
+
+    plant: MultibodyPlant
+    robot_model: ModelInstanceIndex
+    tcp_frame: Frame
+    torque_limits_N_m: tuple[float, ...]
+
+
+def make_arm_control_plant(
+    base_position_m=(0.0, 0.0, 0.0), urdf_directory: Path = DEFAULT_URDF_DIRECTORY
+) -> ArmControlPlant:
+    """Builds the controller's robot-only plant (M(q), Jacobians, gravity).
+
+    Args:
+        base_position_m: Where panda_link0 is welded (m), as in the scene
+            (``ArmSceneConfig.robot_base_position_m``).
+        urdf_directory: Folder holding ``panda.urdf``.
+
+    Returns:
+        The plant and its handles. Use its own Context; Drake's C++
+        ``InverseDynamicsController`` accepts it as the robot model too.
+    """
+    base = _vector3("base_position_m", base_position_m)
+    plant = MultibodyPlant(time_step=0.0)
+    (robot_model,) = Parser(plant).AddModelsFromString(
+        panda_urdf_text(None, urdf_directory), "urdf"
+    )
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName(PANDA_BASE_FRAME, robot_model),
+        RigidTransform(base),
+    )
+    plant.Finalize()
+    limits = tuple(
+        plant.get_joint_actuator(index).effort_limit()
+        for index in plant.GetJointActuatorIndices(robot_model)
+    )
+    return ArmControlPlant(
+        plant=plant,
+        robot_model=robot_model,
+        tcp_frame=plant.GetFrameByName(PANDA_TCP_FRAME, robot_model),
+        torque_limits_N_m=limits,
+    )

@@ -50,13 +50,13 @@
       <inertia ixx="0.00315" ixy="8.2904e-07" ixz="0.00015" iyy="0.00388" iyz="8.2299e-06" izz="0.004285"/>
     </inertial>
     <visual name="panda_link0_base">
-      <origin xyz="-0.03 0 0.075" rpy="0 1.5707963267948966 0"/>
-      <geometry><drake:capsule radius="0.075" length="0.06"/></geometry>
+      <origin xyz="-0.035 0 0.07" rpy="0 1.5707963267948966 0"/>
+      <geometry><drake:capsule radius="0.09" length="0.07"/></geometry>
       <material name="panda_white"/>
     </visual>
     <collision name="panda_link0_base">
-      <origin xyz="-0.03 0 0.075" rpy="0 1.5707963267948966 0"/>
-      <geometry><drake:capsule radius="0.075" length="0.06"/></geometry>
+      <origin xyz="-0.035 0 0.07" rpy="0 1.5707963267948966 0"/>
+      <geometry><drake:capsule radius="0.09" length="0.07"/></geometry>
     </collision>
   </link>
   <link name="panda_link1">
@@ -72,7 +72,7 @@
     </visual>
     <visual name="panda_link1_shoulder">
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.06" length="0.12"/></geometry>
+      <geometry><drake:capsule radius="0.06" length="0.14"/></geometry>
       <material name="panda_white"/>
     </visual>
     <collision name="panda_link1_column">
@@ -81,7 +81,7 @@
     </collision>
     <collision name="panda_link1_shoulder">
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.06" length="0.12"/></geometry>
+      <geometry><drake:capsule radius="0.06" length="0.14"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint1" type="revolute">
@@ -98,13 +98,13 @@
       <inertia ixx="0.007962" ixy="-0.003925" ixz="0.010254" iyy="0.02811" iyz="0.000704" izz="0.025995"/>
     </inertial>
     <visual name="panda_link2_upper_arm">
-      <origin xyz="0 -0.1 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.06" length="0.2"/></geometry>
+      <origin xyz="0 -0.07 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.06" length="0.14"/></geometry>
       <material name="panda_white"/>
     </visual>
     <collision name="panda_link2_upper_arm">
-      <origin xyz="0 -0.1 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.06" length="0.2"/></geometry>
+      <origin xyz="0 -0.07 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.06" length="0.14"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint2" type="revolute">
@@ -127,7 +127,7 @@
     </visual>
     <visual name="panda_link3_elbow">
       <origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.055" length="0.11"/></geometry>
+      <geometry><drake:capsule radius="0.058" length="0.112"/></geometry>
       <material name="panda_white"/>
     </visual>
     <collision name="panda_link3_upper_arm">
@@ -136,7 +136,7 @@
     </collision>
     <collision name="panda_link3_elbow">
       <origin xyz="0.0825 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.055" length="0.11"/></geometry>
+      <geometry><drake:capsule radius="0.058" length="0.112"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint3" type="revolute">
@@ -152,14 +152,14 @@
       <mass value="3.5879"/>
       <inertia ixx="0.025853" ixy="0.007796" ixz="-0.001332" iyy="0.019552" iyz="0.008641" izz="0.028323"/>
     </inertial>
-    <visual name="panda_link4_elbow">
-      <origin xyz="-0.0825 0.06 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.055" length="0.12"/></geometry>
+    <visual name="panda_link4_forearm_base">
+      <origin xyz="-0.0825 0.035 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.058" length="0.07"/></geometry>
       <material name="panda_white"/>
     </visual>
-    <collision name="panda_link4_elbow">
-      <origin xyz="-0.0825 0.06 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.055" length="0.12"/></geometry>
+    <collision name="panda_link4_forearm_base">
+      <origin xyz="-0.0825 0.035 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.058" length="0.07"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint4" type="revolute">
@@ -176,22 +176,31 @@
       <inertia ixx="0.035549" ixy="-0.002117" ixz="-0.004037" iyy="0.029474" iyz="0.000229" izz="0.008627"/>
     </inertial>
     <visual name="panda_link5_forearm">
-      <origin xyz="0 0 -0.26" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.06" length="0.1"/></geometry>
+      <origin xyz="0 0.015 -0.19" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.06" length="0.05"/></geometry>
       <material name="panda_white"/>
     </visual>
     <visual name="panda_link5_forearm_rod">
-      <origin xyz="0 0.08 -0.13" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.03" length="0.14"/></geometry>
+      <origin xyz="0 0.085 -0.1025" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.037" length="0.115"/></geometry>
+      <material name="panda_white"/>
+    </visual>
+    <visual name="panda_link5_wrist">
+      <origin xyz="0 0.075 0.005" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.056" length="0.01"/></geometry>
       <material name="panda_white"/>
     </visual>
     <collision name="panda_link5_forearm">
-      <origin xyz="0 0 -0.26" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.06" length="0.1"/></geometry>
+      <origin xyz="0 0.015 -0.19" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.06" length="0.05"/></geometry>
     </collision>
     <collision name="panda_link5_forearm_rod">
-      <origin xyz="0 0.08 -0.13" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.03" length="0.14"/></geometry>
+      <origin xyz="0 0.085 -0.1025" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.037" length="0.115"/></geometry>
+    </collision>
+    <collision name="panda_link5_wrist">
+      <origin xyz="0 0.075 0.005" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.056" length="0.01"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint5" type="revolute">
@@ -208,13 +217,13 @@
       <inertia ixx="0.001964" ixy="0.000109" ixz="-0.001158" iyy="0.004354" iyz="0.000341" izz="0.005433"/>
     </inertial>
     <visual name="panda_link6_wrist">
-      <origin xyz="0 0 -0.03" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.05" length="0.08"/></geometry>
+      <origin xyz="0.044 0.01 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><drake:capsule radius="0.06" length="0.088"/></geometry>
       <material name="panda_white"/>
     </visual>
     <collision name="panda_link6_wrist">
-      <origin xyz="0 0 -0.03" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.05" length="0.08"/></geometry>
+      <origin xyz="0.044 0.01 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><drake:capsule radius="0.06" length="0.088"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint6" type="revolute">
@@ -231,13 +240,13 @@
       <inertia ixx="0.012516" ixy="-0.000428" ixz="-0.001196" iyy="0.010027" iyz="-0.000741" izz="0.004815"/>
     </inertial>
     <visual name="panda_link7_flange">
-      <origin xyz="0 0 0.015" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.045" length="0.13"/></geometry>
+      <origin xyz="0.01 0.01 0.0725" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.07" length="0.025"/></geometry>
       <material name="panda_grey"/>
     </visual>
     <collision name="panda_link7_flange">
-      <origin xyz="0 0 0.015" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.045" length="0.13"/></geometry>
+      <origin xyz="0.01 0.01 0.0725" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.07" length="0.025"/></geometry>
     </collision>
   </link>
   <joint name="panda_joint7" type="revolute">
@@ -261,22 +270,22 @@
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.0025" iyz="0" izz="0.0017"/>
     </inertial>
     <visual name="panda_hand_palm">
-      <origin xyz="0 0 0.04" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.035" length="0.16"/></geometry>
+      <origin xyz="0 0 0.02" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.04" length="0.14"/></geometry>
       <material name="panda_grey"/>
     </visual>
     <visual name="panda_hand_fingers">
-      <origin xyz="0 0 0.0725" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.02" length="0.025"/></geometry>
+      <origin xyz="0 0 0.075" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.02" length="0.02"/></geometry>
       <material name="panda_grey"/>
     </visual>
     <collision name="panda_hand_palm">
-      <origin xyz="0 0 0.04" rpy="1.5707963267948966 0 0"/>
-      <geometry><drake:capsule radius="0.035" length="0.16"/></geometry>
+      <origin xyz="0 0 0.02" rpy="1.5707963267948966 0 0"/>
+      <geometry><drake:capsule radius="0.04" length="0.14"/></geometry>
     </collision>
     <collision name="panda_hand_fingers">
-      <origin xyz="0 0 0.0725" rpy="0 0 0"/>
-      <geometry><drake:capsule radius="0.02" length="0.025"/></geometry>
+      <origin xyz="0 0 0.075" rpy="0 0 0"/>
+      <geometry><drake:capsule radius="0.02" length="0.02"/></geometry>
     </collision>
   </link>
   <!-- The hand is mounted rotated by -45 deg about the flange z axis. -->

@@ -485,8 +485,8 @@ def panda_urdf_text(
         mesh_directory: None: keep the capsule visuals. Otherwise a folder
             with ``link0.dae`` ... ``link7.dae`` and ``hand.dae`` (see
             :func:`panda_mesh_directory`); each link's visuals are replaced
-            by its mesh (the meshes are drawn in the link frames; the hand's
-            fingers, fixed here, are not drawn). Collision geometry is
+            by its mesh (the meshes are drawn in the link frames; the fixed
+            fingers are drawn closed). Collision geometry is
             unchanged.
         urdf_directory: Folder holding ``panda.urdf``.
 
@@ -509,6 +509,14 @@ def panda_urdf_text(
         geometry = ElementTree.SubElement(visual, "geometry")
         mesh_path = (Path(mesh_directory) / mesh_name).resolve()
         ElementTree.SubElement(geometry, "mesh", filename=mesh_path.as_uri())
+        if name == "panda_hand":
+            # The fixed fingers, closed, where Franka's finger joints sit.
+            finger_uri = (Path(mesh_directory) / "finger.dae").resolve().as_uri()
+            for side, yaw in (("left", "0"), ("right", repr(math.pi))):
+                finger = ElementTree.SubElement(link, "visual", name=f"{name}_{side}_finger")
+                ElementTree.SubElement(finger, "origin", xyz="0 0 0.0584", rpy=f"0 0 {yaw}")
+                finger_geometry = ElementTree.SubElement(finger, "geometry")
+                ElementTree.SubElement(finger_geometry, "mesh", filename=finger_uri)
     return ElementTree.tostring(root, encoding="unicode")
 
 
@@ -603,7 +611,7 @@ class ArmScene:
             plant to the effort limits.
         robot_state_output_port: [q (rad), v (rad/s)] (14,).
         contact_results_output_port: The plant's ContactResults (abstract).
-        robot_geometry_ids: The Panda's collision geometries (13 capsules).
+        robot_geometry_ids: The Panda's collision geometries (14 capsules).
         obstacles: The human hand and forearm, in that order.
     """
 

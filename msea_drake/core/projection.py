@@ -112,7 +112,7 @@ class ContactAxisProjector:
         max_effective_mass_kg: float = 1e3,
         min_axis_jacobian_norm_m: float = 1e-6,
         max_mass_matrix_condition: float = 1e8,
-        task_regularization: float = 1e-9,
+        task_regularization: float = 1e-12,
     ) -> None:
         """Validates and stores the limits.
 
@@ -249,9 +249,20 @@ class ContactAxisProjector:
         effective_mass_kg = 1.0 / inverse_mass
 
         task_gram = gram[:num_task_rows, :num_task_rows]
-        ridge = self._regularization * float(np.trace(task_gram)) / num_task_rows
+        # The tiny absolute term keeps a zero task Jacobian (no task) solvable.
+        ridge = self._regularization * float(np.trace(task_gram)) / num_task_rows + 1e-300
         task_gram.flat[:: num_task_rows + 1] += ridge
-        task_multiplier = np.linalg.solve(task_gram, gram[:num_task_rows, num_task_rows + 1])
+        try:
+            task_multiplier = np.linalg.solve(task_gram, gram[:num_task_rows, num_task_rows + 1])
+        except np.linalg.LinAlgError:
+            return AxisProjection(
+                effective_mass_kg,
+                max_force_N,
+                velocity_m_per_s,
+                axis_jacobian,
+                self._zero_torque,
+                status | STATUS_MASS_MATRIX_INVALID,
+            )
         null_space_torque = posture_torque_N_m - task_multiplier @ task_jacobian
         if not (math.isfinite(effective_mass_kg) and np.isfinite(null_space_torque).all()):
             return self._non_finite(axis_jacobian)

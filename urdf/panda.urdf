@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   Franka Emika Panda (7 DOF) with a fixed Franka Hand, written for msea_drake.
-  It loads offline: no meshes, no package:// URIs. All numbers are published
+  It loads offline: no mesh files, no package URIs. All numbers are published
   facts; the collision and visual shapes are our own capsules.
 
   Sources:
@@ -61,8 +61,8 @@
   </link>
   <link name="panda_link1">
     <inertial>
-      <origin xyz="0.003875 0.002081 0" rpy="0 0 0"/>
-      <mass value="4.97068"/>
+      <origin xyz="0.003875 0.002081 0.0" rpy="0 0 0"/>
+      <mass value="4.970684"/>
       <inertia ixx="0.70337" ixy="-0.000139" ixz="0.006772" iyy="0.70661" iyz="0.019169" izz="0.009117"/>
     </inertial>
     <visual name="panda_link1_column">
@@ -117,7 +117,7 @@
   <link name="panda_link3">
     <inertial>
       <origin xyz="0.027518 0.039252 -0.066502" rpy="0 0 0"/>
-      <mass value="3.2286"/>
+      <mass value="3.228604"/>
       <inertia ixx="0.037242" ixy="-0.004761" ixz="-0.011396" iyy="0.036155" iyz="-0.012805" izz="0.01083"/>
     </inertial>
     <visual name="panda_link3_upper_arm">
@@ -149,7 +149,7 @@
   <link name="panda_link4">
     <inertial>
       <origin xyz="-0.05317 0.104419 0.027454" rpy="0 0 0"/>
-      <mass value="3.5879"/>
+      <mass value="3.587895"/>
       <inertia ixx="0.025853" ixy="0.007796" ixz="-0.001332" iyy="0.019552" iyz="0.008641" izz="0.028323"/>
     </inertial>
     <visual name="panda_link4_forearm_base">
@@ -172,7 +172,7 @@
   <link name="panda_link5">
     <inertial>
       <origin xyz="-0.011953 0.041065 -0.038437" rpy="0 0 0"/>
-      <mass value="1.22595"/>
+      <mass value="1.225946"/>
       <inertia ixx="0.035549" ixy="-0.002117" ixz="-0.004037" iyy="0.029474" iyz="0.000229" izz="0.008627"/>
     </inertial>
     <visual name="panda_link5_forearm">
@@ -213,7 +213,7 @@
   <link name="panda_link6">
     <inertial>
       <origin xyz="0.060149 -0.014117 -0.010517" rpy="0 0 0"/>
-      <mass value="1.66656"/>
+      <mass value="1.666555"/>
       <inertia ixx="0.001964" ixy="0.000109" ixz="-0.001158" iyy="0.004354" iyz="0.000341" izz="0.005433"/>
     </inertial>
     <visual name="panda_link6_wrist">

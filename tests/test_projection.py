@@ -39,9 +39,11 @@ def two_link_jacobian(q1: float, q2: float) -> np.ndarray:
     )
 
 
-def project(J, M, v=np.zeros(2), u=(1.0, 0.0, 0.0), tau0=np.zeros(2), **kwargs):
+def project(J, M, v=(0.0, 0.0), u=(1.0, 0.0, 0.0), tau0=(0.0, 0.0), **kwargs):
     projector = ContactAxisProjector(TAU_MAX, **kwargs)
-    return projector.project(J, J, M, np.asarray(v, float), np.asarray(u, float), tau0)
+    return projector.project(
+        J, J, M, np.asarray(v, float), np.asarray(u, float), np.asarray(tau0, float)
+    )
 
 
 def test_two_link_elbow_at_right_angle_matches_hand_derivation():
@@ -224,7 +226,7 @@ def test_singular_task_jacobian_keeps_the_null_space_torque_bounded():
 )
 def test_bad_parameters_raise(kwargs):
     limits = kwargs.pop("torque_limits_N_m")
-    with pytest.raises(ValueError, match="is not allowed|is out of range"):
+    with pytest.raises(ValueError, match=r"is not allowed|is out of range"):
         ContactAxisProjector(limits, **kwargs)
 
 

@@ -1,28 +1,40 @@
-"""Types shared by every scene (the slider, the arm, your own)."""
+"""Types shared by the scene builders (slider and arm).
+
+A scene hands the controller stack its obstacles as :class:`SceneObstacle`
+records: what the range sensor measures against (the geometries), what the
+safety bubble needs (the obstacle's state and ISO/TS 15066 body region), and
+the Drake handles to look anything else up.
+"""
 
 import dataclasses
 
+from pydrake.geometry import GeometryId
 from pydrake.multibody.tree import ModelInstanceIndex, RigidBody
 from pydrake.systems.framework import OutputPort
+
+from msea_drake.core.body_regions import BodyRegion
 
 
 @dataclasses.dataclass(frozen=True)
 class SceneObstacle:
-    """One obstacle of a scene, as the MSEA stack sees it.
+    """One obstacle of a scene.
 
     Attributes:
-        name: a label (e.g. "obstacle", "hand").
-        model_instance: its model instance in the plant.
-        body: the body whose geometries the range sensor measures.
-        geometry_ids: its collision GeometryIds (tuple).
-        state_output_port: its plant state (or a world-frame version of it).
-        body_region: what it stands for: a body-region entry (mass, stiffness,
-            force limits) or None for an object.
+        name: Unique name within the scene (e.g. ``"human_hand"``).
+        model_instance: The obstacle's model instance in the scene's plant.
+        body: The body carrying its collision geometries.
+        geometry_ids: Its collision geometries (the range sensor measures the
+            signed distance from the robot's geometries to these).
+        state_output_port: Its state [q (m), qdot (m/s)] as the plant reports
+            it (for the arm's human parts: [x, y, z, xdot, ydot, zdot] of the
+            body relative to its joint reference, see the scene's docs).
+        body_region: The ISO/TS 15066 figures of the body region it models,
+            or None for an object (the paper's slider obstacle).
     """
 
     name: str
     model_instance: ModelInstanceIndex
     body: RigidBody
-    geometry_ids: tuple
+    geometry_ids: tuple[GeometryId, ...]
     state_output_port: OutputPort
-    body_region: object = None
+    body_region: BodyRegion | None = None

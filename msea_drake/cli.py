@@ -4,6 +4,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.scenario import CONTROLLER_NAMES, load_scenario
 
 
@@ -93,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_options(view)
     describe = commands.add_parser("describe", help="print the scenario and the core's parameters")
     _add_scenario_options(describe)
+    add_campaign_parser(commands)
     return parser
 
 
@@ -103,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
         argv = ["paper", *argv]
     args = parser.parse_args(argv)
+    if args.command == "campaign":
+        return run_campaign(args)
     try:
         scenario = _scenario(args)
     except ValueError as error:

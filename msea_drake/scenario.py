@@ -24,6 +24,7 @@ from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
 from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.iso15066 import BODY_REGIONS
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.sinusoid import Sinusoid
@@ -49,14 +50,20 @@ class ObstacleConfig:
             matters for the motion and does not enter eq. (10) unless
             ``bubble.obstacle_mass_kg`` is set.
         bubble: the K functions and dbar_O of eq. (10).
+        body_region: an ISO/TS 15066 body region the obstacle stands for
+            (a key of ``msea_drake.core.iso15066.BODY_REGIONS``), or None. A
+            label: ``msea_drake.campaign.regions`` turns it into values.
     """
 
     path: Sinusoid = Sinusoid(offset_m=2.5, amplitude_m=-1.0)
     mass_kg: float = 5.0
     bubble: ObstacleBubbleParams = ObstacleBubbleParams()
+    body_region: str | None = None
 
     def __post_init__(self):
         require_positive("obstacle.mass_kg", self.mass_kg)
+        if self.body_region is not None:
+            require_choice("obstacle.body_region", self.body_region, tuple(BODY_REGIONS))
 
 
 @dataclasses.dataclass(frozen=True)

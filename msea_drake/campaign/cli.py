@@ -1,0 +1,177 @@
+"""``msea-drake campaign``: randomised scenarios on a Dask cluster.
+
+``add_campaign_parser(subparsers)`` adds the sub-command to the main CLI and
+``run_campaign(args)`` runs it::
+
+    msea-drake campaign --scene one_dof --samples 200 --seed 1 --duration 3.2 \\
+        [--vary spread.yaml] [--controllers IC,SEA,MSEA] \\
+        [--workers 2 | --scheduler tcp://host:8786 | --serial] --out out/campaign
+"""
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from msea_drake.campaign.engine import default_workers, run_samples
+from msea_drake.campaign.sampling import draw_samples, load_spread
+from msea_drake.campaign.scenes import SCENE_MODULES, check_controllers, get_scene
+from msea_drake.campaign.summary import write_outputs
+
+#: Simulated time per run (s) without --duration: pi covers Section V's first
+#: approach, contact and release.
+DEFAULT_DURATION_S = 3.141592653589793
+
+
+def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
+    """Adds ``campaign`` to the main CLI's sub-parsers; returns its parser."""
+    parser = subparsers.add_parser(
+        "campaign",
+        help="run many randomised scenarios (Dask) and write results.parquet, summary.json, "
+        "pareto.png and violations.csv",
+        description=(
+            "Draws N scenarios from a spread (--vary, default: the scene's documented one), "
+            "simulates each controller on each, and summarises peak force, tracking, invariant "
+            "violations and ISO/TS 15066 limits. Results depend only on --seed and the spread, "
+            "not on the number of workers."
+        ),
+    )
+    parser.add_argument(
+        "--scene",
+        default="one_dof",
+        help=f"scene to simulate: {' or '.join(SCENE_MODULES)} (default one_dof)",
+    )
+    parser.add_argument("--samples", type=int, required=True, help="number of scenarios N")
+    parser.add_argument("--seed", type=int, default=0, help="campaign seed S (default 0)")
+    parser.add_argument(
+        "--duration", type=float, default=None, help="simulated time per run in s (default: pi)"
+    )
+    parser.add_argument("--vary", type=Path, default=None, help="spread YAML (default: built in)")
+    parser.add_argument(
+        "--scenario", type=Path, default=None, help="base scenario YAML (default: the paper's)"
+    )
+    parser.add_argument(
+        "--controllers",
+        default="IC,SEA,MSEA",
+        help="comma-separated subset of IC,SEA,MSEA,SSM (default IC,SEA,MSEA)",
+    )
+    engine = parser.add_mutually_exclusive_group()
+    engine.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"local single-threaded worker processes (default: the cores, {default_workers()})",
+    )
+    engine.add_argument(
+        "--scheduler", default=None, help="address of a running Dask scheduler, tcp://host:port"
+    )
+    engine.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--show-spread", action="store_true", help="print the spread as YAML and exit"
+    )
+    return parser
+
+
+def prepare_campaign(args):
+    """(scene, base scenario, spread, controllers) from the arguments.
+
+    Raises:
+        ValueError: on a bad scene, controller, scenario, spread or count.
+    """
+    if args.samples is not None and args.samples < 1:
+        raise ValueError(f"--samples = {args.samples} is out of range: it must be >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers = {args.workers} is out of range: it must be >= 1")
+    scene = get_scene(args.scene)
+    controllers = check_controllers(scene, args.controllers.split(","))
+    spread = scene.default_spread
+    if args.vary is not None:
+        spread = load_spread(args.vary, default=scene.default_spread)
+    base = scene.load_scenario(args.scenario)
+    duration_s = DEFAULT_DURATION_S if args.duration is None else args.duration
+    base = base.with_values({"duration_s": duration_s})
+    return scene, base, spread, controllers
+
+
+def run_campaign(args) -> int:
+    """Runs ``msea-drake campaign`` (see the module docstring); returns the exit code."""
+    try:
+        scene, base, spread, controllers = prepare_campaign(args)
+    except ValueError as error:
+        print(f"msea-drake campaign: error: {error}", file=sys.stderr)
+        return 2
+    if args.show_spread:
+        import yaml
+
+        print(yaml.safe_dump(spread.to_data(), sort_keys=False), end="")
+        return 0
+    try:
+        samples = draw_samples(base, spread, args.samples, args.seed)
+    except ValueError as error:
+        print(f"msea-drake campaign: error: {error}", file=sys.stderr)
+        return 2
+    refused = sum(sample.refused_draws for sample in samples)
+    print(
+        f"campaign: scene {scene.name}, {len(samples)} samples (seed {args.seed}, "
+        f"{refused} refused draws redrawn), controllers {','.join(controllers)}, "
+        f"{base.duration_s:.3f} s each",
+        flush=True,
+    )
+    result = run_samples(
+        scene.run_sample,
+        samples,
+        controllers,
+        serial=args.serial,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=None if args.no_progress else sys.stderr,
+    )
+    from msea_drake.campaign.checks import invariants_available
+
+    campaign = {
+        "scene": scene.name,
+        "samples_requested": len(samples),
+        "seed": args.seed,
+        "duration_s": base.duration_s,
+        "controllers": list(controllers),
+        "spread": spread.to_data(),
+        "invariants_checked": invariants_available(),
+        "command": shlex.join(["msea-drake", *sys.argv[1:]]) if sys.argv else None,
+    }
+    summary = write_outputs(args.out, samples, result, campaign, controllers)
+    _print_summary(summary, args.out)
+    return 130 if result.interrupted else 0
+
+
+def _print_summary(summary: dict, out_dir: Path) -> None:
+    campaign = summary["campaign"]
+    engine = campaign["engine"]
+    print(
+        f"{campaign['samples_completed']}/{campaign['samples_requested']} samples in "
+        f"{engine.get('run_s', 0.0):.1f} s on {engine['workers']} worker(s) ({engine['kind']})"
+        + (" - interrupted, partial results" if campaign["interrupted"] else "")
+    )
+    if not campaign["invariants_checked"]:
+        print("invariants: msea_drake.invariants is not installed, no violations checked")
+    header = f"{'controller':<10} {'ok':>5} {'errors':>6} {'peak F median':>14} "
+    header += f"{'free RMSE median':>17} {'ISO within':>10} {'violations':>10}"
+    print(header)
+    for name, entry in summary["controllers"].items():
+        force = entry["metrics"].get("peak_interaction_force_N", {}).get("median")
+        rmse = entry["metrics"].get("tracking_rmse_free_m", {}).get("median")
+        iso = entry["iso15066"]["fraction_within"]
+        print(
+            f"{name:<10} {entry['ok']:>5} {entry['errors']:>6} "
+            f"{_number(force, '.2f', ' N'):>14} {_number(rmse, '.3f', ' m'):>17} "
+            f"{_number(iso, '.1%'):>10} {entry['violations']['total']:>10}"
+        )
+    for label, entry in summary["dominance"].items():
+        if entry["samples"]:
+            print(f"{label}: {entry['fraction']:.1%} of {entry['samples']} samples")
+    print(f"wrote {out_dir}/results.parquet, summary.json, pareto.png, violations.csv")
+
+
+def _number(value, spec: str, unit: str = "") -> str:
+    return "-" if value is None else f"{value:{spec}}{unit}"

@@ -1,0 +1,353 @@
+"""Runs campaign samples serially or on a Dask cluster and collects flat records.
+
+One task per sample: it simulates every requested controller of the sample's
+scenario with the scene's ``run_sample`` and returns one flat record per
+controller (metrics and invariant violations, never logs). A controller run
+that raises is recorded with its traceback in ``error`` and the other
+controllers and samples go on; a task lost as a whole (a worker died) gives
+an error record for each of its controllers.
+
+Engines:
+
+- ``serial``: in this process, one sample after the other (no Dask);
+- a ``LocalCluster`` of W single-threaded worker processes (``workers=W``);
+- an existing cluster at ``scheduler="tcp://host:port"``, started elsewhere
+  with ``dask scheduler`` and ``dask worker`` (see ``docs/campaigns.md``).
+
+Every sample carries its own seed (see ``sampling``), so the records are
+identical whatever the engine, the worker count and the completion order
+(records are sorted by sample and controller); only ``wall_time_s``, a
+measurement, differs. Ctrl-C (KeyboardInterrupt) stops submitting, cancels
+what is pending and returns what is done, marked ``interrupted``.
+"""
+
+import dataclasses
+import importlib
+import json
+import logging
+import math
+import os
+import sys
+import time
+import traceback
+
+from msea_drake.campaign.checks import check_pair_violations
+
+
+def flatten_metrics(metrics: dict) -> dict:
+    """The scalar metrics of a summary.json controller entry, as flat columns.
+
+    Scalars (numbers, bools, strings, None) are kept under their name; a dict
+    of scalars becomes ``name_key`` columns (``stage_time_s_I``); a list
+    gives ``name_count`` (``contact_intervals_s_count``, the number of
+    contacts) and is otherwise dropped. Non-finite floats become None.
+    """
+    flat = {}
+    for name, value in metrics.items():
+        if isinstance(value, dict):
+            for key, item in value.items():
+                if _is_scalar(item):
+                    flat[f"{name}_{key}"] = _clean(item)
+        elif isinstance(value, list | tuple):
+            flat[f"{name}_count"] = len(value)
+        elif _is_scalar(value):
+            flat[name] = _clean(value)
+    return flat
+
+
+def _is_scalar(value) -> bool:
+    return value is None or isinstance(value, bool | int | float | str)
+
+
+def _clean(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _error_text() -> str:
+    return traceback.format_exc(limit=8)
+
+
+def run_sample_task(run_sample, index: int, scenario, controllers: tuple) -> list[dict]:
+    """Simulates every controller of one sample (the Dask task).
+
+    Args:
+        run_sample: the scene's ``run_sample(scenario, controller_name)``.
+        index: the sample index (copied into the records).
+        scenario: the sample's validated Scenario.
+        controllers: controller names.
+
+    Returns:
+        One record per controller: ``sample``, ``controller``, ``error``
+        (None or a traceback), ``violations`` (list of dicts) and the
+        flattened metrics.
+    """
+    records = []
+    metrics_by_controller = {}
+    for name in controllers:
+        record = {"sample": int(index), "controller": name, "error": None, "violations": []}
+        try:
+            metrics = dict(run_sample(scenario, name))
+            record["violations"] = list(metrics.pop("violations", None) or [])
+            metrics_by_controller[name] = metrics
+            record.update(flatten_metrics(metrics))
+        except Exception:
+            record["error"] = _error_text()
+        records.append(record)
+    if "MSEA" in metrics_by_controller and "IC" in metrics_by_controller:
+        pair = check_pair_violations(metrics_by_controller["MSEA"], metrics_by_controller["IC"])
+        for record in records:
+            if record["controller"] == "MSEA":
+                record["violations"].extend(pair)
+    return records
+
+
+def _failed_records(index: int, controllers: tuple, error: str) -> list[dict]:
+    return [
+        {"sample": int(index), "controller": name, "error": error, "violations": []}
+        for name in controllers
+    ]
+
+
+class ProgressBar:
+    """A one-line progress bar with ETA on a terminal stream.
+
+    Args:
+        total: number of samples.
+        stream: where to draw (default stderr); nothing is drawn if None.
+        width: bar width in characters.
+    """
+
+    def __init__(self, total: int, stream=sys.stderr, width: int = 30):
+        self.total = total
+        self.stream = stream
+        self.width = width
+        self.start = time.perf_counter()
+        self._last_draw = -math.inf
+        self._last_decile = 0
+        self._open_line = False
+        self._tty = bool(stream is not None and getattr(stream, "isatty", lambda: False)())
+
+    def update(self, done: int, errors: int, *, force: bool = False) -> None:
+        """Redraws (at most 5 times a second on a terminal, every 10 % otherwise)."""
+        if self.stream is None or self.total == 0:
+            return
+        now = time.perf_counter()
+        decile = 10 * done // self.total
+        if not force and done < self.total:
+            if self._tty and now - self._last_draw < 0.2:
+                return
+            if not self._tty and decile <= self._last_decile:
+                return
+        self._last_draw = now
+        self._last_decile = decile
+        elapsed = now - self.start
+        fraction = done / self.total
+        eta = elapsed / done * (self.total - done) if done else math.nan
+        filled = round(self.width * fraction)
+        bar = "#" * filled + "." * (self.width - filled)
+        line = (
+            f"campaign [{bar}] {done}/{self.total} samples {fraction:4.0%}  "
+            f"elapsed {_clock(elapsed)}  ETA {_clock(eta)}  errors {errors}"
+        )
+        if self._tty:
+            self.stream.write("\r" + line)
+            self._open_line = True
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """Ends the bar's line."""
+        if self._open_line:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._open_line = False
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "--:--"
+    seconds = round(seconds)
+    hours, rest = divmod(seconds, 3600)
+    minutes, seconds = divmod(rest, 60)
+    return f"{hours}:{minutes:02d}:{seconds:02d}" if hours else f"{minutes:02d}:{seconds:02d}"
+
+
+@dataclasses.dataclass
+class EngineResult:
+    """What ``run_samples`` returns.
+
+    Attributes:
+        records: flat records (see ``run_sample_task``), sorted by sample and
+            controller order; only completed samples.
+        completed: indices of the completed samples.
+        interrupted: True if Ctrl-C stopped the campaign early.
+        engine: ``{"kind": "serial"|"local"|"scheduler", "workers": n,
+            "address": ..., "startup_s": ..., "run_s": ...}``.
+    """
+
+    records: list
+    completed: list
+    interrupted: bool
+    engine: dict
+
+
+def default_workers() -> int:
+    """The number of cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def start_local_cluster(workers: int):
+    """A LocalCluster of ``workers`` single-threaded worker processes (no dashboard)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=int(workers),
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+
+
+def run_samples(
+    run_sample,
+    samples,
+    controllers: tuple,
+    *,
+    serial: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    progress=sys.stderr,
+) -> EngineResult:
+    """Runs every sample and returns the records.
+
+    Args:
+        run_sample: the scene's ``run_sample`` (a module-level function).
+        samples: ``sampling.Sample`` objects.
+        controllers: controller names.
+        serial: run in this process without Dask.
+        workers: size of the LocalCluster to start (default: the core count).
+        scheduler: address of a running Dask scheduler (instead of a
+            LocalCluster).
+        client: an existing ``distributed.Client`` to use (tests, benchmarks);
+            it is not closed.
+        progress: stream for the progress bar, or None.
+
+    Returns:
+        The records of the completed samples.
+    """
+    samples = list(samples)
+    controllers = tuple(controllers)
+    order = {name: position for position, name in enumerate(controllers)}
+    bar = ProgressBar(len(samples), progress)
+    done: dict[int, list] = {}
+    errors = 0
+    interrupted = False
+    start = time.perf_counter()
+    engine = {"kind": "serial", "workers": 1, "address": None, "startup_s": 0.0}
+
+    def collect(index, records):
+        nonlocal errors
+        done[index] = records
+        errors += sum(record["error"] is not None for record in records)
+        bar.update(len(done), errors)
+
+    if serial:
+        run_start = time.perf_counter()
+        try:
+            for sample in samples:
+                collect(
+                    sample.index,
+                    run_sample_task(run_sample, sample.index, sample.scenario, controllers),
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+        engine["run_s"] = time.perf_counter() - run_start
+    else:
+        from distributed import Client, as_completed
+
+        cluster = None
+        own_client = client is None
+        try:
+            if client is None:
+                if scheduler is not None:
+                    client = Client(scheduler)
+                    engine.update(kind="scheduler", address=scheduler)
+                else:
+                    workers = default_workers() if workers is None else int(workers)
+                    cluster = start_local_cluster(workers)
+                    client = Client(cluster)
+                    engine.update(kind="local")
+                client.wait_for_workers(1, timeout=120)
+            else:
+                engine.update(kind="client", address=client.scheduler.address)
+            # Import the scene on every worker now: a cluster without
+            # msea_drake fails here, loudly, instead of in every task.
+            client.run(importlib.import_module, run_sample.__module__)
+            engine["workers"] = len(client.scheduler_info(n_workers=-1)["workers"])
+            engine["address"] = engine["address"] or client.scheduler.address
+            engine["startup_s"] = time.perf_counter() - start
+            run_start = time.perf_counter()
+            futures = {}
+            try:
+                for sample in samples:
+                    future = client.submit(
+                        run_sample_task,
+                        run_sample,
+                        sample.index,
+                        sample.scenario,
+                        controllers,
+                        pure=False,
+                    )
+                    futures[future.key] = (future, sample.index)
+                for future in as_completed([future for future, _ in futures.values()]):
+                    index = futures[future.key][1]
+                    try:
+                        records = future.result()
+                    except Exception as error:
+                        records = _failed_records(
+                            index, controllers, f"task failed: {type(error).__name__}: {error}"
+                        )
+                    collect(index, records)
+            except KeyboardInterrupt:
+                interrupted = True
+                _quietly(lambda: client.cancel([future for future, _ in futures.values()]))
+            engine["run_s"] = time.perf_counter() - run_start
+        finally:
+            if own_client and client is not None:
+                _quietly(client.close)
+            if cluster is not None:
+                _quietly(cluster.close)
+    bar.close()
+    records = [
+        record
+        for index in sorted(done)
+        for record in sorted(done[index], key=lambda record: order[record["controller"]])
+    ]
+    return EngineResult(records, sorted(done), interrupted, engine)
+
+
+def _quietly(close) -> None:
+    try:
+        close()
+    except Exception:  # closing after Ctrl-C may race with dying workers
+        pass
+
+
+def records_equal(a: list, b: list, *, ignore=("wall_time_s",)) -> bool:
+    """True if two record lists agree exactly except for the ``ignore`` columns."""
+
+    def strip(records):
+        return [
+            json.dumps({k: v for k, v in record.items() if k not in ignore}, sort_keys=True)
+            for record in records
+        ]
+
+    return strip(a) == strip(b)

@@ -1,0 +1,140 @@
+"""The scene registry: what a campaign simulates.
+
+A scene is a name ("one_dof", later "arm"), a ``run_sample(scenario,
+controller_name) -> dict`` function that builds that scene's diagram for one
+controller, simulates it and returns its metrics (a dict like one controller
+entry of the paper job's ``summary.json``; an optional ``"violations"`` list
+of dicts is taken out and recorded separately), a default spread and the
+controllers it supports. A new scene plugs in by registering itself::
+
+    from msea_drake.campaign.scenes import register_scene
+    register_scene("arm", run_sample, default_spread=..., load_scenario=...,
+                   controllers=("IC", "SEA", "MSEA"))
+
+in a module named in ``SCENE_MODULES`` (imported on first use), so
+``msea-drake campaign --scene arm`` finds it. ``run_sample`` must be a
+module-level function: Dask ships it to the workers by reference.
+"""
+
+import dataclasses
+import importlib
+import importlib.util
+from collections.abc import Callable
+
+#: Every controller name a campaign knows (a scene supports a subset).
+KNOWN_CONTROLLERS = ("IC", "SEA", "MSEA", "SSM")
+
+#: Module that registers each built-in scene when imported.
+SCENE_MODULES = {
+    "one_dof": "msea_drake.campaign.one_dof",
+    "arm": "msea_drake.campaign.arm",
+}
+
+#: Why a controller a scene lacks is missing (for the error message).
+PENDING_CONTROLLERS = {
+    "SSM": (
+        "the SSM controller (ISO/TS 15066 speed and separation monitoring, "
+        "msea_drake.core.ssm) is not wired into the scene's diagram yet"
+    ),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneSpec:
+    """A registered scene.
+
+    Attributes:
+        name: the ``--scene`` name.
+        run_sample: ``run_sample(scenario, controller_name) -> dict`` of metrics.
+        default_spread: the Spread used without ``--vary``.
+        controllers: the controller names ``run_sample`` accepts.
+        load_scenario: ``load_scenario(path or None) -> scenario``: the base
+            scenario (``--scenario``; None: the scene's default).
+        description: one line for ``--help`` and the docs.
+    """
+
+    name: str
+    run_sample: Callable
+    default_spread: object
+    controllers: tuple
+    load_scenario: Callable
+    description: str = ""
+
+
+_SCENES: dict[str, SceneSpec] = {}
+
+
+def register_scene(
+    name: str,
+    run_sample: Callable,
+    *,
+    default_spread,
+    controllers: tuple = ("IC", "SEA", "MSEA"),
+    load_scenario: Callable,
+    description: str = "",
+) -> SceneSpec:
+    """Registers (or replaces) a scene; returns its spec (fields as in SceneSpec)."""
+    spec = SceneSpec(
+        name, run_sample, default_spread, tuple(controllers), load_scenario, description
+    )
+    _SCENES[name] = spec
+    return spec
+
+
+def get_scene(name: str) -> SceneSpec:
+    """The registered scene ``name`` (importing its module on first use).
+
+    Raises:
+        ValueError: for an unknown scene, or one whose module does not exist
+            yet (the message says so).
+    """
+    if name not in _SCENES and name in SCENE_MODULES:
+        try:
+            importlib.import_module(SCENE_MODULES[name])
+        except ModuleNotFoundError as error:
+            if error.name != SCENE_MODULES[name]:
+                raise
+            raise ValueError(
+                f"scene {name!r} is not available yet: no module {SCENE_MODULES[name]} registers "
+                "it (it plugs in by calling msea_drake.campaign.scenes.register_scene); the "
+                f"available scenes are {available_scenes()}"
+            ) from None
+    if name not in _SCENES:
+        raise ValueError(
+            f"scene = {name!r} is not allowed: it must be one of {available_scenes()} "
+            f"(known: {sorted(set(SCENE_MODULES) | set(_SCENES))})"
+        )
+    return _SCENES[name]
+
+
+def available_scenes() -> list[str]:
+    """Scenes that are registered or whose module can be imported."""
+    names = set(_SCENES)
+    for name, module in SCENE_MODULES.items():
+        if importlib.util.find_spec(module) is not None:
+            names.add(name)
+    return sorted(names)
+
+
+def check_controllers(spec: SceneSpec, names) -> tuple:
+    """The controller names, upper-cased, or a ValueError saying why one is missing."""
+    result = []
+    for raw in names:
+        name = raw.strip().upper()
+        if not name:
+            continue
+        if name not in spec.controllers:
+            reason = PENDING_CONTROLLERS.get(name)
+            if reason is None and name not in KNOWN_CONTROLLERS:
+                reason = f"it is not a known controller ({', '.join(KNOWN_CONTROLLERS)})"
+            elif reason is None:
+                reason = f"scene {spec.name!r} does not provide it"
+            raise ValueError(
+                f"controller {name!r} is not available for scene {spec.name!r}: {reason}; "
+                f"use a subset of {','.join(spec.controllers)}"
+            )
+        if name not in result:
+            result.append(name)
+    if not result:
+        raise ValueError("at least one controller is needed")
+    return tuple(result)

@@ -1,0 +1,411 @@
+"""Campaign outputs: results.parquet, summary.json, pareto.png, violations.csv.
+
+``results.parquet`` has one row per (sample, controller) with the columns
+
+- ``sample``, ``controller``, ``seed`` (the scenario's noise seed),
+  ``refused_draws``, ``error`` (None or the traceback);
+- the applied parameters under their dotted scenario keys
+  (``obstacle.path.amplitude_m``, ..., including the values a body region
+  implies);
+- every scalar metric of the paper job's summary.json, flattened by
+  :func:`msea_drake.campaign.engine.flatten_metrics` (``stage_time_s_I``,
+  ``contact_intervals_s_count``, ...);
+- ``iso_transient_force_limit_N`` (the body region's F_T, or None),
+  ``iso_within_limit`` (peak force <= F_T, None without contact or region);
+- ``violation_count`` and ``violations`` (a JSON list of {name, time_s,
+  value, limit, message}).
+
+``summary.json`` holds per controller the counts, the median and 5/25/75/95th
+percentiles of every numeric metric, the invariant violations by name and the
+fraction of contacts within the ISO/TS 15066 transient force limit of the
+body region; and, over samples where every controller needed ran, the
+fraction where MSEA Pareto-dominates IC, SEA and both on (peak interaction
+force, free-motion RMSE): no worse on both and better on one.
+``violations.csv`` lists every invariant violation, ISO/TS 15066 exceedance
+and failed run with a command that reproduces it from the sample's scenario
+file, written to ``scenarios/sample_NNNNN.yaml``.
+"""
+
+import json
+import math
+import shlex
+from pathlib import Path
+
+import numpy as np
+
+from msea_drake.core.iso15066 import BODY_REGIONS
+
+#: Metrics of the Pareto plot and the dominance fractions.
+PEAK_FORCE = "peak_interaction_force_N"
+FREE_RMSE = "tracking_rmse_free_m"
+#: Percentiles reported per metric.
+PERCENTILES = (5, 25, 50, 75, 95)
+#: Columns that are not metrics.
+BOOKKEEPING = ("sample", "controller", "seed", "refused_draws", "error")
+
+
+def result_rows(samples, records) -> list[dict]:
+    """Joins each record with its sample's parameters and ISO/TS 15066 verdict."""
+    by_index = {sample.index: sample for sample in samples}
+    rows = []
+    for record in records:
+        sample = by_index[record["sample"]]
+        violations = record.get("violations") or []
+        row = {
+            "sample": record["sample"],
+            "controller": record["controller"],
+            "seed": sample.seed,
+            "refused_draws": sample.refused_draws,
+            "error": record.get("error"),
+        }
+        row.update({key: sample.values[key] for key in sorted(sample.values)})
+        row.update(
+            {
+                key: value
+                for key, value in record.items()
+                if key not in ("sample", "controller", "error", "violations")
+            }
+        )
+        region = sample.values.get("obstacle.body_region")
+        limit = BODY_REGIONS[region].transient_force_N if region is not None else None
+        peak = record.get(PEAK_FORCE)
+        in_contact = bool(record.get("contact_intervals_s_count"))
+        row["iso_transient_force_limit_N"] = limit
+        row["iso_within_limit"] = (
+            bool(peak <= limit) if limit is not None and peak is not None and in_contact else None
+        )
+        row["violation_count"] = len(violations)
+        row["violations"] = json.dumps(violations)
+        rows.append(row)
+    return rows
+
+
+def results_frame(rows: list[dict]):
+    """The results table as a pandas DataFrame with stable dtypes."""
+    import pandas as pd
+
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        frame = pd.DataFrame(columns=[*BOOKKEEPING, "violation_count", "violations"])
+    # A composite metric that is None for some controllers (stage_time_s for
+    # IC) would give both an empty "stage_time_s" and "stage_time_s_I" columns.
+    for column in list(frame.columns):
+        if frame[column].isna().all() and any(
+            other.startswith(f"{column}_") for other in frame.columns
+        ):
+            frame = frame.drop(columns=column)
+    for column in ("controller", "error", "violations"):
+        frame[column] = frame[column].astype("string")
+    for column in ("sample", "seed", "refused_draws", "violation_count"):
+        frame[column] = frame[column].astype("int64")
+    for column in frame.columns:
+        if frame[column].dtype == object:
+            values = frame[column].dropna()
+            if len(values) and all(isinstance(value, str) for value in values):
+                frame[column] = frame[column].astype("string")
+            elif len(values) and all(isinstance(value, bool) for value in values):
+                frame[column] = frame[column].astype("boolean")
+            elif all(
+                isinstance(value, int | float) and not isinstance(value, bool) for value in values
+            ):
+                frame[column] = frame[column].astype("float64")
+    return frame
+
+
+def _stats(values: np.ndarray) -> dict:
+    if values.size == 0:
+        return {"count": 0}
+    stats = {"count": int(values.size), "mean": float(np.mean(values))}
+    stats["min"] = float(np.min(values))
+    for percentile in PERCENTILES:
+        name = "median" if percentile == 50 else f"p{percentile}"
+        stats[name] = float(np.percentile(values, percentile))
+    stats["max"] = float(np.max(values))
+    return stats
+
+
+def metric_columns(frame, parameter_columns) -> list[str]:
+    """Numeric metric columns (not parameters, bookkeeping or ISO/violation columns)."""
+    skip = set(BOOKKEEPING) | set(parameter_columns) | {"violation_count"}
+    return [
+        column
+        for column in frame.columns
+        if column not in skip and not column.startswith("iso_") and frame[column].dtype.kind in "fi"
+    ]
+
+
+def _dominates(a_force, a_rmse, b_force, b_rmse) -> bool:
+    no_worse = a_force <= b_force and a_rmse <= b_rmse
+    return bool(no_worse and (a_force < b_force or a_rmse < b_rmse))
+
+
+def dominance(frame) -> dict:
+    """Fractions of samples where MSEA Pareto-dominates IC, SEA and both."""
+    ok = frame[frame["error"].isna()]
+    table = {}
+    for row in ok.to_dict("records"):
+        force, rmse = row.get(PEAK_FORCE), row.get(FREE_RMSE)
+        if force is None or rmse is None or math.isnan(force) or math.isnan(rmse):
+            continue
+        table.setdefault(row["sample"], {})[row["controller"]] = (force, rmse)
+    result = {}
+    for others in (("IC",), ("SEA",), ("IC", "SEA")):
+        label = "msea_dominates_" + "_and_".join(name.lower() for name in others)
+        compared = [entry for entry in table.values() if all(n in entry for n in ("MSEA", *others))]
+        wins = sum(
+            all(_dominates(*entry["MSEA"], *entry[name]) for name in others) for entry in compared
+        )
+        result[label] = {
+            "samples": len(compared),
+            "fraction": wins / len(compared) if compared else None,
+        }
+    return result
+
+
+def controller_summary(frame, parameter_columns) -> dict:
+    """Per-controller counts, metric statistics, violations and the ISO fraction."""
+    metrics = metric_columns(frame, parameter_columns)
+    summary = {}
+    for name in frame["controller"].dropna().unique():
+        rows = frame[frame["controller"] == name]
+        ok = rows[rows["error"].isna()]
+        by_name = {}
+        for text in rows["violations"].dropna():
+            for violation in json.loads(text):
+                by_name[violation["name"]] = by_name.get(violation["name"], 0) + 1
+        iso = ok["iso_within_limit"].dropna() if "iso_within_limit" in ok else []
+        iso_by_region = {}
+        if len(iso):
+            for region, group in ok.dropna(subset=["iso_within_limit"]).groupby(
+                "obstacle.body_region"
+            ):
+                iso_by_region[str(region)] = {
+                    "contacts": len(group),
+                    "fraction_within": float(group["iso_within_limit"].astype(bool).mean()),
+                }
+        entry = {
+            "runs": len(rows),
+            "ok": len(ok),
+            "errors": int(len(rows) - len(ok)),
+            "metrics": {
+                column: _stats(ok[column].dropna().to_numpy(dtype=float)) for column in metrics
+            },
+            "violations": {
+                "total": int(rows["violation_count"].sum()),
+                "runs_with_violations": int((rows["violation_count"] > 0).sum()),
+                "by_name": by_name,
+            },
+            "iso15066": {
+                "contacts": len(iso),
+                "within_transient_force_limit": int(np.sum(np.asarray(iso, dtype=bool))),
+                "fraction_within": float(np.mean(np.asarray(iso, dtype=bool)))
+                if len(iso)
+                else None,
+                "by_region": iso_by_region,
+            },
+        }
+        if "all_finite" in ok:
+            entry["all_finite_fraction"] = (
+                float(ok["all_finite"].astype(bool).mean()) if len(ok) else None
+            )
+        summary[str(name)] = entry
+    return summary
+
+
+def write_pareto(frame, path: Path, controllers) -> Path:
+    """pareto.png: peak interaction force against free-motion RMSE, per controller."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colors = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green", "SSM": "tab:purple"}
+    figure, axes = plt.subplots(figsize=(7.0, 5.0))
+    ok = frame[frame["error"].isna()]
+    for name in controllers:
+        rows = ok[ok["controller"] == name]
+        if PEAK_FORCE not in rows or FREE_RMSE not in rows:
+            continue
+        rows = rows.dropna(subset=[PEAK_FORCE, FREE_RMSE])
+        color = colors.get(name)
+        axes.scatter(rows[FREE_RMSE], rows[PEAK_FORCE], s=12, alpha=0.5, color=color, label=name)
+        if len(rows):
+            axes.scatter(
+                [rows[FREE_RMSE].median()],
+                [rows[PEAK_FORCE].median()],
+                s=140,
+                marker="X",
+                color=color,
+                edgecolor="black",
+            )
+    axes.set_xlabel("tracking RMSE outside contact [m]")
+    axes.set_ylabel("peak |F_I| [N]")
+    axes.set_title(f"{frame['sample'].nunique()} samples (X: medians; lower left is better)")
+    axes.grid(True, alpha=0.3)
+    axes.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+    return path
+
+
+def write_scenario_yaml(scenario, path: Path) -> Path:
+    """The sample's full scenario as YAML that ``load_scenario`` reads back exactly."""
+    import yaml
+
+    from msea_drake.scenario import scenario_to_dict
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
+    return path
+
+
+def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: Path) -> str:
+    """The ``msea-drake paper`` line that re-runs one sample's controller."""
+    return shlex.join(
+        [
+            "msea-drake",
+            "paper",
+            "--scenario",
+            str(scenario_path),
+            "--seed",
+            str(scenario.seed),
+            "--duration",
+            repr(scenario.duration_s),
+            "--controllers",
+            controller,
+            "--no-replay",
+            "--out",
+            str(out_dir),
+        ]
+    )
+
+
+def violation_rows(frame, samples, out_dir: Path) -> list[dict]:
+    """One row per invariant violation, ISO exceedance and failed run (with its command)."""
+    import pandas as pd
+
+    by_index = {sample.index: sample for sample in samples}
+    rows = []
+    for row in frame.to_dict("records"):
+        found = list(json.loads(row["violations"])) if isinstance(row["violations"], str) else []
+        within = row.get("iso_within_limit")
+        if within is not None and within is not pd.NA and not bool(within):
+            found.append(
+                {
+                    "name": "iso15066_transient_force",
+                    "time_s": None,
+                    "value": row[PEAK_FORCE],
+                    "limit": row["iso_transient_force_limit_N"],
+                    "message": (
+                        f"peak force above the {row['obstacle.body_region']} transient limit"
+                    ),
+                }
+            )
+        if isinstance(row["error"], str):
+            found.append(
+                {
+                    "name": "error",
+                    "time_s": None,
+                    "value": None,
+                    "limit": None,
+                    "message": row["error"].strip().splitlines()[-1],
+                }
+            )
+        if not found:
+            continue
+        sample = by_index[row["sample"]]
+        scenario_path = out_dir / "scenarios" / f"sample_{row['sample']:05d}.yaml"
+        if not scenario_path.exists():
+            write_scenario_yaml(sample.scenario, scenario_path)
+        command = reproduce_command(
+            scenario_path,
+            sample.scenario,
+            row["controller"],
+            out_dir / "reproduce" / f"sample_{row['sample']:05d}",
+        )
+        for violation in found:
+            rows.append(
+                {
+                    "sample": row["sample"],
+                    "controller": row["controller"],
+                    **violation,
+                    "scenario": str(scenario_path),
+                    "command": command,
+                }
+            )
+    return rows
+
+
+def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -> dict:
+    """Writes results.parquet, summary.json, pareto.png and violations.csv.
+
+    Args:
+        out_dir: the output folder (created).
+        samples: the drawn samples (all of them, run or not).
+        result: the ``engine.EngineResult``.
+        campaign: the campaign's description for summary.json.
+        controllers: controller names, in order.
+
+    Returns:
+        The summary written to summary.json.
+    """
+    import pandas as pd
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    parameter_columns = sorted({key for sample in samples for key in sample.values})
+    frame = results_frame(result_rows(samples, result.records))
+    frame.to_parquet(out_dir / "results.parquet", index=False)
+    violations = pd.DataFrame(
+        violation_rows(frame, samples, out_dir),
+        columns=[
+            "sample",
+            "controller",
+            "name",
+            "time_s",
+            "value",
+            "limit",
+            "message",
+            "scenario",
+            "command",
+        ],
+    )
+    violations.to_csv(out_dir / "violations.csv", index=False)
+    write_pareto(frame, out_dir / "pareto.png", controllers)
+    completed = set(result.completed)
+    summary = {
+        "campaign": {
+            **campaign,
+            "samples_completed": len(completed),
+            "interrupted": result.interrupted,
+            "engine": result.engine,
+            "refused_draws": int(sum(sample.refused_draws for sample in samples)),
+            "parameters": parameter_columns,
+        },
+        "controllers": controller_summary(frame, parameter_columns),
+        "dominance": dominance(frame),
+        "violations": len(violations),
+        "errors": [
+            {
+                "sample": int(row["sample"]),
+                "controller": str(row["controller"]),
+                "error": str(row["error"]).strip().splitlines()[-1],
+            }
+            for row in frame[frame["error"].notna()].to_dict("records")
+        ],
+    }
+    (out_dir / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+    return summary
+
+
+def _jsonable(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, np.generic):
+        return _jsonable(value.item())
+    if isinstance(value, dict):
+        return {str(key): _jsonable(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(item) for item in value]
+    return value

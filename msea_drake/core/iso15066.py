@@ -1,0 +1,212 @@
+"""ISO/TS 15066:2016 formulas and body-region limits (pure math, no Drake).
+
+Two collaborative-operation modes of ISO/TS 15066 are covered:
+
+* Speed and separation monitoring (SSM, clause 5.5.4): the protective
+  separation distance
+
+      S_p = S_h + S_r + S_s + C + Z_d + Z_r                       (ISO/TS 15066 eq. 1)
+
+  with, for constant speeds and a constant braking deceleration a,
+  S_h = v_h (T_r + T_s) (the human's travel while the robot reacts and stops),
+  S_r = v_r T_r (robot travel during its reaction time), S_s = v_r^2 / (2 a)
+  (its stopping distance), T_s = v_r / a (its stopping time), C the intrusion
+  distance and Z_d, Z_r the sensor and robot position uncertainties. This is
+  the closed form D - C >= v_r T_r + v_r^2 / (2 a) + v_h (T_r + v_r / a) used,
+  for instance, by CNR-STIIMA-IRAS/ssm_safety. v_h defaults to the ISO 13855
+  walking speed (1.6 m/s beyond 0.5 m, 2.0 m/s closer).
+* Power and force limiting (PFL, clause 5.5.5 and Annex A): a transient
+  contact between a robot of effective mass m_R and a body region of mass
+  m_H and stiffness k (a linear spring) transfers E = F^2 / (2 k) at peak
+  force F (Annex A eq. A.2), so the largest allowed relative speed is
+  v = F_T / sqrt(mu k) with mu = (1/m_H + 1/m_R)^-1 (eqs. A.3 and A.6).
+
+``BODY_REGIONS`` holds a minimal body-region table with the same fields as the
+arm scene's table (``msea_drake.core.body_regions``); the two are to be merged
+into one (the arm's), this one exists so that the campaign code and its tests
+do not depend on it. Sources of the numbers (ISO/TS 15066:2016 Annex A,
+Tables A.2 and A.3, as reproduced in public code; verify against the standard
+before relying on them):
+
+* stiffness k and effective mass m_H: ignc-research/IR-DRL ``collision.py``
+  ("Based on ISO/TS 15066");
+* quasi-static force limits, and transient = 2 x quasi-static: the public
+  ISO 10218-2:2025 Annex A PFL calculators (same values as ISO/TS 15066
+  Table A.2);
+* energy limits: JakobThumm/sara-shield configuration ("From ISO/TS
+  15066:2016") where it gives one (chest, upper arm, forearm, hand); the others
+  are F_T^2 / (2 k) (marked "derived"), which agrees with the sara-shield
+  values within 7 %.
+
+The head, face and neck are left out: ISO/TS 15066 does not permit transient
+contact with them, and the thighs and lower legs because no confirmed force
+limit was found.
+"""
+
+import dataclasses
+import math
+from types import MappingProxyType
+
+from msea_drake.core.validation import (
+    require_choice,
+    require_non_negative,
+    require_positive,
+)
+
+#: ISO 13855 approach speed of a walking human beyond 0.5 m (m/s).
+HUMAN_WALKING_SPEED_M_PER_S = 1.6
+#: ISO 13855 approach speed within 0.5 m (hand/arm movement, m/s).
+HUMAN_REACHING_SPEED_M_PER_S = 2.0
+#: Separation below which ISO 13855 uses the reaching speed (m).
+HUMAN_REACHING_DISTANCE_M = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class BodyRegion:
+    """Biomechanical limits of one body region (ISO/TS 15066 Annex A).
+
+    Attributes:
+        name: snake_case region name, e.g. "hand_fingers".
+        effective_mass_kg: m_H, the region's effective mass (Table A.3), > 0.
+        stiffness_N_per_m: k, its effective spring constant (Table A.3), > 0.
+        quasi_static_force_N: the quasi-static (clamping) force limit (Table
+            A.2), > 0.
+        transient_force_N: the transient (free-recoil) force limit, > 0; twice
+            the quasi-static one for the regions listed here.
+        energy_limit_J: the transferable energy limit, > 0.
+    """
+
+    name: str
+    effective_mass_kg: float
+    stiffness_N_per_m: float
+    quasi_static_force_N: float
+    transient_force_N: float
+    energy_limit_J: float
+
+    def __post_init__(self):
+        for field in dataclasses.fields(self):
+            if field.name != "name":
+                require_positive(f"{self.name}.{field.name}", getattr(self, field.name))
+
+
+def _region(name, stiffness_N_per_mm, mass_kg, quasi_static_N, energy_J=None):
+    transient_N = 2.0 * quasi_static_N
+    stiffness_N_per_m = stiffness_N_per_mm * 1e3
+    if energy_J is None:  # derived: E = F_T^2 / (2 k)
+        energy_J = transferred_energy_J(transient_N, stiffness_N_per_m)
+    return BodyRegion(name, mass_kg, stiffness_N_per_m, quasi_static_N, transient_N, energy_J)
+
+
+def transferred_energy_J(force_N: float, stiffness_N_per_m: float) -> float:
+    """E = F^2 / (2 k): the energy a linear spring k stores at force F (eq. A.2).
+
+    Args:
+        force_N: peak contact force F (N), any sign.
+        stiffness_N_per_m: body-region stiffness k (N/m), > 0.
+
+    Returns:
+        E in J.
+    """
+    stiffness_N_per_m = require_positive("stiffness_N_per_m", stiffness_N_per_m)
+    return force_N * force_N / (2.0 * stiffness_N_per_m)
+
+
+# Sources: see the module docstring. (name, k in N/mm, m_H in kg, F_qs in N, E in J)
+BODY_REGIONS = MappingProxyType(
+    {
+        region.name: region
+        for region in (
+            _region("back_shoulders", 35.0, 40.0, 210.0),  # energy derived
+            _region("chest", 25.0, 40.0, 140.0, 1.6),
+            _region("abdomen", 10.0, 40.0, 110.0),  # energy derived
+            _region("pelvis", 25.0, 40.0, 180.0),  # energy derived
+            _region("upper_arm_elbow", 30.0, 3.0, 150.0, 1.5),
+            _region("forearm_wrist", 40.0, 2.0, 160.0, 1.3),
+            _region("hand_fingers", 75.0, 0.6, 140.0, 0.49),
+        )
+    }
+)
+
+
+def body_region(name: str) -> BodyRegion:
+    """The ``BODY_REGIONS`` entry of ``name``.
+
+    Raises:
+        ValueError: naming the allowed regions, for an unknown name.
+    """
+    require_choice("body_region", name, tuple(BODY_REGIONS))
+    return BODY_REGIONS[name]
+
+
+def reduced_mass_kg(human_mass_kg: float, robot_mass_kg: float) -> float:
+    """mu = (1/m_H + 1/m_R)^-1, the two-body effective mass (eq. A.3), in kg."""
+    human_mass_kg = require_positive("human_mass_kg", human_mass_kg)
+    robot_mass_kg = require_positive("robot_mass_kg", robot_mass_kg)
+    return human_mass_kg * robot_mass_kg / (human_mass_kg + robot_mass_kg)
+
+
+def max_transient_speed_m_per_s(
+    force_limit_N: float, reduced_mass_kg: float, stiffness_N_per_m: float
+) -> float:
+    """v = F_T / sqrt(mu k): the largest relative speed of a transient contact (eq. A.6).
+
+    Args:
+        force_limit_N: F_T, the region's transient force limit (N), >= 0.
+        reduced_mass_kg: mu (kg), > 0 (see ``reduced_mass_kg``).
+        stiffness_N_per_m: k (N/m), > 0.
+
+    Returns:
+        The relative speed (m/s) at which the contact force just reaches F_T.
+    """
+    force_limit_N = require_non_negative("force_limit_N", force_limit_N)
+    reduced_mass_kg = require_positive("reduced_mass_kg", reduced_mass_kg)
+    stiffness_N_per_m = require_positive("stiffness_N_per_m", stiffness_N_per_m)
+    return force_limit_N / math.sqrt(reduced_mass_kg * stiffness_N_per_m)
+
+
+def iso13855_human_speed_m_per_s(separation_m: float) -> float:
+    """v_h of ISO 13855: 2.0 m/s within 0.5 m, 1.6 m/s beyond (NaN: 2.0, the worst)."""
+    if separation_m > HUMAN_REACHING_DISTANCE_M:
+        return HUMAN_WALKING_SPEED_M_PER_S
+    return HUMAN_REACHING_SPEED_M_PER_S
+
+
+def protective_separation_distance_m(
+    robot_speed_m_per_s: float,
+    human_speed_m_per_s: float,
+    reaction_time_s: float,
+    deceleration_m_per_s2: float,
+    intrusion_distance_m: float = 0.0,
+    sensor_uncertainty_m: float = 0.0,
+    robot_uncertainty_m: float = 0.0,
+) -> float:
+    """S_p of ISO/TS 15066 eq. (1) for constant speeds and a constant deceleration.
+
+    S_p = v_h (T_r + v_r / a) + v_r T_r + v_r^2 / (2 a) + C + Z_d + Z_r.
+
+    Args:
+        robot_speed_m_per_s: v_r, the robot's speed towards the human (m/s);
+            a negative one (moving away) counts as 0.
+        human_speed_m_per_s: v_h, the human's speed towards the robot (m/s);
+            a negative one counts as 0.
+        reaction_time_s: T_r, from detection to the start of braking (s), >= 0.
+        deceleration_m_per_s2: a, the robot's guaranteed braking deceleration
+            (m/s^2), > 0.
+        intrusion_distance_m: C (m), >= 0.
+        sensor_uncertainty_m: Z_d (m), >= 0.
+        robot_uncertainty_m: Z_r (m), >= 0.
+
+    Returns:
+        S_p in m.
+    """
+    v_r = max(robot_speed_m_per_s, 0.0)
+    v_h = max(human_speed_m_per_s, 0.0)
+    stopping_time_s = v_r / deceleration_m_per_s2
+    return (
+        v_h * (reaction_time_s + stopping_time_s)
+        + v_r * reaction_time_s
+        + v_r * v_r / (2.0 * deceleration_m_per_s2)
+        + intrusion_distance_m
+        + sensor_uncertainty_m
+        + robot_uncertainty_m
+    )

@@ -9,6 +9,7 @@
 """
 
 import argparse
+import logging
 import shlex
 import sys
 from pathlib import Path
@@ -119,6 +120,8 @@ def run_campaign(args) -> int:
         f"{base.duration_s:.3f} s each",
         flush=True,
     )
+    # Dask's INFO lines (workers starting and closing) would break the bar.
+    logging.getLogger("distributed").setLevel(logging.WARNING)
     result = run_samples(
         scene.run_sample,
         samples,

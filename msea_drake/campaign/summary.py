@@ -81,35 +81,54 @@ def result_rows(samples, records) -> list[dict]:
 
 
 def results_frame(rows: list[dict]):
-    """The results table as a pandas DataFrame with stable dtypes."""
+    """The results table as a pandas DataFrame with stable dtypes.
+
+    Whatever is missing in some rows (a failed run, IC without stages), a
+    column's dtype follows its values: ``int64`` for the bookkeeping counts,
+    nullable ``Int64`` / ``boolean`` / ``string`` for integer, boolean and
+    text columns, ``float64`` (NaN for missing) for the other numbers.
+    """
     import pandas as pd
 
-    frame = pd.DataFrame(rows)
-    if frame.empty:
-        frame = pd.DataFrame(columns=[*BOOKKEEPING, "violation_count", "violations"])
+    columns = {}
+    for row in rows:
+        for key in row:
+            columns.setdefault(key, None)
+    if not rows:
+        columns = dict.fromkeys([*BOOKKEEPING, "violation_count", "violations"])
     # A composite metric that is None for some controllers (stage_time_s for
     # IC) would give both an empty "stage_time_s" and "stage_time_s_I" columns.
-    for column in list(frame.columns):
-        if frame[column].isna().all() and any(
-            other.startswith(f"{column}_") for other in frame.columns
+    names = [
+        name
+        for name in columns
+        if not (
+            all(row.get(name) is None for row in rows)
+            and any(other.startswith(f"{name}_") for other in columns)
+        )
+    ]
+    data = {}
+    for name in names:
+        values = [row.get(name) for row in rows]
+        present = [value for value in values if value is not None]
+        if name in ("sample", "seed", "refused_draws", "violation_count"):
+            dtype = "int64"
+        elif present and all(isinstance(value, bool) for value in present):
+            dtype = "boolean"
+        elif present and all(
+            isinstance(value, int) and not isinstance(value, bool) for value in present
         ):
-            frame = frame.drop(columns=column)
-    for column in ("controller", "error", "violations"):
-        frame[column] = frame[column].astype("string")
-    for column in ("sample", "seed", "refused_draws", "violation_count"):
-        frame[column] = frame[column].astype("int64")
-    for column in frame.columns:
-        if frame[column].dtype == object:
-            values = frame[column].dropna()
-            if len(values) and all(isinstance(value, str) for value in values):
-                frame[column] = frame[column].astype("string")
-            elif len(values) and all(isinstance(value, bool) for value in values):
-                frame[column] = frame[column].astype("boolean")
-            elif all(
-                isinstance(value, int | float) and not isinstance(value, bool) for value in values
-            ):
-                frame[column] = frame[column].astype("float64")
-    return frame
+            dtype = "Int64"
+        elif all(
+            isinstance(value, int | float) and not isinstance(value, bool) for value in present
+        ):
+            dtype = "float64"
+            values = [math.nan if value is None else float(value) for value in values]
+        elif all(isinstance(value, str) for value in present):
+            dtype = "string"
+        else:
+            dtype = object
+        data[name] = pd.Series(values, dtype=dtype)
+    return pd.DataFrame(data)
 
 
 def _stats(values: np.ndarray) -> dict:

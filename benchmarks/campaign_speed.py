@@ -1,0 +1,173 @@
+"""Campaign throughput: the same small campaign on 1 and on 2 local Dask workers.
+
+Both LocalClusters (1 and 2 single-threaded worker processes) are started
+and warmed up (the scene imported on every worker) first; then the campaign
+runs alternately on each, ``--repeats`` times, and the medians of the run
+times (submission to last result) give ``speedup_2_vs_1`` (the issue's goal:
+>= 1.6 on a 2-core machine). Every run's records must equal a serial,
+in-process run of the same samples (``identical``: only ``wall_time_s``, a
+measurement, may differ).
+
+``--external`` also starts a separate cluster the way one would across
+machines (``dask scheduler`` and two ``dask worker`` processes, see
+docs/campaigns.md), runs the campaign through ``--scheduler``-style
+addressing and checks that its records equal the serial ones; the processes
+it started are stopped at the end.
+
+Prints one JSON object. The machine may be shared: ``load_average`` is
+reported so that a low speedup can be read against it.
+
+    python benchmarks/campaign_speed.py [--samples 8] [--duration 1.5] [--repeats 3] [--external]
+"""
+
+import argparse
+import json
+import logging
+import os
+import shutil
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from msea_drake.campaign.engine import records_equal, run_samples, start_local_cluster
+from msea_drake.campaign.one_dof import DEFAULT_SPREAD, run_sample
+from msea_drake.campaign.sampling import draw_samples
+from msea_drake.scenario import Scenario
+
+CONTROLLERS = ("IC", "SEA", "MSEA")
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _external_cluster_check(samples, serial_records) -> dict:
+    """Runs the campaign on `dask scheduler` + 2 `dask worker` processes started here."""
+    from distributed import Client
+
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
+    if dask is None:
+        return {"skipped": "no `dask` command found"}
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    started = []
+    try:
+        started.append(
+            subprocess.Popen(
+                [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+        )
+        for _ in range(2):
+            started.append(
+                subprocess.Popen(
+                    [
+                        dask,
+                        "worker",
+                        address,
+                        "--nthreads",
+                        "1",
+                        "--nworkers",
+                        "1",
+                        "--no-dashboard",
+                    ],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
+        deadline = time.monotonic() + 120.0
+        client = None
+        while client is None:
+            try:
+                client = Client(address, timeout=5)
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        try:
+            client.wait_for_workers(2, timeout=120)
+            result = run_samples(run_sample, samples, CONTROLLERS, client=client, progress=None)
+        finally:
+            client.close()
+        return {
+            "address": address,
+            "workers": result.engine["workers"],
+            "run_s": round(result.engine["run_s"], 3),
+            "identical": records_equal(result.records, serial_records),
+        }
+    finally:
+        for process in reversed(started):  # only the processes started above
+            process.terminate()
+        for process in started:
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=8)
+    parser.add_argument("--duration", type=float, default=1.5)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--external", action="store_true")
+    args = parser.parse_args()
+
+    from distributed import Client
+
+    logging.getLogger("distributed").setLevel(logging.WARNING)
+    base = Scenario().with_values({"duration_s": args.duration})
+    samples = draw_samples(base, DEFAULT_SPREAD, args.samples, args.seed)
+    serial = run_samples(run_sample, samples, CONTROLLERS, serial=True, progress=None)
+    times = {1: [], 2: []}
+    identical = True
+    clusters = {}
+    try:
+        for workers in (1, 2):
+            cluster = start_local_cluster(workers)
+            clusters[workers] = (cluster, Client(cluster))
+        # Warm-up: one sample on every worker (first simulations pay one-off costs).
+        for _, client in clusters.values():
+            run_samples(run_sample, samples[:2], CONTROLLERS, client=client, progress=None)
+        for _ in range(args.repeats):
+            for workers in (1, 2):
+                client = clusters[workers][1]
+                result = run_samples(run_sample, samples, CONTROLLERS, client=client, progress=None)
+                times[workers].append(result.engine["run_s"])
+                identical = identical and records_equal(result.records, serial.records)
+    finally:
+        for cluster, client in clusters.values():
+            client.close()
+            cluster.close()
+    median_1 = statistics.median(times[1])
+    median_2 = statistics.median(times[2])
+    report = {
+        "samples": args.samples,
+        "controllers": list(CONTROLLERS),
+        "duration_s": args.duration,
+        "repeats": args.repeats,
+        "serial_in_process_s": round(serial.engine["run_s"], 3),
+        "one_worker_s": [round(value, 3) for value in times[1]],
+        "two_workers_s": [round(value, 3) for value in times[2]],
+        "one_worker_median_s": round(median_1, 3),
+        "two_workers_median_s": round(median_2, 3),
+        "speedup_2_vs_1": round(median_1 / median_2, 3),
+        "goal_speedup": 1.6,
+        "identical": identical,
+        "cores": os.cpu_count(),
+        "load_average": [round(value, 2) for value in os.getloadavg()],
+    }
+    if args.external:
+        report["external_cluster"] = _external_cluster_check(samples, serial.records)
+    print(json.dumps(report))
+
+
+if __name__ == "__main__":
+    main()

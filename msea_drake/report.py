@@ -1,16 +1,51 @@
-"""Comparison table and the figures equivalent to the paper's Figs. 8-12."""
+"""Tables and figures of the paper comparison (the paper's Figs. 8-12).
+
+- :func:`comparison_table`: the fixed-width table ``msea-drake paper`` prints.
+- :func:`results_table_markdown`: the README's results table, rendered from
+  ``summary.json`` data; :func:`metrics_table_markdown` is the same for any
+  set of runs (e.g. MSEA with k_M = k_0 in ``docs/parameters.md``).
+- :func:`write_figures`: one figure per quantity (PNG and PDF) and
+  ``paper_figures`` with the five panels stacked like Figs. 8-12.
+- ``python -m msea_drake.report --update-readme --update-docs`` reruns the
+  scenario and rewrites the generated blocks of README.md and docs/*.md (the
+  text between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``);
+  ``--check`` only reports stale blocks. ``tests/test_docs.py`` fails when a
+  block differs from the current output.
+
+Sign convention: the plant reports the interaction force on the robot along
++x, which is <= 0 (the obstacle on the right pushes back). Eq. (2) defines
+F_I = k_m (x_R - x_O) >= 0, the magnitude; the figures plot that (as the
+axis label says).
+"""
+
+import argparse
+import dataclasses
+import math
+import re
+import sys
+from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-CONTROLLER_COLORS = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green"}
-#: Limit lines (the paper draws its constraints in green; the MSEA curve is
-#: green here, so the limits are dark green and dashed).
-LIMIT_COLOR = "darkgreen"
-STAGE_SHADES = {"II": ("gold", 0.30), "III": ("tab:red", 0.15)}
+# Okabe-Ito colour-blind-safe palette: the three controllers are blue,
+# orange and bluish green; limits are near-black dashed lines labelled at the
+# right edge, the tank is reddish purple, so no limit shares a controller's
+# colour.
+CONTROLLER_COLORS = {"IC": "#0072B2", "SEA": "#E69F00", "MSEA": "#009E73"}
+CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-"}
+LIMIT_COLOR = "#1a1a1a"
+TANK_COLOR = "#CC79A7"
+REFERENCE_COLOR = "#000000"
+OBSTACLE_COLOR = "#7f7f7f"
+CONTACT_LINE_COLOR = "#A50021"
+STAGE_SHADES = {"II": ("#F0E442", 0.45), "III": ("#D55E00", 0.14)}
+FIGURE_FORMATS = ("png", "pdf")
 
 TABLE_COLUMNS = (
     ("peak_interaction_force_N", "peak |F_I| [N]", "{:.2f}"),
@@ -26,7 +61,14 @@ TABLE_COLUMNS = (
 
 
 def comparison_table(summary: dict) -> str:
-    """A fixed-width text table of the main metrics, one row per controller."""
+    """A fixed-width text table of the main metrics, one column per controller.
+
+    Args:
+        summary: the ``summary.json`` dict.
+
+    Returns:
+        The table, one line per metric.
+    """
     names = list(summary["controllers"])
     header = ["metric".ljust(20)] + [name.rjust(10) for name in names]
     lines = [" ".join(header)]
@@ -39,6 +81,490 @@ def comparison_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
+# ---------------------------------------------------------------- Markdown
+
+
+def _stage_time(name: str):
+    def get(metrics):
+        stage_time = metrics.get("stage_time_s")
+        return None if stage_time is None else stage_time[name]
+
+    return get
+
+
+def _field(key: str):
+    return lambda metrics: metrics.get(key)
+
+
+def stage_sequence_text(metrics: dict) -> str:
+    """The stage switches and their pattern, e.g. ``8 (I→II→III→II→I per contact)``.
+
+    Args:
+        metrics: one controller's entry of ``summary.json``.
+
+    Returns:
+        The count, followed by the excursion pattern from Stage I when the
+        controller has stages; "-" without stages.
+    """
+    intervals = metrics.get("stage_intervals")
+    if not intervals:
+        return "-"
+    names = [item["stage"] for item in intervals]
+    excursions = []
+    current = []
+    for name in names[1:] if names[0] == "I" else names:
+        if name == "I":
+            excursions.append(current)
+            current = []
+        else:
+            current.append(name)
+    patterns = {"→".join(["I", *excursion, "I"]) for excursion in excursions if excursion}
+    count = metrics["stage_switches"]
+    if len(patterns) == 1 and not current:
+        return f"{count} ({patterns.pop()} per contact)"
+    return f"{count} ({'→'.join(names)})"
+
+
+#: Rows of the Markdown results tables: (label, getter, format).
+MARKDOWN_ROWS = (
+    ("peak \\|F_I\\| [N]", _field("peak_interaction_force_N"), "{:.2f}"),
+    ("contact impulse ∫\\|F_I\\| dt [N s]", _field("contact_impulse_Ns"), "{:.2f}"),
+    ("tracking RMSE, whole run [m]", _field("tracking_rmse_m"), "{:.3f}"),
+    ("tracking RMSE outside contact [m]", _field("tracking_rmse_free_m"), "{:.3f}"),
+    ("max E_tot in contact [J]", _field("max_energy_in_contact_J"), "{:.2f}"),
+    ("max E_tot in Stage III [J]", _field("max_energy_stage3_J"), "{:.2f}"),
+    ("min tank energy H [J]", _field("min_tank_energy_J"), "{:.2f}"),
+    ("time in Stage II [s]", _stage_time("II"), "{:.3f}"),
+    ("peak \\|F_C\\| [N]", _field("peak_control_force_N"), "{:.2f}"),
+)
+
+
+def _cell(value, fmt: str) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return fmt.format(value)
+
+
+def metrics_table_markdown(columns: list[tuple[str, dict]]) -> str:
+    """A Markdown table of the run metrics, one column per run.
+
+    Args:
+        columns: (header, metrics) pairs; metrics as in ``summary.json``.
+
+    Returns:
+        The table (no trailing newline).
+    """
+    lines = [
+        "| metric | " + " | ".join(header for header, _ in columns) + " |",
+        "|---|" + "---|" * len(columns),
+    ]
+    for label, getter, fmt in MARKDOWN_ROWS:
+        cells = [_cell(getter(metrics), fmt) for _, metrics in columns]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    switches = [
+        stage_sequence_text(metrics) if metrics.get("stage_intervals") else "-"
+        for _, metrics in columns
+    ]
+    lines.append("| stage switches | " + " | ".join(switches) + " |")
+    return "\n".join(lines)
+
+
+def results_table_markdown(summary: dict) -> str:
+    """The README's results table from a ``summary.json`` dict (one column per controller)."""
+    return metrics_table_markdown(list(summary["controllers"].items()))
+
+
+#: The paper's literal readings, each selectable by scenario values (see
+#: docs/interpretation.md). examples/interpretation_options.py runs the same
+#: list (tests/test_docs.py checks they agree).
+INTERPRETATION_OPTIONS = (
+    ("default reading", {}),
+    ("eq. (11) raw window mean", {"estimator.mode": "mean"}),
+    ("eq. (11) no sigma floor", {"estimator.noise_sigma_floor_m": 0.0}),
+    ("eq. (15) literal a*", {"msea.braking_plan_mode": "literal"}),
+    ("eq. (17) ramp to k_0", {"msea.stiffness_ramp_target": "contact_stiffness"}),
+)
+
+OPTION_COLUMNS = (
+    ("peak \\|F_I\\| [N]", _field("peak_interaction_force_N"), "{:.2f}"),
+    ("RMSE free [m]", _field("tracking_rmse_free_m"), "{:.3f}"),
+    ("max E_tot III [J]", _field("max_energy_stage3_J"), "{:.3f}"),
+    ("min tank [J]", _field("min_tank_energy_J"), "{:.2f}"),
+    ("Stage II [s]", _stage_time("II"), "{:.3f}"),
+    ("switches", _field("stage_switches"), "{:d}"),
+)
+
+
+def options_table_markdown(rows: list[tuple[str, dict, dict]]) -> str:
+    """A Markdown table of MSEA runs under each reading, one row per option.
+
+    Args:
+        rows: (label, scenario changes, metrics) triples.
+
+    Returns:
+        The table (no trailing newline).
+    """
+    lines = [
+        "| reading | scenario values | " + " | ".join(c[0] for c in OPTION_COLUMNS) + " |",
+        "|---|---|" + "---|" * len(OPTION_COLUMNS),
+    ]
+    for label, changes, metrics in rows:
+        values = ", ".join(f"`{key}: {value}`" for key, value in changes.items()) or "(none)"
+        cells = [_cell(getter(metrics), fmt) for _, getter, fmt in OPTION_COLUMNS]
+        lines.append(f"| {label} | {values} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+@dataclasses.dataclass(frozen=True)
+class UnstatedParameter:
+    """A parameter the paper does not give: where it lives and why its value.
+
+    Attributes:
+        symbol: the paper's (or our) symbol, Markdown.
+        key: the dotted scenario path (``Scenario.with_values`` key).
+        unit: the unit, or "" for dimensionless values and choices.
+        reason: why this value.
+    """
+
+    symbol: str
+    key: str
+    unit: str
+    reason: str
+
+
+UNSTATED_PARAMETERS = (
+    UnstatedParameter(
+        "T_R",
+        "robot.control_period_s",
+        "s",
+        "1 kHz, the usual rate of torque-controlled arms; d_R is rounded up to whole "
+        "periods of it (eq. 9).",
+    ),
+    UnstatedParameter(
+        "plant step",
+        "contact.plant_time_step_s",
+        "s",
+        "must equal T_R: the controller's zero-order hold is evaluated once per plant step.",
+    ),
+    UnstatedParameter(
+        "F_m",
+        "robot.max_force_N",
+        "N",
+        "a_m = F_m / m_R (eq. 8); 100 m/s^2 lets the braking distance d_R stay small next "
+        "to d_P at the reference's 2 m/s.",
+    ),
+    UnstatedParameter(
+        "j_m",
+        "robot.max_jerk_m_per_s3",
+        "m/s^3",
+        "jerk limit of the rapid stop (Fig. 4) and of the Stage II profile (eq. 16); "
+        "a_m is reached in 0.1 s.",
+    ),
+    UnstatedParameter(
+        "T_s",
+        "estimator.sample_period_s",
+        "s",
+        "50 Hz, a common depth-camera or lidar rate; eq. (10)'s K_t grows with it.",
+    ),
+    UnstatedParameter(
+        "sigma",
+        "sensor.noise_sigma_m",
+        "m",
+        "Gaussian range noise of a good time-of-flight sensor at ~1 m.",
+    ),
+    UnstatedParameter(
+        "l + 1",
+        "estimator.window_size",
+        "",
+        "samples in eq. (11)'s window (l = 4): 80 ms of history, short enough to follow a "
+        "2 m/s closing speed.",
+    ),
+    UnstatedParameter(
+        "sigma floor",
+        "estimator.noise_sigma_floor_m",
+        "m",
+        "the sensor's rated noise: a 5-sample residual sigma alone underestimates it "
+        "(see interpretation.md, eq. 11); 0 gives the literal estimate.",
+    ),
+    UnstatedParameter(
+        "d_P",
+        "estimator.perception_range_m",
+        "m",
+        "perception range: beyond it dbar = d_P (eq. 7). It must exceed d_R + d_O at the "
+        "fastest approach (Remark 5).",
+    ),
+    UnstatedParameter(
+        "eq. (11) mode",
+        "estimator.mode",
+        "",
+        "line fit over the window (mean and closing speed); `mean` is the literal reading.",
+    ),
+    UnstatedParameter(
+        "dbar_O",
+        "obstacle.bubble.nominal_bubble_m",
+        "m",
+        "minimum obstacle bubble of eq. (10): 5 cm for a rigid box.",
+    ),
+    UnstatedParameter(
+        "v_ref",
+        "obstacle.bubble.speed_reference_m_per_s",
+        "m/s",
+        "K_v = 1 + v / v_ref: the bubble doubles at 1 m/s closing speed.",
+    ),
+    UnstatedParameter(
+        "T_ref",
+        "obstacle.bubble.sample_period_reference_s",
+        "s",
+        "K_t = 1 + T_s / T_ref: a 10 Hz sensor doubles the bubble.",
+    ),
+    UnstatedParameter(
+        "K_a",
+        "obstacle.bubble.frontal_impact_gain",
+        "",
+        "angle gain at a frontal impact; 1 because the 1-DOF scene has only frontal impacts.",
+    ),
+    UnstatedParameter(
+        "m_O",
+        "obstacle.mass_kg",
+        "kg",
+        "the obstacle follows its path through a stiff PD, so its mass barely matters; it "
+        "does not enter eq. (10) unless `obstacle.bubble.obstacle_mass_kg` is set.",
+    ),
+    UnstatedParameter(
+        "k_M",
+        "msea.free_motion_stiffness_N_per_m",
+        "N/m",
+        "Stage I stiffness: the paper asks 0 < k_0 < k_M (eq. 20) but gives no value. "
+        "4 k_0 doubles the free-motion bandwidth; much of MSEA's better tracking comes "
+        "from it (table below).",
+    ),
+    UnstatedParameter(
+        "k_0 (MSEA)",
+        "msea.contact_stiffness_N_per_m",
+        "N/m",
+        "Stage III stiffness, the paper's k_0 (the same for all controllers).",
+    ),
+    UnstatedParameter(
+        "k (SEA)",
+        "sea.stiffness_N_per_m",
+        "N/m",
+        "SEA's nominal stiffness: the paper's k_0.",
+    ),
+    UnstatedParameter(
+        "b_sat",
+        "msea.damping_saturation_N_s_per_m",
+        "N s/m",
+        "Remark 7's tanh saturation of eq. (18); below m_R / T_R = 1000 N s/m, above "
+        "which a damping held for one period would overshoot.",
+    ),
+    UnstatedParameter(
+        "eps",
+        "msea.min_tank_energy_J",
+        "J",
+        "tank floor of eq. (23), small next to H(0) = 12.5 J.",
+    ),
+    UnstatedParameter(
+        "H_max",
+        "msea.max_tank_energy_J",
+        "J",
+        "tank ceiling; none means H(0), so the tank never stores more than it started with.",
+    ),
+    UnstatedParameter(
+        "d_delta",
+        "msea.switching.distance_margin_m",
+        "m",
+        "Remark 8 distance dead-zone: II -> I only once d >= d_delta.",
+    ),
+    UnstatedParameter(
+        "F_delta",
+        "msea.switching.force_margin_N",
+        "N",
+        "Remark 8 force dead-zone: III when |F_I| >= F_delta, released below F_delta / 2.",
+    ),
+    UnstatedParameter(
+        "dwell",
+        "msea.switching.min_dwell_s",
+        "s",
+        "no switch towards a less conservative stage within this time of the last one.",
+    ),
+    UnstatedParameter(
+        "min braking time",
+        "msea.min_braking_time_s",
+        "s",
+        "the eq. (17) stiffness ramp lasts at least this long, so k never jumps.",
+    ),
+    UnstatedParameter(
+        "stiffness blend",
+        "msea.stiffness_blend_time_s",
+        "s",
+        "after a switch the stiffness rises to the new nominal value linearly over this "
+        "time (no force step, Remark 8's smooth transition).",
+    ),
+    UnstatedParameter(
+        "eq. (15) plan",
+        "msea.braking_plan_mode",
+        "",
+        "`exact` work and distance balance; `literal` is eq. (15).",
+    ),
+    UnstatedParameter(
+        "eq. (17) target",
+        "msea.stiffness_ramp_target",
+        "",
+        "`handover`: ramp to the stiffness Stage III will apply; `contact_stiffness` is "
+        "literal eq. (17) (ramp to k_0).",
+    ),
+    UnstatedParameter(
+        "contact dissipation",
+        "contact.dissipation_s_per_m",
+        "s/m",
+        "Hunt-Crossley dissipation, just enough for Drake's contact solver.",
+    ),
+)
+
+
+def scenario_value(scenario, key: str):
+    """The value at a dotted scenario path, e.g. ``"msea.max_energy_J"``."""
+    value = scenario
+    for name in key.split("."):
+        value = getattr(value, name)
+    return value
+
+
+def _value_text(value) -> str:
+    if value is None:
+        return "none"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def parameters_table_markdown(scenario) -> str:
+    """The table of unstated parameters with their values in ``scenario``."""
+    lines = ["| symbol | scenario key | value | why |", "|---|---|---|---|"]
+    for item in UNSTATED_PARAMETERS:
+        value = _value_text(scenario_value(scenario, item.key))
+        unit = f" {item.unit}" if item.unit and value != "none" else ""
+        lines.append(f"| {item.symbol} | `{item.key}` | {value}{unit} | {item.reason} |")
+    return "\n".join(lines)
+
+
+def iso_regions_table_markdown() -> str:
+    """The ISO/TS 15066 body-region presets that ``msea_drake.core.bubble`` encodes."""
+    from msea_drake.core.bubble import ISO_TS_15066_BODY_REGIONS
+
+    lines = ["| body region | k [N/mm] | m_H [kg] |", "|---|---|---|"]
+    for region, (stiffness_N_per_m, mass_kg) in ISO_TS_15066_BODY_REGIONS.items():
+        lines.append(
+            f"| {region.replace('_', ' ')} | {stiffness_N_per_m / 1000.0:g} | {mass_kg:g} |"
+        )
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------- generated blocks
+
+
+def _markers(name: str) -> tuple[str, str]:
+    return f"<!-- {name}:start -->", f"<!-- {name}:end -->"
+
+
+def marked_block(text: str, name: str) -> str:
+    """The text between ``<!-- name:start -->`` and ``<!-- name:end -->`` (stripped).
+
+    Raises:
+        ValueError: if the markers are missing.
+    """
+    start, end = _markers(name)
+    match = re.search(re.escape(start) + r"\n(.*?)\n?" + re.escape(end), text, re.DOTALL)
+    if match is None:
+        raise ValueError(f"no block {name!r}: the markers {start} ... {end} are missing")
+    return match.group(1).strip("\n")
+
+
+def replace_marked_block(text: str, name: str, block: str) -> str:
+    """``text`` with the named block replaced by ``block``.
+
+    Raises:
+        ValueError: if the markers are missing.
+    """
+    marked_block(text, name)  # raises without markers
+    start, end = _markers(name)
+    pattern = re.escape(start) + r".*?" + re.escape(end)
+    return re.sub(pattern, lambda _: f"{start}\n{block}\n{end}", text, count=1, flags=re.DOTALL)
+
+
+def run_msea(scenario) -> dict:
+    """Runs MSEA on a scenario and returns its metrics (as in ``summary.json``)."""
+    from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
+    from msea_drake.metrics import run_metrics
+
+    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
+    return run_metrics(log, scenario.robot.control_period_s)
+
+
+def same_stiffness_changes(scenario) -> dict:
+    """Scenario values giving MSEA the free-motion stiffness k_M = k_0 of IC."""
+    return {"msea.free_motion_stiffness_N_per_m": scenario.msea.contact_stiffness_N_per_m}
+
+
+def stiffness_table_markdown(summary: dict, same_stiffness_metrics: dict, scenario) -> str:
+    """IC, SEA, MSEA and MSEA with k_M = k_0 side by side."""
+    controllers = summary["controllers"]
+    k_M = scenario.msea.free_motion_stiffness_N_per_m
+    k_0 = scenario.msea.contact_stiffness_N_per_m
+    return metrics_table_markdown(
+        [
+            ("IC", controllers["IC"]),
+            ("SEA", controllers["SEA"]),
+            (f"MSEA, k_M = {k_M:g} N/m", controllers["MSEA"]),
+            (f"MSEA, k_M = k_0 = {k_0:g} N/m", same_stiffness_metrics),
+        ]
+    )
+
+
+def option_rows(scenario, default_metrics: dict | None = None) -> list:
+    """(label, changes, metrics) of MSEA under every reading of INTERPRETATION_OPTIONS.
+
+    Args:
+        scenario: the base scenario.
+        default_metrics: the MSEA metrics of ``scenario`` if already run.
+    """
+    rows = []
+    for label, changes in INTERPRETATION_OPTIONS:
+        if not changes and default_metrics is not None:
+            metrics = default_metrics
+        else:
+            metrics = run_msea(scenario.with_values(changes))
+        rows.append((label, changes, metrics))
+    return rows
+
+
+def generated_blocks(summary: dict, scenario, *, same_stiffness_metrics=None, options=None) -> dict:
+    """Every generated block, by file (relative to the repository) and block name.
+
+    Args:
+        summary: ``summary.json`` of IC, SEA and MSEA on ``scenario``.
+        scenario: the scenario the summary was run on.
+        same_stiffness_metrics: MSEA metrics with k_M = k_0 (run if None).
+        options: :func:`option_rows` (run if None).
+    """
+    if same_stiffness_metrics is None:
+        same_stiffness_metrics = run_msea(scenario.with_values(same_stiffness_changes(scenario)))
+    if options is None:
+        options = option_rows(scenario, summary["controllers"]["MSEA"])
+    return {
+        "README.md": {"paper-table": results_table_markdown(summary)},
+        "docs/parameters.md": {
+            "parameters-table": parameters_table_markdown(scenario),
+            "stiffness-table": stiffness_table_markdown(summary, same_stiffness_metrics, scenario),
+            "iso-regions-table": iso_regions_table_markdown(),
+        },
+        "docs/interpretation.md": {"options-table": options_table_markdown(options)},
+    }
+
+
+# ---------------------------------------------------------------- figures
+
+
 def _shade_stages(axis, msea_metrics: dict | None) -> None:
     """Stage II/III shading and contact start/end lines of the MSEA run."""
     if not msea_metrics:
@@ -46,122 +572,323 @@ def _shade_stages(axis, msea_metrics: dict | None) -> None:
     for item in msea_metrics.get("stage_intervals") or []:
         if item["stage"] in STAGE_SHADES:
             color, alpha = STAGE_SHADES[item["stage"]]
-            axis.axvspan(item["start_s"], item["end_s"], color=color, alpha=alpha, lw=0)
+            axis.axvspan(item["start_s"], item["end_s"], color=color, alpha=alpha, lw=0, zorder=0)
     for start, end in msea_metrics.get("contact_intervals_s") or []:
         for time in (start, end):
-            axis.axvline(time, color="tab:red", lw=0.8, ls="--")
+            axis.axvline(time, color=CONTACT_LINE_COLOR, lw=0.8, ls="--", zorder=1)
 
 
-def _figure(title: str, ylabel: str):
-    figure, axis = plt.subplots(figsize=(9, 4.2), dpi=110)
-    axis.set_title(title)
-    axis.set_xlabel("time [s]")
-    axis.set_ylabel(ylabel)
-    axis.grid(True, alpha=0.3)
-    return figure, axis
+def _shading_handles(msea_metrics: dict | None) -> list:
+    if not msea_metrics:
+        return []
+    return [
+        Patch(color=STAGE_SHADES["II"][0], alpha=STAGE_SHADES["II"][1], label="MSEA Stage II"),
+        Patch(color=STAGE_SHADES["III"][0], alpha=STAGE_SHADES["III"][1], label="MSEA Stage III"),
+        Line2D([], [], color=CONTACT_LINE_COLOR, lw=0.8, ls="--", label="MSEA contact start/end"),
+    ]
 
 
-def _finish(figure, axis, path, note):
-    axis.legend(loc="upper right", fontsize=8, framealpha=0.9)
-    figure.text(0.01, 0.01, note, fontsize=7, color="0.35")
-    figure.tight_layout(rect=(0, 0.03, 1, 1))
-    figure.savefig(path)
-    plt.close(figure)
-    return path
+def _limit_line(axis, value: float, label: str, style, *, on_top: bool = False) -> None:
+    """A horizontal limit, labelled just outside the right edge of the axes.
+
+    Drawn behind the curves (a curve held at its limit stays visible) unless
+    ``on_top``, for a dotted limit that a saturated curve would hide entirely.
+    """
+    axis.axhline(value, color=LIMIT_COLOR, lw=1.4, ls=style, zorder=4 if on_top else 2)
+    _right_label(axis, value, label)
 
 
-SHADE_NOTE = "shaded: MSEA Stage II (yellow), Stage III (red); dashed: MSEA contact start/end"
+def _right_label(axis, value: float, label: str, color: str = LIMIT_COLOR) -> None:
+    """A label just outside the right edge of the axes at height ``value``."""
+    axis.annotate(
+        label,
+        xy=(1.0, value),
+        xycoords=("axes fraction", "data"),
+        xytext=(4, 0),
+        textcoords="offset points",
+        va="center",
+        ha="left",
+        fontsize=8,
+        color=color,
+    )
 
 
-def _plot_each(axis, logs: dict, signal, label_prefix: str = "") -> None:
+def _plot_each(axis, logs: dict, signal, label_suffix: str = "") -> None:
     """One line per controller: ``signal(log)`` against time."""
     for name, log in logs.items():
         axis.plot(
-            log.time_s, signal(log), color=CONTROLLER_COLORS[name], label=f"{label_prefix}{name}"
+            log.time_s,
+            signal(log),
+            color=CONTROLLER_COLORS[name],
+            ls=CONTROLLER_STYLES[name],
+            lw=1.5,
+            label=f"{name}{label_suffix}",
+            zorder=3,
         )
 
 
-def write_figures(logs: dict, summary: dict, out_dir, scenario) -> list:
-    """Writes positions, force, energy, stiffness, damping and metric PNGs.
+def _panel_positions(axis, logs, scenario) -> None:
+    any_log = next(iter(logs.values()))
+    axis.plot(
+        any_log.time_s,
+        any_log.reference_position_m,
+        color=REFERENCE_COLOR,
+        ls=":",
+        lw=1.3,
+        label="$x_V$ reference",
+        zorder=3,
+    )
+    axis.plot(
+        any_log.time_s,
+        any_log.obstacle_position_m,
+        color=OBSTACLE_COLOR,
+        lw=2.2,
+        label="$x_O$ obstacle",
+        zorder=2,
+    )
+    _plot_each(axis, logs, lambda log: log.robot_position_m, " $x_R$")
+    axis.set_ylabel("position [m]")
+
+
+def _panel_force(axis, logs, scenario) -> None:
+    # Eq. (2): F_I = k_m (x_R - x_O) >= 0; the plant's signal is the force on
+    # the robot along +x, i.e. -F_I.
+    _plot_each(axis, logs, lambda log: -log.interaction_force_N)
+    axis.set_ylabel("$F_I$ [N]\n(eq. 2, $\\geq 0$)")
+
+
+def _panel_energy(axis, logs, scenario) -> None:
+    _plot_each(axis, logs, lambda log: log.telemetry["total_energy_J"], " $E_{tot}$")
+    if "MSEA" in logs:
+        axis.plot(
+            logs["MSEA"].time_s,
+            logs["MSEA"].telemetry["tank_energy_J"],
+            color=TANK_COLOR,
+            lw=1.5,
+            ls="-.",
+            label="MSEA tank $H(s)$",
+            zorder=3,
+        )
+        _limit_line(axis, scenario.msea.max_energy_J, "$E_{max}$", "--")
+        _limit_line(axis, scenario.msea.safe_energy_J, "$E_{SAFE}$", "--")
+    if "SEA" in logs:
+        _limit_line(axis, scenario.sea.energy_limit_J, "SEA limit", (0, (1, 1.5)), on_top=True)
+    axis.set_ylabel("energy [J]")
+
+
+def _panel_stiffness(axis, logs, scenario) -> None:
+    _plot_each(axis, logs, lambda log: log.telemetry["stiffness_N_per_m"])
+    axis.set_ylabel("stiffness $k$ [N/m]")
+
+
+def _panel_damping(axis, logs, scenario) -> None:
+    _plot_each(axis, logs, lambda log: log.telemetry["damping_N_s_per_m"])
+    if "MSEA" in logs:
+        _limit_line(axis, scenario.msea.damping_saturation_N_s_per_m, "$b_{sat}$ (Rem. 7)", "--")
+    axis.set_ylabel("damping $b$ [N s/m]")
+
+
+def _panel_metric(axis, logs, scenario) -> None:
+    log = logs["MSEA"]
+    for key, color, label in (
+        ("safety_metric_m", "#000000", "$d$ (eq. 7)"),
+        ("perceived_distance_m", "#56B4E9", "$\\bar d = \\min(d_S, d_P)$"),
+        ("braking_distance_m", "#D55E00", "$d_R$ (eqs. 8-9)"),
+        ("obstacle_bubble_m", "#CC79A7", "$d_O$ (eq. 10)"),
+    ):
+        axis.plot(log.time_s, log.metric[key], color=color, lw=1.4, label=label, zorder=3)
+    axis.axhline(0.0, color="0.3", lw=0.8)
+    axis.set_ylabel("distance [m]")
+
+
+#: (file stem, title, panel function) of the single figures.
+FIGURES = (
+    ("positions", "Fig. 8: reference, robot and obstacle positions", _panel_positions),
+    ("interaction_force", "Fig. 9: interaction force $F_I$", _panel_force),
+    ("energy", "Fig. 10: total energy $E_{tot}$ (eq. 5) and MSEA tank energy", _panel_energy),
+    ("stiffness", "Fig. 11: stiffness $k$", _panel_stiffness),
+    ("damping", "Fig. 12: damping $b$", _panel_damping),
+)
+METRIC_FIGURE = ("safety_metric", "MSEA safety metric $d$ (eq. 7) and its parts", _panel_metric)
+
+
+def _save(figure, out_dir: Path, stem: str, formats) -> list:
+    paths = []
+    for extension in formats:
+        path = out_dir / f"{stem}.{extension}"
+        figure.savefig(path, bbox_inches="tight", dpi=150 if extension == "png" else None)
+        paths.append(path)
+    plt.close(figure)
+    return paths
+
+
+def _single_figure(logs, msea, scenario, title, panel):
+    figure, axis = plt.subplots(figsize=(9.5, 4.0))
+    _shade_stages(axis, msea)
+    panel(axis, logs, scenario)
+    axis.set_title(title)
+    axis.set_xlabel("time $t$ [s]")
+    axis.grid(True, alpha=0.3)
+    axis.set_xlim(0.0, max(log.time_s[-1] for log in logs.values()))
+    handles, _ = axis.get_legend_handles_labels()
+    # Outside the axes on the right (past the limit labels, if any): never on data.
+    axis.legend(
+        handles=handles + _shading_handles(msea),
+        loc="upper left",
+        bbox_to_anchor=(1.12 if axis.texts else 1.01, 1.0),
+        fontsize=8,
+        frameon=False,
+    )
+    return figure
+
+
+def _multi_panel_figure(logs, msea, scenario):
+    figure, axes = plt.subplots(
+        len(FIGURES), 1, figsize=(9.0, 12.5), sharex=True, constrained_layout=True
+    )
+    for axis, (stem, title, panel) in zip(axes, FIGURES, strict=True):
+        _shade_stages(axis, msea)
+        panel(axis, logs, scenario)
+        axis.set_title(title, fontsize=10, loc="left")
+        axis.grid(True, alpha=0.3)
+        # The controllers and the shading are in the figure legend; a panel's
+        # other curves (x_V, x_O, the tank) get a legend outside on the right.
+        # The tank is labelled at its right end, like the limits.
+        own = [line for line in axis.get_lines() if not line.get_label().startswith(("_", *logs))]
+        if own:
+            axis.legend(
+                handles=own, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False
+            )
+        if stem == "energy" and "MSEA" in logs:
+            tank_J = logs["MSEA"].telemetry["tank_energy_J"]
+            _right_label(axis, float(tank_J[-1]), "MSEA tank $H(s)$", TANK_COLOR)
+    axes[-1].set_xlabel("time $t$ [s]")
+    axes[-1].set_xlim(0.0, max(log.time_s[-1] for log in logs.values()))
+    controller_handles = [
+        Line2D([], [], color=CONTROLLER_COLORS[name], lw=1.8, label=name) for name in logs
+    ]
+    figure.legend(
+        handles=controller_handles + _shading_handles(msea),
+        loc="outside upper center",
+        ncol=len(controller_handles) + 3,
+        fontsize=9,
+        frameon=False,
+    )
+    return figure
+
+
+def write_figures(logs: dict, summary: dict, out_dir, scenario, formats=FIGURE_FORMATS) -> list:
+    """Writes the figures of Figs. 8-12, the MSEA safety metric and a 5-panel figure.
+
+    Every figure is written in each of ``formats`` (PNG for viewing, PDF as
+    vector graphics for papers): ``positions``, ``interaction_force``,
+    ``energy``, ``stiffness``, ``damping``, ``safety_metric`` (MSEA only) and
+    ``paper_figures`` (the five panels of Figs. 8-12 stacked, shared time axis).
 
     Args:
         logs: RunLog by controller name.
         summary: the summary dict (for stage intervals and contacts).
         out_dir: a pathlib.Path folder.
         scenario: the Scenario (for the limit lines).
+        formats: file extensions understood by matplotlib.
 
     Returns:
         The written paths.
     """
+    out_dir = Path(out_dir)
     msea = summary["controllers"].get("MSEA")
-    any_log = next(iter(logs.values()))
     paths = []
-
-    def new_figure(title, ylabel):
-        figure, axis = _figure(title, ylabel)
-        _shade_stages(axis, msea)
-        return figure, axis
-
-    def save(figure, axis, name):
-        paths.append(_finish(figure, axis, out_dir / name, SHADE_NOTE))
-
-    figure, axis = new_figure("Fig. 8: positions", "x [m]")
-    axis.plot(any_log.time_s, any_log.reference_position_m, "k:", lw=1.2, label="x_V reference")
-    axis.plot(
-        any_log.time_s, any_log.obstacle_position_m, color="0.4", lw=1.5, label="x_O obstacle"
-    )
-    _plot_each(axis, logs, lambda log: log.robot_position_m, "x_R ")
-    save(figure, axis, "positions.png")
-
-    figure, axis = new_figure("Fig. 9: interaction force", "F_I [N]")
-    _plot_each(axis, logs, lambda log: log.interaction_force_N)
-    save(figure, axis, "interaction_force.png")
-
-    figure, axis = new_figure("Fig. 10: total energy E_tot (eq. 5) and tank energy", "energy [J]")
-    _plot_each(axis, logs, lambda log: log.telemetry["total_energy_J"], "E_tot ")
-    if "MSEA" in logs:
-        axis.plot(
-            logs["MSEA"].time_s,
-            logs["MSEA"].telemetry["tank_energy_J"],
-            color="tab:purple",
-            lw=1.2,
-            ls="-.",
-            label="tank H(s) MSEA",
-        )
-    axis.axhline(scenario.msea.max_energy_J, color=LIMIT_COLOR, lw=1.2, ls="-.", label="E_max")
-    axis.axhline(scenario.msea.safe_energy_J, color=LIMIT_COLOR, lw=1.2, ls="--", label="E_SAFE")
-    if "SEA" in logs:
-        axis.axhline(
-            scenario.sea.energy_limit_J, color="tab:orange", lw=0.8, ls=":", label="SEA limit"
-        )
-    save(figure, axis, "energy.png")
-
-    figure, axis = new_figure("Fig. 11: stiffness k", "k [N/m]")
-    _plot_each(axis, logs, lambda log: log.telemetry["stiffness_N_per_m"])
-    save(figure, axis, "stiffness.png")
-
-    figure, axis = new_figure("Fig. 12: damping b", "b [N s/m]")
-    _plot_each(axis, logs, lambda log: log.telemetry["damping_N_s_per_m"])
-    axis.axhline(
-        scenario.msea.damping_saturation_N_s_per_m,
-        color=LIMIT_COLOR,
-        lw=1.2,
-        ls="-.",
-        label="b_sat (Remark 7)",
-    )
-    save(figure, axis, "damping.png")
-
-    if "MSEA" in logs:
-        log = logs["MSEA"]
-        figure, axis = new_figure("MSEA safety metric d (eq. 7) and its parts", "[m]")
-        for key, color, label in (
-            ("safety_metric_m", "k", "d"),
-            ("perceived_distance_m", "tab:blue", "dbar = min(d_S, d_P)"),
-            ("braking_distance_m", "tab:red", "d_R"),
-            ("obstacle_bubble_m", "tab:orange", "d_O"),
-        ):
-            axis.plot(log.time_s, log.metric[key], color=color, label=label)
-        axis.axhline(0.0, color="0.3", lw=0.8)
-        axis.set_ylim(-0.6, 1.7)
-        save(figure, axis, "safety_metric.png")
+    figures = list(FIGURES) + ([METRIC_FIGURE] if "MSEA" in logs else [])
+    for stem, title, panel in figures:
+        paths += _save(_single_figure(logs, msea, scenario, title, panel), out_dir, stem, formats)
+    paths += _save(_multi_panel_figure(logs, msea, scenario), out_dir, "paper_figures", formats)
     return paths
+
+
+# ---------------------------------------------------------------- command line
+
+
+def _repository_root() -> Path:
+    return Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m msea_drake.report``: regenerate or check the generated doc blocks."""
+    parser = argparse.ArgumentParser(
+        prog="python -m msea_drake.report",
+        description=(
+            "Rerun the paper scenario and rewrite the generated tables of README.md "
+            "(--update-readme) and docs/*.md (--update-docs), or report stale ones (--check)."
+        ),
+    )
+    parser.add_argument("--update-readme", action="store_true", help="rewrite README.md's table")
+    parser.add_argument(
+        "--update-docs", action="store_true", help="rewrite the tables of docs/*.md"
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="exit 1 if a block differs (writes nothing)"
+    )
+    parser.add_argument(
+        "--summary",
+        type=Path,
+        default=None,
+        help="an existing summary.json for the README table (default: run the scenario)",
+    )
+    parser.add_argument(
+        "--root", type=Path, default=_repository_root(), help="the repository folder"
+    )
+    args = parser.parse_args(argv)
+    if not (args.update_readme or args.update_docs or args.check):
+        parser.error("give --update-readme, --update-docs and/or --check")
+
+    import json
+
+    from msea_drake.scenario import load_scenario
+
+    scenario = load_scenario()
+    if args.summary is not None:
+        summary = json.loads(args.summary.read_text())
+    else:
+        from msea_drake.paper import run_paper
+
+        summary = run_paper(
+            scenario,
+            Path(args.root) / "out" / "report",
+            replay=False,
+            figures=False,
+            printer=lambda *_: None,
+        ).summary
+    wanted = set()
+    if args.update_readme or args.check:
+        wanted.add("README.md")
+    if args.update_docs or args.check:
+        wanted |= {"docs/parameters.md", "docs/interpretation.md"}
+    if wanted == {"README.md"}:
+        blocks = {"README.md": {"paper-table": results_table_markdown(summary)}}
+    else:
+        blocks = generated_blocks(summary, scenario)
+    stale = []
+    for relative, named in blocks.items():
+        if relative not in wanted:
+            continue
+        path = Path(args.root) / relative
+        text = path.read_text()
+        new_text = text
+        for name, block in named.items():
+            new_text = replace_marked_block(new_text, name, block)
+        if new_text != text:
+            stale.append(relative)
+            if not args.check:
+                path.write_text(new_text)
+                print(f"updated {relative}")
+    if args.check:
+        for relative in stale:
+            print(f"stale: {relative}")
+        return 1 if stale else 0
+    if not stale:
+        print("already up to date")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

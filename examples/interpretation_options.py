@@ -1,6 +1,6 @@
 """Measures the effect of the paper's literal readings (the "option" flags).
 
-``shared/design/interpretation.md`` fixes one reading of each ambiguous
+``docs/interpretation.md`` fixes one reading of each ambiguous
 equation and keeps the literal one selectable. This script runs MSEA on the
 Section V scenario with each option and prints a comparison table, e.g.:
 

@@ -232,7 +232,33 @@ class UnstatedParameter:
     reason: str
 
 
+#: Section V values the paper states: (symbol, scenario key, unit, the paper's value).
+PAPER_PARAMETERS = (
+    ("m_R", "robot.mass_kg", "kg", 1.0),
+    ("x_R(0)", "robot_initial_position_m", "m", 0.0),
+    ("k_m", "contact.stiffness_N_per_m", "N/m", 100.0),
+    ("x_V(t) = 2 sin t: amplitude", "reference.amplitude_m", "m", 2.0),
+    ("x_V(t): angular frequency", "reference.angular_frequency_rad_per_s", "rad/s", 1.0),
+    ("x_O(t) = 2.5 - sin t: offset", "obstacle.path.offset_m", "m", 2.5),
+    ("x_O(t): amplitude", "obstacle.path.amplitude_m", "m", -1.0),
+    ("x_O(t): angular frequency", "obstacle.path.angular_frequency_rad_per_s", "rad/s", 1.0),
+    ("k_0 (IC)", "ic.stiffness_N_per_m", "N/m", 100.0),
+    ("b_0 (IC)", "ic.damping_N_s_per_m", "N s/m", 20.0),
+    ("E_max", "msea.max_energy_J", "J", 10.0),
+    ("E_SAFE", "msea.safe_energy_J", "J", 1.0),
+    ("P_SAFE", "msea.safe_power_W", "W", 0.5),
+    ("s(0)", "msea.initial_tank_state", "", 5.0),
+    ("SEA energy limit", "sea.energy_limit_J", "J", 3.0),
+    ("SEA power limit", "sea.power_limit_W", "W", 5.0),
+)
+
 UNSTATED_PARAMETERS = (
+    UnstatedParameter(
+        "run length",
+        "duration_s",
+        "s",
+        "4 pi: two periods of the reference, so two contacts.",
+    ),
     UnstatedParameter(
         "T_R",
         "robot.control_period_s",
@@ -448,6 +474,16 @@ def parameters_table_markdown(scenario) -> str:
     return "\n".join(lines)
 
 
+def paper_parameters_table_markdown(scenario) -> str:
+    """The Section V values the paper states, beside the scenario's values."""
+    lines = ["| symbol | scenario key | paper | scenario |", "|---|---|---|---|"]
+    for symbol, key, unit, paper_value in PAPER_PARAMETERS:
+        unit_text = f" {unit}" if unit else ""
+        value = _value_text(scenario_value(scenario, key))
+        lines.append(f"| {symbol} | `{key}` | {paper_value:g}{unit_text} | {value}{unit_text} |")
+    return "\n".join(lines)
+
+
 def iso_regions_table_markdown() -> str:
     """The ISO/TS 15066 body-region presets that ``msea_drake.core.bubble`` encodes."""
     from msea_drake.core.bubble import ISO_TS_15066_BODY_REGIONS
@@ -554,6 +590,7 @@ def generated_blocks(summary: dict, scenario, *, same_stiffness_metrics=None, op
     return {
         "README.md": {"paper-table": results_table_markdown(summary)},
         "docs/parameters.md": {
+            "paper-parameters-table": paper_parameters_table_markdown(scenario),
             "parameters-table": parameters_table_markdown(scenario),
             "stiffness-table": stiffness_table_markdown(summary, same_stiffness_metrics, scenario),
             "iso-regions-table": iso_regions_table_markdown(),

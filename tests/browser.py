@@ -3,7 +3,7 @@
 The helpers drive the system Chromium (``/usr/lib/chromium/chromium``, apt
 package ``chromium``; never ``playwright install``), which renders Drake's
 Meshcat through WebGL on SwiftShader (CPU), fully offline. Measured facts behind
-the choices here are in ``/work/shared/notes/browser-testing.md``.
+the choices here are in the docstrings below.
 
 Typical use::
 

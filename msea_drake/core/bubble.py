@@ -31,7 +31,7 @@ an unset obstacle property (None) gives a gain of exactly 1:
   1 cm radius doubles the bubble (a chosen default, not from the paper).
 * K_s = sqrt(1 + k_O / k_ref): in a transient contact the peak force at a given
   speed is F = v sqrt(mu k) (ISO/TS 15066 Annex A, see
-  /work/shared/notes/iso-ts-15066.md), so the bubble grows with sqrt(k).
+  docs/parameters.md), so the bubble grows with sqrt(k).
   Default k_ref = 1e5 N/m (100 N/mm, the order of the stiffest body regions).
 
 The gains are methods of ``ObstacleBubbleParams``; to use other K functions,
@@ -61,7 +61,7 @@ from msea_drake.core.validation import (
 )
 
 # ISO/TS 15066:2016 body-region parameters (Annex A, Tables A.2/A.3) as
-# tabulated in /work/shared/notes/iso-ts-15066.md (source there: the values
+# tabulated in docs/parameters.md (source: the values
 # used by ignc-research/IR-DRL collision.py "Based on ISO/TS 15066"; the
 # effective masses agree with other public ISO/TS 15066 tables). Verify
 # against the standard before relying on them.

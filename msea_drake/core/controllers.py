@@ -10,7 +10,7 @@ A step takes the state after the previous tick and the measurements of this
 tick and returns the new state and the force to hold over the next control
 period (zero-order hold).
 
-MSEA details fixed by ``shared/design/interpretation.md``:
+MSEA details fixed by ``docs/interpretation.md``:
 
 - Stage I: eqs. (12)-(13). Stage II: eqs. (14)-(18) with Remark 7, planned
   once at entry by :func:`msea_drake.core.braking_plan.plan_braking`.

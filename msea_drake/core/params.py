@@ -3,7 +3,7 @@
 Each container is a frozen dataclass that validates itself at construction:
 a bad value raises ``ValueError`` naming the parameter, its value and the
 allowed range. Defaults are the Section V values of the paper plus the
-choices of ``shared/design/interpretation.md`` for what the paper leaves
+choices of ``docs/interpretation.md`` for what the paper leaves
 unstated.
 """
 

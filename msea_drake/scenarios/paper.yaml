@@ -1,5 +1,5 @@
-# Section V of the paper, with the defaults of shared/design/interpretation.md
-# for what the paper leaves unstated. Keys are the fields of
+# Section V of the paper, with the defaults of docs/interpretation.md and
+# docs/parameters.md for what the paper leaves unstated. Keys are the fields of
 # msea_drake.scenario.Scenario and of the core parameter classes; units are in
 # the key names.
 name: paper

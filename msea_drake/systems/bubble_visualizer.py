@@ -9,12 +9,18 @@ replays look them up; ``bubble_visualizer_paths(prefix)`` lists them):
   exactly one is visible while the bubble is shown.
 - ``{prefix}/obstacle_bubble`` and ``.../stage_N``: obstacle bubble, spans
   [x_O - d_O, x_O], coloured like the robot bubble.
-- ``{prefix}/energy_bar``: bar of height ``bar_height_m * E_tot / E_ref``;
-  ``{prefix}/energy_limit``: static plate at the height of E_ref.
-- ``{prefix}/tank_bar``: bar of height ``bar_height_m * H / H_ref``;
-  ``{prefix}/tank_limit``: static plate at the height of H_ref.
+- ``{prefix}/energy_bar``: bar of length ``bar_height_m * E_tot / E_ref``
+  along ``bar_axis`` (up, or to the right); ``{prefix}/energy_limit``: static
+  plate at the length of E_ref.
+- ``{prefix}/tank_bar``: bar of length ``bar_height_m * H / H_ref``;
+  ``{prefix}/tank_limit``: static plate at the length of H_ref.
 - ``{prefix}/force_arrow`` (with ``shaft`` and ``head``): arrow starting at
   x_R, pointing along sign(F_I) x, shaft length ``force_scale_m_per_N |F_I|``.
+- ``{prefix}/legend`` (when ``legend_origin_m`` is set): a text plane saying
+  what every colour, bar and the arrow mean; ``{prefix}/energy_label`` and
+  ``{prefix}/tank_label`` (when the labels are set): text planes beside the
+  bars. Text is drawn by ``msea_drake.systems.meshcat_text`` (textured glTF),
+  so it is part of a replay too.
 
 Recording. Drake 1.51's Meshcat animation (three.js AnimationMixer) replays
 ``position``, ``quaternion``, ``scale`` and ``visible``, but *not* ``color``:
@@ -60,6 +66,7 @@ from msea_drake.core.validation import (
     require_non_negative,
     require_positive,
 )
+from msea_drake.systems.meshcat_text import image_plane, label_png, legend_png
 
 #: Display colours (r, g, b) per stage index; 0 = "no stages" (IC, SEA).
 STAGE_COLORS_RGB = {
@@ -77,6 +84,9 @@ ENERGY_LIMIT = "energy_limit"
 TANK_BAR = "tank_bar"
 TANK_LIMIT = "tank_limit"
 FORCE_ARROW = "force_arrow"
+LEGEND = "legend"
+ENERGY_LABEL = "energy_label"
+TANK_LABEL = "tank_label"
 ELEMENT_NAMES = (
     ROBOT_BUBBLE,
     OBSTACLE_BUBBLE,
@@ -86,7 +96,9 @@ ELEMENT_NAMES = (
     TANK_LIMIT,
     FORCE_ARROW,
 )
+TEXT_NAMES = (LEGEND, ENERGY_LABEL, TANK_LABEL)
 BUBBLE_SHAPES = ("ellipsoid", "box")
+BAR_AXES = ("z", "x")
 
 ENERGY_BAR_RGBA = (0.55, 0.30, 0.85, 0.9)
 TANK_BAR_RGBA = (0.10, 0.65, 0.80, 0.9)
@@ -103,7 +115,7 @@ _ARROW_TO_POSITIVE_X = [0.0, _HALF_SQRT2, 0.0, _HALF_SQRT2]
 _ARROW_TO_NEGATIVE_X = [0.0, -_HALF_SQRT2, 0.0, _HALF_SQRT2]
 
 
-def bubble_visualizer_paths(prefix: str = "/msea") -> list[str]:
+def bubble_visualizer_paths(prefix: str = "/msea", text_names=()) -> list[str]:
     """Returns every Meshcat path a BubbleVisualizer with this prefix creates.
 
     For existence checks in tests of diagrams that do not expose the system
@@ -111,9 +123,11 @@ def bubble_visualizer_paths(prefix: str = "/msea") -> list[str]:
 
     Args:
         prefix: ``BubbleVisualizerParams.prefix``.
+        text_names: the text planes it draws (some of ``TEXT_NAMES``; see
+            ``BubbleVisualizerParams.text_names``).
     """
     root = prefix.rstrip("/")
-    paths = []
+    paths = [f"{root}/{name}" for name in text_names]
     for name in ELEMENT_NAMES:
         paths.append(f"{root}/{name}")
         if name in (ROBOT_BUBBLE, OBSTACLE_BUBBLE):
@@ -172,12 +186,28 @@ class BubbleVisualizerParams:
         energy_reference_J: > 0, E_ref: the energy bar is ``bar_height_m``
             tall at E_tot = E_ref (e.g. E_max); a plate marks that height.
         tank_reference_J: > 0, H_ref: same for the tank bar (e.g. H(0)).
-        bar_height_m: > 0, bar height at the reference value (m).
+        bar_height_m: > 0, bar length at the reference value (m).
         bar_width_m: > 0, bar width (m).
+        bar_axis: ``"z"`` (bars grow upwards) or ``"x"`` (bars grow to the
+            right, seen face-on from the default -y side, so a reader
+            compares lengths without perspective).
         max_bar_ratio: >= 1, bars are clipped at this multiple of the
             reference so a runaway energy stays on screen.
         indicator_origin_m: world (x, y, z) of the energy bar's foot (m); the
-            tank bar stands ``3 * bar_width_m`` further along x.
+            tank bar stands ``3 * bar_width_m`` further along x (``"z"``
+            bars) or below it (``"x"`` bars).
+        energy_label: text beside the energy bar (matplotlib mathtext); ""
+            for none.
+        tank_label: text beside the tank bar; "" for none.
+        label_width_m: > 0, width of those labels (m); they end just before
+            the bar's foot.
+        energy_reference_label: name of E_ref in the legend (mathtext).
+        tank_reference_label: name of H_ref in the legend (mathtext).
+        legend_origin_m: world (x, y, z) of the legend's lower-left corner
+            (m), or None for no legend.
+        legend_width_m: > 0, legend width (m).
+        legend_row_height_m: > 0, height of one legend row (m); the text is
+            about 45 % of it.
         force_scale_m_per_N: > 0, arrow shaft length per newton of |F_I|.
         max_arrow_length_m: > 0, the shaft is clipped at this length (m).
         arrow_radius_m: > 0, shaft radius (m); the head is 2.5x wider.
@@ -200,8 +230,17 @@ class BubbleVisualizerParams:
     tank_reference_J: float = 12.5
     bar_height_m: float = 0.5
     bar_width_m: float = 0.05
+    bar_axis: str = "z"
     max_bar_ratio: float = 2.0
     indicator_origin_m: tuple[float, float, float] = (-2.5, 0.0, 0.0)
+    energy_label: str = ""
+    tank_label: str = ""
+    label_width_m: float = 1.2
+    energy_reference_label: str = "E_{ref}"
+    tank_reference_label: str = "H_{ref}"
+    legend_origin_m: tuple[float, float, float] | None = None
+    legend_width_m: float = 6.0
+    legend_row_height_m: float = 0.3
     force_scale_m_per_N: float = 0.005
     max_arrow_length_m: float = 1.5
     arrow_radius_m: float = 0.012
@@ -233,8 +272,12 @@ class BubbleVisualizerParams:
             "force_scale_m_per_N",
             "max_arrow_length_m",
             "arrow_radius_m",
+            "label_width_m",
+            "legend_width_m",
+            "legend_row_height_m",
         ):
             require_positive(name, getattr(self, name))
+        require_choice("bar_axis", self.bar_axis, BAR_AXES)
         require_in_range("bubble_alpha", self.bubble_alpha, 0.0, 1.0, low_inclusive=False)
         require_choice("bubble_shape", self.bubble_shape, BUBBLE_SHAPES)
         require_in_range("max_bar_ratio", self.max_bar_ratio, 1.0, math.inf)
@@ -246,6 +289,26 @@ class BubbleVisualizerParams:
             )
         for axis, value in zip("xyz", self.indicator_origin_m, strict=True):
             require_finite(f"indicator_origin_m[{axis}]", value)
+        if self.legend_origin_m is not None:
+            if len(self.legend_origin_m) != 3:
+                raise ValueError(
+                    f"legend_origin_m = {self.legend_origin_m!r} is not allowed: "
+                    "it must be None or have 3 entries (x, y, z) in m"
+                )
+            for axis, value in zip("xyz", self.legend_origin_m, strict=True):
+                require_finite(f"legend_origin_m[{axis}]", value)
+
+    @property
+    def text_names(self) -> tuple[str, ...]:
+        """The text planes drawn with these parameters (some of ``TEXT_NAMES``)."""
+        names = []
+        if self.legend_origin_m is not None:
+            names.append(LEGEND)
+        if self.energy_label:
+            names.append(ENERGY_LABEL)
+        if self.tank_label:
+            names.append(TANK_LABEL)
+        return tuple(names)
 
 
 class BubbleVisualizer(LeafSystem):
@@ -311,14 +374,17 @@ class BubbleVisualizer(LeafSystem):
         self._meshcat = meshcat
         self._params = params
         prefix = params.prefix.rstrip("/")
-        self._paths = {name: f"{prefix}/{name}" for name in ELEMENT_NAMES}
+        self._paths = {name: f"{prefix}/{name}" for name in ELEMENT_NAMES + TEXT_NAMES}
         self._stage_child_paths = {
             bubble: [f"{self._paths[bubble]}/{stage_child_name(i)}" for i in STAGE_INDICES]
             for bubble in (ROBOT_BUBBLE, OBSTACLE_BUBBLE)
         }
         x0, y0, z0 = (float(v) for v in params.indicator_origin_m)
         self._energy_bar_foot = [x0, y0, z0]
-        self._tank_bar_foot = [x0 + 3.0 * params.bar_width_m, y0, z0]
+        if params.bar_axis == "z":
+            self._tank_bar_foot = [x0 + 3.0 * params.bar_width_m, y0, z0]
+        else:
+            self._tank_bar_foot = [x0, y0, z0 - 3.0 * params.bar_width_m]
         self._arrow_shaft_path = f"{self._paths[FORCE_ARROW]}/shaft"
         self._arrow_head_path = f"{self._paths[FORCE_ARROW]}/head"
         self._arrow_head_length_m = 6.0 * params.arrow_radius_m
@@ -348,14 +414,15 @@ class BubbleVisualizer(LeafSystem):
 
         Args:
             name: one of ``robot_bubble``, ``obstacle_bubble``, ``energy_bar``,
-                ``energy_limit``, ``tank_bar``, ``tank_limit``, ``force_arrow``.
+                ``energy_limit``, ``tank_bar``, ``tank_limit``, ``force_arrow``,
+                ``legend``, ``energy_label``, ``tank_label``.
         """
         require_choice("name", name, tuple(self._paths))
         return self._paths[name]
 
     def scene_paths(self) -> list[str]:
         """Returns every Meshcat path this system creates (for existence tests)."""
-        return bubble_visualizer_paths(self._params.prefix)
+        return bubble_visualizer_paths(self._params.prefix, self._params.text_names)
 
     def create_geometry(self) -> None:
         """(Re)creates all Meshcat objects; idempotent, not recorded (static)."""
@@ -376,25 +443,41 @@ class BubbleVisualizer(LeafSystem):
                     child, shape, Rgba(*STAGE_COLORS_RGB[stage_index], p.bubble_alpha)
                 )
         width = p.bar_width_m
+        along = 2 if p.bar_axis == "z" else 0  # index of the growth axis
         for bar, limit, foot, rgba in (
             (ENERGY_BAR, ENERGY_LIMIT, self._energy_bar_foot, ENERGY_BAR_RGBA),
             (TANK_BAR, TANK_LIMIT, self._tank_bar_foot, TANK_BAR_RGBA),
         ):
-            # Unit-height box standing on the bar node's origin; the node's z
-            # scale is the bar height.
+            # A unit-length box starting at the bar node's origin; the node's
+            # scale along the growth axis is the bar length.
             body = f"{self._paths[bar]}/body"
-            meshcat.SetObject(body, Box(width, width, 1.0), Rgba(*rgba))
-            meshcat.SetTransform(body, RigidTransform([0.0, 0.0, 0.5]))
+            size = [width, width, width]
+            size[along] = 1.0
+            centre = [0.0, 0.0, 0.0]
+            centre[along] = 0.5
+            meshcat.SetObject(body, Box(*size), Rgba(*rgba))
+            meshcat.SetTransform(body, RigidTransform(centre))
             meshcat.SetProperty(self._paths[bar], "position", list(foot))
-            meshcat.SetObject(
-                self._paths[limit],
-                Box(2.0 * width, 2.0 * width, 0.1 * width),
-                Rgba(*LIMIT_PLATE_RGBA),
+            plate = [2.0 * width, 2.0 * width, 2.0 * width]
+            plate[along] = 0.1 * width
+            meshcat.SetObject(self._paths[limit], Box(*plate), Rgba(*LIMIT_PLATE_RGBA))
+            plate_position = list(foot)
+            plate_position[along] += p.bar_height_m
+            meshcat.SetTransform(self._paths[limit], RigidTransform(plate_position))
+        for name, text, foot in (
+            (ENERGY_LABEL, p.energy_label, self._energy_bar_foot),
+            (TANK_LABEL, p.tank_label, self._tank_bar_foot),
+        ):
+            if text:
+                self._set_text_plane(name, label_png(text, p.label_width_m, 3.0 * width), foot)
+        if p.legend_origin_m is not None:
+            shape, _ = image_plane(
+                legend_png(self.legend_rows(), p.legend_width_m, p.legend_row_height_m),
+                p.legend_width_m,
+                LEGEND,
             )
-            meshcat.SetTransform(
-                self._paths[limit],
-                RigidTransform([foot[0], foot[1], foot[2] + p.bar_height_m]),
-            )
+            meshcat.SetObject(self._paths[LEGEND], shape, Rgba(1.0, 1.0, 1.0, 1.0))
+            meshcat.SetTransform(self._paths[LEGEND], RigidTransform(list(p.legend_origin_m)))
         # Arrow along its local +z: a unit shaft scaled in z, then a cone head
         # whose apex points along +z (MeshcatCone opens along +z from its apex,
         # so it is flipped about x and lifted by its length).
@@ -413,6 +496,58 @@ class BubbleVisualizer(LeafSystem):
             head_body,
             RigidTransform(RollPitchYaw(math.pi, 0.0, 0.0), [0.0, 0.0, self._arrow_head_length_m]),
         )
+
+    def legend_rows(self) -> tuple:
+        """The legend's rows: (kind, rgb, text) entries for ``meshcat_text.legend_png``."""
+        p = self._params
+        stage_names = {0: "no stages (IC, SEA)", 1: "Stage I", 2: "Stage II", 3: "Stage III"}
+        bubbles = tuple(
+            ("swatch", STAGE_COLORS_RGB[index], stage_names[index]) for index in (1, 2, 3, 0)
+        )
+        newtons_per_m = 1.0 / p.force_scale_m_per_N
+        return (
+            (
+                (
+                    "title",
+                    (0.0, 0.0, 0.0),
+                    "bubbles by stage: robot braking distance $d_R$, obstacle bubble $d_O$",
+                ),
+            ),
+            bubbles,
+            (
+                (
+                    "bar",
+                    ENERGY_BAR_RGBA[:3],
+                    f"$E_{{tot}}$ (plate ${p.energy_reference_label}$ = "
+                    f"{p.energy_reference_J:g} J)",
+                ),
+                (
+                    "bar",
+                    TANK_BAR_RGBA[:3],
+                    f"tank $H$ (plate ${p.tank_reference_label}$ = {p.tank_reference_J:g} J)",
+                ),
+            ),
+            (
+                (
+                    "arrow",
+                    FORCE_ARROW_RGBA[:3],
+                    f"interaction force $F_I$ on the robot: 1 m = {newtons_per_m:g} N",
+                ),
+            ),
+        )
+
+    def _set_text_plane(self, name: str, png: bytes, bar_foot) -> None:
+        """A label plane ending just before a bar's foot, centred on the bar."""
+        p = self._params
+        shape, height_m = image_plane(png, p.label_width_m, name)
+        x_m = bar_foot[0] - p.label_width_m - 0.1
+        if p.bar_axis == "z":
+            x_m = bar_foot[0] - 0.5 * p.label_width_m
+            z_m = bar_foot[2] - height_m - 0.05
+        else:
+            z_m = bar_foot[2] - 0.5 * height_m
+        self._meshcat.SetObject(self._paths[name], shape, Rgba(1.0, 1.0, 1.0, 1.0))
+        self._meshcat.SetTransform(self._paths[name], RigidTransform([x_m, bar_foot[1], z_m]))
 
     def draw(self, context) -> None:
         """Sends the current state of ``context`` to Meshcat (and its recording)."""
@@ -477,8 +612,9 @@ class BubbleVisualizer(LeafSystem):
         self._meshcat.SetProperty(path, "visible", shown, time_s)
         if shown:
             ratio = min(max(value / reference, 0.0), p.max_bar_ratio)
-            height_m = max(ratio * p.bar_height_m, _MIN_DRAWN_SIZE_M)
-            self._meshcat.SetProperty(path, "scale", [1.0, 1.0, height_m], time_s)
+            length_m = max(ratio * p.bar_height_m, _MIN_DRAWN_SIZE_M)
+            scale = [1.0, 1.0, length_m] if p.bar_axis == "z" else [length_m, 1.0, 1.0]
+            self._meshcat.SetProperty(path, "scale", scale, time_s)
 
     def _draw_arrow(self, robot_x: float, force_N: float, time_s: float) -> None:
         p = self._params

@@ -3,17 +3,24 @@
 :class:`LiveViewer` runs a scenario in (a multiple of) real time in a Meshcat
 page and restarts it at the end, until Ctrl-C. The page has
 
-- sliders for the main limits: E_max, E_SAFE, P_SAFE, k_M and the obstacle's
-  amplitude and angular frequency; they take effect at the next (re)start;
+- sliders for the main limits: E_max, E_SAFE, P_SAFE, the free-motion
+  (Stage I) stiffness k_M and the obstacle's amplitude and angular frequency;
+  they take effect at the next (re)start;
 - buttons: "Restart", "Pause / resume" and "Switch controller" (IC -> SEA ->
   MSEA -> IC), also on the keys R, Space and C.
 
 The scene shows the robot and the obstacle, the braking bubble d_R and the
 obstacle bubble d_O coloured by stage (green I, yellow II, red III, grey-blue
 for IC and SEA, which have no stages) and two bars: E_tot against E_max
-(purple) and the tank energy against H(0) (cyan). Slider settings that the
-scenario validation refuses (e.g. E_SAFE >= E_max) are reported on stdout and
-the previous settings are kept.
+(purple) and the tank energy against H(0) (cyan), with a legend.
+
+Slider settings are checked as soon as they change (every :meth:`step`). A
+combination that the scenario validation refuses (e.g. E_SAFE >= E_max) is
+reported in the page (a red notice in the scene, ``NOTICE_PATH``) and on
+stdout, and the sliders are set back to the last accepted values. The
+browser clamps a typed value to the slider's range before the server sees it;
+a slider that lands on an end of its range is therefore reported as well, so
+a clamped value is never taken silently.
 
 Meshcat is served by Drake's own thread; everything else, including
 :meth:`LiveViewer.step`, runs in the caller's thread.
@@ -23,16 +30,24 @@ import dataclasses
 import time
 
 from pydrake.common import RandomGenerator
-from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.geometry import Meshcat, MeshcatParams, Rgba
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from msea_drake.core.validation import require_choice, require_non_negative, require_positive
 from msea_drake.diagrams.one_dof import build_one_dof_diagram
 from msea_drake.scenario import CONTROLLER_NAMES, Scenario
+from msea_drake.systems.meshcat_text import image_plane, notice_png
 
 RESTART_BUTTON = "Restart"
 PAUSE_BUTTON = "Pause / resume"
 SWITCH_BUTTON = "Switch controller"
+#: Scene path of the notice shown when slider values are refused or clamped.
+NOTICE_PATH = "/viewer/notice"
+#: Where the notice stands (world frame, m): above the legend of
+#: ``msea_drake.diagrams.visualization``, in view of its camera.
+NOTICE_ORIGIN_M = (-2.6, 0.0, 3.35)
+NOTICE_WIDTH_M = 6.6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,15 +61,16 @@ class SliderSpec:
     step: float
 
 
+# Labels fit on one line of Meshcat's control panel (about 94 px; checked by
+# tests/test_browser_paper.py). "Stage I k" is MSEA's free-motion stiffness
+# k_M, not the contact stiffness k_m of eq. (3).
 SLIDERS = (
     SliderSpec("E_max [J]", "msea.max_energy_J", 2.5, 30.0, 0.5),
     SliderSpec("E_SAFE [J]", "msea.safe_energy_J", 0.1, 5.0, 0.1),
     SliderSpec("P_SAFE [W]", "msea.safe_power_W", 0.1, 10.0, 0.1),
-    SliderSpec("k_M [N/m]", "msea.free_motion_stiffness_N_per_m", 100.0, 1000.0, 10.0),
-    SliderSpec("obstacle amplitude [m]", "obstacle.path.amplitude_m", -1.5, 1.5, 0.05),
-    SliderSpec(
-        "obstacle omega [rad/s]", "obstacle.path.angular_frequency_rad_per_s", 0.0, 3.0, 0.05
-    ),
+    SliderSpec("Stage I k [N/m]", "msea.free_motion_stiffness_N_per_m", 100.0, 1000.0, 10.0),
+    SliderSpec("obstacle A [m]", "obstacle.path.amplitude_m", -1.5, 1.5, 0.05),
+    SliderSpec("obstacle ω [rad/s]", "obstacle.path.angular_frequency_rad_per_s", 0.0, 3.0, 0.05),
 )
 
 
@@ -120,6 +136,11 @@ class LiveViewer:
         self.paused = False
         self.restarts = 0
         self.scenario = self._base_scenario
+        #: The last slider values the validation accepted, by scenario field.
+        self.accepted_values = self._slider_values()
+        self._accepted_scenario = self._base_scenario
+        #: The message shown in the page, or None.
+        self.notice: str | None = None
         self.built = None
         self.simulator = None
         self.restart()
@@ -129,22 +150,72 @@ class LiveViewer:
         """The page to open in a browser."""
         return self.meshcat.web_url()
 
+    def _slider_values(self) -> dict[str, float]:
+        return {spec.field: float(self.meshcat.GetSliderValue(spec.label)) for spec in SLIDERS}
+
     def scenario_from_controls(self) -> Scenario:
         """The base scenario with the current slider values applied.
 
         Raises:
             ValueError: if the combination is not a valid scenario.
         """
-        return self._base_scenario.with_values(
-            {spec.field: float(self.meshcat.GetSliderValue(spec.label)) for spec in SLIDERS}
-        )
+        return self._base_scenario.with_values(self._slider_values())
+
+    def check_controls(self) -> str | None:
+        """Validates changed slider values; refuses or reports them in the page.
+
+        A valid combination becomes the one the next (re)start uses. A refused
+        one sets the sliders back to the last accepted values. Either way the
+        page shows a notice when a value was refused or sits at an end of its
+        slider's range (where the browser clamps typed values).
+
+        Returns:
+            The notice now shown, or None.
+        """
+        values = self._slider_values()
+        if values == self.accepted_values:
+            return self.notice
+        at_limit = [
+            f"{spec.label} = {values[spec.field]:g} is the end of its range "
+            f"[{spec.minimum:g}, {spec.maximum:g}]: a typed value beyond it is clamped to it."
+            for spec in SLIDERS
+            if values[spec.field] != self.accepted_values[spec.field]
+            and values[spec.field] in (spec.minimum, spec.maximum)
+        ]
+        try:
+            scenario = self.scenario_from_controls()
+        except ValueError as error:
+            for spec in SLIDERS:
+                self.meshcat.SetSliderValue(spec.label, self.accepted_values[spec.field])
+            self._show_notice(
+                f"Slider values refused: {error}. "
+                "The sliders are back at the last accepted values.",
+                *at_limit,
+            )
+            return self.notice
+        self.accepted_values = values
+        self._accepted_scenario = scenario
+        self._show_notice(*at_limit)
+        return self.notice
+
+    def _show_notice(self, *messages: str) -> None:
+        """Shows ``messages`` in the page and the terminal; none clears the notice."""
+        text = " ".join(messages) or None
+        if text == self.notice:
+            return
+        self.notice = text
+        if text is None:
+            self.meshcat.Delete(NOTICE_PATH)
+            return
+        self._printer(text)
+        shape, _ = image_plane(notice_png(text, NOTICE_WIDTH_M), NOTICE_WIDTH_M, "notice")
+        self.meshcat.SetObject(NOTICE_PATH, shape, Rgba(1.0, 1.0, 1.0, 1.0))
+        self.meshcat.SetTransform(NOTICE_PATH, RigidTransform(list(NOTICE_ORIGIN_M)))
 
     def restart(self) -> None:
-        """(Re)builds the diagram from the sliders and starts at t = 0."""
-        try:
-            self.scenario = self.scenario_from_controls()
-        except ValueError as error:
-            self._printer(f"slider settings refused, keeping the previous ones: {error}")
+        """(Re)builds the diagram from the accepted slider values and starts at t = 0."""
+        self.check_controls()
+        self.scenario = self._accepted_scenario
         self.built = build_one_dof_diagram(self.scenario, self.controller, meshcat=self.meshcat)
         self.simulator = Simulator(self.built.diagram)
         context = self.simulator.get_mutable_context()
@@ -176,6 +247,8 @@ class LiveViewer:
             self._printer("paused" if self.paused else "resumed")
         if switches or self._new_clicks(RESTART_BUTTON):
             self.restart()
+        else:
+            self.check_controls()
         context = self.simulator.get_context()
         if self.paused:
             time.sleep(min(self.chunk_s, 0.05))

@@ -602,3 +602,137 @@ def count_pixels_dominated_by(
     others = [pixels[..., i] for i in range(3) if i != index]
     lead = pixels[..., index] - np.maximum(others[0], others[1])
     return int(np.count_nonzero(lead >= margin))
+
+
+# ---------------------------------------------------------------------------
+# Framing: where objects land on the screen.
+# ---------------------------------------------------------------------------
+
+_NODE_JS = """
+  let node = viewer.scene_tree;
+  for (const name of parts) {
+    node = node.children[name];
+    if (node === undefined) return null;
+  }
+"""
+
+_SET_VISIBLE_JS = (
+    "([parts, visible]) => {"
+    + _NODE_JS
+    + """
+  node.object.visible = visible;
+  viewer.set_dirty();
+  return true;
+}"""
+)
+
+_SCREEN_BOX_JS = (
+    "(parts) => {"
+    + _NODE_JS
+    + """
+  const Vector = node.object.position.constructor;
+  viewer.scene.updateMatrixWorld(true);
+  viewer.camera.updateMatrixWorld(true);
+  let box = null;
+  node.object.traverseVisible((object) => {
+    if (object.geometry === undefined) return;
+    const geometry = object.geometry;
+    if (geometry.boundingBox === null) geometry.computeBoundingBox();
+    const b = geometry.boundingBox;
+    for (const x of [b.min.x, b.max.x]) for (const y of [b.min.y, b.max.y])
+      for (const z of [b.min.z, b.max.z]) {
+        const p = new Vector(x, y, z).applyMatrix4(object.matrixWorld).project(viewer.camera);
+        // NDC -> fractions of the canvas, y down as in a screenshot.
+        const u = 0.5 * (p.x + 1.0), v = 0.5 * (1.0 - p.y);
+        if (box === null) box = [u, v, u, v];
+        box = [Math.min(box[0], u), Math.min(box[1], v), Math.max(box[2], u), Math.max(box[3], v)];
+      }
+  });
+  return box;
+}"""
+)
+
+
+def set_visible(page, path: str, visible: bool) -> None:
+    """Shows or hides the scene node at ``path`` in the page (not in the server).
+
+    Raises:
+        MissingScenePathsError: when ``path`` is not in the scene tree.
+    """
+    parts = [part for part in path.split("/") if part]
+    if not page.evaluate(_SET_VISIBLE_JS, [parts, bool(visible)]):
+        raise MissingScenePathsError([path], scene_paths(page), 0.0)
+    wait_for_frames(page, 2)
+
+
+def screen_box(page, path: str) -> tuple[float, float, float, float] | None:
+    """The screen rectangle covered by the visible geometry under ``path``.
+
+    The corners of every visible geometry's bounding box are projected with
+    the page's camera.
+
+    Returns:
+        (left, top, right, bottom) as fractions of the canvas width and
+        height (0 = left/top edge, 1 = right/bottom edge; values outside
+        [0, 1] are off screen), or None when nothing under ``path`` is visible.
+
+    Raises:
+        MissingScenePathsError: when ``path`` is not in the scene tree.
+    """
+    parts = [part for part in path.split("/") if part]
+    if page.evaluate("(parts) => {" + _NODE_JS + " return true; }", parts) is None:
+        raise MissingScenePathsError([path], scene_paths(page), 0.0)
+    box = page.evaluate(_SCREEN_BOX_JS, parts)
+    return None if box is None else tuple(box)
+
+
+_SLIDER_INPUT_JS = """
+(label) => {
+  for (const name of document.querySelectorAll('.dg .property-name')) {
+    if (name.textContent !== label) continue;
+    const input = name.parentElement.querySelector('input');
+    if (input) return input;
+  }
+  return null;
+}
+"""
+
+
+def type_slider_value(page, label: str, text: str) -> None:
+    """Types ``text`` into a Meshcat slider's number box and presses Enter, like a user.
+
+    Raises:
+        AssertionError: if the page has no slider with this label.
+    """
+    handle = page.evaluate_handle(_SLIDER_INPUT_JS, label).as_element()
+    assert handle is not None, f"no slider {label!r} in the control panel"
+    handle.fill(text)
+    handle.press("Enter")
+    wait_for_frames(page, 2)
+
+
+def slider_text(page, label: str) -> str:
+    """The value a Meshcat slider's number box shows in the page."""
+    return page.evaluate(
+        "(label) => { const input = (" + _SLIDER_INPUT_JS + ")(label);"
+        " return input === null ? null : input.value; }",
+        label,
+    )
+
+
+def control_label_layout(page) -> dict[str, tuple[float, float, float]]:
+    """(text width, text height, box width) in CSS pixels of every control-panel label.
+
+    A label wider than its box wraps, and the panel's fixed row height then
+    cuts its second line off: a text height of more than one line (about 12
+    px) means the label is cut.
+    """
+    rows = page.evaluate(
+        """() => Array.from(document.querySelectorAll('.dg .property-name')).map((e) => {
+          const range = document.createRange();
+          range.selectNodeContents(e);
+          const r = range.getBoundingClientRect();
+          return [e.textContent, r.width, r.height, e.clientWidth];
+        })"""
+    )
+    return {text: (width, height, box) for text, width, height, box in rows}

@@ -4,7 +4,8 @@ Drives Debian's Chromium through playwright (``tests/browser.py``). Skips
 without a browser; under ``CI=true`` a missing browser fails.
 
 Set ``MSEA_SCREENSHOT_DIR`` to keep the screenshots (the README's picture is
-``docs/replay.png``, taken by ``test_replay_shows_scene_and_stage_colours``).
+``docs/replay.png``, taken by ``test_replay_shows_scene_and_stage_colours``:
+``MSEA_SCREENSHOT_DIR=docs pytest tests/test_browser_paper.py -k stage_colours``).
 """
 
 import os
@@ -17,7 +18,14 @@ import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
 from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
-from msea_drake.viewer import PAUSE_BUTTON, RESTART_BUTTON, SWITCH_BUTTON, LiveViewer
+from msea_drake.viewer import (
+    NOTICE_PATH,
+    PAUSE_BUTTON,
+    RESTART_BUTTON,
+    SLIDERS,
+    SWITCH_BUTTON,
+    LiveViewer,
+)
 
 pytestmark = pytest.mark.browser
 
@@ -25,7 +33,9 @@ ROBOT_PATH = "/drake/visualizer/one_dof_robot"
 OBSTACLE_PATH = "/drake/visualizer/obstacle"
 ROBOT_BUBBLE_PATH = "/msea/robot_bubble"
 OBSTACLE_BUBBLE_PATH = "/msea/obstacle_bubble"
-SCENE_OBJECTS = (ROBOT_PATH, OBSTACLE_PATH, ROBOT_BUBBLE_PATH, OBSTACLE_BUBBLE_PATH)
+LEGEND_PATH = "/msea/legend"
+SCENE_OBJECTS = (ROBOT_PATH, OBSTACLE_PATH, ROBOT_BUBBLE_PATH, OBSTACLE_BUBBLE_PATH, LEGEND_PATH)
+VIEWPORT_PX = (800, 600)
 # A hue lead (0-255) that the grey-blue background never reaches (its channels
 # differ by < 20) but the lit objects do.
 HUE_MARGIN = 60
@@ -80,17 +90,96 @@ def test_replay_shows_scene_and_stage_colours(page, paper_result, tmp_path):
         # Drake sends 8-bit channels (rounded down): +-2 of the palette.
         np.testing.assert_allclose(visible[0], _rgb255(stage), atol=2)
         colours[name] = visible[0]
+        if name == "I":
+            _save(browser.screenshot(page), "replay.png", tmp_path)
+        # The legend shows every stage colour: hide it to count the bubbles'.
+        browser.set_visible(page, LEGEND_PATH, False)
         png = browser.screenshot(page)
+        browser.set_visible(page, LEGEND_PATH, True)
         _assert_scene_colours(png)
         green = browser.count_pixels_dominated_by(png, "g", 40)
         if name == "I":
-            # The green Stage I bubbles are on screen (measured ~600 pixels).
+            # The green Stage I bubbles are on screen (measured ~900 pixels).
             assert green >= GREEN_BUBBLE_PIXELS
-            _save(png, "replay.png", tmp_path)
         else:
             # Only the axes triad's thin green line is left (~10 pixels).
             assert green <= OTHER_GREEN_PIXELS
     assert colours["I"] != colours["II"] and colours["I"] != colours["III"]
+
+
+def _on_screen(box, margin=0.0) -> bool:
+    left, top, right, bottom = box
+    return left >= margin and top >= margin and right <= 1 - margin and bottom <= 1 - margin
+
+
+def _legend_pixels(png: bytes, box) -> tuple[int, int]:
+    """(light neutral card pixels, dark text pixels) inside a screen box.
+
+    The legend card is light and neutral (R = G = B ~ 220 measured), the
+    background gradient is bluish (B leads R by ~11); the text is near black.
+    """
+    pixels = browser.image_rgb(png).astype(int)
+    height, width = pixels.shape[:2]
+    left, top, right, bottom = box
+    region = pixels[
+        max(int(top * height), 0) : min(int(bottom * height), height),
+        max(int(left * width), 0) : min(int(right * width), width),
+    ]
+    neutral = np.abs(region[..., 2] - region[..., 0]) <= 4
+    light = np.all(region >= 205, axis=-1) & neutral
+    dark = np.all(region <= 60, axis=-1)
+    return int(np.count_nonzero(light)), int(np.count_nonzero(dark))
+
+
+def _assert_legend_shown(page) -> None:
+    box = browser.screen_box(page, LEGEND_PATH)
+    assert box is not None and _on_screen(box), box
+    png = browser.screenshot(page)
+    light, dark = _legend_pixels(png, box)
+    area = (box[2] - box[0]) * (box[3] - box[1]) * VIEWPORT_PX[0] * VIEWPORT_PX[1]
+    # Measured: the card covers ~90 % of its box, the text ~2000 pixels.
+    assert light >= 0.5 * area, (light, area)
+    assert dark >= 500, dark
+
+
+def test_replay_frames_the_scene_and_shows_the_legend(page, paper_result):
+    """The camera frames the action; the legend is on screen and legible."""
+    out_dir, result = paper_result
+    stages = result.summary["controllers"]["MSEA"]["stage_intervals"]
+    browser.open_meshcat(page, out_dir / "replay.html")
+    browser.wait_for_paths(page, SCENE_OBJECTS)
+    browser.wait_for_animation(page)
+    browser.seek_replay(page, _middle_of_first(stages, "I"))
+    robot = browser.screen_box(page, ROBOT_PATH)
+    obstacle = browser.screen_box(page, OBSTACLE_PATH)
+    legend = browser.screen_box(page, LEGEND_PATH)
+    for box in (robot, obstacle, legend):
+        assert _on_screen(box), box
+    # Each body (1 m tall) is a clearly visible object: >= 15 % of the frame
+    # height (measured ~21 %); together they span >= 35 % of its width.
+    for box in (robot, obstacle):
+        assert box[3] - box[1] >= 0.15, box
+    assert max(robot[2], obstacle[2]) - min(robot[0], obstacle[0]) >= 0.35
+    # No empty band: the scene reaches into the top and bottom thirds.
+    top = min(box[1] for box in (robot, obstacle, legend))
+    bottom = max(box[3] for box in (robot, obstacle, legend))
+    assert top <= 0.33 and bottom >= 0.67, (top, bottom)
+    _assert_legend_shown(page)
+    # Negative control: without the legend the same check fails.
+    browser.set_visible(page, LEGEND_PATH, False)
+    with pytest.raises(AssertionError):
+        _assert_legend_shown(page)
+    browser.set_visible(page, LEGEND_PATH, True)
+
+    # The extremes of the run stay in the frame: the robot at its leftmost,
+    # the obstacle at its rightmost position.
+    log = result.logs["MSEA"]
+    for path, index in (
+        (ROBOT_PATH, int(np.argmin(log.robot_position_m))),
+        (OBSTACLE_PATH, int(np.argmax(log.obstacle_position_m))),
+    ):
+        browser.seek_replay(page, float(log.time_s[index]))
+        assert _on_screen(browser.screen_box(page, path)), path
 
 
 def test_empty_scene_fails_the_same_checks(page, tmp_path):
@@ -116,6 +205,17 @@ def _click(page, label: str) -> None:
     browser.wait_for_frames(page, 2)
 
 
+def _wait_for_slider(viewer, label: str, expected: float, timeout_s: float = 5.0) -> None:
+    """Waits until the server has received a slider value typed in the page."""
+    deadline = time.monotonic() + timeout_s
+    while viewer.meshcat.GetSliderValue(label) != expected:
+        if time.monotonic() > deadline:
+            raise AssertionError(
+                f"slider {label!r} is {viewer.meshcat.GetSliderValue(label)}, not {expected}"
+            )
+        time.sleep(0.02)
+
+
 def _wait_for_clicks(viewer, label: str, expected: int, timeout_s: float = 5.0) -> None:
     """Waits until the server has received ``expected`` clicks of a button."""
     deadline = time.monotonic() + timeout_s
@@ -134,6 +234,13 @@ def test_live_view_scene_controls_and_restart(page, paper_scenario, tmp_path):
         viewer.step()
     browser.open_meshcat(page, viewer.url)
     browser.wait_for_paths(page, SCENE_OBJECTS)
+    _assert_legend_shown(page)
+    assert _on_screen(browser.screen_box(page, ROBOT_PATH))
+    # Every control-panel label fits on one line (a wrapped one is cut off).
+    layout = browser.control_label_layout(page)
+    for spec in SLIDERS:
+        width, height, box = layout[spec.label]
+        assert height < 20 and width <= box, (spec.label, layout[spec.label])
     visible = browser.visible_colors(page, ROBOT_BUBBLE_PATH)
     np.testing.assert_allclose(visible[0], _rgb255(1), atol=2)
     png = browser.screenshot(page)
@@ -146,6 +253,39 @@ def test_live_view_scene_controls_and_restart(page, paper_scenario, tmp_path):
         viewer.step()
     browser.wait_for_frames(page, 3)
     assert browser.visible_colors(page, ROBOT_BUBBLE_PATH)[0] != visible[0]
+
+    # A refused combination typed in the page is reported there and the
+    # sliders go back to the accepted values.
+    browser.type_slider_value(page, "E_SAFE [J]", "4")  # valid: 4 < E_max = 10
+    _wait_for_slider(viewer, "E_SAFE [J]", 4.0)
+    viewer.step()
+    assert viewer.notice is None
+    browser.type_slider_value(page, "E_max [J]", "3")  # refused: E_max <= E_SAFE
+    _wait_for_slider(viewer, "E_max [J]", 3.0)
+    viewer.step()
+    assert viewer.notice is not None and "refused" in viewer.notice
+    assert "max_energy_J" in viewer.notice
+    assert meshcat.GetSliderValue("E_max [J]") == 10.0
+    assert viewer.accepted_values["msea.safe_energy_J"] == 4.0
+    browser.wait_for_paths(page, [NOTICE_PATH])
+    assert browser.object_color_and_visibility(page, NOTICE_PATH)["effective_visible"]
+    assert _on_screen(browser.screen_box(page, NOTICE_PATH))
+    assert float(browser.slider_text(page, "E_max [J]")) == 10.0
+    _save(browser.screenshot(page, hide_controls=False), "live_refused.png", tmp_path)
+    # A typed value beyond the slider's range is clamped by the browser; the
+    # viewer says so instead of taking it silently.
+    browser.type_slider_value(page, "Stage I k [N/m]", "5000")
+    _wait_for_slider(viewer, "Stage I k [N/m]", 1000.0)
+    viewer.step()
+    assert "clamped" in viewer.notice and "Stage I k" in viewer.notice
+    assert viewer.accepted_values["msea.free_motion_stiffness_N_per_m"] == 1000.0
+    # Back to valid values inside the ranges: the notice goes away.
+    for label, value in (("E_SAFE [J]", 1.0), ("Stage I k [N/m]", 400.0)):
+        meshcat.SetSliderValue(label, value)
+    viewer.step()
+    assert viewer.notice is None
+    browser.wait_for_frames(page, 3)
+    assert NOTICE_PATH not in browser.scene_paths(page)
 
     # A slider takes effect at the next restart, a click in the page restarts.
     meshcat.SetSliderValue("E_max [J]", 20.0)

@@ -6,6 +6,8 @@ Debian Chromium (``tests/browser.py``). They skip without a browser, and fail
 under ``CI=true``.
 """
 
+import dataclasses
+import json
 import math
 import re
 
@@ -264,11 +266,63 @@ def test_stage_index_from_input(stage_value, expected):
         ("prefix", "msea"),
         ("indicator_origin_m", (0.0, 1.0)),
         ("axis_y_m", math.nan),
+        ("bar_axis", "y"),
+        ("legend_origin_m", (0.0, 1.0)),
+        ("legend_origin_m", (0.0, math.inf, 1.0)),
+        ("legend_row_height_m", 0.0),
     ],
 )
 def test_bad_params_raise_naming_the_parameter(field, value):
     with pytest.raises(ValueError, match=re.escape(field)):
         BubbleVisualizerParams(**{field: value})
+
+
+def test_horizontal_bars_labels_and_legend():
+    """bar_axis="x" bars grow along x; the legend and labels are created and listed."""
+    params = dataclasses.replace(
+        TEST_PARAMS,
+        bar_axis="x",
+        energy_label="$E_{tot}$",
+        tank_label="tank $H$",
+        legend_origin_m=(-3.0, 0.0, 1.6),
+        energy_reference_J=10.0,
+        force_scale_m_per_N=0.08,
+    )
+    meshcat = FakeMeshcat()
+    builder = DiagramBuilder()
+    visualizer = builder.AddSystem(BubbleVisualizer(meshcat, params))
+    source = builder.AddSystem(ConstantVectorSource([5.0]))
+    builder.Connect(source.get_output_port(), visualizer.GetInputPort("total_energy_J"))
+    diagram = builder.Build()
+    diagram.ForcedPublish(diagram.CreateDefaultContext())
+    # E_tot / E_ref = 0.5: half the bar length, along x.
+    np.testing.assert_allclose(
+        meshcat.last(visualizer.path("energy_bar"), "scale")[0],
+        [0.5 * params.bar_height_m, 1.0, 1.0],
+    )
+    for name in ("legend", "energy_label", "tank_label"):
+        assert visualizer.path(name) in meshcat.objects, name
+        assert visualizer.path(name) in visualizer.scene_paths()
+    # The legend states the references and the arrow scale it draws with.
+    text = " ".join(entry[2] for row in visualizer.legend_rows() for entry in row)
+    assert "10 J" in text and "12.5 N" in text
+    # Without a legend or labels, none of them is created or listed.
+    assert not {"/msea/legend", "/msea/energy_label"} & set(
+        BubbleVisualizer(FakeMeshcat(), TEST_PARAMS).scene_paths()
+    )
+
+
+def test_text_plane_is_a_self_contained_gltf():
+    from msea_drake.systems import meshcat_text
+
+    png = meshcat_text.label_png("$E_{tot}$", 1.5, 0.3)
+    assert meshcat_text.png_size_px(png) == (300, 60)  # PIXELS_PER_M = 200
+    gltf = json.loads(meshcat_text.textured_rectangle_gltf(png, 1.5, 0.3))
+    assert gltf["images"][0]["uri"].startswith("data:image/png;base64,")
+    assert gltf["buffers"][0]["uri"].startswith("data:application/octet-stream;base64,")
+    assert gltf["accessors"][0]["max"] == [1.5, 0.3, 0.0]
+    _, height_m = meshcat_text.image_plane(png, 3.0)
+    assert height_m == pytest.approx(0.6)  # keeps the image's aspect ratio
 
 
 # ---------------------------------------------------------------------------

@@ -42,8 +42,8 @@ FORCE_SCALE_M_PER_N = 0.08
 #: than Meshcat's 75 degrees) looking from -y and 10 degrees above, at the
 #: middle of the action, far enough to see x in [-3.6, 5] at a 4:3 aspect.
 CAMERA_FOV_DEG = 40.0
-CAMERA_TARGET_M = (0.7, 0.0, 1.3)
-CAMERA_DISTANCE_M = 8.0
+CAMERA_TARGET_M = (0.75, 0.0, 1.3)
+CAMERA_DISTANCE_M = 8.6
 CAMERA_ELEVATION_DEG = 10.0
 
 

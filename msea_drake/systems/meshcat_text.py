@@ -82,6 +82,40 @@ def label_png(text: str, width_m: float, height_m: float) -> bytes:
     return _png(figure)
 
 
+@functools.lru_cache(maxsize=16)
+def notice_png(text: str, width_m: float, line_height_m: float = 0.22) -> bytes:
+    """A PNG of a warning: ``text`` wrapped into lines, dark red on a light card.
+
+    Args:
+        text: the message (wrapped at words).
+        width_m: card width (m).
+        line_height_m: height of one line (m).
+
+    Returns:
+        The PNG bytes.
+    """
+    import textwrap
+
+    dpi = 100.0
+    size_pt = 0.55 * line_height_m * PIXELS_PER_M * 72.0 / dpi
+    # Characters per line from the width: a character is about 0.55 em.
+    characters = max(int(width_m / (0.55 * 0.55 * line_height_m)) - 2, 10)
+    lines = textwrap.wrap(text, characters) or [""]
+    height_m = line_height_m * (len(lines) + 0.6)
+    figure, axis = _canvas(width_m, height_m, dpi)
+    for index, line in enumerate(lines):
+        axis.text(
+            0.3 * line_height_m,
+            height_m - (index + 0.8) * line_height_m,
+            line,
+            va="center",
+            fontsize=size_pt,
+            color=(0.65, 0.0, 0.05),
+            fontweight="bold",
+        )
+    return _png(figure)
+
+
 @functools.lru_cache(maxsize=8)
 def legend_png(rows: tuple, width_m: float, row_height_m: float) -> bytes:
     """A PNG legend: rows of (kind, rgb, text) entries on a light card.

@@ -25,11 +25,9 @@ import re
 import sys
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
+# Figures are matplotlib Figure objects, not pyplot: no backend is selected
+# or changed, so the module works headless and inside a notebook alike.
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -755,12 +753,12 @@ def _save(figure, out_dir: Path, stem: str, formats) -> list:
         path = out_dir / f"{stem}.{extension}"
         figure.savefig(path, bbox_inches="tight", dpi=150 if extension == "png" else None)
         paths.append(path)
-    plt.close(figure)
     return paths
 
 
 def _single_figure(logs, msea, scenario, title, panel):
-    figure, axis = plt.subplots(figsize=(9.5, 4.0))
+    figure = Figure(figsize=(9.5, 4.0))
+    axis = figure.subplots()
     _shade_stages(axis, msea)
     panel(axis, logs, scenario)
     axis.set_title(title)
@@ -780,9 +778,8 @@ def _single_figure(logs, msea, scenario, title, panel):
 
 
 def _multi_panel_figure(logs, msea, scenario):
-    figure, axes = plt.subplots(
-        len(FIGURES), 1, figsize=(9.0, 12.5), sharex=True, constrained_layout=True
-    )
+    figure = Figure(figsize=(9.0, 12.5), layout="constrained")
+    axes = figure.subplots(len(FIGURES), 1, sharex=True)
     for axis, (stem, title, panel) in zip(axes, FIGURES, strict=True):
         _shade_stages(axis, msea)
         panel(axis, logs, scenario)

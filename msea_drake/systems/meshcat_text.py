@@ -18,11 +18,7 @@ import io
 import json
 import struct
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrow, FancyBboxPatch, Rectangle
 from pydrake.common import MemoryFile
 from pydrake.geometry import InMemoryMesh, Mesh
@@ -37,12 +33,12 @@ _EDGE_RGBA = (0.3, 0.3, 0.3, 1.0)
 def _png(figure) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", transparent=True)
-    plt.close(figure)
     return buffer.getvalue()
 
 
 def _canvas(width_m: float, height_m: float, dpi: float):
-    figure = plt.figure(figsize=(width_m * PIXELS_PER_M / dpi, height_m * PIXELS_PER_M / dpi))
+    # A pyplot-free Figure: no backend is selected (this runs inside notebooks).
+    figure = Figure(figsize=(width_m * PIXELS_PER_M / dpi, height_m * PIXELS_PER_M / dpi), dpi=dpi)
     figure.patch.set_alpha(0.0)
     axis = figure.add_axes((0.0, 0.0, 1.0, 1.0))
     axis.set_xlim(0.0, width_m)

@@ -64,11 +64,13 @@ def test_capacity_bounds_the_tank(steps):
 @settings(deadline=None, derandomize=True, max_examples=500)
 @given(force=forces, velocity=velocities, level=tank_levels)
 def test_non_positive_power_passes_unchanged(force, velocity, level):
-    if force * velocity > 0.0:
+    # Without the acceleration term the worst-case reach is s v T_R: a force
+    # against the motion (or at rest) dissipates and eq. (24) passes it
+    # through, even with an empty tank. (The sign test uses the velocity, not
+    # the product F v, which can underflow to 0 for tiny values.)
+    if (force > 0.0 and velocity > 0.0) or (force < 0.0 and velocity < 0.0):
         return
     command = tank.gate_force(force, velocity, level, EPS_J, PERIOD_S)
-    # Eq. (24): dissipating (or zero-power) forces are never gated, even with
-    # an empty tank.
     assert command.force_N == force
     assert command.predicted_power_W == force * velocity
     assert not command.gated
@@ -87,22 +89,70 @@ def test_gated_to_zero_at_or_below_floor(level_J, force_N, velocity):
 def test_budgeted_gating_slightly_above_floor():
     # DEVIATION documented in tank.py: H slightly above eps and a draw
     # P_c T_R = 50 W * 1 ms = 50 mJ far above the 1 mJ budget. The force is
-    # scaled (not zeroed) so that the predicted draw uses exactly H - eps.
+    # scaled (not zeroed) to f = F b / (b + c F): its draw f c stays below b.
     level_J = EPS_J + 1e-3
     command = tank.gate_force(100.0, 0.5, level_J, EPS_J, PERIOD_S)
     assert command.gated
-    assert 0.0 < command.force_N < 100.0
-    assert command.force_N == pytest.approx(100.0 * 1e-3 / 0.05, rel=1e-9)
+    assert command.force_N == pytest.approx(100.0 * 1e-3 / (1e-3 + 0.05), rel=1e-12)
     predicted_level_J = level_J - command.predicted_power_W * PERIOD_S
-    # Rounding of budget / draw and of the product: a few ulp of 0.1 J.
-    assert predicted_level_J == pytest.approx(EPS_J, abs=1e-15)
+    assert EPS_J < predicted_level_J < level_J
     assert command.predicted_power_W == command.force_N * 0.5
 
 
-def test_small_draw_passes():
-    # Draw 5 W * 1 ms = 5 mJ within a 1 J budget: eq. (24) passes it through.
+def test_small_draw_is_reduced_by_its_share_of_the_budget():
+    # Draw 5 W * 1 ms = 5 mJ against a 1 J budget: the force keeps
+    # 1 / (1 + 0.005) of its value (continuous gating, no threshold).
     command = tank.gate_force(10.0, 0.5, EPS_J + 1.0, EPS_J, PERIOD_S)
-    assert command == tank.TankCommand(10.0, 5.0, False)
+    assert command.force_N == pytest.approx(10.0 / 1.005, rel=1e-12)
+    assert command.gated
+
+
+def test_slow_backward_motion_does_not_open_the_gate():
+    # The defect of issue 8: H at eps, the robot drifts backwards at 7 mm/s
+    # and the stage law pushes forward with 17 N. P_c = F v < 0 now, but
+    # within one period the force turns the velocity around (17 N on 1 kg:
+    # 17 mm/s per ms), so it would inject energy: with a_m = 100 m/s^2 the
+    # worst-case reach v T + a_m T^2 > 0 and the empty tank passes nothing.
+    command = tank.gate_force(17.0, -0.007, EPS_J, EPS_J, PERIOD_S, 100.0)
+    assert command.force_N == 0.0
+    assert command.gated
+    # Moving backwards faster than a_m T_R, the force only brakes: passed.
+    command = tank.gate_force(17.0, -0.2, EPS_J, EPS_J, PERIOD_S, 100.0)
+    assert command.force_N == 17.0
+
+
+def test_gated_force_is_continuous_in_velocity_and_level():
+    # No threshold: a small change of v or H changes the force a little.
+    velocities = [-0.05 + 1e-4 * i for i in range(1000)]
+    forces_N = [
+        tank.gate_force(17.0, v, EPS_J + 1e-3, EPS_J, PERIOD_S, 100.0).force_N for v in velocities
+    ]
+    steps = [abs(b - a) for a, b in zip(forces_N, forces_N[1:], strict=False)]
+    # Largest slope of b / (b + c F): F^2 T / b per (m/s), times the 0.1 mm/s grid.
+    assert max(steps) <= 17.0**2 * PERIOD_S / 1e-3 * 1e-4 * 1.01
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        (math.nan, 1.0, 1.0),
+        (10.0, math.nan, 1.0),
+        (10.0, 1.0, math.nan),
+        (math.inf, 1.0, 1.0),
+        (10.0, -math.inf, 1.0),
+        (10.0, 1.0, math.inf),
+        (1e308, 1e308, 1e308),
+        (-1e308, 1e308, 5e-324),
+    ],
+)
+def test_non_finite_or_huge_inputs_give_a_finite_bounded_force(args):
+    force_N, velocity, level_J = args
+    command = tank.gate_force(force_N, velocity, level_J, EPS_J, PERIOD_S, 100.0)
+    assert math.isfinite(command.force_N) and math.isfinite(command.predicted_power_W)
+    if math.isfinite(force_N):
+        assert abs(command.force_N) <= abs(force_N)
+    else:
+        assert command.force_N == 0.0
 
 
 @settings(deadline=None, derandomize=True, max_examples=500)

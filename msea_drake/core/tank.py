@@ -17,14 +17,41 @@ Deviations (both on the safe side, written down here on purpose):
   instead of a rectangle rule on P_c: that is the energy the controller really
   exchanged with the robot, so the tank is passive in discrete time.
 - Budgeted gating. Literal eq. (23) only gates once H is already below eps,
-  so one tick can overshoot below the floor. Here a force whose predicted draw
-  over the next period, F (v T_R + a_m T_R^2 / 2), would take H below eps is
-  scaled down to use at most the remaining budget H - eps; when H <= eps this is eq. (23)'s
-  u = 0. The tank is also bounded above by H_max (eq. 22 alone is unbounded).
+  so one tick can overshoot below the floor. Here the draw of the held force
+  over the next period is bounded by the worst case of the displacement,
+  F dx <= |F| (s v T_R + a_m T_R^2) with s = sign(F): a discrete plant steps
+  x_k+1 = x_k + T_R v_k+1 (semi-implicit Euler, as Drake's discrete
+  MultibodyPlant does), so dx = v T_R + a T_R^2 with |a| <= a_m. That bound
+  holds whatever the sign of the velocity now: a force against a slow
+  backward motion (P_c = F v < 0 now) still injects energy once it has
+  turned the velocity around within the period. Testing only the sign of
+  F v (as the literal eq. 23 does) let such a force through and took H below
+  eps, and the force then flipped between 0 and ~17 N from tick to tick.
+  The force passed is f = |F| b / (b + c |F|) with b = H - eps and
+  c = s v T_R + a_m T_R^2: its worst-case draw f c stays below b, so H never
+  goes below eps, and f is a continuous function of v and H (no chatter);
+  f = |F| when c <= 0 (the force dissipates even in the worst case) and
+  f = 0 when b <= 0 and c > 0 (eq. 23's u = 0). With a full tank f differs
+  from F by the fraction of the budget one period could use (< 0.1 % on the
+  Section V scenario). The tank is also bounded above by H_max (eq. 22 alone
+  is unbounded).
+- Non-finite inputs fall to the safe side: a NaN or infinite desired force,
+  velocity or tank level gives no force (there is no trustworthy budget).
 """
 
 import math
+import sys
 from typing import NamedTuple
+
+_LARGEST_FINITE_J = sys.float_info.max
+
+
+def _finite_product(a: float, b: float) -> float:
+    """a b, saturated at the largest finite float instead of overflowing."""
+    product = a * b
+    if math.isfinite(product):
+        return product
+    return math.copysign(_LARGEST_FINITE_J, product) if product == product else 0.0
 
 
 class TankCommand(NamedTuple):
@@ -67,9 +94,18 @@ def charge_tank_J(
 
     Returns:
         H(t_k) = min(H_max, H(t_k-1) - F dx); the work done by the controller
-        on the robot leaves the tank (eq. 22).
+        on the robot leaves the tank (eq. 22). Always finite: a NaN or -inf
+        result (a non-finite or overflowing work, e.g. a NaN position) is
+        read as an empty tank, 0 J, so that the gate passes no injecting
+        force until the tank has been refilled by dissipation; +inf becomes
+        the largest finite H (or H_max).
     """
-    return min(tank_energy_before_J - applied_force_N * displacement_m, max_tank_energy_J)
+    energy_J = min(tank_energy_before_J - applied_force_N * displacement_m, max_tank_energy_J)
+    if math.isfinite(energy_J):
+        return energy_J
+    if energy_J == math.inf:
+        return _LARGEST_FINITE_J
+    return 0.0
 
 
 def gate_force(
@@ -82,31 +118,49 @@ def gate_force(
 ) -> TankCommand:
     """Eqs. (23)-(24) with the budgeted gating described in the module doc.
 
-    The draw over the next period is predicted as F (v T_R + a_max T_R^2 / 2):
-    the held force does work over the displacement, which the robot's own
-    acceleration (at most a_m = F_m / m_R) lengthens beyond v T_R.
-
     Args:
         desired_force_N: the stage law's F_C.
         velocity_m_per_s: xdot_R.
         tank_energy_now_J: H(s) now.
         min_tank_energy_J: eps > 0.
         control_period_s: T_R > 0 (the prediction horizon of the draw).
-        max_acceleration_m_per_s2: a_m >= 0 for the second-order term.
+        max_acceleration_m_per_s2: a_m >= 0, the largest |acceleration| of the
+            robot over the period (eq. 8); it bounds how far the robot can
+            move along the force beyond v T_R.
 
     Returns:
-        The force passed through (eq. 24) or reduced (eq. 23).
+        The force passed through (eq. 24) or reduced (eq. 23); the worst-case
+        draw over the next period is below H - eps, and the force is finite
+        and never larger in magnitude than the desired one.
     """
-    power_W = desired_force_N * velocity_m_per_s
-    if power_W <= 0.0:
-        return TankCommand(desired_force_N, power_W, False)
-    budget_J = tank_energy_now_J - min_tank_energy_J
-    draw_J = power_W * control_period_s + abs(desired_force_N) * (
-        0.5 * max_acceleration_m_per_s2 * control_period_s * control_period_s
+    if not (
+        math.isfinite(desired_force_N)
+        and math.isfinite(velocity_m_per_s)
+        and math.isfinite(tank_energy_now_J)
+    ):
+        return TankCommand(0.0, 0.0, desired_force_N != 0.0)
+    if desired_force_N == 0.0:
+        return TankCommand(0.0, 0.0, False)
+    magnitude_N = abs(desired_force_N)
+    direction = 1.0 if desired_force_N > 0.0 else -1.0
+    # Worst-case displacement along the force over one period (module doc).
+    reach_m = direction * velocity_m_per_s * control_period_s + (
+        max_acceleration_m_per_s2 * control_period_s * control_period_s
     )
-    if draw_J <= budget_J:
-        return TankCommand(desired_force_N, power_W, False)
+    if reach_m <= 0.0:
+        # Dissipates even in the worst case: eq. (24) passes it through.
+        return TankCommand(
+            desired_force_N, _finite_product(desired_force_N, velocity_m_per_s), False
+        )
+    budget_J = tank_energy_now_J - min_tank_energy_J
     if budget_J <= 0.0:
         return TankCommand(0.0, 0.0, True)
-    scale = budget_J / draw_J
-    return TankCommand(desired_force_N * scale, power_W * scale, True)
+    # f c < b, continuous in v and H; written as a ratio of terms that
+    # cannot overflow together (b / (b + c |F|) lies in (0, 1]).
+    scale = budget_J / (budget_J + reach_m * magnitude_N)
+    if not scale < 1.0:
+        return TankCommand(
+            desired_force_N, _finite_product(desired_force_N, velocity_m_per_s), False
+        )
+    force_N = desired_force_N * scale
+    return TankCommand(force_N, _finite_product(force_N, velocity_m_per_s), True)

@@ -56,7 +56,9 @@ def _run_stream(distance_fn, rate_fn, params, seed):
 
 SIGNALS = {
     "static": (lambda t: np.full_like(t, 1.0), lambda t: np.zeros_like(t)),
-    "ramp": (lambda t: 1.0 - 0.5 * t, lambda t: np.full_like(t, -0.5)),
+    # 0.5 m/s approach from 101 m to 1 m (ranges stay positive: the estimator
+    # clips negative readings to 0, issue 8).
+    "ramp": (lambda t: 101.0 - 0.5 * t, lambda t: np.full_like(t, -0.5)),
     "sinusoid": (
         lambda t: 1.0 + 0.3 * np.sin(2.0 * t),
         lambda t: 0.6 * np.cos(2.0 * t),
@@ -71,7 +73,7 @@ SLOPE_SIGMA_M_PER_S = NOISE_SIGMA_M / (SAMPLE_PERIOD_S * math.sqrt(10.0))
 @pytest.mark.parametrize("signal", sorted(SIGNALS))
 def test_line_fit_three_sigma_bound_and_unbiased_speed(signal):
     distance_fn, rate_fn = SIGNALS[signal]
-    params = EstimatorParams(perception_range_m=10.0)
+    params = EstimatorParams(perception_range_m=200.0)
     estimates, true_m, closing_true = _run_stream(distance_fn, rate_fn, params, seed=11)
     fraction_below = float(np.mean(estimates[:, 0] <= true_m))
     print(f"{signal}: fraction d_S <= true distance = {fraction_below:.5f}")
@@ -280,7 +282,8 @@ def test_mean_mode_lower_on_noisy_ramp_and_jumps_when_motion_stops():
     line = EstimatorParams(mode="line_fit")
     mean = EstimatorParams(mode="mean")
     rng = np.random.default_rng(8)
-    times = np.arange(2000) * SAMPLE_PERIOD_S
+    # 1.0 m down to 0.12 m (negative ranges would be clipped to 0).
+    times = np.arange(89) * SAMPLE_PERIOD_S
     readings = 1.0 - 0.5 * times + rng.normal(0.0, NOISE_SIGMA_M, times.size)
     window = empty_window(5)
     differences = []
@@ -347,3 +350,44 @@ def test_defaults():
     assert params.window_size == 5
     assert params.max_sample_age_s == pytest.approx(0.06)
     assert EstimatorParams(sample_period_s=0.01).max_sample_age_s == pytest.approx(0.03)
+
+
+def test_negative_ranges_are_clipped_to_zero():
+    """Issue 8: one valid sample of -1e30 m after four of 1 m gave 7e17 m."""
+    params = EstimatorParams()
+    window = empty_window(params.window_size)
+    for k in range(4):
+        window = push_to_window(*window, 0.02 * k, 1.0, params)
+    window = push_to_window(*window, 0.08, -1e30, params)
+    assert window[1][-1] == 0.0
+    estimate = estimate_from_window(*window, params)
+    # A line through (1, 1, 1, 1, 0) is 0.4 m at the newest sample, minus
+    # 3 sigma of its residuals: below every reading but the last.
+    assert estimate.num_samples == 5
+    assert -1.0 < estimate.distance_m < 0.4
+    assert estimate.closing_speed_m_per_s > 0.0
+
+
+@pytest.mark.parametrize("glitch_m", [-1e30, -1e308, -5e-324, -math.inf, 1e308])
+def test_two_point_fit_is_exact_at_the_newest_sample(glitch_m):
+    """The 2-point line cannot cancel: its value now is the newest (clipped) range."""
+    params = EstimatorParams()
+    window = empty_window(params.window_size)
+    window = push_to_window(*window, 0.0, 1.0, params)
+    window = push_to_window(*window, 0.02, glitch_m, params)
+    estimate = estimate_from_window(*window, params)
+    newest_m = min(max(glitch_m, 0.0), params.range_cap_m)
+    assert estimate.distance_m == newest_m - 3.0 * params.noise_sigma_floor_m
+    assert math.isfinite(estimate.closing_speed_m_per_s)
+
+
+def test_raw_window_with_out_of_range_values_is_clipped_like_a_push():
+    """A window from outside (a state vector) gets the same clipping."""
+    params = EstimatorParams()
+    times = (0.0, 0.02, 0.04, 0.06, 0.08)
+    clipped = estimate_from_window(times, (1.0, 1.0, 1.0, 1.0, 0.0), 5, params)
+    raw = estimate_from_window(times, (1.0, 1.0, 1.0, 1.0, -1e300), 5, params)
+    assert raw == clipped
+    far = estimate_from_window(times, (1e300,) * 5, 5, params)
+    assert far.distance_m > params.perception_range_m  # not perceived
+    assert far.distance_m < 2.0 * params.range_cap_m

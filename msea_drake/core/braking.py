@@ -58,6 +58,19 @@ Deviations from the paper and choices it leaves open, with reasons:
   for every state with v0 <= v_w and |a0| <= a_m; :func:`braking_distance_m`
   adds one period of peak speed so that the bound survives eq. (9), whose
   stretched d_R is not monotone.
+* Extreme finite inputs (issue 8: |v0| or |a0| near 1e308 returned 0, NaN or
+  raised OverflowError) never give a value below the true stop. Beyond
+  ``_EXACT_RANGE`` (in units of a_m^2 / j_m for v0 and a_m for a0, where the
+  closed forms' intermediate products could overflow) d_R is the bound
+  U ((|a0| + 2 a_m) / j_m + 2 U / a_m + T_R) with
+  U = max(v0, 0) + max(a0, 0)^2 / (2 j_m): U bounds the forward speed of the
+  stop (the acceleration only falls, at j_m, while it is positive) and the
+  bracket bounds the time spent moving forward plus eq. (9)'s stretch. It is
+  +inf when the stop is too long for a float: the only float that is not
+  below it. A stop shorter than ``_NEGLIGIBLE_STOP_TIME_S`` is not stretched
+  but charged its bound U T_R (eq. 9 would stretch it to one period), and a
+  closing motion (v0 > 0, or v0 = 0 < a0) never gets d_R = 0 by underflow:
+  the smallest positive float is returned instead.
 """
 
 import dataclasses
@@ -88,6 +101,19 @@ ACCELERATION_BEYOND_LIMIT_CHOICES = ("brake", "clip")
 
 # Default worst-case speed used when the velocity input is not finite.
 DEFAULT_NAN_SPEED_M_PER_S = 10.0
+
+# Largest |v0| / (a_m^2 / j_m) and |a0| / a_m for which the closed forms are
+# evaluated: their largest intermediate products are of order
+# (a0 / a_m)^3 a_m^3 / j_m^2 and (v0 j_m / a_m^2)^2 a_m^3 / j_m^2, far from
+# overflow here. Beyond it the overflow-free bound of the module doc is used.
+_EXACT_RANGE = 1e60
+
+# Smallest positive float: d_R of a closing motion whose stop underflows.
+_SMALLEST_DISTANCE_M = 5e-324
+
+# Above this many periods eq. (9)'s ceil is not evaluated (it would lose the
+# integer or overflow); the stretch is bounded by 1 + T_R / t_b instead.
+_MAX_EXACT_PERIOD_COUNT = 2.0**52
 
 
 @dataclasses.dataclass(frozen=True)
@@ -462,6 +488,8 @@ def _control_period_count(t_b: float, control_period_s: float) -> int:
     that integer, so floating-point noise never adds a period.
     """
     ratio = t_b / control_period_s
+    if not ratio <= _MAX_EXACT_PERIOD_COUNT:
+        raise ValueError(f"t_b / T_R = {ratio!r} is out of range: it must be <= 2^52")
     nearest = round(ratio)
     if nearest >= 1 and abs(ratio - nearest) <= _CEIL_RELATIVE_TOLERANCE * ratio:
         return nearest
@@ -480,8 +508,32 @@ def _sampled_time_scale(t_b: float, control_period_s: float) -> float:
     """
     if control_period_s <= 0.0 or t_b <= _NEGLIGIBLE_STOP_TIME_S:
         return 1.0
+    if t_b > _MAX_EXACT_PERIOD_COUNT * control_period_s:
+        # n_b T_R / t_b <= 1 + T_R / t_b, and both are 1 to within 2^-52.
+        return 1.0 + control_period_s / t_b
     n_b = _control_period_count(t_b, control_period_s)
     return max(n_b * control_period_s / t_b, 1.0)
+
+
+def _beyond_exact_range(v0: float, a0: float, a_m: float, j_m: float) -> bool:
+    """True when (v0, a0) is too large for the closed forms (see _EXACT_RANGE)."""
+    return abs(a0) > _EXACT_RANGE * a_m or abs(v0) > _EXACT_RANGE * (a_m * (a_m / j_m))
+
+
+def _forward_speed_bound(v0: float, a0: float, j_m: float) -> float:
+    """U = max(v0, 0) + max(a0, 0)^2 / (2 j_m) >= the forward speed of the stop."""
+    rise = a0 * (a0 / (2.0 * j_m)) if a0 > 0.0 else 0.0
+    return max(v0, 0.0) + rise
+
+
+def _travel_bound_m(v0: float, a0: float, a_m: float, j_m: float, control_period_s: float) -> float:
+    """Overflow-free upper bound of the sampled d_R (module doc); may be +inf."""
+    speed = _forward_speed_bound(v0, a0, j_m)
+    if speed <= 0.0:
+        return 0.0
+    forward_time_s = (abs(a0) + 2.0 * a_m) / j_m + 2.0 * (speed / a_m) + control_period_s
+    # Both factors are >= 0 and not NaN: the product is finite or +inf.
+    return speed * forward_time_s
 
 
 def plan_stop(
@@ -519,6 +571,12 @@ def plan_stop(
     a0 = float(a0_m_per_s2)
     if not (math.isfinite(v0) and math.isfinite(a0)):
         v0, a0 = _fault_state(v0, a_m, nan_speed_m_per_s)
+    if _beyond_exact_range(v0, a0, a_m, j_m):
+        raise ValueError(
+            f"(v0, a0) = ({v0!r}, {a0!r}) is out of range: a stop profile needs |v0| <="
+            f" {_EXACT_RANGE:g} a_m^2 / j_m and |a0| <= {_EXACT_RANGE:g} a_m (use"
+            " braking_distance_m for a bound on any input)"
+        )
     durations: tuple[float, ...] = ()
     jerks: tuple[float, ...] = ()
     v_main, a_main = v0, a0
@@ -588,13 +646,24 @@ def braking_distance_m(
     control_period_s = limits.control_period_s
     if not (math.isfinite(v0) and math.isfinite(a0)):
         v_worst, a_worst = _fault_state(v0, a_m, nan_speed_m_per_s)
+        if _beyond_exact_range(v_worst, a_worst, a_m, j_m):
+            return _travel_bound_m(v_worst, a_worst, a_m, j_m, control_period_s)
         _, travel = _continuous_stop_scalars(v_worst, a_worst, a_m, j_m)
         peak_speed = v_worst + a_m * a_m / (2.0 * j_m)
         return travel + control_period_s * peak_speed
+    if _beyond_exact_range(v0, a0, a_m, j_m):
+        return _travel_bound_m(v0, a0, a_m, j_m, control_period_s)
     t_b, travel = _stop_scalars(v0, a0, a_m, j_m, limits.clip_acceleration)
-    if control_period_s > 0.0 and travel > 0.0:
-        # Uniform time stretch: distances scale by the same factor (eq. (9)).
-        travel *= _sampled_time_scale(t_b, control_period_s)
+    if control_period_s > 0.0:
+        if t_b <= _NEGLIGIBLE_STOP_TIME_S:
+            # Eq. (9) stretches it to one period, travel T_R / t_b <= U T_R.
+            travel = max(travel, _forward_speed_bound(v0, a0, j_m) * control_period_s)
+        elif travel > 0.0:
+            # Uniform time stretch: distances scale by the same factor (eq. (9)).
+            travel *= _sampled_time_scale(t_b, control_period_s)
+    if travel <= 0.0 and (v0 > 0.0 or (v0 == 0.0 and a0 > 0.0)):
+        # A closing motion always needs some room: never 0 by underflow.
+        return _SMALLEST_DISTANCE_M
     return travel
 
 
@@ -628,12 +697,20 @@ def braking_time_s(
     a_m = limits.max_acceleration_m_per_s2
     v0 = float(v0_m_per_s)
     a0 = float(a0_m_per_s2)
+    j_m = limits.max_jerk_m_per_s3
     if not (math.isfinite(v0) and math.isfinite(a0)):
         v0, a0 = _fault_state(v0, a_m, nan_speed_m_per_s)
-    t_b, _ = _stop_scalars(v0, a0, a_m, limits.max_jerk_m_per_s3, limits.clip_acceleration)
     control_period_s = limits.control_period_s
+    if _beyond_exact_range(v0, a0, a_m, j_m):
+        # Bound of the stop time (module doc), by the (v, a) -> (-v, -a)
+        # symmetry for either direction; finite or +inf.
+        speed = abs(v0) + a0 * (a0 / (2.0 * j_m))
+        return (abs(a0) + 2.0 * a_m) / j_m + 2.0 * (speed / a_m) + control_period_s
+    t_b, _ = _stop_scalars(v0, a0, a_m, j_m, limits.clip_acceleration)
     if control_period_s <= 0.0 or t_b <= 0.0:
         return t_b
+    if t_b > _MAX_EXACT_PERIOD_COUNT * control_period_s:
+        return t_b + control_period_s
     # Exactly n_b T_R (no t_b * scale rounding), so equal period counts give
     # equal times.
     return _control_period_count(t_b, control_period_s) * control_period_s

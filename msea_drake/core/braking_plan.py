@@ -94,12 +94,12 @@ def _profile_kinematics(
     slope = jerk if a_star >= decel_0 else -jerk
     dt1 = abs(a_star - decel_0) / jerk
     dv1 = decel_0 * dt1 + 0.5 * slope * dt1 * dt1
-    x1 = v0 * dt1 - 0.5 * decel_0 * dt1 * dt1 - slope * dt1**3 / 6.0
+    x1 = v0 * dt1 - 0.5 * decel_0 * dt1 * dt1 - slope * dt1 * dt1 * dt1 / 6.0
     v1 = v0 - dv1
     x2 = v1 * plateau_s - 0.5 * a_star * plateau_s * plateau_s
     v2 = v1 - a_star * plateau_s
     dt3 = a_star / jerk
-    x3 = v2 * dt3 - 0.5 * a_star * dt3 * dt3 + jerk * dt3**3 / 6.0
+    x3 = v2 * dt3 - 0.5 * a_star * dt3 * dt3 + jerk * dt3 * dt3 * dt3 / 6.0
     dv = dv1 + a_star * plateau_s + 0.5 * a_star * a_star / jerk
     return dt1, dt3, dv, x1 + x2 + x3
 
@@ -164,7 +164,7 @@ def _literal_plan(v0, decel_0, energy_to_dissipate, distance, mass, a_max, jerk)
         dt1, dt3, _, ramp_up_m = _profile_kinematics(v0, decel_0, a_star, jerk, 0.0)
         # Ramp-up distance alone: subtract the ramp-down part of the call above.
         slope = jerk if a_star >= decel_0 else -jerk
-        ramp_up_m = v0 * dt1 - 0.5 * decel_0 * dt1 * dt1 - slope * dt1**3 / 6.0
+        ramp_up_m = v0 * dt1 - 0.5 * decel_0 * dt1 * dt1 - slope * dt1 * dt1 * dt1 / 6.0
         v1 = v0 - (decel_0 * dt1 + 0.5 * slope * dt1 * dt1)
         plateau_room_m = max(distance - ramp_up_m - ramp_down_m, 0.0)
         if v1 <= 0.0:
@@ -174,7 +174,7 @@ def _literal_plan(v0, decel_0, energy_to_dissipate, distance, mass, a_max, jerk)
         else:
             plateau_s = v1 / a_star
         v2 = v1 - a_star * plateau_s
-        ramp_down_m = v2 * dt3 - 0.5 * a_star * dt3 * dt3 + jerk * dt3**3 / 6.0
+        ramp_down_m = v2 * dt3 - 0.5 * a_star * dt3 * dt3 + jerk * dt3 * dt3 * dt3 / 6.0
     return BrakingPlan(decel_0, a_star, dt1, plateau_s, dt3, jerk)
 
 
@@ -202,7 +202,9 @@ def plan_braking(
 
     Returns:
         The plan, or None when there is nothing to brake (dE <= 0, or the
-        robot is not moving towards the obstacle).
+        robot is not moving towards the obstacle) or when no finite plan
+        exists (inputs near the float range). A "literal" plan that is not
+        finite falls back to the "exact" one.
     """
     require_choice("mode", mode, BRAKING_PLAN_MODES)
     values = (
@@ -221,24 +223,45 @@ def plan_braking(
         max(-initial_force_N / mass_kg, -max_deceleration_m_per_s2),
         max_deceleration_m_per_s2,
     )
-    kinetic_J = 0.5 * mass_kg * velocity_m_per_s**2
+    kinetic_J = 0.5 * mass_kg * velocity_m_per_s * velocity_m_per_s
     end_speed = math.sqrt(max(kinetic_J - energy_to_dissipate_J, 0.0) * 2.0 / mass_kg)
     distance = max(available_distance_m, 0.0)
-    if mode == "exact":
-        return _exact_plan(
-            velocity_m_per_s,
-            decel_0,
-            velocity_m_per_s - end_speed,
-            distance,
-            max_deceleration_m_per_s2,
-            max_jerk_m_per_s3,
+    plan = None
+    if mode == "literal":
+        plan = _checked(
+            _literal_plan(
+                velocity_m_per_s,
+                decel_0,
+                energy_to_dissipate_J,
+                distance,
+                mass_kg,
+                max_deceleration_m_per_s2,
+                max_jerk_m_per_s3,
+            )
         )
-    return _literal_plan(
-        velocity_m_per_s,
-        decel_0,
-        energy_to_dissipate_J,
-        distance,
-        mass_kg,
-        max_deceleration_m_per_s2,
-        max_jerk_m_per_s3,
-    )
+    if plan is None:
+        # Also the fallback of a literal plan that did not converge to a
+        # finite profile (e.g. a speed near the float range).
+        plan = _checked(
+            _exact_plan(
+                velocity_m_per_s,
+                decel_0,
+                velocity_m_per_s - end_speed,
+                distance,
+                max_deceleration_m_per_s2,
+                max_jerk_m_per_s3,
+            )
+        )
+    return plan
+
+
+def _checked(plan: BrakingPlan) -> BrakingPlan | None:
+    """The plan if every field is finite and every duration >= 0, else None.
+
+    None is the controller's no-plan behaviour (stiffness ramp with critical
+    damping), so a degenerate plan can never command a NaN force.
+    """
+    durations = (plan.ramp_up_s, plan.plateau_s, plan.ramp_down_s)
+    if all(math.isfinite(value) for value in plan) and min(durations) >= 0.0:
+        return plan
+    return None

@@ -50,7 +50,9 @@ Sample policy of ``push_to_window`` (documented fail-safe choices):
   ``EstimatorParams.range_cap_m`` instead of being ignored; ignoring it would
   make an empty scene look like a dead sensor and trigger the fail-safe stop.
 * ``-inf`` range: "too close to measure" (REP 117) is stored as 0.0, the
-  safe side.
+  safe side, and so is any negative finite range: a distance is never
+  negative, and an unclipped glitch of, say, -1e30 m made the line fit
+  cancel to a huge positive distance (7e17 m, issue 8).
 * Finite ranges are clipped to ``range_cap_m`` = d_P + 3 sigma_floor + 1 mm:
   beyond the perception range d_P the sensor is not trusted (Section III.D),
   and the cap keeps an obstacle that enters the range from producing a huge
@@ -241,19 +243,37 @@ def estimate_from_window(
         )
     sigma_floor_m = params.noise_sigma_floor_m
     if n == 1:
-        distance_m = ranges_m[-1] - SIGMA_MULTIPLIER * sigma_floor_m
+        range_m = ranges_m[-1]
+        if not 0.0 <= range_m <= params.range_cap_m:
+            range_m = _clip_range(range_m, params.range_cap_m)
+        distance_m = range_m - SIGMA_MULTIPLIER * sigma_floor_m
         if not math.isfinite(distance_m):
             return FAIL_SAFE_ESTIMATE
         return RangeEstimate(float(distance_m), 0.0, sigma_floor_m, 1)
 
     first = length - n
     times = times_s[first:]
-    ranges = ranges_m[len(ranges_m) - n :]
+    # A window handed in from outside (e.g. a Drake state vector) gets the
+    # push policy's clipping too: ranges in [0, range_cap_m] keep every sum
+    # below bounded and free of cancellation.
+    range_cap_m = params.range_cap_m
+    ranges = [
+        range_m if 0.0 <= range_m <= range_cap_m else _clip_range(range_m, range_cap_m)
+        for range_m in ranges_m[len(ranges_m) - n :]
+    ]
     newest_time_s = times[-1]
+    if n == 2 and params.mode == "line_fit":
+        # The line through two points is exact at the newest one.
+        dt_s = newest_time_s - times[0]
+        slope_m_per_s = (ranges[1] - ranges[0]) / dt_s if dt_s > 0.0 else 0.0
+        return _checked_estimate(
+            ranges[1] - SIGMA_MULTIPLIER * sigma_floor_m, -slope_m_per_s, sigma_floor_m, n
+        )
     inverse_n = 1.0 / n
     # Times relative to the newest sample keep the fit well conditioned at
-    # large absolute times; the line's value "now" is then its intercept.
-    mean_tau_s = (sum(times) - n * newest_time_s) * inverse_n
+    # large absolute times (and cannot overflow); the line's value "now" is
+    # then its intercept.
+    mean_tau_s = sum(time_s - newest_time_s for time_s in times) * inverse_n
     mean_range_m = sum(ranges) * inverse_n
     mean_time_s = newest_time_s + mean_tau_s
     s_tt = 0.0
@@ -284,8 +304,27 @@ def estimate_from_window(
 
     # DEVIATION: the rated sensor noise floors sigma (module docstring).
     sigma_m = sigma_window_m if sigma_window_m > sigma_floor_m else sigma_floor_m
-    distance_m = center_m - SIGMA_MULTIPLIER * sigma_m
-    closing_speed_m_per_s = -slope_m_per_s
+    return _checked_estimate(center_m - SIGMA_MULTIPLIER * sigma_m, -slope_m_per_s, sigma_m, n)
+
+
+def _clip_range(range_m: float, range_cap_m: float) -> float:
+    """Clips a finite stored range into [0, cap] as the push policy would.
+
+    A non-finite value cannot come from ``push_to_window`` (it maps +-inf to
+    the cap or 0): in a window it means corrupted state, so it is returned
+    as NaN and the estimate falls back to ``FAIL_SAFE_ESTIMATE``.
+    """
+    if not math.isfinite(range_m):
+        return math.nan
+    if range_m > range_cap_m:
+        return range_cap_m
+    return 0.0  # negative: adjacent, the safe side.
+
+
+def _checked_estimate(
+    distance_m: float, closing_speed_m_per_s: float, sigma_m: float, n: int
+) -> RangeEstimate:
+    """The estimate, or the fail-safe one if any part is not finite."""
     if not (
         math.isfinite(distance_m)
         and math.isfinite(closing_speed_m_per_s)
@@ -375,7 +414,7 @@ def push_to_window(
     range_cap_m = params.range_cap_m
     if range_m > range_cap_m:  # includes +inf: nothing within the range.
         range_m = range_cap_m
-    elif range_m == -math.inf:  # too close to measure: adjacent.
+    elif not range_m >= 0.0:  # -inf (too close to measure) or negative: adjacent.
         range_m = 0.0
     if count > 0:
         gap_s = time_s - times[-1]

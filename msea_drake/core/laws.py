@@ -15,6 +15,9 @@ the spring is switched off (k = 0).
 """
 
 import math
+import sys
+
+_LARGEST_FINITE = sys.float_info.max
 
 # Below this speed (m/s) the power law (21) cannot be evaluated (P_c -> 0 as
 # v -> 0 anyway, so no damping correction is needed there).
@@ -36,18 +39,38 @@ def impedance_force_N(
         velocity_m_per_s: xdot_R.
 
     Returns:
-        F_C in N.
+        F_C in N; finite for any input: an overflowing force saturates at the
+        largest float (the caller clips it to F_m) and a NaN one (e.g. a NaN
+        measurement, or inf - inf) is 0, no force.
     """
-    return stiffness_N_per_m * error_m - damping_N_s_per_m * velocity_m_per_s
+    force_N = stiffness_N_per_m * error_m - damping_N_s_per_m * velocity_m_per_s
+    if math.isfinite(force_N):
+        return force_N
+    return _saturated(force_N)
+
+
+def _saturated(value: float) -> float:
+    """+-inf -> +-largest float, NaN -> 0 (the safe side of a force or energy)."""
+    if value != value:
+        return 0.0
+    return math.copysign(_LARGEST_FINITE, value)
 
 
 def total_energy_J(
     mass_kg: float, stiffness_N_per_m: float, error_m: float, velocity_m_per_s: float
 ) -> float:
-    """Total energy of the robot and virtual spring, eq. (5), in J."""
-    return 0.5 * mass_kg * velocity_m_per_s * velocity_m_per_s + 0.5 * stiffness_N_per_m * (
+    """Total energy of the robot and virtual spring, eq. (5), in J.
+
+    Saturates at the largest finite float instead of overflowing; NaN for a
+    NaN input is reported as that largest value (unknown energy: assume the
+    worst).
+    """
+    energy_J = 0.5 * mass_kg * velocity_m_per_s * velocity_m_per_s + 0.5 * stiffness_N_per_m * (
         error_m * error_m
     )
+    if math.isfinite(energy_J):
+        return energy_J
+    return _LARGEST_FINITE
 
 
 def controller_power_W(force_N: float, velocity_m_per_s: float) -> float:
@@ -73,8 +96,11 @@ def energy_limited_stiffness_N_per_m(
 
     Returns:
         k in [0, nominal] such that E_tot(k) <= energy_limit whenever the
-        kinetic energy alone is below the limit.
+        kinetic energy alone is below the limit; 0 (no spring) when the
+        error or the velocity is NaN.
     """
+    if error_m != error_m or velocity_m_per_s != velocity_m_per_s:
+        return 0.0
     kinetic_J = 0.5 * mass_kg * velocity_m_per_s * velocity_m_per_s
     spring_sq_m2 = error_m * error_m
     if kinetic_J + 0.5 * nominal_stiffness_N_per_m * spring_sq_m2 <= energy_limit_J:
@@ -154,13 +180,16 @@ def tracking_damping_N_s_per_m(
         saturation_N_s_per_m: b_sat > 0.
 
     Returns:
-        b in [0, b_sat].
+        b in [0, b_sat]; b_sat when b_raw is NaN.
     """
     numerator_N = stiffness_N_per_m * error_m - desired_force_N
     if abs(velocity_m_per_s) < _MIN_SPEED_FOR_POWER_LAW_M_PER_S:
         raw = math.inf if numerator_N > 0.0 else 0.0
     else:
         raw = numerator_N / velocity_m_per_s
+    if raw != raw:
+        # NaN (a NaN input, or inf / inf): brake as hard as Remark 7 allows.
+        return saturation_N_s_per_m
     if raw <= 0.0:
         return 0.0
     if raw == math.inf:

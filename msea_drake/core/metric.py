@@ -11,8 +11,11 @@ d(t_k) = dbar(t_k) - (d_R(t_k) + d_O(t_k)), dbar = min(d_S, d_P).
 - d_S is the held 3-sigma estimate (``msea_drake.core.estimator``, eq. 11).
 
 Fault policy (safe side): with no sample, or a sample older than the
-estimator's ``max_sample_age_s``, or a non-finite d_S, the obstacle is assumed
-adjacent (d_S = 0), so d < 0 and the FSM expects a collision.
+estimator's ``max_sample_age_s``, or a non-finite d_S, or a NaN or infinite
+sample count, the obstacle is assumed adjacent (d_S = 0), so d < 0 and the
+FSM expects a collision. Speeds beyond 1000 m/s and accelerations beyond
+1000 a_m (glitches) are clipped, and d_S below -d_P is raised to -d_P, so
+every output is finite for any input.
 """
 
 import dataclasses
@@ -118,15 +121,21 @@ def safety_metric(
     robot_velocity_m_per_s = _clip(
         robot_velocity_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S
     )
+    # num_samples may arrive as a float from a state vector: NaN, inf or a
+    # fraction below 1 count as "no estimate".
     fresh = (
         num_samples >= 1
+        and num_samples != math.inf
         and sample_age_s <= estimator.max_sample_age_s
         and math.isfinite(distance_estimate_m)
     )
-    distance = distance_estimate_m if fresh else 0.0
+    # A distance below -d_P carries no more information than "adjacent"; the
+    # clip keeps d finite for any finite glitch.
+    distance = max(distance_estimate_m, -estimator.perception_range_m) if fresh else 0.0
     perceived = fresh and distance < estimator.perception_range_m
     if perceived and num_samples >= 2 and math.isfinite(closing_speed_m_per_s):
-        speed = closing_speed_m_per_s  # Remark 2.
+        # Remark 2; an impossible closing speed is clipped like the robot's.
+        speed = _clip(closing_speed_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S)
     else:
         speed = robot_velocity_m_per_s  # Remark 4.
     if perceived or not fresh:

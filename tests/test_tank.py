@@ -1,5 +1,6 @@
 """Tests of the energy tank, eqs. (22)-(24) (msea_drake.core.tank)."""
 
+import itertools
 import math
 
 import pytest
@@ -127,7 +128,7 @@ def test_gated_force_is_continuous_in_velocity_and_level():
     forces_N = [
         tank.gate_force(17.0, v, EPS_J + 1e-3, EPS_J, PERIOD_S, 100.0).force_N for v in velocities
     ]
-    steps = [abs(b - a) for a, b in zip(forces_N, forces_N[1:], strict=False)]
+    steps = [abs(b - a) for a, b in itertools.pairwise(forces_N)]
     # Largest slope of b / (b + c F): F^2 T / b per (m/s), times the 0.1 mm/s grid.
     assert max(steps) <= 17.0**2 * PERIOD_S / 1e-3 * 1e-4 * 1.01
 

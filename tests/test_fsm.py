@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from msea_drake.core.fsm import Stage, StageSwitchingParams, next_stage
+from msea_drake.core.fsm import FsmState, Stage, StageSwitchingParams, next_stage, step_fsm
 
 PARAMS = StageSwitchingParams()  # d_delta = 0.1 m, F_delta = 0.5 N, dwell 50 ms
 D_DELTA = PARAMS.distance_margin_m
@@ -210,3 +210,71 @@ def test_immediate_safety_switch_after_release():
 def test_switching_params_validation(field, value):
     with pytest.raises(ValueError, match=field):
         StageSwitchingParams(**{field: value})
+
+
+def _run_memory_fsm(samples, params=PARAMS, period_s=1e-3):
+    """Runs step_fsm on (d, F_I, clear) per tick; returns the stage sequence."""
+    state = FsmState()
+    stages = [state.stage]
+    for k, (distance_m, force_N, clear) in enumerate(samples):
+        state = step_fsm(state, k * period_s, distance_m, force_N, params, obstacle_clear=clear)
+        stages.append(state.stage)
+    return stages, state
+
+
+def _cycles(stages):
+    compact = [s for i, s in enumerate(stages) if i == 0 or s != stages[i - 1]]
+    return sum(
+        1
+        for a, b, c in zip(compact, compact[1:], compact[2:], strict=False)
+        if (a, b, c) == (1, 2, 1)
+    )
+
+
+def test_one_cycle_per_approach():
+    """Remark 8: a flickering d gives one I -> II -> I cycle, then II holds."""
+    # 100 ms blocks alternating "stale" (d = -1) and "fresh, room" (d = 1),
+    # the obstacle perceived all the time (not clear): one approach.
+    samples = [((-1.0 if (k // 100) % 2 == 0 else 1.0), 0.0, False) for k in range(2000)]
+    stages, state = _run_memory_fsm(samples)
+    assert _cycles(stages) == 1
+    assert stages[-1] == STAGE_II
+    assert state.returns_this_approach == 1
+
+
+def test_a_clear_obstacle_or_a_contact_starts_a_new_approach():
+    flicker = [((-1.0 if (k // 100) % 2 == 0 else 1.0), 0.0, False) for k in range(400)]
+    clear = [(1.0, 0.0, True)] * 100
+    stages, _ = _run_memory_fsm(flicker + clear + flicker)
+    compact = [s for i, s in enumerate(stages) if i == 0 or s != stages[i - 1]]
+    # Approach 1: one cycle, then II holds until the obstacle is seen clear
+    # (that ends the approach and releases II); approach 2: one cycle, II holds.
+    assert compact == [1, 2, 1, 2, 1, 2, 1, 2]
+    assert stages[400] == STAGE_II and stages[401] == STAGE_I
+    contact = [(-1.0, 2.0, False)] * 100 + [(-1.0, 0.0, False)] * 100
+    stages, state = _run_memory_fsm(flicker + contact + [(1.0, 0.0, False)] * 100)
+    # The return after the contact is that approach's one return.
+    assert stages[-1] == STAGE_I
+    assert state.returns_this_approach == 1
+
+
+def test_step_fsm_matches_next_stage_without_flicker():
+    """On a clean approach the memory changes nothing (I -> II -> III -> II -> I)."""
+    samples = (
+        [(1.0, 0.0, True)] * 50
+        + [(-0.5, 0.0, False)] * 100
+        + [(-0.5, 3.0, False)] * 100
+        + [(-0.5, 0.0, False)] * 100
+        + [(1.0, 0.0, False)] * 100
+    )
+    stages, state = _run_memory_fsm(samples)
+    compact = [s for i, s in enumerate(stages) if i == 0 or s != stages[i - 1]]
+    assert compact == [1, 2, 3, 2, 1]
+    assert state.num_switches == 4
+
+
+@pytest.mark.parametrize("bad_stage", [0, 7, -3])
+def test_step_fsm_reads_a_corrupted_stage_as_contact(bad_stage):
+    state = FsmState(stage=bad_stage)
+    new = step_fsm(state, 1.0, 1.0, 5.0, PARAMS, obstacle_clear=False)
+    assert new.stage == STAGE_III

@@ -20,11 +20,25 @@ conservative stage (II -> I, III -> II, III -> I) only: entering Stage II or
 III is a safety reaction and is never delayed. A non-finite d is read as
 "collision expected" (d = -inf) and a non-finite F_I as "in contact": faults
 fall to the more conservative stage.
+
+One I -> II -> I cycle per approach (Remark 8, interpretation.md): an
+*approach* begins when the obstacle is out of the perception range with fresh
+data (dbar = d_P) or at a contact (entry into Stage III) and lasts until the
+next such moment. Within one approach Stage II may be left for Stage I only
+once; a later entry into Stage II on the same approach holds it until the
+contact (III) or until the approach is over. Without this memory a sensor
+that drops 60 % of its samples made the robot cycle I -> II -> I fourteen
+times on two approaches (stale data reads as "obstacle adjacent", fresh
+data as "clear"), each cycle a stiffness drop and a 0.2 s blend back.
+:func:`step_fsm` keeps that memory in :class:`FsmState`; :func:`next_stage`
+is the memory-less table (its ``allow_return_to_free_motion`` argument is
+what the memory decides).
 """
 
 import dataclasses
 import enum
 import math
+from typing import NamedTuple
 
 from msea_drake.core.validation import require_non_negative, require_positive
 
@@ -66,15 +80,20 @@ def next_stage(
     safety_metric_m: float,
     interaction_force_N: float,
     params: StageSwitchingParams,
+    *,
+    allow_return_to_free_motion: bool = True,
 ) -> Stage:
     """Applies the transition table once.
 
     Args:
         stage: the current stage.
-        time_in_stage_s: time since the last switch (s).
+        time_in_stage_s: time since the last switch (s); NaN counts as "the
+            dwell is not over" (no relaxing transition).
         safety_metric_m: d of eq. (7), in m.
         interaction_force_N: F_I (N, any sign; its magnitude is used).
         params: thresholds.
+        allow_return_to_free_motion: False blocks II -> I (this approach
+            has had its I -> II -> I cycle, see the module doc).
 
     Returns:
         The stage for the next control period.
@@ -93,7 +112,11 @@ def next_stage(
     if stage == Stage.COLLISION_EXPECTED:
         if in_contact:
             return Stage.AT_CONTACT
-        if safety_metric_m >= params.distance_margin_m and dwell_done:
+        if (
+            safety_metric_m >= params.distance_margin_m
+            and dwell_done
+            and allow_return_to_free_motion
+        ):
             return Stage.FREE_MOTION
         return stage
     # Stage.AT_CONTACT
@@ -102,3 +125,68 @@ def next_stage(
             return Stage.COLLISION_EXPECTED
         return Stage.FREE_MOTION
     return stage
+
+
+class FsmState(NamedTuple):
+    """What the stage FSM carries from one tick to the next.
+
+    Attributes:
+        stage: the current stage (a ``Stage`` value).
+        entry_time_s: when it was entered (s).
+        num_switches: stage switches so far.
+        returns_this_approach: II -> I returns since the approach began
+            (0 or 1, see the module doc).
+    """
+
+    stage: int = int(Stage.FREE_MOTION)
+    entry_time_s: float = 0.0
+    num_switches: int = 0
+    returns_this_approach: int = 0
+
+
+def step_fsm(
+    state: FsmState,
+    time_s: float,
+    safety_metric_m: float,
+    interaction_force_N: float,
+    params: StageSwitchingParams,
+    *,
+    obstacle_clear: bool,
+) -> FsmState:
+    """One FSM tick with the one-cycle-per-approach memory (module doc).
+
+    Args:
+        state: the state after the previous tick.
+        time_s: now (s).
+        safety_metric_m: d of eq. (7), in m.
+        interaction_force_N: F_I (N).
+        params: thresholds.
+        obstacle_clear: True when the obstacle is beyond the perception range
+            with fresh data (``SafetyMetric.perceived_distance_m >= d_P``):
+            the approach is over. A stale or missing estimate is not clear.
+
+    Returns:
+        The new state (``state`` itself when nothing changed).
+    """
+    returns = 0 if obstacle_clear else int(state.returns_this_approach)
+    try:
+        stage = Stage(int(state.stage))
+    except (ValueError, OverflowError):
+        stage = Stage.AT_CONTACT  # corrupted state: the conservative stage.
+    new_stage = next_stage(
+        stage,
+        time_s - state.entry_time_s,
+        safety_metric_m,
+        interaction_force_N,
+        params,
+        allow_return_to_free_motion=returns < 1,
+    )
+    if new_stage == stage:
+        if returns == state.returns_this_approach and stage == state.stage:
+            return state
+        return state._replace(stage=int(stage), returns_this_approach=returns)
+    if new_stage == Stage.AT_CONTACT:
+        returns = 0  # a contact ends the approach.
+    elif stage == Stage.COLLISION_EXPECTED and new_stage == Stage.FREE_MOTION:
+        returns += 1
+    return FsmState(int(new_stage), float(time_s), int(state.num_switches) + 1, returns)

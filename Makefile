@@ -10,12 +10,18 @@ OUT ?= out/paper
 setup: $(VENV)/.installed
 
 $(VENV)/.installed: pyproject.toml
+	@echo "make: creating the virtual environment $(VENV) (first run only)"
 	$(PYTHON) -m venv $(VENV)
+	@echo "make: upgrading pip"
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	@echo "make: installing msea_drake with drake, numpy, matplotlib and the test tools"
+	@echo "make: from PyPI (about a minute on the first run; pip prints nothing meanwhile)"
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@echo "make: $(VENV) is ready"
 	touch $@
 
 paper: setup
+	@echo "make: running IC, SEA and MSEA on the paper scenario into $(OUT)"
 	$(BIN)/msea-drake paper --out $(OUT)
 
 test: setup lint

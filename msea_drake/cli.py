@@ -1,21 +1,106 @@
-"""Command line: ``msea-drake [paper|describe|view] ...``."""
+"""Command line: ``msea-drake [paper|describe|view] ...``.
+
+Every bad input (an option value, a scenario file, a scenario value) ends the
+command with exit code 2 and one line on stderr,
+``error: <key path or file>: <value>: <what is allowed>``, and never with a
+traceback; ``--debug`` shows the traceback as well. Any other failure exits
+with code 1 and one ``error:`` line.
+"""
 
 import argparse
+import math
 import sys
+import traceback
 from pathlib import Path
 
 from msea_drake.scenario import CONTROLLER_NAMES, load_scenario
+
+#: Exit code of a refused input (argparse's own convention).
+EXIT_BAD_INPUT = 2
+#: Exit code of a run that failed for another reason.
+EXIT_FAILURE = 1
+
+_CONTROLLER_NAMES = CONTROLLER_NAMES
+_COMMANDS = ("paper", "view", "describe")
+
+# Meshcat refuses privileged ports; 0 is not offered (use the default).
+_MIN_PORT, _MAX_PORT = 1024, 65535
+
+
+class InputError(Exception):
+    """A refused input: ``str()`` is ``"<where>: <value>: <what is allowed>"``."""
+
+    def __init__(self, where: str, value: str, allowed: str):
+        super().__init__(f"{where}: {value}: {allowed}")
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one ``error:`` line and exit code 2."""
+
+    def error(self, message: str):
+        # argparse words it "argument --rate: <type message>"; keep one line.
+        if message.startswith("argument "):
+            message = message[len("argument ") :]
+        self.exit(EXIT_BAD_INPUT, f"error: {message}\n")
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number")
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _number(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text}: must be > 0")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = _number(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"{text}: must be >= 0 (0: as fast as possible)")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be an integer >= 0") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text}: must be an integer >= 0")
+    return value
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not _MIN_PORT <= value <= _MAX_PORT:
+        raise argparse.ArgumentTypeError(
+            f"{text}: must be an integer in [{_MIN_PORT}, {_MAX_PORT}] (unprivileged TCP port)"
+        )
+    return value
 
 
 def _controllers(text: str) -> tuple[str, ...]:
     names = tuple(name.strip().upper() for name in text.split(",") if name.strip())
     for name in names:
-        if name not in CONTROLLER_NAMES:
+        if name not in _CONTROLLER_NAMES:
             raise argparse.ArgumentTypeError(
-                f"controller {name!r} is not one of {', '.join(CONTROLLER_NAMES)}"
+                f"{name!r}: must be a comma-separated subset of {','.join(_CONTROLLER_NAMES)}"
             )
     if not names:
-        raise argparse.ArgumentTypeError("at least one controller is needed")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: must name at least one of {','.join(_CONTROLLER_NAMES)}"
+        )
     return names
 
 
@@ -23,9 +108,18 @@ def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scenario", type=Path, default=None, help="scenario YAML (default: the paper's)"
     )
-    parser.add_argument("--seed", type=int, default=None, help="sensor-noise seed")
+    parser.add_argument("--seed", type=_seed, default=None, help="sensor-noise seed (>= 0)")
     parser.add_argument(
-        "--duration", type=float, default=None, help="simulated time in s (default: 4 pi)"
+        "--duration",
+        type=_positive,
+        default=None,
+        help="simulated time in s (> 0; default: 4 pi)",
+    )
+
+
+def _add_debug_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error as well"
     )
 
 
@@ -36,28 +130,40 @@ def _scenario(args):
         changes["seed"] = args.seed
     if args.duration is not None:
         changes["duration_s"] = args.duration
-    return scenario.with_values(changes)
+    try:
+        return scenario.with_values(changes)
+    except ValueError as error:
+        option = "--duration" if args.duration is not None else "--seed"
+        raise InputError(option, str(changes), str(error)) from error
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (also used for --help in the docs)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="msea-drake",
         description=(
             "Multi-stage energy-aware impedance control (MSEA) on Drake: run the paper's "
             "Section V comparison of IC, SEA and MSEA."
         ),
     )
-    commands = parser.add_subparsers(dest="command")
+    commands = parser.add_subparsers(dest="command", parser_class=_Parser)
     paper = commands.add_parser(
         "paper",
         help="run IC, SEA and MSEA; write summary.json, figures and replay.html (default)",
+        description=(
+            "Simulate the scenario (default: the paper's Section V) with IC, SEA and MSEA, "
+            "print the comparison table and the paper's claims, and write into --out: "
+            "summary.json (metrics and claims), the figures of Figs. 8-12 and the safety "
+            "metric, and replay.html, a self-contained Meshcat replay of the MSEA run that "
+            "opens from disk. The replay is recorded without a server; use --meshcat for a "
+            "live viewer."
+        ),
     )
     paper.add_argument("--out", type=Path, default=Path("out/paper"), help="output folder")
     paper.add_argument(
         "--controllers",
         type=_controllers,
-        default=CONTROLLER_NAMES,
+        default=_CONTROLLER_NAMES,
         help="comma-separated subset of IC,SEA,MSEA",
     )
     paper.add_argument("--no-replay", action="store_true", help="skip replay.html")
@@ -68,9 +174,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="show the MSEA run in a live Meshcat, print its URL and keep it open until Ctrl-C",
     )
     _add_scenario_options(paper)
+    _add_debug_option(paper)
     view = commands.add_parser(
         "view",
         help="run a scenario live in Meshcat with sliders and buttons, until Ctrl-C",
+        description=(
+            "Start Meshcat, print its URL and run the scenario in real time, restarting at "
+            "the end, with sliders for the main limits and buttons to restart, pause and "
+            "switch controller."
+        ),
     )
     view.add_argument(
         "which",
@@ -80,39 +192,61 @@ def build_parser() -> argparse.ArgumentParser:
         help="the scenario to view (default: paper; see also --scenario)",
     )
     view.add_argument("--host", default="localhost", help="Meshcat host ('*': all interfaces)")
-    view.add_argument("--port", type=int, default=None, help="Meshcat port (default: 7000+)")
     view.add_argument(
-        "--rate", type=float, default=1.0, help="real-time rate (0: as fast as possible)"
+        "--port",
+        type=_port,
+        default=None,
+        help=f"Meshcat port in [{_MIN_PORT}, {_MAX_PORT}] (default: 7000+)",
     )
     view.add_argument(
-        "--controller", choices=CONTROLLER_NAMES, default="MSEA", help="controller to start with"
+        "--rate", type=_non_negative, default=1.0, help="real-time rate (0: as fast as possible)"
     )
     view.add_argument(
-        "--max-wall", type=float, default=None, help="stop after this many wall seconds"
+        "--controller", choices=_CONTROLLER_NAMES, default="MSEA", help="controller to start with"
+    )
+    view.add_argument(
+        "--max-wall", type=_positive, default=None, help="stop after this many wall seconds"
     )
     _add_scenario_options(view)
-    describe = commands.add_parser("describe", help="print the scenario and the core's parameters")
+    _add_debug_option(view)
+    describe = commands.add_parser(
+        "describe",
+        help="print the validated scenario as YAML (paste it into a scenario file)",
+        description=(
+            "Print every value of the validated scenario as YAML that can be pasted into a "
+            "scenario file, followed by the derived quantities as comments."
+        ),
+    )
     _add_scenario_options(describe)
+    _add_debug_option(describe)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``msea-drake`` console script."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
-        argv = ["paper", *argv]
-    args = parser.parse_args(argv)
-    try:
-        scenario = _scenario(args)
-    except ValueError as error:
-        parser.error(str(error))
-    if args.command == "describe":
-        import dataclasses
+def describe_text(scenario) -> str:
+    """The ``describe`` output: the scenario's YAML and derived values as comments."""
+    from msea_drake.scenario import scenario_to_yaml
 
-        for field in dataclasses.fields(scenario):
-            print(f"{field.name}: {getattr(scenario, field.name)}")
-        print(f"metric: {scenario.metric}")
+    robot = scenario.robot
+    msea = scenario.msea
+    derived = [
+        f"a_m = F_m / m_R = {robot.max_acceleration_m_per_s2!r} m/s^2 (eq. 8)",
+        f"H(0) = s(0)^2 / 2 = {msea.initial_tank_energy_J!r} J (tank capacity "
+        f"{msea.tank_capacity_J!r} J)",
+        f"range cap (readings beyond d_P) = {scenario.estimator.range_cap_m!r} m",
+        f"estimator max_sample_age_s = {scenario.estimator.max_sample_age_s!r} s",
+    ]
+    header = f"# msea-drake scenario {scenario.name!r}: every validated value\n"
+    return (
+        header
+        + scenario_to_yaml(scenario)
+        + "# derived, not scenario keys:\n"
+        + "".join(f"#   {line}\n" for line in derived)
+    )
+
+
+def _run(args, scenario) -> int:
+    if args.command == "describe":
+        print(describe_text(scenario), end="")
         return 0
     if args.command == "view":
         from msea_drake.viewer import LiveViewer
@@ -133,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
-        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+        print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
     run_paper(
         scenario,
         args.out,
@@ -152,6 +286,36 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             pass
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``msea-drake`` console script; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0] not in _COMMANDS and argv[0] not in ("-h", "--help")):
+        argv = ["paper", *argv]  # paper is the default command.
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exit_:  # --help, or a refused option (one line printed).
+        return int(exit_.code or 0)
+    debug = args.debug
+    try:
+        scenario = _scenario(args)
+    except (InputError, ValueError) as error:
+        # ScenarioError (a ValueError) names the file or the key path.
+        if debug:
+            traceback.print_exc()
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        return _run(args, scenario)
+    except KeyboardInterrupt:
+        return 130
+    except Exception as error:
+        if debug:
+            traceback.print_exc()
+        message = " ".join(str(error).split()) or "no message"
+        print(f"error: {args.command}: {type(error).__name__}: {message}", file=sys.stderr)
+        return EXIT_FAILURE
 
 
 if __name__ == "__main__":

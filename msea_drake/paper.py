@@ -12,6 +12,7 @@ output folder:
 """
 
 import json
+import logging
 import math
 from pathlib import Path
 from typing import NamedTuple
@@ -34,22 +35,75 @@ def _jsonable(value):
     return value
 
 
-def paper_claims(controllers: dict, safe_energy_J: float) -> dict:
-    """The paper's Section V claims, evaluated on the metrics (None if n/a)."""
+#: The claims of Section V, in summary.json's "claims" (each None when n/a).
+CLAIM_NAMES = (
+    "msea_peak_force_over_ic",
+    "msea_free_rmse_over_ic",
+    "msea_free_rmse_over_sea",
+    "msea_stage3_energy_over_safe",
+)
+
+
+def _ratio(numerator, denominator, what: str, notes: list):
+    """numerator / denominator, or None with a note saying why."""
+    if numerator is None or denominator is None:
+        notes.append(f"{what}: not measured in this run")
+        return None
+    if not denominator > 0.0 or not math.isfinite(denominator):
+        notes.append(f"{what}: the reference value is {denominator!r}")
+        return None
+    return numerator / denominator
+
+
+def paper_claims(controllers: dict, safe_energy_J: float) -> tuple[dict, str | None]:
+    """The paper's Section V claims, evaluated on the metrics.
+
+    Args:
+        controllers: the per-controller metrics (``run_metrics``).
+        safe_energy_J: E_SAFE.
+
+    Returns:
+        (claims, note): every name of ``CLAIM_NAMES``, None where it cannot be
+        evaluated, and a note saying why (None when every claim is defined).
+        E.g. a run that ends before the first contact has no peak force to
+        compare and no Stage III.
+    """
     ic, sea, msea = (controllers.get(name) for name in CONTROLLER_NAMES)
-    claims = {}
+    notes = []
+    claims = dict.fromkeys(CLAIM_NAMES)
+    contact = any(metrics["contact_intervals_s"] for metrics in controllers.values())
+    if not contact:
+        notes.append("no contact in the run (too short?): the contact claims are not defined")
     if ic and msea:
-        claims["msea_peak_force_over_ic"] = (
-            msea["peak_interaction_force_N"] / ic["peak_interaction_force_N"]
+        if contact:
+            claims["msea_peak_force_over_ic"] = _ratio(
+                msea["peak_interaction_force_N"],
+                ic["peak_interaction_force_N"],
+                "msea_peak_force_over_ic",
+                notes,
+            )
+        claims["msea_free_rmse_over_ic"] = _ratio(
+            msea["tracking_rmse_free_m"],
+            ic["tracking_rmse_free_m"],
+            "msea_free_rmse_over_ic",
+            notes,
         )
-        claims["msea_free_rmse_over_ic"] = msea["tracking_rmse_free_m"] / ic["tracking_rmse_free_m"]
+    else:
+        notes.append("msea_peak_force_over_ic, msea_free_rmse_over_ic: need IC and MSEA")
     if sea and msea:
-        claims["msea_free_rmse_over_sea"] = (
-            msea["tracking_rmse_free_m"] / sea["tracking_rmse_free_m"]
+        claims["msea_free_rmse_over_sea"] = _ratio(
+            msea["tracking_rmse_free_m"],
+            sea["tracking_rmse_free_m"],
+            "msea_free_rmse_over_sea",
+            notes,
         )
+    else:
+        notes.append("msea_free_rmse_over_sea: needs SEA and MSEA")
     if msea and msea["max_energy_stage3_J"] is not None:
         claims["msea_stage3_energy_over_safe"] = msea["max_energy_stage3_J"] / safe_energy_J
-    return claims
+    elif msea:
+        notes.append("msea_stage3_energy_over_safe: MSEA never reached Stage III")
+    return claims, ("; ".join(notes) if notes else None)
 
 
 class PaperResult(NamedTuple):
@@ -105,30 +159,50 @@ def run_paper(
     summary = {
         "scenario": scenario_to_dict(scenario),
         "controllers": metrics,
-        "claims": paper_claims(metrics, scenario.msea.safe_energy_J),
+        "claims": None,
+        "claims_note": None,
         "versions": {"msea_drake": __version__, "drake": _drake_version()},
     }
+    summary["claims"], summary["claims_note"] = paper_claims(metrics, scenario.msea.safe_energy_J)
     summary_path = out_dir / "summary.json"
     summary_path.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
     paths = [summary_path]
     printer(comparison_table(summary))
     for key, value in summary["claims"].items():
-        printer(f"{key}: {value:.3f}")
+        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
+    if summary["claims_note"]:
+        printer(f"note: {summary['claims_note']}")
     if figures:
         paths += write_figures(logs, summary, out_dir, scenario)
     if replay and "MSEA" in controllers:
-        paths.append(write_replay(scenario, out_dir / "replay.html", meshcat=meshcat))
+        replay_path = out_dir / "replay.html"
+        printer(f"recording the MSEA run into {replay_path} (opens from disk, no server)")
+        paths.append(write_replay(scenario, replay_path, meshcat=meshcat))
     for path in paths:
         printer(f"wrote {path}")
     return PaperResult(summary, logs, paths)
 
 
 def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: str = "MSEA"):
-    """Records one run in Meshcat and saves it as a self-contained HTML file."""
+    """Records one run in Meshcat and saves it as a self-contained HTML file.
+
+    Without ``meshcat`` the recording uses a private Meshcat whose server
+    lives only as long as this call: Drake's "listening at http://..." log
+    line is silenced for it, since nobody can connect to it in time (the
+    replay file is the result).
+    """
     from pydrake.geometry import Meshcat, MeshcatParams
 
     if meshcat is None:
-        meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+        # pydrake forwards Drake's C++ log to the Python logger "drake" and
+        # keeps the C++ level in sync with it.
+        drake_logger = logging.getLogger("drake")
+        previous_level = drake_logger.level
+        drake_logger.setLevel(logging.WARNING)
+        try:
+            meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+        finally:
+            drake_logger.setLevel(previous_level)
     built = build_one_dof_diagram(scenario, controller, meshcat=meshcat)
     simulate(built, record=True)
     Path(path).write_text(meshcat.StaticHtml())

@@ -13,7 +13,10 @@ values.
 
 import dataclasses
 import functools
+import json
 import math
+import re
+import types
 import typing
 from importlib import resources
 from pathlib import Path
@@ -210,40 +213,161 @@ def _replace_path(obj, names, value, full_path):
     return dataclasses.replace(obj, **{name: value})
 
 
+class ScenarioError(ValueError):
+    """A refused scenario value: where it is, what it was and what is allowed.
+
+    ``str(error)`` is ``"<key path or file>: <value>: <what is allowed>"``,
+    the line the command line prints after ``error:``.
+
+    Attributes:
+        key: the dotted key path (e.g. ``robot.mass_kg``) or the file name.
+        value: the refused value, as written in the message.
+        allowed: what would be accepted.
+    """
+
+    def __init__(self, key: str, value: str, allowed: str):
+        super().__init__(f"{key}: {value}: {allowed}")
+        self.key = key
+        self.value = value
+        self.allowed = allowed
+
+
+# "name = value is out of range: it must be ..." (msea_drake.core.validation).
+_VALIDATION_MESSAGE = re.compile(
+    r"^(?P<name>[A-Za-z_][\w.\[\]]*) = (?P<value>.*?)"
+    r" (?:is (?:out of range|not allowed): (?P<allowed>.*)|(?P<violation>violates .*))$",
+    re.DOTALL,
+)
+
+# A YAML 1.1 loader reads 1e3 or 2E-3 (no dot) as a string: accept such
+# number-like strings for float fields, and only those.
+_NUMBER_TEXT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+
+def _scenario_error(error: ValueError, path: str) -> ScenarioError:
+    """Re-words a parameter class's ValueError with its full key path."""
+    if isinstance(error, ScenarioError):
+        return error
+    text = str(error)
+    match = _VALIDATION_MESSAGE.match(text)
+    if match is None:
+        return ScenarioError(path or "scenario", "?", text)
+    name = match["name"]
+    # Sections validate bare names ("mass_kg") or already dotted ones
+    # ("contact.stiffness_N_per_m", relative to the scenario).
+    if path and "." not in name:
+        key = f"{path}.{name}"
+    elif path and not name.startswith(path.split(".")[0] + "."):
+        key = f"{path}.{name}"
+    elif not path and "." not in name:
+        # A cross-section check of Scenario names a section's field.
+        matches = [key for key in _leaf_paths(Scenario) if key.rsplit(".", 1)[-1] == name]
+        key = matches[0] if len(matches) == 1 else name
+    else:
+        key = name
+    allowed = match["allowed"] or match["violation"]
+    if allowed.startswith("it "):
+        allowed = allowed[3:]
+    return ScenarioError(key, match["value"], allowed)
+
+
+def _leaf_paths(cls, prefix: str = "") -> list[str]:
+    """Dotted paths of every leaf field of a (nested) dataclass."""
+    paths = []
+    for field in dataclasses.fields(cls):
+        expected = _field_types(cls)[field.name]
+        if dataclasses.is_dataclass(expected):
+            paths += _leaf_paths(expected, f"{prefix}{field.name}.")
+        elif field.init:
+            paths.append(f"{prefix}{field.name}")
+    return paths
+
+
+def _shown(value) -> str:
+    """A refused YAML value as the user wrote it (null, true, 'heavy', [1, 2])."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
+
+
+def _leaf_value(expected, value, key: str):
+    """Checks one YAML leaf against its field type (bool is not a number)."""
+    is_number = isinstance(value, int | float) and not isinstance(value, bool)
+    optional = typing.get_origin(expected) in (typing.Union, types.UnionType) and type(
+        None
+    ) in typing.get_args(expected)
+    if optional:
+        if value is None:
+            return None
+        expected = next(arg for arg in typing.get_args(expected) if arg is not type(None))
+    if expected is float:
+        if isinstance(value, str) and _NUMBER_TEXT.match(value.strip()):
+            return float(value)
+        if not is_number:
+            allowed = "must be a number or null" if optional else "must be a number"
+            raise ScenarioError(key, _shown(value), allowed)
+        return float(value)
+    if expected is int:
+        if not is_number or (isinstance(value, float) and not value.is_integer()):
+            raise ScenarioError(key, _shown(value), "must be an integer")
+        return int(value)
+    if expected is str:
+        if not isinstance(value, str):
+            raise ScenarioError(key, _shown(value), "must be a string")
+        return value
+    return value
+
+
 def _from_data(cls, data, path: str):
-    """Builds a (nested) frozen dataclass from YAML data, refusing unknown keys."""
+    """Builds a (nested) frozen dataclass from YAML data.
+
+    Refuses unknown keys, values of the wrong type (a list, a mapping, null,
+    a bool or a word where a number belongs) and out-of-range values, each
+    with a :class:`ScenarioError` naming the full key path.
+    """
     if not isinstance(data, dict):
-        raise ValueError(f"{path or 'scenario'} = {data!r} is not allowed: it must be a mapping")
-    types = _field_types(cls)
+        raise ScenarioError(
+            path or "scenario",
+            _shown(data),
+            f"must be a mapping with the keys of {cls.__name__}",
+        )
+    types_by_name = _field_types(cls)
     names = [field.name for field in dataclasses.fields(cls) if field.init]
-    unknown = sorted(set(data) - set(names))
+    unknown = sorted(str(key) for key in set(data) - set(names))
     if unknown:
-        where = path or "scenario"
-        raise ValueError(f"{where}: unknown keys {unknown}; the allowed keys are {names}")
+        where = f"{path}.{unknown[0]}" if path else unknown[0]
+        raise ScenarioError(where, "unknown key", f"the allowed keys here are {names}")
     kwargs = {}
     for key, value in data.items():
-        expected = types[key]
+        expected = types_by_name[key]
         child = f"{path}.{key}" if path else key
         if dataclasses.is_dataclass(expected):
             value = _from_data(expected, value, child)
-        elif expected is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+        else:
+            value = _leaf_value(expected, value, child)
         kwargs[key] = value
     try:
         return cls(**kwargs)
     except ValueError as error:
-        if not path:
-            raise
-        raise ValueError(f"{path}: {error}") from error
+        raise _scenario_error(error, path) from error
 
 
 def scenario_from_yaml(text: str) -> Scenario:
     """A Scenario from YAML text (keys as in the dataclasses).
 
     Raises:
-        ValueError: on unknown keys or invalid values.
+        ScenarioError: (a ValueError) on malformed YAML, unknown keys or
+            invalid values, naming the key path.
     """
-    data = yaml_load_data(text) or {}
+    try:
+        data = yaml_load_data(text)
+    except Exception as error:  # The YAML parser's own error types vary.
+        first_line = str(error).strip().splitlines()[0] if str(error).strip() else repr(error)
+        raise ScenarioError("scenario", first_line, "must be valid YAML") from error
+    if data is None:
+        data = {}
     return _from_data(Scenario, data, "")
 
 
@@ -251,16 +375,77 @@ def load_scenario(path: str | Path | None = None) -> Scenario:
     """Loads a scenario YAML file (None: the packaged paper scenario).
 
     Raises:
-        ValueError: on unknown keys or invalid values (validated at load).
+        ScenarioError: (a ValueError) for a missing or unreadable file, or
+            on malformed YAML, unknown keys or invalid values (validated at
+            load); a YAML error names the file, a value error its key path.
     """
     if path is None:
         text = resources.files("msea_drake.scenarios").joinpath("paper.yaml").read_text()
-    else:
-        text = Path(path).read_text()
+        return scenario_from_yaml(text)
+    file = Path(path)
+    if file.is_dir():
+        raise ScenarioError(str(file), "a directory", "must be a scenario YAML file")
+    try:
+        text = file.read_text()
+    except FileNotFoundError as error:
+        raise ScenarioError(str(file), "no such file", "must be a scenario YAML file") from error
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(
+            str(file), type(error).__name__, "must be a readable UTF-8 scenario YAML file"
+        ) from error
     try:
         return scenario_from_yaml(text)
-    except ValueError as error:
-        raise ValueError(f"scenario {path or 'paper.yaml'}: {error}") from error
+    except ScenarioError as error:
+        if error.key == "scenario":
+            raise ScenarioError(str(file), error.value, error.allowed) from error
+        raise
+
+
+def _yaml_scalar(value) -> str:
+    """One value as YAML that yaml_load_data reads back to the same value."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if value != value:
+            return ".nan"
+        if math.isinf(value):
+            return ".inf" if value > 0 else "-.inf"
+        text = repr(value)
+        # YAML 1.1 needs a dot in a float with an exponent (1e-05 would be
+        # read as a string).
+        if "e" in text and "." not in text:
+            mantissa, exponent = text.split("e")
+            text = f"{mantissa}.0e{exponent}"
+        return text
+    return json.dumps(str(value))  # a double-quoted YAML string
+
+
+def scenario_to_yaml(scenario: Scenario) -> str:
+    """Every field of a scenario as YAML that :func:`scenario_from_yaml` reads back.
+
+    ``scenario_from_yaml(scenario_to_yaml(s)) == s`` for any valid scenario;
+    derived (non-init) fields are left out.
+    """
+    lines = []
+
+    def emit(obj, indent):
+        for field in dataclasses.fields(obj):
+            if not field.init:
+                continue
+            value = getattr(obj, field.name)
+            pad = "  " * indent
+            if dataclasses.is_dataclass(value):
+                lines.append(f"{pad}{field.name}:")
+                emit(value, indent + 1)
+            else:
+                lines.append(f"{pad}{field.name}: {_yaml_scalar(value)}")
+
+    emit(scenario, 0)
+    return "\n".join(lines) + "\n"
 
 
 def scenario_to_dict(scenario: Scenario) -> dict:

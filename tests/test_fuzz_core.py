@@ -1,0 +1,283 @@
+"""Property-based fuzzing of the core math with hostile inputs (issue 8).
+
+Every core function gets huge finite values, denormals, negative distances,
+NaN and +-inf, alone and in sequences of faults. The properties are the
+project's runtime rules: outputs are finite (d_R may be +inf only when the
+true stop is too long for a float), forces stay bounded, and every fault
+takes the safe side (d_R never below a physical lower bound of the stop,
+the tank never below its floor, the FSM never relaxes within its dwell).
+Examples are deterministic (the "msea" profile of conftest.py).
+"""
+
+import itertools
+import math
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from msea_drake.core import laws, tank
+from msea_drake.core.braking import BrakingLimits, braking_distance_m, braking_time_s
+from msea_drake.core.braking_plan import plan_braking
+from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
+from msea_drake.core.estimator import (
+    FAIL_SAFE_ESTIMATE,
+    EstimatorParams,
+    empty_window,
+    estimate_at_time,
+    estimate_from_window,
+    push_to_window,
+)
+from msea_drake.core.fsm import FsmState, Stage, StageSwitchingParams, next_stage, step_fsm
+from msea_drake.core.metric import SafetyMetricParams, safety_metric
+
+A_M = 100.0  # m/s^2, Section V
+J_M = 1000.0  # m/s^3
+PERIOD_S = 1e-3
+
+# Every float, with the edges drawn on purpose as well.
+EDGES = [1e308, -1e308, 1.7976931348623157e308, 5e-324, -5e-324, 1e-310, 2.2e-308, 0.0, -0.0]
+any_float = st.one_of(st.floats(), st.sampled_from(EDGES))
+finite_float = st.one_of(st.floats(allow_nan=False, allow_infinity=False), st.sampled_from(EDGES))
+period_s = st.sampled_from([0.0, PERIOD_S])
+
+LIMITS = {T: BrakingLimits(A_M, J_M, T) for T in (0.0, PERIOD_S)}
+METRIC = SafetyMetricParams(LIMITS[PERIOD_S])
+
+
+def _finite(*values) -> bool:
+    return all(isinstance(v, float) and math.isfinite(v) for v in values)
+
+
+# ---------------------------------------------------------------- braking
+
+
+@settings(max_examples=1500)
+@given(v0=any_float, a0=any_float, control_period_s=period_s)
+def test_braking_distance_is_never_nan_and_never_below_the_stop(v0, a0, control_period_s):
+    limits = LIMITS[control_period_s]
+    d_R = braking_distance_m(v0, a0, limits)
+    t_b = braking_time_s(v0, a0, limits)
+    assert d_R == d_R and d_R >= 0.0
+    assert t_b == t_b and t_b >= 0.0
+    if not (math.isfinite(v0) and math.isfinite(a0)):
+        # The documented worst case: finite unless a huge finite v0 is kept.
+        assert math.isfinite(d_R) or abs(v0) > 1e60
+        return
+    if v0 > 0.0 or (v0 == 0.0 and a0 > 0.0):
+        assert d_R > 0.0  # a closing motion always needs room
+    if v0 > 0.0:
+        # No stop with |decel| <= max(a_m, -a0) is shorter than v^2 / (2 a).
+        lower_m = (v0 / (2.0 * max(A_M, -a0))) * v0
+        assert d_R >= lower_m * (1.0 - 1e-12)
+    if d_R == math.inf:
+        # Only when the stop really is too long for a float.
+        assert abs(v0) > 1e60 or abs(a0) > 1e60
+
+
+@settings(max_examples=300)
+@given(
+    v0=st.floats(min_value=0.0, max_value=1e300), a0=st.floats(min_value=-1e300, max_value=1e300)
+)
+def test_braking_distance_is_monotone_in_speed_across_the_exact_range(v0, a0):
+    # The bound used beyond the closed forms' range never undercuts them.
+    limits = LIMITS[0.0]
+    assert braking_distance_m(2.0 * v0, a0, limits) >= braking_distance_m(v0, a0, limits) * (
+        1.0 - 1e-9
+    )
+
+
+# ----------------------------------------------------------------- bubble
+
+
+@settings(max_examples=500)
+@given(speed=any_float, angle=any_float)
+def test_obstacle_bubble_is_finite_and_at_least_nominal(speed, angle):
+    params = ObstacleBubbleParams()
+    d_O = obstacle_bubble_m(speed, 0.02, params, angle)
+    assert math.isfinite(d_O) or speed == math.inf or speed > 1e300
+    assert d_O >= params.nominal_bubble_m
+
+
+# -------------------------------------------------------------- estimator
+
+ESTIMATOR = EstimatorParams()
+sample = st.tuples(any_float, any_float, st.booleans())
+
+
+@settings(max_examples=300)
+@given(samples=st.lists(sample, max_size=40), now=any_float)
+def test_estimator_survives_any_sequence_of_faults(samples, now):
+    window = empty_window(ESTIMATOR.window_size)
+    for time_s, range_m, valid in samples:
+        window = push_to_window(*window, time_s, range_m, ESTIMATOR, valid)
+        _, ranges, count = window
+        assert 0 <= count <= ESTIMATOR.window_size
+        # Stored ranges are clipped into [0, cap] (issue 8: no -1e30 m).
+        assert all(0.0 <= r <= ESTIMATOR.range_cap_m for r in ranges[len(ranges) - count :])
+        estimate = estimate_at_time(*window, now, ESTIMATOR)
+        assert _finite(estimate.distance_m, estimate.closing_speed_m_per_s, estimate.sigma_m)
+        if estimate != FAIL_SAFE_ESTIMATE:
+            # Never farther than the cap allows (a line through the clipped
+            # window cannot reach twice its largest value).
+            assert estimate.distance_m <= 2.0 * ESTIMATOR.range_cap_m
+
+
+@settings(max_examples=500)
+@given(
+    times=st.lists(any_float, min_size=5, max_size=5),
+    ranges=st.lists(any_float, min_size=5, max_size=5),
+    count=st.integers(0, 5),
+)
+def test_raw_windows_give_a_finite_estimate(times, ranges, count):
+    estimate = estimate_from_window(times, ranges, count, ESTIMATOR)
+    assert _finite(estimate.distance_m, estimate.closing_speed_m_per_s, estimate.sigma_m)
+
+
+# ----------------------------------------------------------------- metric
+
+
+@settings(max_examples=1000)
+@given(
+    distance=any_float,
+    closing=any_float,
+    samples=st.one_of(st.integers(-3, 10), any_float),
+    age=any_float,
+    velocity=any_float,
+    acceleration=any_float,
+)
+def test_safety_metric_is_finite_for_any_input(
+    distance, closing, samples, age, velocity, acceleration
+):
+    metric = safety_metric(distance, closing, samples, age, velocity, acceleration, METRIC)
+    assert _finite(*metric[:6]), metric
+    assert metric.perceived_distance_m <= METRIC.estimator.perception_range_m
+    if not (1 <= samples < math.inf) or not math.isfinite(distance):
+        # No usable estimate: the obstacle is taken as adjacent (d < 0).
+        assert metric.safety_metric_m < 0.0
+
+
+# ------------------------------------------------------------------- laws
+
+
+@settings(max_examples=1000)
+@given(error=any_float, velocity=any_float, force=any_float)
+def test_laws_stay_finite_and_in_range(error, velocity, force):
+    k = laws.energy_limited_stiffness_N_per_m(400.0, 10.0, 1.0, error, velocity)
+    assert 0.0 <= k <= 400.0
+    b = laws.power_limited_damping_N_s_per_m(1.0, k, 0.5, error, velocity, 1000.0)
+    assert 0.0 <= b <= 1000.0
+    b2 = laws.tracking_damping_N_s_per_m(k, error, velocity, force, 200.0)
+    assert 0.0 <= b2 <= 200.0
+    assert _finite(laws.impedance_force_N(k, b, error, velocity))
+    assert _finite(laws.total_energy_J(1.0, k, error, velocity))
+
+
+# ------------------------------------------------------------------- tank
+
+EPS_J = 0.05
+
+
+@settings(max_examples=1000)
+@given(force=any_float, velocity=any_float, level=any_float)
+def test_gate_is_finite_and_never_amplifies(force, velocity, level):
+    command = tank.gate_force(force, velocity, level, EPS_J, PERIOD_S, A_M)
+    assert _finite(command.force_N, command.predicted_power_W)
+    if math.isfinite(force):
+        assert abs(command.force_N) <= abs(force)
+        assert command.force_N * force >= 0.0
+    else:
+        assert command.force_N == 0.0
+
+
+@settings(max_examples=300)
+@given(
+    initial_J=st.floats(min_value=EPS_J, max_value=20.0),
+    steps=st.lists(
+        st.tuples(
+            st.floats(-100.0, 100.0),  # desired force (N)
+            st.floats(-3.0, 3.0),  # velocity (m/s)
+            st.floats(-1.0, 1.0),  # acceleration over the period / a_m
+        ),
+        min_size=1,
+        max_size=200,
+    ),
+)
+def test_tank_floor_holds_for_any_motion_within_a_m(initial_J, steps):
+    """Closed-loop form of the gate: the robot moves v T + a T^2, |a| <= a_m
+    (a discrete plant's semi-implicit step), not just v T as predicted."""
+    energy_J = initial_J
+    for desired_N, velocity, fraction in steps:
+        command = tank.gate_force(desired_N, velocity, energy_J, EPS_J, PERIOD_S, A_M)
+        displacement_m = velocity * PERIOD_S + fraction * A_M * PERIOD_S * PERIOD_S
+        energy_J = tank.charge_tank_J(energy_J, command.force_N, displacement_m, 12.5)
+        assert energy_J >= EPS_J - 1e-12
+
+
+@settings(max_examples=500)
+@given(level=any_float, force=any_float, displacement=any_float, capacity=any_float)
+def test_charge_is_always_finite(level, force, displacement, capacity):
+    assert _finite(tank.charge_tank_J(level, force, displacement, capacity))
+
+
+# -------------------------------------------------------------------- fsm
+
+SWITCHING = StageSwitchingParams()
+
+
+@settings(max_examples=500)
+@given(stage=st.sampled_from(list(Stage)), dwell=any_float, d=any_float, force=any_float)
+def test_next_stage_always_returns_a_stage(stage, dwell, d, force):
+    new = next_stage(stage, dwell, d, force, SWITCHING)
+    assert new in tuple(Stage)
+    if not (math.isfinite(d) and math.isfinite(force)):
+        assert new >= Stage.COLLISION_EXPECTED  # faults are conservative
+    if new < stage:
+        assert dwell >= SWITCHING.min_dwell_s  # relaxing only after the dwell
+
+
+fsm_tick = st.tuples(any_float, any_float, st.booleans())
+
+
+@settings(max_examples=300)
+@given(ticks=st.lists(fsm_tick, min_size=1, max_size=400))
+def test_step_fsm_never_relaxes_within_the_dwell_and_cycles_once(ticks):
+    state = FsmState()
+    last_switch_s = -math.inf
+    returns = 0
+    for k, (d, force, clear) in enumerate(ticks):
+        now_s = k * PERIOD_S
+        new = step_fsm(state, now_s, d, force, SWITCHING, obstacle_clear=clear)
+        if clear:
+            returns = 0
+        if new.stage != state.stage:
+            if new.stage < state.stage:
+                assert now_s - last_switch_s >= SWITCHING.min_dwell_s - 1e-12
+            if new.stage == Stage.AT_CONTACT:
+                returns = 0
+            elif (state.stage, new.stage) == (Stage.COLLISION_EXPECTED, Stage.FREE_MOTION):
+                returns += 1
+                assert returns <= 1  # one I -> II -> I cycle per approach
+            last_switch_s = now_s
+        state = new
+
+
+# ----------------------------------------------------------- braking_plan
+
+
+@settings(max_examples=1000)
+@given(
+    velocity=any_float,
+    force=any_float,
+    energy=any_float,
+    distance=any_float,
+    mode=st.sampled_from(["exact", "literal"]),
+)
+def test_braking_plan_is_none_or_finite(velocity, force, energy, distance, mode):
+    plan = plan_braking(velocity, force, energy, distance, 1.0, A_M, J_M, mode)
+    if plan is None:
+        return
+    assert all(math.isfinite(value) for value in plan)
+    assert min(plan.ramp_up_s, plan.plateau_s, plan.ramp_down_s) >= 0.0
+    assert 0.0 <= plan.plateau_deceleration_m_per_s2 <= A_M
+    for tau in itertools.islice((0.0, plan.ramp_up_s, plan.duration_s * 0.5, plan.duration_s), 4):
+        assert abs(plan.force_N(tau, 1.0)) <= A_M * (1.0 + 1e-12)

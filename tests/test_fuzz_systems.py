@@ -1,0 +1,163 @@
+"""Fuzzing the LeafSystems through FixValue inputs (issue 8).
+
+Each system gets hostile inputs on every port (NaN, +-inf, huge finite
+values, denormals, negative distances) and one periodic update is forced.
+It must not raise and must emit finite outputs; the controller's force must
+stay within F_m. Where a system still fails, the test is a strict xfail that
+names the file and the fix (these files are restructured separately).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from msea_drake.core.braking import BrakingLimits
+from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
+from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.fsm import StageSwitchingParams
+from msea_drake.core.metric import SafetyMetricParams
+from msea_drake.core.params import RobotLimits
+from msea_drake.systems.controller import TankImpedanceController
+from msea_drake.systems.perception import PerceptionEstimator
+from msea_drake.systems.stage_fsm import StageFsm
+
+EDGES = [1e308, -1e308, 5e-324, -5e-324, 1e-310, 0.0, math.nan, math.inf, -math.inf]
+hostile = st.one_of(st.floats(), st.sampled_from(EDGES))
+ROBOT = RobotLimits()
+METRIC = SafetyMetricParams(BrakingLimits.from_force_limit(1.0, 100.0, 1000.0, 1e-3))
+
+
+def _update(system, context):
+    """Runs the system's (unique) periodic discrete update once, into the context."""
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+
+
+def _all_finite(system, context) -> bool:
+    for index in range(system.num_output_ports()):
+        port = system.get_output_port(index)
+        if not np.all(np.isfinite(port.Eval(context))):
+            return False
+    return True
+
+
+@settings(max_examples=200)
+@given(samples=st.lists(st.tuples(hostile, hostile), min_size=1, max_size=12))
+def test_perception_estimator_with_hostile_ranges(samples):
+    system = PerceptionEstimator(EstimatorParams())
+    context = system.CreateDefaultContext()
+    for k, (range_m, valid) in enumerate(samples):
+        context.SetTime(0.02 * k)
+        system.GetInputPort("range_m").FixValue(context, [range_m])
+        system.GetInputPort("range_valid").FixValue(context, [valid])
+        _update(system, context)
+        assert _all_finite(system, context)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="needs fix in systems/stage_fsm.py: int(estimate[3]) raises on a NaN or inf "
+    "sample count; pass the float to core.metric.safety_metric, which reads it as no estimate",
+)
+@settings(max_examples=200)
+@given(
+    perception=st.lists(hostile, min_size=5, max_size=5),
+    state=st.lists(hostile, min_size=2, max_size=2),
+    force=hostile,
+    contact=hostile,
+)
+def test_stage_fsm_with_hostile_inputs(perception, state, force, contact):
+    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    context = system.CreateDefaultContext()
+    context.SetTime(0.5)
+    system.GetInputPort("perception").FixValue(context, perception)
+    system.GetInputPort("robot_state").FixValue(context, state)
+    system.GetInputPort("control_force_N").FixValue(context, [force])
+    system.GetInputPort("interaction_force_N").FixValue(context, [contact])
+    _update(system, context)
+    assert _all_finite(system, context)
+    assert system.GetOutputPort("stage").Eval(context)[0] in (1.0, 2.0, 3.0)
+
+
+@settings(max_examples=200)
+@given(
+    perception=st.lists(hostile, min_size=5, max_size=5).filter(
+        lambda values: math.isfinite(values[3])
+    ),
+    state=st.lists(hostile, min_size=2, max_size=2),
+    force=hostile,
+    contact=hostile,
+)
+def test_stage_fsm_with_hostile_inputs_but_a_finite_sample_count(perception, state, force, contact):
+    """Everything but the sample count: no exception, finite outputs."""
+    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    context = system.CreateDefaultContext()
+    context.SetTime(0.5)
+    system.GetInputPort("perception").FixValue(context, perception)
+    system.GetInputPort("robot_state").FixValue(context, state)
+    system.GetInputPort("control_force_N").FixValue(context, [force])
+    system.GetInputPort("interaction_force_N").FixValue(context, [contact])
+    _update(system, context)
+    assert _all_finite(system, context)
+
+
+CORES = {
+    "IC": ImpedanceController(ROBOT),
+    "SEA": SeaController(ROBOT),
+    "MSEA": MseaController(ROBOT),
+}
+
+
+controller_ticks = st.lists(
+    st.tuples(hostile, hostile, hostile, st.sampled_from([1.0, 2.0, 3.0, math.nan]), hostile),
+    min_size=1,
+    max_size=6,
+)
+
+
+def _controller_ticks(name, ticks):
+    """Yields (system, context, force) after each tick's update."""
+    system = TankImpedanceController(CORES[name])
+    context = system.CreateDefaultContext()
+    for k, (position, velocity, reference, stage, distance) in enumerate(ticks):
+        context.SetTime(1e-3 * k)
+        system.GetInputPort("robot_state").FixValue(context, [position, velocity])
+        system.GetInputPort("reference_position_m").FixValue(context, [reference])
+        system.GetInputPort("stage").FixValue(context, [stage])
+        system.GetInputPort("available_distance_m").FixValue(context, [distance])
+        force = system.GetOutputPort("force_N").Eval(context)[0]
+        _update(system, context)
+        yield system, context, force
+
+
+@pytest.mark.parametrize("name", list(CORES))
+@settings(max_examples=150)
+@given(ticks=controller_ticks)
+def test_controller_force_is_finite_and_bounded(name, ticks):
+    for system, context, force in _controller_ticks(name, ticks):
+        assert math.isfinite(force) and abs(force) <= ROBOT.max_force_N
+        assert math.isfinite(system.GetOutputPort("tank_energy_J").Eval(context)[0])
+
+
+_POWER_OVERFLOW = pytest.mark.xfail(
+    strict=True,
+    reason="needs fix in core/controllers.py: ControlOutput.power_W = force * velocity "
+    "overflows to inf for |xdot_R| > 1.8e306 (saturate the product, as core/tank.py does)",
+)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param("IC", marks=_POWER_OVERFLOW),
+        "SEA",  # k = 0 and b = 0 at such speeds: no force, no power.
+        pytest.param("MSEA", marks=_POWER_OVERFLOW),
+    ],
+)
+@settings(max_examples=150)
+@given(ticks=controller_ticks)
+def test_controller_telemetry_is_finite(name, ticks):
+    for system, context, _ in _controller_ticks(name, ticks):
+        assert _all_finite(system, context)

@@ -517,6 +517,17 @@ def scenario_to_yaml(scenario: Scenario) -> str:
             if dataclasses.is_dataclass(value):
                 lines.append(f"{pad}{field.name}:")
                 emit(value, indent + 1)
+            elif isinstance(value, tuple) and all(dataclasses.is_dataclass(v) for v in value):
+                # A list of sections (extra_obstacles): "- " items.
+                if not value:
+                    lines.append(f"{pad}{field.name}: []")
+                    continue
+                lines.append(f"{pad}{field.name}:")
+                for item in value:
+                    start = len(lines)
+                    emit(item, indent + 2)
+                    first = lines[start]
+                    lines[start] = f"{pad}  - {first.lstrip()}"
             else:
                 lines.append(f"{pad}{field.name}: {_yaml_scalar(value)}")
 

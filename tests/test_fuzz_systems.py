@@ -14,6 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from msea_drake.core import tank
 from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
 from msea_drake.core.estimator import EstimatorParams
@@ -22,7 +23,7 @@ from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import RobotLimits
 from msea_drake.systems.controller import TankImpedanceController
 from msea_drake.systems.perception import PerceptionEstimator
-from msea_drake.systems.stage_fsm import StageFsm
+from msea_drake.systems.stage_fsm import DECISION_FIELDS, StageFsm
 
 EDGES = [1e308, -1e308, 5e-324, -5e-324, 1e-310, 0.0, math.nan, math.inf, -math.inf]
 hostile = st.one_of(st.floats(), st.sampled_from(EDGES))
@@ -56,11 +57,16 @@ def test_perception_estimator_with_hostile_ranges(samples):
         assert _all_finite(system, context)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="needs fix in systems/stage_fsm.py: int(estimate[3]) raises on a NaN or inf "
-    "sample count; pass the float to core.metric.safety_metric, which reads it as no estimate",
-)
+def _fix_fsm_inputs(system, context, perception, state, force, contact, mass=1.0):
+    """The slider's identity axis with a hostile state; a = (F_C + F_I) / m."""
+    system.GetInputPort("perception").FixValue(context, perception)
+    system.GetInputPort("contact_axes").FixValue(context, [mass, 100.0, state[0], state[1], 0.0])
+    system.GetInputPort("approach_acceleration_m_per_s2").FixValue(
+        context, [tank.finite_product(force + contact, 1.0)]
+    )
+    system.GetInputPort("interaction_force_N").FixValue(context, [contact])
+
+
 @settings(max_examples=200)
 @given(
     perception=st.lists(hostile, min_size=5, max_size=5),
@@ -69,13 +75,10 @@ def test_perception_estimator_with_hostile_ranges(samples):
     contact=hostile,
 )
 def test_stage_fsm_with_hostile_inputs(perception, state, force, contact):
-    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
     context = system.CreateDefaultContext()
     context.SetTime(0.5)
-    system.GetInputPort("perception").FixValue(context, perception)
-    system.GetInputPort("robot_state").FixValue(context, state)
-    system.GetInputPort("control_force_N").FixValue(context, [force])
-    system.GetInputPort("interaction_force_N").FixValue(context, [contact])
+    _fix_fsm_inputs(system, context, perception, state, force, contact)
     _update(system, context)
     assert _all_finite(system, context)
     assert system.GetOutputPort("stage").Eval(context)[0] in (1.0, 2.0, 3.0)
@@ -92,13 +95,10 @@ def test_stage_fsm_with_hostile_inputs(perception, state, force, contact):
 )
 def test_stage_fsm_with_hostile_inputs_but_a_finite_sample_count(perception, state, force, contact):
     """Everything but the sample count: no exception, finite outputs."""
-    system = StageFsm(METRIC, StageSwitchingParams(), 1.0, 1e-3)
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
     context = system.CreateDefaultContext()
     context.SetTime(0.5)
-    system.GetInputPort("perception").FixValue(context, perception)
-    system.GetInputPort("robot_state").FixValue(context, state)
-    system.GetInputPort("control_force_N").FixValue(context, [force])
-    system.GetInputPort("interaction_force_N").FixValue(context, [contact])
+    _fix_fsm_inputs(system, context, perception, state, force, contact)
     _update(system, context)
     assert _all_finite(system, context)
 
@@ -123,10 +123,13 @@ def _controller_ticks(name, ticks):
     context = system.CreateDefaultContext()
     for k, (position, velocity, reference, stage, distance) in enumerate(ticks):
         context.SetTime(1e-3 * k)
-        system.GetInputPort("robot_state").FixValue(context, [position, velocity])
-        system.GetInputPort("reference_position_m").FixValue(context, [reference])
-        system.GetInputPort("stage").FixValue(context, [stage])
-        system.GetInputPort("available_distance_m").FixValue(context, [distance])
+        system.GetInputPort("contact_axes").FixValue(
+            context, [ROBOT.mass_kg, ROBOT.max_force_N, position, velocity, reference]
+        )
+        decision = [0.0] * len(DECISION_FIELDS)
+        decision[0] = stage
+        decision[DECISION_FIELDS.index("available_distance_m")] = distance
+        system.GetInputPort("decision").FixValue(context, decision)
         force = system.GetOutputPort("force_N").Eval(context)[0]
         _update(system, context)
         yield system, context, force
@@ -141,19 +144,12 @@ def test_controller_force_is_finite_and_bounded(name, ticks):
         assert math.isfinite(system.GetOutputPort("tank_energy_J").Eval(context)[0])
 
 
-_POWER_OVERFLOW = pytest.mark.xfail(
-    strict=True,
-    reason="needs fix in core/controllers.py: ControlOutput.power_W = force * velocity "
-    "overflows to inf for |xdot_R| > 1.8e306 (saturate the product, as core/tank.py does)",
-)
-
-
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param("IC", marks=_POWER_OVERFLOW),
-        "SEA",  # k = 0 and b = 0 at such speeds: no force, no power.
-        pytest.param("MSEA", marks=_POWER_OVERFLOW),
+        "IC",
+        "SEA",
+        "MSEA",
     ],
 )
 @settings(max_examples=150)

@@ -63,14 +63,7 @@ def test_randomized_scenarios_keep_every_invariant(index, base):
     scenario = base.with_values({**RANDOM_SCENARIOS[index], "duration_s": 3.5})
     msea_log, msea = _run(scenario, "MSEA")
     ic_log, ic = _run(scenario, "IC")
-    violations = [
-        violation
-        for violation in check_run(scenario, msea_log) + check_run(scenario, ic_log)
-        # Until systems/stage_fsm.py keeps the approach memory of
-        # core.fsm.step_fsm (see the xfail tests below): draw 9 has two
-        # II -> I returns on one approach.
-        if violation.name != "one_cycle_per_approach"
-    ]
+    violations = check_run(scenario, msea_log) + check_run(scenario, ic_log)
     assert violations == [], [v.message for v in violations]
     # Tolerance: with a slow obstacle the contact force is set by the
     # obstacle pushing a damped robot and MSEA can exceed IC by ~0.1 %
@@ -95,11 +88,6 @@ def test_small_tank_stays_above_its_floor_without_chatter(base):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="needs fix in systems/stage_fsm.py: call core.fsm.step_fsm (FsmState memory, "
-    "obstacle_clear = metric.perceived_distance_m >= d_P) instead of next_stage",
-)
 @pytest.mark.parametrize(
     "changes",
     [

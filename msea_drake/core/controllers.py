@@ -285,7 +285,7 @@ class _ControllerBase:
             stiffness,
             damping,
             laws.total_energy_J(inputs.effective_mass_kg, stiffness, error_m, velocity),
-            force * velocity,
+            tank.finite_product(force, velocity),  # eq. (6), never inf
             new_state.tank_energy_J,
         )
         return new_state, output

@@ -46,7 +46,7 @@ from typing import NamedTuple
 _LARGEST_FINITE_J = sys.float_info.max
 
 
-def _finite_product(a: float, b: float) -> float:
+def finite_product(a: float, b: float) -> float:
     """a b, saturated at the largest finite float instead of overflowing."""
     product = a * b
     if math.isfinite(product):
@@ -150,7 +150,7 @@ def gate_force(
     if reach_m <= 0.0:
         # Dissipates even in the worst case: eq. (24) passes it through.
         return TankCommand(
-            desired_force_N, _finite_product(desired_force_N, velocity_m_per_s), False
+            desired_force_N, finite_product(desired_force_N, velocity_m_per_s), False
         )
     budget_J = tank_energy_now_J - min_tank_energy_J
     if budget_J <= 0.0:
@@ -160,7 +160,7 @@ def gate_force(
     scale = budget_J / (budget_J + reach_m * magnitude_N)
     if not scale < 1.0:
         return TankCommand(
-            desired_force_N, _finite_product(desired_force_N, velocity_m_per_s), False
+            desired_force_N, finite_product(desired_force_N, velocity_m_per_s), False
         )
     force_N = desired_force_N * scale
-    return TankCommand(force_N, _finite_product(force_N, velocity_m_per_s), True)
+    return TankCommand(force_N, finite_product(force_N, velocity_m_per_s), True)

@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from msea_drake.core.axis import AXIS_FIELDS, AXIS_SIZE
-from msea_drake.core.fsm import Stage, StageSwitchingParams, next_stage
+from msea_drake.core.fsm import FsmState, Stage, StageSwitchingParams, step_fsm
 from msea_drake.core.metric import SafetyMetric, SafetyMetricParams, safety_metric
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.perception import ESTIMATE_FIELDS, ESTIMATE_SIZE
@@ -98,7 +98,8 @@ class StageFsm(LeafSystem):
         self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", 1)
         # State (all discrete, updated together once per tick): the decision
         # [stage, critical index, metric of the last tick] and the bookkeeping
-        # [stage entry time (s), number of switches]. DEVIATION from an
+        # [stage entry time (s), number of switches, II -> I returns in this
+        # approach (Remark 8: at most one I -> II -> I cycle per approach)]. DEVIATION from an
         # "abstract state" stage: an abstract stage needs an unrestricted
         # update, which runs before the discrete updates and invalidates every
         # cache in the diagram, so the controller's force was computed twice
@@ -109,10 +110,11 @@ class StageFsm(LeafSystem):
         # Before the first tick the metric is unknown; report "far, nothing
         # perceived" and let the first tick (at t = 0) evaluate it.
         far = metric_params[0].estimator.perception_range_m
+        self._perception_range_m = far
         initial_metric = SafetyMetric(far, far, 0.0, 0.0, far, 0.0, False)
         decision = [float(initial_stage), 0.0, *(float(value) for value in initial_metric)]
         self._decision_index = self.DeclareDiscreteState(BasicVector(np.array(decision)))
-        self._bookkeeping_index = self.DeclareDiscreteState(BasicVector([0.0, 0.0]))
+        self._bookkeeping_index = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
         self.DeclareStateOutputPort("decision", self._decision_index)
         decision_ticket = {self.discrete_state_ticket(self._decision_index)}
@@ -161,7 +163,7 @@ class StageFsm(LeafSystem):
 
     def _update(self, context, state):
         previous_stage = Stage(int(context.get_discrete_state(self._decision_index).GetAtIndex(0)))
-        entry_time_s, num_switches = (
+        entry_time_s, num_switches, returns = (
             context.get_discrete_state(self._bookkeeping_index).get_value().tolist()
         )
         now_s = context.get_time()
@@ -190,15 +192,30 @@ class StageFsm(LeafSystem):
             # NaN d (never expected from safety_metric) counts as critical.
             if metric is None or not (candidate.safety_metric_m >= metric.safety_metric_m):
                 metric, critical = candidate, i
-        stage = next_stage(
-            previous_stage,
-            now_s - entry_time_s,
+        previous = FsmState(int(previous_stage), entry_time_s, int(num_switches), int(returns))
+        fsm_state = step_fsm(
+            previous,
+            now_s,
             metric.safety_metric_m,
             interaction_N,
             self._switching,
+            # The approach is over once even the critical obstacle is seen
+            # beyond the perception range with fresh data (stale or missing
+            # data reads as distance 0, never clear).
+            obstacle_clear=metric.perceived_distance_m >= self._perception_range_m,
         )
-        if stage != previous_stage:
-            state.set_value(self._bookkeeping_index, (now_s, num_switches + 1))
+        stage = Stage(fsm_state.stage)
+        if fsm_state != previous:
+            state.set_value(
+                self._bookkeeping_index,
+                np.array(
+                    (
+                        fsm_state.entry_time_s,
+                        float(fsm_state.num_switches),
+                        float(fsm_state.returns_this_approach),
+                    )
+                ),
+            )
         state.set_value(
             self._decision_index, np.array((float(stage), float(critical), *metric), dtype=float)
         )

@@ -25,9 +25,11 @@ class SceneObstacle:
         body: The body carrying its collision geometries.
         geometry_ids: Its collision geometries (the range sensor measures the
             signed distance from the robot's geometries to these).
-        state_output_port: Its state [q (m), qdot (m/s)] as the plant reports
-            it (for the arm's human parts: [x, y, z, xdot, ydot, zdot] of the
-            body relative to its joint reference, see the scene's docs).
+        state_output_port: Its state in world coordinates (the arm's human
+            parts: [x, y, z (m), xdot, ydot, zdot (m/s)] of the body origin,
+            the capsule's centre). It may belong to a small system next to
+            the plant: evaluate it with
+            ``port.Eval(port.get_system().GetMyContextFromRoot(root))``.
         body_region: The ISO/TS 15066 figures of the body region it models.
     """
 

@@ -6,7 +6,7 @@ stop under rapid braking, with the deceleration force bounded by F_m (so
 (|jerk| <= j_m, Fig. 4). The stop time is rounded up to whole control periods
 T_R (eq. (9)).
 
-How this module reads the paper (see ``/work/shared/design/interpretation.md``):
+How this module reads the paper (see ``docs/interpretation.md``):
 
 * The stop is the *time-optimal* jerk-limited trajectory from the current
   (v0, a0) to v = 0, a = 0 with |a| <= a_m and |jerk| <= j_m and no position

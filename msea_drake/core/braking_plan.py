@@ -2,7 +2,7 @@
 
 At Stage II entry (time t_0) the robot has to dissipate
 dE = E_tot - E_SAFE (eq. 14) within the available distance D = dbar - d_O
-(``shared/design/interpretation.md``). The controller follows a
+(``docs/interpretation.md``). The controller follows a
 jerk-limited trapezoid of deceleration (Fig. 6, eq. 16)::
 
     decel(tau) = decel_0 + j_m tau            0    <= tau < dt1

@@ -30,8 +30,8 @@ an unset obstacle property (None) gives a gain of exactly 1:
   shape curvature" (Section III.C). Default C_ref = 100 1/m, so an edge of
   1 cm radius doubles the bubble (a chosen default, not from the paper).
 * K_s = sqrt(1 + k_O / k_ref): in a transient contact the peak force at a given
-  speed is F = v sqrt(mu k) (ISO/TS 15066 Annex A, see
-  /work/shared/notes/iso-ts-15066.md), so the bubble grows with sqrt(k).
+  speed is F = v sqrt(mu k) (ISO/TS 15066:2016 Annex A), so the bubble
+  grows with sqrt(k).
   Default k_ref = 1e5 N/m (100 N/mm, the order of the stiffest body regions).
 
 The gains are methods of ``ObstacleBubbleParams``; to use other K functions,
@@ -61,9 +61,9 @@ from msea_drake.core.validation import (
 )
 
 # ISO/TS 15066:2016 body-region parameters (Annex A, Tables A.2/A.3) as
-# tabulated in /work/shared/notes/iso-ts-15066.md (source there: the values
-# used by ignc-research/IR-DRL collision.py "Based on ISO/TS 15066"; the
-# effective masses agree with other public ISO/TS 15066 tables). Verify
+# tabulated publicly (e.g. the values used by ignc-research/IR-DRL
+# collision.py "Based on ISO/TS 15066"; the effective masses agree with other
+# public ISO/TS 15066 tables). Verify
 # against the standard before relying on them.
 # region: (effective spring constant k in N/m, effective mass m_H in kg)
 ISO_TS_15066_BODY_REGIONS = MappingProxyType(

@@ -1,6 +1,6 @@
 """Stage transition rule of the multi-stage controller (Fig. 7, Remark 8).
 
-Fig. 7 is missing from the paper; ``shared/design/interpretation.md`` fixes
+Fig. 7 is missing from the paper; ``docs/interpretation.md`` fixes
 the table implemented by :func:`next_stage`:
 
 =========  =====================================================  =========

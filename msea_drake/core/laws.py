@@ -8,7 +8,7 @@ here is named for 1-DOF.
 
 The paper's energy laws (12) and (20) switch between the nominal stiffness and
 the energy-capped one by testing E_tot. Following
-``shared/design/interpretation.md`` the test uses the *nominal* stiffness
+``docs/interpretation.md`` the test uses the *nominal* stiffness
 (testing with the applied k would toggle every tick) and the capped stiffness
 is clipped to [0, k_nominal]; where the kinetic energy alone exceeds the limit
 the spring is switched off (k = 0).

@@ -4,7 +4,7 @@ The tank state s stores H(s) = s^2 / 2 (J). Eq. (22) is read as the
 port-Hamiltonian tank of [14], s_dot = u xdot_R (the velocity p/m, not the
 momentum p, so that the units are energy), and with the transmission ratio
 u = -F_C / s of eq. (23) this gives dH/dt = s s_dot = -F_C xdot_R = -P_c
-(``shared/design/interpretation.md``): the tank drains when the controller
+(``docs/interpretation.md``): the tank drains when the controller
 injects power into the robot and fills when the controller dissipates.
 Eq. (24), F_C = -u s, then passes the stage law's force
 through unchanged, except that eq. (23) sets u = 0 (no force) when

@@ -42,7 +42,7 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         default="one_dof",
         help=f"scene to simulate: {' or '.join(SCENE_MODULES)} (default one_dof)",
     )
-    parser.add_argument("--samples", type=int, required=True, help="number of scenarios N")
+    parser.add_argument("--samples", type=int, default=None, help="number of scenarios N")
     parser.add_argument("--seed", type=int, default=0, help="campaign seed S (default 0)")
     parser.add_argument(
         "--duration", type=float, default=None, help="simulated time per run in s (default: pi)"
@@ -67,7 +67,7 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         "--scheduler", default=None, help="address of a running Dask scheduler, tcp://host:port"
     )
     engine.add_argument("--serial", action="store_true", help="run in this process, no Dask")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--out", type=Path, default=None, help="output folder")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
         "--show-spread", action="store_true", help="print the spread as YAML and exit"
@@ -81,8 +81,11 @@ def prepare_campaign(args):
     Raises:
         ValueError: on a bad scene, controller, scenario, spread or count.
     """
-    if args.samples is not None and args.samples < 1:
-        raise ValueError(f"--samples = {args.samples} is out of range: it must be >= 1")
+    if not args.show_spread:
+        if args.samples is None or args.out is None:
+            raise ValueError("--samples and --out are required")
+        if args.samples < 1:
+            raise ValueError(f"--samples = {args.samples} is out of range: it must be >= 1")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} is out of range: it must be >= 1")
     scene = get_scene(args.scene)
@@ -141,11 +144,22 @@ def run_campaign(args) -> int:
         "controllers": list(controllers),
         "spread": spread.to_data(),
         "invariants_checked": invariants_available(),
-        "command": shlex.join(["msea-drake", *sys.argv[1:]]) if sys.argv else None,
+        "command": _command(args, base.duration_s, controllers),
     }
     summary = write_outputs(args.out, samples, result, campaign, controllers)
     _print_summary(summary, args.out)
     return 130 if result.interrupted else 0
+
+
+def _command(args, duration_s: float, controllers) -> str:
+    """The canonical command line of this campaign (for summary.json)."""
+    words = ["msea-drake", "campaign", "--scene", args.scene, "--samples", str(args.samples)]
+    words += ["--seed", str(args.seed), "--duration", repr(duration_s)]
+    for option, value in (("--vary", args.vary), ("--scenario", args.scenario)):
+        if value is not None:
+            words += [option, str(value)]
+    words += ["--controllers", ",".join(controllers), "--out", str(args.out)]
+    return shlex.join(words)
 
 
 def _print_summary(summary: dict, out_dir: Path) -> None:

@@ -27,7 +27,9 @@ import json
 import logging
 import math
 import os
+import signal
 import sys
+import threading
 import time
 import traceback
 
@@ -203,16 +205,30 @@ def default_workers() -> int:
 
 
 def start_local_cluster(workers: int):
-    """A LocalCluster of ``workers`` single-threaded worker processes (no dashboard)."""
+    """A LocalCluster of ``workers`` single-threaded worker processes (no dashboard).
+
+    The worker processes ignore SIGINT: a Ctrl-C on the terminal reaches the
+    whole process group, and only this process should handle it (keep the
+    results, then close the cluster, which stops the workers).
+    """
     from distributed import LocalCluster
 
-    return LocalCluster(
-        n_workers=int(workers),
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        # A child inherits an ignored signal across exec; Python then keeps
+        # it ignored instead of raising KeyboardInterrupt.
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return LocalCluster(
+            n_workers=int(workers),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def run_samples(

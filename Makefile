@@ -38,6 +38,7 @@ format: setup
 benchmark: setup
 	$(BIN)/python benchmarks/core_tick.py
 	$(BIN)/python benchmarks/paper_speed.py
+	$(BIN)/python benchmarks/campaign_speed.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

@@ -25,6 +25,7 @@ from pydrake.common.yaml import yaml_load_data
 
 from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.bubble import ObstacleBubbleParams
+from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
 from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.iso15066 import BODY_REGIONS
@@ -47,8 +48,6 @@ CONTROLLER_FACTORIES = {
     "MSEA": lambda scenario: MseaController(scenario.robot, scenario.msea),
 }
 CONTROLLER_NAMES = tuple(CONTROLLER_FACTORIES)
-CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
-DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -8,6 +8,11 @@ its own k so that the pair yields the paper's k_m.
 
 from msea_drake.core.validation import require_positive
 
+#: Drake's ``MultibodyPlantConfig.contact_model`` values a scene accepts.
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+#: Drake's ``MultibodyPlantConfig.discrete_contact_approximation`` values.
+DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
+
 
 def series_stiffness_N_per_m(
     robot_stiffness_N_per_m: float, obstacle_stiffness_N_per_m: float

@@ -89,6 +89,7 @@ from pydrake.systems.framework import Context, DiagramBuilder, InputPort, Output
 from pydrake.systems.primitives import AffineSystem, Multiplexer, Sine
 
 from msea_drake.core.body_regions import BodyRegion, body_region
+from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -123,8 +124,6 @@ PANDA_TORQUE_LIMITS_N_M = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 #: Links whose visuals ``mesh_visuals`` swaps for the real meshes.
 PANDA_MESH_LINKS = (*(f"panda_link{index}" for index in range(8)), "panda_hand")
 
-CONTACT_MODELS = ("hydroelastic_with_fallback", "hydroelastic", "point")
-DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
 MESH_VISUAL_CHOICES = ("capsules", "meshes", "auto")
 
 #: Distribution and folder of the optional real Panda meshes (``[meshes]`` extra).

@@ -118,7 +118,7 @@ def scene_config(scenario: Scenario) -> OneDofSceneConfig:
     )
 
 
-def _add_loggers(builder, scene, stack_ports: dict, log_period_s: float, sensor_period_s: float):
+def _add_loggers(builder, scene, stack_ports: dict, log_period_s: float):
     """The loggers every diagram of this module has (the same in the baseline)."""
     ports = {
         "robot_state": (scene.robot_state_output_port, log_period_s),
@@ -172,7 +172,6 @@ def build_one_dof_diagram(
             "estimate": (stack.estimator.GetOutputPort("estimate"), sensor_period_s),
         },
         log_period_s,
-        sensor_period_s,
     )
 
     visualizer = None
@@ -260,7 +259,6 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
             ),
         },
         log_period_s,
-        sensor_period_s,
     )
     diagram = builder.Build()
     return diagram, scene

@@ -98,6 +98,8 @@ from pydrake.systems.primitives import (
 
 from msea_drake.core.axis import AXIS_FIELDS, AXIS_SIZE
 from msea_drake.core.contact import (
+    CONTACT_MODELS,
+    DISCRETE_CONTACT_APPROXIMATIONS,
     hydroelastic_modulus_Pa,
     series_stiffness_N_per_m,  # noqa: F401 (re-exported: the scene's eq. 3)
     split_contact_stiffness_N_per_m,
@@ -129,8 +131,6 @@ OBSTACLE_CUBE_EDGE_M = 1.0
 #: left face than any other face.
 MAX_CLEAN_PENETRATION_M = ROBOT_SPHERE_RADIUS_M + 0.5 * OBSTACLE_CUBE_EDGE_M
 
-DISCRETE_CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap")
-CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
 
 _DRAKE_NAMESPACE = "http://drake.mit.edu"
 ElementTree.register_namespace("drake", _DRAKE_NAMESPACE)

@@ -98,9 +98,10 @@ from msea_drake.core.validation import (
     require_positive,
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
+from msea_drake.models import urdf_directory
 
 #: Folder holding the default URDFs (the repository's ``urdf/``).
-DEFAULT_URDF_DIRECTORY = Path(__file__).resolve().parents[2] / "urdf"
+DEFAULT_URDF_DIRECTORY = urdf_directory()
 PANDA_URDF_FILENAME = "panda.urdf"
 
 PANDA_NUM_JOINTS = 7

@@ -112,10 +112,11 @@ from msea_drake.core.validation import (
     require_positive,
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
+from msea_drake.models import urdf_directory
 from msea_drake.systems.obstacle_path import ObstaclePath, ObstaclePathSource
 
 #: Folder holding the default URDFs (the repository's ``urdf/``).
-DEFAULT_URDF_DIRECTORY = Path(__file__).resolve().parents[2] / "urdf"
+DEFAULT_URDF_DIRECTORY = urdf_directory()
 ROBOT_URDF_FILENAME = "one_dof_robot.urdf"
 OBSTACLE_URDF_FILENAME = "obstacle.urdf"
 

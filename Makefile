@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out/paper
 
-.PHONY: setup paper test lint format benchmark clean
+.PHONY: setup paper test test-latest lint format benchmark clean
 
 setup: $(VENV)/.installed
 
@@ -40,5 +40,18 @@ benchmark: setup
 	$(BIN)/python benchmarks/paper_speed.py
 	$(BIN)/python benchmarks/campaign_speed.py
 
+# The suite on another interpreter with the newest drake release, in its own
+# environment: `make test-latest PYTHON_LATEST=python3.12`.
+PYTHON_LATEST ?= python3.12
+VENV_LATEST ?= .venv-latest
+
+test-latest:
+	@echo "make: creating $(VENV_LATEST) with $(PYTHON_LATEST) and the newest drake"
+	$(PYTHON_LATEST) -m venv $(VENV_LATEST)
+	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade drake -e '.[test]'
+	$(VENV_LATEST)/bin/python -c "import sys, importlib.metadata as m; print('make: python', sys.version.split()[0], 'drake', m.version('drake'))"
+	$(VENV_LATEST)/bin/pytest -q -ra
+
 clean:
-	rm -rf $(VENV) out .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(VENV_LATEST) out .pytest_cache .ruff_cache

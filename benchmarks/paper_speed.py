@@ -2,7 +2,7 @@
 
 The baseline (``build_cpp_reference_diagram``) is the same diagram: the same
 scene (plant, obstacle path sources, reference), the same range sensor with
-its random sources and the same nine loggers at the same rates; only the three
+its random sources and the same eight loggers at the same rates; only the three
 msea systems (PerceptionEstimator, StageFsm, TankImpedanceController) are
 replaced by Drake's C++ PidController with k_0, b_0 (= the IC law, eq. 4) and
 constant sources standing in for their logged outputs. The two are run

@@ -105,6 +105,17 @@ class ControllerState(NamedTuple):
 
 #: Number of floats in a ControllerState (its Drake discrete-state size).
 CONTROLLER_STATE_SIZE = len(ControllerState._fields)
+_FORCE = ControllerState._fields.index("force_N")
+_TANK = ControllerState._fields.index("tank_energy_J")
+_INITIALIZED = ControllerState._fields.index("initialized")
+# The four fields _after_tick writes must follow force_N in this order.
+assert ControllerState._fields[_FORCE:_TANK] == (
+    "force_N",
+    "stiffness_N_per_m",
+    "damping_N_s_per_m",
+    "position_m",
+)
+_new_state = ControllerState._make
 
 
 class ControlOutput(NamedTuple):
@@ -219,6 +230,32 @@ def slider_input(
     )
 
 
+def _after_tick(
+    state: ControllerState,
+    force_N: float,
+    stiffness_N_per_m: float,
+    damping_N_s_per_m: float,
+    position_m: float,
+) -> ControllerState:
+    """``state`` with this tick's force, k, b and position, marked initialized.
+
+    The same as ``state._replace(force_N=..., ..., initialized=1.0)``, built
+    positionally because it runs every tick (``_replace`` costs several
+    times more).
+    """
+    return _new_state(
+        (
+            *state[:_FORCE],
+            force_N,
+            stiffness_N_per_m,
+            damping_N_s_per_m,
+            position_m,
+            *state[_TANK:_INITIALIZED],
+            1.0,
+        )
+    )
+
+
 def _clip_force(force_N: float, max_force_N: float) -> float:
     return min(max(force_N, -max_force_N), max_force_N)
 
@@ -272,14 +309,9 @@ class _ControllerBase:
         force = _clip_force(
             laws.impedance_force_N(stiffness, damping, error_m, velocity), inputs.max_force_N
         )
-        new_state = state._replace(
-            force_N=force,
-            stiffness_N_per_m=stiffness,
-            damping_N_s_per_m=damping,
-            position_m=inputs.position_m,
-            initialized=1.0,
-            **changes,
-        )
+        new_state = _after_tick(state, force, stiffness, damping, inputs.position_m)
+        if changes:
+            new_state = new_state._replace(**changes)
         output = ControlOutput(
             force,
             stiffness,
@@ -615,13 +647,7 @@ class MseaController(_ControllerBase):
             self.robot.control_period_s,
             inputs.max_force_N / mass,
         )
-        new_state = state._replace(
-            force_N=command.force_N,
-            stiffness_N_per_m=stiffness,
-            damping_N_s_per_m=damping,
-            position_m=inputs.position_m,
-            initialized=1.0,
-        )
+        new_state = _after_tick(state, command.force_N, stiffness, damping, inputs.position_m)
         return new_state, ControlOutput(
             command.force_N,
             stiffness,

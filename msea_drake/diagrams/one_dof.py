@@ -39,7 +39,7 @@ from msea_drake.scenario import Scenario
 from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
 from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
 from msea_drake.systems.range_sensor import add_range_sensor
-from msea_drake.systems.stage_fsm import METRIC_FIELDS, StageFsm
+from msea_drake.systems.stage_fsm import DECISION_FIELDS, METRIC_FIELDS, StageFsm
 
 
 @dataclasses.dataclass
@@ -95,6 +95,10 @@ class RunLog:
     estimate: dict[str, np.ndarray]
     fsm_stage: np.ndarray
     wall_time_s: float
+
+
+#: Where the metric starts in the FSM's ``decision`` vector.
+_METRIC_OFFSET = DECISION_FIELDS.index(METRIC_FIELDS[0])
 
 
 def scene_config(scenario: Scenario) -> OneDofSceneConfig:
@@ -167,8 +171,9 @@ def build_one_dof_diagram(
             # The sensor and the estimate change only at multiples of T_s.
             "range": (stack.sensor.GetOutputPort("range_m"), sensor_period_s),
             "telemetry": (stack.controller.GetOutputPort("telemetry"), log_period_s),
-            "metric": (stack.fsm.GetOutputPort("safety_metric"), log_period_s),
-            "fsm_stage": (stack.fsm.GetOutputPort("stage"), log_period_s),
+            # The FSM's held decision (stage, critical obstacle, metric) as
+            # one state output port: no Python call per logged sample.
+            "decision": (stack.fsm.GetOutputPort("decision"), log_period_s),
             "estimate": (stack.estimator.GetOutputPort("estimate"), sensor_period_s),
         },
         log_period_s,
@@ -251,8 +256,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
         {
             "range": (sensor.GetOutputPort("range_m"), sensor_period_s),
             "telemetry": (constant("telemetry_stand_in", len(TELEMETRY_FIELDS)), log_period_s),
-            "metric": (constant("metric_stand_in", len(METRIC_FIELDS)), log_period_s),
-            "fsm_stage": (constant("stage_stand_in", 1), log_period_s),
+            "decision": (constant("decision_stand_in", len(DECISION_FIELDS)), log_period_s),
             "estimate": (
                 constant("estimate_stand_in", len(ESTIMATE_FIELDS) * sensor.num_obstacles),
                 sensor_period_s,
@@ -335,8 +339,9 @@ def read_logs(built: OneDofDiagram, context, wall_time_s: float) -> RunLog:
     sensor_time_s, range_m = data("range")
     _, telemetry = data("telemetry")
     telemetry = _align_latched(telemetry, time_s)
-    _, metric = data("metric")
-    _, stage = data("fsm_stage")
+    _, decision = data("decision")
+    stage = decision[:1]
+    metric = decision[_METRIC_OFFSET:]
     _, estimate = data("estimate")
     return RunLog(
         controller_name=built.controller_name,

@@ -33,9 +33,15 @@ TELEMETRY_FIELDS = (
 )
 
 _DECISION_SIZE = len(DECISION_FIELDS)
-_AVAILABLE = DECISION_FIELDS.index("available_distance_m")
-_SEPARATION = DECISION_FIELDS.index("perceived_distance_m")
-_CLOSING = DECISION_FIELDS.index("approach_speed_m_per_s")
+# Indices into the decision after its first two entries (stage, critical).
+_AVAILABLE = DECISION_FIELDS.index("available_distance_m") - 2
+_SEPARATION = DECISION_FIELDS.index("perceived_distance_m") - 2
+_CLOSING = DECISION_FIELDS.index("approach_speed_m_per_s") - 2
+# Stage, row, D, dbar, closing speed for a controller without stages (N = 1).
+_NO_DECISION = (float(NO_STAGE), 0, math.inf, math.inf, 0.0)
+_make_state = ControllerState._make
+# Built once: constructing an EventStatus costs a pybind call per tick.
+_SUCCEEDED = EventStatus.Succeeded()
 
 
 class TankImpedanceController(LeafSystem):
@@ -163,37 +169,39 @@ class TankImpedanceController(LeafSystem):
         return self._num_obstacles
 
     def _calc_tick(self, context, value):
+        # Runs every tick: each context access and port read is a pybind
+        # call, so every input is read once, as a list.
         self.num_ticks_computed += 1
-        state = ControllerState._make(
-            context.get_discrete_state(self._state_index).get_value().tolist()
-        )
+        state = _make_state(context.get_discrete_state(self._state_index).get_value().tolist())
         axes = self._axes_port.Eval(context).tolist()
         if self._reads_decision:
-            decision = self._decision_port.Eval(context).tolist()
-            stage = decision[0]
-            critical = decision[1]
+            stage, critical, *metric = self._decision_port.Eval(context).tolist()
             # A bad index (NaN, out of range) falls back to the first axis.
             row = int(critical) if 0 <= critical < self._num_obstacles else 0
-            distance = decision[_AVAILABLE]
-            separation = decision[_SEPARATION]
-            closing = decision[_CLOSING]
+            distance = metric[_AVAILABLE]
+            separation = metric[_SEPARATION]
+            closing = metric[_CLOSING]
         else:
-            stage, row, distance, separation, closing = float(NO_STAGE), 0, math.inf, math.inf, 0.0
+            stage, row, distance, separation, closing = _NO_DECISION
         start = AXIS_SIZE * row
         mass, max_force, position, velocity, reference = axes[start : start + AXIS_SIZE]
-        inputs = ControllerInput(
-            context.get_time(),
-            position,
-            velocity,
-            reference,
-            mass,
-            max_force,
-            stage,
-            distance,
-            separation,
-            closing,
+        value.set_value(
+            self._controller.step(
+                state,
+                ControllerInput(
+                    context.get_time(),
+                    position,
+                    velocity,
+                    reference,
+                    mass,
+                    max_force,
+                    stage,
+                    distance,
+                    separation,
+                    closing,
+                ),
+            )
         )
-        value.set_value(self._controller.step(state, inputs))
 
     def _update(self, context, discrete_state):
         new_state, out = self._tick.Eval(context)
@@ -202,4 +210,4 @@ class TankImpedanceController(LeafSystem):
             self._latched_index, np.array((context.get_time(), *out, new_state.stage))
         )
         discrete_state.set_value(self._applied_force_index, np.array((out.force_N,)))
-        return EventStatus.Succeeded()
+        return _SUCCEEDED

@@ -21,6 +21,8 @@ _AXIS_MASS = AXIS_FIELDS.index("effective_mass_kg")
 _AXIS_FORCE = AXIS_FIELDS.index("max_force_N")
 _AXIS_VELOCITY = AXIS_FIELDS.index("velocity_m_per_s")
 _ESTIMATE_AGE_BASE = ESTIMATE_FIELDS.index("newest_sample_time_s")
+# Built once: constructing an EventStatus costs a pybind call per tick.
+_SUCCEEDED = EventStatus.Succeeded()
 
 
 class StageFsm(LeafSystem):
@@ -162,7 +164,9 @@ class StageFsm(LeafSystem):
         return context.get_discrete_state(self._decision_index).get_value()
 
     def _update(self, context, state):
-        previous_stage = Stage(int(context.get_discrete_state(self._decision_index).GetAtIndex(0)))
+        # Runs every tick: each context access and port read is a pybind
+        # call, so every input is read once, as a list.
+        previous_stage = context.get_discrete_state(self._decision_index).GetAtIndex(0)
         entry_time_s, num_switches, returns = (
             context.get_discrete_state(self._bookkeeping_index).get_value().tolist()
         )
@@ -170,9 +174,10 @@ class StageFsm(LeafSystem):
         estimates = self._perception_port.Eval(context).tolist()
         axes = self._axes_port.Eval(context).tolist()
         accelerations = self._acceleration_port.Eval(context).tolist()
-        interaction_N = float(self._interaction_port.Eval(context)[0])
+        interaction_N = self._interaction_port.Eval(context).item(0)
         metric = None
         critical = 0
+        metric_params = self._metric_params
         for i in range(self._num_obstacles):
             e = ESTIMATE_SIZE * i
             a = AXIS_SIZE * i
@@ -186,13 +191,20 @@ class StageFsm(LeafSystem):
                 now_s - estimates[e + _ESTIMATE_AGE_BASE],
                 axes[a + _AXIS_VELOCITY],
                 accelerations[i],
-                self._metric_params[i],
+                metric_params[i],
                 axes[a + _AXIS_FORCE] / mass_kg if mass_kg > 0.0 else math.nan,  # eq. (8)
             )
             # NaN d (never expected from safety_metric) counts as critical.
             if metric is None or not (candidate.safety_metric_m >= metric.safety_metric_m):
                 metric, critical = candidate, i
-        previous = FsmState(int(previous_stage), entry_time_s, int(num_switches), int(returns))
+        # A stored stage that is not 1, 2 or 3 is handled by step_fsm (the
+        # conservative stage); int() of it must not raise here.
+        previous = FsmState(
+            int(previous_stage) if math.isfinite(previous_stage) else int(Stage.AT_CONTACT),
+            entry_time_s,
+            int(num_switches),
+            int(returns),
+        )
         fsm_state = step_fsm(
             previous,
             now_s,
@@ -204,8 +216,7 @@ class StageFsm(LeafSystem):
             # data reads as distance 0, never clear).
             obstacle_clear=metric.perceived_distance_m >= self._perception_range_m,
         )
-        stage = Stage(fsm_state.stage)
-        if fsm_state != previous:
+        if fsm_state is not previous:
             state.set_value(
                 self._bookkeeping_index,
                 np.array(
@@ -217,6 +228,6 @@ class StageFsm(LeafSystem):
                 ),
             )
         state.set_value(
-            self._decision_index, np.array((float(stage), float(critical), *metric), dtype=float)
+            self._decision_index, np.array((float(fsm_state.stage), float(critical), *metric))
         )
-        return EventStatus.Succeeded()
+        return _SUCCEEDED

@@ -574,3 +574,28 @@ def test_stage_two_arrival_never_speeds_the_approach_up():
     # Without the hold, the spring pulled the robot in from about 0.2 to 0.45 m/s.
     # Measured: +2 % from the tanh deficit above.
     assert max(speeds) <= 1.05 * speeds[0]
+
+
+@pytest.mark.parametrize("velocity_m_per_s", [-0.5, 0.5])
+def test_stage2_ramp_target_depends_on_the_approach(velocity_m_per_s):
+    """Eq. (17) ends at k_0 while moving away and at eq. (20) while closing in.
+
+    The return after a contact (Stage III -> II, robot moving away) has no
+    contact ahead, so the ramp goes to k_0 as eq. (17) is written; closing in,
+    it ends at the hand-over stiffness so the force has no step at contact.
+    """
+    controller = MseaController(ROBOT)
+    params = controller.params
+    # A large error so that eq. (20) caps the stiffness well below k_0.
+    error_m = 0.4
+    state = controller.initial_state()
+    for time_s in (0.0, 0.5, 0.6):
+        stage = 3 if time_s == 0.0 else 2
+        inputs = slider_input(ROBOT, time_s, 0.0, velocity_m_per_s, error_m, stage, math.inf)
+        state, output = controller.step(state, inputs)
+    assert state.stage == 2
+    # 0.1 s after entry the ramp (min_braking_time_s: no plan) has ended.
+    handover = controller.handover_stiffness_N_per_m(MASS, error_m, velocity_m_per_s)
+    assert handover < 0.5 * params.contact_stiffness_N_per_m
+    expected = params.contact_stiffness_N_per_m if velocity_m_per_s < 0 else handover
+    assert output.stiffness_N_per_m == pytest.approx(expected, rel=1e-12)

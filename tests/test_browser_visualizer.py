@@ -27,6 +27,7 @@ from msea_drake.systems.bubble_visualizer import (
     STAGE_COLORS_RGB,
     BubbleVisualizer,
     BubbleVisualizerParams,
+    quaternion_from_axis_to,
     stage_child_name,
     stage_index_from_input,
 )
@@ -434,3 +435,107 @@ def test_empty_meshcat_page_fails_the_existence_check(page, recorded_run):
     assert not any(path.startswith("/msea") for path in browser.scene_paths(page))
     with pytest.raises(RuntimeError, match="no recording"):
         browser.seek_replay(page, 0.5)
+
+
+def _publish_witness(inputs: dict, num_obstacles: int = 1):
+    """Force-publishes a BubbleVisualizer fed with vector inputs (witness mode)."""
+    meshcat = FakeMeshcat()
+    builder = DiagramBuilder()
+    visualizer = builder.AddSystem(
+        BubbleVisualizer(meshcat, TEST_PARAMS, num_obstacles=num_obstacles)
+    )
+    for name, value in inputs.items():
+        source = builder.AddSystem(ConstantVectorSource(np.atleast_1d(value)))
+        builder.Connect(source.get_output_port(), visualizer.GetInputPort(name))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    context.SetTime(0.5)
+    diagram.ForcedPublish(context)
+    return meshcat, visualizer
+
+
+def _local_axis_in_world(quaternion_xyzw, axis) -> np.ndarray:
+    qx, qy, qz, qw = quaternion_xyzw
+    return Quaternion(w=qw, x=qx, y=qy, z=qz).rotation() @ np.array(axis, dtype=float)
+
+
+def test_bubbles_lie_along_the_contact_normal_of_the_critical_obstacle():
+    """Witness mode: spans start at the witness points and follow u (any direction)."""
+    u = np.array([1.0, 2.0, 2.0]) / 3.0
+    robot_W = np.array([0.2, -0.1, 0.5])
+    obstacle_W = robot_W + 1.5 * u
+    far_robot_W, far_obstacle_W = np.zeros(3), np.array([5.0, 0.0, 0.0])
+    meshcat, visualizer = _publish_witness(
+        {
+            # Row 1 is the critical obstacle; row 0 must not be drawn.
+            "robot_witness_W": np.concatenate([far_robot_W, robot_W]),
+            "obstacle_witness_W": np.concatenate([far_obstacle_W, obstacle_W]),
+            "contact_normal_W": np.concatenate([[1.0, 0.0, 0.0], u]),
+            "critical_obstacle": 1.0,
+            "braking_distance_m": 0.3,
+            "obstacle_bubble_m": 0.2,
+            "interaction_force_N": -10.0,
+            # The scalar positions are ignored when the witness points are given.
+            "robot_position_m": 9.0,
+            "obstacle_position_m": 9.0,
+        },
+        num_obstacles=2,
+    )
+    robot, obstacle = visualizer.path(ROBOT_BUBBLE), visualizer.path(OBSTACLE_BUBBLE)
+    np.testing.assert_allclose(meshcat.last(robot, "position")[0], robot_W + 0.15 * u)
+    np.testing.assert_allclose(meshcat.last(obstacle, "position")[0], obstacle_W - 0.1 * u)
+    np.testing.assert_allclose(meshcat.last(robot, "scale")[0], [0.3, 1.0, 1.0])
+    np.testing.assert_allclose(meshcat.last(obstacle, "scale")[0], [0.2, 1.0, 1.0])
+    for bubble in (robot, obstacle):
+        # The shape's length (local x) lies along u.
+        along = _local_axis_in_world(meshcat.last(bubble, "quaternion")[0], [1, 0, 0])
+        np.testing.assert_allclose(along, u, atol=1e-12)
+    # F_I < 0 along u: the obstacle pushes the robot back, the arrow points along -u.
+    arrow = visualizer.path("force_arrow")
+    np.testing.assert_allclose(
+        meshcat.last(arrow, "position")[0],
+        robot_W + np.array([0.0, 0.0, TEST_PARAMS.arrow_height_m]),
+    )
+    pointing = _local_axis_in_world(meshcat.last(arrow, "quaternion")[0], [0, 0, 1])
+    np.testing.assert_allclose(pointing, -u, atol=1e-12)
+
+
+def test_witness_mode_falls_back_on_a_bad_normal_and_hides_on_nan_points():
+    robot_W, obstacle_W = np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, -2.0])
+    meshcat, visualizer = _publish_witness(
+        {
+            "robot_witness_W": robot_W,
+            "obstacle_witness_W": obstacle_W,
+            "contact_normal_W": [math.nan, 0.0, 0.0],
+            "braking_distance_m": 0.5,
+        }
+    )
+    robot = visualizer.path(ROBOT_BUBBLE)
+    # u falls back to the direction between the witness points (-z here,
+    # opposite to a shape axis: the half-turn case of the rotation).
+    np.testing.assert_allclose(meshcat.last(robot, "position")[0], [0.0, 0.0, -0.25])
+    along = _local_axis_in_world(meshcat.last(robot, "quaternion")[0], [1, 0, 0])
+    np.testing.assert_allclose(along, [0.0, 0.0, -1.0], atol=1e-12)
+    meshcat, visualizer = _publish_witness(
+        {
+            "robot_witness_W": [math.nan, 0.0, 0.0],
+            "obstacle_witness_W": obstacle_W,
+            "contact_normal_W": [1.0, 0.0, 0.0],
+        }
+    )
+    assert meshcat.last(visualizer.path(ROBOT_BUBBLE), "visible")[0] is False
+    assert meshcat.last(visualizer.path(OBSTACLE_BUBBLE), "visible")[0] is True
+    for path, prop, value, _ in _sent_values(meshcat):
+        values = value if isinstance(value, list) else [value]
+        assert all(math.isfinite(float(v)) for v in values), (path, prop, value)
+
+
+@pytest.mark.parametrize(
+    "direction", [(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.3, -0.4, 0.5)]
+)
+@pytest.mark.parametrize("axis", [(1.0, 0.0, 0.0), (0.0, 0.0, 1.0)])
+def test_quaternion_from_axis_to(axis, direction):
+    turned = _local_axis_in_world(quaternion_from_axis_to(axis, direction), axis)
+    np.testing.assert_allclose(turned, np.array(direction) / np.linalg.norm(direction), atol=1e-12)
+    assert quaternion_from_axis_to(axis, (0.0, 0.0, 0.0)) is None
+    assert quaternion_from_axis_to(axis, (math.inf, 0.0, 0.0)) is None

@@ -83,3 +83,71 @@ def test_two_obstacles_the_critical_one_drives_the_stages(paper_scenario):
     energy = log.telemetry["total_energy_J"][stage == 3]
     assert energy.max() <= 1.05 * scenario.msea.safe_energy_J
     assert all(math.isfinite(v) for v in log.interaction_force_N)
+
+
+class _RecordingMeshcat:
+    """Keeps the last value of every SetProperty (enough for the bubbles)."""
+
+    def __init__(self):
+        self.paths = set()
+        self.last = {}
+
+    def SetObject(self, path, shape, rgba):
+        self.paths.add(path)
+
+    def SetTransform(self, path, transform, time_in_recording=None):
+        pass
+
+    def SetProperty(self, path, prop, value, time_in_recording=None):
+        self.last[(path, prop)] = value
+
+    def HasPath(self, path):
+        return path in self.paths
+
+
+def test_stack_bubble_visualizer_draws_the_critical_obstacle(paper_scenario):
+    """Any scene: the bubbles come from the sensor's witness points and normal
+    of the FSM's critical obstacle (here the nearer, static second one)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from msea_drake.diagrams.msea_stack import add_msea_stack
+    from msea_drake.diagrams.one_dof import scene_config
+    from msea_drake.diagrams.one_dof_scene import add_one_dof_scene
+    from msea_drake.diagrams.visualization import add_stack_bubble_visualizer
+    from msea_drake.systems.bubble_visualizer import BubbleVisualizerParams
+    from msea_drake.systems.stage_fsm import METRIC_FIELDS
+
+    static = ObstacleConfig(path=Sinusoid(offset_m=1.2, amplitude_m=0.0))
+    scenario = paper_scenario.with_values({"extra_obstacles": (static,)})
+    builder = DiagramBuilder()
+    scene = add_one_dof_scene(builder, scene_config(scenario))
+    stack = add_msea_stack(builder, scene, scenario, "MSEA")
+    meshcat = _RecordingMeshcat()
+    bubbles = add_stack_bubble_visualizer(
+        builder, scene, stack, meshcat, BubbleVisualizerParams(legend_origin_m=None)
+    )
+    assert bubbles.num_obstacles == 2
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    scene.set_initial_state(context)
+    simulator.AdvanceTo(0.05)
+    diagram.ForcedPublish(context)
+
+    def value(system, port):
+        return system.GetOutputPort(port).Eval(system.GetMyContextFromRoot(context))
+
+    assert value(stack.fsm, "critical_obstacle")[0] == 1
+    obstacle_W = value(stack.sensor, "obstacle_witness_W")[3:6]
+    robot_W = value(stack.sensor, "robot_witness_W")[3:6]
+    metric = value(stack.fsm, "safety_metric")
+    d_O = metric[METRIC_FIELDS.index("obstacle_bubble_m")]
+    d_R = metric[METRIC_FIELDS.index("braking_distance_m")]
+    assert obstacle_W[0] == pytest.approx(1.2, abs=1e-9)  # the static obstacle's face
+    np.testing.assert_allclose(
+        meshcat.last[("/msea/obstacle_bubble", "position")],
+        obstacle_W - np.array([0.5 * d_O, 0.0, 0.0]),
+    )
+    np.testing.assert_allclose(
+        meshcat.last[("/msea/robot_bubble", "position")], robot_W + np.array([0.5 * d_R, 0.0, 0.0])
+    )

@@ -184,7 +184,7 @@ def build_one_dof_diagram(
         from msea_drake.diagrams.visualization import add_visualization
 
         visualizer = add_visualization(
-            builder, scene, stack.fsm, stack.controller, scenario, meshcat
+            builder, scene, stack.fsm, stack.controller, scenario, meshcat, sensor=stack.sensor
         )
 
     diagram = builder.Build()

@@ -5,11 +5,18 @@
 - Drake's ``MeshcatVisualizer`` for the plant's geometry (robot sphere and
   obstacle cube under ``/drake/visualizer/...``), and
 - a :class:`msea_drake.systems.bubble_visualizer.BubbleVisualizer` under
-  ``/msea/...``: the robot's braking bubble d_R ahead of x_R, the obstacle's
-  bubble d_O in front of x_O, both coloured by the applied stage (green I,
-  yellow II, red III; grey-blue for IC and SEA), bars for E_tot and the tank
-  energy, an arrow for the interaction force F_I and a legend saying so,
+  ``/msea/...``: the robot's braking bubble d_R ahead of its closest point,
+  the obstacle's bubble d_O in front of its own, both along the range
+  sensor's contact normal u (+x on the slider) and coloured by the applied
+  stage (green I, yellow II, red III; grey-blue for IC and SEA), bars for
+  E_tot and the tank energy, an arrow for the interaction force F_I and a
+  legend saying so,
 - and a camera that frames all of it (``frame_camera``).
+
+``add_bubble_visualizer`` wires a BubbleVisualizer from ports only (the
+sensor's witness points and normal, the FSM's metric and critical obstacle,
+the controller's telemetry, F_I), so any scene with the MSEA stack can use
+it; ``add_stack_bubble_visualizer`` takes those ports from an ``MseaStack``.
 
 Both publish at the same period, so a recording (``simulate(record=True)``)
 holds every frame of both and ``Meshcat.StaticHtml()`` replays it offline.
@@ -18,6 +25,7 @@ holds every frame of both and ``Meshcat.StaticHtml()`` replays it offline.
 import math
 
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Demultiplexer
 
 from msea_drake.systems.bubble_visualizer import BubbleVisualizer, BubbleVisualizerParams
@@ -72,7 +80,159 @@ def _demux(builder, port, name):
     return demux
 
 
-def add_visualization(builder, scene, fsm, controller, scenario, meshcat):
+def add_bubble_visualizer(
+    builder: DiagramBuilder,
+    meshcat: Meshcat,
+    params: BubbleVisualizerParams,
+    *,
+    robot_witness_W: OutputPort,
+    obstacle_witness_W: OutputPort,
+    contact_normal_W: OutputPort,
+    critical_obstacle: OutputPort | None = None,
+    safety_metric: OutputPort | None = None,
+    telemetry: OutputPort | None = None,
+    interaction_force_N: OutputPort | None = None,
+    name: str = "bubble_visualizer",
+) -> BubbleVisualizer:
+    """Adds a BubbleVisualizer drawing along each obstacle's contact normal.
+
+    The bubbles start at the witness points of the critical obstacle and lie
+    along its normal u, so the same call serves the slider (u = +x) and an
+    arm. Unconnected optional ports hide what they draw (see
+    ``BubbleVisualizer``).
+
+    Args:
+        builder: the DiagramBuilder (before Build).
+        meshcat: the Meshcat to draw in.
+        params: appearance and placement (bars, legend, arrow scale).
+        robot_witness_W: the RangeSensor's ``robot_witness_W`` (3 N).
+        obstacle_witness_W: its ``obstacle_witness_W`` (3 N).
+        contact_normal_W: its ``contact_normal_W`` (3 N).
+        critical_obstacle: the StageFsm's ``critical_obstacle`` (which row).
+        safety_metric: the StageFsm's ``safety_metric`` (``METRIC_FIELDS``:
+            d_R and d_O are drawn).
+        telemetry: the controller's ``telemetry`` (``TELEMETRY_FIELDS``:
+            stage colour, E_tot and tank bars).
+        interaction_force_N: F_I (N) along u, for the arrow.
+        name: the system's name (its demultiplexers get it as a prefix).
+
+    Returns:
+        The BubbleVisualizer.
+    """
+    count, remainder = divmod(robot_witness_W.size(), 3)
+    if remainder or count < 1:
+        raise ValueError(
+            f"robot_witness_W.size() = {robot_witness_W.size()} is not allowed: it must be "
+            "3 N with N >= 1 (one witness point per obstacle)"
+        )
+    bubbles = builder.AddNamedSystem(name, BubbleVisualizer(meshcat, params, num_obstacles=count))
+    builder.Connect(robot_witness_W, bubbles.GetInputPort("robot_witness_W"))
+    builder.Connect(obstacle_witness_W, bubbles.GetInputPort("obstacle_witness_W"))
+    builder.Connect(contact_normal_W, bubbles.GetInputPort("contact_normal_W"))
+    if critical_obstacle is not None:
+        builder.Connect(critical_obstacle, bubbles.GetInputPort("critical_obstacle"))
+    if safety_metric is not None:
+        metric = _demux(builder, safety_metric, f"{name}_safety_metric_demux")
+        for field in ("braking_distance_m", "obstacle_bubble_m"):
+            builder.Connect(
+                metric.get_output_port(METRIC_FIELDS.index(field)), bubbles.GetInputPort(field)
+            )
+    if telemetry is not None:
+        demux = _demux(builder, telemetry, f"{name}_telemetry_demux")
+        for field, port in (
+            ("applied_stage", "stage"),
+            ("tank_energy_J", "tank_energy_J"),
+            ("total_energy_J", "total_energy_J"),
+        ):
+            builder.Connect(
+                demux.get_output_port(TELEMETRY_FIELDS.index(field)), bubbles.GetInputPort(port)
+            )
+    if interaction_force_N is not None:
+        builder.Connect(interaction_force_N, bubbles.GetInputPort("interaction_force_N"))
+    return bubbles
+
+
+def add_stack_bubble_visualizer(
+    builder: DiagramBuilder,
+    scene,
+    stack,
+    meshcat: Meshcat,
+    params: BubbleVisualizerParams,
+    *,
+    name: str = "bubble_visualizer",
+) -> BubbleVisualizer:
+    """``add_bubble_visualizer`` with the ports of an ``add_msea_stack`` result.
+
+    Args:
+        builder: the DiagramBuilder holding ``scene`` and ``stack``.
+        scene: any ``msea_drake.diagrams.scene.Scene`` (its
+            ``interaction_force_output_port`` feeds the arrow).
+        stack: the ``MseaStack`` (sensor, FSM and controller ports).
+        meshcat: the Meshcat to draw in.
+        params: appearance and placement.
+        name: the system's name.
+
+    Returns:
+        The BubbleVisualizer.
+    """
+    sensor = stack.sensor
+    return add_bubble_visualizer(
+        builder,
+        meshcat,
+        params,
+        robot_witness_W=sensor.GetOutputPort("robot_witness_W"),
+        obstacle_witness_W=sensor.GetOutputPort("obstacle_witness_W"),
+        contact_normal_W=sensor.GetOutputPort("contact_normal_W"),
+        critical_obstacle=stack.fsm.GetOutputPort("critical_obstacle"),
+        safety_metric=stack.fsm.GetOutputPort("safety_metric"),
+        telemetry=stack.controller.GetOutputPort("telemetry"),
+        interaction_force_N=scene.interaction_force_output_port,
+        name=name,
+    )
+
+
+def slider_bubble_params(scenario, publish_period_s: float) -> BubbleVisualizerParams:
+    """The one-DOF scene's layout (see the module constants).
+
+    Args:
+        scenario: the Scenario (E_max and H(0) are the bars' references).
+        publish_period_s: the MeshcatVisualizer's publish period (s).
+
+    Returns:
+        The BubbleVisualizerParams.
+    """
+    return BubbleVisualizerParams(
+        publish_period_s=publish_period_s,
+        # Translucent box segments at the bodies' height: the robot
+        # bubble in front of the sphere, the obstacle's in front of
+        # the cube's face.
+        axis_z_m=0.0,
+        bubble_shape="box",
+        bubble_radius_m=BUBBLE_HALF_WIDTH_M,
+        bubble_alpha=0.4,
+        arrow_height_m=ARROW_HEIGHT_M,
+        force_scale_m_per_N=FORCE_SCALE_M_PER_N,
+        max_arrow_length_m=3.0,
+        arrow_radius_m=0.035,
+        bar_axis="x",
+        bar_height_m=BAR_LENGTH_M,
+        bar_width_m=0.12,
+        max_bar_ratio=1.3,
+        indicator_origin_m=ENERGY_BAR_FOOT_M,
+        energy_reference_J=scenario.msea.max_energy_J,
+        tank_reference_J=scenario.msea.initial_tank_energy_J,
+        energy_label="$E_{tot}$",
+        tank_label="tank $H$",
+        label_width_m=1.4,
+        energy_reference_label="E_{max}",
+        tank_reference_label="H(0)",
+        legend_origin_m=LEGEND_ORIGIN_M,
+        legend_width_m=LEGEND_WIDTH_M,
+        legend_row_height_m=0.36,
+    )
+
+
+def add_visualization(builder, scene, fsm, controller, scenario, meshcat, *, sensor=None):
     """Adds the Meshcat visualisation of a one-DOF diagram.
 
     Args:
@@ -82,6 +242,9 @@ def add_visualization(builder, scene, fsm, controller, scenario, meshcat):
         controller: the TankImpedanceController.
         scenario: the Scenario (energy and tank references).
         meshcat: the Meshcat to draw in.
+        sensor: the RangeSensor: the bubbles are drawn along its contact
+            normal from its witness points. None: along x from the robot's
+            and the obstacle's positions (the same picture on the slider).
 
     Returns:
         The MeshcatVisualizer (its StartRecording / PublishRecording drive the
@@ -91,42 +254,23 @@ def add_visualization(builder, scene, fsm, controller, scenario, meshcat):
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder, scene.scene_graph, meshcat, visualizer_params
     )
-    bubbles = builder.AddNamedSystem(
-        "bubble_visualizer",
-        BubbleVisualizer(
-            meshcat,
-            BubbleVisualizerParams(
-                publish_period_s=visualizer_params.publish_period,
-                # Translucent box segments at the bodies' height: the robot
-                # bubble in front of the sphere, the obstacle's in front of
-                # the cube's face.
-                axis_z_m=0.0,
-                bubble_shape="box",
-                bubble_radius_m=BUBBLE_HALF_WIDTH_M,
-                bubble_alpha=0.4,
-                arrow_height_m=ARROW_HEIGHT_M,
-                force_scale_m_per_N=FORCE_SCALE_M_PER_N,
-                max_arrow_length_m=3.0,
-                arrow_radius_m=0.035,
-                bar_axis="x",
-                bar_height_m=BAR_LENGTH_M,
-                bar_width_m=0.12,
-                max_bar_ratio=1.3,
-                indicator_origin_m=ENERGY_BAR_FOOT_M,
-                energy_reference_J=scenario.msea.max_energy_J,
-                tank_reference_J=scenario.msea.initial_tank_energy_J,
-                energy_label="$E_{tot}$",
-                tank_label="tank $H$",
-                label_width_m=1.4,
-                energy_reference_label="E_{max}",
-                tank_reference_label="H(0)",
-                legend_origin_m=LEGEND_ORIGIN_M,
-                legend_width_m=LEGEND_WIDTH_M,
-                legend_row_height_m=0.36,
-            ),
-        ),
-    )
+    params = slider_bubble_params(scenario, visualizer_params.publish_period)
     frame_camera(meshcat)
+    if sensor is not None:
+        add_bubble_visualizer(
+            builder,
+            meshcat,
+            params,
+            robot_witness_W=sensor.GetOutputPort("robot_witness_W"),
+            obstacle_witness_W=sensor.GetOutputPort("obstacle_witness_W"),
+            contact_normal_W=sensor.GetOutputPort("contact_normal_W"),
+            critical_obstacle=fsm.GetOutputPort("critical_obstacle"),
+            safety_metric=fsm.GetOutputPort("safety_metric"),
+            telemetry=controller.GetOutputPort("telemetry"),
+            interaction_force_N=scene.interaction_force_output_port,
+        )
+        return visualizer
+    bubbles = builder.AddNamedSystem("bubble_visualizer", BubbleVisualizer(meshcat, params))
     robot = _demux(builder, scene.robot_state_output_port, "robot_state_demux")
     obstacle = _demux(builder, scene.obstacle_state_output_port, "obstacle_state_demux")
     metric = _demux(builder, fsm.GetOutputPort("safety_metric"), "safety_metric_demux")

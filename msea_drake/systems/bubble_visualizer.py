@@ -3,19 +3,23 @@
 Scene paths (``prefix`` defaults to ``/msea``; all are stable API, tests and
 replays look them up; ``bubble_visualizer_paths(prefix)`` lists them):
 
-- ``{prefix}/robot_bubble``: robot braking bubble, spans [x_R, x_R + d_R] in x.
+- ``{prefix}/robot_bubble``: robot braking bubble, spans [p_R, p_R + d_R u]
+  along the contact normal u from the robot's witness point p_R (on the
+  1-DOF slider u = +x: [x_R, x_R + d_R]).
 - ``{prefix}/robot_bubble/stage_N``: one coloured copy per stage, N = 0 (no
   stages, grey-blue), 1 (green, Stage I), 2 (yellow, II), 3 (red, III);
   exactly one is visible while the bubble is shown.
 - ``{prefix}/obstacle_bubble`` and ``.../stage_N``: obstacle bubble, spans
-  [x_O - d_O, x_O], coloured like the robot bubble.
+  [p_O - d_O u, p_O] from the obstacle's witness point p_O, coloured like
+  the robot bubble.
 - ``{prefix}/energy_bar``: bar of length ``bar_height_m * E_tot / E_ref``
   along ``bar_axis`` (up, or to the right); ``{prefix}/energy_limit``: static
   plate at the length of E_ref.
 - ``{prefix}/tank_bar``: bar of length ``bar_height_m * H / H_ref``;
   ``{prefix}/tank_limit``: static plate at the length of H_ref.
-- ``{prefix}/force_arrow`` (with ``shaft`` and ``head``): arrow starting at
-  x_R, pointing along sign(F_I) x, shaft length ``force_scale_m_per_N |F_I|``.
+- ``{prefix}/force_arrow`` (with ``shaft`` and ``head``): arrow starting
+  ``arrow_height_m`` above p_R, pointing along sign(F_I) u, shaft length
+  ``force_scale_m_per_N |F_I|``.
 - ``{prefix}/legend`` (when ``legend_origin_m`` is set): a text plane saying
   what every colour, bar and the arrow mean; ``{prefix}/energy_label`` and
   ``{prefix}/tank_label`` (when the labels are set): text planes beside the
@@ -34,6 +38,13 @@ sizes use the ``scale`` property on a node whose transform is never set with
 the node's scale to 1).
 
 Every value drawn comes from the input ports of the Context being published;
+Two ways to place the bubbles: along the contact direction from the range
+sensor's witness points and normal (``robot_witness_W``, ``obstacle_witness_W``,
+``contact_normal_W``, N rows each, the row of ``critical_obstacle``), which
+works for any scene (``add_bubble_visualizer`` wires them); or, when those
+ports are unconnected, along world x from the scalar positions
+``robot_position_m`` and ``obstacle_position_m`` (the 1-DOF slider only).
+
 the system has no Python state that changes during a simulation (the only
 attributes are construction-time constants), so one instance can serve
 several simulations. Geometry is (re)created by the initialization event (and
@@ -63,6 +74,7 @@ from msea_drake.core.validation import (
     require_choice,
     require_finite,
     require_in_range,
+    require_int_at_least,
     require_non_negative,
     require_positive,
 )
@@ -113,6 +125,38 @@ _MIN_DRAWN_SIZE_M = 1e-4
 _HALF_SQRT2 = math.sqrt(0.5)
 _ARROW_TO_POSITIVE_X = [0.0, _HALF_SQRT2, 0.0, _HALF_SQRT2]
 _ARROW_TO_NEGATIVE_X = [0.0, -_HALF_SQRT2, 0.0, _HALF_SQRT2]
+#: Below this norm a contact normal is unusable (coincident witness points).
+_MIN_NORMAL_NORM = 1e-9
+
+
+def quaternion_from_axis_to(axis: tuple, direction) -> list[float] | None:
+    """The shortest rotation taking a unit ``axis`` onto ``direction``.
+
+    Args:
+        axis: a unit vector (x, y, z) of the drawn shape's local frame.
+        direction: any 3-vector in world; it is normalised.
+
+    Returns:
+        The quaternion [x, y, z, w] (three.js order), or None when
+        ``direction`` is not finite or (nearly) zero.
+    """
+    dx, dy, dz = (float(v) for v in direction)
+    norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if not (math.isfinite(norm) and norm > _MIN_NORMAL_NORM):
+        return None
+    dx, dy, dz = dx / norm, dy / norm, dz / norm
+    ax, ay, az = axis
+    dot = ax * dx + ay * dy + az * dz
+    if dot < -1.0 + 1e-12:
+        # Opposite: half a turn about any axis orthogonal to ``axis``.
+        ox, oy, oz = (0.0, 0.0, 1.0) if abs(az) < 0.9 else (1.0, 0.0, 0.0)
+        cx, cy, cz = ay * oz - az * oy, az * ox - ax * oz, ax * oy - ay * ox
+        c_norm = math.sqrt(cx * cx + cy * cy + cz * cz)
+        return [cx / c_norm, cy / c_norm, cz / c_norm, 0.0]
+    cx, cy, cz = ay * dz - az * dy, az * dx - ax * dz, ax * dy - ay * dx
+    w = 1.0 + dot
+    q_norm = math.sqrt(cx * cx + cy * cy + cz * cz + w * w)
+    return [cx / q_norm, cy / q_norm, cz / q_norm, w / q_norm]
 
 
 def bubble_visualizer_paths(prefix: str = "/msea", text_names=()) -> list[str]:
@@ -176,8 +220,9 @@ class BubbleVisualizerParams:
             the surface.
         obstacle_surface_offset_m: added to ``obstacle_position_m`` to get the
             obstacle's contact surface x_O (m).
-        axis_y_m: world y of the 1-DOF axis along which the bubbles lie (m).
-        axis_z_m: world z of that axis (m).
+        axis_y_m: world y of the 1-DOF axis along which the bubbles lie (m),
+            without the witness-point inputs.
+        axis_z_m: world z of that axis (m), without the witness-point inputs.
         bubble_radius_m: > 0, half-width of the bubbles in y and z (m).
         bubble_alpha: opacity of the bubbles, in (0, 1].
         bubble_shape: ``"ellipsoid"`` (tips at the span ends) or ``"box"``.
@@ -315,11 +360,12 @@ class BubbleVisualizer(LeafSystem):
     """Publishes the safety bubbles of eq. (7), the stage and the energies to Meshcat.
 
     The robot bubble is the braking distance d_R of eqs. (8)-(9) laid out
-    ahead of the robot's contact surface, [x_R, x_R + d_R]; the obstacle
-    bubble is d_O of eq. (10) laid out in front of the obstacle's contact
-    surface, [x_O - d_O, x_O]. When the perceived distance dbar equals the
-    true gap x_O - x_R, the safety metric d of eq. (7) is the gap between the
-    two bubbles (negative when they overlap).
+    along the contact normal u from the robot's closest point,
+    [p_R, p_R + d_R u]; the obstacle bubble is d_O of eq. (10) laid out from
+    the obstacle's closest point towards the robot, [p_O - d_O u, p_O]. When
+    the perceived distance dbar equals the true gap |p_O - p_R|, the safety
+    metric d of eq. (7) is the gap between the two bubbles (negative when
+    they overlap). On the 1-DOF slider u = +x, p_R = x_R and p_O = x_O.
     Both bubbles take the stage colour (green I, yellow II, red III; grey-blue
     without stages). The energy bar shows E_tot (eqs. 12 and 20) against
     E_ref, the tank bar the tank energy H = s^2 / 2 (defined with eq. 23)
@@ -335,17 +381,27 @@ class BubbleVisualizer(LeafSystem):
     a NaN sent to the browser): NaN position or energy hides the element, NaN
     or negative bubble length draws zero length, NaN stage is "no stages".
 
-    Input ports (each of size 1):
-        robot_position_m: robot position (m), + ``robot_surface_offset_m`` =
-            x_R, the robot's contact surface.
-        obstacle_position_m: obstacle position (m), + ``obstacle_surface_offset_m``
-            = x_O, the obstacle's contact surface.
+    Input ports (size 1 unless stated):
+        robot_witness_W: per obstacle the robot's closest point p_R in world
+            (m, size 3 N, the RangeSensor's port of that name).
+        obstacle_witness_W: per obstacle its closest point p_O (m, size 3 N).
+        contact_normal_W: per obstacle u, from the robot towards the obstacle
+            (size 3 N); a non-finite or zero u falls back to p_O - p_R.
+        critical_obstacle: the row drawn (the StageFsm's port of that name);
+            unconnected or invalid: row 0.
+        robot_position_m: without ``robot_witness_W``: robot position (m) on
+            world x, + ``robot_surface_offset_m`` = x_R, the robot's contact
+            surface.
+        obstacle_position_m: without ``obstacle_witness_W``: obstacle
+            position (m), + ``obstacle_surface_offset_m`` = x_O, the
+            obstacle's contact surface.
         braking_distance_m: d_R >= 0 (m), eqs. (8)-(9).
         obstacle_bubble_m: d_O >= 0 (m), eq. (10).
         stage: 1.0, 2.0, 3.0 = Stage I, II, III; 0.0 = no stages.
         tank_energy_J: H (J).
         total_energy_J: E_tot (J).
-        interaction_force_N: F_I (N) on the robot, + = along +x.
+        interaction_force_N: F_I (N) on the robot along u (+x without the
+            witness inputs); the arrow points along sign(F_I) u.
 
     No output ports. Meshcat side effects only, in a periodic publish event
     (``publish_period_s``), a forced publish event and an initialization
@@ -353,18 +409,28 @@ class BubbleVisualizer(LeafSystem):
     context.get_time()`` so the drawing is part of a Meshcat recording.
     """
 
-    def __init__(self, meshcat: Meshcat, params: BubbleVisualizerParams | None = None):
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        params: BubbleVisualizerParams | None = None,
+        *,
+        num_obstacles: int = 1,
+    ):
         """Creates the visualizer.
 
         Args:
             meshcat: the Meshcat instance to draw in (kept alive by this
                 system).
             params: appearance and placement; default ``BubbleVisualizerParams()``.
+            num_obstacles: N >= 1, rows of the witness-point and normal
+                inputs.
 
         Raises:
-            ValueError: if ``params`` is not a BubbleVisualizerParams.
+            ValueError: if ``params`` is not a BubbleVisualizerParams or
+                ``num_obstacles`` < 1.
         """
         super().__init__()
+        self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
         if params is None:
             params = BubbleVisualizerParams()
         if not isinstance(params, BubbleVisualizerParams):
@@ -397,6 +463,11 @@ class BubbleVisualizer(LeafSystem):
         self._tank_port = self.DeclareVectorInputPort("tank_energy_J", 1)
         self._energy_port = self.DeclareVectorInputPort("total_energy_J", 1)
         self._force_port = self.DeclareVectorInputPort("interaction_force_N", 1)
+        count = self._num_obstacles
+        self._robot_witness_port = self.DeclareVectorInputPort("robot_witness_W", 3 * count)
+        self._obstacle_witness_port = self.DeclareVectorInputPort("obstacle_witness_W", 3 * count)
+        self._normal_port = self.DeclareVectorInputPort("contact_normal_W", 3 * count)
+        self._critical_port = self.DeclareVectorInputPort("critical_obstacle", 1)
 
         self.DeclareInitializationPublishEvent(self._on_initialize)
         self.DeclarePeriodicPublishEvent(params.publish_period_s, 0.0, self._on_periodic)
@@ -408,6 +479,11 @@ class BubbleVisualizer(LeafSystem):
     def params(self) -> BubbleVisualizerParams:
         """The construction parameters."""
         return self._params
+
+    @property
+    def num_obstacles(self) -> int:
+        """N, the rows of the witness-point and normal inputs."""
+        return self._num_obstacles
 
     def path(self, name: str) -> str:
         """Returns the Meshcat path of an element.
@@ -553,19 +629,23 @@ class BubbleVisualizer(LeafSystem):
         """Sends the current state of ``context`` to Meshcat (and its recording)."""
         p = self._params
         time_s = context.get_time()
-        robot_x = self._value(self._robot_port, context, math.nan)
-        if math.isfinite(robot_x):
-            robot_x += p.robot_surface_offset_m
-        obstacle_x = self._value(self._obstacle_port, context, math.nan)
-        if math.isfinite(obstacle_x):
-            obstacle_x += p.obstacle_surface_offset_m
         braking_m = _length_or_zero(self._value(self._braking_port, context, 0.0))
         obstacle_bubble_m = _length_or_zero(self._value(self._obstacle_bubble_port, context, 0.0))
         stage_index = stage_index_from_input(self._value(self._stage_port, context, 0.0))
+        robot_W, obstacle_W, u_W = self._contact_geometry(context)
+        if u_W is None:
+            # Along world x (the 1-DOF slider without the witness inputs).
+            robot_x = self._value(self._robot_port, context, math.nan)
+            obstacle_x = self._value(self._obstacle_port, context, math.nan)
+            robot_W = (robot_x + p.robot_surface_offset_m, p.axis_y_m, p.axis_z_m)
+            obstacle_W = (obstacle_x + p.obstacle_surface_offset_m, p.axis_y_m, p.axis_z_m)
+            u_W, turn = (1.0, 0.0, 0.0), None
+        else:
+            turn = quaternion_from_axis_to((1.0, 0.0, 0.0), u_W)
 
-        self._draw_bubble(ROBOT_BUBBLE, robot_x, braking_m, stage_index, time_s)
+        self._draw_bubble(ROBOT_BUBBLE, robot_W, u_W, braking_m, turn, stage_index, time_s)
         self._draw_bubble(
-            OBSTACLE_BUBBLE, obstacle_x - obstacle_bubble_m, obstacle_bubble_m, stage_index, time_s
+            OBSTACLE_BUBBLE, obstacle_W, u_W, -obstacle_bubble_m, turn, stage_index, time_s
         )
         self._draw_bar(
             ENERGY_BAR,
@@ -576,7 +656,38 @@ class BubbleVisualizer(LeafSystem):
         self._draw_bar(
             TANK_BAR, self._value(self._tank_port, context, math.nan), p.tank_reference_J, time_s
         )
-        self._draw_arrow(robot_x, self._value(self._force_port, context, math.nan), time_s)
+        self._draw_arrow(robot_W, u_W, self._value(self._force_port, context, math.nan), time_s)
+
+    def _contact_geometry(self, context):
+        """(p_R, p_O, u) of the critical obstacle, or (None, None, None).
+
+        None when the witness inputs are unconnected (draw along x). A
+        non-finite witness point gives non-finite coordinates (its element is
+        hidden); an unusable normal is replaced by p_O - p_R, and by +x when
+        that is unusable too.
+        """
+        if not (
+            self._robot_witness_port.HasValue(context)
+            and self._obstacle_witness_port.HasValue(context)
+        ):
+            return None, None, None
+        row = 0
+        if self._critical_port.HasValue(context):
+            critical = float(self._critical_port.Eval(context)[0])
+            if 0 <= critical < self._num_obstacles:
+                row = int(critical)
+        start = 3 * row
+        robot_W = self._robot_witness_port.Eval(context)[start : start + 3].tolist()
+        obstacle_W = self._obstacle_witness_port.Eval(context)[start : start + 3].tolist()
+        candidates = []
+        if self._normal_port.HasValue(context):
+            candidates.append(self._normal_port.Eval(context)[start : start + 3].tolist())
+        candidates.append([b - a for a, b in zip(robot_W, obstacle_W, strict=True)])
+        for u_W in candidates:
+            norm = math.sqrt(sum(v * v for v in u_W))
+            if math.isfinite(norm) and norm > _MIN_NORMAL_NORM:
+                return robot_W, obstacle_W, tuple(v / norm for v in u_W)
+        return robot_W, obstacle_W, (1.0, 0.0, 0.0)
 
     # ------------------------------------------------------------- internals
 
@@ -587,18 +698,30 @@ class BubbleVisualizer(LeafSystem):
         return float(port.Eval(context)[0])
 
     def _draw_bubble(
-        self, bubble: str, start_x: float, length_m: float, stage_index: int, time_s: float
+        self,
+        bubble: str,
+        origin_W,
+        u_W,
+        length_m: float,
+        turn,
+        stage_index: int,
+        time_s: float,
     ) -> None:
+        """A bubble from ``origin_W`` over ``length_m`` along u (negative: against u)."""
         meshcat = self._meshcat
         path = self._paths[bubble]
-        shown = math.isfinite(start_x)
+        shown = all(math.isfinite(v) for v in origin_W)
         meshcat.SetProperty(path, "visible", shown, time_s)
         if shown:
             p = self._params
-            drawn_m = min(max(length_m, _MIN_DRAWN_SIZE_M), p.max_bubble_length_m)
-            meshcat.SetProperty(
-                path, "position", [start_x + 0.5 * drawn_m, p.axis_y_m, p.axis_z_m], time_s
-            )
+            drawn_m = min(max(abs(length_m), _MIN_DRAWN_SIZE_M), p.max_bubble_length_m)
+            half_m = math.copysign(0.5 * drawn_m, length_m)
+            centre = [o + half_m * u for o, u in zip(origin_W, u_W, strict=True)]
+            meshcat.SetProperty(path, "position", centre, time_s)
+            if turn is not None:
+                # The shape's local x (its length) along u; the scale acts
+                # in the local frame.
+                meshcat.SetProperty(path, "quaternion", turn, time_s)
             meshcat.SetProperty(path, "scale", [drawn_m, 1.0, 1.0], time_s)
         else:
             stage_index = -1  # hide every coloured copy as well
@@ -616,26 +739,29 @@ class BubbleVisualizer(LeafSystem):
             scale = [1.0, 1.0, length_m] if p.bar_axis == "z" else [length_m, 1.0, 1.0]
             self._meshcat.SetProperty(path, "scale", scale, time_s)
 
-    def _draw_arrow(self, robot_x: float, force_N: float, time_s: float) -> None:
+    def _draw_arrow(self, robot_W, u_W, force_N: float, time_s: float) -> None:
         p = self._params
         meshcat = self._meshcat
         path = self._paths[FORCE_ARROW]
-        shown = math.isfinite(robot_x) and math.isfinite(force_N) and abs(force_N) > p.min_force_N
+        shown = (
+            all(math.isfinite(v) for v in robot_W)
+            and math.isfinite(force_N)
+            and abs(force_N) > p.min_force_N
+        )
         meshcat.SetProperty(path, "visible", shown, time_s)
         if not shown:
             return
         shaft_m = max(
             min(abs(force_N) * p.force_scale_m_per_N, p.max_arrow_length_m), _MIN_DRAWN_SIZE_M
         )
-        meshcat.SetProperty(
-            path, "position", [robot_x, p.axis_y_m, p.axis_z_m + p.arrow_height_m], time_s
-        )
-        meshcat.SetProperty(
-            path,
-            "quaternion",
-            _ARROW_TO_POSITIVE_X if force_N > 0.0 else _ARROW_TO_NEGATIVE_X,
-            time_s,
-        )
+        x_m, y_m, z_m = robot_W
+        meshcat.SetProperty(path, "position", [x_m, y_m, z_m + p.arrow_height_m], time_s)
+        if u_W == (1.0, 0.0, 0.0):
+            turn = _ARROW_TO_POSITIVE_X if force_N > 0.0 else _ARROW_TO_NEGATIVE_X
+        else:
+            sign = 1.0 if force_N > 0.0 else -1.0
+            turn = quaternion_from_axis_to((0.0, 0.0, 1.0), [sign * u for u in u_W])
+        meshcat.SetProperty(path, "quaternion", turn, time_s)
         meshcat.SetProperty(self._arrow_shaft_path, "scale", [1.0, 1.0, shaft_m], time_s)
         meshcat.SetProperty(self._arrow_head_path, "position", [0.0, 0.0, shaft_m], time_s)
 

@@ -11,31 +11,35 @@ interleaved, so machine load affects both alike.
 Prints one JSON line: ``ratio_vs_cpp`` (median over ``--repeats`` of MSEA wall
 time / baseline wall time of the same round), ``realtime_factor`` (simulated /
 median MSEA wall time), ``controller_ticks_per_step`` (the law's evaluations
-per plant step in one MSEA run), the medians, and the goals.
+per plant step in one MSEA run), the medians, and the goals. On a machine
+shared with other jobs the wall times mostly measure the wait for a core:
+``cpu_ratio_vs_cpp`` and ``cpu_realtime_factor`` are the same figures from the
+process CPU time, and ``load_average_1min`` says how busy the machine was.
 """
 
 import argparse
 import json
+import os
 import statistics
 import time
 
+from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
-from msea_drake.diagrams.one_dof import (
-    build_cpp_reference_diagram,
-    build_one_dof_diagram,
-    simulate,
-)
+from msea_drake.diagrams.one_dof import build_cpp_reference_diagram, build_one_dof_diagram
 from msea_drake.scenario import load_scenario
 
 
-def _cpp_wall_s(scenario) -> float:
-    diagram, scene = build_cpp_reference_diagram(scenario)
+def _timed_run(diagram, scene, scenario, seed=None) -> tuple[float, float]:
+    """(wall, CPU) seconds of one AdvanceTo over the scenario's duration."""
     simulator = Simulator(diagram)
-    scene.set_initial_state(simulator.get_mutable_context())
-    start = time.perf_counter()
+    context = simulator.get_mutable_context()
+    if seed is not None:
+        diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    scene.set_initial_state(context)
+    wall, cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(scenario.duration_s)
-    return time.perf_counter() - start
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def main():
@@ -43,28 +47,35 @@ def main():
     parser.add_argument("--repeats", type=int, default=5, help="interleaved rounds (>= 5)")
     args = parser.parse_args()
     scenario = load_scenario()
-    msea, cpp, ratios = [], [], []
+    steps = round(scenario.duration_s / scenario.robot.control_period_s)
+    rounds = []
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
         built = build_one_dof_diagram(scenario, "MSEA")
-        cpp_s = _cpp_wall_s(scenario)
-        msea_s = simulate(built).wall_time_s
-        steps = round(scenario.duration_s / scenario.robot.control_period_s)
+        cpp_wall_s, cpp_cpu_s = _timed_run(*build_cpp_reference_diagram(scenario), scenario)
+        msea_wall_s, msea_cpu_s = _timed_run(
+            built.diagram, built.scene, scenario, seed=scenario.seed
+        )
         ticks_per_step = built.controller.num_ticks_computed / steps
-        cpp.append(cpp_s)
-        msea.append(msea_s)
-        ratios.append(msea_s / cpp_s)
-    msea_wall_s = statistics.median(msea)
+        rounds.append((msea_wall_s, cpp_wall_s, msea_cpu_s, cpp_cpu_s))
+    msea_wall, cpp_wall, msea_cpu, cpp_cpu = (
+        statistics.median(column) for column in zip(*rounds, strict=True)
+    )
     print(
         json.dumps(
             {
                 "sim_time_s": scenario.duration_s,
-                "repeats": len(msea),
-                "msea_wall_s": msea_wall_s,
-                "cpp_wall_s": statistics.median(cpp),
-                "ratio_vs_cpp": statistics.median(ratios),
-                "realtime_factor": scenario.duration_s / msea_wall_s,
+                "repeats": len(rounds),
+                "msea_wall_s": msea_wall,
+                "cpp_wall_s": cpp_wall,
+                "ratio_vs_cpp": statistics.median(m / c for m, c, _, _ in rounds),
+                "realtime_factor": scenario.duration_s / msea_wall,
+                "msea_cpu_s": msea_cpu,
+                "cpp_cpu_s": cpp_cpu,
+                "cpu_ratio_vs_cpp": statistics.median(m / c for _, _, m, c in rounds),
+                "cpu_realtime_factor": scenario.duration_s / msea_cpu,
                 "controller_ticks_per_step": ticks_per_step,
+                "load_average_1min": os.getloadavg()[0],
                 "goals": {
                     "ratio_vs_cpp": 1.4,
                     "realtime_factor": 10.0,

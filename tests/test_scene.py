@@ -27,6 +27,7 @@ from msea_drake.diagrams.one_dof_scene import (
     series_stiffness_N_per_m,
     split_contact_stiffness_N_per_m,
 )
+from msea_drake.systems.obstacle_path import ObstaclePathSource
 
 #: The Section V obstacle held still at x_O = 2.5 m.
 STATIC_OBSTACLE = Sinusoid(offset_m=2.5, amplitude_m=0.0)
@@ -250,3 +251,47 @@ def test_config_is_frozen_and_path_matches_paper():
     for time_s in (0.0, 0.3, 2.0, 4.0 * math.pi):
         assert path.position_m(time_s) == 2.5 - math.sin(time_s)
         assert path.velocity_m_per_s(time_s) == -math.cos(time_s)
+
+
+def _desired_state(source, time_s):
+    context = source.CreateDefaultContext()
+    context.SetTime(time_s)
+    return source.get_output_port().Eval(context)
+
+
+def test_sinusoid_path_source_in_cpp_matches_the_python_source():
+    # The slider's sinusoidal paths are driven by C++ systems (no Python call
+    # per step); they must give ObstaclePathSource's one-step-ahead target.
+    path = Sinusoid(offset_m=2.4, amplitude_m=-0.7, angular_frequency_rad_per_s=1.3, phase_rad=0.4)
+    config = OneDofSceneConfig(obstacle_path=path)
+    builder = DiagramBuilder()
+    scene = add_one_dof_scene(builder, config)
+    builder.ExportInput(scene.robot_actuation_input_port)
+    diagram = builder.Build()
+    assert not isinstance(scene.obstacle_source, ObstaclePathSource)
+    python_source = ObstaclePathSource(
+        path, lookahead_s=config.plant_time_step_s, joint_reference_position_m=path.offset_m
+    )
+    root = diagram.CreateDefaultContext()
+    for time_s in (0.0, 0.37, 1.0, 2.5, 7.9):
+        root.SetTime(time_s)
+        cpp = scene.obstacle_source.get_output_port().Eval(
+            scene.obstacle_source.GetMyContextFromRoot(root)
+        )
+        np.testing.assert_allclose(cpp, _desired_state(python_source, time_s), atol=1e-12)
+
+
+def test_any_other_path_uses_the_python_source():
+    class Ramp:
+        def position_m(self, time_s):
+            return 2.5 - 0.1 * time_s
+
+        def velocity_m_per_s(self, time_s):
+            return -0.1
+
+    builder = DiagramBuilder()
+    scene = add_one_dof_scene(builder, OneDofSceneConfig(), obstacle_path=Ramp())
+    assert isinstance(scene.obstacle_source, ObstaclePathSource)
+    np.testing.assert_allclose(
+        _desired_state(scene.obstacle_source, 1.0), [-0.1 * (1.0 + 1e-3), -0.1], atol=1e-12
+    )

@@ -87,7 +87,7 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import ModelInstanceIndex, PrismaticJoint, RigidBody
-from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort
+from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort, System
 from pydrake.systems.primitives import (
     Adder,
     AffineSystem,
@@ -302,7 +302,9 @@ class OneDofScene:
         robot_geometry_id: Robot collision geometry (sphere, or a box with
             hydroelastic contact).
         obstacle_geometry_id: First obstacle's collision geometry (cube).
-        obstacle_source: The ObstaclePathSource driving the first obstacle.
+        obstacle_source: The system driving the first obstacle (its output
+            is the desired joint state): C++ systems for a Sinusoid path, an
+            ObstaclePathSource for any other path.
         obstacle_joint_reference_m: x_ref (m) of the first obstacle.
         robot_contact_stiffness_N_per_m: k_R (N/m).
         obstacle_contact_stiffness_N_per_m: k_O (N/m).
@@ -317,6 +319,7 @@ class OneDofScene:
         obstacles: every obstacle (SceneObstacle; state ports in world x).
         obstacle_joints: every obstacle's joint, the first one first.
         obstacle_sources: every obstacle's path source.
+        obstacle_paths: every obstacle's path x_O(t) (m), the first one first.
         obstacle_joint_references_m: every obstacle's x_ref (m).
         hydroelastic_modulus_Pa: the obstacles' E (Pa), or None with point
             contact.
@@ -333,7 +336,7 @@ class OneDofScene:
     obstacle_body: RigidBody
     robot_geometry_id: GeometryId
     obstacle_geometry_id: GeometryId
-    obstacle_source: ObstaclePathSource
+    obstacle_source: System
     obstacle_joint_reference_m: float
     robot_contact_stiffness_N_per_m: float
     obstacle_contact_stiffness_N_per_m: float
@@ -347,6 +350,7 @@ class OneDofScene:
     obstacles: tuple
     obstacle_joints: tuple
     obstacle_sources: tuple
+    obstacle_paths: tuple
     obstacle_joint_references_m: tuple
     hydroelastic_modulus_Pa: float | None
 
@@ -367,14 +371,14 @@ class OneDofScene:
         self.robot_joint.set_translation_rate(
             plant_context, self.config.robot_initial_velocity_m_per_s
         )
-        for joint, source, reference_m in zip(
+        for joint, path, reference_m in zip(
             self.obstacle_joints,
-            self.obstacle_sources,
+            self.obstacle_paths,
             self.obstacle_joint_references_m,
             strict=True,
         ):
-            joint.set_translation(plant_context, source.path.position_m(0.0) - reference_m)
-            joint.set_translation_rate(plant_context, source.path.velocity_m_per_s(0.0))
+            joint.set_translation(plant_context, path.position_m(0.0) - reference_m)
+            joint.set_translation_rate(plant_context, path.velocity_m_per_s(0.0))
 
     def robot_position_m(self, root_context: Context) -> float:
         """x_R (m) in a diagram Context."""
@@ -566,7 +570,8 @@ def add_one_dof_scene(
 
     The robot's actuation input port is left unconnected (the caller connects
     its controller, e.g. with ``OneDofScene.connect_actuation``); each
-    obstacle's desired-state port is connected to an ``ObstaclePathSource``.
+    obstacle's desired-state port is connected to its path source (C++
+    systems for a Sinusoid, an ``ObstaclePathSource`` for any other path).
 
     Args:
         builder: The builder to add to.
@@ -656,14 +661,19 @@ def add_one_dof_scene(
         zip(obstacle_models, paths, references_m, strict=True)
     ):
         suffix = "" if i == 0 else f"_{i}"
-        source = builder.AddNamedSystem(
-            f"obstacle_path_source{suffix}",
-            ObstaclePathSource(
-                path,
-                lookahead_s=config.plant_time_step_s,
-                joint_reference_position_m=reference_m,
-            ),
-        )
+        if isinstance(path, Sinusoid):
+            source = _add_sinusoid_path_source(
+                builder, path, config.plant_time_step_s, reference_m, suffix
+            )
+        else:
+            source = builder.AddNamedSystem(
+                f"obstacle_path_source{suffix}",
+                ObstaclePathSource(
+                    path,
+                    lookahead_s=config.plant_time_step_s,
+                    joint_reference_position_m=reference_m,
+                ),
+            )
         builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
         # [q_O, qdot_O] -> [x_O, xdot_O]: a stateless affine map (C++, cheap).
         in_world = builder.AddNamedSystem(
@@ -712,9 +722,49 @@ def add_one_dof_scene(
         obstacles=obstacles,
         obstacle_joints=tuple(obstacle_joints),
         obstacle_sources=tuple(sources),
+        obstacle_paths=tuple(paths),
         obstacle_joint_references_m=tuple(references_m),
         hydroelastic_modulus_Pa=modulus_Pa,
     )
+
+
+def _add_sinusoid_path_source(
+    builder: DiagramBuilder,
+    path: Sinusoid,
+    lookahead_s: float,
+    joint_reference_position_m: float,
+    suffix: str,
+) -> AffineSystem:
+    """The desired obstacle joint state of a sinusoidal path, from C++ systems.
+
+    The same output as ``ObstaclePathSource`` (the path one plant step ahead,
+    minus the joint reference) without a Python call per step: Drake's Sine
+    gives A sin(w t + phase + w lookahead) and its derivative, an affine map
+    adds the offset. A Python source cost about 12 % of the C++-controlled
+    slider diagram.
+
+    Returns:
+        The affine system whose output is [q_O,d (m), qdot_O,d (m/s)].
+    """
+    omega = path.angular_frequency_rad_per_s
+    sine = builder.AddNamedSystem(
+        f"obstacle_path_sine{suffix}",
+        Sine(
+            amplitude=path.amplitude_m,
+            frequency=omega,
+            phase=path.phase_rad + omega * lookahead_s,
+            size=1,
+        ),
+    )
+    mux = builder.AddNamedSystem(f"obstacle_path_mux{suffix}", Multiplexer([1, 1]))
+    builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
+    builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
+    desired = builder.AddNamedSystem(
+        f"obstacle_path_source{suffix}",
+        _static_affine(np.eye(2), np.array([path.offset_m - joint_reference_position_m, 0.0])),
+    )
+    builder.Connect(mux.get_output_port(), desired.get_input_port())
+    return desired
 
 
 def _add_reference(builder: DiagramBuilder, reference: Sinusoid) -> OutputPort:

@@ -391,3 +391,145 @@ def task_joint_torque_N_m(
         effort limits.
     """
     return task_force @ task_jacobian + null_space_torque_N_m
+
+
+class MultiAxisProjection(NamedTuple):
+    """The robot's quantities along N contact axes, from one factorization of M.
+
+    Attributes:
+        effective_masses_kg: m_u,i (N,) (kg), each capped like
+            :attr:`AxisProjection.effective_mass_kg`.
+        max_forces_N: F_m,u,i (N,) (N).
+        velocities_m_per_s: v_u,i = J_u,i v (N,) (m/s), approach positive.
+        null_space_torque_N_m: N^T tau_0 (n,) (N m) for the task Jacobian.
+        status: Bitwise OR of the ``STATUS_*`` flags over all axes.
+        axis_jacobians: J_u,i (N, n).
+    """
+
+    effective_masses_kg: np.ndarray
+    max_forces_N: np.ndarray
+    velocities_m_per_s: np.ndarray
+    null_space_torque_N_m: np.ndarray
+    status: int
+    axis_jacobians: np.ndarray
+
+
+def project_axes(
+    projector: ContactAxisProjector,
+    contact_jacobians: np.ndarray,
+    task_jacobian: np.ndarray,
+    mass_matrix: np.ndarray,
+    velocity: np.ndarray,
+    axes: np.ndarray,
+    posture_torque_N_m: np.ndarray,
+) -> MultiAxisProjection:
+    """:meth:`ContactAxisProjector.project` for N axes with one Cholesky solve.
+
+    An arm has one contact axis per obstacle; every tick needs m_u, F_m,u and
+    v_u on each of them. Stacking the N rows J_u,i = u_i^T J_C,i into the
+    right-hand side of the single triangular solve costs about as much as one
+    axis (small numpy calls dominate, see the module docstring). The guards
+    are those of ``project``: a degenerate axis gets m_cap, an unusable M
+    gives m_cap on every axis and no posture torque, non-finite input gives
+    v_u = 0, m_cap and no posture torque.
+
+    Args:
+        projector: The torque limits and guard thresholds.
+        contact_jacobians: J_C,i (N, 3, n), translational Jacobians of the
+            closest points, world frame.
+        task_jacobian: J_E (m, n), the task (TCP) Jacobian.
+        mass_matrix: M (n, n).
+        velocity: v (n,) (rad/s).
+        axes: u_i (N, 3), unit vectors from the robot toward each obstacle.
+        posture_torque_N_m: tau_0 (n,) (N m).
+
+    Returns:
+        The per-axis quantities and the projected posture torque.
+    """
+    count = axes.shape[0]
+    cap_kg = projector.max_effective_mass_kg
+    limits = projector.torque_limits_N_m
+    floor = projector._min_jacobian
+    # J_u,i = u_i^T J_C,i for every i at once: (N, n).
+    axis_jacobians = np.einsum("ij,ijk->ik", axes, contact_jacobians)
+    velocities = axis_jacobians @ velocity
+    levers = np.abs(axis_jacobians)
+    max_forces = np.min(limits / np.maximum(levers, floor), axis=1)
+    if not (np.isfinite(velocities).all() and np.isfinite(max_forces).all()):
+        finite = np.isfinite(axis_jacobians).all(axis=1)
+        safe_forces = np.where(
+            finite,
+            np.min(limits / np.maximum(np.nan_to_num(levers), floor), axis=1),
+            projector._fallback_force_N,
+        )
+        return MultiAxisProjection(
+            np.full(count, cap_kg),
+            safe_forces,
+            np.zeros(count),
+            projector._zero_torque,
+            STATUS_NON_FINITE_INPUT,
+            np.nan_to_num(axis_jacobians, nan=0.0, posinf=0.0, neginf=0.0),
+        )
+    status = STATUS_AXIS_DEGENERATE if float(levers.max(axis=1).min()) < floor else STATUS_OK
+    try:
+        factor = np.linalg.cholesky(mass_matrix)
+    except np.linalg.LinAlgError:
+        factor = None
+    if factor is not None:
+        diagonal = np.diagonal(factor)
+        smallest = float(diagonal.min())
+        largest = float(diagonal.max())
+        if not (
+            math.isfinite(smallest)
+            and math.isfinite(largest)
+            and smallest > 0.0
+            and (largest / smallest) ** 2 <= projector._max_condition
+        ):
+            factor = None
+    if factor is None:
+        return MultiAxisProjection(
+            np.full(count, cap_kg),
+            max_forces,
+            velocities,
+            projector._zero_torque,
+            status | STATUS_MASS_MATRIX_INVALID,
+            axis_jacobians,
+        )
+    num_task_rows = task_jacobian.shape[0]
+    right_hand_sides = np.concatenate(
+        (task_jacobian, axis_jacobians, posture_torque_N_m[np.newaxis])
+    ).T
+    solved = np.linalg.solve(factor, right_hand_sides)
+    gram = solved.T @ solved
+    diagonal = np.diagonal(gram)[num_task_rows : num_task_rows + count]
+    capped = diagonal * cap_kg < 1.0
+    if capped.any():
+        status |= STATUS_AXIS_DEGENERATE
+    masses = 1.0 / np.maximum(diagonal, 1.0 / cap_kg)
+    task_gram = gram[:num_task_rows, :num_task_rows]
+    ridge = projector._regularization * float(np.trace(task_gram)) / num_task_rows + 1e-300
+    task_gram.flat[:: num_task_rows + 1] += ridge
+    try:
+        multiplier = np.linalg.solve(task_gram, gram[:num_task_rows, -1])
+    except np.linalg.LinAlgError:
+        return MultiAxisProjection(
+            masses,
+            max_forces,
+            velocities,
+            projector._zero_torque,
+            status | STATUS_MASS_MATRIX_INVALID,
+            axis_jacobians,
+        )
+    null_space_torque = posture_torque_N_m - multiplier @ task_jacobian
+    if not (np.isfinite(masses).all() and np.isfinite(null_space_torque).all()):
+        return MultiAxisProjection(
+            np.full(count, cap_kg),
+            max_forces,
+            np.zeros(count),
+            projector._zero_torque,
+            STATUS_NON_FINITE_INPUT,
+            np.nan_to_num(axis_jacobians, nan=0.0, posinf=0.0, neginf=0.0),
+        )
+    return MultiAxisProjection(
+        masses, max_forces, velocities, null_space_torque, status, axis_jacobians
+    )

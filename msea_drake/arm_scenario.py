@@ -1,0 +1,324 @@
+"""Typed configuration of the 7-DOF arm experiment, loadable from YAML.
+
+An :class:`ArmScenario` holds what the arm job needs: the generic MSEA stack's
+sections (the same classes as the slider's :class:`msea_drake.scenario.Scenario`:
+robot timing and jerk, sensor, estimator, the obstacle's bubble model, IC,
+SEA and MSEA parameters) plus three arm sections: the scene (contact model,
+the human's path), the TCP's Cartesian reference and the task-space
+impedance. ``msea_drake/scenarios/arm.yaml`` holds the defaults; docs/arm.md
+explains every value.
+
+The stack is built from :meth:`ArmScenario.stack_scenario`, a slider
+``Scenario`` whose unused slider-only sections (the 1-DOF reference and
+obstacle path, the slider contact) carry neutral values; its ``robot.mass_kg``
+is a representative effective mass along u, used only for the Remark 5 check
+(1/2 m max|xdot_ref|^2 < E_max). Per tick the laws use m_u of the projection.
+"""
+
+import dataclasses
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_load_data
+
+from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
+from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
+from msea_drake.core.sinusoid import Sinusoid
+from msea_drake.core.validation import (
+    require_choice,
+    require_finite,
+    require_in_range,
+    require_non_negative,
+    require_positive,
+)
+from msea_drake.scenario import (
+    ContactConfig,
+    ObstacleConfig,
+    Scenario,
+    ScenarioError,
+    SensorConfig,
+    _from_data,
+)
+
+#: The orthogonal-direction laws :class:`TaskImpedanceConfig` offers.
+ORTHOGONAL_LAWS = ("nominal", "sea")
+
+
+def _vector(name: str, value, size: int = 3) -> tuple[float, ...]:
+    try:
+        values = tuple(float(item) for item in value)
+    except TypeError:
+        values = ()
+    if len(values) != size:
+        raise ValueError(f"{name} = {value!r} is not allowed: it must be {size} numbers")
+    for index, item in enumerate(values):
+        require_finite(f"{name}[{index}]", item)
+    return values
+
+
+@dataclasses.dataclass(frozen=True)
+class CartesianReference:
+    """The TCP's periodic reference, per world axis a sinusoid.
+
+    p_ref,j(t) = c_j + a_j sin(w_j t + phi_j); dp_ref,j/dt = a_j w_j cos(...).
+    The default is a pick-and-place-like sweep: y from -A to +A and back
+    (w, phase -pi/2), z lifted by h at both ends and lowest in the middle
+    (2 w), where the human's hand reaches in.
+
+    Attributes:
+        center_m: c (m), world.
+        amplitude_m: a (m), each |a_j| <= 1.
+        angular_frequency_rad_per_s: w (rad/s), each in [0, 20].
+        phase_rad: phi (rad), finite.
+        orientation_rpy_rad: the TCP's constant reference orientation
+            (roll, pitch, yaw, rad); (pi, 0, 0): pointing down.
+    """
+
+    center_m: tuple[float, float, float] = (0.5, 0.0, 0.3)
+    amplitude_m: tuple[float, float, float] = (0.0, 0.2, -0.03)
+    angular_frequency_rad_per_s: tuple[float, float, float] = (0.0, math.pi, 2.0 * math.pi)
+    phase_rad: tuple[float, float, float] = (0.0, -0.5 * math.pi, -0.5 * math.pi)
+    orientation_rpy_rad: tuple[float, float, float] = (math.pi, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "center_m",
+            "amplitude_m",
+            "angular_frequency_rad_per_s",
+            "phase_rad",
+            "orientation_rpy_rad",
+        ):
+            object.__setattr__(self, name, _vector(name, getattr(self, name)))
+        for index, value in enumerate(self.amplitude_m):
+            require_in_range(f"amplitude_m[{index}]", value, -1.0, 1.0)
+        for index, value in enumerate(self.angular_frequency_rad_per_s):
+            require_in_range(f"angular_frequency_rad_per_s[{index}]", value, 0.0, 20.0)
+
+    def position_m(self, time_s: float) -> np.ndarray:
+        """p_ref(t) (m)."""
+        angle = np.multiply(self.angular_frequency_rad_per_s, time_s) + self.phase_rad
+        return np.add(self.center_m, np.multiply(self.amplitude_m, np.sin(angle)))
+
+    def velocity_m_per_s(self, time_s: float) -> np.ndarray:
+        """dp_ref/dt (m/s)."""
+        omega = np.asarray(self.angular_frequency_rad_per_s)
+        angle = omega * time_s + self.phase_rad
+        return np.multiply(self.amplitude_m, omega * np.cos(angle))
+
+    @property
+    def max_speed_m_per_s(self) -> float:
+        """An upper bound of |dp_ref/dt| (m/s): the norm of the per-axis peaks."""
+        peaks = np.abs(np.multiply(self.amplitude_m, self.angular_frequency_rad_per_s))
+        return float(np.linalg.norm(peaks))
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskImpedanceConfig:
+    """The task-space impedance at the TCP and the null-space posture term.
+
+    Attributes:
+        stiffness_N_per_m: k_p (N/m), the nominal translational stiffness
+            orthogonal to u, in (0, 1e5].
+        damping_N_s_per_m: b_p (N s/m), >= 0.
+        rotational_stiffness_N_m_per_rad: K_r (N m/rad), >= 0: holds the
+            reference orientation.
+        rotational_damping_N_m_s_per_rad: B_r (N m s/rad), >= 0.
+        posture_stiffness_N_m_per_rad: k_q (N m/rad), >= 0, toward q(0),
+            projected into the task's null space.
+        posture_damping_N_m_s_per_rad: b_q (N m s/rad), >= 0, likewise.
+        orthogonal_law: "nominal": (k_p, b_p) orthogonal to u for every
+            controller. "sea": for the SEA baseline, the orthogonal
+            impedance obeys the SEA energy and power limits too (the task-
+            space energy, see docs/arm.md); IC and MSEA keep the nominal.
+    """
+
+    stiffness_N_per_m: float = 1000.0
+    damping_N_s_per_m: float = 100.0
+    rotational_stiffness_N_m_per_rad: float = 60.0
+    rotational_damping_N_m_s_per_rad: float = 4.0
+    posture_stiffness_N_m_per_rad: float = 5.0
+    posture_damping_N_m_s_per_rad: float = 2.0
+    orthogonal_law: str = "sea"
+
+    def __post_init__(self) -> None:
+        require_in_range("stiffness_N_per_m", self.stiffness_N_per_m, 0.0, 1e5, low_inclusive=False)
+        require_non_negative("damping_N_s_per_m", self.damping_N_s_per_m)
+        require_non_negative(
+            "rotational_stiffness_N_m_per_rad", self.rotational_stiffness_N_m_per_rad
+        )
+        require_non_negative(
+            "rotational_damping_N_m_s_per_rad", self.rotational_damping_N_m_s_per_rad
+        )
+        require_non_negative("posture_stiffness_N_m_per_rad", self.posture_stiffness_N_m_per_rad)
+        require_non_negative("posture_damping_N_m_s_per_rad", self.posture_damping_N_m_s_per_rad)
+        require_choice("orthogonal_law", self.orthogonal_law, ORTHOGONAL_LAWS)
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanPathSection:
+    """The hand's path (see ``msea_drake.diagrams.arm_scene.HumanPathConfig``).
+
+    Attributes:
+        hand_retracted_position_m: p_r (m), world.
+        hand_extended_position_m: p_e (m), world.
+        period_s: T (s).
+        phase_rad: phi (rad).
+    """
+
+    hand_retracted_position_m: tuple[float, float, float] = (0.95, 0.0, 0.27)
+    hand_extended_position_m: tuple[float, float, float] = (0.55, 0.0, 0.27)
+    period_s: float = 6.0
+    phase_rad: float = math.pi / 6.0
+
+    def __post_init__(self) -> None:
+        for name in ("hand_retracted_position_m", "hand_extended_position_m"):
+            object.__setattr__(self, name, _vector(name, getattr(self, name)))
+        require_in_range("period_s", self.period_s, 0.5, 120.0)
+        require_finite("phase_rad", self.phase_rad)
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmSceneSection:
+    """The arm scene's YAML-settable values (``ArmSceneConfig``).
+
+    Attributes:
+        contact_model: Drake's contact model (``CONTACT_MODELS``).
+        discrete_contact_approximation: "lagged", "similar" or "sap".
+        human_path: the hand's path.
+        human_hold_stiffness_N_per_m: the soft PD holding each body region
+            on its path (N/m), in [1, 1e5].
+        hunt_crossley_dissipation_s_per_m: d (s/m), >= 0.
+        friction_coefficient: Coulomb friction, in [0, 2].
+    """
+
+    contact_model: str = "hydroelastic_with_fallback"
+    discrete_contact_approximation: str = "lagged"
+    human_path: HumanPathSection = HumanPathSection()
+    human_hold_stiffness_N_per_m: float = 1000.0
+    hunt_crossley_dissipation_s_per_m: float = 0.2
+    friction_coefficient: float = 0.2
+
+    def __post_init__(self) -> None:
+        require_choice("contact_model", self.contact_model, CONTACT_MODELS)
+        require_choice(
+            "discrete_contact_approximation",
+            self.discrete_contact_approximation,
+            DISCRETE_CONTACT_APPROXIMATIONS,
+        )
+        require_in_range("human_hold_stiffness_N_per_m", self.human_hold_stiffness_N_per_m, 1, 1e5)
+        require_non_negative(
+            "hunt_crossley_dissipation_s_per_m", self.hunt_crossley_dissipation_s_per_m
+        )
+        require_in_range("friction_coefficient", self.friction_coefficient, 0.0, 2.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmScenario:
+    """One arm experiment (defaults: ``msea_drake/scenarios/arm.yaml``).
+
+    Attributes:
+        name: a label.
+        duration_s: simulated time (s), > 0.
+        seed: sensor-noise seed, >= 0.
+        robot: ``mass_kg`` is a representative m_u for the Remark 5 check
+            only; ``max_force_N`` is unused (F_m,u comes from the torque
+            limits per tick); ``max_jerk_m_per_s3`` (Stage II) and
+            ``control_period_s`` (= the plant step) are used.
+        sensor: range noise and dropout.
+        estimator: eq. (11).
+        obstacle: the bubble model (eq. 10) of both body regions; its path
+            and mass are unused (the scene drives the human).
+        ic, sea, msea: the three controllers' laws along u.
+        scene: contact model and the human's path.
+        reference: the TCP's Cartesian reference.
+        task: the task-space impedance and posture terms.
+    """
+
+    name: str = "arm"
+    duration_s: float = 6.0
+    seed: int = 0
+    robot: RobotLimits = RobotLimits(mass_kg=3.0, max_force_N=100.0, max_jerk_m_per_s3=6500.0)
+    sensor: SensorConfig = SensorConfig()
+    estimator: EstimatorParams = EstimatorParams()
+    obstacle: ObstacleConfig = ObstacleConfig()
+    ic: ImpedanceGains = ImpedanceGains(1000.0, 100.0)
+    sea: SeaLimits = SeaLimits(1000.0, 1.0, 2.0)
+    msea: MseaParams = MseaParams()
+    scene: ArmSceneSection = ArmSceneSection()
+    reference: CartesianReference = CartesianReference()
+    task: TaskImpedanceConfig = TaskImpedanceConfig()
+
+    def __post_init__(self) -> None:
+        require_positive("duration_s", self.duration_s)
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r} is out of range: it must be an integer >= 0")
+        self.stack_scenario()  # validates the stack sections together
+
+    def stack_scenario(self) -> Scenario:
+        """The generic stack's Scenario (see the module docstring)."""
+        speed = self.reference.max_speed_m_per_s
+        return Scenario(
+            name=self.name,
+            duration_s=self.duration_s,
+            seed=self.seed,
+            robot=self.robot,
+            # Only its peak speed is read (Remark 5 along u).
+            reference=Sinusoid(offset_m=0.0, amplitude_m=speed, angular_frequency_rad_per_s=1.0),
+            obstacle=self.obstacle,
+            extra_obstacles=(self.obstacle,),
+            contact=ContactConfig(plant_time_step_s=self.robot.control_period_s),
+            sensor=self.sensor,
+            estimator=self.estimator,
+            ic=self.ic,
+            sea=self.sea,
+            msea=self.msea,
+        )
+
+    def with_values(self, values: dict) -> "ArmScenario":
+        """A copy with fields changed by dotted path (``{"scene.contact_model": "point"}``)."""
+        scenario = self
+        for path, value in values.items():
+            scenario = _replace(scenario, path.split("."), value, path)
+        return scenario
+
+
+def _replace(obj, names, value, full_path):
+    name = names[0]
+    if not dataclasses.is_dataclass(obj) or name not in {f.name for f in dataclasses.fields(obj)}:
+        raise ValueError(f"{full_path!r} is not an arm scenario field")
+    if len(names) > 1:
+        value = _replace(getattr(obj, name), names[1:], value, full_path)
+    return dataclasses.replace(obj, **{name: value})
+
+
+def arm_scenario_from_yaml(text: str) -> ArmScenario:
+    """An ArmScenario from YAML text.
+
+    Raises:
+        ScenarioError: on malformed YAML, unknown keys or invalid values.
+    """
+    try:
+        data = yaml_load_data(text)
+    except Exception as error:  # The YAML parser's own error types vary.
+        raise ScenarioError("scenario", str(error).strip()[:200], "must be valid YAML") from error
+    return _from_data(ArmScenario, data or {}, "")
+
+
+def load_arm_scenario(path: str | Path | None = None) -> ArmScenario:
+    """Loads an arm scenario YAML (None: the packaged ``arm.yaml``).
+
+    Raises:
+        ScenarioError: for a missing file or invalid content.
+    """
+    if path is None:
+        text = resources.files("msea_drake.scenarios").joinpath("arm.yaml").read_text()
+        return arm_scenario_from_yaml(text)
+    file = Path(path)
+    try:
+        text = file.read_text()
+    except OSError as error:
+        raise ScenarioError(str(file), type(error).__name__, "must be a readable YAML file") from error
+    return arm_scenario_from_yaml(text)

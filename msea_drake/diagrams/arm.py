@@ -1,0 +1,506 @@
+"""Builds the 7-DOF arm diagram: Panda, human hand and forearm, MSEA along u.
+
+``build_arm_diagram(scenario, "MSEA")`` adds the arm scene
+(``msea_drake.diagrams.arm_scene``), the TCP's Cartesian reference (C++
+``Sine``), the arm's side of the ``Scene`` protocol (:class:`ArmMseaScene`,
+around one :class:`~msea_drake.systems.arm_task_controller.ArmTaskController`)
+and the unchanged MSEA stack (``add_msea_stack``)::
+
+    human paths -> plant (Panda + hand + forearm + table) -> SceneGraph
+    SceneGraph -> RangeSensor (per obstacle: d, u, witness points)
+               -> PerceptionEstimator -> StageFsm (eq. 7 per obstacle)
+    plant state, reference, u, witness points -> ArmTaskController
+               -> contact axes (m_u, F_m,u, s, v_u, s + u.e) -> StageFsm,
+                  TankImpedanceController -> F_u
+    F_u, critical obstacle -> ArmTaskController -> joint torques -> plant
+
+IC, SEA and MSEA use the identical diagram; only the law along u differs
+(and, for SEA with ``task.orthogonal_law = "sea"``, its energy and power
+limits on the orthogonal impedance). One controller tick per plant step:
+every logger reads a state output, a C++ system of the plant state, or,
+for the plant's contact forces (which depend on the actuation), a
+ZeroOrderHold.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    AffineSystem,
+    LogVectorOutput,
+    Multiplexer,
+    Sine,
+    VectorLogSink,
+    ZeroOrderHold,
+)
+
+from msea_drake.arm_scenario import ArmScenario, CartesianReference
+from msea_drake.diagrams.arm_scene import (
+    PANDA_HOME_POSITION_RAD,
+    PANDA_POSITION_LIMITS_RAD,
+    ArmScene,
+    ArmSceneConfig,
+    HumanPathConfig,
+    add_arm_scene,
+    make_arm_control_plant,
+)
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
+from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
+from msea_drake.systems.controller import TELEMETRY_FIELDS
+from msea_drake.systems.stage_fsm import METRIC_FIELDS
+
+
+def tcp_inverse_kinematics(
+    control_plant,
+    position_m,
+    orientation_rpy_rad,
+    seed_rad=PANDA_HOME_POSITION_RAD,
+    *,
+    iterations: int = 200,
+    tolerance_m: float = 1e-9,
+) -> np.ndarray:
+    """Joint angles that put the TCP at a pose (damped least squares).
+
+    Args:
+        control_plant: an ``ArmControlPlant``.
+        position_m: the TCP position (m), world.
+        orientation_rpy_rad: the TCP orientation (roll, pitch, yaw).
+        seed_rad: the start (and the redundancy's preferred posture).
+        iterations: at most this many Newton steps.
+        tolerance_m: stop once the pose error norm is below it.
+
+    Returns:
+        q (7,) (rad) within the joint limits.
+
+    Raises:
+        ValueError: if the pose is not reached to 1e-6 (out of reach).
+    """
+    plant = control_plant.plant
+    context = plant.CreateDefaultContext()
+    target_rotation = RollPitchYaw(orientation_rpy_rad).ToRotationMatrix().matrix()
+    target_position = np.asarray(position_m, dtype=float)
+    q = np.array(seed_rad, dtype=float)
+    low = np.array([limit[0] for limit in PANDA_POSITION_LIMITS_RAD]) + 1e-3
+    high = np.array([limit[1] for limit in PANDA_POSITION_LIMITS_RAD]) - 1e-3
+    error_norm = np.inf
+    for _ in range(iterations):
+        plant.SetPositions(context, q)
+        pose = control_plant.tcp_frame.CalcPoseInWorld(context)
+        rotation = pose.rotation().matrix()
+        error = np.concatenate(
+            (
+                0.5 * np.cross(rotation.T, target_rotation.T).sum(axis=0),
+                target_position - pose.translation(),
+            )
+        )
+        error_norm = float(np.linalg.norm(error))
+        if error_norm < tolerance_m:
+            break
+        jacobian = plant.CalcJacobianSpatialVelocity(
+            context,
+            JacobianWrtVariable.kV,
+            control_plant.tcp_frame,
+            np.zeros(3),
+            plant.world_frame(),
+            plant.world_frame(),
+        )
+        damping = 1e-4
+        step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * np.eye(6), error)
+        # Pull the redundant direction toward the seed posture.
+        null = np.eye(7) - np.linalg.pinv(jacobian) @ jacobian
+        q = np.clip(q + step + 0.1 * null @ (np.asarray(seed_rad) - q), low, high)
+    if error_norm > 1e-6:
+        raise ValueError(
+            f"position_m = {tuple(target_position)!r} is out of range: the TCP cannot reach it "
+            f"with orientation {tuple(orientation_rpy_rad)!r} (pose error {error_norm:.3g})"
+        )
+    return q
+
+
+def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> ArmSceneConfig:
+    """The ArmSceneConfig of a scenario; q(0) puts the TCP on its reference."""
+    section = scenario.scene
+    path = section.human_path
+    reference = scenario.reference
+    control = make_arm_control_plant()
+    q0 = tcp_inverse_kinematics(control, reference.position_m(0.0), reference.orientation_rpy_rad)
+    return ArmSceneConfig(
+        plant=MultibodyPlantConfig(
+            time_step=scenario.robot.control_period_s,
+            contact_model=contact_model or section.contact_model,
+            discrete_contact_approximation=section.discrete_contact_approximation,
+            use_sampled_output_ports=False,
+        ),
+        robot_initial_position_rad=tuple(q0),
+        human_path=HumanPathConfig(
+            hand_retracted_position_m=path.hand_retracted_position_m,
+            hand_extended_position_m=path.hand_extended_position_m,
+            period_s=path.period_s,
+            phase_rad=path.phase_rad,
+        ),
+        human_hold_stiffness_N_per_m=section.human_hold_stiffness_N_per_m,
+        hunt_crossley_dissipation_s_per_m=section.hunt_crossley_dissipation_s_per_m,
+        friction_coefficient=section.friction_coefficient,
+    )
+
+
+def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReference):
+    """[p_ref, dp_ref/dt] (6) from C++ systems (Sine, Multiplexer, AffineSystem)."""
+    sine = builder.AddNamedSystem(
+        "tcp_reference_sine",
+        Sine(
+            amplitudes=np.array(reference.amplitude_m),
+            frequencies=np.array(reference.angular_frequency_rad_per_s),
+            phases=np.array(reference.phase_rad),
+            is_time_based=True,
+        ),
+    )
+    mux = builder.AddNamedSystem("tcp_reference_mux", Multiplexer([3, 3]))
+    builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
+    builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
+    offset = builder.AddNamedSystem(
+        "tcp_reference",
+        AffineSystem(
+            A=np.zeros((0, 0)),
+            B=np.zeros((0, 6)),
+            f0=np.zeros(0),
+            C=np.zeros((6, 0)),
+            D=np.eye(6),
+            y0=np.concatenate((reference.center_m, np.zeros(3))),
+        ),
+    )
+    builder.Connect(mux.get_output_port(), offset.get_input_port())
+    return offset.get_output_port()
+
+
+class ArmMseaScene:
+    """The arm scene as a ``msea_drake.diagrams.scene.Scene``.
+
+    Construction adds the TCP reference, the robot-only control plant's
+    :class:`ArmTaskController` and its ZeroOrderHold (the axis positions s_i)
+    and wires the plant to it; the hooks then wire it to the stack.
+
+    Attributes:
+        arm: the ArmScene (plant, obstacles, ...).
+        task: the ArmTaskController.
+        reference_output_port: [p_ref, dp_ref/dt] (6).
+        human_contact_forces_output_port: the contact force on each obstacle
+            (3 N), unsampled (it depends on the actuation: log it through a
+            ZeroOrderHold).
+        plus the ``Scene`` attributes.
+    """
+
+    def __init__(self, builder: DiagramBuilder, arm: ArmScene, scenario: ArmScenario, sea: bool):
+        self.arm = arm
+        self.plant = arm.plant
+        self.scene_graph = arm.scene_graph
+        self.robot_model = arm.robot_model
+        self.robot_actuation_input_port = arm.robot_actuation_input_port
+        self.robot_state_output_port = arm.robot_state_output_port
+        self.contact_results_output_port = arm.contact_results_output_port
+        self.robot_geometry_ids = arm.robot_geometry_ids
+        self.obstacles = arm.obstacles
+        period_s = scenario.robot.control_period_s
+        count = len(arm.obstacles)
+        self.control = make_arm_control_plant()
+        inspector = arm.scene_graph.model_inspector()
+        frames = {
+            geometry_id: arm.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
+            for geometry_id in arm.robot_geometry_ids
+        }
+        task = scenario.task
+        self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
+        self.task = builder.AddNamedSystem(
+            "arm_task_controller",
+            ArmTaskController(
+                self.control,
+                frames,
+                count,
+                control_period_s=period_s,
+                stiffness_N_per_m=task.stiffness_N_per_m,
+                damping_N_s_per_m=task.damping_N_s_per_m,
+                rotational_stiffness_N_m_per_rad=task.rotational_stiffness_N_m_per_rad,
+                rotational_damping_N_m_s_per_rad=task.rotational_damping_N_m_s_per_rad,
+                posture_position_rad=arm.plant.GetDefaultPositions(arm.robot_model),
+                posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
+                posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
+                reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
+                sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
+            ),
+        )
+        builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
+        builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
+        builder.Connect(
+            arm.scene_graph.get_query_output_port(), self.task.GetInputPort("geometry_query")
+        )
+        forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
+        for index, obstacle in enumerate(arm.obstacles):
+            builder.Connect(
+                arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
+                forces.get_input_port(index),
+            )
+        self.human_contact_forces_output_port = forces.get_output_port()
+        builder.Connect(forces.get_output_port(), self.task.GetInputPort("human_contact_forces_N"))
+        hold = builder.AddNamedSystem("axis_position_hold", ZeroOrderHold(period_s, count))
+        builder.Connect(self.task.GetOutputPort("next_axis_position_m"), hold.get_input_port())
+        builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_position_m"))
+        self.interaction_force_output_port = self.task.GetOutputPort("interaction_force_N")
+
+    def set_initial_state(self, root_context) -> None:
+        """The arm scene's initial state (robot at rest on its reference)."""
+        self.arm.set_initial_state(root_context)
+
+    def add_contact_axes(self, builder: DiagramBuilder, range_sensor):
+        """The sensor's normals and witness points into the projection."""
+        builder.Connect(
+            range_sensor.GetOutputPort("contact_normal_W"),
+            self.task.GetInputPort("contact_normal_W"),
+        )
+        builder.Connect(
+            range_sensor.GetOutputPort("robot_witness_W"),
+            self.task.GetInputPort("robot_witness_W"),
+        )
+        return self.task.GetOutputPort("contact_axes")
+
+    def add_approach_acceleration(self, builder: DiagramBuilder, controller):
+        """(u_i . u_c) F_u / m_u,i from the held axis force."""
+        builder.Connect(
+            controller.GetOutputPort("applied_force_N"),
+            self.task.GetInputPort("applied_axis_force_N"),
+        )
+        return self.task.GetOutputPort("approach_acceleration_m_per_s2")
+
+    def connect_actuation(self, builder: DiagramBuilder, controller) -> None:
+        """F_u and the FSM's critical obstacle -> joint torques -> the plant."""
+        builder.Connect(controller.GetOutputPort("force_N"), self.task.GetInputPort("axis_force_N"))
+        # add_msea_stack names its FSM "stage_fsm".
+        fsm = builder.GetSubsystemByName("stage_fsm")
+        builder.Connect(fsm.GetOutputPort("decision"), self.task.GetInputPort("decision"))
+        builder.Connect(self.task.GetOutputPort("actuation"), self.robot_actuation_input_port)
+
+
+@dataclasses.dataclass
+class ArmDiagram:
+    """A built arm diagram and its handles.
+
+    Attributes:
+        diagram: the Diagram.
+        scenario: the ArmScenario.
+        controller_name: "IC", "SEA" or "MSEA".
+        scene: the ArmMseaScene.
+        stack: the MSEA stack's handles.
+        loggers: VectorLogSinks by name.
+        visualizer: the MeshcatVisualizer or None.
+        meshcat: the Meshcat or None.
+    """
+
+    diagram: Diagram
+    scenario: ArmScenario
+    controller_name: str
+    scene: ArmMseaScene
+    stack: MseaStack
+    loggers: dict[str, VectorLogSink]
+    visualizer: object | None = None
+    meshcat: object | None = None
+
+
+def build_arm_diagram(
+    scenario: ArmScenario,
+    controller_name: str,
+    *,
+    contact_model: str | None = None,
+    meshcat=None,
+) -> ArmDiagram:
+    """Builds the arm diagram for one controller.
+
+    Args:
+        scenario: the arm experiment.
+        controller_name: "IC", "SEA" or "MSEA".
+        contact_model: overrides ``scenario.scene.contact_model``.
+        meshcat: optional Meshcat (robot, human, contact forces).
+
+    Returns:
+        The diagram and its handles.
+    """
+    stack_scenario = scenario.stack_scenario()
+    period_s = scenario.robot.control_period_s
+    builder = DiagramBuilder()
+    arm = add_arm_scene(builder, scene_config(scenario, contact_model))
+    scene = ArmMseaScene(builder, arm, scenario, sea=controller_name == "SEA")
+    stack = add_msea_stack(builder, scene, stack_scenario, controller_name)
+    count = len(arm.obstacles)
+    # The contact forces depend on the actuation: a hold keeps their logger
+    # from re-evaluating the controller (one tick per plant step).
+    force_hold = builder.AddNamedSystem("human_contact_force_hold", ZeroOrderHold(period_s, 3 * count))
+    builder.Connect(scene.human_contact_forces_output_port, force_hold.get_input_port())
+    ports = {
+        "robot_state": scene.robot_state_output_port,
+        "task": scene.task.GetOutputPort("task_telemetry"),
+        "telemetry": stack.controller.GetOutputPort("telemetry"),
+        "decision": stack.fsm.GetOutputPort("decision"),
+        "human_forces": force_hold.get_output_port(),
+    }
+    loggers = {}
+    for name, port in ports.items():
+        loggers[name] = LogVectorOutput(port, builder, period_s)
+        loggers[name].set_name(f"log_{name}")
+    for index, obstacle in enumerate(arm.obstacles):
+        loggers[f"obstacle_{index}"] = LogVectorOutput(obstacle.state_output_port, builder, period_s)
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+        from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder,
+            arm.scene_graph,
+            meshcat,
+            MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1.0 / 32.0),
+        )
+        ContactVisualizer.AddToBuilder(
+            builder,
+            arm.plant,
+            meshcat,
+            ContactVisualizerParams(publish_period=1.0 / 32.0, newtons_per_meter=200.0),
+        )
+    diagram = builder.Build()
+    diagram.set_name(f"arm_{controller_name.lower()}")
+    return ArmDiagram(diagram, scenario, controller_name, scene, stack, loggers, visualizer, meshcat)
+
+
+@dataclasses.dataclass
+class ArmRunLog:
+    """Logged signals of one arm run, one column per control tick.
+
+    Attributes:
+        controller_name: "IC", "SEA" or "MSEA".
+        time_s: tick times (s).
+        robot_position_rad: q (7, T).
+        task: ``TASK_TELEMETRY_FIELDS`` -> (T,), along the critical axis of
+            each tick.
+        telemetry: the stack controller's ``TELEMETRY_FIELDS`` -> (T,),
+            re-timed onto the tick that computed them.
+        metric: the critical obstacle's ``METRIC_FIELDS`` -> (T,).
+        stage: the FSM's stage (T,).
+        human_forces_N: contact force on each obstacle (N, 3, T), world.
+        obstacle_positions_m: each obstacle's centre (N, 3, T).
+        obstacle_names: the obstacles' names.
+        wall_time_s: the simulation's wall time (s).
+        ticks: controller ticks computed in the run.
+        steps: plant steps in the run.
+    """
+
+    controller_name: str
+    time_s: np.ndarray
+    robot_position_rad: np.ndarray
+    task: dict
+    telemetry: dict
+    metric: dict
+    stage: np.ndarray
+    human_forces_N: np.ndarray
+    obstacle_positions_m: np.ndarray
+    obstacle_names: tuple
+    wall_time_s: float
+    ticks: int
+    steps: int
+
+    @property
+    def tcp_error_m(self) -> np.ndarray:
+        """|p_ref - p_TCP| (T,) (m)."""
+        tcp = np.array([self.task[f"tcp_{axis}_m"] for axis in "xyz"])
+        reference = np.array([self.task[f"reference_{axis}_m"] for axis in "xyz"])
+        return np.linalg.norm(reference - tcp, axis=0)
+
+    @property
+    def contact_force_N(self) -> np.ndarray:
+        """|sum of the contact forces on the human| (T,) (N)."""
+        return np.linalg.norm(self.human_forces_N.sum(axis=0), axis=0)
+
+
+def simulate_arm(
+    built: ArmDiagram,
+    *,
+    seed: int | None = None,
+    duration_s: float | None = None,
+    record: bool = False,
+) -> ArmRunLog:
+    """Runs a built arm diagram from its initial state.
+
+    Args:
+        built: from :func:`build_arm_diagram`.
+        seed: sensor seed (default: the scenario's).
+        duration_s: simulated time (default: the scenario's).
+        record: record a Meshcat animation (needs a Meshcat).
+
+    Returns:
+        The logs.
+    """
+    scenario = built.scenario
+    seed = scenario.seed if seed is None else seed
+    duration_s = scenario.duration_s if duration_s is None else duration_s
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    built.scene.set_initial_state(context)
+    if record and built.visualizer is not None:
+        built.visualizer.StartRecording()
+    controller = built.stack.controller
+    ticks_before = controller.num_ticks_computed
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration_s)
+    wall_time_s = time.perf_counter() - start
+    if record and built.visualizer is not None:
+        built.visualizer.StopRecording()
+        built.visualizer.PublishRecording()
+    ticks = controller.num_ticks_computed - ticks_before
+    steps = int(round(duration_s / scenario.robot.control_period_s))
+    return read_arm_logs(built, context, wall_time_s, ticks, steps)
+
+
+def _align_latched(values: np.ndarray) -> np.ndarray:
+    """A state output logged at t_k+1 holds what the tick at t_k computed."""
+    aligned = np.empty_like(values)
+    aligned[:, :-1] = values[:, 1:]
+    aligned[:, -1] = values[:, -1]
+    return aligned
+
+
+def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, steps: int):
+    """Copies the loggers' data out of a Context into an ArmRunLog."""
+
+    def data(name):
+        log = built.loggers[name].FindLog(context)
+        return log.sample_times().copy(), log.data().copy()
+
+    time_s, robot = data("robot_state")
+    _, task = data("task")
+    _, telemetry = data("telemetry")
+    telemetry = _align_latched(telemetry)
+    _, decision = data("decision")
+    decision = _align_latched(decision)
+    _, forces = data("human_forces")
+    forces = _align_latched(forces)
+    count = len(built.scene.obstacles)
+    positions = np.array([data(f"obstacle_{i}")[1][:3] for i in range(count)])
+    return ArmRunLog(
+        controller_name=built.controller_name,
+        time_s=time_s,
+        robot_position_rad=robot[:7],
+        task={name: task[i] for i, name in enumerate(TASK_TELEMETRY_FIELDS)},
+        telemetry={name: telemetry[i] for i, name in enumerate(TELEMETRY_FIELDS)},
+        metric={name: decision[2 + i] for i, name in enumerate(METRIC_FIELDS)},
+        stage=decision[0],
+        human_forces_N=forces.reshape(count, 3, -1),
+        obstacle_positions_m=positions,
+        obstacle_names=tuple(obstacle.name for obstacle in built.scene.obstacles),
+        wall_time_s=wall_time_s,
+        ticks=ticks,
+        steps=steps,
+    )

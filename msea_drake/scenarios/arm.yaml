@@ -1,0 +1,75 @@
+# The 7-DOF arm experiment (docs/arm.md explains every value). Keys are the
+# fields of msea_drake.arm_scenario.ArmScenario; units are in the key names.
+name: arm
+duration_s: 6.0
+seed: 0
+robot:
+  mass_kg: 3.0                # representative m_u: only the Remark 5 check reads it
+  max_force_N: 100.0          # unused: F_m,u comes from the torque limits per tick
+  max_jerk_m_per_s3: 6500.0   # Franka's Cartesian jerk limit (Stage II profile)
+  control_period_s: 0.001     # T_R = the plant step (Franka FCI: 1 kHz)
+sensor:
+  noise_sigma_m: 0.002
+  dropout_probability: 0.0
+estimator:                    # eq. (11)
+  sample_period_s: 0.01       # T_s
+  window_size: 5
+  noise_sigma_floor_m: 0.002
+  perception_range_m: 0.5     # d_P
+  mode: line_fit
+obstacle:                     # the bubble model (eq. 10) of the hand and the forearm
+  bubble:
+    nominal_bubble_m: 0.02
+    speed_reference_m_per_s: 1.0
+    sample_period_reference_s: 0.1
+    frontal_impact_gain: 1.0
+    default_meeting_angle_rad: 3.141592653589793
+ic:                           # constant impedance along u (= the nominal task impedance)
+  stiffness_N_per_m: 1000.0
+  damping_N_s_per_m: 100.0
+sea:
+  stiffness_N_per_m: 1000.0
+  energy_limit_J: 1.0
+  power_limit_W: 2.0
+msea:
+  free_motion_stiffness_N_per_m: 2000.0  # k_M
+  contact_stiffness_N_per_m: 1000.0      # k_0
+  max_energy_J: 5.0                      # E_max
+  safe_energy_J: 0.2                     # E_SAFE
+  safe_power_W: 0.5                      # P_SAFE
+  damping_saturation_N_s_per_m: 400.0    # b_sat (Remark 7)
+  initial_tank_state: 2.0                # s(0): H(0) = 2 J
+  min_tank_energy_J: 0.05
+  min_braking_time_s: 0.05
+  stiffness_blend_time_s: 0.2
+  braking_plan_mode: exact
+  stiffness_ramp_target: handover
+  switching:
+    distance_margin_m: 0.02
+    force_margin_N: 0.5
+    min_dwell_s: 0.05
+scene:
+  contact_model: hydroelastic_with_fallback
+  discrete_contact_approximation: lagged
+  human_path:
+    hand_retracted_position_m: [0.95, 0.0, 0.25]
+    hand_extended_position_m: [0.55, 0.0, 0.25]
+    period_s: 6.0
+    phase_rad: 0.5235987755982988     # pi/6: fully extended at t = 2.5 s
+  human_hold_stiffness_N_per_m: 1000.0
+  hunt_crossley_dissipation_s_per_m: 0.2
+  friction_coefficient: 0.2
+reference:                    # y sweep +-0.2 m, period 2 s (0.63 m/s at y = 0)
+  center_m: [0.5, 0.0, 0.3]
+  amplitude_m: [0.0, 0.2, -0.03]
+  angular_frequency_rad_per_s: [0.0, 3.141592653589793, 6.283185307179586]
+  phase_rad: [0.0, -1.5707963267948966, -1.5707963267948966]
+  orientation_rpy_rad: [3.141592653589793, 0.0, 1.5707963267948966]
+task:
+  stiffness_N_per_m: 1000.0
+  damping_N_s_per_m: 100.0
+  rotational_stiffness_N_m_per_rad: 60.0
+  rotational_damping_N_m_s_per_rad: 4.0
+  posture_stiffness_N_m_per_rad: 5.0
+  posture_damping_N_m_s_per_rad: 2.0
+  orthogonal_law: sea

@@ -1,0 +1,448 @@
+"""ArmTaskController: the arm's projection onto u and the task-space torque.
+
+One LeafSystem carries the arm's side of the MSEA stack (``Scene`` hooks of
+``msea_drake.diagrams.arm``). Once per control tick, in one cache entry, it
+evaluates the robot model on its own robot-only plant (M(q), the TCP's
+spatial Jacobian, gravity and bias forces) and, for each obstacle i, the
+translational Jacobian of the robot's closest point C_i (the range sensor's
+witness point; the robot body it lies on is found with one signed-distance
+query at that point), and projects (``msea_drake.core.projection``):
+
+- u_i: the sensor's unit normal from C_i toward obstacle i;
+- m_u,i = 1 / (J_u M^-1 J_u^T), F_m,u,i = min_j tau_max,j / |J_u,j|,
+  v_u,i = J_u v (approach positive), all at C_i;
+- the position along u_i: s_i, the running sum of T_R v_u,i (the discrete
+  plant advances q by T_R v of the new step, so this is the exact
+  displacement of C_i along the axis, and the tank's work, eq. (22), is
+  F_u times it even while u turns); it is held between ticks by a C++
+  ZeroOrderHold fed back into ``axis_position_m``;
+- the reference along u_i: s_i + u_i . (p_ref - p_TCP), the TCP's task
+  error projected on u_i.
+
+These rows (``msea_drake.core.axis.AXIS_FIELDS``) go to the unchanged stack.
+The controller's scalar force F_u along the critical obstacle's axis (the
+FSM's choice) comes back and is turned into joint torques:
+
+    F_o = (I - u u^T)(k_p e - b_p xdot)                  (orthogonal, at the TCP)
+    M_r = K_r e_R - B_r omega                           (orientation hold)
+    tau_o = J_E^T [M_r; F_o] + N^T tau_0                (task and posture)
+    tau = tau_o + J_u^T (F_u - m_u J_u M^-1 tau_o) - tau_g + C(q, v) v
+
+with the dynamically consistent null-space posture term N^T tau_0
+(tau_0 = k_q (q_0 - q) - b_q v), gravity and Coriolis compensation, clamped
+to the torque limits. The term - m_u J_u M^-1 tau_o removes whatever
+acceleration the orthogonal, orientation and posture torques would give the
+closest point C along u (the operational-space inertia couples directions
+when C is not the TCP), so that along u the robot obeys the law's own
+model, eq. (1): m_u a_u = F_u + F_I. Without it, a prototype's Stage II
+braking was undone within 20 ms: the orthogonal impedance accelerated C
+along u again (0.30 -> 0.42 m/s) with F_u ~ 0. With ``orthogonal_law="sea"`` the orthogonal
+impedance of the SEA baseline obeys its energy and power limits on the task
+energy (see docs/arm.md).
+
+Speed: the model work runs once per tick in the cache; the five outputs
+read it. Nothing allocates an n x n projector or an inverse.
+"""
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from msea_drake.core import laws
+from msea_drake.core.axis import AXIS_SIZE
+from msea_drake.core.projection import ContactAxisProjector, project_axes
+from msea_drake.core.validation import require_int_at_least, require_positive
+from msea_drake.systems.stage_fsm import DECISION_FIELDS
+
+#: Layout of the ``task_telemetry`` output.
+TASK_TELEMETRY_FIELDS = (
+    "tcp_x_m",
+    "tcp_y_m",
+    "tcp_z_m",
+    "reference_x_m",
+    "reference_y_m",
+    "reference_z_m",
+    "axis_x",
+    "axis_y",
+    "axis_z",
+    "closest_x_m",
+    "closest_y_m",
+    "closest_z_m",
+    "effective_mass_kg",
+    "max_force_N",
+    "approach_speed_m_per_s",
+    "axis_error_m",
+    "critical_obstacle",
+)
+#: The ``decision`` row's critical-obstacle index.
+_CRITICAL = DECISION_FIELDS.index("critical_obstacle")
+#: Robot geometries within this distance (m) of a witness point are candidates
+#: for the body it lies on (the point is on the surface: ~1e-15 m).
+_WITNESS_TOLERANCE_M = 1e-4
+
+
+class _Tick:
+    """What one tick's model evaluation leaves for the outputs (not state)."""
+
+    __slots__ = (
+        "rows",
+        "axes",
+        "axis_jacobians",
+        "mobilities",
+        "masses",
+        "next_positions",
+        "task_jacobian",
+        "base_torque",
+        "null_torque",
+        "translational_error",
+        "rotational_term",
+        "tcp_velocity",
+        "tcp_position",
+        "reference",
+        "witness",
+    )
+
+
+class ArmTaskController(LeafSystem):
+    """Projection onto the contact axes and the task-space torque (module doc).
+
+    Input ports:
+        robot_state: [q (rad), v (rad/s)] (14).
+        reference: [p_ref (m), dp_ref/dt (m/s)] (6), world.
+        contact_normal_W: the sensor's u_i (3 N).
+        robot_witness_W: the sensor's closest robot points C_i (3 N, m).
+        geometry_query: SceneGraph's QueryObject (to find C_i's body).
+        axis_position_m: s_i of the last tick (N), from the ZeroOrderHold.
+        decision: the StageFsm's ``decision`` (its critical obstacle).
+        axis_force_N: the stack controller's F_u along the critical axis (1).
+        applied_axis_force_N: F_u held since the last tick (1).
+        human_contact_forces_N: the generalized contact force on each
+            obstacle (3 N): on the arm scene's x/y/z prismatic bodies, the
+            contact force on it in world.
+
+    Output ports:
+        contact_axes: N rows of ``AXIS_FIELDS``.
+        approach_acceleration_m_per_s2: (u_i . u_c) F_u,held / m_u,i (N):
+            the acceleration the held axis force gives C_i along u_i
+            (eq. (1) along the axis, without the contact force).
+        next_axis_position_m: s_i of this tick (N), to the ZeroOrderHold.
+        actuation: joint torques (7) (N m), clamped to the limits.
+        interaction_force_N: |sum of the contact forces on the obstacles|
+            (1), the Stage III force (N).
+        task_telemetry: ``TASK_TELEMETRY_FIELDS`` of this tick, along the
+            critical axis.
+    """
+
+    def __init__(
+        self,
+        control_plant,
+        robot_geometry_frames: dict,
+        num_obstacles: int,
+        *,
+        control_period_s: float,
+        stiffness_N_per_m: float,
+        damping_N_s_per_m: float,
+        rotational_stiffness_N_m_per_rad: float,
+        rotational_damping_N_m_s_per_rad: float,
+        posture_position_rad,
+        posture_stiffness_N_m_per_rad: float,
+        posture_damping_N_m_s_per_rad: float,
+        reference_orientation_rpy_rad=(math.pi, 0.0, 0.0),
+        sea_limits=None,
+    ):
+        """Builds the system.
+
+        Args:
+            control_plant: an ``ArmControlPlant`` (robot-only plant, TCP frame,
+                torque limits).
+            robot_geometry_frames: the scene's robot collision GeometryIds ->
+                names of the bodies they are attached to.
+            num_obstacles: N >= 1.
+            control_period_s: T_R (s), > 0 (= the plant step).
+            stiffness_N_per_m: k_p (N/m).
+            damping_N_s_per_m: b_p (N s/m).
+            rotational_stiffness_N_m_per_rad: K_r.
+            rotational_damping_N_m_s_per_rad: B_r.
+            posture_position_rad: q_0 (7).
+            posture_stiffness_N_m_per_rad: k_q.
+            posture_damping_N_m_s_per_rad: b_q.
+            reference_orientation_rpy_rad: the TCP's reference orientation.
+            sea_limits: None, or the SEA ``SeaLimits`` applied to the
+                orthogonal impedance (``orthogonal_law="sea"``).
+        """
+        super().__init__()
+        count = require_int_at_least("num_obstacles", num_obstacles, 1)
+        self._count = count
+        self._period_s = require_positive("control_period_s", control_period_s)
+        self._control = control_plant
+        plant = control_plant.plant
+        self._plant = plant
+        self._plant_context = plant.CreateDefaultContext()
+        self._world = plant.world_frame()
+        self._tcp = control_plant.tcp_frame
+        self._frames = {
+            geometry_id: plant.GetBodyByName(name, control_plant.robot_model)
+            for geometry_id, name in robot_geometry_frames.items()
+        }
+        self._num_joints = plant.num_velocities()
+        self._limits = np.asarray(control_plant.torque_limits_N_m, dtype=float)
+        self._projector = ContactAxisProjector(self._limits)
+        self._k = float(stiffness_N_per_m)
+        self._b = float(damping_N_s_per_m)
+        self._k_r = float(rotational_stiffness_N_m_per_rad)
+        self._b_r = float(rotational_damping_N_m_s_per_rad)
+        self._q0 = np.asarray(posture_position_rad, dtype=float)
+        self._k_q = float(posture_stiffness_N_m_per_rad)
+        self._b_q = float(posture_damping_N_m_s_per_rad)
+        self._R_ref = RollPitchYaw(reference_orientation_rpy_rad).ToRotationMatrix().matrix()
+        self._sea = sea_limits
+        n = self._num_joints
+
+        self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
+        self._reference_port = self.DeclareVectorInputPort("reference", 6)
+        self._normal_port = self.DeclareVectorInputPort("contact_normal_W", 3 * count)
+        self._witness_port = self.DeclareVectorInputPort("robot_witness_W", 3 * count)
+        self._query_port = self.DeclareAbstractInputPort(
+            "geometry_query", AbstractValue.Make(QueryObject())
+        )
+        self._position_port = self.DeclareVectorInputPort("axis_position_m", count)
+        self._decision_port = self.DeclareVectorInputPort("decision", len(DECISION_FIELDS))
+        self._force_port = self.DeclareVectorInputPort("axis_force_N", 1)
+        self._applied_port = self.DeclareVectorInputPort("applied_axis_force_N", 1)
+        self._human_port = self.DeclareVectorInputPort("human_contact_forces_N", 3 * count)
+
+        self._tick = self.DeclareCacheEntry(
+            "arm model and projection",
+            ValueProducer(allocate=lambda: AbstractValue.Make(_Tick()), calc=self._calc_tick),
+            prerequisites_of_calc={
+                self.time_ticket(),
+                self._state_port.ticket(),
+                self._reference_port.ticket(),
+                self._normal_port.ticket(),
+                self._witness_port.ticket(),
+                self._query_port.ticket(),
+                self._position_port.ticket(),
+            },
+        )
+        tick_ticket = {self._tick.ticket()}
+        self.DeclareVectorOutputPort(
+            "contact_axes",
+            AXIS_SIZE * count,
+            lambda context, output: output.set_value(self._tick.Eval(context).rows),
+            prerequisites_of_calc=tick_ticket,
+        )
+        self.DeclareVectorOutputPort(
+            "approach_acceleration_m_per_s2",
+            count,
+            self._calc_acceleration,
+            prerequisites_of_calc={
+                self._tick.ticket(),
+                self._applied_port.ticket(),
+                self._decision_port.ticket(),
+            },
+        )
+        self.DeclareVectorOutputPort(
+            "next_axis_position_m",
+            count,
+            lambda context, output: output.set_value(self._tick.Eval(context).next_positions),
+            prerequisites_of_calc=tick_ticket,
+        )
+        self.DeclareVectorOutputPort(
+            "actuation",
+            n,
+            self._calc_actuation,
+            prerequisites_of_calc={
+                self._tick.ticket(),
+                self._force_port.ticket(),
+                self._decision_port.ticket(),
+            },
+        )
+        self.DeclareVectorOutputPort(
+            "interaction_force_N",
+            1,
+            self._calc_interaction,
+            prerequisites_of_calc={self._human_port.ticket()},
+        )
+        self.DeclareVectorOutputPort(
+            "task_telemetry",
+            len(TASK_TELEMETRY_FIELDS),
+            self._calc_telemetry,
+            prerequisites_of_calc={self._tick.ticket(), self._decision_port.ticket()},
+        )
+        #: Diagnostics only: how often the model was evaluated.
+        self.num_ticks_computed = 0
+
+    @property
+    def num_obstacles(self) -> int:
+        """N."""
+        return self._count
+
+    def _critical(self, context) -> int:
+        index = self._decision_port.Eval(context)[_CRITICAL]
+        return int(index) if 0 <= index < self._count else 0
+
+    def _body_of(self, query, point_W):
+        """The robot body a witness point lies on (None if none is near)."""
+        best = None
+        best_distance = _WITNESS_TOLERANCE_M
+        for result in query.ComputeSignedDistanceToPoint(point_W, _WITNESS_TOLERANCE_M):
+            body = self._frames.get(result.id_G)
+            if body is not None and abs(result.distance) <= best_distance:
+                best, best_distance = body, abs(result.distance)
+        return best
+
+    def _calc_tick(self, context, value):
+        self.num_ticks_computed += 1
+        plant = self._plant
+        plant_context = self._plant_context
+        n = self._num_joints
+        count = self._count
+        x = self._state_port.Eval(context)
+        plant.SetPositionsAndVelocities(plant_context, x)
+        q = x[:n]
+        v = x[n:]
+        mass_matrix = plant.CalcMassMatrix(plant_context)
+        # M vdot + C v = tau_g + tau: compensate tau_g and C v.
+        base_torque = plant.CalcBiasTerm(plant_context) - plant.CalcGravityGeneralizedForces(
+            plant_context
+        )
+        pose = self._tcp.CalcPoseInWorld(plant_context)
+        tcp_position = pose.translation()
+        task_jacobian = plant.CalcJacobianSpatialVelocity(
+            plant_context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), self._world, self._world
+        )
+        tcp_velocity = task_jacobian @ v
+        reference = self._reference_port.Eval(context)
+        translational_error = reference[:3] - tcp_position
+        # Orientation error, small-angle form of R_ref R^T: 1/2 sum_i r_i x r_ref,i.
+        rotation = pose.rotation().matrix()
+        orientation_error = 0.5 * np.cross(rotation.T, self._R_ref.T).sum(axis=0)
+        rotational_term = self._k_r * orientation_error - self._b_r * tcp_velocity[:3]
+
+        normals = self._normal_port.Eval(context).reshape(count, 3)
+        witness = self._witness_port.Eval(context).reshape(count, 3)
+        query = self._query_port.Eval(context)
+        jacobians = np.empty((count, 3, n))
+        for i in range(count):
+            point_W = witness[i]
+            body = self._body_of(query, point_W)
+            if body is None:
+                # No robot surface at the point (never expected): the TCP.
+                jacobians[i] = task_jacobian[3:]
+                continue
+            p_B = body.EvalPoseInWorld(plant_context).inverse().multiply(point_W)
+            jacobians[i] = plant.CalcJacobianTranslationalVelocity(
+                plant_context,
+                JacobianWrtVariable.kV,
+                body.body_frame(),
+                p_B,
+                self._world,
+                self._world,
+            )
+        posture = self._k_q * (self._q0 - q) - self._b_q * v
+        projection = project_axes(
+            self._projector, jacobians, task_jacobian, mass_matrix, v, normals, posture
+        )
+        held = self._position_port.Eval(context)
+        positions = held + self._period_s * projection.velocities_m_per_s
+        axis_errors = normals @ translational_error
+        rows = np.empty((count, AXIS_SIZE))
+        rows[:, 0] = projection.effective_masses_kg
+        rows[:, 1] = projection.max_forces_N
+        rows[:, 2] = positions
+        rows[:, 3] = projection.velocities_m_per_s
+        rows[:, 4] = positions + axis_errors
+        tick = value.get_mutable_value()
+        tick.rows = rows.ravel()
+        tick.axes = normals
+        tick.axis_jacobians = projection.axis_jacobians
+        # M^-1 J_u,i^T (N, n): the joint acceleration per unit force along u_i.
+        try:
+            tick.mobilities = np.linalg.solve(mass_matrix, projection.axis_jacobians.T).T
+        except np.linalg.LinAlgError:
+            tick.mobilities = np.zeros((count, n))
+        tick.masses = projection.effective_masses_kg
+        tick.next_positions = positions
+        tick.task_jacobian = task_jacobian
+        tick.base_torque = base_torque
+        tick.null_torque = projection.null_space_torque_N_m
+        tick.translational_error = translational_error
+        tick.rotational_term = rotational_term
+        tick.tcp_velocity = tcp_velocity[3:]
+        tick.tcp_position = tcp_position
+        tick.reference = reference[:3]
+        tick.witness = witness
+
+    def _orthogonal_gains(self, tick, u, row) -> tuple[float, float]:
+        """(k, b) orthogonal to u: nominal, or SEA-limited on the task energy."""
+        if self._sea is None:
+            return self._k, self._b
+        error = tick.translational_error
+        velocity = tick.tcp_velocity
+        error_orth = error - (u @ error) * u
+        velocity_orth = velocity - (u @ velocity) * u
+        error_m = math.sqrt(float(error_orth @ error_orth))
+        speed = math.sqrt(float(velocity_orth @ velocity_orth))
+        mass = float(tick.masses[row])
+        stiffness = laws.energy_limited_stiffness_N_per_m(
+            min(self._k, self._sea.stiffness_N_per_m), self._sea.energy_limit_J, mass, error_m, speed
+        )
+        damping = laws.power_limited_damping_N_s_per_m(
+            mass,
+            stiffness,
+            self._sea.power_limit_W,
+            error_m,
+            speed,
+            mass / self._period_s,
+        )
+        return stiffness, min(damping, self._b) if stiffness > 0.0 else damping
+
+    def _calc_actuation(self, context, output):
+        tick = self._tick.Eval(context)
+        row = self._critical(context)
+        u = tick.axes[row]
+        force_u = float(self._force_port.Eval(context)[0])
+        stiffness, damping = self._orthogonal_gains(tick, u, row)
+        nominal = stiffness * tick.translational_error - damping * tick.tcp_velocity
+        orthogonal = nominal - float(u @ nominal) * u
+        wrench = np.concatenate((tick.rotational_term, orthogonal))
+        other = wrench @ tick.task_jacobian + tick.null_torque
+        # Decouple: no acceleration of C along u but the law's (module doc).
+        along = force_u - float(tick.masses[row]) * float(tick.mobilities[row] @ other)
+        torque = other + along * tick.axis_jacobians[row] + tick.base_torque
+        if not np.isfinite(torque).all():
+            torque = np.zeros(self._num_joints)  # the safe side: the plant's gravity sag
+        output.set_value(np.clip(torque, -self._limits, self._limits))
+
+    def _calc_acceleration(self, context, output):
+        tick = self._tick.Eval(context)
+        row = self._critical(context)
+        force = float(self._applied_port.Eval(context)[0])
+        alignment = tick.axes @ tick.axes[row]
+        output.set_value(alignment * (force / tick.masses))
+
+    def _calc_interaction(self, context, output):
+        forces = self._human_port.Eval(context).reshape(self._count, 3).sum(axis=0)
+        output.SetAtIndex(0, math.sqrt(float(forces @ forces)))
+
+    def _calc_telemetry(self, context, output):
+        tick = self._tick.Eval(context)
+        row = self._critical(context)
+        start = AXIS_SIZE * row
+        mass, max_force, position, velocity, reference = tick.rows[start : start + AXIS_SIZE]
+        output.set_value(
+            np.concatenate(
+                (
+                    tick.tcp_position,
+                    tick.reference,
+                    tick.axes[row],
+                    tick.witness[row],
+                    (mass, max_force, velocity, reference - position, float(row)),
+                )
+            )
+        )

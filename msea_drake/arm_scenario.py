@@ -192,6 +192,10 @@ class ArmSceneSection:
             on its path (N/m), in [1, 1e5].
         hunt_crossley_dissipation_s_per_m: d (s/m), >= 0.
         friction_coefficient: Coulomb friction, in [0, 2].
+        robot_resolution_hint_m: edge length (m) of the robot capsules'
+            rigid hydroelastic meshes, in [0.002, 0.1].
+        human_resolution_hint_m: edge length (m) of the human capsules'
+            compliant hydroelastic meshes, in [0.002, 0.1].
     """
 
     contact_model: str = "hydroelastic_with_fallback"
@@ -200,8 +204,12 @@ class ArmSceneSection:
     human_hold_stiffness_N_per_m: float = 1000.0
     hunt_crossley_dissipation_s_per_m: float = 0.2
     friction_coefficient: float = 0.2
+    robot_resolution_hint_m: float = 0.005
+    human_resolution_hint_m: float = 0.005
 
     def __post_init__(self) -> None:
+        require_in_range("robot_resolution_hint_m", self.robot_resolution_hint_m, 0.002, 0.1)
+        require_in_range("human_resolution_hint_m", self.human_resolution_hint_m, 0.002, 0.1)
         require_choice("contact_model", self.contact_model, CONTACT_MODELS)
         require_choice(
             "discrete_contact_approximation",

@@ -6,6 +6,10 @@ combines per-geometry stiffnesses the same way, so a scene gives each body
 its own k so that the pair yields the paper's k_m.
 """
 
+import math
+
+import numpy as np
+
 from msea_drake.core.validation import require_positive
 
 #: Drake's ``MultibodyPlantConfig.contact_model`` values a scene accepts.
@@ -70,3 +74,154 @@ def hydroelastic_modulus_Pa(
     k = require_positive("contact_stiffness_N_per_m", contact_stiffness_N_per_m)
     area = require_positive("contact_area_m2", contact_area_m2)
     return k * require_positive("thickness_m", thickness_m) / area
+
+
+# ------------------------------------------------------------------ impacts
+# ISO/TS 15066's transient contact is a two-mass, one-spring impact: the
+# robot (m_u along the contact axis) and the body region (m_H) close at v and
+# meet a linear spring k, so the peak force is F = v sqrt(mu k) with the
+# reduced mass mu = m_u m_H / (m_u + m_H). The simulated contact need not be
+# a linear spring: Drake's hydroelastic contact between curved bodies grows
+# as F = c delta^2 (see below). The functions here give the peak of either
+# law and the linear stiffness an ISO comparison must then use.
+
+
+def reduced_mass_kg(robot_mass_kg: float, human_mass_kg: float) -> float:
+    """mu = m_u m_H / (m_u + m_H) (kg).
+
+    Args:
+        robot_mass_kg: m_u (kg), > 0, the robot's effective mass along u.
+        human_mass_kg: m_H (kg), > 0, the body region's effective mass.
+    """
+    m_u = require_positive("robot_mass_kg", robot_mass_kg)
+    m_H = require_positive("human_mass_kg", human_mass_kg)
+    return m_u * m_H / (m_u + m_H)
+
+
+def linear_impact_peak_force_N(
+    closing_speed_m_per_s: float, reduced_mass_kg: float, stiffness_N_per_m: float
+) -> float:
+    """ISO/TS 15066's transient peak F = v sqrt(mu k) (N) of a linear spring.
+
+    Args:
+        closing_speed_m_per_s: v (m/s), >= 0, the relative speed along u.
+        reduced_mass_kg: mu (kg), > 0.
+        stiffness_N_per_m: k (N/m), > 0.
+    """
+    v = closing_speed_m_per_s
+    if not v >= 0.0:
+        raise ValueError(f"closing_speed_m_per_s = {v!r} is out of range: it must be >= 0")
+    mu = require_positive("reduced_mass_kg", reduced_mass_kg)
+    return v * (mu * require_positive("stiffness_N_per_m", stiffness_N_per_m)) ** 0.5
+
+
+def quadratic_impact_peak_force_N(
+    closing_speed_m_per_s: float, reduced_mass_kg: float, coefficient_N_per_m2: float
+) -> float:
+    """Peak force (N) of an impact on a contact F = c delta^2 (no dissipation).
+
+    At the peak the relative kinetic energy 1/2 mu v^2 is stored,
+    c delta^3 / 3, so F = (3/2 mu v^2 sqrt(c))^(2/3).
+
+    Args:
+        closing_speed_m_per_s: v (m/s), >= 0.
+        reduced_mass_kg: mu (kg), > 0.
+        coefficient_N_per_m2: c (N/m^2), > 0.
+    """
+    v = closing_speed_m_per_s
+    if not v >= 0.0:
+        raise ValueError(f"closing_speed_m_per_s = {v!r} is out of range: it must be >= 0")
+    mu = require_positive("reduced_mass_kg", reduced_mass_kg)
+    c = require_positive("coefficient_N_per_m2", coefficient_N_per_m2)
+    return (1.5 * mu * v * v * c**0.5) ** (2.0 / 3.0)
+
+
+def energy_equivalent_stiffness_N_per_m(
+    closing_speed_m_per_s: float, reduced_mass_kg: float, coefficient_N_per_m2: float
+) -> float:
+    """The k with which F = v sqrt(mu k) gives the peak of F = c delta^2.
+
+    The linear spring that stores the same energy, 1/2 mu v^2, at the same
+    peak force F: k = F^2 / (mu v^2) = (3/2)^(4/3) c^(2/3) (mu v^2)^(1/3). It
+    depends on the impact energy: a quadratic contact is soft at first and
+    stiffens as it is pressed.
+
+    Args:
+        closing_speed_m_per_s: v (m/s), > 0.
+        reduced_mass_kg: mu (kg), > 0.
+        coefficient_N_per_m2: c (N/m^2), > 0.
+    """
+    v = require_positive("closing_speed_m_per_s", closing_speed_m_per_s)
+    mu = require_positive("reduced_mass_kg", reduced_mass_kg)
+    c = require_positive("coefficient_N_per_m2", coefficient_N_per_m2)
+    return 1.5 ** (4.0 / 3.0) * c ** (2.0 / 3.0) * (mu * v * v) ** (1.0 / 3.0)
+
+
+def surface_curvature_tensor_per_m(normal, radius_m: float, axis=None):
+    """Curvature tensor (3 x 3, 1/m) of a sphere or a cylinder at a surface point.
+
+    In the tangent plane of the unit outward normal n: a sphere of radius r
+    curves by 1/r in every direction, (I - n n^T) / r; a cylinder of radius
+    r with axis a curves by 1/r across the axis and not along it,
+    (I - n n^T - t t^T) / r with t the unit axis projected on the plane.
+
+    Args:
+        normal: n (3,), unit.
+        radius_m: r (m), > 0.
+        axis: None for a sphere (a capsule's cap), else the cylinder's
+            axis a (3,).
+
+    Returns:
+        The symmetric 3 x 3 tensor (1/m).
+    """
+    n = np.asarray(normal, dtype=float)
+    tangent_projector = np.eye(3) - np.outer(n, n)
+    curvature = 1.0 / require_positive("radius_m", radius_m)
+    if axis is None:
+        return tangent_projector * curvature
+    t = tangent_projector @ np.asarray(axis, dtype=float)
+    length = float(np.linalg.norm(t))
+    if not length > 1e-9:
+        # The axis along the normal: only a cap's rim can touch like that.
+        return tangent_projector * curvature
+    t /= length
+    return (tangent_projector - np.outer(t, t)) * curvature
+
+
+def hydroelastic_contact_coefficient_N_per_m2(
+    modulus_Pa: float, compliant_radius_m: float, curvature_tensor_per_m
+) -> float:
+    """c (N/m^2) of F = c delta^2 for a rigid body pressed into a compliant capsule.
+
+    Drake's pressure field in a compliant sphere or capsule of radius R
+    rises linearly from 0 at the surface to E on the centre (line):
+    p = E h / R at depth h. Pressed a depth delta, the rigid surface inside
+    the compliant one is (small penetration) the patch where the depth
+    h = delta - (kappa_1 x^2 + kappa_2 y^2) / 2 > 0, kappa_1,2 the principal
+    curvatures of the two surfaces' summed curvature tensors. Integrating
+    p over that ellipse gives F = pi E delta^2 / (R sqrt(kappa_1 kappa_2)).
+    Two cylinders (rigid r, compliant R) crossing at an angle theta give
+    c = pi E sqrt(r / R) / sin(theta); a rigid cylinder r across a compliant
+    sphere cap R gives c = pi E / sqrt(1 + R / r).
+
+    Args:
+        modulus_Pa: E (Pa), > 0, of the compliant capsule.
+        compliant_radius_m: R (m), > 0, its radius.
+        curvature_tensor_per_m: the sum of both surfaces'
+            :func:`surface_curvature_tensor_per_m` at the contact (3 x 3).
+
+    Returns:
+        c (N/m^2); inf if the summed curvature vanishes in a direction
+        (parallel cylinders: a line contact, not quadratic).
+    """
+    E = require_positive("modulus_Pa", modulus_Pa)
+    R = require_positive("compliant_radius_m", compliant_radius_m)
+    tensor = np.asarray(curvature_tensor_per_m, dtype=float)
+    if not np.isfinite(tensor).all():
+        raise ValueError(f"curvature_tensor_per_m = {tensor!r} is not allowed: it must be finite")
+    eigenvalues = np.linalg.eigvalsh(tensor)
+    # One eigenvalue is the normal's (0); the other two are kappa_1, kappa_2.
+    kappa_1, kappa_2 = eigenvalues[-2], eigenvalues[-1]
+    if not kappa_1 > 0.0:
+        return math.inf
+    return math.pi * E / (R * math.sqrt(kappa_1 * kappa_2))

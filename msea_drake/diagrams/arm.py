@@ -148,6 +148,8 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
         human_hold_stiffness_N_per_m=section.human_hold_stiffness_N_per_m,
         hunt_crossley_dissipation_s_per_m=section.hunt_crossley_dissipation_s_per_m,
         friction_coefficient=section.friction_coefficient,
+        robot_resolution_hint_m=section.robot_resolution_hint_m,
+        human_resolution_hint_m=section.human_resolution_hint_m,
     )
 
 
@@ -248,9 +250,9 @@ class ArmMseaScene:
             )
         self.human_contact_forces_output_port = forces.get_output_port()
         builder.Connect(forces.get_output_port(), self.task.GetInputPort("human_contact_forces_N"))
-        hold = builder.AddNamedSystem("axis_position_hold", ZeroOrderHold(period_s, count))
-        builder.Connect(self.task.GetOutputPort("next_axis_position_m"), hold.get_input_port())
-        builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_position_m"))
+        hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
+        builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
+        builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
         self.interaction_force_output_port = self.task.GetOutputPort("interaction_force_N")
 
     def set_initial_state(self, root_context) -> None:
@@ -263,10 +265,8 @@ class ArmMseaScene:
             range_sensor.GetOutputPort("contact_normal_W"),
             self.task.GetInputPort("contact_normal_W"),
         )
-        builder.Connect(
-            range_sensor.GetOutputPort("robot_witness_W"),
-            self.task.GetInputPort("robot_witness_W"),
-        )
+        for name in ("robot_witness_W", "obstacle_witness_W"):
+            builder.Connect(range_sensor.GetOutputPort(name), self.task.GetInputPort(name))
         return self.task.GetOutputPort("contact_axes")
 
     def add_approach_acceleration(self, builder: DiagramBuilder, controller):
@@ -346,6 +346,8 @@ def build_arm_diagram(
         "telemetry": stack.controller.GetOutputPort("telemetry"),
         "decision": stack.fsm.GetOutputPort("decision"),
         "human_forces": force_hold.get_output_port(),
+        "contact_axes": stack.contact_axes_output_port,
+        "axis_state": scene.task.GetOutputPort("next_axis_state"),
     }
     loggers = {}
     for name, port in ports.items():
@@ -353,6 +355,8 @@ def build_arm_diagram(
         loggers[name].set_name(f"log_{name}")
     for index, obstacle in enumerate(arm.obstacles):
         loggers[f"obstacle_{index}"] = LogVectorOutput(obstacle.state_output_port, builder, period_s)
+    # Every model's state (C++ port): to re-pose the scene after the run.
+    loggers["plant_state"] = LogVectorOutput(arm.plant.get_state_output_port(), builder, period_s)
     visualizer = None
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
@@ -391,6 +395,10 @@ class ArmRunLog:
         stage: the FSM's stage (T,).
         human_forces_N: contact force on each obstacle (N, 3, T), world.
         obstacle_positions_m: each obstacle's centre (N, 3, T).
+        obstacle_velocities_m_per_s: each obstacle's velocity (N, 3, T).
+        plant_state: the whole plant's state (every model) (T columns).
+        contact_axes: every obstacle's ``AXIS_FIELDS`` row (N, 5, T).
+        axes: every obstacle's u (N, 3, T).
         obstacle_names: the obstacles' names.
         wall_time_s: the simulation's wall time (s).
         ticks: controller ticks computed in the run.
@@ -406,6 +414,10 @@ class ArmRunLog:
     stage: np.ndarray
     human_forces_N: np.ndarray
     obstacle_positions_m: np.ndarray
+    obstacle_velocities_m_per_s: np.ndarray
+    plant_state: np.ndarray
+    contact_axes: np.ndarray
+    axes: np.ndarray
     obstacle_names: tuple
     wall_time_s: float
     ticks: int
@@ -488,7 +500,10 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
     _, forces = data("human_forces")
     forces = _align_latched(forces)
     count = len(built.scene.obstacles)
-    positions = np.array([data(f"obstacle_{i}")[1][:3] for i in range(count)])
+    obstacle_states = np.array([data(f"obstacle_{i}")[1] for i in range(count)])
+    _, plant_state = data("plant_state")
+    _, axes_rows = data("contact_axes")
+    _, axis_state = data("axis_state")
     return ArmRunLog(
         controller_name=built.controller_name,
         time_s=time_s,
@@ -498,9 +513,113 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
         metric={name: decision[2 + i] for i, name in enumerate(METRIC_FIELDS)},
         stage=decision[0],
         human_forces_N=forces.reshape(count, 3, -1),
-        obstacle_positions_m=positions,
+        obstacle_positions_m=obstacle_states[:, :3],
+        obstacle_velocities_m_per_s=obstacle_states[:, 3:],
+        plant_state=plant_state,
+        contact_axes=axes_rows.reshape(count, 5, -1),
+        axes=axis_state[count:].reshape(count, 3, -1),
         obstacle_names=tuple(obstacle.name for obstacle in built.scene.obstacles),
         wall_time_s=wall_time_s,
         ticks=ticks,
         steps=steps,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactPair:
+    """The closest robot/obstacle geometry pair at one instant, for the impact model.
+
+    Attributes:
+        obstacle_index: which obstacle.
+        robot_geometry: the robot geometry's name.
+        distance_m: their signed distance (m).
+        normal_W: u, from the robot toward the obstacle.
+        robot_radius_m: the robot capsule's radius (m).
+        robot_on_cap: True if the robot's witness point is on a spherical cap.
+        robot_axis_W: the robot capsule's axis (world).
+        obstacle_radius_m: the obstacle capsule's radius (m).
+        obstacle_on_cap: True on the obstacle's cap.
+        obstacle_axis_W: the obstacle capsule's axis (world).
+        obstacle_modulus_Pa: the obstacle's hydroelastic modulus (Pa), or None.
+        relative_velocity_W: the robot's witness point's velocity minus the
+            obstacle's (m/s), world.
+    """
+
+    obstacle_index: int
+    robot_geometry: str
+    distance_m: float
+    normal_W: np.ndarray
+    robot_radius_m: float
+    robot_on_cap: bool
+    robot_axis_W: np.ndarray
+    obstacle_radius_m: float
+    obstacle_on_cap: bool
+    obstacle_axis_W: np.ndarray
+    obstacle_modulus_Pa: float | None
+    relative_velocity_W: np.ndarray
+
+
+def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_index: int):
+    """Re-poses the scene at a logged plant state and finds the closest capsule pair.
+
+    Args:
+        built: the diagram the state was logged from.
+        plant_state: one column of ``ArmRunLog.plant_state``.
+        obstacle_index: the obstacle.
+
+    Returns:
+        A :class:`ContactPair`.
+    """
+    from pydrake.geometry import Role
+
+    arm = built.scene.arm
+    plant = arm.plant
+    context = built.diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    plant.SetPositionsAndVelocities(plant_context, plant_state)
+    scene_graph = arm.scene_graph
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    obstacle = arm.obstacles[obstacle_index]
+    best = None
+    for robot_id in arm.robot_geometry_ids:
+        for obstacle_id in obstacle.geometry_ids:
+            pair = query.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+            if best is None or pair.distance < best.distance:
+                best = pair
+
+    def capsule(geometry_id, point_G):
+        shape = inspector.GetShape(geometry_id)
+        axis_W = query.GetPoseInWorld(geometry_id).rotation().col(2)
+        on_cap = abs(float(point_G[2])) > 0.5 * shape.length() + 1e-9
+        return shape.radius(), on_cap, axis_W
+
+    robot_radius, robot_cap, robot_axis = capsule(best.id_A, best.p_ACa)
+    obstacle_radius, obstacle_cap, obstacle_axis = capsule(best.id_B, best.p_BCb)
+    properties = inspector.GetProperties(best.id_B, Role.kProximity)
+    modulus = None
+    if properties.HasProperty("hydroelastic", "hydroelastic_modulus"):
+        modulus = float(properties.GetProperty("hydroelastic", "hydroelastic_modulus"))
+    def point_velocity(geometry_id, point_W):
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
+        velocity = body.EvalSpatialVelocityInWorld(plant_context)
+        origin = body.EvalPoseInWorld(plant_context).translation()
+        return velocity.translational() + np.cross(velocity.rotational(), point_W - origin)
+
+    p_WCa = query.GetPoseInWorld(best.id_A) @ best.p_ACa
+    p_WCb = query.GetPoseInWorld(best.id_B) @ best.p_BCb
+    relative = point_velocity(best.id_A, p_WCa) - point_velocity(best.id_B, p_WCb)
+    return ContactPair(
+        obstacle_index=obstacle_index,
+        robot_geometry=inspector.GetName(best.id_A),
+        distance_m=float(best.distance),
+        normal_W=-np.asarray(best.nhat_BA_W),
+        robot_radius_m=robot_radius,
+        robot_on_cap=robot_cap,
+        robot_axis_W=np.asarray(robot_axis),
+        obstacle_radius_m=obstacle_radius,
+        obstacle_on_cap=obstacle_cap,
+        obstacle_axis_W=np.asarray(obstacle_axis),
+        obstacle_modulus_Pa=modulus,
+        relative_velocity_W=relative,
     )

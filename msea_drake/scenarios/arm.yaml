@@ -15,7 +15,7 @@ estimator:                    # eq. (11)
   sample_period_s: 0.01       # T_s
   window_size: 5
   noise_sigma_floor_m: 0.002
-  perception_range_m: 0.5     # d_P
+  perception_range_m: 0.3     # d_P
   mode: line_fit
 obstacle:                     # the bubble model (eq. 10) of the hand and the forearm
   bubble:
@@ -32,9 +32,9 @@ sea:
   energy_limit_J: 1.0
   power_limit_W: 2.0
 msea:
-  free_motion_stiffness_N_per_m: 2000.0  # k_M
+  free_motion_stiffness_N_per_m: 6000.0  # k_M
   contact_stiffness_N_per_m: 1000.0      # k_0
-  max_energy_J: 5.0                      # E_max
+  max_energy_J: 10.0                     # E_max
   safe_energy_J: 0.2                     # E_SAFE
   safe_power_W: 0.5                      # P_SAFE
   damping_saturation_N_s_per_m: 400.0    # b_sat (Remark 7)
@@ -52,13 +52,15 @@ scene:
   contact_model: hydroelastic_with_fallback
   discrete_contact_approximation: lagged
   human_path:
-    hand_retracted_position_m: [0.95, 0.0, 0.25]
-    hand_extended_position_m: [0.55, 0.0, 0.25]
+    hand_retracted_position_m: [0.5, 0.35, 0.29]
+    hand_extended_position_m: [0.5, 0.05, 0.29]
     period_s: 6.0
     phase_rad: 0.5235987755982988     # pi/6: fully extended at t = 2.5 s
   human_hold_stiffness_N_per_m: 1000.0
   hunt_crossley_dissipation_s_per_m: 0.2
   friction_coefficient: 0.2
+  robot_resolution_hint_m: 0.005   # rigid capsule meshes: 25 edges around the 2 cm finger
+  human_resolution_hint_m: 0.005   # compliant capsule meshes
 reference:                    # y sweep +-0.2 m, period 2 s (0.63 m/s at y = 0)
   center_m: [0.5, 0.0, 0.3]
   amplitude_m: [0.0, 0.2, -0.03]

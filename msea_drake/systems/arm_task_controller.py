@@ -15,7 +15,12 @@ query at that point), and projects (``msea_drake.core.projection``):
   plant advances q by T_R v of the new step, so this is the exact
   displacement of C_i along the axis, and the tank's work, eq. (22), is
   F_u times it even while u turns); it is held between ticks by a C++
-  ZeroOrderHold fed back into ``axis_position_m``;
+  ZeroOrderHold fed back into ``axis_state``, with the last trusted u_i:
+  Drake's signed-distance gradient, hence the sensor's normal, is NaN when
+  two capsules touch exactly (distance 0) and can point anywhere within a
+  few micrometres of it (measured: a normal turned by 85 degrees for one
+  tick at the first touch), so while the witness points are closer than
+  ``_TRUSTED_GAP_M`` the last axis is kept;
 - the reference along u_i: s_i + u_i . (p_ref - p_TCP), the TCP's task
   error projected on u_i.
 
@@ -23,7 +28,7 @@ These rows (``msea_drake.core.axis.AXIS_FIELDS``) go to the unchanged stack.
 The controller's scalar force F_u along the critical obstacle's axis (the
 FSM's choice) comes back and is turned into joint torques:
 
-    F_o = (I - u u^T)(k_p e - b_p xdot)                  (orthogonal, at the TCP)
+    F_o = (I - u u^T)(k_p e + b_p (xdot_ref - xdot))     (orthogonal, at the TCP)
     M_r = K_r e_R - B_r omega                           (orientation hold)
     tau_o = J_E^T [M_r; F_o] + N^T tau_0                (task and posture)
     tau = tau_o + J_u^T (F_u - m_u J_u M^-1 tau_o) - tau_g + C(q, v) v
@@ -84,6 +89,8 @@ _CRITICAL = DECISION_FIELDS.index("critical_obstacle")
 #: Robot geometries within this distance (m) of a witness point are candidates
 #: for the body it lies on (the point is on the surface: ~1e-15 m).
 _WITNESS_TOLERANCE_M = 1e-4
+#: |gap| (m) below which the sensor's normal is not trusted (module doc).
+_TRUSTED_GAP_M = 2e-4
 
 
 class _Tick:
@@ -95,13 +102,14 @@ class _Tick:
         "axis_jacobians",
         "mobilities",
         "masses",
-        "next_positions",
+        "next_state",
         "task_jacobian",
         "base_torque",
         "null_torque",
         "translational_error",
         "rotational_term",
         "tcp_velocity",
+        "velocity_error",
         "tcp_position",
         "reference",
         "witness",
@@ -116,8 +124,10 @@ class ArmTaskController(LeafSystem):
         reference: [p_ref (m), dp_ref/dt (m/s)] (6), world.
         contact_normal_W: the sensor's u_i (3 N).
         robot_witness_W: the sensor's closest robot points C_i (3 N, m).
+        obstacle_witness_W: the sensor's closest obstacle points (3 N, m).
         geometry_query: SceneGraph's QueryObject (to find C_i's body).
-        axis_position_m: s_i of the last tick (N), from the ZeroOrderHold.
+        axis_state: [s_i (N), u_i (3 N)] of the last tick, from the
+            ZeroOrderHold.
         decision: the StageFsm's ``decision`` (its critical obstacle).
         axis_force_N: the stack controller's F_u along the critical axis (1).
         applied_axis_force_N: F_u held since the last tick (1).
@@ -130,7 +140,8 @@ class ArmTaskController(LeafSystem):
         approach_acceleration_m_per_s2: (u_i . u_c) F_u,held / m_u,i (N):
             the acceleration the held axis force gives C_i along u_i
             (eq. (1) along the axis, without the contact force).
-        next_axis_position_m: s_i of this tick (N), to the ZeroOrderHold.
+        next_axis_state: [s_i (N), u_i (3 N)] of this tick, to the
+            ZeroOrderHold.
         actuation: joint torques (7) (N m), clamped to the limits.
         interaction_force_N: |sum of the contact forces on the obstacles|
             (1), the Stage III force (N).
@@ -207,10 +218,13 @@ class ArmTaskController(LeafSystem):
         self._reference_port = self.DeclareVectorInputPort("reference", 6)
         self._normal_port = self.DeclareVectorInputPort("contact_normal_W", 3 * count)
         self._witness_port = self.DeclareVectorInputPort("robot_witness_W", 3 * count)
+        self._obstacle_witness_port = self.DeclareVectorInputPort(
+            "obstacle_witness_W", 3 * count
+        )
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
-        self._position_port = self.DeclareVectorInputPort("axis_position_m", count)
+        self._axis_state_port = self.DeclareVectorInputPort("axis_state", 4 * count)
         self._decision_port = self.DeclareVectorInputPort("decision", len(DECISION_FIELDS))
         self._force_port = self.DeclareVectorInputPort("axis_force_N", 1)
         self._applied_port = self.DeclareVectorInputPort("applied_axis_force_N", 1)
@@ -225,8 +239,9 @@ class ArmTaskController(LeafSystem):
                 self._reference_port.ticket(),
                 self._normal_port.ticket(),
                 self._witness_port.ticket(),
+                self._obstacle_witness_port.ticket(),
                 self._query_port.ticket(),
-                self._position_port.ticket(),
+                self._axis_state_port.ticket(),
             },
         )
         tick_ticket = {self._tick.ticket()}
@@ -247,9 +262,9 @@ class ArmTaskController(LeafSystem):
             },
         )
         self.DeclareVectorOutputPort(
-            "next_axis_position_m",
-            count,
-            lambda context, output: output.set_value(self._tick.Eval(context).next_positions),
+            "next_axis_state",
+            4 * count,
+            lambda context, output: output.set_value(self._tick.Eval(context).next_state),
             prerequisites_of_calc=tick_ticket,
         )
         self.DeclareVectorOutputPort(
@@ -324,8 +339,23 @@ class ArmTaskController(LeafSystem):
         orientation_error = 0.5 * np.cross(rotation.T, self._R_ref.T).sum(axis=0)
         rotational_term = self._k_r * orientation_error - self._b_r * tcp_velocity[:3]
 
+        held = self._axis_state_port.Eval(context)
         normals = self._normal_port.Eval(context).reshape(count, 3)
         witness = self._witness_port.Eval(context).reshape(count, 3)
+        gaps = np.einsum(
+            "ij,ij->i",
+            self._obstacle_witness_port.Eval(context).reshape(count, 3) - witness,
+            normals,
+        )
+        trusted = np.abs(gaps) >= _TRUSTED_GAP_M  # False for NaN too
+        if not trusted.all():
+            previous = held[count:].reshape(count, 3)
+            # Before any trusted axis (a zero one) the sensor's, if finite.
+            previous = np.where(
+                (np.abs(previous).sum(axis=1) > 0.0)[:, np.newaxis], previous, normals
+            )
+            normals = np.where(trusted[:, np.newaxis], normals, previous)
+            normals = np.nan_to_num(normals, nan=0.0)
         query = self._query_port.Eval(context)
         jacobians = np.empty((count, 3, n))
         for i in range(count):
@@ -348,8 +378,7 @@ class ArmTaskController(LeafSystem):
         projection = project_axes(
             self._projector, jacobians, task_jacobian, mass_matrix, v, normals, posture
         )
-        held = self._position_port.Eval(context)
-        positions = held + self._period_s * projection.velocities_m_per_s
+        positions = held[:count] + self._period_s * projection.velocities_m_per_s
         axis_errors = normals @ translational_error
         rows = np.empty((count, AXIS_SIZE))
         rows[:, 0] = projection.effective_masses_kg
@@ -367,13 +396,14 @@ class ArmTaskController(LeafSystem):
         except np.linalg.LinAlgError:
             tick.mobilities = np.zeros((count, n))
         tick.masses = projection.effective_masses_kg
-        tick.next_positions = positions
+        tick.next_state = np.concatenate((positions, normals.ravel()))
         tick.task_jacobian = task_jacobian
         tick.base_torque = base_torque
         tick.null_torque = projection.null_space_torque_N_m
         tick.translational_error = translational_error
         tick.rotational_term = rotational_term
         tick.tcp_velocity = tcp_velocity[3:]
+        tick.velocity_error = reference[3:] - tcp_velocity[3:]
         tick.tcp_position = tcp_position
         tick.reference = reference[:3]
         tick.witness = witness
@@ -408,7 +438,7 @@ class ArmTaskController(LeafSystem):
         u = tick.axes[row]
         force_u = float(self._force_port.Eval(context)[0])
         stiffness, damping = self._orthogonal_gains(tick, u, row)
-        nominal = stiffness * tick.translational_error - damping * tick.tcp_velocity
+        nominal = stiffness * tick.translational_error + damping * tick.velocity_error
         orthogonal = nominal - float(u @ nominal) * u
         wrench = np.concatenate((tick.rotational_term, orthogonal))
         other = wrench @ tick.task_jacobian + tick.null_torque

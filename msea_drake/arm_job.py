@@ -1,0 +1,542 @@
+"""The arm job: IC, SEA and MSEA on the 7-DOF Panda with a human hand and forearm.
+
+``run_arm(...)`` is what ``msea-drake arm`` calls. It simulates the arm
+scenario (``msea_drake/scenarios/arm.yaml``) once per controller in the
+identical diagram (``msea_drake.diagrams.arm.build_arm_diagram``), prints a
+table and writes into the output folder:
+
+- ``summary.json``: ``{"scenario", "contact_model", "controllers": {name: M},
+  "claims", "claims_note", "versions"}``. M has the paper job's fields
+  (``msea_drake.metrics.run_metrics``: peak force, impulse, RMSEs, energies,
+  stage times, ...) computed on the arm's signals (force: the magnitude of
+  the contact force on the human; tracking error: |p_ref - p_TCP|; energy,
+  k and b: along u), plus ``closing_speed_at_contact_m_per_s`` (the largest
+  closing speed along u at the first touch of a contact),
+  ``effective_mass_at_contact_kg`` (m_u at that touch) and ``contacts``:
+  per contact the obstacle and ISO/TS 15066 body region hit, its transient
+  force limit, whether the peak respected it, and the impact model's
+  prediction (:func:`analyse_contact`);
+- figures (PNG): TCP tracking error, contact force, energy along u with
+  E_max and E_SAFE, k and b along u, d and its parts, MSEA's stages shaded;
+- ``replay.html``: a self-contained Meshcat replay of the MSEA run (capsule
+  visuals, opens offline).
+
+Free motion (``tracking_rmse_free_m``): the ticks at which the FSM (which
+runs in every controller's diagram) reports Stage I and there is no
+contact: the tracking the controllers are meant to compete on. The RMSE
+over every contact-free tick is ``tracking_rmse_no_contact_m``.
+"""
+
+import json
+import logging
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from msea_drake import __version__
+from msea_drake.arm_scenario import ArmScenario
+from msea_drake.core.contact import (
+    energy_equivalent_stiffness_N_per_m,
+    hydroelastic_contact_coefficient_N_per_m2,
+    linear_impact_peak_force_N,
+    quadratic_impact_peak_force_N,
+    reduced_mass_kg,
+    surface_curvature_tensor_per_m,
+)
+from msea_drake.core.fsm import Stage
+from msea_drake.diagrams.arm import (
+    ArmDiagram,
+    ArmRunLog,
+    build_arm_diagram,
+    closest_contact_pair,
+    simulate_arm,
+)
+from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
+from msea_drake.scenario import CONTROLLER_NAMES
+
+#: |F| above which a tick counts as contact (N).
+CONTACT_FORCE_THRESHOLD_N = 1e-6
+#: The impact peak is the first local maximum of the force after the touch,
+#: at most this long after it (s). A 0.6 m/s strike on the hand peaks ~6 ms
+#: after the touch, a 0.35 m/s one on the softer forearm ~25 ms after it.
+IMPACT_WINDOW_S = 0.1
+#: A contact is a head-on impact, the case ISO/TS 15066's frictionless
+#: two-mass model describes, when it closes at least this fast (m/s) ...
+MIN_IMPACT_SPEED_M_PER_S = 0.2
+#: ... and slides at most this fraction of its closing speed (docs/arm.md:
+#: sliding contacts lose energy to friction and peak lower, slower ones are
+#: pushes whose peak the controller's and the hold's forces set).
+MAX_SLIDING_RATIO = 0.5
+#: Largest tolerated replay size (bytes).
+MAX_REPLAY_BYTES = 20 * 1024 * 1024
+
+CLAIM_NAMES = (
+    "msea_peak_force_over_ic",
+    "msea_closing_speed_over_ic",
+    "msea_free_rmse_over_ic",
+    "msea_free_rmse_over_sea",
+    "msea_stage3_energy_over_safe",
+)
+
+
+def _jsonable(value):
+    if isinstance(value, float | np.floating):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, dict):
+        return {key: _jsonable(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(item) for item in value]
+    return value
+
+
+def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, contact_model: str):
+    """One contact: body region, closing speed, peaks and the impact model.
+
+    The closing speed along u at the first touch (tick ``start``, the state
+    before the contact force acts) is v = v_u - u . v_H: the robot's closest
+    point moving along u plus the body region moving toward it. The ISO/TS
+    15066 transient model predicts F = v sqrt(mu k), mu = m_u m_H / (m_u +
+    m_H). The k compared against is the simulated contact's own:
+
+    - point contact: the region's k (the scene sets the per-geometry
+      stiffnesses so that their series combination is exactly k);
+    - hydroelastic: F = c delta^2 with c from the modulus, the compliant
+      radius and the curvatures of the touching capsule parts
+      (``hydroelastic_contact_coefficient_N_per_m2``), so k is the
+      energy-equivalent stiffness at this impact's energy
+      (``energy_equivalent_stiffness_N_per_m``), and the prediction is the
+      quadratic law's peak.
+
+    Args:
+        built: the diagram the run came from (to re-pose its geometry).
+        log: the run.
+        start: first contact tick.
+        end: one past the last contact tick.
+        contact_model: the plant's contact model.
+
+    Returns:
+        A JSON-ready dict.
+    """
+    period_s = float(log.time_s[1] - log.time_s[0])
+    forces = np.linalg.norm(log.human_forces_N[:, :, start:end], axis=1)
+    obstacle_index = int(np.argmax(forces.max(axis=1)))
+    obstacle = built.scene.obstacles[obstacle_index]
+    region = obstacle.body_region
+    total = log.contact_force_N
+    window = total[start : min(end, start + max(1, int(round(IMPACT_WINDOW_S / period_s))))]
+    falling = np.flatnonzero(np.diff(window) < 0.0)
+    peak_offset = int(falling[0]) if falling.size else int(np.argmax(window))
+    impact_peak_N = float(window[peak_offset])
+    peak_N = float(total[start:end].max())
+    # That obstacle's own axis (the critical one may be the other).
+    u = log.axes[obstacle_index][:, start]
+    robot_speed = float(log.contact_axes[obstacle_index][3, start])
+    obstacle_velocity = log.obstacle_velocities_m_per_s[obstacle_index][:, start]
+    # How far u turned between the touch and the impact peak: the two-mass
+    # model assumes a fixed direction (a head-on impact), not a contact that
+    # rolls over a capsule's cap.
+    u_peak = log.axes[obstacle_index][:, start + peak_offset]
+    turn_rad = float(np.arccos(np.clip(u @ u_peak, -1.0, 1.0)))
+    closing_speed = robot_speed - float(u @ obstacle_velocity)
+    effective_mass_kg = float(log.contact_axes[obstacle_index][0, start])
+    mu = reduced_mass_kg(effective_mass_kg, region.effective_mass_kg)
+    pair = closest_contact_pair(built, log.plant_state[:, start], obstacle_index)
+    relative = pair.relative_velocity_W
+    sliding = float(np.linalg.norm(relative - (relative @ u) * u))
+    coefficient = None
+    iso_predicted = (
+        linear_impact_peak_force_N(closing_speed, mu, region.stiffness_N_per_m)
+        if closing_speed > 0.0
+        else 0.0
+    )
+    if (
+        contact_model != "point"
+        and pair.obstacle_modulus_Pa is not None
+        and np.isfinite(pair.normal_W).all()
+    ):
+        normal = pair.normal_W
+        tensor = surface_curvature_tensor_per_m(
+            normal, pair.robot_radius_m, None if pair.robot_on_cap else pair.robot_axis_W
+        ) + surface_curvature_tensor_per_m(
+            normal, pair.obstacle_radius_m, None if pair.obstacle_on_cap else pair.obstacle_axis_W
+        )
+        coefficient = hydroelastic_contact_coefficient_N_per_m2(
+            pair.obstacle_modulus_Pa, pair.obstacle_radius_m, tensor
+        )
+    if closing_speed <= 0.0:
+        stiffness, predicted = None, 0.0
+    elif coefficient is None:
+        stiffness, predicted = region.stiffness_N_per_m, iso_predicted
+    elif math.isinf(coefficient):
+        stiffness, predicted = None, None
+    else:
+        stiffness = energy_equivalent_stiffness_N_per_m(closing_speed, mu, coefficient)
+        predicted = quadratic_impact_peak_force_N(closing_speed, mu, coefficient)
+    error = impact_peak_N / predicted - 1.0 if predicted else None
+    limit_N = region.transient_force_limit_N
+    return {
+        "start_s": float(log.time_s[start]),
+        "end_s": float(log.time_s[end - 1] + period_s),
+        "obstacle": obstacle.name,
+        "body_region": region.name,
+        "robot_geometry": pair.robot_geometry,
+        "robot_part": "cap" if pair.robot_on_cap else "cylinder",
+        "obstacle_part": "cap" if pair.obstacle_on_cap else "cylinder",
+        "peak_force_N": peak_N,
+        "impact_peak_force_N": impact_peak_N,
+        "impact_peak_time_s": float(log.time_s[start + peak_offset]),
+        "axis_turn_to_peak_rad": turn_rad,
+        "sliding_speed_m_per_s": sliding,
+        "transient_force_limit_N": limit_N,
+        "respects_transient_limit": bool(peak_N <= limit_N),
+        "closing_speed_m_per_s": closing_speed,
+        "robot_approach_speed_m_per_s": robot_speed,
+        "effective_mass_at_contact_kg": effective_mass_kg,
+        "reduced_mass_kg": mu,
+        "stage_at_touch": STAGE_NAMES.get(int(log.stage[start]), str(log.stage[start])),
+        "iso_stiffness_N_per_m": region.stiffness_N_per_m,
+        "iso_predicted_peak_force_N": iso_predicted,
+        "contact_coefficient_N_per_m2": coefficient,
+        "model_stiffness_N_per_m": stiffness,
+        "predicted_peak_force_N": predicted,
+        "impact_model_error": error,
+        "head_on_impact": bool(
+            closing_speed >= MIN_IMPACT_SPEED_M_PER_S
+            and sliding <= MAX_SLIDING_RATIO * closing_speed
+        ),
+    }
+
+
+def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
+    """The per-controller metrics of the arm's ``summary.json`` (module doc)."""
+    time_s = log.time_s
+    period_s = float(time_s[1] - time_s[0])
+    force = log.contact_force_N
+    contact = force > CONTACT_FORCE_THRESHOLD_N
+    error = log.tcp_error_m
+    energy = log.telemetry["total_energy_J"]
+    applied_stage = np.rint(log.telemetry["applied_stage"]).astype(int)
+    fsm_stage = np.rint(log.stage).astype(int)
+    free = (fsm_stage == int(Stage.FREE_MOTION)) & ~contact
+    no_contact = ~contact
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], contact.astype(int), [0]))))
+    contacts = [
+        analyse_contact(built, log, int(a), int(b), contact_model)
+        for a, b in zip(edges[::2], edges[1::2], strict=True)
+    ]
+    fastest = max(contacts, key=lambda item: item["closing_speed_m_per_s"], default=None)
+    has_stages = bool(np.any(applied_stage > 0))
+    metrics = {
+        "peak_interaction_force_N": float(force.max()) if force.size else 0.0,
+        "contact_impulse_Ns": float(force.sum() * period_s),
+        "tracking_rmse_m": float(np.sqrt(np.mean(error**2))),
+        "tracking_rmse_free_m": float(np.sqrt(np.mean(error[free] ** 2))) if free.any() else None,
+        "tracking_rmse_no_contact_m": float(np.sqrt(np.mean(error[no_contact] ** 2)))
+        if no_contact.any()
+        else None,
+        "max_energy_in_contact_J": float(energy[contact].max()) if contact.any() else None,
+        "max_energy_stage3_J": None,
+        "stage_time_s": None,
+        "stage_switches": 0,
+        "min_tank_energy_J": None,
+        "peak_control_force_N": float(np.abs(log.telemetry["force_N"]).max()),
+        "contact_intervals_s": intervals(contact, time_s, period_s),
+        "stage_intervals": None,
+        "all_finite": bool(
+            all(np.isfinite(values).all() for values in log.telemetry.values())
+            and all(np.isfinite(values).all() for values in log.task.values())
+            and np.isfinite(log.robot_position_rad).all()
+            and np.isfinite(force).all()
+        ),
+        "wall_time_s": float(log.wall_time_s),
+        "sim_time_s": float(time_s[-1] - time_s[0] + period_s),
+        "controller_ticks_per_step": log.ticks / log.steps if log.steps else None,
+        "closing_speed_at_contact_m_per_s": fastest["closing_speed_m_per_s"] if fastest else None,
+        "effective_mass_at_contact_kg": fastest["effective_mass_at_contact_kg"]
+        if fastest
+        else None,
+        "contacts": contacts,
+        "all_contacts_respect_transient_limit": all(
+            item["respects_transient_limit"] for item in contacts
+        ),
+    }
+    if has_stages:
+        in_stage3 = applied_stage == int(Stage.AT_CONTACT)
+        metrics["max_energy_stage3_J"] = float(energy[in_stage3].max()) if in_stage3.any() else None
+        metrics["stage_time_s"] = {
+            name: float(np.count_nonzero(applied_stage == value) * period_s)
+            for value, name in STAGE_NAMES.items()
+        }
+        metrics["stage_switches"] = int(np.count_nonzero(np.diff(applied_stage)))
+        metrics["min_tank_energy_J"] = float(log.telemetry["tank_energy_J"].min())
+        metrics["stage_intervals"] = stage_intervals(applied_stage, time_s, period_s)
+    return metrics
+
+
+def _ratio(numerator, denominator):
+    if numerator is None or denominator is None or not denominator > 0.0:
+        return None
+    return numerator / denominator
+
+
+def arm_claims(controllers: dict, safe_energy_J: float) -> tuple[dict, str | None]:
+    """The issue's claims on the arm (each None where it cannot be evaluated)."""
+    ic, sea, msea = (controllers.get(name) for name in CONTROLLER_NAMES)
+    claims = dict.fromkeys(CLAIM_NAMES)
+    notes = []
+    if ic and msea:
+        if ic["contacts"]:
+            claims["msea_peak_force_over_ic"] = _ratio(
+                msea["peak_interaction_force_N"], ic["peak_interaction_force_N"]
+            )
+            claims["msea_closing_speed_over_ic"] = _ratio(
+                msea["closing_speed_at_contact_m_per_s"] or 0.0,
+                ic["closing_speed_at_contact_m_per_s"],
+            )
+        else:
+            notes.append("IC made no contact: the contact claims are not defined")
+        claims["msea_free_rmse_over_ic"] = _ratio(
+            msea["tracking_rmse_free_m"], ic["tracking_rmse_free_m"]
+        )
+    if sea and msea:
+        claims["msea_free_rmse_over_sea"] = _ratio(
+            msea["tracking_rmse_free_m"], sea["tracking_rmse_free_m"]
+        )
+    if msea and msea["max_energy_stage3_J"] is not None:
+        claims["msea_stage3_energy_over_safe"] = msea["max_energy_stage3_J"] / safe_energy_J
+    elif msea:
+        notes.append("MSEA never reached Stage III")
+    missing = [name for name, value in claims.items() if value is None]
+    if missing and not notes:
+        notes.append(f"not evaluated: {', '.join(missing)} (controller missing)")
+    return claims, ("; ".join(notes) if notes else None)
+
+
+def comparison_table(summary: dict) -> str:
+    """A fixed-width text table of the main per-controller figures."""
+    rows = (
+        ("peak contact force (N)", "peak_interaction_force_N", "{:.2f}"),
+        ("closing speed at contact (m/s)", "closing_speed_at_contact_m_per_s", "{:.3f}"),
+        ("m_u at that contact (kg)", "effective_mass_at_contact_kg", "{:.2f}"),
+        ("contacts", "contacts", None),
+        ("free-motion TCP RMSE (m)", "tracking_rmse_free_m", "{:.4f}"),
+        ("TCP RMSE, all ticks (m)", "tracking_rmse_m", "{:.4f}"),
+        ("max energy along u, Stage III (J)", "max_energy_stage3_J", "{:.3f}"),
+        ("all peaks within ISO transient limit", "all_contacts_respect_transient_limit", None),
+        ("wall time (s)", "wall_time_s", "{:.2f}"),
+    )
+    names = list(summary["controllers"])
+    lines = ["".ljust(38) + "".join(name.rjust(10) for name in names)]
+    for label, key, fmt in rows:
+        cells = []
+        for name in names:
+            value = summary["controllers"][name].get(key)
+            if key == "contacts":
+                text = str(len(value))
+            elif value is None:
+                text = "-"
+            elif isinstance(value, bool):
+                text = "yes" if value else "NO"
+            else:
+                text = fmt.format(value)
+            cells.append(text.rjust(10))
+        lines.append(label.ljust(38) + "".join(cells))
+    return "\n".join(lines)
+
+
+COLORS = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green"}
+STAGE_COLORS = {"I": "white", "II": "#fff2b3", "III": "#f7c6c6"}
+
+
+def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenario) -> list:
+    """The arm figures (PNG), MSEA's stages shaded (module doc)."""
+    from matplotlib.figure import Figure
+
+    msea = summary["controllers"].get("MSEA")
+
+    def shade(axis):
+        for interval in (msea or {}).get("stage_intervals") or ():
+            if interval["stage"] != "I":
+                axis.axvspan(
+                    interval["start_s"],
+                    interval["end_s"],
+                    color=STAGE_COLORS[interval["stage"]],
+                    lw=0,
+                    zorder=0,
+                )
+
+    def each(axis, signal, ylabel):
+        for name, log in logs.items():
+            axis.plot(log.time_s, signal(log), color=COLORS.get(name), lw=1.0, label=name)
+        axis.set_ylabel(ylabel)
+        axis.set_xlabel("time (s)")
+        shade(axis)
+        axis.legend(loc="upper right", fontsize="small")
+
+    panels = {
+        "tcp_tracking_error": ("TCP tracking error |p_ref - p_TCP| (m)", lambda log: log.tcp_error_m),
+        "contact_force": ("contact force on the human (N)", lambda log: log.contact_force_N),
+        "energy_along_u": (
+            "energy along u (J)",
+            lambda log: log.telemetry["total_energy_J"],
+        ),
+        "stiffness_along_u": ("k along u (N/m)", lambda log: log.telemetry["stiffness_N_per_m"]),
+        "damping_along_u": ("b along u (N s/m)", lambda log: log.telemetry["damping_N_s_per_m"]),
+    }
+    out_dir = Path(out_dir)
+    paths = []
+    for stem, (ylabel, signal) in panels.items():
+        figure = Figure(figsize=(8, 3.2), layout="constrained")
+        axis = figure.add_subplot()
+        each(axis, signal, ylabel)
+        if stem == "energy_along_u":
+            for value, label in (
+                (scenario.msea.max_energy_J, "E_max"),
+                (scenario.msea.safe_energy_J, "E_SAFE"),
+            ):
+                axis.axhline(value, color="0.3", ls="--", lw=0.8)
+                axis.annotate(label, (1.0, value), xycoords=("axes fraction", "data"), fontsize=8)
+        if stem == "contact_force":
+            for name, metrics in summary["controllers"].items():
+                for contact in metrics["contacts"]:
+                    axis.axhline(contact["transient_force_limit_N"], color="0.5", ls=":", lw=0.8)
+        path = out_dir / f"{stem}.png"
+        figure.savefig(path, dpi=120)
+        paths.append(path)
+    if "MSEA" in logs:
+        log = logs["MSEA"]
+        figure = Figure(figsize=(8, 3.2), layout="constrained")
+        axis = figure.add_subplot()
+        for key, label in (
+            ("safety_metric_m", "d, eq. (7)"),
+            ("perceived_distance_m", "dbar = min(d_S, d_P)"),
+            ("braking_distance_m", "d_R"),
+            ("obstacle_bubble_m", "d_O"),
+        ):
+            axis.plot(log.time_s, log.metric[key], lw=1.0, label=label)
+        axis.set_ylabel("MSEA safety metric and its parts (m)")
+        axis.set_xlabel("time (s)")
+        shade(axis)
+        axis.legend(loc="upper right", fontsize="small")
+        path = out_dir / "safety_metric.png"
+        figure.savefig(path, dpi=120)
+        paths.append(path)
+    return paths
+
+
+def write_replay(
+    scenario: ArmScenario, path: Path, *, contact_model=None, controller="MSEA", meshcat=None
+):
+    """Records one run and saves it as a self-contained Meshcat HTML file.
+
+    Raises:
+        RuntimeError: if the file would exceed 20 MB.
+    """
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    if meshcat is None:
+        drake_logger = logging.getLogger("drake")
+        previous = drake_logger.level
+        drake_logger.setLevel(logging.WARNING)
+        try:
+            meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+        finally:
+            drake_logger.setLevel(previous)
+    built = build_arm_diagram(scenario, controller, contact_model=contact_model, meshcat=meshcat)
+    simulate_arm(built, record=True)
+    html = meshcat.StaticHtml()
+    if len(html.encode()) > MAX_REPLAY_BYTES:
+        raise RuntimeError(f"replay.html would be {len(html) / 1e6:.1f} MB (more than 20 MB)")
+    Path(path).write_text(html)
+    return Path(path)
+
+
+class ArmResult(NamedTuple):
+    """What :func:`run_arm` produced: the summary, the logs and the files."""
+
+    summary: dict
+    logs: dict
+    paths: list
+
+
+def run_arm(
+    scenario: ArmScenario,
+    out_dir: Path,
+    *,
+    controllers: tuple[str, ...] = CONTROLLER_NAMES,
+    contact_model: str | None = None,
+    replay: bool = True,
+    figures: bool = True,
+    printer=print,
+) -> ArmResult:
+    """Runs the arm comparison and writes summary.json, figures and the replay.
+
+    Args:
+        scenario: the arm experiment.
+        out_dir: output folder (created).
+        controllers: a subset of ("IC", "SEA", "MSEA").
+        contact_model: overrides the scenario's ("point", "hydroelastic", ...).
+        replay: write replay.html of the MSEA run (when MSEA is run).
+        figures: write the figures.
+        printer: where progress and the table go.
+
+    Returns:
+        The summary, the logs and the written paths.
+    """
+    from msea_drake.scenario import scenario_to_dict
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    model = contact_model or scenario.scene.contact_model
+    logs = {}
+    metrics = {}
+    for name in controllers:
+        built = build_arm_diagram(scenario, name, contact_model=model)
+        log = simulate_arm(built)
+        logs[name] = log
+        metrics[name] = arm_metrics(built, log, model)
+        printer(f"{name}: simulated {scenario.duration_s:.3f} s in {log.wall_time_s:.2f} s")
+    summary = {
+        "scenario": scenario_to_dict(scenario),
+        "contact_model": model,
+        "controllers": metrics,
+        "claims": None,
+        "claims_note": None,
+        "versions": {"msea_drake": __version__, "drake": _drake_version()},
+    }
+    summary["claims"], summary["claims_note"] = arm_claims(metrics, scenario.msea.safe_energy_J)
+    summary_path = out_dir / "summary.json"
+    summary_path.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+    paths = [summary_path]
+    printer(comparison_table(summary))
+    for key, value in summary["claims"].items():
+        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
+    if summary["claims_note"]:
+        printer(f"note: {summary['claims_note']}")
+    if figures:
+        paths += write_figures(logs, summary, out_dir, scenario)
+    if replay and "MSEA" in controllers:
+        replay_path = out_dir / "replay.html"
+        printer(f"recording the MSEA run into {replay_path} (opens from disk, no server)")
+        paths.append(write_replay(scenario, replay_path, contact_model=model))
+    for path in paths:
+        printer(f"wrote {path}")
+    return ArmResult(summary, logs, paths)
+
+
+def _drake_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("drake")
+    except Exception:
+        return "unknown"

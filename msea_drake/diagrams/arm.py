@@ -442,6 +442,8 @@ def simulate_arm(
     seed: int | None = None,
     duration_s: float | None = None,
     record: bool = False,
+    probe=None,
+    probe_window_s: tuple[float, float] = (0.0, 0.0),
 ) -> ArmRunLog:
     """Runs a built arm diagram from its initial state.
 
@@ -450,6 +452,10 @@ def simulate_arm(
         seed: sensor seed (default: the scenario's).
         duration_s: simulated time (default: the scenario's).
         record: record a Meshcat animation (needs a Meshcat).
+        probe: optional ``probe(root_context)``, called after every plant
+            step within ``probe_window_s`` (for checks that need the
+            Context, e.g. the ContactResults).
+        probe_window_s: (start, end) times (s) of the probe.
 
     Returns:
         The logs.
@@ -466,6 +472,15 @@ def simulate_arm(
     controller = built.stack.controller
     ticks_before = controller.num_ticks_computed
     start = time.perf_counter()
+    if probe is not None:
+        period_s = scenario.robot.control_period_s
+        first, last = probe_window_s
+        simulator.AdvanceTo(first)
+        step = int(round(first / period_s))
+        while (step + 1) * period_s <= min(last, duration_s) + 1e-12:
+            step += 1
+            simulator.AdvanceTo(step * period_s)
+            probe(context)
     simulator.AdvanceTo(duration_s)
     wall_time_s = time.perf_counter() - start
     if record and built.visualizer is not None:
@@ -623,3 +638,39 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
         obstacle_modulus_Pa=modulus,
         relative_velocity_W=relative,
     )
+
+
+def contact_force_on_body_N(arm: ArmScene, results, body_index) -> np.ndarray:
+    """The sum of the ContactResults forces on one body (N, world).
+
+    Point pairs report the force on body B, hydroelastic contacts the force
+    on the body of geometry M (``F_Ac_W``); the opposite body gets the
+    negative.
+
+    Args:
+        arm: the scene.
+        results: the plant's ContactResults.
+        body_index: the body.
+    """
+    inspector = arm.scene_graph.model_inspector()
+    plant = arm.plant
+
+    def body_of(geometry_id):
+        return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).index()
+
+    total = np.zeros(3)
+    for index in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(index)
+        if info.bodyB_index() == body_index:
+            total += info.contact_force()
+        elif info.bodyA_index() == body_index:
+            total -= info.contact_force()
+    for index in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(index)
+        surface = info.contact_surface()
+        force = info.F_Ac_W().translational()
+        if body_of(surface.id_M()) == body_index:
+            total += force
+        elif body_of(surface.id_N()) == body_index:
+            total -= force
+    return total

@@ -1,0 +1,143 @@
+"""IC, SEA and MSEA on the 7-DOF arm: what must hold (hydroelastic contact).
+
+One module-scoped simulation per controller of the packaged arm scenario
+(6 s, hydroelastic contact), shared by every assert. The IC run also checks,
+at every plant step through its strike on the hand, that the ContactResults
+forces add up to the hand's generalized contact force.
+"""
+
+import numpy as np
+import pytest
+
+from msea_drake.arm_job import MAX_SLIDING_RATIO, MIN_IMPACT_SPEED_M_PER_S, arm_metrics
+from msea_drake.arm_scenario import load_arm_scenario
+from msea_drake.diagrams.arm import build_arm_diagram, contact_force_on_body_N, simulate_arm
+
+pytestmark = pytest.mark.slow
+
+CONTROLLERS = ("IC", "SEA", "MSEA")
+#: IC's strike on the hand happens at about 2.52 s (the sweep through y = 0).
+PROBE_WINDOW_S = (2.45, 2.65)
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_arm_scenario()
+
+
+@pytest.fixture(scope="module")
+def runs(scenario):
+    """(built, log, metrics, probe records) per controller."""
+    results = {}
+    for name in CONTROLLERS:
+        built = build_arm_diagram(scenario, name)
+        records = []
+        probe = None
+        if name == "IC":
+            arm = built.scene.arm
+            plant = arm.plant
+
+            def probe(root_context, arm=arm, plant=plant, records=records):
+                plant_context = plant.GetMyContextFromRoot(root_context)
+                contact_results = arm.contact_results_output_port.Eval(plant_context)
+                for obstacle in arm.obstacles:
+                    generalized = plant.get_generalized_contact_forces_output_port(
+                        obstacle.model_instance
+                    ).Eval(plant_context)
+                    summed = contact_force_on_body_N(arm, contact_results, obstacle.body.index())
+                    records.append((summed, np.array(generalized)))
+
+        log = simulate_arm(built, probe=probe, probe_window_s=PROBE_WINDOW_S)
+        metrics = arm_metrics(built, log, scenario.scene.contact_model)
+        results[name] = (built, log, metrics, records)
+    return results
+
+
+def metrics_of(runs, name):
+    return runs[name][2]
+
+
+def test_one_controller_tick_per_plant_step(runs):
+    for name, (built, log, _, _) in runs.items():
+        assert log.steps == 6000
+        assert log.ticks == log.steps, name
+        # The arm's model evaluation too (the cache entry of ArmTaskController):
+        # once per step, plus once for the loggers' last sample at t = T.
+        assert built.scene.task.num_ticks_computed == log.steps + 1, name
+
+
+def test_runs_are_finite_and_every_contact_is_within_the_iso_limit(runs):
+    for name in CONTROLLERS:
+        metrics = metrics_of(runs, name)
+        assert metrics["all_finite"], name
+        assert metrics["all_contacts_respect_transient_limit"], name
+
+
+def test_ic_strikes_the_hand_at_a_realistic_speed(runs):
+    contacts = [c for c in metrics_of(runs, "IC")["contacts"] if c["body_region"] == "hand"]
+    strike = max(contacts, key=lambda c: c["closing_speed_m_per_s"])
+    # A reference sweep at 0.63 m/s: the finger meets the hand head-on at
+    # about the sweep speed, tens of newtons.
+    assert 0.4 <= strike["closing_speed_m_per_s"] <= 1.0
+    assert strike["head_on_impact"]
+    assert strike["impact_peak_force_N"] > 30.0
+    assert strike["stage_at_touch"] in ("II", "III")  # IC ignores the FSM's warning
+
+
+def test_msea_halves_the_peak_force_and_the_closing_speed(runs):
+    ic, msea = metrics_of(runs, "IC"), metrics_of(runs, "MSEA")
+    assert msea["contacts"], "MSEA is meant to meet the hand too (Stage III)"
+    assert msea["peak_interaction_force_N"] <= 0.5 * ic["peak_interaction_force_N"]
+    assert (
+        msea["closing_speed_at_contact_m_per_s"] <= 0.5 * ic["closing_speed_at_contact_m_per_s"]
+    )
+
+
+def test_msea_stage3_energy_along_u_stays_at_e_safe(runs, scenario):
+    msea = metrics_of(runs, "MSEA")
+    assert msea["stage_time_s"]["III"] > 0.1
+    assert msea["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J
+
+
+def test_msea_free_motion_tracking_beats_ic_and_sea(runs):
+    rmse = {name: metrics_of(runs, name)["tracking_rmse_free_m"] for name in CONTROLLERS}
+    assert rmse["MSEA"] <= rmse["IC"]
+    assert rmse["MSEA"] < rmse["SEA"]
+    # The sweep's lag is centimetres, not decimetres.
+    assert rmse["MSEA"] < 0.05
+
+
+def test_head_on_impacts_follow_the_iso_transient_model(runs):
+    """F = v sqrt(mu k), k the simulated contact's (see analyse_contact)."""
+    impacts = [
+        contact for name in CONTROLLERS for contact in metrics_of(runs, name)["contacts"]
+        if contact["head_on_impact"]
+    ]
+    assert len(impacts) >= 3  # IC's, SEA's and MSEA's strikes on the hand
+    for contact in impacts:
+        assert contact["closing_speed_m_per_s"] >= MIN_IMPACT_SPEED_M_PER_S
+        assert contact["sliding_speed_m_per_s"] <= MAX_SLIDING_RATIO * contact[
+            "closing_speed_m_per_s"
+        ]
+        assert abs(contact["impact_model_error"]) <= 0.15, contact
+        # The quadratic hydroelastic law is softer than the ISO hand at this
+        # energy: the ISO spring alone would overpredict.
+        assert contact["iso_predicted_peak_force_N"] > contact["impact_peak_force_N"]
+
+
+def test_contact_results_add_up_to_the_generalized_contact_force(runs):
+    records = runs["IC"][3]
+    assert records
+    in_contact = [summed for summed, _ in records if np.linalg.norm(summed) > 1.0]
+    assert len(in_contact) > 20  # the strike is inside the probe window
+    worst_N = max(float(np.abs(summed - generalized).max()) for summed, generalized in records)
+    assert worst_N < 1e-9
+
+
+def test_stage_ii_brakes_along_u_before_the_touch(runs):
+    """MSEA's strike: Stage II before the touch, slower than IC's at the touch."""
+    msea = metrics_of(runs, "MSEA")
+    strike = max(msea["contacts"], key=lambda c: c["closing_speed_m_per_s"])
+    assert strike["stage_at_touch"] in ("II", "III")
+    stages = [interval for interval in msea["stage_intervals"] if interval["stage"] == "II"]
+    assert any(interval["start_s"] < strike["start_s"] for interval in stages)

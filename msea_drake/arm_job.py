@@ -132,7 +132,7 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
     obstacle = built.scene.obstacles[obstacle_index]
     region = obstacle.body_region
     total = log.contact_force_N
-    window = total[start : min(end, start + max(1, int(round(IMPACT_WINDOW_S / period_s))))]
+    window = total[start : min(end, start + max(1, round(IMPACT_WINDOW_S / period_s)))]
     falling = np.flatnonzero(np.diff(window) < 0.0)
     peak_offset = int(falling[0]) if falling.size else int(np.argmax(window))
     impact_peak_N = float(window[peak_offset])
@@ -383,7 +383,10 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
         axis.legend(loc="upper right", fontsize="small")
 
     panels = {
-        "tcp_tracking_error": ("TCP tracking error |p_ref - p_TCP| (m)", lambda log: log.tcp_error_m),
+        "tcp_tracking_error": (
+            "TCP tracking error |p_ref - p_TCP| (m)",
+            lambda log: log.tcp_error_m,
+        ),
         "contact_force": ("contact force on the human (N)", lambda log: log.contact_force_N),
         "energy_along_u": (
             "energy along u (J)",
@@ -406,7 +409,7 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
                 axis.axhline(value, color="0.3", ls="--", lw=0.8)
                 axis.annotate(label, (1.0, value), xycoords=("axes fraction", "data"), fontsize=8)
         if stem == "contact_force":
-            for name, metrics in summary["controllers"].items():
+            for metrics in summary["controllers"].values():
                 for contact in metrics["contacts"]:
                     axis.axhline(contact["transient_force_limit_N"], color="0.5", ls=":", lw=0.8)
         path = out_dir / f"{stem}.png"

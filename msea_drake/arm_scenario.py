@@ -328,5 +328,7 @@ def load_arm_scenario(path: str | Path | None = None) -> ArmScenario:
     try:
         text = file.read_text()
     except OSError as error:
-        raise ScenarioError(str(file), type(error).__name__, "must be a readable YAML file") from error
+        raise ScenarioError(
+            str(file), type(error).__name__, "must be a readable YAML file"
+        ) from error
     return arm_scenario_from_yaml(text)

@@ -22,7 +22,7 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILURE = 1
 
 _CONTROLLER_NAMES = CONTROLLER_NAMES
-_COMMANDS = ("paper", "view", "describe", "campaign")
+_COMMANDS = ("paper", "view", "describe", "campaign", "arm")
 
 # Meshcat refuses privileged ports; 0 is not offered (use the default).
 _MIN_PORT, _MAX_PORT = 1024, 65535
@@ -221,7 +221,97 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_options(describe)
     _add_debug_option(describe)
     add_campaign_parser(commands)
+    _add_arm_parser(commands)
     return parser
+
+
+def _add_arm_parser(commands) -> None:
+    """``msea-drake arm``: IC, SEA and MSEA on the 7-DOF arm."""
+    arm = commands.add_parser(
+        "arm",
+        help="run IC, SEA and MSEA on the 7-DOF Panda with a human hand; write the results",
+        description=(
+            "Simulate the arm scenario (default: msea_drake/scenarios/arm.yaml): a Panda "
+            "sweeping its TCP through where a human hand reaches in, with IC, SEA and MSEA "
+            "along the predicted contact direction u. Print a table and write into --out: "
+            "summary.json (the paper job's metrics, the closing speed and effective mass at "
+            "contact, per contact the ISO/TS 15066 body region, its transient force limit "
+            "and the impact model), the figures, and replay.html (MSEA run, opens offline)."
+        ),
+    )
+    arm.add_argument("--out", type=Path, default=Path("out/arm"), help="output folder")
+    arm.add_argument(
+        "--contact",
+        choices=("hydroelastic", "point"),
+        default=None,
+        help="contact model (default: the scenario's, hydroelastic with point fallback)",
+    )
+    arm.add_argument(
+        "--controllers",
+        type=_controllers,
+        default=_CONTROLLER_NAMES,
+        help="comma-separated subset of IC,SEA,MSEA",
+    )
+    arm.add_argument(
+        "--scenario", type=Path, default=None, help="arm scenario YAML (default: arm.yaml)"
+    )
+    arm.add_argument("--seed", type=_seed, default=None, help="sensor-noise seed (>= 0)")
+    arm.add_argument(
+        "--duration", type=_positive, default=None, help="simulated time in s (default: 6)"
+    )
+    arm.add_argument("--no-replay", action="store_true", help="skip replay.html")
+    arm.add_argument("--no-figures", action="store_true", help="skip the figures")
+    _add_debug_option(arm)
+
+
+def _arm_scenario(args):
+    from msea_drake.arm_scenario import load_arm_scenario
+
+    scenario = load_arm_scenario(args.scenario)
+    changes = {}
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.duration is not None:
+        changes["duration_s"] = args.duration
+    try:
+        return scenario.with_values(changes)
+    except ValueError as error:
+        option = "--duration" if args.duration is not None else "--seed"
+        raise InputError(option, str(changes), str(error)) from error
+
+
+def run_arm_command(args) -> int:
+    """Runs ``msea-drake arm``; returns the exit code."""
+    try:
+        scenario = _arm_scenario(args)
+    except (InputError, ValueError) as error:
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        from msea_drake.arm_job import run_arm
+
+        contact = args.contact
+        if contact == "hydroelastic":
+            contact = "hydroelastic_with_fallback"
+        run_arm(
+            scenario,
+            args.out,
+            controllers=args.controllers,
+            contact_model=contact,
+            replay=not args.no_replay,
+            figures=not args.no_figures,
+        )
+        return 0
+    except KeyboardInterrupt:
+        return 130
+    except Exception as error:
+        if args.debug:
+            traceback.print_exc()
+        message = " ".join(str(error).split()) or "no message"
+        print(f"error: arm: {type(error).__name__}: {message}", file=sys.stderr)
+        return EXIT_FAILURE
 
 
 def describe_text(scenario) -> str:
@@ -301,6 +391,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(exit_.code or 0)
     if args.command == "campaign":
         return run_campaign(args)
+    if args.command == "arm":
+        return run_arm_command(args)
     debug = args.debug
     try:
         scenario = _scenario(args)

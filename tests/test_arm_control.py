@@ -88,9 +88,7 @@ def test_msea_halves_the_peak_force_and_the_closing_speed(runs):
     ic, msea = metrics_of(runs, "IC"), metrics_of(runs, "MSEA")
     assert msea["contacts"], "MSEA is meant to meet the hand too (Stage III)"
     assert msea["peak_interaction_force_N"] <= 0.5 * ic["peak_interaction_force_N"]
-    assert (
-        msea["closing_speed_at_contact_m_per_s"] <= 0.5 * ic["closing_speed_at_contact_m_per_s"]
-    )
+    assert msea["closing_speed_at_contact_m_per_s"] <= 0.5 * ic["closing_speed_at_contact_m_per_s"]
 
 
 def test_msea_stage3_energy_along_u_stays_at_e_safe(runs, scenario):
@@ -110,15 +108,17 @@ def test_msea_free_motion_tracking_beats_ic_and_sea(runs):
 def test_head_on_impacts_follow_the_iso_transient_model(runs):
     """F = v sqrt(mu k), k the simulated contact's (see analyse_contact)."""
     impacts = [
-        contact for name in CONTROLLERS for contact in metrics_of(runs, name)["contacts"]
+        contact
+        for name in CONTROLLERS
+        for contact in metrics_of(runs, name)["contacts"]
         if contact["head_on_impact"]
     ]
     assert len(impacts) >= 3  # IC's, SEA's and MSEA's strikes on the hand
     for contact in impacts:
         assert contact["closing_speed_m_per_s"] >= MIN_IMPACT_SPEED_M_PER_S
-        assert contact["sliding_speed_m_per_s"] <= MAX_SLIDING_RATIO * contact[
-            "closing_speed_m_per_s"
-        ]
+        assert (
+            contact["sliding_speed_m_per_s"] <= MAX_SLIDING_RATIO * contact["closing_speed_m_per_s"]
+        )
         assert abs(contact["impact_model_error"]) <= 0.15, contact
         # The quadratic hydroelastic law is softer than the ISO hand at this
         # energy: the ISO spring alone would overpredict.

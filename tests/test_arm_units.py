@@ -298,9 +298,11 @@ def test_along_u_the_arm_obeys_the_laws_own_model(controller):
         built.stack.controller.GetMyContextFromRoot(context)
     )[0]
     tick = task._tick.Eval(task_context)
-    critical = int(built.stack.fsm.GetOutputPort("decision").Eval(
-        built.stack.fsm.GetMyContextFromRoot(context)
-    )[1])
+    critical = int(
+        built.stack.fsm.GetOutputPort("decision").Eval(
+            built.stack.fsm.GetMyContextFromRoot(context)
+        )[1]
+    )
     assert np.abs(torque).max() < 87.0  # no clamping in this check
     acceleration = tick.mobilities[critical] @ (torque - tick.base_torque)
     assert acceleration == pytest.approx(force_u / tick.masses[critical], rel=1e-9, abs=1e-9)

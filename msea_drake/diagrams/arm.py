@@ -338,7 +338,9 @@ def build_arm_diagram(
     count = len(arm.obstacles)
     # The contact forces depend on the actuation: a hold keeps their logger
     # from re-evaluating the controller (one tick per plant step).
-    force_hold = builder.AddNamedSystem("human_contact_force_hold", ZeroOrderHold(period_s, 3 * count))
+    force_hold = builder.AddNamedSystem(
+        "human_contact_force_hold", ZeroOrderHold(period_s, 3 * count)
+    )
     builder.Connect(scene.human_contact_forces_output_port, force_hold.get_input_port())
     ports = {
         "robot_state": scene.robot_state_output_port,
@@ -354,7 +356,9 @@ def build_arm_diagram(
         loggers[name] = LogVectorOutput(port, builder, period_s)
         loggers[name].set_name(f"log_{name}")
     for index, obstacle in enumerate(arm.obstacles):
-        loggers[f"obstacle_{index}"] = LogVectorOutput(obstacle.state_output_port, builder, period_s)
+        loggers[f"obstacle_{index}"] = LogVectorOutput(
+            obstacle.state_output_port, builder, period_s
+        )
     # Every model's state (C++ port): to re-pose the scene after the run.
     loggers["plant_state"] = LogVectorOutput(arm.plant.get_state_output_port(), builder, period_s)
     visualizer = None
@@ -376,7 +380,9 @@ def build_arm_diagram(
         )
     diagram = builder.Build()
     diagram.set_name(f"arm_{controller_name.lower()}")
-    return ArmDiagram(diagram, scenario, controller_name, scene, stack, loggers, visualizer, meshcat)
+    return ArmDiagram(
+        diagram, scenario, controller_name, scene, stack, loggers, visualizer, meshcat
+    )
 
 
 @dataclasses.dataclass
@@ -476,7 +482,7 @@ def simulate_arm(
         period_s = scenario.robot.control_period_s
         first, last = probe_window_s
         simulator.AdvanceTo(first)
-        step = int(round(first / period_s))
+        step = round(first / period_s)
         while (step + 1) * period_s <= min(last, duration_s) + 1e-12:
             step += 1
             simulator.AdvanceTo(step * period_s)
@@ -487,7 +493,7 @@ def simulate_arm(
         built.visualizer.StopRecording()
         built.visualizer.PublishRecording()
     ticks = controller.num_ticks_computed - ticks_before
-    steps = int(round(duration_s / scenario.robot.control_period_s))
+    steps = round(duration_s / scenario.robot.control_period_s)
     return read_arm_logs(built, context, wall_time_s, ticks, steps)
 
 
@@ -615,6 +621,7 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
     modulus = None
     if properties.HasProperty("hydroelastic", "hydroelastic_modulus"):
         modulus = float(properties.GetProperty("hydroelastic", "hydroelastic_modulus"))
+
     def point_velocity(geometry_id, point_W):
         body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
         velocity = body.EvalSpatialVelocityInWorld(plant_context)

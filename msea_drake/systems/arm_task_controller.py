@@ -97,21 +97,21 @@ class _Tick:
     """What one tick's model evaluation leaves for the outputs (not state)."""
 
     __slots__ = (
-        "rows",
         "axes",
         "axis_jacobians",
-        "mobilities",
-        "masses",
-        "next_state",
-        "task_jacobian",
         "base_torque",
+        "masses",
+        "mobilities",
+        "next_state",
         "null_torque",
-        "translational_error",
-        "rotational_term",
-        "tcp_velocity",
-        "velocity_error",
-        "tcp_position",
         "reference",
+        "rotational_term",
+        "rows",
+        "task_jacobian",
+        "tcp_position",
+        "tcp_velocity",
+        "translational_error",
+        "velocity_error",
         "witness",
     )
 
@@ -218,9 +218,7 @@ class ArmTaskController(LeafSystem):
         self._reference_port = self.DeclareVectorInputPort("reference", 6)
         self._normal_port = self.DeclareVectorInputPort("contact_normal_W", 3 * count)
         self._witness_port = self.DeclareVectorInputPort("robot_witness_W", 3 * count)
-        self._obstacle_witness_port = self.DeclareVectorInputPort(
-            "obstacle_witness_W", 3 * count
-        )
+        self._obstacle_witness_port = self.DeclareVectorInputPort("obstacle_witness_W", 3 * count)
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
@@ -420,7 +418,11 @@ class ArmTaskController(LeafSystem):
         speed = math.sqrt(float(velocity_orth @ velocity_orth))
         mass = float(tick.masses[row])
         stiffness = laws.energy_limited_stiffness_N_per_m(
-            min(self._k, self._sea.stiffness_N_per_m), self._sea.energy_limit_J, mass, error_m, speed
+            min(self._k, self._sea.stiffness_N_per_m),
+            self._sea.energy_limit_J,
+            mass,
+            error_m,
+            speed,
         )
         damping = laws.power_limited_damping_N_s_per_m(
             mass,

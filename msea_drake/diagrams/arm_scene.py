@@ -283,7 +283,9 @@ class ArmSceneConfig:
         robot_point_stiffness_N_per_m: The robot's point-contact stiffness
             (N/m), > 1.01 x the stiffest human region (75 N/mm).
         robot_resolution_hint_m: Rigid-hydroelastic mesh resolution of the
-            robot's capsules (m), in [0.002, 0.1].
+            robot's capsules (m), in [0.002, 0.1], for a 2 cm radius; each
+            capsule's edge scales with its radius
+            (:func:`robot_resolution_hint_for_m`).
         human_resolution_hint_m: Compliant-hydroelastic mesh resolution of
             the human's capsules (m), in [0.002, 0.1].
         hydroelastic_reference_robot_radius_m: r_ref (m) in the modulus
@@ -401,6 +403,26 @@ class ArmSceneConfig:
         """
         distance_m = 0.5 * (self.hand.length_m + self.forearm.length_m) + self.forearm.radius_m
         return -distance_m * self.human_path.reach_direction
+
+
+#: The robot capsule radius (m) that ``robot_resolution_hint_m`` is given for.
+RESOLUTION_REFERENCE_RADIUS_M = 0.02
+
+
+def robot_resolution_hint_for_m(config: "ArmSceneConfig", shape) -> float:
+    """The rigid-hydroelastic mesh edge (m) of one robot shape.
+
+    ``robot_resolution_hint_m`` is the edge for a capsule of radius
+    ``RESOLUTION_REFERENCE_RADIUS_M`` (the Panda's finger); other capsules
+    get an edge proportional to their radius, i.e. the same number of edges
+    around (the same relative accuracy of the contact law) at a fraction
+    of the mesh size of a uniform edge on the 6-7 cm link capsules.
+    """
+    radius_m = getattr(shape, "radius", None)
+    if radius_m is None:
+        return config.robot_resolution_hint_m
+    scaled = config.robot_resolution_hint_m * radius_m() / RESOLUTION_REFERENCE_RADIUS_M
+    return min(max(scaled, config.robot_resolution_hint_m), 0.1)
 
 
 def energy_equivalent_contact_coefficient_N_per_m2(region: BodyRegion) -> float:
@@ -805,9 +827,12 @@ def _set_contact_properties(
     robot_ids = []
     for body_index in plant.GetBodyIndices(robot_model):
         robot_ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+    inspector = scene_graph.model_inspector()
     for geometry_id in robot_ids:
         properties = _contact_material(config, config.robot_point_stiffness_N_per_m)
-        AddRigidHydroelasticProperties(config.robot_resolution_hint_m, properties)
+        AddRigidHydroelasticProperties(
+            robot_resolution_hint_for_m(config, inspector.GetShape(geometry_id)), properties
+        )
         _set_proximity(scene_graph, plant, geometry_id, properties)
 
     human_ids = []

@@ -363,7 +363,8 @@ class ArmTaskController(LeafSystem):
                 # No robot surface at the point (never expected): the TCP.
                 jacobians[i] = task_jacobian[3:]
                 continue
-            p_B = body.EvalPoseInWorld(plant_context).inverse().multiply(point_W)
+            pose_W = body.EvalPoseInWorld(plant_context).GetAsMatrix34()
+            p_B = pose_W[:, :3].T @ (point_W - pose_W[:, 3])
             jacobians[i] = plant.CalcJacobianTranslationalVelocity(
                 plant_context,
                 JacobianWrtVariable.kV,
@@ -388,11 +389,7 @@ class ArmTaskController(LeafSystem):
         tick.rows = rows.ravel()
         tick.axes = normals
         tick.axis_jacobians = projection.axis_jacobians
-        # M^-1 J_u,i^T (N, n): the joint acceleration per unit force along u_i.
-        try:
-            tick.mobilities = np.linalg.solve(mass_matrix, projection.axis_jacobians.T).T
-        except np.linalg.LinAlgError:
-            tick.mobilities = np.zeros((count, n))
+        tick.mobilities = projection.mobilities
         tick.masses = projection.effective_masses_kg
         tick.next_state = np.concatenate((positions, normals.ravel()))
         tick.task_jacobian = task_jacobian

@@ -1,0 +1,81 @@
+"""Wall time of the arm scenario: the MSEA arm diagram vs a C++ InverseDynamicsController.
+
+The baseline (``build_arm_cpp_reference_diagram``) is the same scene (Panda,
+table, human hand and forearm on their paths, hydroelastic contact), the same
+range sensor with its random sources, the TCP reference source and the same
+loggers; only the Python systems of the arm stack (ArmTaskController,
+PerceptionEstimator, StageFsm, TankImpedanceController) are replaced by
+Drake's C++ ``InverseDynamicsController`` tracking the same reference as a
+joint trajectory (inverse kinematics along it). The two run interleaved, so
+machine load affects both alike.
+
+Prints one JSON line: ``ratio_vs_cpp`` (median over ``--repeats`` rounds of
+MSEA wall time / baseline wall time of the same round), ``realtime_factor``
+(simulated / median MSEA wall time, hydroelastic contact),
+``controller_ticks_per_step``, the medians and the goals.
+"""
+
+import argparse
+import json
+import statistics
+import time
+
+from pydrake.systems.analysis import Simulator
+
+from msea_drake.arm_scenario import load_arm_scenario
+from msea_drake.diagrams.arm import (
+    build_arm_cpp_reference_diagram,
+    build_arm_diagram,
+    simulate_arm,
+)
+
+
+def _cpp_wall_s(scenario, duration_s: float) -> float:
+    diagram, arm = build_arm_cpp_reference_diagram(scenario)
+    simulator = Simulator(diagram)
+    arm.set_initial_state(simulator.get_mutable_context())
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration_s)
+    return time.perf_counter() - start
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (>= 3)")
+    parser.add_argument("--duration", type=float, default=None, help="simulated s (default 6)")
+    args = parser.parse_args()
+    scenario = load_arm_scenario()
+    duration_s = scenario.duration_s if args.duration is None else args.duration
+    msea, cpp, ratios = [], [], []
+    ticks_per_step = None
+    for _ in range(max(args.repeats, 1)):
+        cpp_s = _cpp_wall_s(scenario, duration_s)
+        log = simulate_arm(build_arm_diagram(scenario, "MSEA"), duration_s=duration_s)
+        ticks_per_step = log.ticks / log.steps
+        cpp.append(cpp_s)
+        msea.append(log.wall_time_s)
+        ratios.append(log.wall_time_s / cpp_s)
+    msea_wall_s = statistics.median(msea)
+    print(
+        json.dumps(
+            {
+                "sim_time_s": duration_s,
+                "contact_model": scenario.scene.contact_model,
+                "repeats": len(msea),
+                "msea_wall_s": msea_wall_s,
+                "cpp_wall_s": statistics.median(cpp),
+                "ratio_vs_cpp": statistics.median(ratios),
+                "realtime_factor": duration_s / msea_wall_s,
+                "controller_ticks_per_step": ticks_per_step,
+                "goals": {
+                    "ratio_vs_cpp": 2.0,
+                    "realtime_factor": 1.0,
+                    "controller_ticks_per_step": 1.0,
+                },
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -378,6 +378,20 @@ def build_arm_diagram(
             meshcat,
             ContactVisualizerParams(publish_period=1.0 / 32.0, newtons_per_meter=200.0),
         )
+        from msea_drake.systems.arm_bubble_visualizer import ArmBubbleVisualizer
+
+        bubbles = builder.AddNamedSystem("arm_bubbles", ArmBubbleVisualizer(meshcat, count))
+        builder.Connect(
+            scene.task.GetOutputPort("task_telemetry"), bubbles.GetInputPort("task_telemetry")
+        )
+        builder.Connect(
+            stack.sensor.GetOutputPort("obstacle_witness_W"),
+            bubbles.GetInputPort("obstacle_witness_W"),
+        )
+        builder.Connect(stack.fsm.GetOutputPort("decision"), bubbles.GetInputPort("decision"))
+        builder.Connect(
+            stack.controller.GetOutputPort("telemetry"), bubbles.GetInputPort("telemetry")
+        )
     diagram = builder.Build()
     diagram.set_name(f"arm_{controller_name.lower()}")
     return ArmDiagram(

@@ -15,7 +15,8 @@ from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 DURATION_S = 3.0
-LINKS = tuple(f"/drake/visualizer/panda/panda_link{index}" for index in range(8)) + (
+LINKS = (
+    *(f"/drake/visualizer/panda/panda_link{index}" for index in range(8)),
     "/drake/visualizer/panda/panda_hand",
 )
 HUMAN = ("/drake/visualizer/human_hand", "/drake/visualizer/human_forearm")

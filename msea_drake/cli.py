@@ -189,8 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
         "which",
         nargs="?",
         default="paper",
-        choices=("paper",),
-        help="the scenario to view (default: paper; see also --scenario)",
+        choices=("paper", "arm"),
+        help="the scenario to view: paper (the slider) or arm (the Panda; --scenario then "
+        "names an arm scenario YAML)",
     )
     view.add_argument("--host", default="localhost", help="Meshcat host ('*': all interfaces)")
     view.add_argument(
@@ -278,6 +279,33 @@ def _arm_scenario(args):
     except ValueError as error:
         option = "--duration" if args.duration is not None else "--seed"
         raise InputError(option, str(changes), str(error)) from error
+
+
+def run_arm_view_command(args) -> int:
+    """Runs ``msea-drake view arm``; returns the exit code."""
+    try:
+        scenario = _arm_scenario(args)
+    except (InputError, ValueError) as error:
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
+        from msea_drake.arm_viewer import ArmLiveViewer
+
+        viewer = ArmLiveViewer(
+            scenario, args.controller, host=args.host, port=args.port, realtime_rate=args.rate
+        )
+        viewer.run(max_wall_s=args.max_wall)
+        return 0
+    except KeyboardInterrupt:
+        return 130
+    except Exception as error:
+        if args.debug:
+            traceback.print_exc()
+        message = " ".join(str(error).split()) or "no message"
+        print(f"error: view arm: {type(error).__name__}: {message}", file=sys.stderr)
+        return EXIT_FAILURE
 
 
 def run_arm_command(args) -> int:
@@ -393,6 +421,8 @@ def main(argv: list[str] | None = None) -> int:
         return run_campaign(args)
     if args.command == "arm":
         return run_arm_command(args)
+    if args.command == "view" and args.which == "arm":
+        return run_arm_view_command(args)
     debug = args.debug
     try:
         scenario = _scenario(args)

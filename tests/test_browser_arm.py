@@ -52,3 +52,18 @@ def test_replay_loads_offline_with_the_robot_and_the_human(page, replay, tmp_pat
     assert browser.count_pixels_dominated_by(png, "r", 40) > 100
     assert browser.count_pixels_near(png, (235, 235, 235), tolerance=25) > 100
     assert not browser.page_errors(page)
+
+
+def test_live_view_shows_the_arm_bubbles_and_controls(page):
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from msea_drake.arm_viewer import ArmLiveViewer
+
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    scenario = load_arm_scenario().with_values({"duration_s": 0.5})
+    viewer = ArmLiveViewer(scenario, "MSEA", meshcat=meshcat, realtime_rate=0.0)
+    viewer.run(max_wall_s=4.0, printer=lambda *_: None)
+    assert viewer.runs >= 1
+    browser.open_meshcat(page, meshcat.web_url())
+    browser.wait_for_paths(page, LINKS + HUMAN + BUBBLES)
+    assert meshcat.GetButtonClicks("Restart") == 0

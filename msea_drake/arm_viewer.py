@@ -1,0 +1,92 @@
+"""``msea-drake view arm``: the arm scenario live in Meshcat, restarting at the end.
+
+Shows the Panda, the table and the human, the contact forces and hydroelastic
+patches (Drake's ContactVisualizer), and the critical obstacle's bubbles along
+u in stage colours (``ArmBubbleVisualizer``). Buttons: "Restart", "Pause /
+resume" and "Switch controller" (IC -> SEA -> MSEA -> IC, rebuilt on the
+next start); a slider sets the real-time rate.
+"""
+
+import time
+
+from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.systems.analysis import Simulator
+
+from msea_drake.arm_scenario import ArmScenario
+from msea_drake.diagrams.arm import build_arm_diagram
+from msea_drake.scenario import CONTROLLER_NAMES
+
+RESTART_BUTTON = "Restart"
+PAUSE_BUTTON = "Pause / resume"
+SWITCH_BUTTON = "Switch controller"
+RATE_SLIDER = "real-time rate"
+#: Simulated time advanced between two looks at the buttons (s).
+_CHUNK_S = 0.05
+
+
+class ArmLiveViewer:
+    """Runs the arm scenario in a live Meshcat until stopped (module doc)."""
+
+    def __init__(
+        self,
+        scenario: ArmScenario,
+        controller: str = "MSEA",
+        *,
+        host: str = "localhost",
+        port: int | None = None,
+        realtime_rate: float = 1.0,
+        meshcat: Meshcat | None = None,
+    ):
+        self._scenario = scenario
+        self._controller = controller
+        params = MeshcatParams(host=host) if port is None else MeshcatParams(host=host, port=port)
+        self.meshcat = meshcat if meshcat is not None else Meshcat(params)
+        self._rate = realtime_rate
+        self.runs = 0
+
+    def _add_controls(self) -> None:
+        meshcat = self.meshcat
+        for button in (RESTART_BUTTON, PAUSE_BUTTON, SWITCH_BUTTON):
+            meshcat.AddButton(button)
+        meshcat.AddSlider(RATE_SLIDER, 0.0, 2.0, 0.05, self._rate)
+
+    def run(self, max_wall_s: float | None = None, printer=print) -> None:
+        """Runs (and restarts) until Ctrl-C or ``max_wall_s`` wall seconds."""
+        printer(f"Meshcat: {self.meshcat.web_url()} ({self._controller}; Ctrl-C to quit)")
+        start = time.monotonic()
+        clicks = dict.fromkeys((RESTART_BUTTON, PAUSE_BUTTON, SWITCH_BUTTON), 0)
+        paused = False
+        while max_wall_s is None or time.monotonic() - start < max_wall_s:
+            self.meshcat.Delete()
+            self.meshcat.DeleteAddedControls()
+            self._add_controls()
+            clicks = dict.fromkeys(clicks, 0)
+            built = build_arm_diagram(self._scenario, self._controller, meshcat=self.meshcat)
+            simulator = Simulator(built.diagram)
+            built.scene.set_initial_state(simulator.get_mutable_context())
+            simulator.Initialize()
+            self.runs += 1
+            restart = False
+            while simulator.get_context().get_time() < self._scenario.duration_s:
+                if max_wall_s is not None and time.monotonic() - start >= max_wall_s:
+                    return
+                now = {name: self.meshcat.GetButtonClicks(name) for name in clicks}
+                if now[SWITCH_BUTTON] > clicks[SWITCH_BUTTON]:
+                    index = CONTROLLER_NAMES.index(self._controller)
+                    self._controller = CONTROLLER_NAMES[(index + 1) % len(CONTROLLER_NAMES)]
+                    printer(f"controller: {self._controller}")
+                    restart = True
+                if now[RESTART_BUTTON] > clicks[RESTART_BUTTON]:
+                    restart = True
+                if now[PAUSE_BUTTON] > clicks[PAUSE_BUTTON]:
+                    paused = not paused
+                clicks = now
+                if restart:
+                    break
+                if paused:
+                    time.sleep(0.05)
+                    continue
+                simulator.set_target_realtime_rate(self.meshcat.GetSliderValue(RATE_SLIDER))
+                simulator.AdvanceTo(
+                    min(simulator.get_context().get_time() + _CHUNK_S, self._scenario.duration_s)
+                )

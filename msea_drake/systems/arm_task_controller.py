@@ -358,7 +358,7 @@ class ArmTaskController(LeafSystem):
         jacobians = np.empty((count, 3, n))
         for i in range(count):
             point_W = witness[i]
-            body = self._body_of(query, point_W)
+            body = self._body_of(query, point_W) if np.isfinite(point_W).all() else None
             if body is None:
                 # No robot surface at the point (never expected): the TCP.
                 jacobians[i] = task_jacobian[3:]

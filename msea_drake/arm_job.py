@@ -258,7 +258,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             and np.isfinite(force).all()
         ),
         "wall_time_s": float(log.wall_time_s),
-        "sim_time_s": float(time_s[-1] - time_s[0] + period_s),
+        "sim_time_s": float(time_s[-1] - time_s[0]),
         "controller_ticks_per_step": log.ticks / log.steps if log.steps else None,
         "closing_speed_at_contact_m_per_s": fastest["closing_speed_m_per_s"] if fastest else None,
         "effective_mass_at_contact_kg": fastest["effective_mass_at_contact_kg"]

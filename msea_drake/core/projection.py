@@ -456,13 +456,13 @@ def project_axes(
     cap_kg = projector.max_effective_mass_kg
     limits = projector.torque_limits_N_m
     floor = projector._min_jacobian
-    # J_u,i = u_i^T J_C,i for every i at once: (N, n).
-    axis_jacobians = (axes[:, :, np.newaxis] * contact_jacobians).sum(axis=1)
+    # J_u,i = u_i^T J_C,i for every i at once: (N, n). Few numpy calls on
+    # purpose: each costs a microsecond or more.
+    axis_jacobians = np.matmul(axes[:, np.newaxis, :], contact_jacobians)[:, 0, :]
     velocities = axis_jacobians @ velocity
     levers = np.abs(axis_jacobians)
     max_forces = (limits / np.maximum(levers, floor)).min(axis=1)
-    zero_mobilities = np.zeros_like(axis_jacobians)
-    if not (np.isfinite(velocities).all() and np.isfinite(max_forces).all()):
+    if not math.isfinite(float(velocities.sum() + max_forces.sum())):
         finite = np.isfinite(axis_jacobians).all(axis=1)
         safe_forces = np.where(
             finite,
@@ -476,16 +476,14 @@ def project_axes(
             projector._zero_torque,
             STATUS_NON_FINITE_INPUT,
             np.nan_to_num(axis_jacobians, nan=0.0, posinf=0.0, neginf=0.0),
-            np.nan_to_num(zero_mobilities),
+            np.zeros_like(axis_jacobians),
         )
     status = STATUS_AXIS_DEGENERATE if float(levers.max(axis=1).min()) < floor else STATUS_OK
     try:
         factor = np.linalg.cholesky(mass_matrix)
-        diagonal = factor.diagonal()
-        smallest = float(diagonal.min())
-        usable = smallest > 0.0 and (float(diagonal.max()) / smallest) ** 2 <= (
-            projector._max_condition
-        )
+        diagonal = factor.diagonal().tolist()
+        smallest = min(diagonal)
+        usable = smallest > 0.0 and (max(diagonal) / smallest) ** 2 <= projector._max_condition
     except np.linalg.LinAlgError:
         usable = False
     if not usable:
@@ -496,13 +494,13 @@ def project_axes(
             projector._zero_torque,
             status | STATUS_MASS_MATRIX_INVALID,
             axis_jacobians,
-            zero_mobilities,
+            np.zeros_like(axis_jacobians),
         )
     factor_inverse = np.linalg.inv(factor)
     inverse_mass = factor_inverse.T @ factor_inverse
     mobilities = axis_jacobians @ inverse_mass  # rows: (M^-1 J_u,i^T)^T
     diagonal = (mobilities * axis_jacobians).sum(axis=1)  # J_u M^-1 J_u^T
-    if (diagonal * cap_kg < 1.0).any():
+    if float(diagonal.min()) * cap_kg < 1.0:
         status |= STATUS_AXIS_DEGENERATE
     masses = 1.0 / np.maximum(diagonal, 1.0 / cap_kg)
     # N^T tau_0 = tau_0 - J_E^T Lambda_E J_E M^-1 tau_0.
@@ -524,7 +522,7 @@ def project_axes(
             mobilities,
         )
     null_space_torque = posture_torque_N_m - multiplier @ task_jacobian
-    if not (np.isfinite(masses).all() and np.isfinite(null_space_torque).all()):
+    if not math.isfinite(float(masses.sum() + null_space_torque.sum() + mobilities.sum())):
         return MultiAxisProjection(
             np.full(count, cap_kg),
             max_forces,
@@ -532,7 +530,7 @@ def project_axes(
             projector._zero_torque,
             STATUS_NON_FINITE_INPUT,
             axis_jacobians,
-            zero_mobilities,
+            np.zeros_like(axis_jacobians),
         )
     return MultiAxisProjection(
         masses, max_forces, velocities, null_space_torque, status, axis_jacobians, mobilities

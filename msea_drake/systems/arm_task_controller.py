@@ -332,19 +332,20 @@ class ArmTaskController(LeafSystem):
         tcp_velocity = task_jacobian @ v
         reference = self._reference_port.Eval(context)
         translational_error = reference[:3] - tcp_position
-        # Orientation error, small-angle form of R_ref R^T: 1/2 sum_i r_i x r_ref,i.
-        rotation = pose.rotation().matrix()
-        orientation_error = 0.5 * np.cross(rotation.T, self._R_ref.T).sum(axis=0)
+        # Orientation error, small-angle form of R_ref R^T: 1/2 sum_i r_i x r_ref,i
+        # = 1/2 vee(A - A^T), A = R_ref R^T (np.cross costs ~20 us a call).
+        a = (self._R_ref @ pose.rotation().matrix().T).tolist()
+        orientation_error = np.array(
+            (0.5 * (a[2][1] - a[1][2]), 0.5 * (a[0][2] - a[2][0]), 0.5 * (a[1][0] - a[0][1]))
+        )
         rotational_term = self._k_r * orientation_error - self._b_r * tcp_velocity[:3]
 
         held = self._axis_state_port.Eval(context)
         normals = self._normal_port.Eval(context).reshape(count, 3)
         witness = self._witness_port.Eval(context).reshape(count, 3)
-        gaps = np.einsum(
-            "ij,ij->i",
-            self._obstacle_witness_port.Eval(context).reshape(count, 3) - witness,
-            normals,
-        )
+        gaps = (
+            (self._obstacle_witness_port.Eval(context).reshape(count, 3) - witness) * normals
+        ).sum(axis=1)
         trusted = np.abs(gaps) >= _TRUSTED_GAP_M  # False for NaN too
         if not trusted.all():
             previous = held[count:].reshape(count, 3)

@@ -112,7 +112,7 @@ def _surface_force_N(query) -> float:
         # (measured +9 to +13 % here, -8 to +7 % at IC's strike pose: the
         # facets' orientation). An impact peak goes as c^(1/3): +-5 %.
         ((0.005, 0.005), 0.15),
-        # The scene's coarse defaults: a 2 cm capsule meshed with ~6 edges
+        # The scene's first, coarse hints: a 2 cm capsule meshed with ~6 edges
         # around lies up to 2.7 mm inside its smooth surface: far too soft.
         ((0.02, 0.01), None),
     ],

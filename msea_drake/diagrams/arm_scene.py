@@ -50,6 +50,12 @@ Contact (properties set with ``ProximityProperties`` in code):
   i.e. (F_lin / F_T)^(1/3) times the linear prediction F_lin (0.79 at
   F_lin = F_T / 2). r is a reference radius (default 4 cm, the Panda hand's
   and wrist's); other robot capsules change c by sqrt(r / r_ref).
+- Mesh resolution: the rigid robot meshes have 5 mm edges for a 2 cm
+  capsule, scaled with each capsule's radius
+  (:func:`robot_resolution_hint_for_m`), the compliant human meshes 5 mm.
+  Coarser meshes (2 cm edges: ~6 around the Panda's finger) lie up to 2.7 mm
+  inside the smooth capsules, and the contact is then far softer than
+  F = c delta^2 at the millimetre depths an impact reaches (docs/arm.md).
 - "point": the human's point stiffness is set so that in series with the
   robot's (eq. (3)) it is exactly the region's k; a linear spring, so the
   ISO transient model holds at every speed.
@@ -309,8 +315,8 @@ class ArmSceneConfig:
     hunt_crossley_dissipation_s_per_m: float = 0.2
     relaxation_time_s: float = 0.01
     robot_point_stiffness_N_per_m: float = 1e8
-    robot_resolution_hint_m: float = 0.02
-    human_resolution_hint_m: float = 0.01
+    robot_resolution_hint_m: float = 0.005
+    human_resolution_hint_m: float = 0.005
     hydroelastic_reference_robot_radius_m: float = 0.04
     table_size_m: tuple[float, float, float] = (1.2, 1.2, 0.04)
     table_center_xy_m: tuple[float, float] = (0.3, 0.0)

@@ -391,3 +391,147 @@ def task_joint_torque_N_m(
         effort limits.
     """
     return task_force @ task_jacobian + null_space_torque_N_m
+
+
+class MultiAxisProjection(NamedTuple):
+    """The robot's quantities along N contact axes, from one factorization of M.
+
+    Attributes:
+        effective_masses_kg: m_u,i (N,) (kg), each capped like
+            :attr:`AxisProjection.effective_mass_kg`.
+        max_forces_N: F_m,u,i (N,) (N).
+        velocities_m_per_s: v_u,i = J_u,i v (N,) (m/s), approach positive.
+        null_space_torque_N_m: N^T tau_0 (n,) (N m) for the task Jacobian.
+        status: Bitwise OR of the ``STATUS_*`` flags over all axes.
+        axis_jacobians: J_u,i (N, n).
+        mobilities: (M^-1 J_u,i^T)^T (N, n): the joint acceleration per
+            newton along u_i (zero where M is unusable).
+    """
+
+    effective_masses_kg: np.ndarray
+    max_forces_N: np.ndarray
+    velocities_m_per_s: np.ndarray
+    null_space_torque_N_m: np.ndarray
+    status: int
+    axis_jacobians: np.ndarray
+    mobilities: np.ndarray
+
+
+def project_axes(
+    projector: ContactAxisProjector,
+    contact_jacobians: np.ndarray,
+    task_jacobian: np.ndarray,
+    mass_matrix: np.ndarray,
+    velocity: np.ndarray,
+    axes: np.ndarray,
+    posture_torque_N_m: np.ndarray,
+) -> MultiAxisProjection:
+    """:meth:`ContactAxisProjector.project` for N axes, sharing one inverse of M.
+
+    An arm has one contact axis per obstacle; every tick needs m_u, F_m,u and
+    v_u on each of them, and M^-1 J_u^T (the joint acceleration per unit
+    force along u, :attr:`MultiAxisProjection.mobilities`). Small numpy calls
+    dominate a 1 kHz Python controller, so this path inverts M once through
+    its Cholesky factor (which also tests it, as ``project`` does) and forms
+    every quantity with a few matrix products (measured: 20 us instead of
+    60 us for the Gram-matrix path with two axes). The guards are those of
+    ``project``: a degenerate axis gets m_cap, an unusable M gives m_cap on
+    every axis, zero mobilities and no posture torque, non-finite input
+    gives v_u = 0, m_cap and no posture torque.
+
+    Args:
+        projector: The torque limits and guard thresholds.
+        contact_jacobians: J_C,i (N, 3, n), translational Jacobians of the
+            closest points, world frame.
+        task_jacobian: J_E (m, n), the task (TCP) Jacobian.
+        mass_matrix: M (n, n).
+        velocity: v (n,) (rad/s).
+        axes: u_i (N, 3), unit vectors from the robot toward each obstacle.
+        posture_torque_N_m: tau_0 (n,) (N m).
+
+    Returns:
+        The per-axis quantities and the projected posture torque.
+    """
+    count = axes.shape[0]
+    cap_kg = projector.max_effective_mass_kg
+    limits = projector.torque_limits_N_m
+    floor = projector._min_jacobian
+    # J_u,i = u_i^T J_C,i for every i at once: (N, n). Few numpy calls on
+    # purpose: each costs a microsecond or more.
+    axis_jacobians = np.matmul(axes[:, np.newaxis, :], contact_jacobians)[:, 0, :]
+    velocities = axis_jacobians @ velocity
+    levers = np.abs(axis_jacobians)
+    max_forces = (limits / np.maximum(levers, floor)).min(axis=1)
+    if not math.isfinite(float(velocities.sum() + max_forces.sum())):
+        finite = np.isfinite(axis_jacobians).all(axis=1)
+        safe_forces = np.where(
+            finite,
+            (limits / np.maximum(np.nan_to_num(levers), floor)).min(axis=1),
+            projector._fallback_force_N,
+        )
+        return MultiAxisProjection(
+            np.full(count, cap_kg),
+            safe_forces,
+            np.zeros(count),
+            projector._zero_torque,
+            STATUS_NON_FINITE_INPUT,
+            np.nan_to_num(axis_jacobians, nan=0.0, posinf=0.0, neginf=0.0),
+            np.zeros_like(axis_jacobians),
+        )
+    status = STATUS_AXIS_DEGENERATE if float(levers.max(axis=1).min()) < floor else STATUS_OK
+    try:
+        factor = np.linalg.cholesky(mass_matrix)
+        diagonal = factor.diagonal().tolist()
+        smallest = min(diagonal)
+        usable = smallest > 0.0 and (max(diagonal) / smallest) ** 2 <= projector._max_condition
+    except np.linalg.LinAlgError:
+        usable = False
+    if not usable:
+        return MultiAxisProjection(
+            np.full(count, cap_kg),
+            max_forces,
+            velocities,
+            projector._zero_torque,
+            status | STATUS_MASS_MATRIX_INVALID,
+            axis_jacobians,
+            np.zeros_like(axis_jacobians),
+        )
+    factor_inverse = np.linalg.inv(factor)
+    inverse_mass = factor_inverse.T @ factor_inverse
+    mobilities = axis_jacobians @ inverse_mass  # rows: (M^-1 J_u,i^T)^T
+    diagonal = (mobilities * axis_jacobians).sum(axis=1)  # J_u M^-1 J_u^T
+    if float(diagonal.min()) * cap_kg < 1.0:
+        status |= STATUS_AXIS_DEGENERATE
+    masses = 1.0 / np.maximum(diagonal, 1.0 / cap_kg)
+    # N^T tau_0 = tau_0 - J_E^T Lambda_E J_E M^-1 tau_0.
+    task_mobility = task_jacobian @ inverse_mass
+    task_gram = task_mobility @ task_jacobian.T
+    rows = task_gram.shape[0]
+    ridge = projector._regularization * float(task_gram.trace()) / rows + 1e-300
+    task_gram.flat[:: rows + 1] += ridge
+    try:
+        multiplier = np.linalg.solve(task_gram, task_mobility @ posture_torque_N_m)
+    except np.linalg.LinAlgError:
+        return MultiAxisProjection(
+            masses,
+            max_forces,
+            velocities,
+            projector._zero_torque,
+            status | STATUS_MASS_MATRIX_INVALID,
+            axis_jacobians,
+            mobilities,
+        )
+    null_space_torque = posture_torque_N_m - multiplier @ task_jacobian
+    if not math.isfinite(float(masses.sum() + null_space_torque.sum() + mobilities.sum())):
+        return MultiAxisProjection(
+            np.full(count, cap_kg),
+            max_forces,
+            np.zeros(count),
+            projector._zero_torque,
+            STATUS_NON_FINITE_INPUT,
+            axis_jacobians,
+            np.zeros_like(axis_jacobians),
+        )
+    return MultiAxisProjection(
+        masses, max_forces, velocities, null_space_torque, status, axis_jacobians, mobilities
+    )

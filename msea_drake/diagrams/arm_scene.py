@@ -50,6 +50,12 @@ Contact (properties set with ``ProximityProperties`` in code):
   i.e. (F_lin / F_T)^(1/3) times the linear prediction F_lin (0.79 at
   F_lin = F_T / 2). r is a reference radius (default 4 cm, the Panda hand's
   and wrist's); other robot capsules change c by sqrt(r / r_ref).
+- Mesh resolution: the rigid robot meshes have 5 mm edges for a 2 cm
+  capsule, scaled with each capsule's radius
+  (:func:`robot_resolution_hint_for_m`), the compliant human meshes 5 mm.
+  Coarser meshes (2 cm edges: ~6 around the Panda's finger) lie up to 2.7 mm
+  inside the smooth capsules, and the contact is then far softer than
+  F = c delta^2 at the millimetre depths an impact reaches (docs/arm.md).
 - "point": the human's point stiffness is set so that in series with the
   robot's (eq. (3)) it is exactly the region's k; a linear spring, so the
   ISO transient model holds at every speed.
@@ -283,7 +289,9 @@ class ArmSceneConfig:
         robot_point_stiffness_N_per_m: The robot's point-contact stiffness
             (N/m), > 1.01 x the stiffest human region (75 N/mm).
         robot_resolution_hint_m: Rigid-hydroelastic mesh resolution of the
-            robot's capsules (m), in [0.002, 0.1].
+            robot's capsules (m), in [0.002, 0.1], for a 2 cm radius; each
+            capsule's edge scales with its radius
+            (:func:`robot_resolution_hint_for_m`).
         human_resolution_hint_m: Compliant-hydroelastic mesh resolution of
             the human's capsules (m), in [0.002, 0.1].
         hydroelastic_reference_robot_radius_m: r_ref (m) in the modulus
@@ -307,8 +315,8 @@ class ArmSceneConfig:
     hunt_crossley_dissipation_s_per_m: float = 0.2
     relaxation_time_s: float = 0.01
     robot_point_stiffness_N_per_m: float = 1e8
-    robot_resolution_hint_m: float = 0.02
-    human_resolution_hint_m: float = 0.01
+    robot_resolution_hint_m: float = 0.005
+    human_resolution_hint_m: float = 0.005
     hydroelastic_reference_robot_radius_m: float = 0.04
     table_size_m: tuple[float, float, float] = (1.2, 1.2, 0.04)
     table_center_xy_m: tuple[float, float] = (0.3, 0.0)
@@ -401,6 +409,26 @@ class ArmSceneConfig:
         """
         distance_m = 0.5 * (self.hand.length_m + self.forearm.length_m) + self.forearm.radius_m
         return -distance_m * self.human_path.reach_direction
+
+
+#: The robot capsule radius (m) that ``robot_resolution_hint_m`` is given for.
+RESOLUTION_REFERENCE_RADIUS_M = 0.02
+
+
+def robot_resolution_hint_for_m(config: "ArmSceneConfig", shape) -> float:
+    """The rigid-hydroelastic mesh edge (m) of one robot shape.
+
+    ``robot_resolution_hint_m`` is the edge for a capsule of radius
+    ``RESOLUTION_REFERENCE_RADIUS_M`` (the Panda's finger); other capsules
+    get an edge proportional to their radius, i.e. the same number of edges
+    around (the same relative accuracy of the contact law) at a fraction
+    of the mesh size of a uniform edge on the 6-7 cm link capsules.
+    """
+    radius_m = getattr(shape, "radius", None)
+    if radius_m is None:
+        return config.robot_resolution_hint_m
+    scaled = config.robot_resolution_hint_m * radius_m() / RESOLUTION_REFERENCE_RADIUS_M
+    return min(max(scaled, config.robot_resolution_hint_m), 0.1)
 
 
 def energy_equivalent_contact_coefficient_N_per_m2(region: BodyRegion) -> float:
@@ -805,9 +833,12 @@ def _set_contact_properties(
     robot_ids = []
     for body_index in plant.GetBodyIndices(robot_model):
         robot_ids.extend(plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+    inspector = scene_graph.model_inspector()
     for geometry_id in robot_ids:
         properties = _contact_material(config, config.robot_point_stiffness_N_per_m)
-        AddRigidHydroelasticProperties(config.robot_resolution_hint_m, properties)
+        AddRigidHydroelasticProperties(
+            robot_resolution_hint_for_m(config, inspector.GetShape(geometry_id)), properties
+        )
         _set_proximity(scene_graph, plant, geometry_id, properties)
 
     human_ids = []

@@ -1,0 +1,821 @@
+"""Builds the 7-DOF arm diagram: Panda, human hand and forearm, MSEA along u.
+
+``build_arm_diagram(scenario, "MSEA")`` adds the arm scene
+(``msea_drake.diagrams.arm_scene``), the TCP's Cartesian reference (C++
+``Sine``), the arm's side of the ``Scene`` protocol (:class:`ArmMseaScene`,
+around one :class:`~msea_drake.systems.arm_task_controller.ArmTaskController`)
+and the unchanged MSEA stack (``add_msea_stack``)::
+
+    human paths -> plant (Panda + hand + forearm + table) -> SceneGraph
+    SceneGraph -> RangeSensor (per obstacle: d, u, witness points)
+               -> PerceptionEstimator -> StageFsm (eq. 7 per obstacle)
+    plant state, reference, u, witness points -> ArmTaskController
+               -> contact axes (m_u, F_m,u, s, v_u, s + u.e) -> StageFsm,
+                  TankImpedanceController -> F_u
+    F_u, critical obstacle -> ArmTaskController -> joint torques -> plant
+
+IC, SEA and MSEA use the identical diagram; only the law along u differs
+(and, for SEA with ``task.orthogonal_law = "sea"``, its energy and power
+limits on the orthogonal impedance). One controller tick per plant step:
+every logger reads a state output, a C++ system of the plant state, or,
+for the plant's contact forces (which depend on the actuation), a
+ZeroOrderHold.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    AffineSystem,
+    LogVectorOutput,
+    Multiplexer,
+    Sine,
+    VectorLogSink,
+    ZeroOrderHold,
+)
+
+from msea_drake.arm_scenario import ArmScenario, CartesianReference
+from msea_drake.diagrams.arm_scene import (
+    PANDA_HOME_POSITION_RAD,
+    PANDA_POSITION_LIMITS_RAD,
+    ArmScene,
+    ArmSceneConfig,
+    HumanPathConfig,
+    add_arm_scene,
+    make_arm_control_plant,
+)
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
+from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
+from msea_drake.systems.controller import TELEMETRY_FIELDS
+from msea_drake.systems.stage_fsm import METRIC_FIELDS
+
+
+def tcp_inverse_kinematics(
+    control_plant,
+    position_m,
+    orientation_rpy_rad,
+    seed_rad=PANDA_HOME_POSITION_RAD,
+    *,
+    iterations: int = 200,
+    tolerance_m: float = 1e-9,
+) -> np.ndarray:
+    """Joint angles that put the TCP at a pose (damped least squares).
+
+    Args:
+        control_plant: an ``ArmControlPlant``.
+        position_m: the TCP position (m), world.
+        orientation_rpy_rad: the TCP orientation (roll, pitch, yaw).
+        seed_rad: the start (and the redundancy's preferred posture).
+        iterations: at most this many Newton steps.
+        tolerance_m: stop once the pose error norm is below it.
+
+    Returns:
+        q (7,) (rad) within the joint limits.
+
+    Raises:
+        ValueError: if the pose is not reached to 1e-6 (out of reach).
+    """
+    plant = control_plant.plant
+    context = plant.CreateDefaultContext()
+    target_rotation = RollPitchYaw(orientation_rpy_rad).ToRotationMatrix().matrix()
+    target_position = np.asarray(position_m, dtype=float)
+    q = np.array(seed_rad, dtype=float)
+    low = np.array([limit[0] for limit in PANDA_POSITION_LIMITS_RAD]) + 1e-3
+    high = np.array([limit[1] for limit in PANDA_POSITION_LIMITS_RAD]) - 1e-3
+    error_norm = np.inf
+    for _ in range(iterations):
+        plant.SetPositions(context, q)
+        pose = control_plant.tcp_frame.CalcPoseInWorld(context)
+        rotation = pose.rotation().matrix()
+        error = np.concatenate(
+            (
+                0.5 * np.cross(rotation.T, target_rotation.T).sum(axis=0),
+                target_position - pose.translation(),
+            )
+        )
+        error_norm = float(np.linalg.norm(error))
+        if error_norm < tolerance_m:
+            break
+        jacobian = plant.CalcJacobianSpatialVelocity(
+            context,
+            JacobianWrtVariable.kV,
+            control_plant.tcp_frame,
+            np.zeros(3),
+            plant.world_frame(),
+            plant.world_frame(),
+        )
+        damping = 1e-4
+        step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * np.eye(6), error)
+        # Pull the redundant direction toward the seed posture.
+        null = np.eye(7) - np.linalg.pinv(jacobian) @ jacobian
+        q = np.clip(q + step + 0.1 * null @ (np.asarray(seed_rad) - q), low, high)
+    if error_norm > 1e-6:
+        raise ValueError(
+            f"position_m = {tuple(target_position)!r} is out of range: the TCP cannot reach it "
+            f"with orientation {tuple(orientation_rpy_rad)!r} (pose error {error_norm:.3g})"
+        )
+    return q
+
+
+def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> ArmSceneConfig:
+    """The ArmSceneConfig of a scenario; q(0) puts the TCP on its reference."""
+    section = scenario.scene
+    path = section.human_path
+    reference = scenario.reference
+    control = make_arm_control_plant()
+    q0 = tcp_inverse_kinematics(control, reference.position_m(0.0), reference.orientation_rpy_rad)
+    return ArmSceneConfig(
+        plant=MultibodyPlantConfig(
+            time_step=scenario.robot.control_period_s,
+            contact_model=contact_model or section.contact_model,
+            discrete_contact_approximation=section.discrete_contact_approximation,
+            use_sampled_output_ports=False,
+        ),
+        robot_initial_position_rad=tuple(q0),
+        human_path=HumanPathConfig(
+            hand_retracted_position_m=path.hand_retracted_position_m,
+            hand_extended_position_m=path.hand_extended_position_m,
+            period_s=path.period_s,
+            phase_rad=path.phase_rad,
+        ),
+        human_hold_stiffness_N_per_m=section.human_hold_stiffness_N_per_m,
+        hunt_crossley_dissipation_s_per_m=section.hunt_crossley_dissipation_s_per_m,
+        friction_coefficient=section.friction_coefficient,
+        robot_resolution_hint_m=section.robot_resolution_hint_m,
+        human_resolution_hint_m=section.human_resolution_hint_m,
+    )
+
+
+def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReference):
+    """[p_ref, dp_ref/dt] (6) from C++ systems (Sine, Multiplexer, AffineSystem)."""
+    sine = builder.AddNamedSystem(
+        "tcp_reference_sine",
+        Sine(
+            amplitudes=np.array(reference.amplitude_m),
+            frequencies=np.array(reference.angular_frequency_rad_per_s),
+            phases=np.array(reference.phase_rad),
+            is_time_based=True,
+        ),
+    )
+    mux = builder.AddNamedSystem("tcp_reference_mux", Multiplexer([3, 3]))
+    builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
+    builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
+    offset = builder.AddNamedSystem(
+        "tcp_reference",
+        AffineSystem(
+            A=np.zeros((0, 0)),
+            B=np.zeros((0, 6)),
+            f0=np.zeros(0),
+            C=np.zeros((6, 0)),
+            D=np.eye(6),
+            y0=np.concatenate((reference.center_m, np.zeros(3))),
+        ),
+    )
+    builder.Connect(mux.get_output_port(), offset.get_input_port())
+    return offset.get_output_port()
+
+
+class ArmMseaScene:
+    """The arm scene as a ``msea_drake.diagrams.scene.Scene``.
+
+    Construction adds the TCP reference, the robot-only control plant's
+    :class:`ArmTaskController` and its ZeroOrderHold (the axis positions s_i)
+    and wires the plant to it; the hooks then wire it to the stack.
+
+    Attributes:
+        arm: the ArmScene (plant, obstacles, ...).
+        task: the ArmTaskController.
+        reference_output_port: [p_ref, dp_ref/dt] (6).
+        human_contact_forces_output_port: the contact force on each obstacle
+            (3 N), unsampled (it depends on the actuation: log it through a
+            ZeroOrderHold).
+        plus the ``Scene`` attributes.
+    """
+
+    def __init__(self, builder: DiagramBuilder, arm: ArmScene, scenario: ArmScenario, sea: bool):
+        self.arm = arm
+        self.plant = arm.plant
+        self.scene_graph = arm.scene_graph
+        self.robot_model = arm.robot_model
+        self.robot_actuation_input_port = arm.robot_actuation_input_port
+        self.robot_state_output_port = arm.robot_state_output_port
+        self.contact_results_output_port = arm.contact_results_output_port
+        self.robot_geometry_ids = arm.robot_geometry_ids
+        self.obstacles = arm.obstacles
+        period_s = scenario.robot.control_period_s
+        count = len(arm.obstacles)
+        self.control = make_arm_control_plant()
+        inspector = arm.scene_graph.model_inspector()
+        frames = {
+            geometry_id: arm.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
+            for geometry_id in arm.robot_geometry_ids
+        }
+        task = scenario.task
+        self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
+        self.task = builder.AddNamedSystem(
+            "arm_task_controller",
+            ArmTaskController(
+                self.control,
+                frames,
+                count,
+                control_period_s=period_s,
+                stiffness_N_per_m=task.stiffness_N_per_m,
+                damping_N_s_per_m=task.damping_N_s_per_m,
+                rotational_stiffness_N_m_per_rad=task.rotational_stiffness_N_m_per_rad,
+                rotational_damping_N_m_s_per_rad=task.rotational_damping_N_m_s_per_rad,
+                posture_position_rad=arm.plant.GetDefaultPositions(arm.robot_model),
+                posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
+                posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
+                reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
+                sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
+            ),
+        )
+        builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
+        builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
+        builder.Connect(
+            arm.scene_graph.get_query_output_port(), self.task.GetInputPort("geometry_query")
+        )
+        forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
+        for index, obstacle in enumerate(arm.obstacles):
+            builder.Connect(
+                arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
+                forces.get_input_port(index),
+            )
+        self.human_contact_forces_output_port = forces.get_output_port()
+        builder.Connect(forces.get_output_port(), self.task.GetInputPort("human_contact_forces_N"))
+        hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
+        builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
+        builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
+        self.interaction_force_output_port = self.task.GetOutputPort("interaction_force_N")
+
+    def set_initial_state(self, root_context) -> None:
+        """The arm scene's initial state (robot at rest on its reference)."""
+        self.arm.set_initial_state(root_context)
+
+    def add_contact_axes(self, builder: DiagramBuilder, range_sensor):
+        """The sensor's normals and witness points into the projection."""
+        builder.Connect(
+            range_sensor.GetOutputPort("contact_normal_W"),
+            self.task.GetInputPort("contact_normal_W"),
+        )
+        for name in ("robot_witness_W", "obstacle_witness_W"):
+            builder.Connect(range_sensor.GetOutputPort(name), self.task.GetInputPort(name))
+        return self.task.GetOutputPort("contact_axes")
+
+    def add_approach_acceleration(self, builder: DiagramBuilder, controller):
+        """(u_i . u_c) F_u / m_u,i from the held axis force."""
+        builder.Connect(
+            controller.GetOutputPort("applied_force_N"),
+            self.task.GetInputPort("applied_axis_force_N"),
+        )
+        return self.task.GetOutputPort("approach_acceleration_m_per_s2")
+
+    def connect_actuation(self, builder: DiagramBuilder, controller) -> None:
+        """F_u and the FSM's critical obstacle -> joint torques -> the plant."""
+        builder.Connect(controller.GetOutputPort("force_N"), self.task.GetInputPort("axis_force_N"))
+        # add_msea_stack names its FSM "stage_fsm".
+        fsm = builder.GetSubsystemByName("stage_fsm")
+        builder.Connect(fsm.GetOutputPort("decision"), self.task.GetInputPort("decision"))
+        builder.Connect(self.task.GetOutputPort("actuation"), self.robot_actuation_input_port)
+
+
+@dataclasses.dataclass
+class ArmDiagram:
+    """A built arm diagram and its handles.
+
+    Attributes:
+        diagram: the Diagram.
+        scenario: the ArmScenario.
+        controller_name: "IC", "SEA" or "MSEA".
+        scene: the ArmMseaScene.
+        stack: the MSEA stack's handles.
+        loggers: VectorLogSinks by name.
+        visualizer: the MeshcatVisualizer or None.
+        meshcat: the Meshcat or None.
+    """
+
+    diagram: Diagram
+    scenario: ArmScenario
+    controller_name: str
+    scene: ArmMseaScene
+    stack: MseaStack
+    loggers: dict[str, VectorLogSink]
+    visualizer: object | None = None
+    meshcat: object | None = None
+
+
+def build_arm_diagram(
+    scenario: ArmScenario,
+    controller_name: str,
+    *,
+    contact_model: str | None = None,
+    meshcat=None,
+) -> ArmDiagram:
+    """Builds the arm diagram for one controller.
+
+    Args:
+        scenario: the arm experiment.
+        controller_name: "IC", "SEA" or "MSEA".
+        contact_model: overrides ``scenario.scene.contact_model``.
+        meshcat: optional Meshcat (robot, human, contact forces).
+
+    Returns:
+        The diagram and its handles.
+    """
+    stack_scenario = scenario.stack_scenario()
+    period_s = scenario.robot.control_period_s
+    builder = DiagramBuilder()
+    arm = add_arm_scene(builder, scene_config(scenario, contact_model))
+    scene = ArmMseaScene(builder, arm, scenario, sea=controller_name == "SEA")
+    stack = add_msea_stack(builder, scene, stack_scenario, controller_name)
+    count = len(arm.obstacles)
+    # The contact forces depend on the actuation: a hold keeps their logger
+    # from re-evaluating the controller (one tick per plant step).
+    force_hold = builder.AddNamedSystem(
+        "human_contact_force_hold", ZeroOrderHold(period_s, 3 * count)
+    )
+    builder.Connect(scene.human_contact_forces_output_port, force_hold.get_input_port())
+    ports = {
+        "robot_state": scene.robot_state_output_port,
+        "task": scene.task.GetOutputPort("task_telemetry"),
+        "telemetry": stack.controller.GetOutputPort("telemetry"),
+        "decision": stack.fsm.GetOutputPort("decision"),
+        "human_forces": force_hold.get_output_port(),
+        "contact_axes": stack.contact_axes_output_port,
+        "axis_state": scene.task.GetOutputPort("next_axis_state"),
+    }
+    loggers = {}
+    for name, port in ports.items():
+        loggers[name] = LogVectorOutput(port, builder, period_s)
+        loggers[name].set_name(f"log_{name}")
+    for index, obstacle in enumerate(arm.obstacles):
+        loggers[f"obstacle_{index}"] = LogVectorOutput(
+            obstacle.state_output_port, builder, period_s
+        )
+    # Every model's state (C++ port): to re-pose the scene after the run.
+    loggers["plant_state"] = LogVectorOutput(arm.plant.get_state_output_port(), builder, period_s)
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+        from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder,
+            arm.scene_graph,
+            meshcat,
+            MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1.0 / 32.0),
+        )
+        ContactVisualizer.AddToBuilder(
+            builder,
+            arm.plant,
+            meshcat,
+            ContactVisualizerParams(publish_period=1.0 / 32.0, newtons_per_meter=200.0),
+        )
+        from msea_drake.systems.arm_bubble_visualizer import ArmBubbleVisualizer
+
+        bubbles = builder.AddNamedSystem("arm_bubbles", ArmBubbleVisualizer(meshcat, count))
+        builder.Connect(
+            scene.task.GetOutputPort("task_telemetry"), bubbles.GetInputPort("task_telemetry")
+        )
+        builder.Connect(
+            stack.sensor.GetOutputPort("obstacle_witness_W"),
+            bubbles.GetInputPort("obstacle_witness_W"),
+        )
+        builder.Connect(stack.fsm.GetOutputPort("decision"), bubbles.GetInputPort("decision"))
+        builder.Connect(
+            stack.controller.GetOutputPort("telemetry"), bubbles.GetInputPort("telemetry")
+        )
+    diagram = builder.Build()
+    diagram.set_name(f"arm_{controller_name.lower()}")
+    return ArmDiagram(
+        diagram, scenario, controller_name, scene, stack, loggers, visualizer, meshcat
+    )
+
+
+@dataclasses.dataclass
+class ArmRunLog:
+    """Logged signals of one arm run, one column per control tick.
+
+    Attributes:
+        controller_name: "IC", "SEA" or "MSEA".
+        time_s: tick times (s).
+        robot_position_rad: q (7, T).
+        task: ``TASK_TELEMETRY_FIELDS`` -> (T,), along the critical axis of
+            each tick.
+        telemetry: the stack controller's ``TELEMETRY_FIELDS`` -> (T,),
+            re-timed onto the tick that computed them.
+        metric: the critical obstacle's ``METRIC_FIELDS`` -> (T,).
+        stage: the FSM's stage (T,).
+        human_forces_N: contact force on each obstacle (N, 3, T), world.
+        obstacle_positions_m: each obstacle's centre (N, 3, T).
+        obstacle_velocities_m_per_s: each obstacle's velocity (N, 3, T).
+        plant_state: the whole plant's state (every model) (T columns).
+        contact_axes: every obstacle's ``AXIS_FIELDS`` row (N, 5, T).
+        axes: every obstacle's u (N, 3, T).
+        obstacle_names: the obstacles' names.
+        wall_time_s: the simulation's wall time (s).
+        ticks: controller ticks computed in the run.
+        steps: plant steps in the run.
+    """
+
+    controller_name: str
+    time_s: np.ndarray
+    robot_position_rad: np.ndarray
+    task: dict
+    telemetry: dict
+    metric: dict
+    stage: np.ndarray
+    human_forces_N: np.ndarray
+    obstacle_positions_m: np.ndarray
+    obstacle_velocities_m_per_s: np.ndarray
+    plant_state: np.ndarray
+    contact_axes: np.ndarray
+    axes: np.ndarray
+    obstacle_names: tuple
+    wall_time_s: float
+    ticks: int
+    steps: int
+
+    @property
+    def tcp_error_m(self) -> np.ndarray:
+        """|p_ref - p_TCP| (T,) (m)."""
+        tcp = np.array([self.task[f"tcp_{axis}_m"] for axis in "xyz"])
+        reference = np.array([self.task[f"reference_{axis}_m"] for axis in "xyz"])
+        return np.linalg.norm(reference - tcp, axis=0)
+
+    @property
+    def contact_force_N(self) -> np.ndarray:
+        """|sum of the contact forces on the human| (T,) (N)."""
+        return np.linalg.norm(self.human_forces_N.sum(axis=0), axis=0)
+
+
+def simulate_arm(
+    built: ArmDiagram,
+    *,
+    seed: int | None = None,
+    duration_s: float | None = None,
+    record: bool = False,
+    probe=None,
+    probe_window_s: tuple[float, float] = (0.0, 0.0),
+) -> ArmRunLog:
+    """Runs a built arm diagram from its initial state.
+
+    Args:
+        built: from :func:`build_arm_diagram`.
+        seed: sensor seed (default: the scenario's).
+        duration_s: simulated time (default: the scenario's).
+        record: record a Meshcat animation (needs a Meshcat).
+        probe: optional ``probe(root_context)``, called after every plant
+            step within ``probe_window_s`` (for checks that need the
+            Context, e.g. the ContactResults).
+        probe_window_s: (start, end) times (s) of the probe.
+
+    Returns:
+        The logs.
+    """
+    scenario = built.scenario
+    seed = scenario.seed if seed is None else seed
+    duration_s = scenario.duration_s if duration_s is None else duration_s
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    built.scene.set_initial_state(context)
+    if record and built.visualizer is not None:
+        built.visualizer.StartRecording()
+    controller = built.stack.controller
+    ticks_before = controller.num_ticks_computed
+    start = time.perf_counter()
+    if probe is not None:
+        period_s = scenario.robot.control_period_s
+        first, last = probe_window_s
+        simulator.AdvanceTo(first)
+        step = round(first / period_s)
+        while (step + 1) * period_s <= min(last, duration_s) + 1e-12:
+            step += 1
+            simulator.AdvanceTo(step * period_s)
+            probe(context)
+    simulator.AdvanceTo(duration_s)
+    wall_time_s = time.perf_counter() - start
+    if record and built.visualizer is not None:
+        built.visualizer.StopRecording()
+        built.visualizer.PublishRecording()
+    ticks = controller.num_ticks_computed - ticks_before
+    steps = round(duration_s / scenario.robot.control_period_s)
+    return read_arm_logs(built, context, wall_time_s, ticks, steps)
+
+
+def _align_latched(values: np.ndarray) -> np.ndarray:
+    """A state output logged at t_k+1 holds what the tick at t_k computed."""
+    aligned = np.empty_like(values)
+    aligned[:, :-1] = values[:, 1:]
+    aligned[:, -1] = values[:, -1]
+    return aligned
+
+
+def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, steps: int):
+    """Copies the loggers' data out of a Context into an ArmRunLog."""
+
+    def data(name):
+        log = built.loggers[name].FindLog(context)
+        return log.sample_times().copy(), log.data().copy()
+
+    time_s, robot = data("robot_state")
+    _, task = data("task")
+    _, telemetry = data("telemetry")
+    telemetry = _align_latched(telemetry)
+    _, decision = data("decision")
+    decision = _align_latched(decision)
+    _, forces = data("human_forces")
+    forces = _align_latched(forces)
+    count = len(built.scene.obstacles)
+    obstacle_states = np.array([data(f"obstacle_{i}")[1] for i in range(count)])
+    _, plant_state = data("plant_state")
+    _, axes_rows = data("contact_axes")
+    _, axis_state = data("axis_state")
+    return ArmRunLog(
+        controller_name=built.controller_name,
+        time_s=time_s,
+        robot_position_rad=robot[:7],
+        task={name: task[i] for i, name in enumerate(TASK_TELEMETRY_FIELDS)},
+        telemetry={name: telemetry[i] for i, name in enumerate(TELEMETRY_FIELDS)},
+        metric={name: decision[2 + i] for i, name in enumerate(METRIC_FIELDS)},
+        stage=decision[0],
+        human_forces_N=forces.reshape(count, 3, -1),
+        obstacle_positions_m=obstacle_states[:, :3],
+        obstacle_velocities_m_per_s=obstacle_states[:, 3:],
+        plant_state=plant_state,
+        contact_axes=axes_rows.reshape(count, 5, -1),
+        axes=axis_state[count:].reshape(count, 3, -1),
+        obstacle_names=tuple(obstacle.name for obstacle in built.scene.obstacles),
+        wall_time_s=wall_time_s,
+        ticks=ticks,
+        steps=steps,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactPair:
+    """The closest robot/obstacle geometry pair at one instant, for the impact model.
+
+    Attributes:
+        obstacle_index: which obstacle.
+        robot_geometry: the robot geometry's name.
+        distance_m: their signed distance (m).
+        normal_W: u, from the robot toward the obstacle.
+        robot_radius_m: the robot capsule's radius (m).
+        robot_on_cap: True if the robot's witness point is on a spherical cap.
+        robot_axis_W: the robot capsule's axis (world).
+        obstacle_radius_m: the obstacle capsule's radius (m).
+        obstacle_on_cap: True on the obstacle's cap.
+        obstacle_axis_W: the obstacle capsule's axis (world).
+        obstacle_modulus_Pa: the obstacle's hydroelastic modulus (Pa), or None.
+        relative_velocity_W: the robot's witness point's velocity minus the
+            obstacle's (m/s), world.
+    """
+
+    obstacle_index: int
+    robot_geometry: str
+    distance_m: float
+    normal_W: np.ndarray
+    robot_radius_m: float
+    robot_on_cap: bool
+    robot_axis_W: np.ndarray
+    obstacle_radius_m: float
+    obstacle_on_cap: bool
+    obstacle_axis_W: np.ndarray
+    obstacle_modulus_Pa: float | None
+    relative_velocity_W: np.ndarray
+
+
+def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_index: int):
+    """Re-poses the scene at a logged plant state and finds the closest capsule pair.
+
+    Args:
+        built: the diagram the state was logged from.
+        plant_state: one column of ``ArmRunLog.plant_state``.
+        obstacle_index: the obstacle.
+
+    Returns:
+        A :class:`ContactPair`.
+    """
+    from pydrake.geometry import Role
+
+    arm = built.scene.arm
+    plant = arm.plant
+    context = built.diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    plant.SetPositionsAndVelocities(plant_context, plant_state)
+    scene_graph = arm.scene_graph
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    inspector = query.inspector()
+    obstacle = arm.obstacles[obstacle_index]
+    best = None
+    for robot_id in arm.robot_geometry_ids:
+        for obstacle_id in obstacle.geometry_ids:
+            pair = query.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+            if best is None or pair.distance < best.distance:
+                best = pair
+
+    def capsule(geometry_id, point_G):
+        shape = inspector.GetShape(geometry_id)
+        axis_W = query.GetPoseInWorld(geometry_id).rotation().col(2)
+        on_cap = abs(float(point_G[2])) > 0.5 * shape.length() + 1e-9
+        return shape.radius(), on_cap, axis_W
+
+    robot_radius, robot_cap, robot_axis = capsule(best.id_A, best.p_ACa)
+    obstacle_radius, obstacle_cap, obstacle_axis = capsule(best.id_B, best.p_BCb)
+    properties = inspector.GetProperties(best.id_B, Role.kProximity)
+    modulus = None
+    if properties.HasProperty("hydroelastic", "hydroelastic_modulus"):
+        modulus = float(properties.GetProperty("hydroelastic", "hydroelastic_modulus"))
+
+    def point_velocity(geometry_id, point_W):
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
+        velocity = body.EvalSpatialVelocityInWorld(plant_context)
+        origin = body.EvalPoseInWorld(plant_context).translation()
+        return velocity.translational() + np.cross(velocity.rotational(), point_W - origin)
+
+    p_WCa = query.GetPoseInWorld(best.id_A) @ best.p_ACa
+    p_WCb = query.GetPoseInWorld(best.id_B) @ best.p_BCb
+    relative = point_velocity(best.id_A, p_WCa) - point_velocity(best.id_B, p_WCb)
+    return ContactPair(
+        obstacle_index=obstacle_index,
+        robot_geometry=inspector.GetName(best.id_A),
+        distance_m=float(best.distance),
+        normal_W=-np.asarray(best.nhat_BA_W),
+        robot_radius_m=robot_radius,
+        robot_on_cap=robot_cap,
+        robot_axis_W=np.asarray(robot_axis),
+        obstacle_radius_m=obstacle_radius,
+        obstacle_on_cap=obstacle_cap,
+        obstacle_axis_W=np.asarray(obstacle_axis),
+        obstacle_modulus_Pa=modulus,
+        relative_velocity_W=relative,
+    )
+
+
+def contact_force_on_body_N(arm: ArmScene, results, body_index) -> np.ndarray:
+    """The sum of the ContactResults forces on one body (N, world).
+
+    Point pairs report the force on body B, hydroelastic contacts the force
+    on the body of geometry M (``F_Ac_W``); the opposite body gets the
+    negative.
+
+    Args:
+        arm: the scene.
+        results: the plant's ContactResults.
+        body_index: the body.
+    """
+    inspector = arm.scene_graph.model_inspector()
+    plant = arm.plant
+
+    def body_of(geometry_id):
+        return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).index()
+
+    total = np.zeros(3)
+    for index in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(index)
+        if info.bodyB_index() == body_index:
+            total += info.contact_force()
+        elif info.bodyA_index() == body_index:
+            total -= info.contact_force()
+    for index in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(index)
+        surface = info.contact_surface()
+        force = info.F_Ac_W().translational()
+        if body_of(surface.id_M()) == body_index:
+            total += force
+        elif body_of(surface.id_N()) == body_index:
+            total -= force
+    return total
+
+
+def joint_reference_trajectory(scenario: ArmScenario, duration_s: float, rate_hz: float = 200.0):
+    """The TCP reference as a joint trajectory (IK along it), for joint-space baselines.
+
+    Args:
+        scenario: the arm scenario (reference and orientation).
+        duration_s: how long (s).
+        rate_hz: IK samples per second.
+
+    Returns:
+        A cubic Hermite PiecewisePolynomial of q(t) (its derivative is v(t)).
+    """
+    from pydrake.trajectories import PiecewisePolynomial
+
+    control = make_arm_control_plant()
+    plant = control.plant
+    context = plant.CreateDefaultContext()
+    reference = scenario.reference
+    count = max(2, int(np.ceil(duration_s * rate_hz)) + 1)
+    times = np.linspace(0.0, duration_s, count)
+    positions = np.empty((7, count))
+    velocities = np.empty((7, count))
+    seed = PANDA_HOME_POSITION_RAD
+    for index, time_s in enumerate(times):
+        q = tcp_inverse_kinematics(
+            control, reference.position_m(time_s), reference.orientation_rpy_rad, seed
+        )
+        plant.SetPositions(context, q)
+        jacobian = plant.CalcJacobianSpatialVelocity(
+            context,
+            JacobianWrtVariable.kV,
+            control.tcp_frame,
+            np.zeros(3),
+            plant.world_frame(),
+            plant.world_frame(),
+        )
+        twist = np.concatenate((np.zeros(3), reference.velocity_m_per_s(time_s)))
+        positions[:, index] = q
+        velocities[:, index] = np.linalg.lstsq(jacobian, twist, rcond=None)[0]
+        seed = q
+    return PiecewisePolynomial.CubicHermite(times, positions, velocities)
+
+
+def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str | None = None):
+    """The arm diagram with the MSEA systems replaced by C++ (speed baseline).
+
+    The same scene (plant, human paths, table), the same range sensor with
+    its random sources, the TCP reference source and the same loggers at the
+    same rates; the ArmTaskController, PerceptionEstimator, StageFsm and
+    TankImpedanceController are replaced by Drake's C++
+    ``InverseDynamicsController`` (kp = 100 /s^2, kd = 20 /s) tracking the
+    TCP reference as a joint trajectory (:func:`joint_reference_trajectory`),
+    and constant sources stand in for their logged outputs. The baseline of
+    ``benchmarks/arm_speed.py``.
+
+    Returns:
+        (diagram, arm scene).
+    """
+    from pydrake.systems.controllers import InverseDynamicsController
+    from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+
+    from msea_drake.systems.range_sensor import add_range_sensor
+
+    period_s = scenario.robot.control_period_s
+    builder = DiagramBuilder()
+    arm = add_arm_scene(builder, scene_config(scenario, contact_model))
+    count = len(arm.obstacles)
+    sensor = add_range_sensor(
+        builder,
+        arm,
+        sigma_m=scenario.sensor.noise_sigma_m,
+        sample_period_s=scenario.estimator.sample_period_s,
+        dropout_probability=scenario.sensor.dropout_probability,
+    )
+    add_cartesian_reference(builder, scenario.reference)
+    control = make_arm_control_plant()
+    controller = builder.AddNamedSystem(
+        "cpp_inverse_dynamics",
+        InverseDynamicsController(
+            control.plant,
+            kp=np.full(7, 100.0),
+            ki=np.zeros(7),
+            kd=np.full(7, 20.0),
+            has_reference_acceleration=False,
+        ),
+    )
+    trajectory = joint_reference_trajectory(scenario, scenario.duration_s + 1.0)
+    desired = builder.AddNamedSystem(
+        "joint_reference", TrajectorySource(trajectory, output_derivative_order=1)
+    )
+    builder.Connect(arm.robot_state_output_port, controller.get_input_port_estimated_state())
+    builder.Connect(desired.get_output_port(), controller.get_input_port_desired_state())
+    builder.Connect(controller.get_output_port_control(), arm.robot_actuation_input_port)
+    forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
+    for index, obstacle in enumerate(arm.obstacles):
+        builder.Connect(
+            arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
+            forces.get_input_port(index),
+        )
+    force_hold = builder.AddNamedSystem(
+        "human_contact_force_hold", ZeroOrderHold(period_s, 3 * count)
+    )
+    builder.Connect(forces.get_output_port(), force_hold.get_input_port())
+
+    def constant(name, size):
+        return builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(size))).get_output_port()
+
+    ports = {
+        "robot_state": arm.robot_state_output_port,
+        "task": constant("task_stand_in", len(TASK_TELEMETRY_FIELDS)),
+        "telemetry": constant("telemetry_stand_in", len(TELEMETRY_FIELDS)),
+        "decision": constant("decision_stand_in", 2 + len(METRIC_FIELDS)),
+        "human_forces": force_hold.get_output_port(),
+        "contact_axes": sensor.GetOutputPort("contact_normal_W"),
+        "axis_state": sensor.GetOutputPort("robot_witness_W"),
+        "plant_state": arm.plant.get_state_output_port(),
+    }
+    for port in ports.values():
+        LogVectorOutput(port, builder, period_s)
+    for obstacle in arm.obstacles:
+        LogVectorOutput(obstacle.state_output_port, builder, period_s)
+    diagram = builder.Build()
+    return diagram, arm

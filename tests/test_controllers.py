@@ -7,6 +7,7 @@ is needed, the Section V obstacle x_O = 2.5 - sin t as a one-sided spring
 F_I = -k_m (x_R - x_O), k_m = 100 N/m (eq. 2).
 """
 
+import dataclasses
 import itertools
 import math
 from typing import NamedTuple
@@ -578,13 +579,15 @@ def test_stage_two_arrival_never_speeds_the_approach_up():
 
 @pytest.mark.parametrize("velocity_m_per_s", [-0.5, 0.5])
 def test_stage2_ramp_target_depends_on_the_approach(velocity_m_per_s):
-    """Eq. (17) ends at k_0 while moving away and at eq. (20) while closing in.
+    """handover_closing: eq. (17) ends at k_0 moving away, at eq. (20) closing in.
 
     The return after a contact (Stage III -> II, robot moving away) has no
     contact ahead, so the ramp goes to k_0 as eq. (17) is written; closing in,
     it ends at the hand-over stiffness so the force has no step at contact.
     """
-    controller = MseaController(ROBOT)
+    controller = MseaController(
+        ROBOT, dataclasses.replace(MseaParams(), stiffness_ramp_target="handover_closing")
+    )
     params = controller.params
     # A large error so that eq. (20) caps the stiffness well below k_0.
     error_m = 0.4
@@ -599,3 +602,22 @@ def test_stage2_ramp_target_depends_on_the_approach(velocity_m_per_s):
     assert handover < 0.5 * params.contact_stiffness_N_per_m
     expected = params.contact_stiffness_N_per_m if velocity_m_per_s < 0 else handover
     assert output.stiffness_N_per_m == pytest.approx(expected, rel=1e-12)
+
+
+def test_default_stage2_ramp_target_is_the_handover_stiffness_moving_away_too():
+    """The default ramps to eq. (20) whatever the sign of the velocity.
+
+    Where the obstacle keeps coming after the robot backs off (the arm's
+    human), a k_0 target would meet the next contact stiffer than eq. (20).
+    """
+    controller = MseaController(ROBOT)
+    assert controller.params.stiffness_ramp_target == "handover"
+    error_m = 0.4
+    state = controller.initial_state()
+    for time_s in (0.0, 0.5, 0.6):
+        stage = 3 if time_s == 0.0 else 2
+        inputs = slider_input(ROBOT, time_s, 0.0, -0.5, error_m, stage, math.inf)
+        state, output = controller.step(state, inputs)
+    handover = controller.handover_stiffness_N_per_m(MASS, error_m, -0.5)
+    assert handover < 0.5 * controller.params.contact_stiffness_N_per_m
+    assert output.stiffness_N_per_m == pytest.approx(handover, rel=1e-12)

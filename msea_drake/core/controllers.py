@@ -43,11 +43,14 @@ MSEA details (see docs/interpretation.md):
   (free-motion RMSE 0.1656 m instead of 0.1639 m); blending into critical
   damping, the earlier reading, let the spring pull the robot in at 0.45 m/s
   (9.7 N, RMSE 0.1625 m).
-- Stage II ramp target (eq. 17): the hand-over stiffness (eq. 20 now) while
-  the robot closes in, k_0 as eq. (17) is written while it moves away (the
-  return after a contact: no contact ahead on that path). On the paper
-  scenario this restores the tracking the slower arrival cost (free-motion
-  RMSE 0.1611 m instead of 0.1639 m; peak force and impulse unchanged).
+- Stage II ramp target (eq. 17): by default the hand-over stiffness (eq. 20
+  now). The option "handover_closing", which the paper scenario uses, keeps
+  it while the robot closes in and ramps to k_0 as eq. (17) is written while
+  it moves away (the return after a contact with an obstacle that retreats).
+  On the paper scenario this restores the tracking the slower arrival cost
+  (free-motion RMSE 0.1611 m instead of 0.1639 m; peak force and impulse
+  unchanged); on the arm, whose human keeps coming, it raised the Stage III
+  energy to 1.12 E_SAFE, so it is not the default.
 - Non-finite measurements take the safe side: a non-finite position,
   velocity, time, effective mass or force limit (or a non-positive mass or
   limit) gives zero force; a non-finite reference gives pure damping; an
@@ -588,15 +591,19 @@ class MseaController(_ControllerBase):
         velocity = inputs.velocity_m_per_s
         elapsed = inputs.time_s - state.stage_entry_time_s
         plan = self.plan_of(state, self.robot.max_jerk_m_per_s3)
-        if params.stiffness_ramp_target == "handover" and velocity > 0.0:
-            # Closing in: ramp to the stiffness Stage III would apply at
-            # contact (eq. 20 now), so the force has no step at hand-over.
+        ramp_target = params.stiffness_ramp_target
+        if ramp_target == "handover" or (ramp_target == "handover_closing" and velocity > 0.0):
+            # Ramp to the stiffness Stage III would apply at contact (eq. 20
+            # now), so the force has no step at hand-over.
             target = self.handover_stiffness_N_per_m(mass, error_m, velocity)
         else:
-            # Eq. (17) as written, towards k_0: the literal option, or the
-            # robot is moving away (e.g. the return after a contact), so no
-            # contact is ahead on this path. Should it close in again, the
-            # target falls back to eq. (20) at once (the safe direction).
+            # Eq. (17) as written, towards k_0: the literal option, or, with
+            # "handover_closing", the robot moving away (the return after a
+            # contact with an obstacle that retreats, as in Section V). Should
+            # it close in again, the target falls back to eq. (20) at once.
+            # Not the default: where the obstacle keeps coming after the
+            # robot retreats (the arm's human), the robot meets it stiffer
+            # than eq. (20) allows (Stage III energy 1.12 E_SAFE measured).
             target = params.contact_stiffness_N_per_m
         start = state.stiffness_at_switch_N_per_m
         fraction = min(elapsed / state.ramp_duration_s, 1.0) if state.ramp_duration_s > 0 else 1.0

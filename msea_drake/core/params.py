@@ -20,7 +20,7 @@ from msea_drake.core.validation import (
     require_positive,
 )
 
-STIFFNESS_RAMP_TARGETS = ("handover", "contact_stiffness")
+STIFFNESS_RAMP_TARGETS = ("handover", "handover_closing", "contact_stiffness")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,8 +123,10 @@ class MseaParams:
         braking_plan_mode: "exact" (default) or "literal" (eq. 15), see
             ``msea_drake.core.braking_plan``.
         stiffness_ramp_target: "handover" (default: ramp to the eq. 20
-            stiffness at the current state) or "contact_stiffness" (literal
-            eq. 17: ramp to k_0).
+            stiffness at the current state), "handover_closing" (eq. 20
+            while the robot closes in, k_0 while it moves away: for an
+            obstacle that retreats after a contact, as in Section V) or
+            "contact_stiffness" (literal eq. 17: ramp to k_0).
         switching: Remark 8 thresholds for the FSM.
     """
 

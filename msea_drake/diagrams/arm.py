@@ -277,11 +277,9 @@ class ArmMseaScene:
         )
         return self.task.GetOutputPort("approach_acceleration_m_per_s2")
 
-    def connect_actuation(self, builder: DiagramBuilder, controller) -> None:
+    def connect_actuation(self, builder: DiagramBuilder, controller, fsm) -> None:
         """F_u and the FSM's critical obstacle -> joint torques -> the plant."""
         builder.Connect(controller.GetOutputPort("force_N"), self.task.GetInputPort("axis_force_N"))
-        # add_msea_stack names its FSM "stage_fsm".
-        fsm = builder.GetSubsystemByName("stage_fsm")
         builder.Connect(fsm.GetOutputPort("decision"), self.task.GetInputPort("decision"))
         builder.Connect(self.task.GetOutputPort("actuation"), self.robot_actuation_input_port)
 

@@ -96,5 +96,5 @@ def add_msea_stack(
     builder.Connect(scene.interaction_force_output_port, fsm.GetInputPort("interaction_force_N"))
     builder.Connect(axes, controller.GetInputPort("contact_axes"))
     builder.Connect(fsm.GetOutputPort("decision"), controller.GetInputPort("decision"))
-    scene.connect_actuation(builder, controller)
+    scene.connect_actuation(builder, controller, fsm)
     return MseaStack(sensor, estimator, fsm, controller, axes, acceleration)

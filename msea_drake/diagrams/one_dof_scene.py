@@ -432,8 +432,8 @@ class OneDofScene:
         builder.Connect(mux.get_output_port(), acceleration.get_input_port())
         return acceleration.get_output_port()
 
-    def connect_actuation(self, builder: DiagramBuilder, controller) -> None:
-        """The force along u = +x is the actuation itself."""
+    def connect_actuation(self, builder: DiagramBuilder, controller, fsm=None) -> None:
+        """The force along u = +x is the actuation itself (``fsm`` unused)."""
         builder.Connect(controller.GetOutputPort("force_N"), self.robot_actuation_input_port)
 
 

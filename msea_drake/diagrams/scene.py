@@ -70,10 +70,13 @@ class Scene(Protocol):
         """
         ...
 
-    def connect_actuation(self, builder: DiagramBuilder, controller) -> None:
+    def connect_actuation(self, builder: DiagramBuilder, controller, fsm) -> None:
         """Maps the controller's force along the critical axis to actuation.
 
         ``controller`` is the TankImpedanceController (``force_N`` along the
-        axis, the latched ``telemetry`` with k and b along it).
+        axis, the latched ``telemetry`` with k and b along it); ``fsm`` is
+        the StageFsm, whose ``decision`` port names the critical obstacle
+        (a scene with several axes needs it to know which one the force is
+        along).
         """
         ...

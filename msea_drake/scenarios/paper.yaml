@@ -61,7 +61,7 @@ msea:
   min_braking_time_s: 0.05
   stiffness_blend_time_s: 0.2
   braking_plan_mode: exact
-  stiffness_ramp_target: handover
+  stiffness_ramp_target: handover_closing
   switching:                             # Remark 8
     distance_margin_m: 0.1               # d_delta
     force_margin_N: 0.5                  # F_delta

@@ -165,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--controllers",
         type=_controllers,
         default=_CONTROLLER_NAMES,
-        help="comma-separated subset of IC,SEA,MSEA",
+        help=f"comma-separated subset of {','.join(_CONTROLLER_NAMES)}",
     )
     paper.add_argument("--no-replay", action="store_true", help="skip replay.html")
     paper.add_argument("--no-figures", action="store_true", help="skip the PNG figures")

@@ -1,10 +1,10 @@
-"""The paper job: run IC, SEA and MSEA on a scenario and write the results.
+"""The paper job: run IC, SEA, MSEA (and the SSM baseline) on a scenario and write the results.
 
 ``run_paper(...)`` is what ``msea-drake paper`` calls. It writes into the
 output folder:
 
 - ``summary.json``: ``{"scenario": ..., "controllers": {"IC": M, "SEA": M,
-  "MSEA": M}, "claims": ..., "versions": ...}`` with M from
+  "MSEA": M, "SSM": M}, "claims": ..., "versions": ...}`` with M from
   :func:`msea_drake.metrics.run_metrics`;
 - the figure PNGs equivalent to the paper's Figs. 8-12 (and the MSEA
   safety metric);
@@ -68,7 +68,9 @@ def paper_claims(controllers: dict, safe_energy_J: float) -> tuple[dict, str | N
         E.g. a run that ends before the first contact has no peak force to
         compare and no Stage III.
     """
-    ic, sea, msea = (controllers.get(name) for name in CONTROLLER_NAMES)
+    # The claims are the paper's: about IC, SEA and MSEA only (SSM, when
+    # run, is an extra column of the table).
+    ic, sea, msea = (controllers.get(name) for name in ("IC", "SEA", "MSEA"))
     notes = []
     claims = dict.fromkeys(CLAIM_NAMES)
     contact = any(metrics["contact_intervals_s"] for metrics in controllers.values())
@@ -135,7 +137,8 @@ def run_paper(
     Args:
         scenario: the experiment (seed and duration included).
         out_dir: output folder (created).
-        controllers: subset of ("IC", "SEA", "MSEA").
+        controllers: subset of ``CONTROLLER_NAMES`` ("IC", "SEA", "MSEA",
+            "SSM"); the claims compare IC, SEA and MSEA.
         replay: write replay.html (needs "MSEA" in controllers).
         figures: write the PNG figures.
         meshcat: an existing Meshcat to show the MSEA run in (the replay is

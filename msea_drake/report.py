@@ -32,11 +32,11 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 # Okabe-Ito colour-blind-safe palette: the three controllers are blue,
-# orange and bluish green; limits are near-black dashed lines labelled at the
-# right edge, the tank is reddish purple, so no limit shares a controller's
-# colour.
-CONTROLLER_COLORS = {"IC": "#0072B2", "SEA": "#E69F00", "MSEA": "#009E73"}
-CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-"}
+# orange and bluish green, the SSM baseline sky blue and dashed; limits are
+# near-black dashed lines labelled at the right edge, the tank is reddish
+# purple, so no limit shares a controller's colour.
+CONTROLLER_COLORS = {"IC": "#0072B2", "SEA": "#E69F00", "MSEA": "#009E73", "SSM": "#56B4E9"}
+CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-", "SSM": "--"}
 LIMIT_COLOR = "#1a1a1a"
 TANK_COLOR = "#CC79A7"
 REFERENCE_COLOR = "#000000"
@@ -436,6 +436,63 @@ UNSTATED_PARAMETERS = (
         "",
         "`handover`: ramp to the stiffness Stage III will apply; `contact_stiffness` is "
         "literal eq. (17) (ramp to k_0).",
+    ),
+    UnstatedParameter(
+        "T_r (SSM)",
+        "ssm.reaction_time_s",
+        "s",
+        "reaction time of the SSM baseline's S_p (ISO/TS 15066 eq. 1): the 20 ms sensor "
+        "period plus the estimator window, controller and stop latency.",
+    ),
+    UnstatedParameter(
+        "a (SSM)",
+        "ssm.deceleration_m_per_s2",
+        "m/s^2",
+        "the braking deceleration S_p assumes and the protective stop applies: a tenth of "
+        "a_m, a conservative guarantee.",
+    ),
+    UnstatedParameter(
+        "C (SSM)",
+        "ssm.intrusion_distance_m",
+        "m",
+        "intrusion distance of S_p: 0, the range is measured to the obstacle's surface.",
+    ),
+    UnstatedParameter(
+        "Z_d (SSM)",
+        "ssm.sensor_uncertainty_m",
+        "m",
+        "sensor position uncertainty of S_p: 3 sigma of the 5 mm range noise.",
+    ),
+    UnstatedParameter(
+        "Z_r (SSM)",
+        "ssm.robot_uncertainty_m",
+        "m",
+        "robot position uncertainty of S_p: 0, the slider's position is exact.",
+    ),
+    UnstatedParameter(
+        "v_max (SSM)",
+        "ssm.max_speed_m_per_s",
+        "m/s",
+        "speed limit of the governed reference x_G: above the reference's 2 m/s, so only "
+        "S_p limits it.",
+    ),
+    UnstatedParameter(
+        "T (SSM)",
+        "ssm.control_period_s",
+        "s",
+        "the governor's tick: must equal T_R.",
+    ),
+    UnstatedParameter(
+        "k_0 (SSM)",
+        "ssm.stiffness_N_per_m",
+        "N/m",
+        "nominal impedance under the governor: IC's k_0, so SSM is IC away from the obstacle.",
+    ),
+    UnstatedParameter(
+        "b_0 (SSM)",
+        "ssm.damping_N_s_per_m",
+        "N s/m",
+        "IC's b_0.",
     ),
     UnstatedParameter(
         "contact dissipation",

@@ -32,6 +32,7 @@ from msea_drake.core.iso15066 import BODY_REGIONS
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.sinusoid import Sinusoid
+from msea_drake.core.ssm import SsmController, SsmParams
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -46,6 +47,8 @@ CONTROLLER_FACTORIES = {
     "IC": lambda scenario: ImpedanceController(scenario.robot, scenario.ic),
     "SEA": lambda scenario: SeaController(scenario.robot, scenario.sea),
     "MSEA": lambda scenario: MseaController(scenario.robot, scenario.msea),
+    # The ISO/TS 15066 speed and separation monitoring baseline (core/ssm.py).
+    "SSM": lambda scenario: SsmController(scenario.robot, scenario.ssm),
 }
 CONTROLLER_NAMES = tuple(CONTROLLER_FACTORIES)
 
@@ -159,6 +162,8 @@ class Scenario:
         ic: k_0, b_0 of the IC baseline.
         sea: limits of the SEA baseline.
         msea: the multi-stage controller and its FSM thresholds.
+        ssm: the speed and separation monitoring baseline (S_p's T_r, a, C,
+            Z_d, Z_r, and the nominal k_0, b_0 under the governor).
     """
 
     name: str = "paper"
@@ -175,6 +180,7 @@ class Scenario:
     ic: ImpedanceGains = ImpedanceGains()
     sea: SeaLimits = SeaLimits()
     msea: MseaParams = MseaParams()
+    ssm: SsmParams = SsmParams()
 
     def __post_init__(self):
         require_positive("duration_s", self.duration_s)
@@ -202,6 +208,12 @@ class Scenario:
                 f"allowed: it must equal robot.control_period_s = "
                 f"{self.robot.control_period_s!r} (the controller's zero-order hold is "
                 "evaluated once per plant step)"
+            )
+        if not math.isclose(self.ssm.control_period_s, self.robot.control_period_s, rel_tol=1e-9):
+            raise ValueError(
+                f"ssm.control_period_s = {self.ssm.control_period_s!r} is not allowed: it "
+                f"must equal robot.control_period_s = {self.robot.control_period_s!r} (the "
+                "speed governor ticks with the controller)"
             )
         # Remark 5: the reference must be trackable within E_max.
         self.msea.check_reference_speed(self.robot.mass_kg, self.reference.max_speed_m_per_s)

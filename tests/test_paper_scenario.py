@@ -39,6 +39,10 @@ def test_contact_force_is_series_spring_times_penetration(logs, paper_scenario):
         force = log.interaction_force_N[:-1]
         penetration_end = penetration[1:]
         deep = penetration_end > 0.01
+        if name == "SSM":
+            # SSM stops before S_p: on this scenario it never touches.
+            assert not np.any(deep) and np.all(force == 0.0), name
+            continue
         assert np.count_nonzero(deep) > 100, name
         np.testing.assert_allclose(
             force[deep], -k_m * penetration_end[deep], rtol=0.02, err_msg=name
@@ -181,7 +185,7 @@ def test_summary_json_has_every_documented_field(paper_result):
     out_dir, _ = paper_result
     summary = json.loads((out_dir / "summary.json").read_text())
     assert set(summary) >= {"scenario", "controllers"}
-    assert set(summary["controllers"]) == {"IC", "SEA", "MSEA"}
+    assert set(summary["controllers"]) == {"IC", "SEA", "MSEA", "SSM"}
     for name, metrics in summary["controllers"].items():
         missing = [field for field in SUMMARY_FIELDS if field not in metrics]
         assert not missing, (name, missing)

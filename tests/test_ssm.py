@@ -1,17 +1,30 @@
-"""SSM: the allowed speed inverts S_p, and the governed robot stops before S_p."""
+"""SSM: the allowed speed inverts S_p, the governed robot and the SSM controller stop before S_p."""
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from msea_drake.core.controllers import (
+    CONTROLLER_STATE_SIZE,
+    NO_STAGE,
+    ControllerInput,
+    ControllerState,
+)
+from msea_drake.core.params import RobotLimits
+from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.core.ssm import (
     SpeedSeparationGovernor,
+    SsmController,
     SsmParams,
+    SsmState,
     allowed_robot_speed_m_per_s,
     protective_distance_m,
 )
+from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
+from msea_drake.scenario import load_scenario
 
 PARAMS = SsmParams(
     reaction_time_s=0.1,
@@ -130,3 +143,178 @@ def test_moving_away_is_not_limited_and_nan_reference_holds():
     assert held.position_m == 1.0 and held.speed_m_per_s == 0.0
     towards_minus = governor.step(state, 0.5, 0.0, 1.6, direction_to_human=-1.0)
     assert towards_minus.position_m == 1.0  # the human lies towards -x: approach blocked
+
+
+# ---------------------------------------------------------------- the controller
+
+ROBOT = RobotLimits()
+
+
+def _input(position=0.0, velocity=0.0, reference=0.0, separation=1.0, closing=None, time_s=0.0):
+    return ControllerInput(
+        time_s,
+        position,
+        velocity,
+        reference,
+        ROBOT.mass_kg,
+        ROBOT.max_force_N,
+        NO_STAGE,
+        math.inf,
+        separation,
+        velocity if closing is None else closing,
+    )
+
+
+def test_controller_state_is_a_view_of_the_controller_state_layout():
+    assert len(SsmState._fields) == CONTROLLER_STATE_SIZE
+    shared = ControllerState._fields[:9] + ControllerState._fields[-1:]
+    assert SsmState._fields[:9] + SsmState._fields[-1:] == shared
+    controller = SsmController(ROBOT)
+    assert isinstance(controller.initial_state(), ControllerState)
+    assert controller.initial_state().stage == NO_STAGE
+
+
+def test_far_from_the_obstacle_ssm_is_the_nominal_impedance():
+    """With room to spare, x_G = x_V and F = k_0 e - b_0 v, IC's law."""
+    params = SsmParams()
+    controller = SsmController(ROBOT, params)
+    state = controller.initial_state()
+    state, _ = controller.step(state, _input(separation=1.5))
+    inputs = _input(position=0.0, velocity=0.3, reference=0.001, separation=1.5, time_s=1e-3)
+    state, out = controller.step(state, inputs)
+    expected = params.stiffness_N_per_m * 0.001 - params.damping_N_s_per_m * 0.3
+    assert out.force_N == pytest.approx(expected, rel=1e-12)
+    assert SsmState._make(state).governed_position_m == pytest.approx(0.001)
+    assert SsmState._make(state).protective_stop == 0.0
+
+
+def test_within_the_protective_distance_the_reference_stops_and_the_robot_brakes_at_a():
+    params = SsmParams(damping_N_s_per_m=0.0)  # so the stop, not b_0, brakes
+    controller = SsmController(ROBOT, params)
+    state, _ = controller.step(controller.initial_state(), _input(separation=1.5))
+    # D below S_p(0) = v_h T_r + Z_d: no approach allowed. The robot moves
+    # at 1 m/s towards the obstacle with x_V well ahead.
+    inputs = _input(velocity=1.0, reference=0.5, separation=0.01, closing=1.0, time_s=1e-3)
+    state, out = controller.step(state, inputs)
+    view = SsmState._make(state)
+    assert view.allowed_speed_m_per_s == 0.0
+    assert view.governed_position_m == 0.0  # x_G did not move towards x_V
+    assert view.protective_stop == 1.0
+    assert out.force_N == pytest.approx(-ROBOT.mass_kg * params.deceleration_m_per_s2)
+    # Moving away is not limited: x_V behind the robot pulls it back.
+    state, out = controller.step(
+        state, _input(velocity=-0.1, reference=-0.5, separation=0.01, time_s=2e-3)
+    )
+    assert out.force_N < 0.0 and SsmState._make(state).governed_position_m < 0.0
+
+
+def test_human_speed_is_the_closing_speed_minus_the_robot_speed():
+    params = SsmParams()
+    controller = SsmController(ROBOT, params)
+    state, _ = controller.step(controller.initial_state(), _input(separation=1.5))
+    state, _ = controller.step(
+        state, _input(velocity=0.4, reference=0.1, separation=0.8, closing=1.0, time_s=1e-3)
+    )
+    view = SsmState._make(state)
+    assert view.human_speed_m_per_s == pytest.approx(0.6)
+    assert view.allowed_speed_m_per_s == pytest.approx(
+        allowed_robot_speed_m_per_s(0.8, 0.6, params)
+    )
+    assert view.protective_distance_m == pytest.approx(protective_distance_m(0.4, 0.6, params))
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        dict(position=math.nan),
+        dict(velocity=math.inf),
+        dict(separation=math.nan),
+        dict(separation=math.inf),
+        dict(closing=math.nan),
+        dict(reference=math.nan),
+    ],
+)
+def test_faults_give_a_finite_force_on_the_safe_side(change):
+    controller = SsmController(ROBOT)
+    state, _ = controller.step(controller.initial_state(), _input(separation=1.5))
+    values = dict(velocity=0.5, reference=0.3, separation=0.5, time_s=1e-3) | change
+    _, out = controller.step(state, _input(**values))
+    assert math.isfinite(out.force_N) and abs(out.force_N) <= ROBOT.max_force_N
+    if "separation" in change or "closing" in change:
+        assert out.force_N < 0.0  # no trustworthy room: brake
+    if "position" in change or "velocity" in change:
+        assert out.force_N == 0.0
+
+
+def test_bad_controller_arguments_are_refused_by_name():
+    with pytest.raises(ValueError, match="robot"):
+        SsmController("robot")
+    with pytest.raises(ValueError, match=r"ssm\.control_period_s"):
+        SsmController(ROBOT, SsmParams(control_period_s=2e-3))
+    with pytest.raises(ValueError, match="stiffness_N_per_m"):
+        SsmParams(stiffness_N_per_m=-1.0)
+
+
+# ------------------------------------------------- closed loop on the slider
+
+_OMEGA_RAD_PER_S = 0.01  # a sinusoid this slow is a constant-speed line over 3 s
+
+
+def _constant_speed_scenario(robot_speed, human_speed, duration_s=3.0):
+    return load_scenario().with_values(
+        {
+            "duration_s": duration_s,
+            "reference": Sinusoid(
+                offset_m=0.0,
+                amplitude_m=robot_speed / _OMEGA_RAD_PER_S,
+                angular_frequency_rad_per_s=_OMEGA_RAD_PER_S,
+            ),
+            "obstacle.path": Sinusoid(
+                offset_m=2.5,
+                amplitude_m=-human_speed / _OMEGA_RAD_PER_S,
+                angular_frequency_rad_per_s=_OMEGA_RAD_PER_S,
+            ),
+        }
+    )
+
+
+@pytest.fixture(scope="module", params=[0.0, 0.5], ids=["static", "walking"])
+def approach(request):
+    human_speed = request.param
+    scenario = _constant_speed_scenario(1.0, human_speed)
+    logs = {name: simulate(build_one_dof_diagram(scenario, name)) for name in ("SSM", "IC")}
+    return scenario, human_speed, logs
+
+
+@pytest.mark.slow
+def test_ssm_on_the_slider_stops_before_the_protective_distance(approach):
+    """x_V runs at 1 m/s into an obstacle standing still or walking at 0.5 m/s."""
+    scenario, human_speed, logs = approach
+    log = logs["SSM"]
+    gap = log.obstacle_position_m - log.robot_position_m
+    velocity = log.robot_velocity_m_per_s
+    at_rest_m = protective_distance_m(0.0, human_speed, scenario.ssm)
+    contact = np.flatnonzero(np.abs(log.interaction_force_N) > 0.0)
+    end = contact[0] if contact.size else len(gap)
+    # The robot came to rest before any contact, outside S_p(0).
+    assert velocity.max() > 0.9
+    rest = np.flatnonzero(velocity[:end] < 0.01)
+    rest = rest[rest > np.argmax(velocity)]
+    assert rest.size, "the robot never came to rest before the contact"
+    assert gap[rest[0]] >= at_rest_m
+    # Until then S_p(v_R) fits in the gap the sensor saw: the separation is a
+    # sample held for up to one sensor period T_s (plus one control tick).
+    lag = round(scenario.estimator.sample_period_s / scenario.robot.control_period_s) + 1
+    protective = np.array(
+        [protective_distance_m(v, human_speed, scenario.ssm) for v in velocity[: rest[0]]]
+    )
+    seen_gap = np.concatenate([np.full(lag, gap[0]), gap[: rest[0] - lag]])
+    assert np.all(protective <= seen_gap[: rest[0]] + 1e-3)
+    # IC on the same approach runs through S_p into the obstacle.
+    ic = logs["IC"]
+    ic_gap = ic.obstacle_position_m - ic.robot_position_m
+    ic_protective = np.array(
+        [protective_distance_m(v, human_speed, scenario.ssm) for v in ic.robot_velocity_m_per_s]
+    )
+    assert np.any(ic_protective > ic_gap)
+    assert np.max(np.abs(ic.interaction_force_N)) > 10.0

@@ -23,6 +23,18 @@ allows. Following v_allowed never asks for more deceleration than a: along a
 closing approach dv_allowed/dt = -(v_h + v) / (T_r + (v_h + v) / a) > -a.
 Moving away from the human is not limited (only by ``max_speed_m_per_s``).
 
+:class:`SsmController` is the fourth controller of the comparison (next to IC,
+SEA and MSEA, ``msea_drake.core.controllers``): the governor above in front
+of a nominal impedance (k_0, b_0), eq. (4) with x_G in place of x_V, and a
+protective stop: whenever the robot's own approach speed exceeds v_allowed
+(it lags x_G, or the separation estimate dropped), the force is capped so
+that the next tick's speed is at most v_allowed, braking at no more than a
+(the deceleration S_p assumes; a <= a_m = F_m,u / m_u of eq. 8). It reads
+the same distance estimate as MSEA: D = dbar = min(d_S, d_P) of eq. (7)
+(the 3-sigma estimate of eq. 11) and the estimated closing speed, from
+which the human's own speed towards the robot is v_h = closing speed -
+robot speed.
+
 Faults degrade to the safe side: a NaN or infinite separation gives
 v_allowed = 0, a NaN human speed the ISO 13855 reaching speed (2 m/s).
 """
@@ -31,10 +43,18 @@ import dataclasses
 import math
 from typing import NamedTuple
 
+from msea_drake.core import laws, tank
+from msea_drake.core.controllers import (
+    NO_STAGE,
+    ControllerInput,
+    ControllerState,
+    ControlOutput,
+)
 from msea_drake.core.iso15066 import (
     HUMAN_REACHING_SPEED_M_PER_S,
     protective_separation_distance_m,
 )
+from msea_drake.core.params import RobotLimits
 from msea_drake.core.validation import require_non_negative, require_positive
 
 
@@ -57,6 +77,11 @@ class SsmParams:
         max_speed_m_per_s: speed limit of the virtual reference in any
             direction (m/s), > 0. Default 10 (no limit in Section V).
         control_period_s: the governor's tick (s), > 0. Default 1 ms (T_R).
+            :class:`SsmController` requires it to equal the robot's T_R.
+        stiffness_N_per_m: k_0 >= 0 of the nominal impedance under the
+            governor (N/m). Default 100 (IC's k_0 of Section V).
+        damping_N_s_per_m: b_0 >= 0 of the nominal impedance (N s/m).
+            Default 20 (IC's b_0).
     """
 
     reaction_time_s: float = 0.1
@@ -66,6 +91,8 @@ class SsmParams:
     robot_uncertainty_m: float = 0.0
     max_speed_m_per_s: float = 10.0
     control_period_s: float = 1e-3
+    stiffness_N_per_m: float = 100.0
+    damping_N_s_per_m: float = 20.0
 
     def __post_init__(self):
         require_non_negative("reaction_time_s", self.reaction_time_s)
@@ -75,6 +102,8 @@ class SsmParams:
         require_non_negative("robot_uncertainty_m", self.robot_uncertainty_m)
         require_positive("max_speed_m_per_s", self.max_speed_m_per_s)
         require_positive("control_period_s", self.control_period_s)
+        require_non_negative("stiffness_N_per_m", self.stiffness_N_per_m)
+        require_non_negative("damping_N_s_per_m", self.damping_N_s_per_m)
 
     @property
     def margin_m(self) -> float:
@@ -131,6 +160,38 @@ def allowed_robot_speed_m_per_s(
     return min(speed, params.max_speed_m_per_s)
 
 
+def governed_reference(
+    governed_m: float,
+    reference_position_m: float,
+    allowed_speed_m_per_s: float,
+    max_speed_m_per_s: float,
+    period_s: float,
+    direction_to_human: float = 1.0,
+) -> tuple[float, float]:
+    """One tick of the speed governor: x_G moves towards x_V within the speed limits.
+
+    Args:
+        governed_m: x_G at the last tick (m).
+        reference_position_m: x_V now (m); NaN or infinite holds x_G.
+        allowed_speed_m_per_s: v_allowed towards the human (m/s), >= 0.
+        max_speed_m_per_s: the limit in any direction (m/s), > 0.
+        period_s: the tick T (s), > 0.
+        direction_to_human: +1 if the human lies towards +x, -1 towards -x.
+
+    Returns:
+        (x_G, its signed speed over the tick) in m and m/s.
+    """
+    if math.isfinite(reference_position_m):
+        speed = (reference_position_m - governed_m) / period_s
+    else:
+        speed = 0.0
+    speed = min(max(speed, -max_speed_m_per_s), max_speed_m_per_s)
+    sign = 1.0 if direction_to_human >= 0.0 else -1.0
+    if sign * speed > allowed_speed_m_per_s:
+        speed = sign * allowed_speed_m_per_s
+    return governed_m + speed * period_s, speed
+
+
 class GovernorState(NamedTuple):
     """State of the speed governor.
 
@@ -185,16 +246,180 @@ class SpeedSeparationGovernor:
             The new state: x_G, its speed and the v_allowed applied.
         """
         params = self.params
-        period_s = params.control_period_s
         allowed = allowed_robot_speed_m_per_s(separation_m, human_speed_m_per_s, params)
-        if math.isfinite(reference_position_m):
-            speed = (reference_position_m - state.position_m) / period_s
+        position, speed = governed_reference(
+            state.position_m,
+            reference_position_m,
+            allowed,
+            params.max_speed_m_per_s,
+            params.control_period_s,
+            direction_to_human,
+        )
+        return GovernorState(position, speed, allowed)
+
+
+class SsmState(NamedTuple):
+    """The SSM controller's view of the 17 floats of a ControllerState.
+
+    The first nine fields, and ``initialized``, mean what they mean in
+    :class:`~msea_drake.core.controllers.ControllerState`; the seven fields
+    MSEA uses for its Stage II plan hold the governor instead, so SSM drops
+    into the same Drake state layout (``CONTROLLER_STATE_SIZE``).
+
+    Attributes:
+        governed_position_m: x_G along the contact axis (m).
+        governed_speed_m_per_s: its speed over the last tick (m/s).
+        allowed_speed_m_per_s: v_allowed(D, v_h) of the last tick (m/s).
+        protective_distance_m: S_p(v_R, v_h) at the last tick (m).
+        human_speed_m_per_s: v_h used at the last tick (m/s).
+        protective_stop: 1.0 when the speed cap bound at the last tick.
+        separation_m: D used at the last tick (m; 0 when not finite).
+    """
+
+    stage: float = NO_STAGE
+    stage_entry_time_s: float = 0.0
+    stiffness_at_switch_N_per_m: float = 0.0
+    damping_at_switch_N_s_per_m: float = 0.0
+    force_N: float = 0.0
+    stiffness_N_per_m: float = 0.0
+    damping_N_s_per_m: float = 0.0
+    position_m: float = 0.0
+    tank_energy_J: float = 0.0
+    governed_position_m: float = 0.0
+    governed_speed_m_per_s: float = 0.0
+    allowed_speed_m_per_s: float = 0.0
+    protective_distance_m: float = 0.0
+    human_speed_m_per_s: float = 0.0
+    protective_stop: float = 0.0
+    separation_m: float = 0.0
+    initialized: float = 0.0
+
+
+def _trusted(inputs: ControllerInput) -> bool:
+    """False when the robot state cannot be trusted (zero force is the safe side)."""
+    return (
+        math.isfinite(inputs.position_m)
+        and math.isfinite(inputs.velocity_m_per_s)
+        and math.isfinite(inputs.time_s)
+        and 0.0 < inputs.effective_mass_kg < math.inf
+        and 0.0 < inputs.max_force_N < math.inf
+    )
+
+
+class SsmController:
+    """ISO/TS 15066 speed and separation monitoring over a nominal impedance (SSM).
+
+    Every tick (see the module docstring):
+
+    1. v_h = max(closing speed - xdot_R, 0) (NaN: 2 m/s, ISO 13855) and
+       v_allowed = the largest v with S_p(v, v_h) <= D;
+    2. x_G moves towards x_V, at most at v_allowed towards the obstacle
+       (``governed_reference``);
+    3. F = k_0 (x_G - x_R) - b_0 xdot_R (eq. 4 with x_G);
+    4. protective stop: F <= max(m_u (v_allowed - xdot_R) / T_R, -m_u a):
+       the robot's approach speed after the tick does not exceed v_allowed,
+       or it brakes at a, the deceleration S_p assumes (with no reaction
+       delay, so it stops within S_p); then |F| <= F_m,u.
+
+    Moving away from the obstacle is never limited. Without an obstacle in
+    range (D = d_P) SSM is IC, up to the speed v_allowed(d_P).
+
+    Args:
+        robot: T_R (the tick; it must equal ``params.control_period_s``).
+        params: the SSM closed form, the governor and k_0, b_0.
+
+    Raises:
+        ValueError: for a wrong type, or a governor period that is not T_R.
+    """
+
+    #: SSM reads the FSM's decision (the separation and closing speed), not
+    #: its stage: ``TankImpedanceController`` connects the decision for
+    #: controllers with stages, so SSM says it has them and reports stage 0.
+    has_stages = True
+    has_tank = False
+    #: What ``has_stages`` stands for here (for adapters that ask for it).
+    reads_decision = True
+
+    def __init__(self, robot: RobotLimits, params: SsmParams | None = None):
+        if not isinstance(robot, RobotLimits):
+            raise ValueError(f"robot = {robot!r} is not allowed: it must be a RobotLimits")
+        params = SsmParams() if params is None else params
+        if not isinstance(params, SsmParams):
+            raise ValueError(f"params = {params!r} is not allowed: it must be an SsmParams")
+        if not math.isclose(params.control_period_s, robot.control_period_s, rel_tol=1e-9):
+            raise ValueError(
+                f"ssm.control_period_s = {params.control_period_s!r} is not allowed: it must "
+                f"equal robot.control_period_s = {robot.control_period_s!r}"
+            )
+        self.robot = robot
+        self.params = params
+
+    def initial_state(self) -> ControllerState:
+        """Stage 0, the nominal stiffness, no governor position yet."""
+        return ControllerState._make(SsmState(stiffness_N_per_m=self.params.stiffness_N_per_m))
+
+    def step(
+        self, state: ControllerState, inputs: ControllerInput
+    ) -> tuple[ControllerState, ControlOutput]:
+        """One control tick; returns (new state, output)."""
+        ssm = SsmState._make(state)
+        params = self.params
+        if not _trusted(inputs):
+            new = ssm._replace(force_N=0.0, protective_stop=0.0, initialized=1.0)
+            output = ControlOutput(0.0, ssm.stiffness_N_per_m, ssm.damping_N_s_per_m, 0.0, 0.0, 0.0)
+            return ControllerState._make(new), output
+        period_s = self.robot.control_period_s
+        mass = inputs.effective_mass_kg
+        velocity = inputs.velocity_m_per_s
+        governed = ssm.governed_position_m if ssm.initialized > 0.5 else inputs.position_m
+        if math.isfinite(inputs.closing_speed_m_per_s):
+            human_speed = max(inputs.closing_speed_m_per_s - velocity, 0.0)
         else:
-            speed = 0.0
-        limit = params.max_speed_m_per_s
-        speed = min(max(speed, -limit), limit)
-        sign = 1.0 if direction_to_human >= 0.0 else -1.0
-        approach = sign * speed
-        if approach > allowed:
-            speed = sign * allowed
-        return GovernorState(state.position_m + speed * period_s, speed, allowed)
+            human_speed = HUMAN_REACHING_SPEED_M_PER_S
+        separation = inputs.separation_distance_m
+        allowed = allowed_robot_speed_m_per_s(separation, human_speed, params)
+        governed, governed_speed = governed_reference(
+            governed,
+            inputs.reference_position_m,
+            allowed,
+            params.max_speed_m_per_s,
+            period_s,
+        )
+        error = governed - inputs.position_m
+        stiffness = params.stiffness_N_per_m
+        damping = params.damping_N_s_per_m
+        force = laws.impedance_force_N(stiffness, damping, error, velocity)
+        # The protective stop brakes at a, the deceleration S_p assumes, and
+        # no harder (a one-tick dead-beat cap would chatter at F_m on the
+        # noise of D); without reaction delay, so within S_p.
+        speed_cap_N = max(
+            mass * (allowed - velocity) / period_s, -mass * params.deceleration_m_per_s2
+        )
+        stopping = force > speed_cap_N
+        if stopping:
+            force = speed_cap_N
+        force = min(max(force, -inputs.max_force_N), inputs.max_force_N)
+        new = ssm._replace(
+            stage=float(NO_STAGE),
+            force_N=force,
+            stiffness_N_per_m=stiffness,
+            damping_N_s_per_m=damping,
+            position_m=inputs.position_m,
+            governed_position_m=governed,
+            governed_speed_m_per_s=governed_speed,
+            allowed_speed_m_per_s=allowed,
+            protective_distance_m=protective_distance_m(velocity, human_speed, params),
+            human_speed_m_per_s=human_speed,
+            protective_stop=1.0 if stopping else 0.0,
+            separation_m=separation if math.isfinite(separation) else 0.0,
+            initialized=1.0,
+        )
+        output = ControlOutput(
+            force,
+            stiffness,
+            damping,
+            laws.total_energy_J(mass, stiffness, error, velocity),
+            tank.finite_product(force, velocity),
+            0.0,
+        )
+        return ControllerState._make(new), output

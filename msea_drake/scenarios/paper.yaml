@@ -66,3 +66,13 @@ msea:
     distance_margin_m: 0.1               # d_delta
     force_margin_N: 0.5                  # F_delta
     min_dwell_s: 0.05
+ssm:                          # ISO/TS 15066 speed and separation monitoring baseline
+  reaction_time_s: 0.1        # T_r: sensor period, controller and stop latency
+  deceleration_m_per_s2: 10.0 # a, the guaranteed braking deceleration
+  intrusion_distance_m: 0.0   # C (the range is measured to the body itself)
+  sensor_uncertainty_m: 0.015 # Z_d (3 sigma of the 5 mm range noise)
+  robot_uncertainty_m: 0.0    # Z_r
+  max_speed_m_per_s: 10.0     # governor speed limit (none in Section V)
+  control_period_s: 0.001     # = T_R
+  stiffness_N_per_m: 100.0    # k_0 under the governor (IC's)
+  damping_N_s_per_m: 20.0     # b_0

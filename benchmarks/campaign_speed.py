@@ -14,15 +14,28 @@ docs/campaigns.md), runs the campaign through ``--scheduler``-style
 addressing and checks that its records equal the serial ones; the processes
 it started are stopped at the end.
 
+Where the time goes is reported alongside: the cluster start-up (spawning
+the worker processes and importing the scene on them, paid once per
+campaign, outside ``run_s``), the tasks' own compute time summed over the
+workers (``task_s``; ``utilisation = task_s / (workers run_s)``: near 1 means
+the scheduler and the end of the campaign cost nothing, so a low speedup
+comes from each task running slower next to the other, i.e. from the
+machine), and a calibration before every repeat and at the end: the same pure-Python
+loop in 1 and in 2 processes at once (``machine_speedup_2_vs_1``, their
+median: what the two cores give while the benchmark runs);
+``efficiency = speedup_2_vs_1 / machine_speedup_2_vs_1``.
+
 Prints one JSON object. The machine may be shared: ``load_average`` is
 reported so that a low speedup can be read against it.
 
-    python benchmarks/campaign_speed.py [--samples 8] [--duration 1.5] [--repeats 3] [--external]
+    python benchmarks/campaign_speed.py [--samples 8] [--duration 1.5] [--repeats 3]
+        [--runs-per-task 1] [--external]
 """
 
 import argparse
 import json
 import logging
+import multiprocessing
 import os
 import shutil
 import socket
@@ -37,7 +50,37 @@ from msea_drake.campaign.one_dof import DEFAULT_SPREAD, run_sample
 from msea_drake.campaign.sampling import draw_samples
 from msea_drake.scenario import Scenario
 
-CONTROLLERS = ("IC", "SEA", "MSEA")
+CONTROLLERS = ("IC", "SEA", "MSEA", "SSM")
+
+
+def _spin(loops: int) -> float:
+    """A pure-Python CPU loop; returns its own duration (s)."""
+    start = time.perf_counter()
+    total = 0
+    for value in range(loops):
+        total += value * value % 7
+    return time.perf_counter() - start
+
+
+def _machine_speedup(loops: int = 6_000_000, repeats: int = 2) -> dict:
+    """What two processes get from the machine now, against one (calibration)."""
+    context = multiprocessing.get_context("spawn")
+    one, two = [], []
+    with context.Pool(2) as pool:
+        pool.map(_spin, [10_000, 10_000])  # start both processes first
+        for _ in range(repeats):
+            start = time.perf_counter()
+            pool.apply(_spin, (loops,))
+            one.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            pool.map(_spin, [loops, loops], chunksize=1)
+            two.append(time.perf_counter() - start)
+    # Two loops in parallel against one: 2 x (one loop's time) / (both loops' time).
+    return {
+        "one_loop_s": round(statistics.median(one), 3),
+        "two_loops_in_parallel_s": round(statistics.median(two), 3),
+        "machine_speedup_2_vs_1": round(2.0 * statistics.median(one) / statistics.median(two), 3),
+    }
 
 
 def _free_port() -> int:
@@ -117,6 +160,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=1.5)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--runs-per-task", type=int, default=1)
     parser.add_argument("--external", action="store_true")
     args = parser.parse_args()
 
@@ -127,39 +171,67 @@ def main() -> None:
     samples = draw_samples(base, DEFAULT_SPREAD, args.samples, args.seed)
     serial = run_samples(run_sample, samples, CONTROLLERS, serial=True, progress=None)
     times = {1: [], 2: []}
+    utilisation = {1: [], 2: []}
+    startup = {}
     identical = True
     clusters = {}
     try:
         for workers in (1, 2):
+            start = time.perf_counter()
             cluster = start_local_cluster(workers)
-            clusters[workers] = (cluster, Client(cluster))
-        # Warm-up: one sample on every worker (first simulations pay one-off costs).
+            client = Client(cluster)
+            client.wait_for_workers(workers)
+            client.run(__import__, run_sample.__module__)
+            startup[workers] = time.perf_counter() - start
+            clusters[workers] = (cluster, client)
+        # Warm-up: a few runs on every worker (first simulations pay one-off costs).
         for _, client in clusters.values():
             run_samples(run_sample, samples[:2], CONTROLLERS, client=client, progress=None)
+        calibrations = []
         for _ in range(args.repeats):
+            calibrations.append(_machine_speedup())
             for workers in (1, 2):
                 client = clusters[workers][1]
-                result = run_samples(run_sample, samples, CONTROLLERS, client=client, progress=None)
+                result = run_samples(
+                    run_sample,
+                    samples,
+                    CONTROLLERS,
+                    client=client,
+                    progress=None,
+                    runs_per_task=args.runs_per_task,
+                )
                 times[workers].append(result.engine["run_s"])
+                utilisation[workers].append(
+                    result.engine["task_s"] / (workers * result.engine["run_s"])
+                )
                 identical = identical and records_equal(result.records, serial.records)
+        calibrations.append(_machine_speedup())
     finally:
         for cluster, client in clusters.values():
             client.close()
             cluster.close()
     median_1 = statistics.median(times[1])
     median_2 = statistics.median(times[2])
+    machine = statistics.median(item["machine_speedup_2_vs_1"] for item in calibrations)
     report = {
         "samples": args.samples,
         "controllers": list(CONTROLLERS),
         "duration_s": args.duration,
         "repeats": args.repeats,
+        "runs_per_task": args.runs_per_task,
         "serial_in_process_s": round(serial.engine["run_s"], 3),
+        "startup_s": {str(key): round(value, 3) for key, value in startup.items()},
         "one_worker_s": [round(value, 3) for value in times[1]],
         "two_workers_s": [round(value, 3) for value in times[2]],
         "one_worker_median_s": round(median_1, 3),
         "two_workers_median_s": round(median_2, 3),
+        "utilisation_1": round(statistics.median(utilisation[1]), 3),
+        "utilisation_2": round(statistics.median(utilisation[2]), 3),
         "speedup_2_vs_1": round(median_1 / median_2, 3),
         "goal_speedup": 1.6,
+        "machine_calibration": calibrations,
+        "machine_speedup_2_vs_1": round(machine, 3),
+        "efficiency": round(median_1 / median_2 / machine, 3),
         "identical": identical,
         "cores": os.cpu_count(),
         "load_average": [round(value, 2) for value in os.getloadavg()],

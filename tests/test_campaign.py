@@ -17,6 +17,8 @@ from msea_drake.cli import build_parser, main
 from msea_drake.scenario import Scenario, load_scenario
 
 CONTROLLERS = ("IC", "SEA", "MSEA")
+#: Every controller of the slider scene (the real campaign test runs them all).
+SCENE_CONTROLLERS = ("IC", "SEA", "MSEA", "SSM")
 
 
 def fake_run_sample(scenario, controller_name):
@@ -67,11 +69,14 @@ def test_four_sample_campaign_is_identical_serial_and_on_two_dask_workers(dask_c
     # 1.5 s: the first contact of most samples (Section V's is at 1 s).
     base = Scenario().with_values({"duration_s": 1.5})
     samples = draw_samples(base, DEFAULT_SPREAD, 4, campaign_seed=2)
-    serial = run_samples(run_sample, samples, CONTROLLERS, serial=True, progress=None)
-    distributed = run_samples(run_sample, samples, CONTROLLERS, client=dask_client, progress=None)
+    serial = run_samples(run_sample, samples, SCENE_CONTROLLERS, serial=True, progress=None)
+    distributed = run_samples(
+        run_sample, samples, SCENE_CONTROLLERS, client=dask_client, progress=None
+    )
     assert distributed.engine["workers"] == 2
+    assert distributed.engine["tasks"] == 16  # one run per task
     assert serial.completed == distributed.completed == [0, 1, 2, 3]
-    assert len(serial.records) == 12
+    assert len(serial.records) == 16
     assert all(record["error"] is None for record in serial.records)
     assert records_equal(serial.records, distributed.records)
     # The comparison is not vacuous: a real metric differs between samples.
@@ -80,11 +85,53 @@ def test_four_sample_campaign_is_identical_serial_and_on_two_dask_workers(dask_c
     # The written tables agree too (up to the wall time).
     frames = []
     for name, result in (("serial", serial), ("dask", distributed)):
-        write_outputs(tmp_path / name, samples, result, {"scene": "one_dof"}, CONTROLLERS)
+        write_outputs(tmp_path / name, samples, result, {"scene": "one_dof"}, SCENE_CONTROLLERS)
         frames.append(pd.read_parquet(tmp_path / name / "results.parquet"))
     pd.testing.assert_frame_equal(
         frames[0].drop(columns="wall_time_s"), frames[1].drop(columns="wall_time_s")
     )
+
+
+def test_records_do_not_depend_on_the_worker_count_or_the_task_size(dask_client, monkeypatch):
+    """Serial, 1 worker, 2 workers, 1 or 5 runs per task: the same records."""
+    from distributed import Client
+
+    from msea_drake.campaign.engine import start_local_cluster
+
+    # The cross-run check runs in this process once a sample's runs are in.
+    fake = types.ModuleType("msea_drake.invariants")
+    fake.check_pair = lambda msea, ic: [
+        types.SimpleNamespace(
+            name="pair", time_s=None, value=msea["peak_interaction_force_N"], limit=0.0, message=""
+        )
+    ]
+    monkeypatch.setitem(sys.modules, "msea_drake.invariants", fake)
+    samples = draw_samples(Scenario(), FAKE_SPREAD, 9, campaign_seed=7)
+    serial = run_samples(fake_run_sample, samples, CONTROLLERS, serial=True, progress=None)
+    results = [
+        run_samples(fake_run_sample, samples, CONTROLLERS, client=dask_client, progress=None),
+        run_samples(
+            fake_run_sample,
+            samples,
+            CONTROLLERS,
+            client=dask_client,
+            progress=None,
+            runs_per_task=5,
+        ),
+    ]
+    with start_local_cluster(1) as cluster, Client(cluster) as client:
+        results.append(
+            run_samples(fake_run_sample, samples, CONTROLLERS, client=client, progress=None)
+        )
+    assert [result.engine["workers"] for result in results] == [2, 2, 1]
+    assert results[1].engine["tasks"] == math.ceil(9 * 3 / 5)
+    for result in results:
+        assert result.completed == list(range(9))
+        assert records_equal(result.records, serial.records)
+        msea = [record for record in result.records if record["controller"] == "MSEA"]
+        assert all(record["violations"][0]["name"] == "pair" for record in msea)
+    with pytest.raises(ValueError, match="runs_per_task"):
+        run_samples(fake_run_sample, samples, CONTROLLERS, serial=True, runs_per_task=0)
 
 
 def test_a_failing_sample_is_recorded_and_the_campaign_goes_on(dask_client):
@@ -215,13 +262,11 @@ def test_flatten_metrics_keeps_scalars_and_counts_lists():
     assert flat == {"a_N": 1.0, "b": None, "c_I": 2.0, "d_count": 2, "e": None}
 
 
-def test_cli_refuses_the_arm_scene_and_ssm_clearly(tmp_path, capsys):
+def test_cli_refuses_the_arm_scene_and_unknown_controllers_clearly(tmp_path, capsys):
     assert main(["campaign", "--scene", "arm", "--samples", "2", "--out", str(tmp_path)]) == 2
     assert "scene 'arm' is not available yet" in capsys.readouterr().err
-    code = main(["campaign", "--samples", "2", "--controllers", "IC,SSM", "--out", str(tmp_path)])
-    assert code == 2
-    error = capsys.readouterr().err
-    assert "'SSM' is not available" in error and "not wired" in error
+    assert main(["campaign", "--samples", "2", "--runs-per-task", "0", "--out", "x"]) == 2
+    assert "--runs-per-task = 0 is out of range" in capsys.readouterr().err
     assert main(["campaign", "--samples", "2", "--controllers", "XYZ", "--out", "x"]) == 2
     assert "not a known controller" in capsys.readouterr().err
 

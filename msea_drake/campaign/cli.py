@@ -53,8 +53,15 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--controllers",
-        default="IC,SEA,MSEA",
-        help="comma-separated subset of IC,SEA,MSEA,SSM (default IC,SEA,MSEA)",
+        default=None,
+        help="comma-separated subset of IC,SEA,MSEA,SSM (default: every controller of the scene)",
+    )
+    parser.add_argument(
+        "--runs-per-task",
+        type=int,
+        default=1,
+        help="runs (one controller on one sample) per Dask task (default 1; the results do not "
+        "depend on it)",
     )
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument(
@@ -89,7 +96,12 @@ def prepare_campaign(args):
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} is out of range: it must be >= 1")
     scene = get_scene(args.scene)
-    controllers = check_controllers(scene, args.controllers.split(","))
+    if args.runs_per_task < 1:
+        raise ValueError(
+            f"--runs-per-task = {args.runs_per_task} is out of range: it must be >= 1"
+        )
+    names = scene.controllers if args.controllers is None else args.controllers.split(",")
+    controllers = check_controllers(scene, names)
     spread = scene.default_spread
     if args.vary is not None:
         spread = load_spread(args.vary, default=scene.default_spread)
@@ -133,6 +145,7 @@ def run_campaign(args) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         progress=None if args.no_progress else sys.stderr,
+        runs_per_task=args.runs_per_task,
     )
     from msea_drake.campaign.checks import invariants_available
 

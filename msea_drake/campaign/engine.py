@@ -1,11 +1,15 @@
 """Runs campaign samples serially or on a Dask cluster and collects flat records.
 
-One task per sample: it simulates every requested controller of the sample's
-scenario with the scene's ``run_sample`` and returns one flat record per
-controller (metrics and invariant violations, never logs). A controller run
-that raises is recorded with its traceback in ``error`` and the other
-controllers and samples go on; a task lost as a whole (a worker died) gives
-an error record for each of its controllers.
+The unit of work is a *run*: one controller on one sample's scenario,
+simulated by the scene's ``run_sample``, giving one flat record (metrics and
+invariant violations, never logs). On Dask a task holds ``runs_per_task``
+consecutive runs (default 1: one run, about 0.3-0.7 s of simulation on the
+slider, against a few ms of scheduling, so finer tasks only balance the two
+workers better at the end of a campaign; raise it for scenes whose runs take
+milliseconds). Once every run of a sample is in, the cross-run checks (MSEA
+against IC) are added in this process. A run that raises is recorded with
+its traceback in ``error`` and the other runs go on; a task lost as a whole
+(a worker died) gives an error record for each of its runs.
 
 Engines:
 
@@ -71,8 +75,55 @@ def _error_text() -> str:
     return traceback.format_exc(limit=8)
 
 
+def run_one(run_sample, index: int, scenario, controller: str) -> dict:
+    """Simulates one controller on one sample: its flat record.
+
+    Args:
+        run_sample: the scene's ``run_sample(scenario, controller_name)``.
+        index: the sample index (copied into the record).
+        scenario: the sample's validated Scenario.
+        controller: the controller name.
+
+    Returns:
+        ``sample``, ``controller``, ``error`` (None or a traceback),
+        ``violations`` (list of dicts) and the flattened metrics.
+    """
+    record = {"sample": int(index), "controller": controller, "error": None, "violations": []}
+    try:
+        metrics = dict(run_sample(scenario, controller))
+        record["violations"] = list(metrics.pop("violations", None) or [])
+        record.update(flatten_metrics(metrics))
+    except Exception:
+        record["error"] = _error_text()
+    return record
+
+
+def run_runs_task(run_sample, runs) -> tuple[list[dict], float]:
+    """The Dask task: several runs, one after the other.
+
+    Args:
+        run_sample: the scene's ``run_sample``.
+        runs: ``(index, scenario, controller)`` triples.
+
+    Returns:
+        (their records, the task's own compute time in s). The time is kept
+        out of the records, so they stay identical whatever the engine.
+    """
+    start = time.perf_counter()
+    records = [run_one(run_sample, *run) for run in runs]
+    return records, time.perf_counter() - start
+
+
+def add_pair_violations(records: list[dict]) -> list[dict]:
+    """Adds the MSEA-against-IC checks to the MSEA record of one sample's records."""
+    by_name = {record["controller"]: record for record in records if record["error"] is None}
+    if "MSEA" in by_name and "IC" in by_name:
+        by_name["MSEA"]["violations"].extend(check_pair_violations(by_name["MSEA"], by_name["IC"]))
+    return records
+
+
 def run_sample_task(run_sample, index: int, scenario, controllers: tuple) -> list[dict]:
-    """Simulates every controller of one sample (the Dask task).
+    """Simulates every controller of one sample (the serial engine's step).
 
     Args:
         run_sample: the scene's ``run_sample(scenario, controller_name)``.
@@ -81,34 +132,16 @@ def run_sample_task(run_sample, index: int, scenario, controllers: tuple) -> lis
         controllers: controller names.
 
     Returns:
-        One record per controller: ``sample``, ``controller``, ``error``
-        (None or a traceback), ``violations`` (list of dicts) and the
-        flattened metrics.
+        One record per controller (see :func:`run_one`), with the MSEA
+        record's cross-run violations.
     """
-    records = []
-    metrics_by_controller = {}
-    for name in controllers:
-        record = {"sample": int(index), "controller": name, "error": None, "violations": []}
-        try:
-            metrics = dict(run_sample(scenario, name))
-            record["violations"] = list(metrics.pop("violations", None) or [])
-            metrics_by_controller[name] = metrics
-            record.update(flatten_metrics(metrics))
-        except Exception:
-            record["error"] = _error_text()
-        records.append(record)
-    if "MSEA" in metrics_by_controller and "IC" in metrics_by_controller:
-        pair = check_pair_violations(metrics_by_controller["MSEA"], metrics_by_controller["IC"])
-        for record in records:
-            if record["controller"] == "MSEA":
-                record["violations"].extend(pair)
-    return records
+    return add_pair_violations([run_one(run_sample, index, scenario, name) for name in controllers])
 
 
-def _failed_records(index: int, controllers: tuple, error: str) -> list[dict]:
+def _failed_records(runs, error: str) -> list[dict]:
     return [
         {"sample": int(index), "controller": name, "error": error, "violations": []}
-        for name in controllers
+        for index, _, name in runs
     ]
 
 
@@ -186,8 +219,11 @@ class EngineResult:
             controller order; only completed samples.
         completed: indices of the completed samples.
         interrupted: True if Ctrl-C stopped the campaign early.
-        engine: ``{"kind": "serial"|"local"|"scheduler", "workers": n,
-            "address": ..., "startup_s": ..., "run_s": ...}``.
+        engine: ``{"kind": "serial"|"local"|"scheduler"|"client", "workers":
+            n, "address": ..., "startup_s": ..., "run_s": ...}``; on Dask also
+            ``task_s`` (the tasks' own compute time, summed: ``task_s /
+            (workers run_s)`` is the workers' utilisation), ``tasks`` and
+            ``runs_per_task``.
     """
 
     records: list
@@ -204,13 +240,23 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+#: Dask configuration of the campaign's local workers: no statistical
+#: profiler (it samples every worker thread's stack every 10 ms, which takes
+#: the GIL from the simulation; nobody reads the profiles of a campaign).
+#: For ``dask worker`` processes started by hand the same setting is the
+#: environment variable ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
+
+
 def start_local_cluster(workers: int):
     """A LocalCluster of ``workers`` single-threaded worker processes (no dashboard).
 
     The worker processes ignore SIGINT: a Ctrl-C on the terminal reaches the
     whole process group, and only this process should handle it (keep the
-    results, then close the cluster, which stops the workers).
+    results, then close the cluster, which stops the workers). They run with
+    ``WORKER_CONFIG``.
     """
+    import dask
     from distributed import LocalCluster
 
     previous = None
@@ -219,13 +265,15 @@ def start_local_cluster(workers: int):
         # it ignored instead of raising KeyboardInterrupt.
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        return LocalCluster(
-            n_workers=int(workers),
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+        # Each Nanny copies the configuration in force when it is created.
+        with dask.config.set(WORKER_CONFIG):
+            return LocalCluster(
+                n_workers=int(workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
@@ -241,6 +289,7 @@ def run_samples(
     scheduler: str | None = None,
     client=None,
     progress=sys.stderr,
+    runs_per_task: int = 1,
 ) -> EngineResult:
     """Runs every sample and returns the records.
 
@@ -255,10 +304,15 @@ def run_samples(
         client: an existing ``distributed.Client`` to use (tests, benchmarks);
             it is not closed.
         progress: stream for the progress bar, or None.
+        runs_per_task: runs (sample, controller) per Dask task, >= 1. The
+            records do not depend on it.
 
     Returns:
-        The records of the completed samples.
+        The records of the completed samples (a sample is completed when all
+        its runs are).
     """
+    if not (isinstance(runs_per_task, int) and runs_per_task >= 1):
+        raise ValueError(f"runs_per_task = {runs_per_task!r} is out of range: it must be >= 1")
     samples = list(samples)
     controllers = tuple(controllers)
     order = {name: position for position, name in enumerate(controllers)}
@@ -311,30 +365,41 @@ def run_samples(
             engine["address"] = engine["address"] or client.scheduler.address
             engine["startup_s"] = time.perf_counter() - start
             run_start = time.perf_counter()
+            runs = [
+                (sample.index, sample.scenario, name) for sample in samples for name in controllers
+            ]
+            chunks = [
+                runs[start : start + runs_per_task] for start in range(0, len(runs), runs_per_task)
+            ]
+            pending = {sample.index: len(controllers) for sample in samples}
+            partial: dict[int, list] = {sample.index: [] for sample in samples}
             futures = {}
+            task_s = 0.0
             try:
-                for sample in samples:
-                    future = client.submit(
-                        run_sample_task,
-                        run_sample,
-                        sample.index,
-                        sample.scenario,
-                        controllers,
-                        pure=False,
-                    )
-                    futures[future.key] = (future, sample.index)
+                for chunk in chunks:
+                    future = client.submit(run_runs_task, run_sample, chunk, pure=False)
+                    futures[future.key] = (future, chunk)
                 for future in as_completed([future for future, _ in futures.values()]):
-                    index = futures[future.key][1]
+                    chunk = futures[future.key][1]
                     try:
-                        records = future.result()
+                        records, seconds = future.result()
+                        task_s += seconds
                     except Exception as error:
                         records = _failed_records(
-                            index, controllers, f"task failed: {type(error).__name__}: {error}"
+                            chunk, f"task failed: {type(error).__name__}: {error}"
                         )
-                    collect(index, records)
+                    for record in records:
+                        index = record["sample"]
+                        partial[index].append(record)
+                        pending[index] -= 1
+                        if pending[index] == 0:
+                            collect(index, add_pair_violations(partial.pop(index)))
             except KeyboardInterrupt:
                 interrupted = True
                 _quietly(lambda: client.cancel([future for future, _ in futures.values()]))
+            engine["task_s"] = task_s
+            engine["tasks"] = len(chunks)
+            engine["runs_per_task"] = runs_per_task
             engine["run_s"] = time.perf_counter() - run_start
         finally:
             if own_client and client is not None:

@@ -75,7 +75,8 @@ def run_sample(scenario, controller_name: str) -> dict:
 
     Args:
         scenario: a validated Scenario.
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: "IC", "SEA", "MSEA" or "SSM" (the same diagram;
+            only the controller differs).
 
     Returns:
         ``msea_drake.metrics.run_metrics`` of the run, plus ``"violations"``
@@ -92,7 +93,7 @@ SCENE = register_scene(
     "one_dof",
     run_sample,
     default_spread=DEFAULT_SPREAD,
-    controllers=("IC", "SEA", "MSEA"),
+    controllers=("IC", "SEA", "MSEA", "SSM"),
     load_scenario=load_scenario,
     description="Section V: 1-DOF robot, sinusoidal obstacle, compliant point contact",
 )

@@ -30,13 +30,9 @@ SCENE_MODULES = {
     "arm": "msea_drake.campaign.arm",
 }
 
-#: Why a controller a scene lacks is missing (for the error message).
-PENDING_CONTROLLERS = {
-    "SSM": (
-        "the SSM controller (ISO/TS 15066 speed and separation monitoring, "
-        "msea_drake.core.ssm) is not wired into the scene's diagram yet"
-    ),
-}
+#: Why a controller a scene lacks is missing (for the error message), for
+#: controllers that are known but not available everywhere yet.
+PENDING_CONTROLLERS: dict[str, str] = {}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -540,13 +540,27 @@ def paper_parameters_table_markdown(scenario) -> str:
 
 
 def iso_regions_table_markdown() -> str:
-    """The ISO/TS 15066 body-region presets that ``msea_drake.core.bubble`` encodes."""
-    from msea_drake.core.bubble import ISO_TS_15066_BODY_REGIONS
+    """The ISO/TS 15066 body-region table (``msea_drake.core.iso15066``), one row per region."""
+    from msea_drake.core.iso15066 import BODY_REGION_TABLE, BODY_REGIONS
 
-    lines = ["| body region | k [N/mm] | m_H [kg] |", "|---|---|---|"]
-    for region, (stiffness_N_per_m, mass_kg) in ISO_TS_15066_BODY_REGIONS.items():
+    lines = [
+        "| body region | arm name | k [N/mm] | m_H [kg] | F quasi-static [N] "
+        "| F_T transient [N] | E limit [J] | F_T^2 / (2k) [J] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for row in BODY_REGION_TABLE:
+        region = BODY_REGIONS.get(row.name)
+        if region is None:
+            limits = "- | - | - | -"
+        else:
+            derived = "" if row.energy_limit_J is not None else " (derived)"
+            limits = (
+                f"{region.quasi_static_force_N:g} | {region.transient_force_N:g} | "
+                f"{region.energy_limit_J:.2f}{derived} | {region.safe_energy_J:.2f}"
+            )
         lines.append(
-            f"| {region.replace('_', ' ')} | {stiffness_N_per_m / 1000.0:g} | {mass_kg:g} |"
+            f"| `{row.name}` | `{row.short_name}` | {row.stiffness_N_per_mm:g} | "
+            f"{row.effective_mass_kg:g} | {limits} |"
         )
     return "\n".join(lines)
 

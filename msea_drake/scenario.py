@@ -28,7 +28,7 @@ from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
 from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
 from msea_drake.core.estimator import EstimatorParams
-from msea_drake.core.iso15066 import BODY_REGIONS
+from msea_drake.core.iso15066 import BODY_REGIONS, BodyRegion, body_region
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.sinusoid import Sinusoid
@@ -64,8 +64,13 @@ class ObstacleConfig:
             ``bubble.obstacle_mass_kg`` is set.
         bubble: the K functions and dbar_O of eq. (10).
         body_region: an ISO/TS 15066 body region the obstacle stands for
-            (a key of ``msea_drake.core.iso15066.BODY_REGIONS``), or None. A
-            label: ``msea_drake.campaign.regions`` turns it into values.
+            (a key of ``msea_drake.core.iso15066.BODY_REGIONS``), or None. It
+            sets the bubble's obstacle mass and stiffness (m_O = m_H and
+            k_O = k, the K_m and K_s gains of eq. 10), overriding
+            ``bubble.obstacle_mass_kg`` and ``bubble.obstacle_stiffness_n_per_m``,
+            and gives the transient force limit contacts are judged against;
+            the scenario's ``body_region`` section says whether it also sets
+            k_m and E_SAFE.
     """
 
     path: Sinusoid = Sinusoid(offset_m=2.5, amplitude_m=-1.0)
@@ -77,6 +82,52 @@ class ObstacleConfig:
         require_positive("obstacle.mass_kg", self.mass_kg)
         if self.body_region is not None:
             require_choice("obstacle.body_region", self.body_region, tuple(BODY_REGIONS))
+            region = BODY_REGIONS[self.body_region]
+            bubble = self.bubble
+            if (bubble.obstacle_mass_kg, bubble.obstacle_stiffness_n_per_m) != (
+                region.effective_mass_kg,
+                region.stiffness_N_per_m,
+            ):
+                object.__setattr__(
+                    self,
+                    "bubble",
+                    dataclasses.replace(
+                        bubble,
+                        obstacle_mass_kg=region.effective_mass_kg,
+                        obstacle_stiffness_n_per_m=region.stiffness_N_per_m,
+                    ),
+                )
+
+    @property
+    def region(self) -> BodyRegion | None:
+        """The ISO/TS 15066 figures of ``body_region`` (None without one)."""
+        return None if self.body_region is None else body_region(self.body_region)
+
+
+@dataclasses.dataclass(frozen=True)
+class BodyRegionOptions:
+    """What the obstacle's ISO/TS 15066 body region sets besides its bubble.
+
+    With ``obstacle.body_region`` set (and only then):
+
+    Attributes:
+        contact_stiffness: also set the contact stiffness k_m of eq. (3)
+            (``contact.stiffness_N_per_m``) to the region's k, overriding it.
+        safe_energy: also set E_SAFE (``msea.safe_energy_J``) to
+            F_T^2 / (2 k), the energy the region's spring stores at its
+            transient force limit (ISO/TS 15066 Annex A), overriding it.
+    """
+
+    contact_stiffness: bool = False
+    safe_energy: bool = False
+
+    def __post_init__(self):
+        for name in ("contact_stiffness", "safe_energy"):
+            value = getattr(self, name)
+            if not isinstance(value, bool):
+                raise ValueError(
+                    f"body_region.{name} = {value!r} is not allowed: it must be true or false"
+                )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,6 +215,8 @@ class Scenario:
         msea: the multi-stage controller and its FSM thresholds.
         ssm: the speed and separation monitoring baseline (S_p's T_r, a, C,
             Z_d, Z_r, and the nominal k_0, b_0 under the governor).
+        body_region: whether ``obstacle.body_region`` also sets k_m and
+            E_SAFE (see :class:`BodyRegionOptions`).
     """
 
     name: str = "paper"
@@ -181,6 +234,7 @@ class Scenario:
     sea: SeaLimits = SeaLimits()
     msea: MseaParams = MseaParams()
     ssm: SsmParams = SsmParams()
+    body_region: BodyRegionOptions = BodyRegionOptions()
 
     def __post_init__(self):
         require_positive("duration_s", self.duration_s)
@@ -193,6 +247,7 @@ class Scenario:
                 raise ValueError(
                     f"{field.name} = {value!r} is not allowed: it must be a {expected.__name__}"
                 )
+        self._apply_body_region()
         if not isinstance(self.extra_obstacles, tuple) or not all(
             isinstance(extra, ObstacleConfig) for extra in self.extra_obstacles
         ):
@@ -217,6 +272,25 @@ class Scenario:
             )
         # Remark 5: the reference must be trackable within E_max.
         self.msea.check_reference_speed(self.robot.mass_kg, self.reference.max_speed_m_per_s)
+
+    def _apply_body_region(self) -> None:
+        """k_m and E_SAFE from the obstacle's region, as ``body_region`` asks."""
+        region = self.obstacle.region
+        if region is None:
+            return
+        options = self.body_region
+        if options.contact_stiffness and self.contact.stiffness_N_per_m != region.stiffness_N_per_m:
+            contact = dataclasses.replace(self.contact, stiffness_N_per_m=region.stiffness_N_per_m)
+            object.__setattr__(self, "contact", contact)
+        if options.safe_energy and self.msea.safe_energy_J != region.safe_energy_J:
+            msea = dataclasses.replace(self.msea, safe_energy_J=region.safe_energy_J)
+            object.__setattr__(self, "msea", msea)
+
+    @property
+    def transient_force_limit_N(self) -> float | None:
+        """The ISO/TS 15066 transient force limit F_T of the obstacle's region (N), or None."""
+        region = self.obstacle.region
+        return None if region is None else region.transient_force_N
 
     @functools.cached_property
     def metric(self) -> SafetyMetricParams:
@@ -396,6 +470,10 @@ def _leaf_value(expected, value, key: str):
     if expected is str:
         if not isinstance(value, str):
             raise ScenarioError(key, _shown(value), "must be a string")
+        return value
+    if expected is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(key, _shown(value), "must be true or false")
         return value
     return value
 

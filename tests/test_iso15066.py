@@ -1,5 +1,6 @@
 """ISO/TS 15066 formulas and the body-region table."""
 
+import dataclasses
 import math
 
 import pytest
@@ -73,3 +74,83 @@ def test_iso13855_speed_switches_at_half_a_metre():
     assert iso13855_human_speed_m_per_s(0.6) == 1.6
     assert iso13855_human_speed_m_per_s(0.5) == 2.0
     assert iso13855_human_speed_m_per_s(math.nan) == 2.0
+
+
+# ------------------------------------------------- one table, three views
+
+
+def test_the_three_body_region_views_come_from_one_table():
+    from msea_drake.core import body_regions, bubble, iso15066
+
+    assert len(iso15066.BODY_REGION_TABLE) == 12
+    assert set(bubble.ISO_TS_15066_BODY_REGIONS) == {row.name for row in iso15066.BODY_REGION_TABLE}
+    assert len(body_regions.BODY_REGIONS) == len(BODY_REGIONS) == 7
+    for row in iso15066.BODY_REGION_TABLE:
+        k_N_per_m, mass_kg = bubble.ISO_TS_15066_BODY_REGIONS[row.name]
+        assert (k_N_per_m, mass_kg) == (row.stiffness_N_per_mm * 1e3, row.effective_mass_kg)
+        if row.quasi_static_force_N is None:
+            assert row.name not in BODY_REGIONS and row.short_name not in body_regions.BODY_REGIONS
+            continue
+        iso, short = BODY_REGIONS[row.name], body_regions.body_region(row.short_name)
+        assert (iso.name, short.name) == (row.name, row.short_name)
+        assert dataclasses.replace(short, name=iso.name) == iso
+        assert (
+            short.transient_force_limit_N == iso.transient_force_N == 2 * row.quasi_static_force_N
+        )
+        assert (k_N_per_m, mass_kg) == (iso.stiffness_N_per_m, iso.effective_mass_kg)
+        assert isinstance(short, body_regions.BodyRegion)
+    # The arm's names and attribute spellings still work.
+    hand = body_regions.body_region("hand")
+    assert (hand.effective_mass_kg, hand.quasi_static_force_limit_N) == (0.6, 140.0)
+    with pytest.raises(ValueError, match="hand"):
+        body_regions.body_region("hand_fingers")
+
+
+def test_safe_energy_of_a_region_is_its_spring_energy_at_the_transient_limit():
+    hand = body_region("hand_fingers")
+    assert hand.safe_energy_J == pytest.approx(280.0**2 / (2 * 75e3))
+    assert hand.safe_energy_J == pytest.approx(0.5227, abs=1e-4)
+
+
+# ------------------------------------------------- scenario options
+
+
+def test_a_scenario_region_sets_the_bubble_and_optionally_k_m_and_e_safe():
+    from msea_drake.scenario import load_scenario, scenario_from_yaml, scenario_to_yaml
+
+    base = load_scenario()
+    assert base.transient_force_limit_N is None
+    plain = base.with_values({"obstacle.body_region": "forearm_wrist"})
+    forearm = body_region("forearm_wrist")
+    assert plain.obstacle.bubble.obstacle_mass_kg == forearm.effective_mass_kg == 2.0
+    assert plain.obstacle.bubble.obstacle_stiffness_n_per_m == forearm.stiffness_N_per_m
+    assert plain.transient_force_limit_N == 320.0
+    assert plain.contact == base.contact and plain.msea == base.msea  # options off
+    text = (
+        "obstacle:\n  body_region: hand_fingers\n"
+        "body_region:\n  contact_stiffness: true\n  safe_energy: true\n"
+    )
+    scenario = scenario_from_yaml(text)
+    hand = body_region("hand_fingers")
+    assert scenario.contact.stiffness_N_per_m == hand.stiffness_N_per_m
+    assert scenario.msea.safe_energy_J == pytest.approx(hand.safe_energy_J)
+    assert scenario.obstacle.bubble.obstacle_mass_kg == 0.6
+    # The region wins over explicit values, and the YAML round trip holds.
+    explicit = scenario.with_values({"contact.stiffness_N_per_m": 123.0})
+    assert explicit.contact.stiffness_N_per_m == hand.stiffness_N_per_m
+    assert scenario_from_yaml(scenario_to_yaml(scenario)) == scenario
+
+
+def test_bad_region_options_are_refused_by_key():
+    from msea_drake.scenario import ScenarioError, scenario_from_yaml
+
+    with pytest.raises(ScenarioError, match=r"body_region\.safe_energy: 'yes'"):
+        scenario_from_yaml("body_region:\n  safe_energy: 'yes'\n")
+    with pytest.raises(ScenarioError, match=r"obstacle\.body_region"):
+        scenario_from_yaml("obstacle:\n  body_region: nose\n")
+    # E_SAFE from the back (2.5 J) is fine; a region E_SAFE above E_max is refused.
+    with pytest.raises(ValueError, match="safe_energy_J"):
+        scenario_from_yaml(
+            "obstacle:\n  body_region: back_shoulders\nbody_region:\n  safe_energy: true\n"
+            "msea:\n  max_energy_J: 2.0\n"
+        )

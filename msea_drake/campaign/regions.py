@@ -1,9 +1,11 @@
 """ISO/TS 15066 body regions as scenario values.
 
 A scenario names the body region its obstacle stands for in
-``obstacle.body_region``; :func:`body_region_values` turns the region into
-the dotted scenario values it implies, so that the Scenario class itself does
-not change (the campaign applies them right after a draw):
+``obstacle.body_region`` and applies it itself (``ObstacleConfig`` and the
+scenario's ``body_region`` options, ``msea_drake.scenario``).
+:func:`body_region_values` spells out the same dotted scenario values, so a
+campaign records them as parameter columns (it applies them right after a
+draw, which gives the scenario the region would give anyway):
 
 - ``obstacle.bubble.obstacle_mass_kg`` = m_H and
   ``obstacle.bubble.obstacle_stiffness_n_per_m`` = k (the K_m and K_s gains of
@@ -15,7 +17,7 @@ not change (the campaign applies them right after a draw):
   15066 Annex A).
 """
 
-from msea_drake.core.iso15066 import body_region, transferred_energy_J
+from msea_drake.core.iso15066 import body_region
 
 #: Scenario key of the region label.
 BODY_REGION_KEY = "obstacle.body_region"
@@ -46,9 +48,7 @@ def body_region_values(
     if contact_stiffness:
         values["contact.stiffness_N_per_m"] = region.stiffness_N_per_m
     if safe_energy:
-        values["msea.safe_energy_J"] = transferred_energy_J(
-            region.transient_force_N, region.stiffness_N_per_m
-        )
+        values["msea.safe_energy_J"] = region.safe_energy_J
     return values
 
 

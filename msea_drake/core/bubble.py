@@ -50,8 +50,8 @@ impact (phi = pi, the largest angle factor).
 import dataclasses
 import functools
 import math
-from types import MappingProxyType
 
+from msea_drake.core.iso15066 import BODY_REGION_MODELS
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -60,28 +60,11 @@ from msea_drake.core.validation import (
     require_positive,
 )
 
-# ISO/TS 15066:2016 body-region parameters (Annex A, Tables A.2/A.3) as
-# tabulated in docs/parameters.md (source: the values
-# used by ignc-research/IR-DRL collision.py "Based on ISO/TS 15066"; the
-# effective masses agree with other public ISO/TS 15066 tables). Verify
-# against the standard before relying on them.
-# region: (effective spring constant k in N/m, effective mass m_H in kg)
-ISO_TS_15066_BODY_REGIONS = MappingProxyType(
-    {
-        "skull_forehead": (150.0e3, 4.4),
-        "face": (75.0e3, 4.4),
-        "neck": (50.0e3, 1.2),
-        "back_shoulders": (35.0e3, 40.0),
-        "chest": (25.0e3, 40.0),
-        "abdomen": (10.0e3, 40.0),
-        "pelvis": (25.0e3, 40.0),
-        "upper_arm_elbow": (30.0e3, 3.0),
-        "forearm_wrist": (40.0e3, 2.0),
-        "hand_fingers": (75.0e3, 0.6),
-        "thigh": (50.0e3, 75.0),
-        "lower_leg": (60.0e3, 75.0),
-    }
-)
+# ISO/TS 15066:2016 body-region parameters (Annex A, Tables A.2/A.3):
+# region: (effective spring constant k in N/m, effective mass m_H in kg), every
+# region of the package's one table (msea_drake.core.iso15066, where the
+# sources are cited), including those without a transient force limit.
+ISO_TS_15066_BODY_REGIONS = BODY_REGION_MODELS
 
 
 def _optional_non_negative(name: str, value: float | None) -> float | None:

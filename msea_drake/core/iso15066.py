@@ -21,31 +21,44 @@ Two collaborative-operation modes of ISO/TS 15066 are covered:
   force F (Annex A eq. A.2), so the largest allowed relative speed is
   v = F_T / sqrt(mu k) with mu = (1/m_H + 1/m_R)^-1 (eqs. A.3 and A.6).
 
-``BODY_REGIONS`` holds a minimal body-region table with the same fields as the
-arm scene's table (``msea_drake.core.body_regions``); the two are to be merged
-into one (the arm's), this one exists so that the campaign code and its tests
-do not depend on it. Sources of the numbers (ISO/TS 15066:2016 Annex A,
-Tables A.2 and A.3, as reproduced in public code; verify against the standard
-before relying on them):
+This module holds the one body-region table of the package
+(:data:`BODY_REGION_TABLE`); every other view is derived from it:
+
+* :data:`BODY_REGIONS` (here): the regions where ISO/TS 15066 permits
+  transient contact, as :class:`BodyRegion` entries with their force and
+  energy limits, under ISO-style names ("hand_fingers", "forearm_wrist", ...);
+* ``msea_drake.core.body_regions.BODY_REGIONS``: the same entries under the
+  arm scene's short names ("hand", "forearm", "upper_arm", ...);
+* ``msea_drake.core.bubble.ISO_TS_15066_BODY_REGIONS``: (k, m_H) of every
+  region, including those without a transient limit, for eq. (10)'s K_m and
+  K_s.
+
+Sources of the numbers (ISO/TS 15066:2016 Annex A, Tables A.2 and A.3, as
+reproduced in public code; the standard itself is not freely available, so
+verify against it before relying on them):
 
 * stiffness k and effective mass m_H: ignc-research/IR-DRL ``collision.py``
-  ("Based on ISO/TS 15066");
+  ("Based on ISO/TS 15066"); the effective masses agree with other public
+  ISO/TS 15066 tables;
 * quasi-static force limits, and transient = 2 x quasi-static: the public
   ISO 10218-2:2025 Annex A PFL calculators (same values as ISO/TS 15066
-  Table A.2);
+  Table A.2; ISO 10218-2:2025 carries over the ISO/TS 15066 body model);
 * energy limits: JakobThumm/sara-shield configuration ("From ISO/TS
-  15066:2016") where it gives one (chest, upper arm, forearm, hand); the others
-  are F_T^2 / (2 k) (marked "derived"), which agrees with the sara-shield
-  values within 7 %.
+  15066:2016") where it gives one (chest 1.6 J, upper arm 1.5 J, forearm
+  1.3 J, hand 0.49 J); the others are E = F_T^2 / (2 k) (marked "derived"),
+  which agrees with the sara-shield values within 7 % (hand 0.52 J against
+  0.49 J, forearm 1.28 J against 1.3 J, chest 1.57 J against 1.6 J).
 
-The head, face and neck are left out: ISO/TS 15066 does not permit transient
-contact with them, and the thighs and lower legs because no confirmed force
-limit was found.
+The skull, face and neck carry no transient limit here (ISO/TS 15066 does not
+permit transient contact with them; the public quasi-static figures found
+for them are unconfirmed), nor do the thighs and lower legs (no confirmed
+force limit found): they keep k and m_H only, for the bubble.
 """
 
 import dataclasses
 import math
 from types import MappingProxyType
+from typing import NamedTuple
 
 from msea_drake.core.validation import (
     require_choice,
@@ -66,7 +79,9 @@ class BodyRegion:
     """Biomechanical limits of one body region (ISO/TS 15066 Annex A).
 
     Attributes:
-        name: snake_case region name, e.g. "hand_fingers".
+        name: snake_case region name, e.g. "hand_fingers" (the arm scene's
+            view ``msea_drake.core.body_regions`` names the same entries
+            "hand", ...).
         effective_mass_kg: m_H, the region's effective mass (Table A.3), > 0.
         stiffness_N_per_m: k, its effective spring constant (Table A.3), > 0.
         quasi_static_force_N: the quasi-static (clamping) force limit (Table
@@ -84,17 +99,71 @@ class BodyRegion:
     energy_limit_J: float
 
     def __post_init__(self):
+        if not self.name or not isinstance(self.name, str):
+            raise ValueError(f"name = {self.name!r} is not allowed: it must be a non-empty str")
         for field in dataclasses.fields(self):
             if field.name != "name":
                 require_positive(f"{self.name}.{field.name}", getattr(self, field.name))
 
+    @property
+    def quasi_static_force_limit_N(self) -> float:
+        """The quasi-static force limit (N), the arm scene's name for it."""
+        return self.quasi_static_force_N
 
-def _region(name, stiffness_N_per_mm, mass_kg, quasi_static_N, energy_J=None):
-    transient_N = 2.0 * quasi_static_N
-    stiffness_N_per_m = stiffness_N_per_mm * 1e3
-    if energy_J is None:  # derived: E = F_T^2 / (2 k)
-        energy_J = transferred_energy_J(transient_N, stiffness_N_per_m)
-    return BodyRegion(name, mass_kg, stiffness_N_per_m, quasi_static_N, transient_N, energy_J)
+    @property
+    def transient_force_limit_N(self) -> float:
+        """The transient force limit F_T (N), the arm scene's name for it."""
+        return self.transient_force_N
+
+    @property
+    def safe_energy_J(self) -> float:
+        """E = F_T^2 / (2 k): the energy the region's spring stores at F_T (J).
+
+        The E_SAFE a scenario derives from the region
+        (scenario option ``body_region.safe_energy``).
+        """
+        return transferred_energy_J(self.transient_force_N, self.stiffness_N_per_m)
+
+
+class BodyRegionRow(NamedTuple):
+    """One row of :data:`BODY_REGION_TABLE` (units as stored in the sources).
+
+    Attributes:
+        name: ISO-style snake_case name.
+        short_name: the arm scene's name for it.
+        stiffness_N_per_mm: k (N/mm, as Table A.3 gives it).
+        effective_mass_kg: m_H (kg).
+        quasi_static_force_N: quasi-static limit (N), or None (no transient
+            contact permitted, or no confirmed figure).
+        energy_limit_J: energy limit (J) from sara-shield, or None (derived
+            as F_T^2 / (2 k) when the region has a force limit).
+    """
+
+    name: str
+    short_name: str
+    stiffness_N_per_mm: float
+    effective_mass_kg: float
+    quasi_static_force_N: float | None
+    energy_limit_J: float | None
+
+
+#: The one body-region table (sources: see the module docstring).
+BODY_REGION_TABLE = (
+    BodyRegionRow("skull_forehead", "skull", 150.0, 4.4, None, None),
+    BodyRegionRow("face", "face", 75.0, 4.4, None, None),
+    BodyRegionRow("neck", "neck", 50.0, 1.2, None, None),
+    BodyRegionRow("back_shoulders", "back_shoulders", 35.0, 40.0, 210.0, None),  # E derived
+    BodyRegionRow("chest", "chest", 25.0, 40.0, 140.0, 1.6),
+    BodyRegionRow("abdomen", "abdomen", 10.0, 40.0, 110.0, None),  # E derived
+    BodyRegionRow("pelvis", "pelvis", 25.0, 40.0, 180.0, None),  # E derived
+    BodyRegionRow("upper_arm_elbow", "upper_arm", 30.0, 3.0, 150.0, 1.5),
+    BodyRegionRow("forearm_wrist", "forearm", 40.0, 2.0, 160.0, 1.3),
+    BodyRegionRow("hand_fingers", "hand", 75.0, 0.6, 140.0, 0.49),
+    BodyRegionRow("thigh", "thigh", 50.0, 75.0, None, None),
+    BodyRegionRow("lower_leg", "lower_leg", 60.0, 75.0, None, None),
+)
+
+_N_PER_MM = 1e3
 
 
 def transferred_energy_J(force_N: float, stiffness_N_per_m: float) -> float:
@@ -111,19 +180,45 @@ def transferred_energy_J(force_N: float, stiffness_N_per_m: float) -> float:
     return force_N * force_N / (2.0 * stiffness_N_per_m)
 
 
-# Sources: see the module docstring. (name, k in N/mm, m_H in kg, F_qs in N, E in J)
+def _region(row: BodyRegionRow, name: str) -> BodyRegion:
+    stiffness_N_per_m = row.stiffness_N_per_mm * _N_PER_MM
+    transient_N = 2.0 * row.quasi_static_force_N
+    energy_J = row.energy_limit_J
+    if energy_J is None:  # derived: E = F_T^2 / (2 k)
+        energy_J = transferred_energy_J(transient_N, stiffness_N_per_m)
+    return BodyRegion(
+        name,
+        row.effective_mass_kg,
+        stiffness_N_per_m,
+        row.quasi_static_force_N,
+        transient_N,
+        energy_J,
+    )
+
+
+#: (k in N/m, m_H in kg) of every region of the table, by ISO-style name.
+BODY_REGION_MODELS = MappingProxyType(
+    {
+        row.name: (row.stiffness_N_per_mm * _N_PER_MM, row.effective_mass_kg)
+        for row in BODY_REGION_TABLE
+    }
+)
+
+#: The regions with a transient force limit, by ISO-style name.
 BODY_REGIONS = MappingProxyType(
     {
-        region.name: region
-        for region in (
-            _region("back_shoulders", 35.0, 40.0, 210.0),  # energy derived
-            _region("chest", 25.0, 40.0, 140.0, 1.6),
-            _region("abdomen", 10.0, 40.0, 110.0),  # energy derived
-            _region("pelvis", 25.0, 40.0, 180.0),  # energy derived
-            _region("upper_arm_elbow", 30.0, 3.0, 150.0, 1.5),
-            _region("forearm_wrist", 40.0, 2.0, 160.0, 1.3),
-            _region("hand_fingers", 75.0, 0.6, 140.0, 0.49),
-        )
+        row.name: _region(row, row.name)
+        for row in BODY_REGION_TABLE
+        if row.quasi_static_force_N is not None
+    }
+)
+
+#: The same regions under the arm scene's short names (entries named so).
+BODY_REGIONS_BY_SHORT_NAME = MappingProxyType(
+    {
+        row.short_name: _region(row, row.short_name)
+        for row in BODY_REGION_TABLE
+        if row.quasi_static_force_N is not None
     }
 )
 

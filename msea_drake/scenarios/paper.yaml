@@ -76,3 +76,6 @@ ssm:                          # ISO/TS 15066 speed and separation monitoring bas
   control_period_s: 0.001     # = T_R
   stiffness_N_per_m: 100.0    # k_0 under the governor (IC's)
   damping_N_s_per_m: 20.0     # b_0
+body_region:                  # with obstacle.body_region set (ISO/TS 15066 presets)
+  contact_stiffness: false    # true: k_m = the region's k
+  safe_energy: false          # true: E_SAFE = F_T^2 / (2 k)

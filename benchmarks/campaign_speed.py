@@ -122,6 +122,8 @@ def _external_cluster_check(samples, serial_records) -> dict:
                     ],
                     stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL,
+                    # As docs/campaigns.md advises for hand-started workers.
+                    env={**os.environ, "DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED": "False"},
                 )
             )
         deadline = time.monotonic() + 120.0

@@ -47,6 +47,9 @@ class SceneSpec:
         load_scenario: ``load_scenario(path or None) -> scenario``: the base
             scenario (``--scenario``; None: the scene's default).
         description: one line for ``--help`` and the docs.
+        reproduce_command: ``(scenario_path, scenario, controller, out_dir)
+            -> str``, the command line that re-runs one sample's controller
+            (violations.csv); None: the paper job's (``msea-drake paper``).
     """
 
     name: str
@@ -55,6 +58,7 @@ class SceneSpec:
     controllers: tuple
     load_scenario: Callable
     description: str = ""
+    reproduce_command: Callable | None = None
 
 
 _SCENES: dict[str, SceneSpec] = {}
@@ -68,13 +72,29 @@ def register_scene(
     controllers: tuple = ("IC", "SEA", "MSEA"),
     load_scenario: Callable,
     description: str = "",
+    reproduce_command: Callable | None = None,
 ) -> SceneSpec:
-    """Registers (or replaces) a scene; returns its spec (fields as in SceneSpec)."""
+    """Registers (or replaces) a scene; returns its spec (fields as in SceneSpec).
+
+    This is the campaign's one registration point (see docs/campaigns.md,
+    "Adding a scene"): call it from the module ``SCENE_MODULES[name]`` names.
+    """
     spec = SceneSpec(
-        name, run_sample, default_spread, tuple(controllers), load_scenario, description
+        name,
+        run_sample,
+        default_spread,
+        tuple(controllers),
+        load_scenario,
+        description,
+        reproduce_command,
     )
     _SCENES[name] = spec
     return spec
+
+
+def registered_scene(name: str) -> SceneSpec | None:
+    """The scene ``name`` if it is registered in this process, else None (no import)."""
+    return _SCENES.get(name)
 
 
 def get_scene(name: str) -> SceneSpec:

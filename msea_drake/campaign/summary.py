@@ -300,8 +300,13 @@ def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: P
     )
 
 
-def violation_rows(frame, samples, out_dir: Path) -> list[dict]:
-    """One row per invariant violation, ISO exceedance and failed run (with its command)."""
+def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> list[dict]:
+    """One row per invariant violation, ISO exceedance and failed run (with its command).
+
+    ``command(scenario_path, scenario, controller, out_dir)`` gives the line
+    that re-runs one (the scene's ``reproduce_command``; default: the paper
+    job's).
+    """
     import pandas as pd
 
     by_index = {sample.index: sample for sample in samples}
@@ -337,7 +342,7 @@ def violation_rows(frame, samples, out_dir: Path) -> list[dict]:
         scenario_path = out_dir / "scenarios" / f"sample_{row['sample']:05d}.yaml"
         if not scenario_path.exists():
             write_scenario_yaml(sample.scenario, scenario_path)
-        command = reproduce_command(
+        line = command(
             scenario_path,
             sample.scenario,
             row["controller"],
@@ -350,10 +355,19 @@ def violation_rows(frame, samples, out_dir: Path) -> list[dict]:
                     "controller": row["controller"],
                     **violation,
                     "scenario": str(scenario_path),
-                    "command": command,
+                    "command": line,
                 }
             )
     return rows
+
+
+def _scene_command(scene_name):
+    from msea_drake.campaign.scenes import registered_scene
+
+    spec = registered_scene(scene_name) if isinstance(scene_name, str) else None
+    if spec is None or spec.reproduce_command is None:
+        return reproduce_command
+    return spec.reproduce_command
 
 
 def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -> dict:
@@ -377,7 +391,7 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
     frame = results_frame(result_rows(samples, result.records))
     frame.to_parquet(out_dir / "results.parquet", index=False)
     violations = pd.DataFrame(
-        violation_rows(frame, samples, out_dir),
+        violation_rows(frame, samples, out_dir, _scene_command(campaign.get("scene"))),
         columns=[
             "sample",
             "controller",

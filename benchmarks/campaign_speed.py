@@ -23,7 +23,10 @@ comes from each task running slower next to the other, i.e. from the
 machine), and a calibration before every repeat and at the end: the same pure-Python
 loop in 1 and in 2 processes at once (``machine_speedup_2_vs_1``, their
 median: what the two cores give while the benchmark runs);
-``efficiency = speedup_2_vs_1 / machine_speedup_2_vs_1``.
+``efficiency = speedup_2_vs_1 / machine_speedup_2_vs_1``; and the same runs
+in a plain 2-process ``multiprocessing`` pool, one at a time and two at a
+time (``pool_speedup_2_vs_1``: the speed-up of the simulation workload
+itself without Dask, the engine's baseline measured in the same run).
 
 Prints one JSON object. The machine may be shared: ``load_average`` is
 reported so that a low speedup can be read against it.
@@ -60,6 +63,25 @@ def _spin(loops: int) -> float:
     for value in range(loops):
         total += value * value % 7
     return time.perf_counter() - start
+
+
+def _plain_run(run) -> float:
+    """One (scenario, controller) run in a plain process; returns its duration (s)."""
+    scenario, controller = run
+    start = time.perf_counter()
+    run_sample(scenario, controller)
+    return time.perf_counter() - start
+
+
+def _pool_times(pool, runs) -> tuple[float, float]:
+    """The runs one at a time, then two at a time, in a plain 2-process pool (s)."""
+    start = time.perf_counter()
+    for run in runs:
+        pool.apply(_plain_run, (run,))
+    one = time.perf_counter() - start
+    start = time.perf_counter()
+    pool.map(_plain_run, runs, chunksize=1)
+    return one, time.perf_counter() - start
 
 
 def _machine_speedup(loops: int = 6_000_000, repeats: int = 2) -> dict:
@@ -190,8 +212,13 @@ def main() -> None:
         for _, client in clusters.values():
             run_samples(run_sample, samples[:2], CONTROLLERS, client=client, progress=None)
         calibrations = []
+        runs = [(sample.scenario, name) for sample in samples for name in CONTROLLERS]
+        pool = multiprocessing.get_context("spawn").Pool(2)
+        pool.map(_plain_run, runs[:2], chunksize=1)  # import and warm up both processes
+        pool_times = []
         for _ in range(args.repeats):
             calibrations.append(_machine_speedup())
+            pool_times.append(_pool_times(pool, runs))
             for workers in (1, 2):
                 client = clusters[workers][1]
                 result = run_samples(
@@ -208,6 +235,8 @@ def main() -> None:
                 )
                 identical = identical and records_equal(result.records, serial.records)
         calibrations.append(_machine_speedup())
+        pool.close()
+        pool.join()
     finally:
         for cluster, client in clusters.values():
             client.close()
@@ -230,8 +259,22 @@ def main() -> None:
         "utilisation_1": round(statistics.median(utilisation[1]), 3),
         "utilisation_2": round(statistics.median(utilisation[2]), 3),
         "speedup_2_vs_1": round(median_1 / median_2, 3),
+        # Each 1-worker run against the 2-worker run right after it: less
+        # sensitive to a load that drifts over the benchmark.
+        "speedup_paired_median": round(
+            statistics.median(one / two for one, two in zip(times[1], times[2], strict=True)), 3
+        ),
         "goal_speedup": 1.6,
         "machine_calibration": calibrations,
+        # The same runs in a plain 2-process multiprocessing pool, no Dask:
+        # what two processes get on this very workload at this time.
+        "pool_one_at_a_time_s": [round(one, 3) for one, _ in pool_times],
+        "pool_two_at_a_time_s": [round(two, 3) for _, two in pool_times],
+        "pool_speedup_2_vs_1": round(
+            statistics.median(one for one, _ in pool_times)
+            / statistics.median(two for _, two in pool_times),
+            3,
+        ),
         "machine_speedup_2_vs_1": round(machine, 3),
         "efficiency": round(median_1 / median_2 / machine, 3),
         "identical": identical,

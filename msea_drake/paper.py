@@ -4,7 +4,7 @@
 output folder:
 
 - ``summary.json``: ``{"scenario": ..., "controllers": {"IC": M, "SEA": M,
-  "MSEA": M, "SSM": M}, "claims": ..., "versions": ...}`` with M from
+  "SSM": M, "MSEA": M}, "claims": ..., "versions": ...}`` with M from
   :func:`msea_drake.metrics.run_metrics`;
 - the figure PNGs equivalent to the paper's Figs. 8-12 (and the MSEA
   safety metric);
@@ -137,8 +137,8 @@ def run_paper(
     Args:
         scenario: the experiment (seed and duration included).
         out_dir: output folder (created).
-        controllers: subset of ``CONTROLLER_NAMES`` ("IC", "SEA", "MSEA",
-            "SSM"); the claims compare IC, SEA and MSEA.
+        controllers: subset of ``CONTROLLER_NAMES`` ("IC", "SEA", "SSM",
+            "MSEA"); the claims compare IC, SEA and MSEA.
         replay: write replay.html (needs "MSEA" in controllers).
         figures: write the PNG figures.
         meshcat: an existing Meshcat to show the MSEA run in (the replay is

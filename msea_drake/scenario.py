@@ -42,13 +42,15 @@ from msea_drake.core.validation import (
     require_positive,
 )
 
-#: The controllers a scenario can name, and how each is built from it.
+#: The controllers a scenario can name, and how each is built from it: the
+#: baselines first (IC, SEA and the ISO/TS 15066 speed and separation
+#: monitoring baseline SSM, core/ssm.py), the paper's MSEA last. This order
+#: is the default column order of the paper job's table.
 CONTROLLER_FACTORIES = {
     "IC": lambda scenario: ImpedanceController(scenario.robot, scenario.ic),
     "SEA": lambda scenario: SeaController(scenario.robot, scenario.sea),
-    "MSEA": lambda scenario: MseaController(scenario.robot, scenario.msea),
-    # The ISO/TS 15066 speed and separation monitoring baseline (core/ssm.py).
     "SSM": lambda scenario: SsmController(scenario.robot, scenario.ssm),
+    "MSEA": lambda scenario: MseaController(scenario.robot, scenario.msea),
 }
 CONTROLLER_NAMES = tuple(CONTROLLER_FACTORIES)
 

@@ -75,7 +75,7 @@ def run_sample(scenario, controller_name: str) -> dict:
 
     Args:
         scenario: a validated Scenario.
-        controller_name: "IC", "SEA", "MSEA" or "SSM" (the same diagram;
+        controller_name: "IC", "SEA", "SSM" or "MSEA" (the same diagram;
             only the controller differs).
 
     Returns:
@@ -93,7 +93,7 @@ SCENE = register_scene(
     "one_dof",
     run_sample,
     default_spread=DEFAULT_SPREAD,
-    controllers=("IC", "SEA", "MSEA", "SSM"),
+    controllers=("IC", "SEA", "SSM", "MSEA"),
     load_scenario=load_scenario,
     description="Section V: 1-DOF robot, sinusoidal obstacle, compliant point contact",
 )

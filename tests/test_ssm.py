@@ -318,3 +318,11 @@ def test_ssm_on_the_slider_stops_before_the_protective_distance(approach):
     )
     assert np.any(ic_protective > ic_gap)
     assert np.max(np.abs(ic.interaction_force_N)) > 10.0
+
+
+def test_a_glitched_huge_speed_keeps_the_state_finite():
+    controller = SsmController(ROBOT)
+    state, _ = controller.step(controller.initial_state(), _input(separation=1.5))
+    state, out = controller.step(state, _input(velocity=1e200, separation=0.5, time_s=1e-3))
+    assert all(math.isfinite(value) for value in state)
+    assert -ROBOT.max_force_N <= out.force_N < 0.0  # brakes, within F_m

@@ -295,6 +295,10 @@ class SsmState(NamedTuple):
     initialized: float = 0.0
 
 
+#: Cap of the S_p kept in the state (m): beyond any perception range.
+_MAX_DISTANCE_M = 1e9
+
+
 def _trusted(inputs: ControllerInput) -> bool:
     """False when the robot state cannot be trusted (zero force is the safe side)."""
     return (
@@ -408,7 +412,10 @@ class SsmController:
             governed_position_m=governed,
             governed_speed_m_per_s=governed_speed,
             allowed_speed_m_per_s=allowed,
-            protective_distance_m=protective_distance_m(velocity, human_speed, params),
+            # Finite even for a glitched speed (v^2 would overflow).
+            protective_distance_m=min(
+                protective_distance_m(velocity, human_speed, params), _MAX_DISTANCE_M
+            ),
             human_speed_m_per_s=human_speed,
             protective_stop=1.0 if stopping else 0.0,
             separation_m=separation if math.isfinite(separation) else 0.0,

@@ -294,3 +294,34 @@ def test_cli_serial_campaign_writes_every_output(tmp_path, capsys):
     frame = pd.read_parquet(out / "results.parquet")
     assert len(frame) == 4 and frame["error"].isna().all()
     assert (frame["sim_time_s"] > 0.29).all()
+
+
+def test_a_registered_scene_plugs_in_with_its_own_reproduce_command(tmp_path):
+    """The one registration point: register_scene, then every piece finds the scene."""
+    from msea_drake.campaign import scenes
+
+    def command(scenario_path, scenario, controller, out_dir):
+        return f"my-arm-job --scenario {scenario_path} --controller {controller}"
+
+    spec = scenes.register_scene(
+        "fake_scene",
+        fake_run_sample,
+        default_spread=FAKE_SPREAD,
+        load_scenario=lambda path: Scenario(),
+        controllers=CONTROLLERS,
+        reproduce_command=command,
+    )
+    try:
+        assert scenes.get_scene("fake_scene") is spec
+        assert scenes.check_controllers(spec, ["ic", "MSEA"]) == ("IC", "MSEA")
+        with pytest.raises(ValueError, match="does not provide it"):
+            scenes.check_controllers(spec, ["SSM"])
+        samples = draw_samples(spec.load_scenario(None), spec.default_spread, 6, campaign_seed=4)
+        result = run_samples(spec.run_sample, samples, CONTROLLERS, serial=True, progress=None)
+        write_outputs(tmp_path, samples, result, {"scene": "fake_scene"}, CONTROLLERS)
+        violations = pd.read_csv(tmp_path / "violations.csv")
+        assert len(violations) and all(
+            line.startswith("my-arm-job --scenario") for line in violations["command"]
+        )
+    finally:
+        scenes._SCENES.pop("fake_scene", None)

@@ -261,6 +261,9 @@ def main() -> None:
         "speedup_2_vs_1": round(median_1 / median_2, 3),
         # Each 1-worker run against the 2-worker run right after it: less
         # sensitive to a load that drifts over the benchmark.
+        "speedup_paired": [
+            round(one / two, 3) for one, two in zip(times[1], times[2], strict=True)
+        ],
         "speedup_paired_median": round(
             statistics.median(one / two for one, two in zip(times[1], times[2], strict=True)), 3
         ),

@@ -32,11 +32,11 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 # Okabe-Ito colour-blind-safe palette: the three controllers are blue,
-# orange and bluish green; limits are near-black dashed lines labelled at the
-# right edge, the tank is reddish purple, so no limit shares a controller's
-# colour.
-CONTROLLER_COLORS = {"IC": "#0072B2", "SEA": "#E69F00", "MSEA": "#009E73"}
-CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-"}
+# orange and bluish green, the SSM baseline sky blue and dashed; limits are
+# near-black dashed lines labelled at the right edge, the tank is reddish
+# purple, so no limit shares a controller's colour.
+CONTROLLER_COLORS = {"IC": "#0072B2", "SEA": "#E69F00", "MSEA": "#009E73", "SSM": "#56B4E9"}
+CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-", "SSM": "--"}
 LIMIT_COLOR = "#1a1a1a"
 TANK_COLOR = "#CC79A7"
 REFERENCE_COLOR = "#000000"
@@ -181,6 +181,7 @@ INTERPRETATION_OPTIONS = (
     ("eq. (11) no sigma floor", {"estimator.noise_sigma_floor_m": 0.0}),
     ("eq. (15) literal a*", {"msea.braking_plan_mode": "literal"}),
     ("eq. (17) ramp to k_0", {"msea.stiffness_ramp_target": "contact_stiffness"}),
+    ("eq. (17) hand-over target moving away too", {"msea.stiffness_ramp_target": "handover"}),
 )
 
 OPTION_COLUMNS = (
@@ -434,8 +435,67 @@ UNSTATED_PARAMETERS = (
         "eq. (17) target",
         "msea.stiffness_ramp_target",
         "",
-        "`handover`: ramp to the stiffness Stage III will apply; `contact_stiffness` is "
-        "literal eq. (17) (ramp to k_0).",
+        "`handover` (the default): ramp to the stiffness Stage III will apply; "
+        "`handover_closing`: the same while closing in, k_0 while moving away (an obstacle "
+        "that retreats after contact, as here); `contact_stiffness` is literal eq. (17) "
+        "(ramp to k_0).",
+    ),
+    UnstatedParameter(
+        "T_r (SSM)",
+        "ssm.reaction_time_s",
+        "s",
+        "reaction time of the SSM baseline's S_p (ISO/TS 15066 eq. 1): the 20 ms sensor "
+        "period plus the estimator window, controller and stop latency.",
+    ),
+    UnstatedParameter(
+        "a (SSM)",
+        "ssm.deceleration_m_per_s2",
+        "m/s^2",
+        "the braking deceleration S_p assumes and the protective stop applies: a tenth of "
+        "a_m, a conservative guarantee.",
+    ),
+    UnstatedParameter(
+        "C (SSM)",
+        "ssm.intrusion_distance_m",
+        "m",
+        "intrusion distance of S_p: 0, the range is measured to the obstacle's surface.",
+    ),
+    UnstatedParameter(
+        "Z_d (SSM)",
+        "ssm.sensor_uncertainty_m",
+        "m",
+        "sensor position uncertainty of S_p: 3 sigma of the 5 mm range noise.",
+    ),
+    UnstatedParameter(
+        "Z_r (SSM)",
+        "ssm.robot_uncertainty_m",
+        "m",
+        "robot position uncertainty of S_p: 0, the slider's position is exact.",
+    ),
+    UnstatedParameter(
+        "v_max (SSM)",
+        "ssm.max_speed_m_per_s",
+        "m/s",
+        "speed limit of the governed reference x_G: above the reference's 2 m/s, so only "
+        "S_p limits it.",
+    ),
+    UnstatedParameter(
+        "T (SSM)",
+        "ssm.control_period_s",
+        "s",
+        "the governor's tick: must equal T_R.",
+    ),
+    UnstatedParameter(
+        "k_0 (SSM)",
+        "ssm.stiffness_N_per_m",
+        "N/m",
+        "nominal impedance under the governor: IC's k_0, so SSM is IC away from the obstacle.",
+    ),
+    UnstatedParameter(
+        "b_0 (SSM)",
+        "ssm.damping_N_s_per_m",
+        "N s/m",
+        "IC's b_0.",
     ),
     UnstatedParameter(
         "contact dissipation",
@@ -483,13 +543,27 @@ def paper_parameters_table_markdown(scenario) -> str:
 
 
 def iso_regions_table_markdown() -> str:
-    """The ISO/TS 15066 body-region presets that ``msea_drake.core.bubble`` encodes."""
-    from msea_drake.core.bubble import ISO_TS_15066_BODY_REGIONS
+    """The ISO/TS 15066 body-region table (``msea_drake.core.iso15066``), one row per region."""
+    from msea_drake.core.iso15066 import BODY_REGION_TABLE, BODY_REGIONS
 
-    lines = ["| body region | k [N/mm] | m_H [kg] |", "|---|---|---|"]
-    for region, (stiffness_N_per_m, mass_kg) in ISO_TS_15066_BODY_REGIONS.items():
+    lines = [
+        "| body region | arm name | k [N/mm] | m_H [kg] | F quasi-static [N] "
+        "| F_T transient [N] | E limit [J] | F_T^2 / (2k) [J] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for row in BODY_REGION_TABLE:
+        region = BODY_REGIONS.get(row.name)
+        if region is None:
+            limits = "- | - | - | -"
+        else:
+            derived = "" if row.energy_limit_J is not None else " (derived)"
+            limits = (
+                f"{region.quasi_static_force_N:g} | {region.transient_force_N:g} | "
+                f"{region.energy_limit_J:.2f}{derived} | {region.safe_energy_J:.2f}"
+            )
         lines.append(
-            f"| {region.replace('_', ' ')} | {stiffness_N_per_m / 1000.0:g} | {mass_kg:g} |"
+            f"| `{row.name}` | `{row.short_name}` | {row.stiffness_N_per_mm:g} | "
+            f"{row.effective_mass_kg:g} | {limits} |"
         )
     return "\n".join(lines)
 

@@ -187,7 +187,10 @@ class Controller(Protocol):
     state (a Drake Context, or a variable in a real control loop).
     """
 
-    #: True when the controller reads ``ControllerInput.stage`` (MSEA).
+    #: True when the controller reads ``ControllerInput.stage`` (MSEA). A
+    #: controller may also set ``reads_decision = True`` to receive the FSM's
+    #: distances and closing speed without having stages (SSM); by default
+    #: adapters take ``has_stages`` for it.
     has_stages: bool
 
     def initial_state(self) -> ControllerState:

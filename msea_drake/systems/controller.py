@@ -104,7 +104,11 @@ class TankImpedanceController(LeafSystem):
         if not (math.isfinite(period_s) and period_s > 0.0):
             raise ValueError(f"control_period_s = {period_s!r} is out of range: it must be > 0")
         self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
-        self._reads_decision = controller.has_stages or self._num_obstacles > 1
+        # A controller may read the FSM's decision (separation, closing speed)
+        # without having stages of its own (SSM): ``reads_decision``.
+        self._reads_decision = (
+            getattr(controller, "reads_decision", controller.has_stages) or self._num_obstacles > 1
+        )
         self._axes_port = self.DeclareVectorInputPort(
             "contact_axes", AXIS_SIZE * self._num_obstacles
         )

@@ -262,9 +262,12 @@ def test_flatten_metrics_keeps_scalars_and_counts_lists():
     assert flat == {"a_N": 1.0, "b": None, "c_I": 2.0, "d_count": 2, "e": None}
 
 
-def test_cli_refuses_the_arm_scene_and_unknown_controllers_clearly(tmp_path, capsys):
-    assert main(["campaign", "--scene", "arm", "--samples", "2", "--out", str(tmp_path)]) == 2
-    assert "scene 'arm' is not available yet" in capsys.readouterr().err
+def test_cli_refuses_unknown_scenes_and_controllers_clearly(tmp_path, capsys):
+    assert main(["campaign", "--scene", "moon", "--samples", "2", "--out", str(tmp_path)]) == 2
+    assert "moon" in capsys.readouterr().err
+    argv = ["campaign", "--scene", "arm", "--samples", "2", "--controllers", "SSM"]
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    assert "scene 'arm' does not provide it" in capsys.readouterr().err
     assert main(["campaign", "--samples", "2", "--runs-per-task", "0", "--out", "x"]) == 2
     assert "--runs-per-task = 0 is out of range" in capsys.readouterr().err
     assert main(["campaign", "--samples", "2", "--controllers", "XYZ", "--out", "x"]) == 2

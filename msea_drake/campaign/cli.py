@@ -19,10 +19,6 @@ from msea_drake.campaign.sampling import draw_samples, load_spread
 from msea_drake.campaign.scenes import SCENE_MODULES, check_controllers, get_scene
 from msea_drake.campaign.summary import write_outputs
 
-#: Simulated time per run (s) without --duration: pi covers Section V's first
-#: approach, contact and release.
-DEFAULT_DURATION_S = 3.141592653589793
-
 
 def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     """Adds ``campaign`` to the main CLI's sub-parsers; returns its parser."""
@@ -45,11 +41,17 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--samples", type=int, default=None, help="number of scenarios N")
     parser.add_argument("--seed", type=int, default=0, help="campaign seed S (default 0)")
     parser.add_argument(
-        "--duration", type=float, default=None, help="simulated time per run in s (default: pi)"
+        "--duration",
+        type=float,
+        default=None,
+        help="simulated time per run in s (default: pi on one_dof, the scenario's on arm)",
     )
     parser.add_argument("--vary", type=Path, default=None, help="spread YAML (default: built in)")
     parser.add_argument(
-        "--scenario", type=Path, default=None, help="base scenario YAML (default: the paper's)"
+        "--scenario",
+        type=Path,
+        default=None,
+        help="base scenario YAML (default: the scene's: paper.yaml, arm.yaml)",
     )
     parser.add_argument(
         "--controllers",
@@ -104,8 +106,9 @@ def prepare_campaign(args):
     if args.vary is not None:
         spread = load_spread(args.vary, default=scene.default_spread)
     base = scene.load_scenario(args.scenario)
-    duration_s = DEFAULT_DURATION_S if args.duration is None else args.duration
-    base = base.with_values({"duration_s": duration_s})
+    duration_s = scene.default_duration_s if args.duration is None else args.duration
+    if duration_s is not None:
+        base = base.with_values({"duration_s": duration_s})
     return scene, base, spread, controllers
 
 

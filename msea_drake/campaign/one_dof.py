@@ -69,6 +69,10 @@ DEFAULT_SPREAD_DATA = {
 
 DEFAULT_SPREAD = spread_from_data(DEFAULT_SPREAD_DATA)
 
+#: Simulated time per run (s) without --duration: pi covers Section V's first
+#: approach, contact and release.
+DEFAULT_DURATION_S = 3.141592653589793
+
 
 def run_sample(scenario, controller_name: str) -> dict:
     """Simulates one controller on the 1-DOF scene and returns its metrics.
@@ -96,4 +100,6 @@ SCENE = register_scene(
     controllers=("IC", "SEA", "SSM", "MSEA"),
     load_scenario=load_scenario,
     description="Section V: 1-DOF robot, sinusoidal obstacle, compliant point contact",
+    # pi covers Section V's first approach, contact and release.
+    default_duration_s=DEFAULT_DURATION_S,
 )

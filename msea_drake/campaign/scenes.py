@@ -50,6 +50,8 @@ class SceneSpec:
         reproduce_command: ``(scenario_path, scenario, controller, out_dir)
             -> str``, the command line that re-runs one sample's controller
             (violations.csv); None: the paper job's (``msea-drake paper``).
+        default_duration_s: simulated time per run (s) without
+            ``--duration``; None: the base scenario's own ``duration_s``.
     """
 
     name: str
@@ -59,6 +61,7 @@ class SceneSpec:
     load_scenario: Callable
     description: str = ""
     reproduce_command: Callable | None = None
+    default_duration_s: float | None = None
 
 
 _SCENES: dict[str, SceneSpec] = {}
@@ -73,6 +76,7 @@ def register_scene(
     load_scenario: Callable,
     description: str = "",
     reproduce_command: Callable | None = None,
+    default_duration_s: float | None = None,
 ) -> SceneSpec:
     """Registers (or replaces) a scene; returns its spec (fields as in SceneSpec).
 
@@ -87,6 +91,7 @@ def register_scene(
         load_scenario,
         description,
         reproduce_command,
+        default_duration_s,
     )
     _SCENES[name] = spec
     return spec

@@ -66,14 +66,20 @@ def result_rows(samples, records) -> list[dict]:
                 if key not in ("sample", "controller", "error", "violations")
             }
         )
-        region = sample.values.get("obstacle.body_region")
-        limit = BODY_REGIONS[region].transient_force_N if region is not None else None
-        peak = record.get(PEAK_FORCE)
-        in_contact = bool(record.get("contact_intervals_s_count"))
-        row["iso_transient_force_limit_N"] = limit
-        row["iso_within_limit"] = (
-            bool(peak <= limit) if limit is not None and peak is not None and in_contact else None
-        )
+        if "iso_within_limit" not in record:
+            # A scene whose runs do not judge their contacts themselves (the
+            # slider): the drawn body region's limit against the peak. The
+            # arm judges each contact against the region it hit.
+            region = sample.values.get("obstacle.body_region")
+            limit = BODY_REGIONS[region].transient_force_N if region is not None else None
+            peak = record.get(PEAK_FORCE)
+            in_contact = bool(record.get("contact_intervals_s_count"))
+            row["iso_transient_force_limit_N"] = limit
+            row["iso_within_limit"] = (
+                bool(peak <= limit)
+                if limit is not None and peak is not None and in_contact
+                else None
+            )
         row["violation_count"] = len(violations)
         row["violations"] = json.dumps(violations)
         rows.append(row)

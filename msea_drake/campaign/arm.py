@@ -1,0 +1,155 @@
+"""The 7-DOF arm scene for campaigns: ``run_sample`` and its default spread.
+
+The default spread varies the human's motion and the sensing around the arm
+scenario (``msea_drake/scenarios/arm.yaml``, docs/arm.md):
+
+==========================================  =========================  ===========================
+key                                         distribution               why
+==========================================  =========================  ===========================
+scene.human_path.period_s                   uniform [4.5, 8] s         hand speed 0.12-0.21 m/s
+scene.human_path.phase_rad                  uniform [0.2, 0.9] rad     when the hand meets the TCP
+scene.human_hold_stiffness_N_per_m          log-uniform [500, 2000]    how hard the human holds
+estimator.sample_period_s                   log-uniform [5, 30] ms     T_s of eqs. (10)-(11)
+sensor.noise_sigma_m                        normal 2 +- 1 mm in [0, 6]  range noise
+sensor.dropout_probability                  uniform [0, 0.1]           lost samples
+msea.safe_energy_J                          log-uniform [0.1, 0.4] J   E_SAFE along u
+msea.safe_power_W                           log-uniform [0.25, 1] W    P_SAFE along u
+==========================================  =========================  ===========================
+
+Each contact is judged against the ISO/TS 15066 transient force limit of the
+body region it hit (the hand or the forearm), so a run's
+``iso_within_limit`` is True when every contact respected its region's
+limit. The arm has IC, SEA and MSEA (SSM is a slider controller so far).
+"""
+
+import shlex
+from pathlib import Path
+
+import numpy as np
+
+from msea_drake.arm_scenario import ArmScenario, load_arm_scenario
+from msea_drake.campaign.sampling import spread_from_data
+from msea_drake.campaign.scenes import register_scene
+from msea_drake.diagrams.arm import build_arm_diagram, simulate_arm
+
+DEFAULT_SPREAD_DATA = {
+    "parameters": {
+        "scene.human_path.period_s": {"distribution": "uniform", "low": 4.5, "high": 8.0},
+        "scene.human_path.phase_rad": {"distribution": "uniform", "low": 0.2, "high": 0.9},
+        "scene.human_hold_stiffness_N_per_m": {
+            "distribution": "log_uniform",
+            "low": 500.0,
+            "high": 2000.0,
+        },
+        "estimator.sample_period_s": {"distribution": "log_uniform", "low": 0.005, "high": 0.03},
+        "sensor.noise_sigma_m": {
+            "distribution": "normal",
+            "mean": 0.002,
+            "std": 0.001,
+            "low": 0.0,
+            "high": 0.006,
+        },
+        "sensor.dropout_probability": {"distribution": "uniform", "low": 0.0, "high": 0.1},
+        "msea.safe_energy_J": {"distribution": "log_uniform", "low": 0.1, "high": 0.4},
+        "msea.safe_power_W": {"distribution": "log_uniform", "low": 0.25, "high": 1.0},
+    },
+}
+
+DEFAULT_SPREAD = spread_from_data(DEFAULT_SPREAD_DATA)
+
+
+def arm_run_violations(scenario: ArmScenario, controller_name: str, metrics: dict) -> list:
+    """The invariants of one arm run that must hold whatever was drawn.
+
+    Args:
+        scenario: the sample's arm scenario.
+        controller_name: "IC", "SEA" or "MSEA".
+        metrics: ``arm_metrics`` of the run.
+
+    Returns:
+        Dicts with ``name`` and ``message`` (empty when all hold): every
+        logged signal finite, exactly one controller tick per plant step, and
+        for MSEA the tank never below its floor epsilon (eq. 24).
+    """
+    violations = []
+    if not metrics["all_finite"]:
+        violations.append({"name": "finite", "message": "a logged signal is not finite"})
+    ticks = metrics.get("controller_ticks_per_step")
+    # The loggers' final publish may add one tick to a run of thousands.
+    if ticks is not None and abs(ticks - 1.0) > 1e-3:
+        violations.append(
+            {"name": "one_tick_per_step", "message": f"{ticks:.4f} controller ticks per step"}
+        )
+    tank_J = metrics.get("min_tank_energy_J")
+    floor_J = scenario.msea.min_tank_energy_J
+    if controller_name == "MSEA" and tank_J is not None and tank_J < floor_J * (1.0 - 1e-9):
+        violations.append(
+            {"name": "tank_floor", "message": f"tank {tank_J:.4g} J below eps = {floor_J:.4g} J"}
+        )
+    return violations
+
+
+def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
+    """Simulates one controller on the arm scene and returns its metrics.
+
+    Args:
+        scenario: a validated ArmScenario.
+        controller_name: "IC", "SEA" or "MSEA" (the same diagram; only the
+            law along u differs).
+
+    Returns:
+        ``msea_drake.arm_job.arm_metrics`` of the run, plus
+        ``iso_transient_force_limit_N`` (the smallest limit among the body
+        regions hit, None without contact), ``iso_within_limit`` (every
+        contact within its region's limit, None without contact) and
+        ``violations``.
+    """
+    # Imported here: the job module pulls in matplotlib, which a worker
+    # needs only for this.
+    from msea_drake.arm_job import arm_metrics
+
+    model = scenario.scene.contact_model
+    built = build_arm_diagram(scenario, controller_name, contact_model=model)
+    log = simulate_arm(built)
+    metrics = arm_metrics(built, log, model)
+    contacts = metrics.get("contacts") or []
+    limits = [item.get("transient_force_limit_N") for item in contacts]
+    limits = [limit for limit in limits if limit is not None and np.isfinite(limit)]
+    metrics["iso_transient_force_limit_N"] = min(limits) if limits else None
+    metrics["iso_within_limit"] = (
+        bool(metrics["all_contacts_respect_transient_limit"]) if contacts else None
+    )
+    metrics["violations"] = arm_run_violations(scenario, controller_name, metrics)
+    return metrics
+
+
+def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: Path) -> str:
+    """The ``msea-drake arm`` line that re-runs one sample's controller."""
+    return shlex.join(
+        [
+            "msea-drake",
+            "arm",
+            "--scenario",
+            str(scenario_path),
+            "--seed",
+            str(scenario.seed),
+            "--duration",
+            repr(scenario.duration_s),
+            "--controllers",
+            controller,
+            "--no-replay",
+            "--out",
+            str(out_dir),
+        ]
+    )
+
+
+SCENE = register_scene(
+    "arm",
+    run_sample,
+    default_spread=DEFAULT_SPREAD,
+    controllers=("IC", "SEA", "MSEA"),
+    load_scenario=load_arm_scenario,
+    description="7-DOF Panda, human hand and forearm on a soft hold, hydroelastic contact",
+    reproduce_command=reproduce_command,
+)

@@ -1,0 +1,79 @@
+"""Campaigns on the 7-DOF arm scene: the registered run, the outputs, the ISO verdict."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from msea_drake.arm_scenario import load_arm_scenario
+from msea_drake.campaign.arm import DEFAULT_SPREAD, arm_run_violations, run_sample
+from msea_drake.campaign.sampling import draw_samples
+from msea_drake.campaign.scenes import get_scene
+from msea_drake.cli import main
+from msea_drake.core.body_regions import body_region
+
+
+def test_the_arm_scene_is_registered_with_its_own_controllers_and_duration():
+    spec = get_scene("arm")
+    assert spec.controllers == ("IC", "SEA", "MSEA")
+    # Without --duration an arm run keeps the scenario's 6 s (one human reach).
+    assert spec.default_duration_s is None
+    command = spec.reproduce_command("s.yaml", load_arm_scenario(), "IC", "out")
+    assert command.startswith("msea-drake arm --scenario s.yaml --seed 0 --duration 6.0")
+
+
+def test_default_spread_draws_valid_arm_scenarios_independent_of_the_count():
+    base = load_arm_scenario()
+    samples = draw_samples(base, DEFAULT_SPREAD, 5, campaign_seed=11)
+    assert [s.index for s in samples] == list(range(5))
+    for sample in samples:
+        path = sample.scenario.scene.human_path
+        assert 4.5 <= path.period_s <= 8.0
+        assert 0.1 <= sample.scenario.msea.safe_energy_J <= 0.4
+        assert sample.scenario.seed == sample.seed
+    # Sample i depends on (seed, i) only, not on how many are drawn.
+    assert draw_samples(base, DEFAULT_SPREAD, 2, campaign_seed=11)[1].values == samples[1].values
+
+
+@pytest.mark.slow
+def test_an_ic_strike_is_judged_against_the_region_it_hit():
+    # IC meets the advancing hand at about 2.5 s (docs/arm.md).
+    scenario = load_arm_scenario().with_values({"duration_s": 3.2})
+    metrics = run_sample(scenario, "IC")
+    assert metrics["violations"] == []
+    contacts = metrics["contacts"]
+    assert contacts, "IC is meant to strike the hand"
+    limit = metrics["iso_transient_force_limit_N"]
+    assert limit == min(item["transient_force_limit_N"] for item in contacts)
+    assert limit in {body_region(name).transient_force_limit_N for name in ("hand", "forearm")}
+    expected = all(item["peak_force_N"] <= item["transient_force_limit_N"] for item in contacts)
+    assert metrics["iso_within_limit"] is expected
+
+
+def test_arm_run_violations_name_what_failed():
+    scenario = load_arm_scenario()
+    good = {"all_finite": True, "controller_ticks_per_step": 1.0002, "min_tank_energy_J": 0.5}
+    assert arm_run_violations(scenario, "MSEA", good) == []
+    bad = {"all_finite": False, "controller_ticks_per_step": 2.0, "min_tank_energy_J": 0.0}
+    names = [item["name"] for item in arm_run_violations(scenario, "MSEA", bad)]
+    assert names == ["finite", "one_tick_per_step", "tank_floor"]
+    # IC and SEA have no tank.
+    assert [v["name"] for v in arm_run_violations(scenario, "IC", bad)][-1] != "tank_floor"
+
+
+def test_cli_arm_campaign_writes_every_output(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["campaign", "--scene", "arm", "--samples", "2", "--seed", "4", "--duration", "0.3"]
+    assert main([*argv, "--serial", "--controllers", "MSEA", "--out", str(out)]) == 0
+    assert "2/2 samples" in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["campaign"]["scene"] == "arm"
+    assert summary["campaign"]["controllers"] == ["MSEA"]
+    frame = pd.read_parquet(out / "results.parquet")
+    assert len(frame) == 2 and frame["error"].isna().all()
+    assert (frame["sim_time_s"] > 0.29).all()
+    assert (frame["violation_count"] == 0).all()
+    for key in DEFAULT_SPREAD.parameters:
+        assert key in frame.columns
+    # No contact in 0.3 s: no ISO verdict rather than a vacuous True.
+    assert frame["iso_within_limit"].isna().all()

@@ -20,6 +20,7 @@ VARIANTS = (
     ("eq. (11) no sigma floor", {"estimator.noise_sigma_floor_m": 0.0}),
     ("eq. (15) literal a*", {"msea.braking_plan_mode": "literal"}),
     ("eq. (17) ramp to k_0", {"msea.stiffness_ramp_target": "contact_stiffness"}),
+    ("eq. (17) hand-over target moving away too", {"msea.stiffness_ramp_target": "handover"}),
 )
 
 

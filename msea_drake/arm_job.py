@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 
 from msea_drake import __version__
-from msea_drake.arm_scenario import ArmScenario
+from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario
 from msea_drake.core.contact import (
     energy_equivalent_stiffness_N_per_m,
     hydroelastic_contact_coefficient_N_per_m2,
@@ -54,9 +54,10 @@ from msea_drake.diagrams.arm import (
     simulate_arm,
 )
 from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
-from msea_drake.scenario import CONTROLLER_NAMES
 
 #: |F| above which a tick counts as contact (N).
+CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
+
 CONTACT_FORCE_THRESHOLD_N = 1e-6
 #: The impact peak is the first local maximum of the force after the touch,
 #: at most this long after it (s). A 0.6 m/s strike on the hand peaks ~6 ms

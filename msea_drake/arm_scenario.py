@@ -47,6 +47,11 @@ from msea_drake.scenario import (
 ORTHOGONAL_LAWS = ("nominal", "sea")
 
 
+#: The controllers the arm scene runs, in table order (SSM is a slider
+#: controller so far).
+ARM_CONTROLLER_NAMES = ("IC", "SEA", "MSEA")
+
+
 def _vector(name: str, value, size: int = 3) -> tuple[float, ...]:
     try:
         values = tuple(float(item) for item in value)

@@ -13,6 +13,7 @@ import sys
 import traceback
 from pathlib import Path
 
+from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.scenario import CONTROLLER_NAMES, load_scenario
 
@@ -91,18 +92,23 @@ def _port(text: str) -> int:
     return value
 
 
-def _controllers(text: str) -> tuple[str, ...]:
+def _controllers(text: str, allowed: tuple[str, ...] = _CONTROLLER_NAMES) -> tuple[str, ...]:
     names = tuple(name.strip().upper() for name in text.split(",") if name.strip())
     for name in names:
-        if name not in _CONTROLLER_NAMES:
+        if name not in allowed:
             raise argparse.ArgumentTypeError(
-                f"{name!r}: must be a comma-separated subset of {','.join(_CONTROLLER_NAMES)}"
+                f"{name!r}: must be a comma-separated subset of {','.join(allowed)}"
             )
     if not names:
-        raise argparse.ArgumentTypeError(
-            f"{text!r}: must name at least one of {','.join(_CONTROLLER_NAMES)}"
-        )
+        raise argparse.ArgumentTypeError(f"{text!r}: must name at least one of {','.join(allowed)}")
     return names
+
+
+_ARM_CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
+
+
+def _arm_controllers(text: str) -> tuple[str, ...]:
+    return _controllers(text, _ARM_CONTROLLER_NAMES)
 
 
 def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
@@ -249,8 +255,8 @@ def _add_arm_parser(commands) -> None:
     )
     arm.add_argument(
         "--controllers",
-        type=_controllers,
-        default=_CONTROLLER_NAMES,
+        type=_arm_controllers,
+        default=_ARM_CONTROLLER_NAMES,
         help="comma-separated subset of IC,SEA,MSEA",
     )
     arm.add_argument(

@@ -234,7 +234,8 @@ class Scenario:
     estimator: EstimatorParams = EstimatorParams()
     ic: ImpedanceGains = ImpedanceGains()
     sea: SeaLimits = SeaLimits()
-    msea: MseaParams = MseaParams()
+    # The Section V obstacle retreats after each contact (docs/interpretation.md).
+    msea: MseaParams = MseaParams(stiffness_ramp_target="handover_closing")
     ssm: SsmParams = SsmParams()
     body_region: BodyRegionOptions = BodyRegionOptions()
 

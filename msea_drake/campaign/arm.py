@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from msea_drake.arm_scenario import ArmScenario, load_arm_scenario
+from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario, load_arm_scenario
 from msea_drake.campaign.sampling import spread_from_data
 from msea_drake.campaign.scenes import register_scene
 from msea_drake.diagrams.arm import build_arm_diagram, simulate_arm
@@ -148,7 +148,7 @@ SCENE = register_scene(
     "arm",
     run_sample,
     default_spread=DEFAULT_SPREAD,
-    controllers=("IC", "SEA", "MSEA"),
+    controllers=ARM_CONTROLLER_NAMES,
     load_scenario=load_arm_scenario,
     description="7-DOF Panda, human hand and forearm on a soft hold, hydroelastic contact",
     reproduce_command=reproduce_command,

@@ -77,3 +77,27 @@ def test_cli_arm_campaign_writes_every_output(tmp_path, capsys):
         assert key in frame.columns
     # No contact in 0.3 s: no ISO verdict rather than a vacuous True.
     assert frame["iso_within_limit"].isna().all()
+
+
+@pytest.mark.slow
+def test_cli_arm_campaign_summarises_iso_verdicts_per_region_hit(tmp_path, capsys):
+    # Only the sensor noise is drawn, so the hand reaches in at 2.5 s as in
+    # the default scenario and IC strikes it.
+    vary = tmp_path / "vary.yaml"
+    vary.write_text(
+        "parameters:\n"
+        "  sensor.noise_sigma_m: {distribution: uniform, low: 0.001, high: 0.003}\n"
+        "extends_default: false\n"
+    )
+    out = tmp_path / "out"
+    argv = ["campaign", "--scene", "arm", "--samples", "1", "--duration", "3.2", "--serial"]
+    assert main([*argv, "--vary", str(vary), "--controllers", "IC", "--out", str(out)]) == 0
+    frame = pd.read_parquet(out / "results.parquet")
+    (row,) = frame.to_dict("records")
+    assert row["iso_body_region"] in ("hand", "forearm")
+    assert row["iso_within_limit"] is not None and row["contacts_count"] >= 1
+    summary = json.loads((out / "summary.json").read_text())
+    iso = summary["controllers"]["IC"]["iso15066"]
+    assert iso["contacts"] == 1
+    assert set(iso["by_region"]) == {row["iso_body_region"]}
+    assert iso["fraction_within"] == float(row["iso_within_limit"])

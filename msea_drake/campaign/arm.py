@@ -99,10 +99,10 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
 
     Returns:
         ``msea_drake.arm_job.arm_metrics`` of the run, plus
-        ``iso_transient_force_limit_N`` (the smallest limit among the body
-        regions hit, None without contact), ``iso_within_limit`` (every
-        contact within its region's limit, None without contact) and
-        ``violations``.
+        ``iso_body_region`` and ``iso_transient_force_limit_N`` (the region
+        and limit of the contact with the largest peak-to-limit ratio, None
+        without contact), ``iso_within_limit`` (every contact within its
+        region's limit, None without contact) and ``violations``.
     """
     # Imported here: the job module pulls in matplotlib, which a worker
     # needs only for this.
@@ -112,12 +112,22 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
     built = build_arm_diagram(scenario, controller_name, contact_model=model)
     log = simulate_arm(built)
     metrics = arm_metrics(built, log, model)
-    contacts = metrics.get("contacts") or []
-    limits = [item.get("transient_force_limit_N") for item in contacts]
-    limits = [limit for limit in limits if limit is not None and np.isfinite(limit)]
-    metrics["iso_transient_force_limit_N"] = min(limits) if limits else None
+    contacts = [
+        item
+        for item in metrics.get("contacts") or []
+        if np.isfinite(item.get("transient_force_limit_N") or np.nan)
+    ]
+    # The contact closest to (or furthest past) its region's limit speaks for
+    # the run: its region and limit, and whether every contact kept within.
+    worst = max(
+        contacts,
+        key=lambda item: item["peak_force_N"] / item["transient_force_limit_N"],
+        default=None,
+    )
+    metrics["iso_body_region"] = worst["body_region"] if worst else None
+    metrics["iso_transient_force_limit_N"] = worst["transient_force_limit_N"] if worst else None
     metrics["iso_within_limit"] = (
-        bool(metrics["all_contacts_respect_transient_limit"]) if contacts else None
+        bool(all(item["respects_transient_limit"] for item in contacts)) if contacts else None
     )
     metrics["violations"] = arm_run_violations(scenario, controller_name, metrics)
     return metrics

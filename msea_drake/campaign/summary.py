@@ -74,6 +74,7 @@ def result_rows(samples, records) -> list[dict]:
             limit = BODY_REGIONS[region].transient_force_N if region is not None else None
             peak = record.get(PEAK_FORCE)
             in_contact = bool(record.get("contact_intervals_s_count"))
+            row["iso_body_region"] = region
             row["iso_transient_force_limit_N"] = limit
             row["iso_within_limit"] = (
                 bool(peak <= limit)
@@ -200,10 +201,8 @@ def controller_summary(frame, parameter_columns) -> dict:
                 by_name[violation["name"]] = by_name.get(violation["name"], 0) + 1
         iso = ok["iso_within_limit"].dropna() if "iso_within_limit" in ok else []
         iso_by_region = {}
-        if len(iso):
-            for region, group in ok.dropna(subset=["iso_within_limit"]).groupby(
-                "obstacle.body_region"
-            ):
+        if len(iso) and "iso_body_region" in ok:
+            for region, group in ok.dropna(subset=["iso_within_limit"]).groupby("iso_body_region"):
                 iso_by_region[str(region)] = {
                     "contacts": len(group),
                     "fraction_within": float(group["iso_within_limit"].astype(bool).mean()),
@@ -328,7 +327,7 @@ def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> 
                     "value": row[PEAK_FORCE],
                     "limit": row["iso_transient_force_limit_N"],
                     "message": (
-                        f"peak force above the {row['obstacle.body_region']} transient limit"
+                        f"peak force above the {row.get('iso_body_region')} transient limit"
                     ),
                 }
             )

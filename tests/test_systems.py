@@ -252,6 +252,38 @@ def test_controller_acts_along_the_critical_axis():
     assert abs(force) == 3.0  # the second axis's force limit
 
 
+def test_tank_takes_no_work_across_a_switch_of_axis():
+    """Each axis has its own coordinate: a switch is no displacement.
+
+    Found by an arm campaign: when the critical obstacle changed at Stage III
+    entry, F (x_new_axis - x_old_axis) drained the tank from 2 J to -0.5 J in
+    one tick.
+    """
+    system = TankImpedanceController(MseaController(ROBOT), num_obstacles=2)
+    context = system.CreateDefaultContext()
+    tank = TELEMETRY_FIELDS.index("tank_energy_J")
+    force = TELEMETRY_FIELDS.index("force_N")
+    axes = system.GetInputPort("contact_axes")
+    decision = system.GetInputPort("decision")
+    # At rest on both axes (no damping flow), 2 m apart in coordinates.
+    first = _axis(0.0, position=0.0, reference=0.05)
+    axes.FixValue(context, first + _axis(0.0, position=2.0, reference=2.05))
+    decision.FixValue(context, _decision(3.0, critical=0))
+    simulator = _advance(system, context, 0.0105)
+    before = system.GetOutputPort("telemetry").Eval(context).copy()
+    assert before[force] > 0.1  # the spring pushes along the axis
+    decision.FixValue(context, _decision(3.0, critical=1))
+    simulator.AdvanceTo(0.0115)
+    after_switch = system.GetOutputPort("telemetry").Eval(context).copy()
+    assert after_switch[tank] == pytest.approx(before[tank], abs=1e-12)
+    # On the same axis the work is still booked: 1 mm along the force.
+    axes.FixValue(context, first + _axis(0.0, position=2.001, reference=2.05))
+    simulator.AdvanceTo(0.0125)
+    moved = system.GetOutputPort("telemetry").Eval(context)
+    work_J = after_switch[force] * 0.001
+    assert before[tank] - moved[tank] == pytest.approx(work_J, rel=0.05)
+
+
 def test_controller_nan_state_gives_zero_force():
     system = TankImpedanceController(MseaController(ROBOT))
     context = system.CreateDefaultContext()

@@ -116,6 +116,10 @@ class TankImpedanceController(LeafSystem):
         self._state_index = self.DeclareDiscreteState(
             BasicVector(np.array(controller.initial_state(), dtype=float))
         )
+        # The axis (critical obstacle) of the last tick: each axis has its
+        # own position coordinate, so the tank's exact work F (x_k - x_k-1)
+        # must not be taken across a switch of axis (-1: none yet).
+        self._row_index = self.DeclareDiscreteState(BasicVector(np.array([-1.0])))
         self._tick = self.DeclareCacheEntry(
             "control tick",
             ValueProducer(
@@ -125,6 +129,7 @@ class TankImpedanceController(LeafSystem):
             prerequisites_of_calc={
                 self.time_ticket(),
                 self.discrete_state_ticket(self._state_index),
+                self.discrete_state_ticket(self._row_index),
                 self._axes_port.ticket(),
                 self._decision_port.ticket(),
             },
@@ -189,27 +194,34 @@ class TankImpedanceController(LeafSystem):
             stage, row, distance, separation, closing = _NO_DECISION
         start = AXIS_SIZE * row
         mass, max_force, position, velocity, reference = axes[start : start + AXIS_SIZE]
-        value.set_value(
-            self._controller.step(
-                state,
-                ControllerInput(
-                    context.get_time(),
-                    position,
-                    velocity,
-                    reference,
-                    mass,
-                    max_force,
-                    stage,
-                    distance,
-                    separation,
-                    closing,
-                ),
-            )
+        if self._num_obstacles > 1:
+            previous_row = context.get_discrete_state(self._row_index).GetAtIndex(0)
+            if previous_row >= 0 and previous_row != row:
+                # A new axis: no work is done "between" two coordinates (a
+                # jump of up to metres in x would drain or fill the tank).
+                state = state._replace(position_m=position)
+        new_state, out = self._controller.step(
+            state,
+            ControllerInput(
+                context.get_time(),
+                position,
+                velocity,
+                reference,
+                mass,
+                max_force,
+                stage,
+                distance,
+                separation,
+                closing,
+            ),
         )
+        value.set_value((new_state, out, float(row)))
 
     def _update(self, context, discrete_state):
-        new_state, out = self._tick.Eval(context)
+        new_state, out, row = self._tick.Eval(context)
         discrete_state.set_value(self._state_index, np.array(new_state))
+        if self._num_obstacles > 1:
+            discrete_state.set_value(self._row_index, np.array((row,)))
         discrete_state.set_value(
             self._latched_index, np.array((context.get_time(), *out, new_state.stage))
         )

@@ -39,6 +39,7 @@ benchmark: setup
 	$(BIN)/python benchmarks/core_tick.py
 	$(BIN)/python benchmarks/paper_speed.py
 	$(BIN)/python benchmarks/campaign_speed.py
+	$(BIN)/python benchmarks/arm_speed.py
 
 # The suite on another interpreter with the newest drake release, in its own
 # environment: `make test-latest PYTHON_LATEST=python3.12`.

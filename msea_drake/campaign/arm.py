@@ -22,7 +22,6 @@ body region it hit (the hand or the forearm), so a run's
 limit. The arm has IC, SEA and MSEA (SSM is a slider controller so far).
 """
 
-import shlex
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ import numpy as np
 from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario, load_arm_scenario
 from msea_drake.campaign.sampling import spread_from_data
 from msea_drake.campaign.scenes import register_scene
+from msea_drake.campaign.summary import job_reproduce_command
 from msea_drake.diagrams.arm import build_arm_diagram, simulate_arm
 
 DEFAULT_SPREAD_DATA = {
@@ -135,23 +135,7 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
 
 def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: Path) -> str:
     """The ``msea-drake arm`` line that re-runs one sample's controller."""
-    return shlex.join(
-        [
-            "msea-drake",
-            "arm",
-            "--scenario",
-            str(scenario_path),
-            "--seed",
-            str(scenario.seed),
-            "--duration",
-            repr(scenario.duration_s),
-            "--controllers",
-            controller,
-            "--no-replay",
-            "--out",
-            str(out_dir),
-        ]
-    )
+    return job_reproduce_command("arm", scenario_path, scenario, controller, out_dir)
 
 
 SCENE = register_scene(

@@ -286,10 +286,26 @@ def write_scenario_yaml(scenario, path: Path) -> Path:
 
 def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: Path) -> str:
     """The ``msea-drake paper`` line that re-runs one sample's controller."""
+    return job_reproduce_command("paper", scenario_path, scenario, controller, out_dir)
+
+
+def job_reproduce_command(
+    job: str, scenario_path: Path, scenario, controller: str, out_dir: Path
+) -> str:
+    """The ``msea-drake JOB`` line that re-runs one sample's controller.
+
+    Args:
+        job: the msea-drake subcommand ("paper", "arm"), which must take
+            --scenario, --seed, --duration, --controllers, --no-replay, --out.
+        scenario_path: the sample's scenario YAML.
+        scenario: the sample's scenario (its seed and duration).
+        controller: the controller to re-run.
+        out_dir: where the re-run writes.
+    """
     return shlex.join(
         [
             "msea-drake",
-            "paper",
+            job,
             "--scenario",
             str(scenario_path),
             "--seed",

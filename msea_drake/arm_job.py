@@ -381,7 +381,15 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
         axis.set_ylabel(ylabel)
         axis.set_xlabel("time (s)")
         shade(axis)
-        axis.legend(loc="upper right", fontsize="small")
+
+    def place_legend(axis):
+        # Outside the axes, past the limit labels: never on the data.
+        axis.legend(
+            loc="upper left",
+            bbox_to_anchor=(1.09 if axis.texts else 1.01, 1.0),
+            fontsize="small",
+            frameon=False,
+        )
 
     panels = {
         "tcp_tracking_error": (
@@ -413,6 +421,7 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
             for metrics in summary["controllers"].values():
                 for contact in metrics["contacts"]:
                     axis.axhline(contact["transient_force_limit_N"], color="0.5", ls=":", lw=0.8)
+        place_legend(axis)
         path = out_dir / f"{stem}.png"
         figure.savefig(path, dpi=120)
         paths.append(path)
@@ -430,7 +439,7 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
         axis.set_ylabel("MSEA safety metric and its parts (m)")
         axis.set_xlabel("time (s)")
         shade(axis)
-        axis.legend(loc="upper right", fontsize="small")
+        place_legend(axis)
         path = out_dir / "safety_metric.png"
         figure.savefig(path, dpi=120)
         paths.append(path)

@@ -27,7 +27,6 @@ contact: the tracking the controllers are meant to compete on. The RMSE
 over every contact-free tick is ``tracking_rmse_no_contact_m``.
 """
 
-import json
 import logging
 import math
 from pathlib import Path
@@ -54,6 +53,7 @@ from msea_drake.diagrams.arm import (
     simulate_arm,
 )
 from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
+from msea_drake.summary_json import drake_version, print_job_report, write_summary_json
 
 #: |F| above which a tick counts as contact (N).
 CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
@@ -80,23 +80,6 @@ CLAIM_NAMES = (
     "msea_free_rmse_over_sea",
     "msea_stage3_energy_over_safe",
 )
-
-
-def _jsonable(value):
-    if isinstance(value, float | np.floating):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, dict):
-        return {key: _jsonable(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(item) for item in value]
-    return value
 
 
 def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, contact_model: str):
@@ -524,17 +507,11 @@ def run_arm(
         "controllers": metrics,
         "claims": None,
         "claims_note": None,
-        "versions": {"msea_drake": __version__, "drake": _drake_version()},
+        "versions": {"msea_drake": __version__, "drake": drake_version()},
     }
     summary["claims"], summary["claims_note"] = arm_claims(metrics, scenario.msea.safe_energy_J)
-    summary_path = out_dir / "summary.json"
-    summary_path.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
-    paths = [summary_path]
-    printer(comparison_table(summary))
-    for key, value in summary["claims"].items():
-        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
-    if summary["claims_note"]:
-        printer(f"note: {summary['claims_note']}")
+    paths = [write_summary_json(out_dir / "summary.json", summary)]
+    print_job_report(summary, comparison_table(summary), printer)
     if figures:
         paths += write_figures(logs, summary, out_dir, scenario)
     if replay and "MSEA" in controllers:
@@ -544,12 +521,3 @@ def run_arm(
     for path in paths:
         printer(f"wrote {path}")
     return ArmResult(summary, logs, paths)
-
-
-def _drake_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("drake")
-    except Exception:
-        return "unknown"

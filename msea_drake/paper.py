@@ -11,7 +11,6 @@ output folder:
 - ``replay.html``: a self-contained Meshcat replay of the MSEA run.
 """
 
-import json
 import logging
 import math
 from pathlib import Path
@@ -22,18 +21,7 @@ from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
 from msea_drake.report import comparison_table, write_figures
 from msea_drake.scenario import CONTROLLER_NAMES, Scenario, scenario_to_dict
-
-
-def _jsonable(value):
-    """Replaces non-finite floats (not valid JSON) by None, recursively."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _jsonable(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(item) for item in value]
-    return value
-
+from msea_drake.summary_json import drake_version, print_job_report, write_summary_json
 
 #: The claims of Section V, in summary.json's "claims" (each None when n/a).
 CLAIM_NAMES = (
@@ -164,17 +152,11 @@ def run_paper(
         "controllers": metrics,
         "claims": None,
         "claims_note": None,
-        "versions": {"msea_drake": __version__, "drake": _drake_version()},
+        "versions": {"msea_drake": __version__, "drake": drake_version()},
     }
     summary["claims"], summary["claims_note"] = paper_claims(metrics, scenario.msea.safe_energy_J)
-    summary_path = out_dir / "summary.json"
-    summary_path.write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
-    paths = [summary_path]
-    printer(comparison_table(summary))
-    for key, value in summary["claims"].items():
-        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
-    if summary["claims_note"]:
-        printer(f"note: {summary['claims_note']}")
+    paths = [write_summary_json(out_dir / "summary.json", summary)]
+    print_job_report(summary, comparison_table(summary), printer)
     if figures:
         paths += write_figures(logs, summary, out_dir, scenario)
     if replay and "MSEA" in controllers:
@@ -210,12 +192,3 @@ def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: st
     simulate(built, record=True)
     Path(path).write_text(meshcat.StaticHtml())
     return Path(path)
-
-
-def _drake_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("drake")
-    except Exception:
-        return "unknown"

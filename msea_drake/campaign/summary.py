@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from msea_drake.core.iso15066 import BODY_REGIONS
+from msea_drake.summary_json import write_summary_json
 
 #: Metrics of the Pareto plot and the dominance fractions.
 PEAK_FORCE = "peak_interaction_force_N"
@@ -449,17 +450,5 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
             for row in frame[frame["error"].notna()].to_dict("records")
         ],
     }
-    (out_dir / "summary.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+    write_summary_json(out_dir / "summary.json", summary)
     return summary
-
-
-def _jsonable(value):
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, dict):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(item) for item in value]
-    return value

@@ -1,0 +1,54 @@
+"""summary.json for the jobs (paper, arm, campaign): JSON-safe values, versions.
+
+JSON has no NaN or infinity and no numpy types: every job's summary goes
+through :func:`jsonable` before it is written.
+"""
+
+import json
+import math
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import numpy as np
+
+
+def jsonable(value):
+    """``value`` with non-finite floats as None and numpy values as Python ones, recursively.
+
+    Dict keys become strings (as ``json`` writes them anyway).
+    """
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(key): jsonable(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [jsonable(item) for item in value]
+    return value
+
+
+def write_summary_json(path: Path, summary: dict) -> Path:
+    """Writes ``jsonable(summary)`` as indented JSON to ``path``; returns the path."""
+    path = Path(path)
+    path.write_text(json.dumps(jsonable(summary), indent=2) + "\n")
+    return path
+
+
+def print_job_report(summary: dict, table: str, printer) -> None:
+    """Prints a job's comparison table, its claims (n/a when None) and the claims note."""
+    printer(table)
+    for key, value in summary["claims"].items():
+        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
+    if summary["claims_note"]:
+        printer(f"note: {summary['claims_note']}")
+
+
+def drake_version() -> str:
+    """The installed drake distribution's version, or "unknown"."""
+    try:
+        return version("drake")
+    except PackageNotFoundError:
+        return "unknown"

@@ -287,65 +287,65 @@ def _arm_scenario(args):
         raise InputError(option, str(changes), str(error)) from error
 
 
-def run_arm_view_command(args) -> int:
-    """Runs ``msea-drake view arm``; returns the exit code."""
+def _guarded(args, label: str, load_scenario, run) -> int:
+    """Loads the scenario, then runs; every failure is one line and an exit code.
+
+    Args:
+        args: the parsed arguments (``args.debug`` adds the traceback).
+        label: the command's name in the error line.
+        load_scenario: ``args -> scenario``; InputError or ValueError there
+            (a ScenarioError names the file or the key path) is bad input.
+        run: ``(args, scenario) -> exit code``.
+
+    Returns:
+        run's code, EXIT_BAD_INPUT, 130 on Ctrl-C, or EXIT_FAILURE.
+    """
     try:
-        scenario = _arm_scenario(args)
+        scenario = load_scenario(args)
     except (InputError, ValueError) as error:
         if args.debug:
             traceback.print_exc()
         print(f"error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        from msea_drake.arm_viewer import ArmLiveViewer
-
-        viewer = ArmLiveViewer(
-            scenario, args.controller, host=args.host, port=args.port, realtime_rate=args.rate
-        )
-        viewer.run(max_wall_s=args.max_wall)
-        return 0
+        return run(args, scenario)
     except KeyboardInterrupt:
         return 130
     except Exception as error:
         if args.debug:
             traceback.print_exc()
         message = " ".join(str(error).split()) or "no message"
-        print(f"error: view arm: {type(error).__name__}: {message}", file=sys.stderr)
+        print(f"error: {label}: {type(error).__name__}: {message}", file=sys.stderr)
         return EXIT_FAILURE
 
 
-def run_arm_command(args) -> int:
-    """Runs ``msea-drake arm``; returns the exit code."""
-    try:
-        scenario = _arm_scenario(args)
-    except (InputError, ValueError) as error:
-        if args.debug:
-            traceback.print_exc()
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    try:
-        from msea_drake.arm_job import run_arm
+def _run_arm_view(args, scenario) -> int:
+    """``msea-drake view arm``."""
+    from msea_drake.arm_viewer import ArmLiveViewer
 
-        contact = args.contact
-        if contact == "hydroelastic":
-            contact = "hydroelastic_with_fallback"
-        run_arm(
-            scenario,
-            args.out,
-            controllers=args.controllers,
-            contact_model=contact,
-            replay=not args.no_replay,
-            figures=not args.no_figures,
-        )
-        return 0
-    except KeyboardInterrupt:
-        return 130
-    except Exception as error:
-        if args.debug:
-            traceback.print_exc()
-        message = " ".join(str(error).split()) or "no message"
-        print(f"error: arm: {type(error).__name__}: {message}", file=sys.stderr)
-        return EXIT_FAILURE
+    viewer = ArmLiveViewer(
+        scenario, args.controller, host=args.host, port=args.port, realtime_rate=args.rate
+    )
+    viewer.run(max_wall_s=args.max_wall)
+    return 0
+
+
+def _run_arm(args, scenario) -> int:
+    """``msea-drake arm``."""
+    from msea_drake.arm_job import run_arm
+
+    contact = args.contact
+    if contact == "hydroelastic":
+        contact = "hydroelastic_with_fallback"
+    run_arm(
+        scenario,
+        args.out,
+        controllers=args.controllers,
+        contact_model=contact,
+        replay=not args.no_replay,
+        figures=not args.no_figures,
+    )
+    return 0
 
 
 def describe_text(scenario) -> str:
@@ -426,28 +426,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "campaign":
         return run_campaign(args)
     if args.command == "arm":
-        return run_arm_command(args)
+        return _guarded(args, "arm", _arm_scenario, _run_arm)
     if args.command == "view" and args.which == "arm":
-        return run_arm_view_command(args)
-    debug = args.debug
-    try:
-        scenario = _scenario(args)
-    except (InputError, ValueError) as error:
-        # ScenarioError (a ValueError) names the file or the key path.
-        if debug:
-            traceback.print_exc()
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    try:
-        return _run(args, scenario)
-    except KeyboardInterrupt:
-        return 130
-    except Exception as error:
-        if debug:
-            traceback.print_exc()
-        message = " ".join(str(error).split()) or "no message"
-        print(f"error: {args.command}: {type(error).__name__}: {message}", file=sys.stderr)
-        return EXIT_FAILURE
+        return _guarded(args, "view arm", _arm_scenario, _run_arm_view)
+    return _guarded(args, args.command, _scenario, _run)
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from msea_drake.core.body_regions import body_region
+from msea_drake.diagrams.arm import contact_force_on_body_N
 from msea_drake.diagrams.arm_scene import (
     PANDA_HOME_POSITION_RAD,
     ArmScene,
@@ -76,32 +77,6 @@ def build_held_arm(contact_model: str, path: HumanPathConfig = PUSH_PATH):
 
 def evaluate(port, root_context) -> np.ndarray:
     return port.Eval(port.get_system().GetMyContextFromRoot(root_context))
-
-
-def contact_force_on(scene: ArmScene, results, body_index) -> np.ndarray:
-    """Sum of the ContactResults forces on one body (N, world)."""
-    inspector = scene.scene_graph.model_inspector()
-    plant = scene.plant
-
-    def body_of(geometry_id):
-        return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).index()
-
-    total = np.zeros(3)
-    for index in range(results.num_point_pair_contacts()):
-        info = results.point_pair_contact_info(index)
-        if info.bodyB_index() == body_index:
-            total += info.contact_force()
-        elif info.bodyA_index() == body_index:
-            total -= info.contact_force()
-    for index in range(results.num_hydroelastic_contacts()):
-        info = results.hydroelastic_contact_info(index)
-        surface = info.contact_surface()
-        force = info.F_Ac_W().translational()
-        if body_of(surface.id_M()) == body_index:
-            total += force
-        elif body_of(surface.id_N()) == body_index:
-            total -= force
-    return total
 
 
 def test_arm_scene_fields_are_the_scene_protocol():
@@ -248,7 +223,7 @@ def test_hand_pushed_into_the_held_arm_makes_contact(contact_model):
     for step in range(1, 401):
         simulator.AdvanceTo(step * 1e-3)
         results = scene.contact_results_output_port.Eval(plant_context)
-        force = contact_force_on(scene, results, hand.body.index())
+        force = contact_force_on_body_N(scene, results, hand.body.index())
         # The prismatic joints are the world axes: the hand's generalized
         # contact force is the contact force on it.
         generalized = generalized_port.Eval(plant_context)

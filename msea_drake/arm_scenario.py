@@ -210,7 +210,7 @@ class ArmSceneSection:
     hunt_crossley_dissipation_s_per_m: float = 0.2
     friction_coefficient: float = 0.2
     robot_resolution_hint_m: float = 0.005
-    human_resolution_hint_m: float = 0.005
+    human_resolution_hint_m: float = 0.01
 
     def __post_init__(self) -> None:
         require_in_range("robot_resolution_hint_m", self.robot_resolution_hint_m, 0.002, 0.1)

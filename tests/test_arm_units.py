@@ -109,8 +109,10 @@ def _surface_force_N(query) -> float:
     "hints, tolerance",
     [
         # The scenario's meshes: the smooth law within 15 % from 2 mm on
-        # (measured +9 to +13 % here, -8 to +7 % at IC's strike pose: the
-        # facets' orientation). An impact peak goes as c^(1/3): +-5 %.
+        # (measured +2 to +9 % here; with a 5 mm human mesh +9 to +13 %, -8
+        # to +7 % at IC's strike pose: the facets' orientation). An impact
+        # peak goes as c^(1/3): +-5 %.
+        ((0.005, 0.01), 0.15),
         ((0.005, 0.005), 0.15),
         # The scene's first, coarse hints: a 2 cm capsule meshed with ~6 edges
         # around lies up to 2.7 mm inside its smooth surface: far too soft.

@@ -60,7 +60,7 @@ scene:
   hunt_crossley_dissipation_s_per_m: 0.2
   friction_coefficient: 0.2
   robot_resolution_hint_m: 0.005   # rigid capsule meshes: 25 edges around the 2 cm finger
-  human_resolution_hint_m: 0.005   # compliant capsule meshes
+  human_resolution_hint_m: 0.01    # compliant capsule meshes (5 mm: same peaks, ~15 % slower)
 reference:                    # y sweep +-0.2 m, period 2 s (0.63 m/s at y = 0)
   center_m: [0.5, 0.0, 0.3]
   amplitude_m: [0.0, 0.2, -0.03]

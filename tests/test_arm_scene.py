@@ -46,12 +46,17 @@ def plant_config(contact_model: str) -> MultibodyPlantConfig:
     )
 
 
-def build_held_arm(contact_model: str, path: HumanPathConfig = PUSH_PATH):
-    """The scene with the arm held at home by Drake's C++ InverseDynamicsController."""
+def build_held_arm(contact_model: str, path: HumanPathConfig = PUSH_PATH, add_extra=None):
+    """The scene with the arm held at home by Drake's C++ InverseDynamicsController.
+
+    ``add_extra(builder, scene)``, if given, adds more systems before the build.
+    """
     builder = DiagramBuilder()
     scene = add_arm_scene(
         builder, ArmSceneConfig(plant=plant_config(contact_model), human_path=path)
     )
+    if add_extra is not None:
+        add_extra(builder, scene)
     control = make_arm_control_plant()
     controller = builder.AddSystem(
         InverseDynamicsController(
@@ -247,3 +252,65 @@ def test_hand_pushed_into_the_held_arm_makes_contact(contact_model):
     # wrist is the softest joint (about 12 N m/rad): it yields by < 0.3 rad.
     q = plant.GetPositions(plant_context, scene.robot_model)
     assert np.abs(q - PANDA_HOME_POSITION_RAD).max() < 0.3
+
+
+def test_range_sensor_closest_pairs_match_a_brute_force_search():
+    """The sensor's ``closest_pairs`` row per obstacle: the smallest signed
+    distance over all robot/obstacle geometry pairs, its witness points (the
+    obstacle's from p_Ca - d n, checked against Drake's p_BCb), and the robot
+    geometry with the point in its frame (what the arm's projection uses)."""
+    from msea_drake.systems.range_sensor import (
+        CLOSEST_PAIR_FIELDS,
+        CLOSEST_PAIR_SIZE,
+        add_range_sensor,
+    )
+
+    sensors = []
+    scene, simulator = build_held_arm(
+        "hydroelastic_with_fallback",
+        add_extra=lambda builder, scene: sensors.append(
+            add_range_sensor(builder, scene, sigma_m=0.0, sample_period_s=0.01)
+        ),
+    )
+    (sensor,) = sensors
+    context = simulator.get_mutable_context()
+    index_of = {name: i for i, name in enumerate(CLOSEST_PAIR_FIELDS)}
+    touched = False
+    for time_s in (0.05, 0.2, 0.23, 0.26, 0.5):
+        simulator.AdvanceTo(time_s)
+        query = evaluate(scene.scene_graph.get_query_output_port(), context)
+        rows = evaluate(sensor.GetOutputPort("closest_pairs"), context).reshape(
+            -1, CLOSEST_PAIR_SIZE
+        )
+        for i, obstacle in enumerate(scene.obstacles):
+            row = rows[i]
+            pairs = [
+                (query.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id), k)
+                for k, robot_id in enumerate(scene.robot_geometry_ids)
+                for obstacle_id in obstacle.geometry_ids
+            ]
+            best, best_k = min(pairs, key=lambda item: item[0].distance)
+            touched = touched or best.distance < 0.0
+            assert row[index_of["gap_m"]] == pytest.approx(best.distance, abs=1e-12)
+            assert row[index_of["robot_geometry_index"]] == best_k
+            robot_W = row[4:7]
+            obstacle_W = row[7:10]
+            np.testing.assert_allclose(
+                obstacle_W, query.GetPoseInWorld(best.id_B) @ best.p_BCb, atol=1e-9
+            )
+            np.testing.assert_allclose(
+                robot_W, query.GetPoseInWorld(best.id_A) @ best.p_ACa, atol=1e-12
+            )
+            geometry_id = scene.robot_geometry_ids[int(row[index_of["robot_geometry_index"]])]
+            np.testing.assert_allclose(
+                query.GetPoseInWorld(geometry_id) @ row[11:14], robot_W, atol=1e-12
+            )
+            np.testing.assert_allclose(row[1:4], -best.nhat_BA_W, atol=1e-12)
+            for name, start in (
+                ("contact_normal_W", 1),
+                ("robot_witness_W", 4),
+                ("obstacle_witness_W", 7),
+            ):
+                port = evaluate(sensor.GetOutputPort(name), context)
+                np.testing.assert_array_equal(port[3 * i : 3 * i + 3], row[start : start + 3])
+    assert touched, "the push must reach contact (a penetrating pair)"

@@ -213,17 +213,22 @@ class ArmMseaScene:
         count = len(arm.obstacles)
         self.control = make_arm_control_plant()
         inspector = arm.scene_graph.model_inspector()
-        frames = {
-            geometry_id: arm.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
+        # In the order the range sensor counts them (it is built from
+        # ``robot_geometry_ids``; add_contact_axes checks it).
+        geometries = [
+            (
+                arm.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name(),
+                inspector.GetPoseInFrame(geometry_id),
+            )
             for geometry_id in arm.robot_geometry_ids
-        }
+        ]
         task = scenario.task
         self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
         self.task = builder.AddNamedSystem(
             "arm_task_controller",
             ArmTaskController(
                 self.control,
-                frames,
+                geometries,
                 count,
                 control_period_s=period_s,
                 stiffness_N_per_m=task.stiffness_N_per_m,
@@ -239,9 +244,6 @@ class ArmMseaScene:
         )
         builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
         builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
-        builder.Connect(
-            arm.scene_graph.get_query_output_port(), self.task.GetInputPort("geometry_query")
-        )
         forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
         for index, obstacle in enumerate(arm.obstacles):
             builder.Connect(
@@ -260,13 +262,16 @@ class ArmMseaScene:
         self.arm.set_initial_state(root_context)
 
     def add_contact_axes(self, builder: DiagramBuilder, range_sensor):
-        """The sensor's normals and witness points into the projection."""
+        """The sensor's closest pairs (normals, witness points) into the projection."""
+        if tuple(range_sensor.robot_geometry_ids) != tuple(self.robot_geometry_ids):
+            raise ValueError(
+                "range_sensor.robot_geometry_ids is not allowed: it must be the scene's "
+                "robot_geometry_ids in the same order (the projection maps the sensor's "
+                "geometry index to a body)"
+            )
         builder.Connect(
-            range_sensor.GetOutputPort("contact_normal_W"),
-            self.task.GetInputPort("contact_normal_W"),
+            range_sensor.GetOutputPort("closest_pairs"), self.task.GetInputPort("closest_pairs")
         )
-        for name in ("robot_witness_W", "obstacle_witness_W"):
-            builder.Connect(range_sensor.GetOutputPort(name), self.task.GetInputPort(name))
         return self.task.GetOutputPort("contact_axes")
 
     def add_approach_acceleration(self, builder: DiagramBuilder, controller):

@@ -5,8 +5,9 @@ One LeafSystem carries the arm's side of the MSEA stack (``Scene`` hooks of
 evaluates the robot model on its own robot-only plant (M(q), the TCP's
 spatial Jacobian, gravity and bias forces) and, for each obstacle i, the
 translational Jacobian of the robot's closest point C_i (the range sensor's
-witness point; the robot body it lies on is found with one signed-distance
-query at that point), and projects (``msea_drake.core.projection``):
+witness point, given in the frame of the robot geometry it lies on, so its
+body and body-frame position need no query), and projects
+(``msea_drake.core.projection``):
 
 - u_i: the sensor's unit normal from C_i toward obstacle i;
 - m_u,i = 1 / (J_u M^-1 J_u^T), F_m,u,i = min_j tau_max,j / |J_u,j|,
@@ -53,7 +54,6 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem, ValueProducer
@@ -62,6 +62,7 @@ from msea_drake.core import laws
 from msea_drake.core.axis import AXIS_SIZE
 from msea_drake.core.projection import ContactAxisProjector, project_axes
 from msea_drake.core.validation import require_int_at_least, require_positive
+from msea_drake.systems.range_sensor import CLOSEST_PAIR_FIELDS, CLOSEST_PAIR_SIZE
 from msea_drake.systems.stage_fsm import DECISION_FIELDS
 
 #: Layout of the ``task_telemetry`` output.
@@ -86,9 +87,12 @@ TASK_TELEMETRY_FIELDS = (
 )
 #: The ``decision`` row's critical-obstacle index.
 _CRITICAL = DECISION_FIELDS.index("critical_obstacle")
-#: Robot geometries within this distance (m) of a witness point are candidates
-#: for the body it lies on (the point is on the surface: ~1e-15 m).
-_WITNESS_TOLERANCE_M = 1e-4
+# Offsets into one obstacle's row of the sensor's ``closest_pairs``.
+_GAP = CLOSEST_PAIR_FIELDS.index("gap_m")
+_NORMAL = CLOSEST_PAIR_FIELDS.index("normal_x")
+_ROBOT_POINT = CLOSEST_PAIR_FIELDS.index("robot_point_x_m")
+_GEOMETRY_INDEX = CLOSEST_PAIR_FIELDS.index("robot_geometry_index")
+_POINT_IN_GEOMETRY = CLOSEST_PAIR_FIELDS.index("robot_point_in_geometry_x_m")
 #: |gap| (m) below which the sensor's normal is not trusted (module doc).
 _TRUSTED_GAP_M = 2e-4
 
@@ -122,10 +126,9 @@ class ArmTaskController(LeafSystem):
     Input ports:
         robot_state: [q (rad), v (rad/s)] (14).
         reference: [p_ref (m), dp_ref/dt (m/s)] (6), world.
-        contact_normal_W: the sensor's u_i (3 N).
-        robot_witness_W: the sensor's closest robot points C_i (3 N, m).
-        obstacle_witness_W: the sensor's closest obstacle points (3 N, m).
-        geometry_query: SceneGraph's QueryObject (to find C_i's body).
+        closest_pairs: the RangeSensor's ``closest_pairs`` (N rows of
+            ``CLOSEST_PAIR_FIELDS``): the gap, u_i, C_i in world and in the
+            frame of the robot geometry it lies on, and that geometry.
         axis_state: [s_i (N), u_i (3 N)] of the last tick, from the
             ZeroOrderHold.
         decision: the StageFsm's ``decision`` (its critical obstacle).
@@ -152,7 +155,7 @@ class ArmTaskController(LeafSystem):
     def __init__(
         self,
         control_plant,
-        robot_geometry_frames: dict,
+        robot_geometries,
         num_obstacles: int,
         *,
         control_period_s: float,
@@ -171,8 +174,9 @@ class ArmTaskController(LeafSystem):
         Args:
             control_plant: an ``ArmControlPlant`` (robot-only plant, TCP frame,
                 torque limits).
-            robot_geometry_frames: the scene's robot collision GeometryIds ->
-                names of the bodies they are attached to.
+            robot_geometries: per robot geometry of the range sensor, in its
+                ``robot_geometry_ids`` order: (name of the body it is
+                attached to, X_BG its pose in that body's frame).
             num_obstacles: N >= 1.
             control_period_s: T_R (s), > 0 (= the plant step).
             stiffness_N_per_m: k_p (N/m).
@@ -196,10 +200,16 @@ class ArmTaskController(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         self._world = plant.world_frame()
         self._tcp = control_plant.tcp_frame
-        self._frames = {
-            geometry_id: plant.GetBodyByName(name, control_plant.robot_model)
-            for geometry_id, name in robot_geometry_frames.items()
-        }
+        # Per sensor geometry: (body, R_BG, p_BG), to map C_i from the
+        # geometry's frame into its body's.
+        self._geometries = tuple(
+            (
+                plant.GetBodyByName(name, control_plant.robot_model),
+                np.asarray(X_BG.rotation().matrix(), dtype=float),
+                np.asarray(X_BG.translation(), dtype=float),
+            )
+            for name, X_BG in robot_geometries
+        )
         self._num_joints = plant.num_velocities()
         self._limits = np.asarray(control_plant.torque_limits_N_m, dtype=float)
         self._projector = ContactAxisProjector(self._limits)
@@ -216,12 +226,7 @@ class ArmTaskController(LeafSystem):
 
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._reference_port = self.DeclareVectorInputPort("reference", 6)
-        self._normal_port = self.DeclareVectorInputPort("contact_normal_W", 3 * count)
-        self._witness_port = self.DeclareVectorInputPort("robot_witness_W", 3 * count)
-        self._obstacle_witness_port = self.DeclareVectorInputPort("obstacle_witness_W", 3 * count)
-        self._query_port = self.DeclareAbstractInputPort(
-            "geometry_query", AbstractValue.Make(QueryObject())
-        )
+        self._pairs_port = self.DeclareVectorInputPort("closest_pairs", CLOSEST_PAIR_SIZE * count)
         self._axis_state_port = self.DeclareVectorInputPort("axis_state", 4 * count)
         self._decision_port = self.DeclareVectorInputPort("decision", len(DECISION_FIELDS))
         self._force_port = self.DeclareVectorInputPort("axis_force_N", 1)
@@ -235,10 +240,7 @@ class ArmTaskController(LeafSystem):
                 self.time_ticket(),
                 self._state_port.ticket(),
                 self._reference_port.ticket(),
-                self._normal_port.ticket(),
-                self._witness_port.ticket(),
-                self._obstacle_witness_port.ticket(),
-                self._query_port.ticket(),
+                self._pairs_port.ticket(),
                 self._axis_state_port.ticket(),
             },
         )
@@ -299,16 +301,6 @@ class ArmTaskController(LeafSystem):
         index = self._decision_port.Eval(context)[_CRITICAL]
         return int(index) if 0 <= index < self._count else 0
 
-    def _body_of(self, query, point_W):
-        """The robot body a witness point lies on (None if none is near)."""
-        best = None
-        best_distance = _WITNESS_TOLERANCE_M
-        for result in query.ComputeSignedDistanceToPoint(point_W, _WITNESS_TOLERANCE_M):
-            body = self._frames.get(result.id_G)
-            if body is not None and abs(result.distance) <= best_distance:
-                best, best_distance = body, abs(result.distance)
-        return best
-
     def _calc_tick(self, context, value):
         self.num_ticks_computed += 1
         plant = self._plant
@@ -341,12 +333,10 @@ class ArmTaskController(LeafSystem):
         rotational_term = self._k_r * orientation_error - self._b_r * tcp_velocity[:3]
 
         held = self._axis_state_port.Eval(context)
-        normals = self._normal_port.Eval(context).reshape(count, 3)
-        witness = self._witness_port.Eval(context).reshape(count, 3)
-        gaps = (
-            (self._obstacle_witness_port.Eval(context).reshape(count, 3) - witness) * normals
-        ).sum(axis=1)
-        trusted = np.abs(gaps) >= _TRUSTED_GAP_M  # False for NaN too
+        pairs = self._pairs_port.Eval(context).reshape(count, CLOSEST_PAIR_SIZE)
+        normals = pairs[:, _NORMAL : _NORMAL + 3]
+        witness = pairs[:, _ROBOT_POINT : _ROBOT_POINT + 3]
+        trusted = np.abs(pairs[:, _GAP]) >= _TRUSTED_GAP_M  # False for NaN too
         if not trusted.all():
             previous = held[count:].reshape(count, 3)
             # Before any trusted axis (a zero one) the sensor's, if finite.
@@ -355,17 +345,17 @@ class ArmTaskController(LeafSystem):
             )
             normals = np.where(trusted[:, np.newaxis], normals, previous)
             normals = np.nan_to_num(normals, nan=0.0)
-        query = self._query_port.Eval(context)
         jacobians = np.empty((count, 3, n))
+        geometries = self._geometries
         for i in range(count):
-            point_W = witness[i]
-            body = self._body_of(query, point_W) if np.isfinite(point_W).all() else None
-            if body is None:
-                # No robot surface at the point (never expected): the TCP.
+            index = pairs[i, _GEOMETRY_INDEX]
+            p_G = pairs[i, _POINT_IN_GEOMETRY : _POINT_IN_GEOMETRY + 3]
+            if not (0 <= index < len(geometries) and math.isfinite(float(p_G.sum()))):
+                # No closest robot point (never expected): the TCP.
                 jacobians[i] = task_jacobian[3:]
                 continue
-            pose_W = body.EvalPoseInWorld(plant_context).GetAsMatrix34()
-            p_B = pose_W[:, :3].T @ (point_W - pose_W[:, 3])
+            body, R_BG, p_BG = geometries[int(index)]
+            p_B = R_BG @ p_G + p_BG
             jacobians[i] = plant.CalcJacobianTranslationalVelocity(
                 plant_context,
                 JacobianWrtVariable.kV,

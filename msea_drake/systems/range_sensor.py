@@ -46,6 +46,30 @@ from msea_drake.core.validation import (
     require_positive,
 )
 
+#: Layout of one obstacle's row of the ``closest_pairs`` output: the signed
+#: gap (m), the unit normal u from the robot towards the obstacle, the
+#: robot's and the obstacle's witness points in world (m), the index of the
+#: robot geometry the robot's point lies on (into ``robot_geometry_ids``),
+#: and that point in the geometry's own frame (m).
+CLOSEST_PAIR_FIELDS = (
+    "gap_m",
+    "normal_x",
+    "normal_y",
+    "normal_z",
+    "robot_point_x_m",
+    "robot_point_y_m",
+    "robot_point_z_m",
+    "obstacle_point_x_m",
+    "obstacle_point_y_m",
+    "obstacle_point_z_m",
+    "robot_geometry_index",
+    "robot_point_in_geometry_x_m",
+    "robot_point_in_geometry_y_m",
+    "robot_point_in_geometry_z_m",
+)
+#: Floats per obstacle in ``closest_pairs``.
+CLOSEST_PAIR_SIZE = len(CLOSEST_PAIR_FIELDS)
+
 
 def _geometry_tuple(name: str, ids) -> tuple:
     if isinstance(ids, GeometryId):
@@ -83,6 +107,9 @@ class RangeSensor(LeafSystem):
             (m, size 3 N).
         obstacle_witness_W: obstacle i's closest point to the robot, in world
             (m, size 3 N).
+        closest_pairs: N rows of ``CLOSEST_PAIR_FIELDS``: the above plus the
+            robot geometry the robot's point lies on and the point in that
+            geometry's frame (size 14 N).
     """
 
     def __init__(
@@ -121,7 +148,11 @@ class RangeSensor(LeafSystem):
                 "obstacle_geometry_ids = () is not allowed: give at least one obstacle"
             )
         self._pairs = tuple(
-            tuple((robot, obstacle) for robot in self._robot_geometry_ids for obstacle in ids)
+            tuple(
+                (index, robot, obstacle)
+                for index, robot in enumerate(self._robot_geometry_ids)
+                for obstacle in ids
+            )
             for ids in self._obstacle_geometry_ids
         )
         count = len(self._obstacle_geometry_ids)
@@ -141,9 +172,9 @@ class RangeSensor(LeafSystem):
         # The closest pairs (noise-free) and the measurements share one
         # computation per context change.
         self._geometry_cache = self.DeclareCacheEntry(
-            description="closest pairs [gap, u (3), robot point (3), obstacle point (3)] x N",
+            description="closest pairs (CLOSEST_PAIR_FIELDS) x N",
             value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make(np.zeros(10 * count)),
+                allocate=lambda: AbstractValue.Make(np.zeros(CLOSEST_PAIR_SIZE * count)),
                 calc=self._calc_geometry,
             ),
             prerequisites_of_calc={self._query_port.ticket()},
@@ -181,15 +212,30 @@ class RangeSensor(LeafSystem):
                 name,
                 3 * count,
                 lambda context, output, o=offset: output.SetFromVector(
-                    self._geometry_cache.Eval(context).reshape(count, 10)[:, o : o + 3].ravel()
+                    self._geometry_cache.Eval(context)
+                    .reshape(count, CLOSEST_PAIR_SIZE)[:, o : o + 3]
+                    .ravel()
                 ),
                 prerequisites_of_calc={self._geometry_cache.ticket()},
             )
+        # Everything above in one vector: a consumer that needs several of
+        # them (the arm's projection, every tick) pays one port read.
+        self.DeclareVectorOutputPort(
+            "closest_pairs",
+            CLOSEST_PAIR_SIZE * count,
+            lambda context, output: output.set_value(self._geometry_cache.Eval(context)),
+            prerequisites_of_calc={self._geometry_cache.ticket()},
+        )
 
     @property
     def num_obstacles(self) -> int:
         """N, the number of range channels."""
         return len(self._obstacle_geometry_ids)
+
+    @property
+    def robot_geometry_ids(self) -> tuple:
+        """The robot's geometries, in the order ``robot_geometry_index`` counts."""
+        return self._robot_geometry_ids
 
     @property
     def noise_std_m(self) -> float:
@@ -228,25 +274,36 @@ class RangeSensor(LeafSystem):
 
     def true_gap_m(self, context: Context, index: int = 0) -> float:
         """The noise-free signed distance (m) to obstacle ``index``."""
-        return float(self._geometry_cache.Eval(context)[10 * index])
+        return float(self._geometry_cache.Eval(context)[CLOSEST_PAIR_SIZE * index])
 
     def _calc_geometry(self, context: Context, value) -> None:
         query_object = self._query_port.Eval(context)
         rows = []
         for pairs in self._pairs:
             best = None
-            for robot_id, obstacle_id in pairs:
+            best_index = -1
+            for index, robot_id, obstacle_id in pairs:
                 pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
                 if best is None or pair.distance < best.distance:
-                    best = pair
+                    best, best_index = pair, index
             # best.id_A is the robot geometry (the first argument): the
             # normal nhat_BA_W points from the obstacle to the robot.
-            X_WA = query_object.GetPoseInWorld(best.id_A)
-            X_WB = query_object.GetPoseInWorld(best.id_B)
-            rows.append(best.distance)
-            rows.extend((-best.nhat_BA_W).tolist())
-            rows.extend((X_WA @ best.p_ACa).tolist())
-            rows.extend((X_WB @ best.p_BCb).tolist())
+            distance = best.distance
+            normal_BA = best.nhat_BA_W.tolist()
+            p_ACa = best.p_ACa
+            robot_point = (query_object.GetPoseInWorld(best.id_A) @ p_ACa).tolist()
+            # Drake's SignedDistancePair guarantees p_WCa - p_WCb = distance
+            # nhat_BA_W, which saves the obstacle's pose and a transform per
+            # tick; at distance 0 the normal may be NaN, then Cb is mapped.
+            obstacle_point = [a - distance * n for a, n in zip(robot_point, normal_BA, strict=True)]
+            if not math.isfinite(sum(obstacle_point)):
+                obstacle_point = (query_object.GetPoseInWorld(best.id_B) @ best.p_BCb).tolist()
+            rows.append(distance)
+            rows.extend((-normal_BA[0], -normal_BA[1], -normal_BA[2]))
+            rows.extend(robot_point)
+            rows.extend(obstacle_point)
+            rows.append(float(best_index))
+            rows.extend(p_ACa.tolist())
         value.set_value(np.array(rows))
 
     def _calc_measurement_value(self, context: Context, value) -> None:
@@ -256,7 +313,7 @@ class RangeSensor(LeafSystem):
         count = self.num_obstacles
         measurement = np.empty(2 * count)
         for i in range(count):
-            gap_m = float(geometry[10 * i])
+            gap_m = float(geometry[CLOSEST_PAIR_SIZE * i])
             # A NaN draw (never expected from RandomSource) counts as dropped,
             # the safe side for the consumer.
             dropped = not (uniform[i] >= self._dropout_probability) or not math.isfinite(noise[i])

@@ -122,7 +122,8 @@ def _fsm_context(system, distance_m, closing_m_per_s, velocity, force_N=0.0, con
     system.GetInputPort("approach_acceleration_m_per_s2").FixValue(
         context, [(force_N + contact_N) / ROBOT.mass_kg]
     )
-    system.GetInputPort("interaction_force_N").FixValue(context, [contact_N])
+    port = system.GetInputPort("interaction_force_N")
+    port.FixValue(context, [contact_N] + [0.0] * (port.size() - 1))
     return context
 
 
@@ -146,6 +147,23 @@ def test_stage_fsm_computes_eq7_and_switches():
     context = _fsm_context(system, 0.0, 0.0, 0.0, contact_N=-1.0)
     _advance(system, context, 0.002)
     assert system.GetOutputPort("stage").Eval(context)[0] == Stage.AT_CONTACT
+
+
+def test_stage_fsm_takes_the_norm_of_a_vector_interaction_force():
+    """An arm feeds the contact force in world (3); Stage III needs its norm > F_delta."""
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3, interaction_force_size=3)
+    assert system.GetInputPort("interaction_force_N").size() == 3
+    margin_N = StageSwitchingParams().force_margin_N
+    stages = []
+    for force_N in ([0.0, 0.0, 0.0], [0.6 * margin_N, -0.6 * margin_N, 0.0], [0.0, 0.0, -2.0]):
+        context = _fsm_context(system, 0.0, 0.0, 0.0)
+        system.GetInputPort("interaction_force_N").FixValue(context, force_N)
+        _advance(system, context, 0.002)
+        stages.append(system.GetOutputPort("stage").Eval(context)[0])
+    # |(0.6, -0.6, 0)| F_delta = 0.85 F_delta: below the margin, unlike 2 N.
+    assert stages[0] != Stage.AT_CONTACT
+    assert stages[1] != Stage.AT_CONTACT
+    assert stages[2] == Stage.AT_CONTACT
 
 
 def test_stage_fsm_uses_the_axis_force_limit_per_tick():
@@ -316,6 +334,8 @@ def test_bad_construction_is_refused():
         StageFsm(METRIC, StageSwitchingParams(), 0.0)
     with pytest.raises(ValueError, match="metric_params"):
         StageFsm((METRIC,), StageSwitchingParams(), 1e-3, num_obstacles=2)
+    with pytest.raises(ValueError, match="interaction_force_size"):
+        StageFsm(METRIC, StageSwitchingParams(), 1e-3, interaction_force_size=0)
 
 
 # ------------------------------------------------------------ small closed loop

@@ -35,6 +35,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     AffineSystem,
     LogVectorOutput,
+    MatrixGain,
     Multiplexer,
     Sine,
     VectorLogSink,
@@ -251,11 +252,17 @@ class ArmMseaScene:
                 forces.get_input_port(index),
             )
         self.human_contact_forces_output_port = forces.get_output_port()
-        builder.Connect(forces.get_output_port(), self.task.GetInputPort("human_contact_forces_N"))
+        # The force on the robot from all obstacles, in world (C++: no Python
+        # call per tick; the FSM takes its norm). The sign flip of the
+        # reaction does not change the norm.
+        total = builder.AddNamedSystem(
+            "human_contact_force_sum", MatrixGain(np.hstack([np.eye(3)] * count))
+        )
+        builder.Connect(forces.get_output_port(), total.get_input_port())
         hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
         builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
         builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
-        self.interaction_force_output_port = self.task.GetOutputPort("interaction_force_N")
+        self.interaction_force_output_port = total.get_output_port()
 
     def set_initial_state(self, root_context) -> None:
         """The arm scene's initial state (robot at rest on its reference)."""

@@ -78,7 +78,13 @@ def add_msea_stack(
     )
     fsm = builder.AddNamedSystem(
         "stage_fsm",
-        StageFsm(scenario.obstacle_metrics(count), scenario.msea.switching, period_s, count),
+        StageFsm(
+            scenario.obstacle_metrics(count),
+            scenario.msea.switching,
+            period_s,
+            count,
+            interaction_force_size=scene.interaction_force_output_port.size(),
+        ),
     )
     controller = builder.AddNamedSystem(
         f"{controller_name.lower()}_controller",

@@ -32,7 +32,8 @@ class Scene(Protocol):
         robot_state_output_port: the robot's plant state.
         contact_results_output_port: the plant's ContactResults.
         interaction_force_output_port: the contact force on the robot whose
-            magnitude decides Stage III (N; sign ignored by the FSM).
+            magnitude decides Stage III (N, any size: the FSM takes its norm;
+            the slider's is the scalar F_I, the arm's a world vector).
         robot_geometry_ids: the robot's collision GeometryIds (tuple).
         obstacles: the obstacles (tuple of SceneObstacle), N >= 1.
     """

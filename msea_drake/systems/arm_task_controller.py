@@ -134,9 +134,6 @@ class ArmTaskController(LeafSystem):
         decision: the StageFsm's ``decision`` (its critical obstacle).
         axis_force_N: the stack controller's F_u along the critical axis (1).
         applied_axis_force_N: F_u held since the last tick (1).
-        human_contact_forces_N: the generalized contact force on each
-            obstacle (3 N): on the arm scene's x/y/z prismatic bodies, the
-            contact force on it in world.
 
     Output ports:
         contact_axes: N rows of ``AXIS_FIELDS``.
@@ -146,8 +143,6 @@ class ArmTaskController(LeafSystem):
         next_axis_state: [s_i (N), u_i (3 N)] of this tick, to the
             ZeroOrderHold.
         actuation: joint torques (7) (N m), clamped to the limits.
-        interaction_force_N: |sum of the contact forces on the obstacles|
-            (1), the Stage III force (N).
         task_telemetry: ``TASK_TELEMETRY_FIELDS`` of this tick, along the
             critical axis.
     """
@@ -231,7 +226,6 @@ class ArmTaskController(LeafSystem):
         self._decision_port = self.DeclareVectorInputPort("decision", len(DECISION_FIELDS))
         self._force_port = self.DeclareVectorInputPort("axis_force_N", 1)
         self._applied_port = self.DeclareVectorInputPort("applied_axis_force_N", 1)
-        self._human_port = self.DeclareVectorInputPort("human_contact_forces_N", 3 * count)
 
         self._tick = self.DeclareCacheEntry(
             "arm model and projection",
@@ -276,12 +270,6 @@ class ArmTaskController(LeafSystem):
                 self._force_port.ticket(),
                 self._decision_port.ticket(),
             },
-        )
-        self.DeclareVectorOutputPort(
-            "interaction_force_N",
-            1,
-            self._calc_interaction,
-            prerequisites_of_calc={self._human_port.ticket()},
         )
         self.DeclareVectorOutputPort(
             "task_telemetry",
@@ -445,10 +433,6 @@ class ArmTaskController(LeafSystem):
         force = float(self._applied_port.Eval(context)[0])
         alignment = tick.axes @ tick.axes[row]
         output.set_value(alignment * (force / tick.masses))
-
-    def _calc_interaction(self, context, output):
-        forces = self._human_port.Eval(context).reshape(self._count, 3).sum(axis=0)
-        output.SetAtIndex(0, math.sqrt(float(forces @ forces)))
 
     def _calc_telemetry(self, context, output):
         tick = self._tick.Eval(context)

@@ -47,8 +47,9 @@ class StageFsm(LeafSystem):
             the robot's state along each obstacle's contact axis.
         approach_acceleration_m_per_s2: the robot's acceleration along each
             axis (m/s^2, size N), used by d_R (Remark 3).
-        interaction_force_N: the magnitude of the contact force on the robot
-            (N; its sign is ignored).
+        interaction_force_N: the contact force on the robot (N; size
+            ``interaction_force_size``): its Euclidean norm decides Stage
+            III (for size 1 the sign is ignored).
 
     Output ports:
         decision: ``DECISION_FIELDS``: stage, critical obstacle index and its
@@ -69,9 +70,11 @@ class StageFsm(LeafSystem):
         control_period_s: float,
         num_obstacles: int = 1,
         initial_stage: Stage = Stage.FREE_MOTION,
+        interaction_force_size: int = 1,
     ):
         super().__init__()
         self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
+        force_size = require_int_at_least("interaction_force_size", interaction_force_size, 1)
         count = self._num_obstacles
         if isinstance(metric_params, SafetyMetricParams):
             metric_params = (metric_params,) * count
@@ -97,7 +100,10 @@ class StageFsm(LeafSystem):
         self._acceleration_port = self.DeclareVectorInputPort(
             "approach_acceleration_m_per_s2", count
         )
-        self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", 1)
+        # A vector force (an arm's, in world) needs no Python system for its
+        # norm in front of the FSM: the norm is taken here.
+        self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", force_size)
+        self._interaction_is_scalar = force_size == 1
         # State (all discrete, updated together once per tick): the decision
         # [stage, critical index, metric of the last tick] and the bookkeeping
         # [stage entry time (s), number of switches, II -> I returns in this
@@ -174,7 +180,10 @@ class StageFsm(LeafSystem):
         estimates = self._perception_port.Eval(context).tolist()
         axes = self._axes_port.Eval(context).tolist()
         accelerations = self._acceleration_port.Eval(context).tolist()
-        interaction_N = self._interaction_port.Eval(context).item(0)
+        force_N = self._interaction_port.Eval(context)
+        interaction_N = (
+            force_N.item(0) if self._interaction_is_scalar else math.sqrt(float(force_N @ force_N))
+        )
         metric = None
         critical = 0
         metric_params = self._metric_params

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from pydrake.geometry import HydroelasticContactRepresentation
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
 from msea_drake.arm_scenario import (
@@ -31,6 +32,7 @@ from msea_drake.diagrams.arm import (
 )
 from msea_drake.diagrams.arm_scene import add_arm_scene, make_arm_control_plant
 from msea_drake.scenario import ScenarioError
+from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE
 
 # ------------------------------------------------------------- contact math
 
@@ -299,14 +301,45 @@ def test_along_u_the_arm_obeys_the_laws_own_model(controller):
     force_u = built.stack.controller.GetOutputPort("force_N").Eval(
         built.stack.controller.GetMyContextFromRoot(context)
     )[0]
-    tick = task._tick.Eval(task_context)
     critical = int(
         built.stack.fsm.GetOutputPort("decision").Eval(
             built.stack.fsm.GetMyContextFromRoot(context)
         )[1]
     )
     assert np.abs(torque).max() < 87.0  # no clamping in this check
-    acceleration = tick.mobilities[critical] @ (torque - tick.base_torque)
-    assert acceleration == pytest.approx(force_u / tick.masses[critical], rel=1e-9, abs=1e-9)
+    # The model, evaluated here independently of the controller: M, C v -
+    # tau_g, and J_u at the sensor's closest point (its body from the
+    # geometry, the point from the witness in world).
+    control = make_arm_control_plant()
+    model_context = control.plant.CreateDefaultContext()
+    control.plant.SetPositionsAndVelocities(
+        model_context, plant.GetPositionsAndVelocities(plant_context, built.scene.robot_model)
+    )
+    mass_matrix = control.plant.CalcMassMatrix(model_context)
+    compensation = control.plant.CalcBiasTerm(
+        model_context
+    ) - control.plant.CalcGravityGeneralizedForces(model_context)
+    sensor = built.stack.sensor
+    row = sensor.GetOutputPort("closest_pairs").Eval(sensor.GetMyContextFromRoot(context))
+    row = row[CLOSEST_PAIR_SIZE * critical : CLOSEST_PAIR_SIZE * (critical + 1)]
+    u = row[1:4]
+    inspector = built.scene.scene_graph.model_inspector()
+    geometry_id = built.scene.robot_geometry_ids[int(row[10])]
+    body_name = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name()
+    body = control.plant.GetBodyByName(body_name)
+    p_B = body.EvalPoseInWorld(model_context).inverse() @ row[4:7]
+    J_C = control.plant.CalcJacobianTranslationalVelocity(
+        model_context,
+        JacobianWrtVariable.kV,
+        body.body_frame(),
+        p_B,
+        control.plant.world_frame(),
+        control.plant.world_frame(),
+    )
+    J_u = u @ J_C
+    mobility = np.linalg.solve(mass_matrix, J_u)  # M^-1 J_u^T
+    mass_u = 1.0 / float(J_u @ mobility)
+    acceleration = mobility @ (torque - compensation)
+    assert acceleration == pytest.approx(force_u / mass_u, rel=1e-8, abs=1e-9)
     pair = closest_contact_pair(built, plant.GetPositionsAndVelocities(plant_context), critical)
-    np.testing.assert_allclose(tick.axes[critical], pair.normal_W, atol=1e-9)
+    np.testing.assert_allclose(u, pair.normal_W, atol=1e-9)

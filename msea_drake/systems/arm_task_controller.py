@@ -46,8 +46,13 @@ along u again (0.30 -> 0.42 m/s) with F_u ~ 0. With ``orthogonal_law="sea"`` the
 impedance of the SEA baseline obeys its energy and power limits on the task
 energy (see docs/arm.md).
 
-Speed: the model work runs once per tick in the cache; the five outputs
-read it. Nothing allocates an n x n projector or an inverse.
+Speed: one cache entry per tick does all of it except adding the law's new
+F_u (the actuation output): the model, the projection, the orthogonal and
+posture torques along the FSM's critical axis, the approach accelerations
+and the telemetry; the outputs only copy from it. The decision and the held
+axis force it reads are state outputs upstream, so they change only at the
+tick and the entry is evaluated once. Nothing allocates an n x n projector
+or an inverse.
 """
 
 import math
@@ -101,22 +106,12 @@ class _Tick:
     """What one tick's model evaluation leaves for the outputs (not state)."""
 
     __slots__ = (
-        "axes",
-        "axis_jacobians",
-        "base_torque",
-        "masses",
-        "mobilities",
+        "acceleration",
+        "axis_jacobian",
         "next_state",
-        "null_torque",
-        "reference",
-        "rotational_term",
         "rows",
-        "task_jacobian",
-        "tcp_position",
-        "tcp_velocity",
-        "translational_error",
-        "velocity_error",
-        "witness",
+        "telemetry",
+        "torque_without_axis_force",
     )
 
 
@@ -131,9 +126,11 @@ class ArmTaskController(LeafSystem):
             frame of the robot geometry it lies on, and that geometry.
         axis_state: [s_i (N), u_i (3 N)] of the last tick, from the
             ZeroOrderHold.
-        decision: the StageFsm's ``decision`` (its critical obstacle).
+        decision: the StageFsm's ``decision`` (its critical obstacle); read
+            by every output (connect it, e.g. with ``connect_actuation``).
         axis_force_N: the stack controller's F_u along the critical axis (1).
-        applied_axis_force_N: F_u held since the last tick (1).
+        applied_axis_force_N: F_u held since the last tick (1); read by
+            every output.
 
     Output ports:
         contact_axes: N rows of ``AXIS_FIELDS``.
@@ -236,6 +233,11 @@ class ArmTaskController(LeafSystem):
                 self._reference_port.ticket(),
                 self._pairs_port.ticket(),
                 self._axis_state_port.ticket(),
+                # State outputs upstream (the FSM's decision, the held axis
+                # force): they change only at the tick, so the whole tick,
+                # all but the new F_u, is one Python call.
+                self._decision_port.ticket(),
+                self._applied_port.ticket(),
             },
         )
         tick_ticket = {self._tick.ticket()}
@@ -248,12 +250,8 @@ class ArmTaskController(LeafSystem):
         self.DeclareVectorOutputPort(
             "approach_acceleration_m_per_s2",
             count,
-            self._calc_acceleration,
-            prerequisites_of_calc={
-                self._tick.ticket(),
-                self._applied_port.ticket(),
-                self._decision_port.ticket(),
-            },
+            lambda context, output: output.set_value(self._tick.Eval(context).acceleration),
+            prerequisites_of_calc=tick_ticket,
         )
         self.DeclareVectorOutputPort(
             "next_axis_state",
@@ -265,17 +263,13 @@ class ArmTaskController(LeafSystem):
             "actuation",
             n,
             self._calc_actuation,
-            prerequisites_of_calc={
-                self._tick.ticket(),
-                self._force_port.ticket(),
-                self._decision_port.ticket(),
-            },
+            prerequisites_of_calc={self._tick.ticket(), self._force_port.ticket()},
         )
         self.DeclareVectorOutputPort(
             "task_telemetry",
             len(TASK_TELEMETRY_FIELDS),
-            self._calc_telemetry,
-            prerequisites_of_calc={self._tick.ticket(), self._decision_port.ticket()},
+            lambda context, output: output.set_value(self._tick.Eval(context).telemetry),
+            prerequisites_of_calc=tick_ticket,
         )
         #: Diagnostics only: how often the model was evaluated.
         self.num_ticks_computed = 0
@@ -284,10 +278,6 @@ class ArmTaskController(LeafSystem):
     def num_obstacles(self) -> int:
         """N."""
         return self._count
-
-    def _critical(self, context) -> int:
-        index = self._decision_port.Eval(context)[_CRITICAL]
-        return int(index) if 0 <= index < self._count else 0
 
     def _calc_tick(self, context, value):
         self.num_ticks_computed += 1
@@ -364,89 +354,82 @@ class ArmTaskController(LeafSystem):
         rows[:, 2] = positions
         rows[:, 3] = projection.velocities_m_per_s
         rows[:, 4] = positions + axis_errors
+        masses = projection.effective_masses_kg
+        # Along the FSM's critical axis: everything but the law's new F_u.
+        index = self._decision_port.Eval(context)[_CRITICAL]
+        row = int(index) if 0 <= index < count else 0
+        u = normals[row]
+        applied_N = self._applied_port.Eval(context).item(0)
+        velocity = tcp_velocity[3:]
+        stiffness, damping = self._orthogonal_gains(
+            translational_error, velocity, u, float(masses[row])
+        )
+        nominal = stiffness * translational_error + damping * (reference[3:] - velocity)
+        orthogonal = nominal - float(u @ nominal) * u
+        wrench = np.concatenate((rotational_term, orthogonal))
+        other = wrench @ task_jacobian + projection.null_space_torque_N_m
+        axis_jacobian = projection.axis_jacobians[row]
+        # Decouple: no acceleration of C along u but the law's (module doc):
+        # tau = other + (F_u - m_u J_u M^-1 other) J_u^T + bias - gravity.
+        along_N = float(masses[row]) * float(projection.mobilities[row] @ other)
         tick = value.get_mutable_value()
         tick.rows = rows.ravel()
-        tick.axes = normals
-        tick.axis_jacobians = projection.axis_jacobians
-        tick.mobilities = projection.mobilities
-        tick.masses = projection.effective_masses_kg
         tick.next_state = np.concatenate((positions, normals.ravel()))
-        tick.task_jacobian = task_jacobian
-        tick.base_torque = base_torque
-        tick.null_torque = projection.null_space_torque_N_m
-        tick.translational_error = translational_error
-        tick.rotational_term = rotational_term
-        tick.tcp_velocity = tcp_velocity[3:]
-        tick.velocity_error = reference[3:] - tcp_velocity[3:]
-        tick.tcp_position = tcp_position
-        tick.reference = reference[:3]
-        tick.witness = witness
+        tick.axis_jacobian = axis_jacobian
+        tick.torque_without_axis_force = other - along_N * axis_jacobian + base_torque
+        tick.acceleration = (normals @ u) * (applied_N / masses)
+        tick.telemetry = np.concatenate(
+            (
+                tcp_position,
+                reference[:3],
+                u,
+                witness[row],
+                (
+                    masses[row],
+                    rows[row, 1],
+                    rows[row, 3],
+                    axis_errors[row],
+                    float(row),
+                ),
+            )
+        )
 
-    def _orthogonal_gains(self, tick, u, row) -> tuple[float, float]:
-        """(k, b) orthogonal to u: nominal, or SEA-limited on the task energy."""
+    def _orthogonal_gains(self, error, velocity, u, mass_kg) -> tuple[float, float]:
+        """(k, b) orthogonal to u: nominal, or SEA-limited on the task energy.
+
+        Args:
+            error: p_ref - p_TCP (m, 3).
+            velocity: the TCP's velocity (m/s, 3).
+            u: the critical axis (unit, 3).
+            mass_kg: m_u along it (kg).
+        """
         if self._sea is None:
             return self._k, self._b
-        error = tick.translational_error
-        velocity = tick.tcp_velocity
         error_orth = error - (u @ error) * u
         velocity_orth = velocity - (u @ velocity) * u
         error_m = math.sqrt(float(error_orth @ error_orth))
         speed = math.sqrt(float(velocity_orth @ velocity_orth))
-        mass = float(tick.masses[row])
         stiffness = laws.energy_limited_stiffness_N_per_m(
             min(self._k, self._sea.stiffness_N_per_m),
             self._sea.energy_limit_J,
-            mass,
+            mass_kg,
             error_m,
             speed,
         )
         damping = laws.power_limited_damping_N_s_per_m(
-            mass,
+            mass_kg,
             stiffness,
             self._sea.power_limit_W,
             error_m,
             speed,
-            mass / self._period_s,
+            mass_kg / self._period_s,
         )
         return stiffness, min(damping, self._b) if stiffness > 0.0 else damping
 
     def _calc_actuation(self, context, output):
         tick = self._tick.Eval(context)
-        row = self._critical(context)
-        u = tick.axes[row]
-        force_u = float(self._force_port.Eval(context)[0])
-        stiffness, damping = self._orthogonal_gains(tick, u, row)
-        nominal = stiffness * tick.translational_error + damping * tick.velocity_error
-        orthogonal = nominal - float(u @ nominal) * u
-        wrench = np.concatenate((tick.rotational_term, orthogonal))
-        other = wrench @ tick.task_jacobian + tick.null_torque
-        # Decouple: no acceleration of C along u but the law's (module doc).
-        along = force_u - float(tick.masses[row]) * float(tick.mobilities[row] @ other)
-        torque = other + along * tick.axis_jacobians[row] + tick.base_torque
-        if not np.isfinite(torque).all():
+        force_u = self._force_port.Eval(context).item(0)
+        torque = tick.torque_without_axis_force + force_u * tick.axis_jacobian
+        if not math.isfinite(float(torque.sum())):
             torque = np.zeros(self._num_joints)  # the safe side: the plant's gravity sag
         output.set_value(np.clip(torque, -self._limits, self._limits))
-
-    def _calc_acceleration(self, context, output):
-        tick = self._tick.Eval(context)
-        row = self._critical(context)
-        force = float(self._applied_port.Eval(context)[0])
-        alignment = tick.axes @ tick.axes[row]
-        output.set_value(alignment * (force / tick.masses))
-
-    def _calc_telemetry(self, context, output):
-        tick = self._tick.Eval(context)
-        row = self._critical(context)
-        start = AXIS_SIZE * row
-        mass, max_force, position, velocity, reference = tick.rows[start : start + AXIS_SIZE]
-        output.set_value(
-            np.concatenate(
-                (
-                    tick.tcp_position,
-                    tick.reference,
-                    tick.axes[row],
-                    tick.witness[row],
-                    (mass, max_force, velocity, reference - position, float(row)),
-                )
-            )
-        )

@@ -314,3 +314,45 @@ def test_range_sensor_closest_pairs_match_a_brute_force_search():
                 port = evaluate(sensor.GetOutputPort(name), context)
                 np.testing.assert_array_equal(port[3 * i : 3 * i + 3], row[start : start + 3])
     assert touched, "the push must reach contact (a penetrating pair)"
+
+
+def test_range_sensor_pruned_search_equals_a_full_scan_over_random_poses():
+    """The broadphase pruning keeps the exact closest pair whatever the last
+    one was: random arm and hand poses, one sensor object across them."""
+    from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE, add_range_sensor
+
+    builder = DiagramBuilder()
+    scene = add_arm_scene(builder, ArmSceneConfig(plant=plant_config("point")))
+    sensor = add_range_sensor(builder, scene, sigma_m=0.0, sample_period_s=0.01)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant = scene.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    rng = np.random.default_rng(7)
+    home = np.array(PANDA_HOME_POSITION_RAD)
+    switches = 0
+    previous = None
+    for _ in range(40):
+        plant.SetPositions(plant_context, scene.robot_model, home + rng.uniform(-1.0, 1.0, 7))
+        for obstacle in scene.obstacles:
+            offset = plant.GetPositions(plant_context, obstacle.model_instance)
+            plant.SetPositions(
+                plant_context, obstacle.model_instance, offset + rng.uniform(-0.3, 0.3, 3)
+            )
+        query = evaluate(scene.scene_graph.get_query_output_port(), context)
+        rows = evaluate(sensor.GetOutputPort("closest_pairs"), context).reshape(
+            -1, CLOSEST_PAIR_SIZE
+        )
+        for i, obstacle in enumerate(scene.obstacles):
+            scan = [
+                (query.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id).distance, k)
+                for k, robot_id in enumerate(scene.robot_geometry_ids)
+                for obstacle_id in obstacle.geometry_ids
+            ]
+            distance, k = min(scan)
+            assert rows[i, 0] == distance
+            assert rows[i, 10] == k
+        switches += previous is not None and rows[0, 10] != previous
+        previous = rows[0, 10]
+    # The hint was wrong often: the pruning was exercised, not bypassed.
+    assert switches >= 10

@@ -316,9 +316,10 @@ def test_range_sensor_closest_pairs_match_a_brute_force_search():
     assert touched, "the push must reach contact (a penetrating pair)"
 
 
-def test_range_sensor_pruned_search_equals_a_full_scan_over_random_poses():
-    """The broadphase pruning keeps the exact closest pair whatever the last
-    one was: random arm and hand poses, one sensor object across them."""
+def test_range_sensor_closest_pair_equals_a_full_scan_over_random_poses():
+    """The exact closest pair and its robot geometry over random arm and hand
+    poses, one sensor object across them (any speed-up of the search must
+    keep this; a broadphase pruning measured slower and was dropped)."""
     from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE, add_range_sensor
 
     builder = DiagramBuilder()
@@ -354,5 +355,5 @@ def test_range_sensor_pruned_search_equals_a_full_scan_over_random_poses():
             assert rows[i, 10] == k
         switches += previous is not None and rows[0, 10] != previous
         previous = rows[0, 10]
-    # The hint was wrong often: the pruning was exercised, not bypassed.
+    # The closest robot geometry changed often: not one pair's answer.
     assert switches >= 10

@@ -71,11 +71,6 @@ CLOSEST_PAIR_FIELDS = (
 CLOSEST_PAIR_SIZE = len(CLOSEST_PAIR_FIELDS)
 
 
-#: Below this many geometry pairs per obstacle a plain scan is cheaper than
-#: the broadphase pruning of ``RangeSensor._closest_pair``.
-_MIN_PAIRS_TO_PRUNE = 4
-
-
 def _transform_point(X_WA, p_A: list) -> list:
     """X_WA p_A (m) as a list of floats."""
     return [
@@ -177,16 +172,6 @@ class RangeSensor(LeafSystem):
         if max_range_m != math.inf:
             require_positive("max_range_m", max_range_m)
         self._max_range_m = max_range_m
-        # Speed only (the results never depend on them, see _closest_pair):
-        # per obstacle the position in its pair list of the last closest
-        # pair, and whether SceneGraph's broadphase may prune the search
-        # (decided at the first evaluation, when the filters are known).
-        self._pair_positions = tuple(
-            {(robot, obstacle): k for k, (_, robot, obstacle) in enumerate(pairs)}
-            for pairs in self._pairs
-        )
-        self._hints = [0] * len(self._pairs)
-        self._prune = None
         self._query_port = self.DeclareAbstractInputPort(
             "geometry_query", AbstractValue.Make(QueryObject())
         )
@@ -301,18 +286,14 @@ class RangeSensor(LeafSystem):
 
     def _calc_geometry(self, context: Context, value) -> None:
         query_object = self._query_port.Eval(context)
-        if self._prune is None:
-            inspector = query_object.inspector()
-            # The broadphase only reports unfiltered pairs: prune only if
-            # every pair the sensor measures is one.
-            self._prune = not any(
-                inspector.CollisionFiltered(robot_id, obstacle_id)
-                for pairs in self._pairs
-                for _, robot_id, obstacle_id in pairs
-            )
         rows = []
-        for i, pairs in enumerate(self._pairs):
-            best, best_index = self._closest_pair(query_object, i, pairs)
+        for pairs in self._pairs:
+            best = None
+            best_index = -1
+            for index, robot_id, obstacle_id in pairs:
+                pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+                if best is None or pair.distance < best.distance:
+                    best, best_index = pair, index
             # best.id_A is the robot geometry (the first argument): the
             # normal nhat_BA_W points from the obstacle to the robot.
             distance = best.distance
@@ -336,65 +317,6 @@ class RangeSensor(LeafSystem):
             rows.append(float(best_index))
             rows.extend(p_ACa)
         value.set_value(np.array(rows))
-
-    def _closest_pair(self, query_object, obstacle: int, pairs: tuple):
-        """(SignedDistancePair, robot geometry index) of the closest pair.
-
-        Exactly the first pair of smallest distance in ``pairs`` order, as a
-        scan of every pair gives. With many pairs (an arm: 14 capsules per
-        obstacle) the scan is the sensor's main cost, one pybind call per
-        pair, so it is pruned without changing the result: the last closest
-        pair's distance D this tick bounds the minimum, and SceneGraph's
-        broadphase (one C++ call) lists every unfiltered pair within
-        max(D, 0); only those can be closer.
-        """
-        if self._prune and len(pairs) >= _MIN_PAIRS_TO_PRUNE:
-            hint = self._hints[obstacle]
-            _, robot_id, obstacle_id = pairs[hint]
-            first = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-            distance = first.distance
-            if math.isfinite(distance):
-                try:
-                    near = query_object.ComputeSignedDistancePairwiseClosestPoints(
-                        max(distance, 0.0)
-                    )
-                except RuntimeError:
-                    # A shape pair elsewhere in the scene the broadphase
-                    # query does not support: scan from now on.
-                    self._prune = False
-                    return self._scan(query_object, pairs)
-                positions = self._pair_positions[obstacle]
-                best_key = (distance, hint)
-                for pair in near:
-                    k = positions.get((pair.id_A, pair.id_B))
-                    if k is None:
-                        k = positions.get((pair.id_B, pair.id_A))
-                    if k is not None and (pair.distance, k) < best_key:
-                        best_key = (pair.distance, k)
-                best_k = best_key[1]
-                self._hints[obstacle] = best_k
-                if best_k == hint:
-                    return first, pairs[hint][0]
-                index, robot_id, obstacle_id = pairs[best_k]
-                # Asked again in (robot, obstacle) order: the broadphase may
-                # report the pair the other way round.
-                return (
-                    query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id),
-                    index,
-                )
-        best, best_index = self._scan(query_object, pairs)
-        return best, best_index
-
-    @staticmethod
-    def _scan(query_object, pairs: tuple):
-        """The first pair of smallest distance, asking every pair."""
-        best = None
-        best_index = -1
-        for index, robot_id, obstacle_id in pairs:
-            pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-            if best is None or pair.distance < best.distance:
-                best, best_index = pair, index
-        return best, best_index
 
     def _calc_measurement_value(self, context: Context, value) -> None:
         geometry = self._geometry_cache.Eval(context)

@@ -172,6 +172,10 @@ class ContactConfig:
             require_positive("contact.hydroelastic_modulus_Pa", self.hydroelastic_modulus_Pa)
 
 
+#: ``SensorConfig.closest_pair_search`` choices.
+CLOSEST_PAIR_SEARCHES = ("sensor_period", "every_tick")
+
+
 @dataclasses.dataclass(frozen=True)
 class SensorConfig:
     """The simulated range sensor (its period is ``estimator.sample_period_s``).
@@ -179,12 +183,23 @@ class SensorConfig:
     Attributes:
         noise_sigma_m: Gaussian range noise, >= 0.
         dropout_probability: probability in [0, 1) that a sample is lost.
+        closest_pair_search: how the contact axis (normal, witness points)
+            is found when an obstacle has several robot geometry pairs (an
+            arm): "sensor_period" (default) searches every pair at each
+            sample (every T_s) and follows the closest one in between, one
+            query per obstacle and tick; "every_tick" searches every pair at
+            every tick. The ranges are always the full search's. On the
+            1-DOF slider (one pair) both are the same.
     """
 
     noise_sigma_m: float = 0.005
     dropout_probability: float = 0.0
+    closest_pair_search: str = "sensor_period"
 
     def __post_init__(self):
+        require_choice(
+            "sensor.closest_pair_search", self.closest_pair_search, CLOSEST_PAIR_SEARCHES
+        )
         require_non_negative("sensor.noise_sigma_m", self.noise_sigma_m)
         require_in_range(
             "sensor.dropout_probability",

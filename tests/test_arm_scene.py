@@ -357,3 +357,76 @@ def test_range_sensor_closest_pair_equals_a_full_scan_over_random_poses():
         previous = rows[0, 10]
     # The closest robot geometry changed often: not one pair's answer.
     assert switches >= 10
+
+
+def test_range_sensor_association_follows_the_closest_pair_between_samples():
+    """With an association period the ranges stay exact, and the geometry
+    outputs follow the pair a full search chose at the last sample: its gap
+    is exactly that pair's, never below the true minimum."""
+    from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE, add_range_sensor
+
+    sensors = []
+
+    def add_sensors(builder, scene):
+        for name, period_s in (("tracked", 0.01), ("exact", None)):
+            sensors.append(
+                add_range_sensor(
+                    builder,
+                    scene,
+                    sigma_m=0.0,
+                    sample_period_s=0.01,
+                    name=name,
+                    association_period_s=period_s,
+                )
+            )
+
+    scene, simulator = build_held_arm("hydroelastic_with_fallback", add_extra=add_sensors)
+    tracked, exact = sensors
+    context = simulator.get_mutable_context()
+    ticks = differ = 0
+    for step in range(1, 400):
+        simulator.AdvanceTo(step * 1e-3)
+        ticks += 1
+        rows = evaluate(tracked.GetOutputPort("closest_pairs"), context).reshape(
+            -1, CLOSEST_PAIR_SIZE
+        )
+        exact_rows = evaluate(exact.GetOutputPort("closest_pairs"), context).reshape(
+            -1, CLOSEST_PAIR_SIZE
+        )
+        tracked_context = tracked.GetMyContextFromRoot(context)
+        for i in range(len(scene.obstacles)):
+            # The ranges (noise-free here) are the full search's.
+            assert tracked.true_gap_m(tracked_context, i) == exact_rows[i, 0]
+            assert rows[i, 0] >= exact_rows[i, 0] - 1e-12
+            if rows[i, 10] != exact_rows[i, 10]:
+                differ += 1
+            else:
+                np.testing.assert_array_equal(rows[i], exact_rows[i])
+    # The association lags the closest pair for at most a sample period
+    # after a change; over the push it is almost always the same pair.
+    assert differ <= 0.1 * ticks * len(scene.obstacles)
+
+
+def test_range_sensor_refuses_a_bad_association_period():
+    from msea_drake.systems.range_sensor import RangeSensor
+
+    builder = DiagramBuilder()
+    scene = add_arm_scene(builder, ArmSceneConfig(plant=plant_config("point")))
+    ids = [obstacle.geometry_ids for obstacle in scene.obstacles]
+    for bad in (0.0, -0.01, math.nan):
+        with pytest.raises(ValueError, match="association_period_s"):
+            RangeSensor(scene.robot_geometry_ids, ids, association_period_s=bad)
+
+
+def test_the_arm_stack_associates_at_the_sensor_period_unless_told_every_tick():
+    from msea_drake.arm_scenario import load_arm_scenario
+    from msea_drake.diagrams.arm import build_arm_diagram
+    from msea_drake.diagrams.msea_stack import association_period_s
+
+    scenario = load_arm_scenario()
+    assert association_period_s(scenario) == scenario.estimator.sample_period_s
+    every_tick = scenario.with_values({"sensor.closest_pair_search": "every_tick"})
+    assert association_period_s(every_tick) is None
+    for chosen, events in ((scenario, 1), (every_tick, 0)):
+        sensor = build_arm_diagram(chosen, "MSEA").stack.sensor
+        assert sensor.num_discrete_state_groups() == events

@@ -29,6 +29,7 @@ def test_packaged_paper_scenario_is_the_default_scenario():
         ("msea: {safe_power_W: 0.0}", "safe_power_W"),
         ("contact: {plant_time_step_s: 0.002}", "plant_time_step_s"),
         ("sensor: {dropout_probability: 1.0}", "dropout_probability"),
+        ("sensor: {closest_pair_search: sometimes}", "closest_pair_search"),
         ("reference: {amplitude_m: 5.0}", "Remark 5"),  # 1/2 m 5^2 = 12.5 J > E_max
         ("duration_s: .nan", "duration_s"),
         ("msea: {switching: {force_margin_N: -1.0}}", "force_margin_N"),

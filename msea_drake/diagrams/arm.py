@@ -52,7 +52,7 @@ from msea_drake.diagrams.arm_scene import (
     add_arm_scene,
     make_arm_control_plant,
 )
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, association_period_s
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 from msea_drake.systems.stage_fsm import METRIC_FIELDS
@@ -779,6 +779,7 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
         sigma_m=scenario.sensor.noise_sigma_m,
         sample_period_s=scenario.estimator.sample_period_s,
         dropout_probability=scenario.sensor.dropout_probability,
+        association_period_s=association_period_s(scenario),
     )
     add_cartesian_reference(builder, scenario.reference)
     control = make_arm_control_plant()

@@ -48,6 +48,16 @@ class MseaStack:
     approach_acceleration_output_port: OutputPort
 
 
+def association_period_s(scenario: Scenario) -> float | None:
+    """The RangeSensor's closest-pair association period for a scenario (s).
+
+    ``sensor.closest_pair_search`` "sensor_period": T_s; "every_tick": None.
+    """
+    if scenario.sensor.closest_pair_search == "every_tick":
+        return None
+    return scenario.estimator.sample_period_s
+
+
 def add_msea_stack(
     builder: DiagramBuilder, scene, scenario: Scenario, controller_name: str
 ) -> MseaStack:
@@ -72,6 +82,7 @@ def add_msea_stack(
         sigma_m=scenario.sensor.noise_sigma_m,
         sample_period_s=scenario.estimator.sample_period_s,
         dropout_probability=scenario.sensor.dropout_probability,
+        association_period_s=association_period_s(scenario),
     )
     estimator = builder.AddNamedSystem(
         "perception_estimator", PerceptionEstimator(scenario.estimator, count)

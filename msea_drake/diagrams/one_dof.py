@@ -28,7 +28,7 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, association_period_s
 from msea_drake.diagrams.one_dof_scene import (
     OneDofScene,
     OneDofSceneConfig,
@@ -232,6 +232,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
         sigma_m=scenario.sensor.noise_sigma_m,
         sample_period_s=sensor_period_s,
         dropout_probability=scenario.sensor.dropout_probability,
+        association_period_s=association_period_s(scenario),
     )
     desired = builder.AddNamedSystem("desired_state", Multiplexer([1, 1]))
     zero_velocity = builder.AddNamedSystem("zero_velocity", ConstantVectorSource([0.0]))

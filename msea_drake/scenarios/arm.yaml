@@ -11,6 +11,7 @@ robot:
 sensor:
   noise_sigma_m: 0.002
   dropout_probability: 0.0
+  closest_pair_search: sensor_period   # all 28 pairs every T_s, the closest one per tick
 estimator:                    # eq. (11)
   sample_period_s: 0.01       # T_s
   window_size: 5

@@ -31,8 +31,10 @@ from pydrake.common import RandomDistribution
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import GeometryId, QueryObject, SceneGraph
 from pydrake.systems.framework import (
+    BasicVector,
     Context,
     DiagramBuilder,
+    EventStatus,
     InputPort,
     LeafSystem,
     OutputPort,
@@ -69,6 +71,50 @@ CLOSEST_PAIR_FIELDS = (
 )
 #: Floats per obstacle in ``closest_pairs``.
 CLOSEST_PAIR_SIZE = len(CLOSEST_PAIR_FIELDS)
+
+
+# Built once: constructing an EventStatus costs a pybind call.
+_SUCCEEDED = EventStatus.Succeeded()
+
+
+def _closest_of(query_object, pairs: tuple):
+    """(SignedDistancePair, its position in ``pairs``): the first of least distance."""
+    best = None
+    best_position = 0
+    for position, (_, robot_id, obstacle_id) in enumerate(pairs):
+        pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+        if best is None or pair.distance < best.distance:
+            best, best_position = pair, position
+    return best, best_position
+
+
+def _pair_row(query_object, best, robot_index: int) -> list:
+    """One obstacle's ``CLOSEST_PAIR_FIELDS`` from its closest pair (robot = A)."""
+    # The normal nhat_BA_W points from the obstacle to the robot.
+    distance = best.distance
+    normal_BA = best.nhat_BA_W.tolist()
+    p_ACa = best.p_ACa.tolist()
+    # X_WA p_ACa in plain floats: RigidTransform @ ndarray costs ~3x more
+    # through pybind's overload resolution (measured).
+    robot_point = _transform_point(query_object.GetPoseInWorld(best.id_A), p_ACa)
+    # Drake's SignedDistancePair guarantees p_WCa - p_WCb = distance
+    # nhat_BA_W, which saves the obstacle's pose and a transform; at distance
+    # 0 the normal may be NaN, then Cb is mapped.
+    obstacle_point = [a - distance * n for a, n in zip(robot_point, normal_BA, strict=True)]
+    if not math.isfinite(sum(obstacle_point)):
+        obstacle_point = _transform_point(
+            query_object.GetPoseInWorld(best.id_B), best.p_BCb.tolist()
+        )
+    return [
+        distance,
+        -normal_BA[0],
+        -normal_BA[1],
+        -normal_BA[2],
+        *robot_point,
+        *obstacle_point,
+        float(robot_index),
+        *p_ACa,
+    ]
 
 
 def _transform_point(X_WA, p_A: list) -> list:
@@ -127,6 +173,7 @@ class RangeSensor(LeafSystem):
         noise_std_m: float = 0.0,
         dropout_probability: float = 0.0,
         max_range_m: float = math.inf,
+        association_period_s: float | None = None,
     ) -> None:
         """Builds the sensor.
 
@@ -139,6 +186,14 @@ class RangeSensor(LeafSystem):
             noise_std_m: sigma (m), >= 0.
             dropout_probability: p in [0, 1].
             max_range_m: Largest measurable true gap (m), > 0 (inf: none).
+            association_period_s: None: the geometry outputs search every
+                robot/obstacle geometry pair at each evaluation. A period
+                T (s) > 0: every T (from t = 0) a full search associates
+                each obstacle with its closest pair, kept in the state, and
+                in between the geometry outputs track that pair only (one
+                query per obstacle instead of one per pair). The ranges are
+                always the full search's. Only matters with several pairs
+                per obstacle.
 
         Raises:
             ValueError: If a parameter is out of range.
@@ -177,16 +232,49 @@ class RangeSensor(LeafSystem):
         )
         self._noise_port = self.DeclareVectorInputPort("noise", count)
         self._dropout_port = self.DeclareVectorInputPort("dropout_uniform", count)
-        # The closest pairs (noise-free) and the measurements share one
-        # computation per context change.
-        self._geometry_cache = self.DeclareCacheEntry(
-            description="closest pairs (CLOSEST_PAIR_FIELDS) x N",
+        # The closest pairs (noise-free) of a full search, with each one's
+        # position in the obstacle's pair list; the measurements use them.
+        self._search_cache = self.DeclareCacheEntry(
+            description="closest pairs (CLOSEST_PAIR_FIELDS) x N, full search",
             value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make(np.zeros(CLOSEST_PAIR_SIZE * count)),
-                calc=self._calc_geometry,
+                allocate=lambda: AbstractValue.Make((np.zeros(CLOSEST_PAIR_SIZE * count), ())),
+                calc=self._calc_search,
             ),
             prerequisites_of_calc={self._query_port.ticket()},
         )
+        self._associated = association_period_s is not None and any(
+            len(pairs) > 1 for pairs in self._pairs
+        )
+        if association_period_s is not None:
+            require_positive("association_period_s", association_period_s)
+        if self._associated:
+            # Per obstacle the position of its associated pair (-1: none
+            # yet, search), updated every period from a full search.
+            self._association_index = self.DeclareDiscreteState(BasicVector(np.full(count, -1.0)))
+            self.DeclareInitializationDiscreteUpdateEvent(self._associate)
+            self.DeclarePeriodicDiscreteUpdateEvent(association_period_s, 0.0, self._associate)
+            self._geometry_cache = self.DeclareCacheEntry(
+                description="closest pairs (CLOSEST_PAIR_FIELDS) x N, associated pairs",
+                value_producer=ValueProducer(
+                    allocate=lambda: AbstractValue.Make(np.zeros(CLOSEST_PAIR_SIZE * count)),
+                    calc=self._calc_tracked,
+                ),
+                prerequisites_of_calc={
+                    self._query_port.ticket(),
+                    self.discrete_state_ticket(self._association_index),
+                },
+            )
+        else:
+            self._geometry_cache = self.DeclareCacheEntry(
+                description="closest pairs (CLOSEST_PAIR_FIELDS) x N",
+                value_producer=ValueProducer(
+                    allocate=lambda: AbstractValue.Make(np.zeros(CLOSEST_PAIR_SIZE * count)),
+                    calc=lambda context, value: value.set_value(
+                        self._search_cache.Eval(context)[0]
+                    ),
+                ),
+                prerequisites_of_calc={self._search_cache.ticket()},
+            )
         self._measurement_cache = self.DeclareCacheEntry(
             description="range measurement [range_m x N, valid x N]",
             value_producer=ValueProducer(
@@ -282,44 +370,39 @@ class RangeSensor(LeafSystem):
 
     def true_gap_m(self, context: Context, index: int = 0) -> float:
         """The noise-free signed distance (m) to obstacle ``index``."""
-        return float(self._geometry_cache.Eval(context)[CLOSEST_PAIR_SIZE * index])
+        return float(self._search_cache.Eval(context)[0][CLOSEST_PAIR_SIZE * index])
 
-    def _calc_geometry(self, context: Context, value) -> None:
+    def _calc_search(self, context: Context, value) -> None:
         query_object = self._query_port.Eval(context)
         rows = []
+        positions = []
         for pairs in self._pairs:
-            best = None
-            best_index = -1
-            for index, robot_id, obstacle_id in pairs:
-                pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-                if best is None or pair.distance < best.distance:
-                    best, best_index = pair, index
-            # best.id_A is the robot geometry (the first argument): the
-            # normal nhat_BA_W points from the obstacle to the robot.
-            distance = best.distance
-            normal_BA = best.nhat_BA_W.tolist()
-            p_ACa = best.p_ACa.tolist()
-            # X_WA p_ACa in plain floats: RigidTransform @ ndarray costs ~3x
-            # more through pybind's overload resolution (measured).
-            robot_point = _transform_point(query_object.GetPoseInWorld(best.id_A), p_ACa)
-            # Drake's SignedDistancePair guarantees p_WCa - p_WCb = distance
-            # nhat_BA_W, which saves the obstacle's pose and a transform per
-            # tick; at distance 0 the normal may be NaN, then Cb is mapped.
-            obstacle_point = [a - distance * n for a, n in zip(robot_point, normal_BA, strict=True)]
-            if not math.isfinite(sum(obstacle_point)):
-                obstacle_point = _transform_point(
-                    query_object.GetPoseInWorld(best.id_B), best.p_BCb.tolist()
-                )
-            rows.append(distance)
-            rows.extend((-normal_BA[0], -normal_BA[1], -normal_BA[2]))
-            rows.extend(robot_point)
-            rows.extend(obstacle_point)
-            rows.append(float(best_index))
-            rows.extend(p_ACa)
+            best, position = _closest_of(query_object, pairs)
+            rows.extend(_pair_row(query_object, best, pairs[position][0]))
+            positions.append(position)
+        value.set_value((np.array(rows), tuple(positions)))
+
+    def _calc_tracked(self, context: Context, value) -> None:
+        query_object = self._query_port.Eval(context)
+        association = context.get_discrete_state(self._association_index).get_value().tolist()
+        rows = []
+        for pairs, position in zip(self._pairs, association, strict=True):
+            if 0 <= position < len(pairs):
+                index, robot_id, obstacle_id = pairs[int(position)]
+                best = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+            else:
+                best, found = _closest_of(query_object, pairs)
+                index = pairs[found][0]
+            rows.extend(_pair_row(query_object, best, index))
         value.set_value(np.array(rows))
 
+    def _associate(self, context: Context, discrete_state):
+        positions = self._search_cache.Eval(context)[1]
+        discrete_state.set_value(self._association_index, np.array(positions, dtype=float))
+        return _SUCCEEDED
+
     def _calc_measurement_value(self, context: Context, value) -> None:
-        geometry = self._geometry_cache.Eval(context)
+        geometry = self._search_cache.Eval(context)[0]
         noise = self._noise_port.Eval(context)
         uniform = self._dropout_port.Eval(context)
         count = self.num_obstacles
@@ -355,6 +438,7 @@ def add_range_sensor(
     max_range_m: float = math.inf,
     *,
     name: str = "range_sensor",
+    association_period_s: float | None = None,
 ) -> RangeSensor:
     """Adds a RangeSensor with its two random sources and wires them.
 
@@ -368,6 +452,8 @@ def add_range_sensor(
         dropout_probability: Probability p in [0, 1] that a sample is dropped.
         max_range_m: Largest measurable gap (m), > 0 (inf: unlimited).
         name: Name of the sensor system (sources get suffixes).
+        association_period_s: see :class:`RangeSensor` (None: search every
+            pair at every evaluation).
 
     Returns:
         The sensor; seed a run with
@@ -382,6 +468,7 @@ def add_range_sensor(
             noise_std_m=sigma_m,
             dropout_probability=dropout_probability,
             max_range_m=max_range_m,
+            association_period_s=association_period_s,
         ),
     )
     noise_source = builder.AddNamedSystem(

@@ -298,6 +298,14 @@ UNSTATED_PARAMETERS = (
         "Gaussian range noise of a good time-of-flight sensor at ~1 m.",
     ),
     UnstatedParameter(
+        "closest-pair search",
+        "sensor.closest_pair_search",
+        "",
+        "with several robot geometries (the arm): search every pair each T_s and follow "
+        "the closest one per tick (`every_tick`: search every tick); the ranges are always "
+        "exact. No effect on the slider (one pair).",
+    ),
+    UnstatedParameter(
         "l + 1",
         "estimator.window_size",
         "",

@@ -363,7 +363,7 @@ def test_range_sensor_association_follows_the_closest_pair_between_samples():
     """With an association period the ranges stay exact, and the geometry
     outputs follow the pair a full search chose at the last sample: its gap
     is exactly that pair's, never below the true minimum."""
-    from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE, add_range_sensor
+    from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE, RangeSensor, add_range_sensor
 
     sensors = []
 
@@ -379,9 +379,24 @@ def test_range_sensor_association_follows_the_closest_pair_between_samples():
                     association_period_s=period_s,
                 )
             )
+        # Within 10 m "near": it must search every pair at every tick.
+        sensors.append(
+            builder.AddNamedSystem(
+                "near",
+                RangeSensor(
+                    scene.robot_geometry_ids,
+                    [obstacle.geometry_ids for obstacle in scene.obstacles],
+                    association_period_s=0.01,
+                    exact_within_m=10.0,
+                ),
+            )
+        )
+        builder.Connect(
+            scene.scene_graph.get_query_output_port(), sensors[-1].get_geometry_query_input_port()
+        )
 
     scene, simulator = build_held_arm("hydroelastic_with_fallback", add_extra=add_sensors)
-    tracked, exact = sensors
+    tracked, exact, near = sensors
     context = simulator.get_mutable_context()
     ticks = differ = 0
     for step in range(1, 400):
@@ -394,6 +409,9 @@ def test_range_sensor_association_follows_the_closest_pair_between_samples():
             -1, CLOSEST_PAIR_SIZE
         )
         tracked_context = tracked.GetMyContextFromRoot(context)
+        np.testing.assert_array_equal(
+            evaluate(near.GetOutputPort("closest_pairs"), context), exact_rows.ravel()
+        )
         for i in range(len(scene.obstacles)):
             # The ranges (noise-free here) are the full search's.
             assert tracked.true_gap_m(tracked_context, i) == exact_rows[i, 0]
@@ -416,6 +434,8 @@ def test_range_sensor_refuses_a_bad_association_period():
     for bad in (0.0, -0.01, math.nan):
         with pytest.raises(ValueError, match="association_period_s"):
             RangeSensor(scene.robot_geometry_ids, ids, association_period_s=bad)
+    with pytest.raises(ValueError, match="exact_within_m"):
+        RangeSensor(scene.robot_geometry_ids, ids, association_period_s=0.01, exact_within_m=-1.0)
 
 
 def test_the_arm_stack_associates_at_the_sensor_period_unless_told_every_tick():

@@ -174,6 +174,7 @@ class RangeSensor(LeafSystem):
         dropout_probability: float = 0.0,
         max_range_m: float = math.inf,
         association_period_s: float | None = None,
+        exact_within_m: float = 0.0,
     ) -> None:
         """Builds the sensor.
 
@@ -191,9 +192,14 @@ class RangeSensor(LeafSystem):
                 T (s) > 0: every T (from t = 0) a full search associates
                 each obstacle with its closest pair, kept in the state, and
                 in between the geometry outputs track that pair only (one
-                query per obstacle instead of one per pair). The ranges are
-                always the full search's. Only matters with several pairs
-                per obstacle.
+                query per obstacle instead of one per pair) while it is
+                farther than ``exact_within_m``. The ranges are always the
+                full search's. Only matters with several pairs per obstacle.
+            exact_within_m: with an association period, the gap (m) >= 0
+                below which the geometry outputs search every pair anyway.
+                The default 0 does so in contact (gap < 0), where the axis
+                is the contact normal. (0.05 m measured almost no saving on
+                the arm: MSEA spends most of a run within 5 cm of the hand.)
 
         Raises:
             ValueError: If a parameter is out of range.
@@ -247,6 +253,7 @@ class RangeSensor(LeafSystem):
         )
         if association_period_s is not None:
             require_positive("association_period_s", association_period_s)
+        self._exact_within_m = require_non_negative("exact_within_m", exact_within_m)
         if self._associated:
             # Per obstacle the position of its associated pair (-1: none
             # yet, search), updated every period from a full search.
@@ -387,10 +394,13 @@ class RangeSensor(LeafSystem):
         association = context.get_discrete_state(self._association_index).get_value().tolist()
         rows = []
         for pairs, position in zip(self._pairs, association, strict=True):
+            best = None
             if 0 <= position < len(pairs):
                 index, robot_id, obstacle_id = pairs[int(position)]
                 best = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-            else:
+            # In contact (or within exact_within_m) the axis is the contact
+            # normal: no lag there, search every pair (also for a NaN gap).
+            if best is None or not (best.distance >= self._exact_within_m):
                 best, found = _closest_of(query_object, pairs)
                 index = pairs[found][0]
             rows.extend(_pair_row(query_object, best, index))

@@ -12,11 +12,13 @@ machine load affects both alike.
 Prints one JSON line: ``ratio_vs_cpp`` (median over ``--repeats`` rounds of
 MSEA wall time / baseline wall time of the same round), ``realtime_factor``
 (simulated / median MSEA wall time, hydroelastic contact),
+``cpp_realtime_factor`` (the same for the baseline: how fast the host was),
 ``controller_ticks_per_step``, the medians and the goals.
 """
 
 import argparse
 import json
+import os
 import statistics
 import time
 
@@ -66,7 +68,11 @@ def main():
                 "cpp_wall_s": statistics.median(cpp),
                 "ratio_vs_cpp": statistics.median(ratios),
                 "realtime_factor": duration_s / msea_wall_s,
+                # The host's speed in the same run: the shared cores of this
+                # project vary by +-20 % within minutes.
+                "cpp_realtime_factor": duration_s / statistics.median(cpp),
                 "controller_ticks_per_step": ticks_per_step,
+                "load_average_1min": os.getloadavg()[0],
                 "goals": {
                     "ratio_vs_cpp": 2.0,
                     "realtime_factor": 1.0,

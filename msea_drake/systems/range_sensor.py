@@ -271,17 +271,9 @@ class RangeSensor(LeafSystem):
                     self.discrete_state_ticket(self._association_index),
                 },
             )
+            geometry_ticket = self._geometry_cache.ticket()
         else:
-            self._geometry_cache = self.DeclareCacheEntry(
-                description="closest pairs (CLOSEST_PAIR_FIELDS) x N",
-                value_producer=ValueProducer(
-                    allocate=lambda: AbstractValue.Make(np.zeros(CLOSEST_PAIR_SIZE * count)),
-                    calc=lambda context, value: value.set_value(
-                        self._search_cache.Eval(context)[0]
-                    ),
-                ),
-                prerequisites_of_calc={self._search_cache.ticket()},
-            )
+            geometry_ticket = self._search_cache.ticket()
         self._measurement_cache = self.DeclareCacheEntry(
             description="range measurement [range_m x N, valid x N]",
             value_producer=ValueProducer(
@@ -315,19 +307,19 @@ class RangeSensor(LeafSystem):
                 name,
                 3 * count,
                 lambda context, output, o=offset: output.SetFromVector(
-                    self._geometry_cache.Eval(context)
+                    self._geometry_rows(context)
                     .reshape(count, CLOSEST_PAIR_SIZE)[:, o : o + 3]
                     .ravel()
                 ),
-                prerequisites_of_calc={self._geometry_cache.ticket()},
+                prerequisites_of_calc={geometry_ticket},
             )
         # Everything above in one vector: a consumer that needs several of
         # them (the arm's projection, every tick) pays one port read.
         self.DeclareVectorOutputPort(
             "closest_pairs",
             CLOSEST_PAIR_SIZE * count,
-            lambda context, output: output.set_value(self._geometry_cache.Eval(context)),
-            prerequisites_of_calc={self._geometry_cache.ticket()},
+            lambda context, output: output.set_value(self._geometry_rows(context)),
+            prerequisites_of_calc={geometry_ticket},
         )
 
     @property
@@ -378,6 +370,12 @@ class RangeSensor(LeafSystem):
     def true_gap_m(self, context: Context, index: int = 0) -> float:
         """The noise-free signed distance (m) to obstacle ``index``."""
         return float(self._search_cache.Eval(context)[0][CLOSEST_PAIR_SIZE * index])
+
+    def _geometry_rows(self, context: Context) -> np.ndarray:
+        """The geometry outputs' rows: the associated pairs', or the full search's."""
+        if self._associated:
+            return self._geometry_cache.Eval(context)
+        return self._search_cache.Eval(context)[0]
 
     def _calc_search(self, context: Context, value) -> None:
         query_object = self._query_port.Eval(context)

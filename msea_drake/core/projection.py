@@ -433,8 +433,9 @@ def project_axes(
     force along u, :attr:`MultiAxisProjection.mobilities`). Small numpy calls
     dominate a 1 kHz Python controller, so this path inverts M once through
     its Cholesky factor (which also tests it, as ``project`` does) and forms
-    every quantity with a few matrix products (measured: 20 us instead of
-    60 us for the Gram-matrix path with two axes). The guards are those of
+    every quantity with a few matrix products (measured with two axes:
+    42-44 us instead of 75-79 us for two ``project`` calls, in one process;
+    an earlier, faster host gave 20 vs 60 us). The guards are those of
     ``project``: a degenerate axis gets m_cap, an unusable M gives m_cap on
     every axis, zero mobilities and no posture torque, non-finite input
     gives v_u = 0, m_cap and no posture torque.

@@ -53,7 +53,7 @@ from msea_drake.diagrams.arm import (
     simulate_arm,
 )
 from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
-from msea_drake.summary_json import drake_version, print_job_report, write_summary_json
+from msea_drake.summary_json import drake_version, write_job_outputs
 
 #: |F| above which a tick counts as contact (N).
 CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
@@ -510,14 +510,18 @@ def run_arm(
         "versions": {"msea_drake": __version__, "drake": drake_version()},
     }
     summary["claims"], summary["claims_note"] = arm_claims(metrics, scenario.msea.safe_energy_J)
-    paths = [write_summary_json(out_dir / "summary.json", summary)]
-    print_job_report(summary, comparison_table(summary), printer)
-    if figures:
-        paths += write_figures(logs, summary, out_dir, scenario)
-    if replay and "MSEA" in controllers:
-        replay_path = out_dir / "replay.html"
-        printer(f"recording the MSEA run into {replay_path} (opens from disk, no server)")
-        paths.append(write_replay(scenario, replay_path, contact_model=model))
-    for path in paths:
-        printer(f"wrote {path}")
+    paths = write_job_outputs(
+        summary,
+        comparison_table(summary),
+        out_dir,
+        printer,
+        write_figures=(lambda: write_figures(logs, summary, out_dir, scenario))
+        if figures
+        else None,
+        write_replay=(
+            (lambda path: write_replay(scenario, path, contact_model=model))
+            if replay and "MSEA" in controllers
+            else None
+        ),
+    )
     return ArmResult(summary, logs, paths)

@@ -130,8 +130,9 @@ def _add_debug_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _scenario(args):
-    scenario = load_scenario(args.scenario)
+def _scenario(args, load=load_scenario):
+    """``load(args.scenario)`` with --seed and --duration applied."""
+    scenario = load(args.scenario)
     changes = {}
     if args.seed is not None:
         changes["seed"] = args.seed
@@ -274,17 +275,7 @@ def _add_arm_parser(commands) -> None:
 def _arm_scenario(args):
     from msea_drake.arm_scenario import load_arm_scenario
 
-    scenario = load_arm_scenario(args.scenario)
-    changes = {}
-    if args.seed is not None:
-        changes["seed"] = args.seed
-    if args.duration is not None:
-        changes["duration_s"] = args.duration
-    try:
-        return scenario.with_values(changes)
-    except ValueError as error:
-        option = "--duration" if args.duration is not None else "--seed"
-        raise InputError(option, str(changes), str(error)) from error
+    return _scenario(args, load=load_arm_scenario)
 
 
 def _guarded(args, label: str, load_scenario, run) -> int:

@@ -21,7 +21,7 @@ from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
 from msea_drake.report import comparison_table, write_figures
 from msea_drake.scenario import CONTROLLER_NAMES, Scenario, scenario_to_dict
-from msea_drake.summary_json import drake_version, print_job_report, write_summary_json
+from msea_drake.summary_json import drake_version, write_job_outputs
 
 #: The claims of Section V, in summary.json's "claims" (each None when n/a).
 CLAIM_NAMES = (
@@ -155,16 +155,20 @@ def run_paper(
         "versions": {"msea_drake": __version__, "drake": drake_version()},
     }
     summary["claims"], summary["claims_note"] = paper_claims(metrics, scenario.msea.safe_energy_J)
-    paths = [write_summary_json(out_dir / "summary.json", summary)]
-    print_job_report(summary, comparison_table(summary), printer)
-    if figures:
-        paths += write_figures(logs, summary, out_dir, scenario)
-    if replay and "MSEA" in controllers:
-        replay_path = out_dir / "replay.html"
-        printer(f"recording the MSEA run into {replay_path} (opens from disk, no server)")
-        paths.append(write_replay(scenario, replay_path, meshcat=meshcat))
-    for path in paths:
-        printer(f"wrote {path}")
+    paths = write_job_outputs(
+        summary,
+        comparison_table(summary),
+        out_dir,
+        printer,
+        write_figures=(lambda: write_figures(logs, summary, out_dir, scenario))
+        if figures
+        else None,
+        write_replay=(
+            (lambda path: write_replay(scenario, path, meshcat=meshcat))
+            if replay and "MSEA" in controllers
+            else None
+        ),
+    )
     return PaperResult(summary, logs, paths)
 
 

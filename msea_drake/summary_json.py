@@ -1,4 +1,4 @@
-"""summary.json for the jobs (paper, arm, campaign): JSON-safe values, versions.
+"""summary.json and the printed report of the jobs (paper, arm, campaign).
 
 JSON has no NaN or infinity and no numpy types: every job's summary goes
 through :func:`jsonable` before it is written.
@@ -44,6 +44,36 @@ def print_job_report(summary: dict, table: str, printer) -> None:
         printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
     if summary["claims_note"]:
         printer(f"note: {summary['claims_note']}")
+
+
+def write_job_outputs(
+    summary: dict, table: str, out_dir: Path, printer, *, write_figures=None, write_replay=None
+) -> list[Path]:
+    """summary.json, the printed report, then the optional figures and replay.
+
+    Args:
+        summary: the job's summary (``claims`` and ``claims_note`` set).
+        table: its comparison table (text).
+        out_dir: the output folder.
+        printer: ``print``-like.
+        write_figures: None, or ``write_figures()`` -> the figure paths.
+        write_replay: None, or ``write_replay(path)`` -> the replay's path
+            (written to out_dir/replay.html).
+
+    Returns:
+        Every path written, each also printed.
+    """
+    paths = [write_summary_json(Path(out_dir) / "summary.json", summary)]
+    print_job_report(summary, table, printer)
+    if write_figures is not None:
+        paths += write_figures()
+    if write_replay is not None:
+        replay_path = Path(out_dir) / "replay.html"
+        printer(f"recording the MSEA run into {replay_path} (opens from disk, no server)")
+        paths.append(write_replay(replay_path))
+    for path in paths:
+        printer(f"wrote {path}")
+    return paths
 
 
 def drake_version() -> str:

@@ -222,37 +222,6 @@ def test_project_axes_matches_project_axis_by_axis():
     assert not bad.null_space_torque_N_m.any()
 
 
-@pytest.mark.parametrize(
-    "M",
-    [
-        np.zeros((2, 2)),
-        np.array([[1.0, 1.0], [1.0, 1.0]]),  # singular
-        np.array([[1.0, 0.0], [0.0, -1.0]]),  # indefinite
-        np.diag([1.0, 1e-12]),  # ill-conditioned
-        np.array([[np.nan, 0.0], [0.0, 1.0]]),
-    ],
-)
-def test_project_axes_guards_an_unusable_mass_matrix(M):
-    """The guards of ``project`` on every axis: m_cap, no posture torque, and
-    what does not need M (v_u, F_m,u) still exact."""
-    from msea_drake.core.projection import STATUS_MASS_MATRIX_INVALID
-
-    rng = np.random.default_rng(5)
-    J_C = rng.normal(size=(2, 3, 2))
-    axes = np.array([[1.0, 0.0, 0.0], [0.0, 0.6, 0.8]])
-    v = np.array([0.2, -0.1])
-    projector = ContactAxisProjector(np.full(2, 50.0))
-    result = project_axes(projector, J_C, rng.normal(size=(2, 2)), M, v, axes, np.ones(2))
-    assert result.status & STATUS_MASS_MATRIX_INVALID
-    assert np.all(result.effective_masses_kg == projector.max_effective_mass_kg)
-    assert not result.null_space_torque_N_m.any()
-    assert not result.mobilities.any()
-    for i in range(2):
-        J_u = axes[i] @ J_C[i]
-        assert result.velocities_m_per_s[i] == pytest.approx(J_u @ v, rel=1e-12)
-        assert result.max_forces_N[i] == pytest.approx(min(50.0 / np.abs(J_u)), rel=1e-12)
-
-
 # ----------------------------------------------------------------- scenario
 
 

@@ -26,11 +26,9 @@ import dataclasses
 import time
 
 import numpy as np
-from pydrake.common import RandomGenerator
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     AffineSystem,
@@ -52,7 +50,8 @@ from msea_drake.diagrams.arm_scene import (
     add_arm_scene,
     make_arm_control_plant,
 )
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, association_period_s
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
+from msea_drake.diagrams.run import finish_recording, start_run
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 from msea_drake.systems.stage_fsm import METRIC_FIELDS
@@ -493,12 +492,8 @@ def simulate_arm(
     scenario = built.scenario
     seed = scenario.seed if seed is None else seed
     duration_s = scenario.duration_s if duration_s is None else duration_s
-    simulator = Simulator(built.diagram)
+    simulator = start_run(built, seed, record)
     context = simulator.get_mutable_context()
-    built.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
-    built.scene.set_initial_state(context)
-    if record and built.visualizer is not None:
-        built.visualizer.StartRecording()
     controller = built.stack.controller
     ticks_before = controller.num_ticks_computed
     start = time.perf_counter()
@@ -513,9 +508,7 @@ def simulate_arm(
             probe(context)
     simulator.AdvanceTo(duration_s)
     wall_time_s = time.perf_counter() - start
-    if record and built.visualizer is not None:
-        built.visualizer.StopRecording()
-        built.visualizer.PublishRecording()
+    finish_recording(built, record)
     ticks = controller.num_ticks_computed - ticks_before
     steps = round(duration_s / scenario.robot.control_period_s)
     return read_arm_logs(built, context, wall_time_s, ticks, steps)
@@ -767,20 +760,11 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
     from pydrake.systems.controllers import InverseDynamicsController
     from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 
-    from msea_drake.systems.range_sensor import add_range_sensor
-
     period_s = scenario.robot.control_period_s
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, scene_config(scenario, contact_model))
     count = len(arm.obstacles)
-    sensor = add_range_sensor(
-        builder,
-        arm,
-        sigma_m=scenario.sensor.noise_sigma_m,
-        sample_period_s=scenario.estimator.sample_period_s,
-        dropout_probability=scenario.sensor.dropout_probability,
-        association_period_s=association_period_s(scenario),
-    )
+    sensor = add_scenario_range_sensor(builder, arm, scenario)
     add_cartesian_reference(builder, scenario.reference)
     control = make_arm_control_plant()
     controller = builder.AddNamedSystem(

@@ -58,6 +58,21 @@ def association_period_s(scenario: Scenario) -> float | None:
     return scenario.estimator.sample_period_s
 
 
+def add_scenario_range_sensor(builder: DiagramBuilder, scene, scenario: Scenario) -> RangeSensor:
+    """``add_range_sensor`` with the scenario's noise, dropout, T_s and pair search.
+
+    The stack and the matched C++ baselines use it, so their sensors agree.
+    """
+    return add_range_sensor(
+        builder,
+        scene,
+        sigma_m=scenario.sensor.noise_sigma_m,
+        sample_period_s=scenario.estimator.sample_period_s,
+        dropout_probability=scenario.sensor.dropout_probability,
+        association_period_s=association_period_s(scenario),
+    )
+
+
 def add_msea_stack(
     builder: DiagramBuilder, scene, scenario: Scenario, controller_name: str
 ) -> MseaStack:
@@ -76,14 +91,7 @@ def add_msea_stack(
     """
     count = len(scene.obstacles)
     period_s = scenario.robot.control_period_s
-    sensor = add_range_sensor(
-        builder,
-        scene,
-        sigma_m=scenario.sensor.noise_sigma_m,
-        sample_period_s=scenario.estimator.sample_period_s,
-        dropout_probability=scenario.sensor.dropout_probability,
-        association_period_s=association_period_s(scenario),
-    )
+    sensor = add_scenario_range_sensor(builder, scene, scenario)
     estimator = builder.AddNamedSystem(
         "perception_estimator", PerceptionEstimator(scenario.estimator, count)
     )

@@ -20,7 +20,6 @@ import time
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource,
@@ -28,17 +27,17 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, association_period_s
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
 from msea_drake.diagrams.one_dof_scene import (
     OneDofScene,
     OneDofSceneConfig,
     SliderObstacle,
     add_one_dof_scene,
 )
+from msea_drake.diagrams.run import finish_recording, start_run
 from msea_drake.scenario import Scenario
 from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
 from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
-from msea_drake.systems.range_sensor import add_range_sensor
 from msea_drake.systems.stage_fsm import DECISION_FIELDS, METRIC_FIELDS, StageFsm
 
 
@@ -226,14 +225,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
     sensor_period_s = scenario.estimator.sample_period_s
     builder = DiagramBuilder()
     scene = add_one_dof_scene(builder, scene_config(scenario))
-    sensor = add_range_sensor(
-        builder,
-        scene,
-        sigma_m=scenario.sensor.noise_sigma_m,
-        sample_period_s=sensor_period_s,
-        dropout_probability=scenario.sensor.dropout_probability,
-        association_period_s=association_period_s(scenario),
-    )
+    sensor = add_scenario_range_sensor(builder, scene, scenario)
     desired = builder.AddNamedSystem("desired_state", Multiplexer([1, 1]))
     zero_velocity = builder.AddNamedSystem("zero_velocity", ConstantVectorSource([0.0]))
     builder.Connect(scene.reference_output_port, desired.get_input_port(0))
@@ -289,24 +281,16 @@ def simulate(
     Returns:
         The logs.
     """
-    from pydrake.common import RandomGenerator
-
     scenario = built.scenario
     seed = scenario.seed if seed is None else seed
     duration_s = scenario.duration_s if duration_s is None else duration_s
-    simulator = Simulator(built.diagram)
+    simulator = start_run(built, seed, record)
     context = simulator.get_mutable_context()
-    built.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
-    built.scene.set_initial_state(context)
     simulator.set_target_realtime_rate(realtime_rate)
-    if record and built.visualizer is not None:
-        built.visualizer.StartRecording()
     start = time.perf_counter()
     simulator.AdvanceTo(duration_s)
     wall_time_s = time.perf_counter() - start
-    if record and built.visualizer is not None:
-        built.visualizer.StopRecording()
-        built.visualizer.PublishRecording()
+    finish_recording(built, record)
     return read_logs(built, context, wall_time_s)
 
 

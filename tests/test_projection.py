@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from msea_drake.core.projection import (
     STATUS_AXIS_DEGENERATE,
@@ -13,6 +15,7 @@ from msea_drake.core.projection import (
     ContactAxisProjector,
     axis_force_with_orthogonal_impedance_N,
     axis_impedance_force_N,
+    mass_matrix_is_usable,
     posture_torque_N_m,
     project_axes,
     task_joint_torque_N_m,
@@ -172,6 +175,41 @@ UNUSABLE_MASS_MATRICES = [
     np.diag([1.0, 1e-12]),  # ill-conditioned
     np.array([[np.nan, 0.0], [0.0, 1.0]]),
 ]
+
+
+@pytest.mark.parametrize(
+    "M", [*UNUSABLE_MASS_MATRICES, np.diag([1.0, np.inf]), np.array([[1.0, np.inf], [np.inf, 1.0]])]
+)
+def test_mass_matrix_is_usable_refuses(M):
+    assert not mass_matrix_is_usable(M, 1e8)
+
+
+def test_mass_matrix_is_usable_accepts_real_mass_matrices():
+    assert mass_matrix_is_usable(two_link_mass_matrix(0.9), 1e8)
+    # Symmetric only to rounding (another library's M): the symmetric part counts.
+    M = two_link_mass_matrix(0.4)
+    M[0, 1] += 1e-15
+    assert mass_matrix_is_usable(M, 1e8)
+    # cond = 1e6 passes 1e8; it fails a bound of 1e5.
+    assert mass_matrix_is_usable(np.diag([1.0, 1e-6]), 1e8)
+    assert not mass_matrix_is_usable(np.diag([1.0, 1e-6]), 1e5)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    eigenvalues=st.lists(st.floats(1e-9, 1e3), min_size=3, max_size=3),
+    seed=st.integers(0, 2**32 - 1),
+    max_condition=st.floats(2.0, 1e9),
+)
+def test_an_accepted_mass_matrix_has_the_bounded_condition(eigenvalues, seed, max_condition):
+    """Accepted => cond(M) <= bound; refused only if cond(M) > bound / n."""
+    rotation, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    M = rotation @ np.diag(eigenvalues) @ rotation.T
+    condition = max(eigenvalues) / min(eigenvalues)
+    if mass_matrix_is_usable(M, max_condition):
+        assert condition <= max_condition * (1 + 1e-6)
+    else:
+        assert condition >= max_condition / 3 * (1 - 1e-6)
 
 
 @pytest.mark.parametrize("M", UNUSABLE_MASS_MATRICES)

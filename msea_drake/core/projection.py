@@ -31,12 +31,13 @@ than gains, F = (I - u u^T)(k_p e - b_p xdot) + u F_u
 (:func:`task_joint_torque_N_m`). For the slider everything is the identity:
 n = 1, J = [1], so m_u = m_R, F_m,u = F_m and v_u = xdot_R.
 
-Speed: one Cholesky factorization of M and one triangular-system solve with
-all right-hand sides stacked (J_E^T, J_u^T, tau_0) per tick; every quantity
-is then an entry of the Gram matrix Y^T Y with Y = L^-1 [J_E^T, J_u^T,
-tau_0]. Small numpy calls dominate a 1 kHz Python controller (an ``inv`` of
-a 7 x 7 costs ~6 us, a naive null-space projector ~16 us), so nothing here
-forms M^-1 or an n x n projector.
+Speed: ``ContactAxisProjector.project`` (one axis) uses one Cholesky
+factorization of M and one triangular-system solve with all right-hand
+sides stacked (J_E^T, J_u^T, tau_0); every quantity is then an entry of the
+Gram matrix Y^T Y with Y = L^-1 [J_E^T, J_u^T, tau_0], and no n x n
+projector is formed. :func:`project_axes` (N axes, the arm's per-tick path)
+forms M^-1 once with Drake's ``inv`` instead: inside a simulation numpy's
+linear-algebra wrappers cost several times Eigen's (see there).
 
 Guards (runtime faults never raise and never return NaN; see
 :class:`AxisProjection`):
@@ -47,9 +48,10 @@ Guards (runtime faults never raise and never return NaN; see
   conservative side for the laws (a larger kinetic energy along u, a smaller
   braking acceleration F_m,u / m_u). In F_m,u each |J_u,i| is floored at
   ``min_axis_jacobian_norm_m``, so it stays finite; v_u = J_u v is then ~0.
-- M not positive definite, not finite, or ill-conditioned (the estimate
-  (max_i L_ii / min_i L_ii)^2 <= cond(M) of the Cholesky factor L exceeds
-  ``max_mass_matrix_condition``): m_u = m_cap, the null-space torque is 0
+- M not positive definite, not finite, or ill-conditioned (the smallest
+  eigenvalue of its symmetric part below trace(M) / ``max_mass_matrix_condition``,
+  which bounds cond(M) <= ``max_mass_matrix_condition``; Drake's
+  ``IsPositiveDefinite``, :func:`mass_matrix_is_usable`): m_u = m_cap, the null-space torque is 0
   (the posture term is dropped rather than applied without dynamic
   consistency), F_m,u and v_u (which do not need M) are kept.
 - A singular task Jacobian (the arm at a kinematic singularity): J_E M^-1
@@ -66,6 +68,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from pydrake.math import IsPositiveDefinite, inv
 
 from msea_drake.core.validation import require_finite, require_positive
 
@@ -123,8 +126,9 @@ class ContactAxisProjector:
                 point cannot move along u (J_u ~ 0) or M is unusable.
             min_axis_jacobian_norm_m: Threshold (m/rad), > 0, below which
                 |J_u| counts as zero, and the floor of each |J_u,i| in F_m,u.
-            max_mass_matrix_condition: Largest accepted estimate of cond(M),
-                > 1.
+            max_mass_matrix_condition: Bound on cond(M), > 1: M is used
+                only if its smallest eigenvalue is at least trace(M) / this
+                (:func:`mass_matrix_is_usable`).
             task_regularization: Ridge factor (dimensionless), > 0, times the
                 mean diagonal of J_E M^-1 J_E^T, added to its diagonal.
 
@@ -207,21 +211,11 @@ class ContactAxisProjector:
         if float(lever.max()) < self._min_jacobian:
             status = STATUS_AXIS_DEGENERATE
 
-        try:
-            factor = np.linalg.cholesky(mass_matrix)
-        except np.linalg.LinAlgError:
-            factor = None
-        if factor is not None:
-            diagonal = np.diagonal(factor)
-            smallest = float(diagonal.min())
-            largest = float(diagonal.max())
-            usable = (
-                math.isfinite(smallest)
-                and math.isfinite(largest)
-                and smallest > 0.0
-                and (largest / smallest) ** 2 <= self._max_condition
-            )
-            if not usable:
+        factor = None
+        if mass_matrix_is_usable(mass_matrix, self._max_condition):
+            try:
+                factor = np.linalg.cholesky(mass_matrix)
+            except np.linalg.LinAlgError:  # not expected once usable
                 factor = None
         if factor is None:
             return AxisProjection(
@@ -417,6 +411,39 @@ class MultiAxisProjection(NamedTuple):
     mobilities: np.ndarray
 
 
+def mass_matrix_is_usable(mass_matrix: np.ndarray, max_condition: float) -> bool:
+    """Whether M is finite, symmetric positive definite and cond(M) <= max_condition.
+
+    The test is lambda_min((M + M^T) / 2) >= trace(M) / max_condition: the
+    trace bounds lambda_max from above, so an accepted M has cond(M) <=
+    max_condition (an M within a factor n of the bound may be refused, the
+    safe side). Only the symmetric part counts, as in a Cholesky factor of
+    the lower triangle, so a mass matrix from another library that is
+    symmetric only to rounding is accepted. Drake's ``IsPositiveDefinite``
+    (Eigen's self-adjoint eigensolver) does it in one call: measured in the
+    arm simulation, 10 us against 37 us for numpy's Cholesky factor (whose
+    Python wrapper and LAPACK path cost more than the 7 x 7 arithmetic).
+
+    Args:
+        mass_matrix: M (n, n).
+        max_condition: The bound on cond(M), > 1.
+
+    Returns:
+        True if M may be used; never raises for non-finite entries.
+    """
+    trace = float(mass_matrix.trace())
+    if not 0.0 < trace < math.inf:  # NaN or infinite, or not positive definite
+        return False
+    try:
+        # Scaled to trace 1, every eigenvalue is <= 1, so Drake's tolerance
+        # test (lambda_min >= tol max(1, |lambda|_max)) reads lambda_min >= tol.
+        return IsPositiveDefinite(
+            (mass_matrix + mass_matrix.T) * (0.5 / trace), 1.0 / max_condition
+        )
+    except RuntimeError:  # an infinite or NaN entry
+        return False
+
+
 def project_axes(
     projector: ContactAxisProjector,
     contact_jacobians: np.ndarray,
@@ -431,11 +458,14 @@ def project_axes(
     An arm has one contact axis per obstacle; every tick needs m_u, F_m,u and
     v_u on each of them, and M^-1 J_u^T (the joint acceleration per unit
     force along u, :attr:`MultiAxisProjection.mobilities`). Small numpy calls
-    dominate a 1 kHz Python controller, so this path inverts M once through
-    its Cholesky factor (which also tests it, as ``project`` does) and forms
-    every quantity with a few matrix products (measured with two axes:
-    42-44 us instead of 75-79 us for two ``project`` calls, in one process;
-    an earlier, faster host gave 20 vs 60 us). The guards are those of
+    dominate a 1 kHz Python controller, so this path tests M once
+    (:func:`mass_matrix_is_usable`, as ``project`` does), inverts it and the
+    regularized task Gram matrix with Drake's ``inv`` (Eigen) and forms every
+    quantity with a few matrix products. Inside the arm simulation numpy's
+    ``cholesky``, ``inv`` and ``solve`` cost 21-37 us each (4-6 us in a warm
+    loop: the plant's step evicts their code from the caches), Drake's
+    ``inv`` and ``IsPositiveDefinite`` 6-10 us; line-profiled there, this
+    function went from 154 to 95 us a tick. The guards are those of
     ``project``: a degenerate axis gets m_cap, an unusable M gives m_cap on
     every axis, zero mobilities and no posture torque, non-finite input
     gives v_u = 0, m_cap and no posture torque.
@@ -480,14 +510,7 @@ def project_axes(
             np.zeros_like(axis_jacobians),
         )
     status = STATUS_AXIS_DEGENERATE if float(levers.max(axis=1).min()) < floor else STATUS_OK
-    try:
-        factor = np.linalg.cholesky(mass_matrix)
-        diagonal = factor.diagonal().tolist()
-        smallest = min(diagonal)
-        usable = smallest > 0.0 and (max(diagonal) / smallest) ** 2 <= projector._max_condition
-    except np.linalg.LinAlgError:
-        usable = False
-    if not usable:
+    if not mass_matrix_is_usable(mass_matrix, projector._max_condition):
         return MultiAxisProjection(
             np.full(count, cap_kg),
             max_forces,
@@ -497,8 +520,7 @@ def project_axes(
             axis_jacobians,
             np.zeros_like(axis_jacobians),
         )
-    factor_inverse = np.linalg.inv(factor)
-    inverse_mass = factor_inverse.T @ factor_inverse
+    inverse_mass = inv(mass_matrix)
     mobilities = axis_jacobians @ inverse_mass  # rows: (M^-1 J_u,i^T)^T
     diagonal = (mobilities * axis_jacobians).sum(axis=1)  # J_u M^-1 J_u^T
     if float(diagonal.min()) * cap_kg < 1.0:
@@ -510,18 +532,7 @@ def project_axes(
     rows = task_gram.shape[0]
     ridge = projector._regularization * float(task_gram.trace()) / rows + 1e-300
     task_gram.flat[:: rows + 1] += ridge
-    try:
-        multiplier = np.linalg.solve(task_gram, task_mobility @ posture_torque_N_m)
-    except np.linalg.LinAlgError:
-        return MultiAxisProjection(
-            masses,
-            max_forces,
-            velocities,
-            projector._zero_torque,
-            status | STATUS_MASS_MATRIX_INVALID,
-            axis_jacobians,
-            mobilities,
-        )
+    multiplier = inv(task_gram) @ (task_mobility @ posture_torque_N_m)
     null_space_torque = posture_torque_N_m - multiplier @ task_jacobian
     if not math.isfinite(float(masses.sum() + null_space_torque.sum() + mobilities.sum())):
         return MultiAxisProjection(

@@ -204,6 +204,7 @@ class ArmTaskController(LeafSystem):
         )
         self._num_joints = plant.num_velocities()
         self._limits = np.asarray(control_plant.torque_limits_N_m, dtype=float)
+        self._negative_limits = -self._limits
         self._projector = ContactAxisProjector(self._limits)
         self._k = float(stiffness_N_per_m)
         self._b = float(damping_N_s_per_m)
@@ -294,8 +295,10 @@ class ArmTaskController(LeafSystem):
         base_torque = plant.CalcBiasTerm(plant_context) - plant.CalcGravityGeneralizedForces(
             plant_context
         )
-        pose = self._tcp.CalcPoseInWorld(plant_context)
-        tcp_position = pose.translation()
+        # [R | p] in one pybind call (translation() and rotation().matrix()
+        # are three).
+        pose = self._tcp.CalcPoseInWorld(plant_context).GetAsMatrix34()
+        tcp_position = pose[:, 3]
         task_jacobian = plant.CalcJacobianSpatialVelocity(
             plant_context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), self._world, self._world
         )
@@ -304,7 +307,7 @@ class ArmTaskController(LeafSystem):
         translational_error = reference[:3] - tcp_position
         # Orientation error, small-angle form of R_ref R^T: 1/2 sum_i r_i x r_ref,i
         # = 1/2 vee(A - A^T), A = R_ref R^T (np.cross costs ~20 us a call).
-        a = (self._R_ref @ pose.rotation().matrix().T).tolist()
+        a = (self._R_ref @ pose[:, :3].T).tolist()
         orientation_error = np.array(
             (0.5 * (a[2][1] - a[1][2]), 0.5 * (a[0][2] - a[2][0]), 0.5 * (a[1][0] - a[0][1]))
         )
@@ -314,8 +317,10 @@ class ArmTaskController(LeafSystem):
         pairs = self._pairs_port.Eval(context).reshape(count, CLOSEST_PAIR_SIZE)
         normals = pairs[:, _NORMAL : _NORMAL + 3]
         witness = pairs[:, _ROBOT_POINT : _ROBOT_POINT + 3]
-        trusted = np.abs(pairs[:, _GAP]) >= _TRUSTED_GAP_M  # False for NaN too
-        if not trusted.all():
+        gaps = pairs[:, _GAP].tolist()
+        # Plain floats: np.all costs ~10 us a tick here. False for NaN too.
+        if not all(abs(gap) >= _TRUSTED_GAP_M for gap in gaps):
+            trusted = np.array([abs(gap) >= _TRUSTED_GAP_M for gap in gaps])
             previous = held[count:].reshape(count, 3)
             # Before any trusted axis (a zero one) the sensor's, if finite.
             previous = np.where(
@@ -432,4 +437,6 @@ class ArmTaskController(LeafSystem):
         torque = tick.torque_without_axis_force + force_u * tick.axis_jacobian
         if not math.isfinite(float(torque.sum())):
             torque = np.zeros(self._num_joints)  # the safe side: the plant's gravity sag
-        output.set_value(np.clip(torque, -self._limits, self._limits))
+        # Two ufuncs instead of np.clip: its Python wrapper cost 15 us a tick
+        # in the simulation (line-profiled), the pair ~4 us.
+        output.set_value(np.minimum(np.maximum(torque, self._negative_limits), self._limits))

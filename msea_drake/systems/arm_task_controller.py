@@ -192,11 +192,11 @@ class ArmTaskController(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         self._world = plant.world_frame()
         self._tcp = control_plant.tcp_frame
-        # Per sensor geometry: (body, R_BG, p_BG), to map C_i from the
-        # geometry's frame into its body's.
+        # Per sensor geometry: (body frame B, R_BG, p_BG), to map C_i from
+        # the geometry's frame into its body's.
         self._geometries = tuple(
             (
-                plant.GetBodyByName(name, control_plant.robot_model),
+                plant.GetBodyByName(name, control_plant.robot_model).body_frame(),
                 np.asarray(X_BG.rotation().matrix(), dtype=float),
                 np.asarray(X_BG.translation(), dtype=float),
             )
@@ -337,12 +337,12 @@ class ArmTaskController(LeafSystem):
                 # No closest robot point (never expected): the TCP.
                 jacobians[i] = task_jacobian[3:]
                 continue
-            body, R_BG, p_BG = geometries[int(index)]
+            body_frame, R_BG, p_BG = geometries[int(index)]
             p_B = R_BG @ p_G + p_BG
             jacobians[i] = plant.CalcJacobianTranslationalVelocity(
                 plant_context,
                 JacobianWrtVariable.kV,
-                body.body_frame(),
+                body_frame,
                 p_B,
                 self._world,
                 self._world,

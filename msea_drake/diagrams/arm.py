@@ -31,7 +31,6 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
-    AffineSystem,
     LogVectorOutput,
     MatrixGain,
     Multiplexer,
@@ -48,6 +47,7 @@ from msea_drake.diagrams.arm_scene import (
     ArmSceneConfig,
     HumanPathConfig,
     add_arm_scene,
+    add_vector_offset,
     make_arm_control_plant,
 )
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
@@ -154,7 +154,7 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
 
 
 def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReference):
-    """[p_ref, dp_ref/dt] (6) from C++ systems (Sine, Multiplexer, AffineSystem)."""
+    """[p_ref, dp_ref/dt] (6) from C++ systems (Sine, Multiplexer, an offset)."""
     sine = builder.AddNamedSystem(
         "tcp_reference_sine",
         Sine(
@@ -167,16 +167,8 @@ def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReferen
     mux = builder.AddNamedSystem("tcp_reference_mux", Multiplexer([3, 3]))
     builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
     builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
-    offset = builder.AddNamedSystem(
-        "tcp_reference",
-        AffineSystem(
-            A=np.zeros((0, 0)),
-            B=np.zeros((0, 6)),
-            f0=np.zeros(0),
-            C=np.zeros((6, 0)),
-            D=np.eye(6),
-            y0=np.concatenate((reference.center_m, np.zeros(3))),
-        ),
+    offset = add_vector_offset(
+        builder, "tcp_reference", np.concatenate((reference.center_m, np.zeros(3)))
     )
     builder.Connect(mux.get_output_port(), offset.get_input_port())
     return offset.get_output_port()

@@ -693,6 +693,32 @@ def _contact_material(config: ArmSceneConfig, point_stiffness_N_per_m: float):
     return properties
 
 
+def add_vector_offset(builder: DiagramBuilder, name: str, offset) -> AffineSystem:
+    """Adds y = u + offset, stateless and in C++ (an AffineSystem with D = I).
+
+    Args:
+        builder: The builder to add to.
+        name: The system's name.
+        offset: The constant added to the input (its size sets the port's).
+
+    Returns:
+        The system (connect its input port; read its output port).
+    """
+    offset = np.asarray(offset, dtype=float)
+    size = offset.size
+    return builder.AddNamedSystem(
+        name,
+        AffineSystem(
+            A=np.zeros((0, 0)),
+            B=np.zeros((0, size)),
+            f0=np.zeros(0),
+            C=np.zeros((size, 0)),
+            D=np.eye(size),
+            y0=offset,
+        ),
+    )
+
+
 def add_arm_scene(
     builder: DiagramBuilder,
     config: ArmSceneConfig | None = None,
@@ -785,16 +811,8 @@ def add_arm_scene(
     for name, part, model, reference_m in human:
         builder.Connect(desired_state.get_output_port(), plant.get_desired_state_input_port(model))
         # [q, v] relative to the reference -> world [p, pdot] (stateless, C++).
-        to_world = builder.AddNamedSystem(
-            f"{name}_state_in_world",
-            AffineSystem(
-                A=np.zeros((0, 0)),
-                B=np.zeros((0, 6)),
-                f0=np.zeros(0),
-                C=np.zeros((6, 0)),
-                D=np.eye(6),
-                y0=np.concatenate((reference_m, np.zeros(3))),
-            ),
+        to_world = add_vector_offset(
+            builder, f"{name}_state_in_world", np.concatenate((reference_m, np.zeros(3)))
         )
         builder.Connect(plant.get_state_output_port(model), to_world.get_input_port())
         body = plant.GetBodyByName(name, model)

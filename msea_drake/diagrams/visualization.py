@@ -80,6 +80,30 @@ def _demux(builder, port, name):
     return demux
 
 
+# Telemetry fields and the BubbleVisualizer ports they drive.
+_TELEMETRY_TO_BUBBLES = (
+    ("applied_stage", "stage"),
+    ("tank_energy_J", "tank_energy_J"),
+    ("total_energy_J", "total_energy_J"),
+)
+
+
+def _connect_metric_and_telemetry(builder, bubbles, safety_metric, telemetry, prefix):
+    """d_R and d_O from the FSM's metric, stage and energies from the telemetry."""
+    if safety_metric is not None:
+        metric = _demux(builder, safety_metric, f"{prefix}safety_metric_demux")
+        for field in ("braking_distance_m", "obstacle_bubble_m"):
+            builder.Connect(
+                metric.get_output_port(METRIC_FIELDS.index(field)), bubbles.GetInputPort(field)
+            )
+    if telemetry is not None:
+        demux = _demux(builder, telemetry, f"{prefix}telemetry_demux")
+        for field, port in _TELEMETRY_TO_BUBBLES:
+            builder.Connect(
+                demux.get_output_port(TELEMETRY_FIELDS.index(field)), bubbles.GetInputPort(port)
+            )
+
+
 def add_bubble_visualizer(
     builder: DiagramBuilder,
     meshcat: Meshcat,
@@ -131,22 +155,7 @@ def add_bubble_visualizer(
     builder.Connect(contact_normal_W, bubbles.GetInputPort("contact_normal_W"))
     if critical_obstacle is not None:
         builder.Connect(critical_obstacle, bubbles.GetInputPort("critical_obstacle"))
-    if safety_metric is not None:
-        metric = _demux(builder, safety_metric, f"{name}_safety_metric_demux")
-        for field in ("braking_distance_m", "obstacle_bubble_m"):
-            builder.Connect(
-                metric.get_output_port(METRIC_FIELDS.index(field)), bubbles.GetInputPort(field)
-            )
-    if telemetry is not None:
-        demux = _demux(builder, telemetry, f"{name}_telemetry_demux")
-        for field, port in (
-            ("applied_stage", "stage"),
-            ("tank_energy_J", "tank_energy_J"),
-            ("total_energy_J", "total_energy_J"),
-        ):
-            builder.Connect(
-                demux.get_output_port(TELEMETRY_FIELDS.index(field)), bubbles.GetInputPort(port)
-            )
+    _connect_metric_and_telemetry(builder, bubbles, safety_metric, telemetry, f"{name}_")
     if interaction_force_N is not None:
         builder.Connect(interaction_force_N, bubbles.GetInputPort("interaction_force_N"))
     return bubbles
@@ -273,26 +282,15 @@ def add_visualization(builder, scene, fsm, controller, scenario, meshcat, *, sen
     bubbles = builder.AddNamedSystem("bubble_visualizer", BubbleVisualizer(meshcat, params))
     robot = _demux(builder, scene.robot_state_output_port, "robot_state_demux")
     obstacle = _demux(builder, scene.obstacle_state_output_port, "obstacle_state_demux")
-    metric = _demux(builder, fsm.GetOutputPort("safety_metric"), "safety_metric_demux")
-    telemetry = _demux(builder, controller.GetOutputPort("telemetry"), "telemetry_demux")
     builder.Connect(robot.get_output_port(0), bubbles.GetInputPort("robot_position_m"))
     builder.Connect(obstacle.get_output_port(0), bubbles.GetInputPort("obstacle_position_m"))
-    builder.Connect(
-        metric.get_output_port(METRIC_FIELDS.index("braking_distance_m")),
-        bubbles.GetInputPort("braking_distance_m"),
+    _connect_metric_and_telemetry(
+        builder,
+        bubbles,
+        fsm.GetOutputPort("safety_metric"),
+        controller.GetOutputPort("telemetry"),
+        "",
     )
-    builder.Connect(
-        metric.get_output_port(METRIC_FIELDS.index("obstacle_bubble_m")),
-        bubbles.GetInputPort("obstacle_bubble_m"),
-    )
-    for field, port in (
-        ("applied_stage", "stage"),
-        ("tank_energy_J", "tank_energy_J"),
-        ("total_energy_J", "total_energy_J"),
-    ):
-        builder.Connect(
-            telemetry.get_output_port(TELEMETRY_FIELDS.index(field)), bubbles.GetInputPort(port)
-        )
     builder.Connect(
         scene.interaction_force_output_port, bubbles.GetInputPort("interaction_force_N")
     )

@@ -102,6 +102,15 @@ _POINT_IN_GEOMETRY = CLOSEST_PAIR_FIELDS.index("robot_point_in_geometry_x_m")
 _TRUSTED_GAP_M = 2e-4
 
 
+_ORIGIN = np.zeros(3)
+
+
+def _orthogonal_norm(x: list, u: list) -> float:
+    """|x - (u . x) u| for 3 floats each."""
+    along = u[0] * x[0] + u[1] * x[1] + u[2] * x[2]
+    return math.sqrt(sum((x[i] - along * u[i]) ** 2 for i in range(3)))
+
+
 class _Tick:
     """What one tick's model evaluation leaves for the outputs (not state)."""
 
@@ -298,20 +307,24 @@ class ArmTaskController(LeafSystem):
         # [R | p] in one pybind call (translation() and rotation().matrix()
         # are three).
         pose = self._tcp.CalcPoseInWorld(plant_context).GetAsMatrix34()
-        tcp_position = pose[:, 3]
         task_jacobian = plant.CalcJacobianSpatialVelocity(
-            plant_context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), self._world, self._world
+            plant_context, JacobianWrtVariable.kV, self._tcp, _ORIGIN, self._world, self._world
         )
-        tcp_velocity = task_jacobian @ v
-        reference = self._reference_port.Eval(context)
-        translational_error = reference[:3] - tcp_position
+        # 3-vectors below are plain floats: inside the simulation each numpy
+        # call on them costs 2-5 us, the float arithmetic a fraction of that.
+        tcp_velocity = (task_jacobian @ v).tolist()  # [omega; v_TCP]
+        reference_list = self._reference_port.Eval(context).tolist()
+        tcp_position_list = pose[:, 3].tolist()
+        error = [reference_list[i] - tcp_position_list[i] for i in range(3)]
         # Orientation error, small-angle form of R_ref R^T: 1/2 sum_i r_i x r_ref,i
         # = 1/2 vee(A - A^T), A = R_ref R^T (np.cross costs ~20 us a call).
         a = (self._R_ref @ pose[:, :3].T).tolist()
-        orientation_error = np.array(
-            (0.5 * (a[2][1] - a[1][2]), 0.5 * (a[0][2] - a[2][0]), 0.5 * (a[1][0] - a[0][1]))
-        )
-        rotational_term = self._k_r * orientation_error - self._b_r * tcp_velocity[:3]
+        k_r, b_r = self._k_r, self._b_r
+        rotational_term = [
+            k_r * 0.5 * (a[2][1] - a[1][2]) - b_r * tcp_velocity[0],
+            k_r * 0.5 * (a[0][2] - a[2][0]) - b_r * tcp_velocity[1],
+            k_r * 0.5 * (a[1][0] - a[0][1]) - b_r * tcp_velocity[2],
+        ]
 
         held = self._axis_state_port.Eval(context)
         pairs = self._pairs_port.Eval(context).reshape(count, CLOSEST_PAIR_SIZE)
@@ -351,69 +364,67 @@ class ArmTaskController(LeafSystem):
         projection = project_axes(
             self._projector, jacobians, task_jacobian, mass_matrix, v, normals, posture
         )
-        positions = held[:count] + self._period_s * projection.velocities_m_per_s
-        axis_errors = normals @ translational_error
-        rows = np.empty((count, AXIS_SIZE))
-        rows[:, 0] = projection.effective_masses_kg
-        rows[:, 1] = projection.max_forces_N
-        rows[:, 2] = positions
-        rows[:, 3] = projection.velocities_m_per_s
-        rows[:, 4] = positions + axis_errors
-        masses = projection.effective_masses_kg
+        masses = projection.effective_masses_kg.tolist()
+        max_forces = projection.max_forces_N.tolist()
+        velocities = projection.velocities_m_per_s.tolist()
+        normal_rows = normals.tolist()
+        period_s = self._period_s
+        held_positions = held[:count].tolist()
+        positions = [s + period_s * v_u for s, v_u in zip(held_positions, velocities, strict=True)]
+        axis_errors = [n[0] * error[0] + n[1] * error[1] + n[2] * error[2] for n in normal_rows]
+        rows = []
+        for i in range(count):
+            rows += (masses[i], max_forces[i], positions[i], velocities[i])
+            rows.append(positions[i] + axis_errors[i])
         # Along the FSM's critical axis: everything but the law's new F_u.
         index = self._decision_port.Eval(context)[_CRITICAL]
         row = int(index) if 0 <= index < count else 0
-        u = normals[row]
+        u = normal_rows[row]
         applied_N = self._applied_port.Eval(context).item(0)
         velocity = tcp_velocity[3:]
-        stiffness, damping = self._orthogonal_gains(
-            translational_error, velocity, u, float(masses[row])
-        )
-        nominal = stiffness * translational_error + damping * (reference[3:] - velocity)
-        orthogonal = nominal - float(u @ nominal) * u
-        wrench = np.concatenate((rotational_term, orthogonal))
+        stiffness, damping = self._orthogonal_gains(error, velocity, u, masses[row])
+        nominal = [
+            stiffness * error[i] + damping * (reference_list[3 + i] - velocity[i]) for i in range(3)
+        ]
+        along_u = u[0] * nominal[0] + u[1] * nominal[1] + u[2] * nominal[2]
+        wrench = np.array(rotational_term + [nominal[i] - along_u * u[i] for i in range(3)])
         other = wrench @ task_jacobian + projection.null_space_torque_N_m
         axis_jacobian = projection.axis_jacobians[row]
         # Decouple: no acceleration of C along u but the law's (module doc):
         # tau = other + (F_u - m_u J_u M^-1 other) J_u^T + bias - gravity.
-        along_N = float(masses[row]) * float(projection.mobilities[row] @ other)
+        along_N = masses[row] * float(projection.mobilities[row] @ other)
         tick = value.get_mutable_value()
-        tick.rows = rows.ravel()
-        tick.next_state = np.concatenate((positions, normals.ravel()))
+        tick.rows = np.array(rows)
+        tick.next_state = np.array(positions + [c for n in normal_rows for c in n])
         tick.axis_jacobian = axis_jacobian
         tick.torque_without_axis_force = other - along_N * axis_jacobian + base_torque
-        tick.acceleration = (normals @ u) * (applied_N / masses)
-        tick.telemetry = np.concatenate(
-            (
-                tcp_position,
-                reference[:3],
-                u,
-                witness[row],
-                (
-                    masses[row],
-                    rows[row, 1],
-                    rows[row, 3],
-                    axis_errors[row],
-                    float(row),
-                ),
-            )
+        tick.acceleration = np.array(
+            [
+                (n[0] * u[0] + n[1] * u[1] + n[2] * u[2]) * (applied_N / mass)
+                for n, mass in zip(normal_rows, masses, strict=True)
+            ]
+        )
+        tick.telemetry = np.array(
+            tcp_position_list
+            + reference_list[:3]
+            + u
+            + witness[row].tolist()
+            + [masses[row], max_forces[row], velocities[row], axis_errors[row], float(row)]
         )
 
     def _orthogonal_gains(self, error, velocity, u, mass_kg) -> tuple[float, float]:
         """(k, b) orthogonal to u: nominal, or SEA-limited on the task energy.
 
         Args:
-            error: p_ref - p_TCP (m, 3).
-            velocity: the TCP's velocity (m/s, 3).
-            u: the critical axis (unit, 3).
+            error: p_ref - p_TCP (m, 3 floats).
+            velocity: the TCP's velocity (m/s, 3 floats).
+            u: the critical axis (unit, 3 floats).
             mass_kg: m_u along it (kg).
         """
         if self._sea is None:
             return self._k, self._b
-        error_orth = error - (u @ error) * u
-        velocity_orth = velocity - (u @ velocity) * u
-        error_m = math.sqrt(float(error_orth @ error_orth))
-        speed = math.sqrt(float(velocity_orth @ velocity_orth))
+        error_m = _orthogonal_norm(error, u)
+        speed = _orthogonal_norm(velocity, u)
         stiffness = laws.energy_limited_stiffness_N_per_m(
             min(self._k, self._sea.stiffness_N_per_m),
             self._sea.energy_limit_J,

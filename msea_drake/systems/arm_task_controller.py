@@ -201,13 +201,12 @@ class ArmTaskController(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         self._world = plant.world_frame()
         self._tcp = control_plant.tcp_frame
-        # Per sensor geometry: (body frame B, R_BG, p_BG), to map C_i from
-        # the geometry's frame into its body's.
+        # Per sensor geometry: (body frame B, the rows of [R_BG | p_BG]),
+        # to map C_i from the geometry's frame into its body's.
         self._geometries = tuple(
             (
                 plant.GetBodyByName(name, control_plant.robot_model).body_frame(),
-                np.asarray(X_BG.rotation().matrix(), dtype=float),
-                np.asarray(X_BG.translation(), dtype=float),
+                X_BG.GetAsMatrix34().tolist(),
             )
             for name, X_BG in robot_geometries
         )
@@ -329,8 +328,8 @@ class ArmTaskController(LeafSystem):
         held = self._axis_state_port.Eval(context)
         pairs = self._pairs_port.Eval(context).reshape(count, CLOSEST_PAIR_SIZE)
         normals = pairs[:, _NORMAL : _NORMAL + 3]
-        witness = pairs[:, _ROBOT_POINT : _ROBOT_POINT + 3]
-        gaps = pairs[:, _GAP].tolist()
+        pair_rows = pairs.tolist()
+        gaps = [pair[_GAP] for pair in pair_rows]
         # Plain floats: np.all costs ~10 us a tick here. False for NaN too.
         if not all(abs(gap) >= _TRUSTED_GAP_M for gap in gaps):
             trusted = np.array([abs(gap) >= _TRUSTED_GAP_M for gap in gaps])
@@ -343,15 +342,16 @@ class ArmTaskController(LeafSystem):
             normals = np.nan_to_num(normals, nan=0.0)
         jacobians = np.empty((count, 3, n))
         geometries = self._geometries
-        for i in range(count):
-            index = pairs[i, _GEOMETRY_INDEX]
-            p_G = pairs[i, _POINT_IN_GEOMETRY : _POINT_IN_GEOMETRY + 3]
-            if not (0 <= index < len(geometries) and math.isfinite(float(p_G.sum()))):
+        for i, pair in enumerate(pair_rows):
+            index = pair[_GEOMETRY_INDEX]
+            p_G = pair[_POINT_IN_GEOMETRY : _POINT_IN_GEOMETRY + 3]
+            if not (0 <= index < len(geometries) and math.isfinite(sum(p_G))):
                 # No closest robot point (never expected): the TCP.
                 jacobians[i] = task_jacobian[3:]
                 continue
-            body_frame, R_BG, p_BG = geometries[int(index)]
-            p_B = R_BG @ p_G + p_BG
+            body_frame, X_BG = geometries[int(index)]
+            # p_B = R_BG p_G + p_BG in floats (rows of [R_BG | p_BG]).
+            p_B = [r[0] * p_G[0] + r[1] * p_G[1] + r[2] * p_G[2] + r[3] for r in X_BG]
             jacobians[i] = plant.CalcJacobianTranslationalVelocity(
                 plant_context,
                 JacobianWrtVariable.kV,
@@ -408,7 +408,7 @@ class ArmTaskController(LeafSystem):
             tcp_position_list
             + reference_list[:3]
             + u
-            + witness[row].tolist()
+            + pair_rows[row][_ROBOT_POINT : _ROBOT_POINT + 3]
             + [masses[row], max_forces[row], velocities[row], axis_errors[row], float(row)]
         )
 

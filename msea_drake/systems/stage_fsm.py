@@ -180,10 +180,9 @@ class StageFsm(LeafSystem):
         estimates = self._perception_port.Eval(context).tolist()
         axes = self._axes_port.Eval(context).tolist()
         accelerations = self._acceleration_port.Eval(context).tolist()
-        force_N = self._interaction_port.Eval(context)
-        interaction_N = (
-            force_N.item(0) if self._interaction_is_scalar else math.sqrt(float(force_N @ force_N))
-        )
+        force_N = self._interaction_port.Eval(context).tolist()
+        # |F_I| in floats (a numpy dot costs a few us a tick here); NaN stays NaN.
+        interaction_N = force_N[0] if self._interaction_is_scalar else math.hypot(*force_N)
         metric = None
         critical = 0
         metric_params = self._metric_params

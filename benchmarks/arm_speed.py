@@ -13,12 +13,15 @@ Prints one JSON line: ``ratio_vs_cpp`` (median over ``--repeats`` rounds of
 MSEA wall time / baseline wall time of the same round), ``realtime_factor``
 (simulated / median MSEA wall time, hydroelastic contact),
 ``cpp_realtime_factor`` (the same for the baseline: how fast the host was),
-``controller_ticks_per_step``, the medians and the goals.
+``controller_ticks_per_step``, the medians, the load average, the Python
+and drake versions and the goals.
 """
 
 import argparse
+import importlib.metadata
 import json
 import os
+import platform
 import statistics
 import time
 
@@ -73,6 +76,10 @@ def main():
                 "cpp_realtime_factor": duration_s / statistics.median(cpp),
                 "controller_ticks_per_step": ticks_per_step,
                 "load_average_1min": os.getloadavg()[0],
+                # Drake 1.58 (Python >= 3.12) runs the Python systems ~15 %
+                # faster than 1.51.1, the newest for Python 3.11 (docs/arm.md).
+                "python": platform.python_version(),
+                "drake": importlib.metadata.version("drake"),
                 "goals": {
                     "ratio_vs_cpp": 2.0,
                     "realtime_factor": 1.0,

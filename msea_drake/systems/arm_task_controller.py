@@ -398,9 +398,12 @@ class ArmTaskController(LeafSystem):
         tick.next_state = np.array(positions + [c for n in normal_rows for c in n])
         tick.axis_jacobian = axis_jacobian
         tick.torque_without_axis_force = other - along_N * axis_jacobian + base_torque
+        # m_u is 0 only if J_u M^-1 J_u^T overflowed: a float division must
+        # not raise there (numpy's gave inf).
         tick.acceleration = np.array(
             [
-                (n[0] * u[0] + n[1] * u[1] + n[2] * u[2]) * (applied_N / mass)
+                (n[0] * u[0] + n[1] * u[1] + n[2] * u[2])
+                * (applied_N / mass if mass > 0.0 else 0.0)
                 for n, mass in zip(normal_rows, masses, strict=True)
             ]
         )

@@ -18,7 +18,6 @@ and drake versions and the goals.
 """
 
 import argparse
-import importlib.metadata
 import json
 import os
 import platform
@@ -33,6 +32,7 @@ from msea_drake.diagrams.arm import (
     build_arm_diagram,
     simulate_arm,
 )
+from msea_drake.summary_json import drake_version
 
 
 def _cpp_wall_s(scenario, duration_s: float) -> float:
@@ -79,7 +79,7 @@ def main():
                 # Drake 1.58 (Python >= 3.12) runs the Python systems ~15 %
                 # faster than 1.51.1, the newest for Python 3.11 (docs/arm.md).
                 "python": platform.python_version(),
-                "drake": importlib.metadata.version("drake"),
+                "drake": drake_version(),
                 "goals": {
                     "ratio_vs_cpp": 2.0,
                     "realtime_factor": 1.0,

@@ -103,7 +103,6 @@ class StageFsm(LeafSystem):
         # A vector force (an arm's, in world) needs no Python system for its
         # norm in front of the FSM: the norm is taken here.
         self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", force_size)
-        self._interaction_is_scalar = force_size == 1
         # State (all discrete, updated together once per tick): the decision
         # [stage, critical index, metric of the last tick] and the bookkeeping
         # [stage entry time (s), number of switches, II -> I returns in this
@@ -180,9 +179,9 @@ class StageFsm(LeafSystem):
         estimates = self._perception_port.Eval(context).tolist()
         axes = self._axes_port.Eval(context).tolist()
         accelerations = self._acceleration_port.Eval(context).tolist()
-        force_N = self._interaction_port.Eval(context).tolist()
-        # |F_I| in floats (a numpy dot costs a few us a tick here); NaN stays NaN.
-        interaction_N = force_N[0] if self._interaction_is_scalar else math.hypot(*force_N)
+        # |F_I| in floats (a numpy dot costs a few us a tick here); for size 1
+        # it is |F_I|. A non-finite entry stays non-finite (step_fsm: contact).
+        interaction_N = math.hypot(*self._interaction_port.Eval(context).tolist())
         metric = None
         critical = 0
         metric_params = self._metric_params

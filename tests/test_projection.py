@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pydrake.math import IsPositiveDefinite, inv
 
 from msea_drake.core.projection import (
     STATUS_AXIS_DEGENERATE,
@@ -16,10 +17,18 @@ from msea_drake.core.projection import (
     axis_force_with_orthogonal_impedance_N,
     axis_impedance_force_N,
     mass_matrix_is_usable,
+    numpy_is_positive_definite,
     posture_torque_N_m,
     project_axes,
     task_joint_torque_N_m,
 )
+
+# The Eigen-backed test and inverse the arm's controller passes in (the core
+# defaults to numpy's); every guard must read the same with either.
+LINEAR_ALGEBRA = {
+    "numpy": {},
+    "drake": {"positive_definite_test": IsPositiveDefinite, "inverse": inv},
+}
 
 # Planar 2-link arm in the world x-y plane, point masses at the link ends.
 L1_M, L2_M = 0.7, 0.5
@@ -180,8 +189,50 @@ UNUSABLE_MASS_MATRICES = [
 @pytest.mark.parametrize(
     "M", [*UNUSABLE_MASS_MATRICES, np.diag([1.0, np.inf]), np.array([[1.0, np.inf], [np.inf, 1.0]])]
 )
-def test_mass_matrix_is_usable_refuses(M):
-    assert not mass_matrix_is_usable(M, 1e8)
+@pytest.mark.parametrize("backend", LINEAR_ALGEBRA)
+def test_mass_matrix_is_usable_refuses(M, backend):
+    test = LINEAR_ALGEBRA[backend].get("positive_definite_test", numpy_is_positive_definite)
+    assert not mass_matrix_is_usable(M, 1e8, positive_definite_test=test)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    eigenvalues=st.lists(st.floats(1e-10, 1.0) | st.floats(-1.0, -1e-10), min_size=1, max_size=7),
+    seed=st.integers(0, 2**32 - 1),
+    tolerance=st.floats(1e-12, 1e-1),
+)
+def test_numpy_positive_definite_test_matches_drakes(eigenvalues, seed, tolerance):
+    """The core's default reads every symmetric matrix as Drake's IsPositiveDefinite."""
+    n = len(eigenvalues)
+    rotation, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(n, n)))
+    M = rotation @ np.diag(eigenvalues) @ rotation.T
+    M = 0.5 * (M + M.T)
+    expected = IsPositiveDefinite(M, tolerance)
+    if abs(min(eigenvalues) - tolerance * max(1.0, max(map(abs, eigenvalues)))) > 1e-12:
+        assert numpy_is_positive_definite(M, tolerance) == expected
+    asymmetric = M.copy()
+    asymmetric[0, -1] += 1e-3 if n > 1 else 0.0
+    if n > 1:
+        assert not numpy_is_positive_definite(asymmetric, tolerance)
+        assert not IsPositiveDefinite(asymmetric, tolerance)
+
+
+def test_project_axes_is_the_same_with_numpys_and_drakes_linear_algebra():
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        n = 7
+        A = rng.normal(size=(n, n))
+        M = A @ A.T + n * np.eye(n)
+        J_C = rng.normal(size=(3, 3, n))
+        axes = rng.normal(size=(3, 3))
+        axes /= np.linalg.norm(axes, axis=1)[:, np.newaxis]
+        args = (J_C, rng.normal(size=(6, n)), M, rng.normal(size=n), axes, rng.normal(size=n))
+        results = [
+            project_axes(ContactAxisProjector(np.full(n, 80.0), **kwargs), *args)
+            for kwargs in LINEAR_ALGEBRA.values()
+        ]
+        for numpy_value, drake_value in zip(*results, strict=True):
+            np.testing.assert_allclose(numpy_value, drake_value, rtol=1e-9, atol=1e-12)
 
 
 def test_mass_matrix_is_usable_accepts_real_mass_matrices():
@@ -226,14 +277,15 @@ def test_guard_unusable_mass_matrix(M):
 
 
 @pytest.mark.parametrize("M", UNUSABLE_MASS_MATRICES)
-def test_project_axes_guards_an_unusable_mass_matrix(M):
+@pytest.mark.parametrize("backend", LINEAR_ALGEBRA)
+def test_project_axes_guards_an_unusable_mass_matrix(M, backend):
     """The guards of ``project`` on every axis: m_cap, no posture torque, and
     what does not need M (v_u, F_m,u) still exact."""
     rng = np.random.default_rng(5)
     J_C = rng.normal(size=(2, 3, 2))
     axes = np.array([[1.0, 0.0, 0.0], [0.0, 0.6, 0.8]])
     v = np.array([0.2, -0.1])
-    projector = ContactAxisProjector(np.full(2, 50.0))
+    projector = ContactAxisProjector(np.full(2, 50.0), **LINEAR_ALGEBRA[backend])
     result = project_axes(projector, J_C, rng.normal(size=(2, 2)), M, v, axes, np.ones(2))
     assert result.status & STATUS_MASS_MATRIX_INVALID
     assert np.all(result.effective_masses_kg == projector.max_effective_mass_kg)

@@ -36,8 +36,18 @@ factorization of M and one triangular-system solve with all right-hand
 sides stacked (J_E^T, J_u^T, tau_0); every quantity is then an entry of the
 Gram matrix Y^T Y with Y = L^-1 [J_E^T, J_u^T, tau_0], and no n x n
 projector is formed. :func:`project_axes` (N axes, the arm's per-tick path)
-forms M^-1 once with Drake's ``inv`` instead: inside a simulation numpy's
-linear-algebra wrappers cost several times Eigen's (see there).
+forms M^-1 once with the projector's ``inverse`` instead.
+
+No Drake import: this module is plain Python and numpy, so it runs in a real
+control loop without pydrake. The two dense linear-algebra calls of the
+per-tick path, the positive-definiteness test of M and the inverse, are
+arguments of :class:`ContactAxisProjector` (``positive_definite_test``,
+``inverse``) with numpy defaults (:func:`numpy_is_positive_definite`,
+``numpy.linalg.inv``). Inside a Drake simulation the caller passes Drake's
+Eigen-backed ``pydrake.math.IsPositiveDefinite`` and ``inv``
+(``msea_drake.systems.arm_task_controller`` does): measured in the arm
+simulation they take 6-10 us against 24-37 us for numpy's, whose wrappers
+and LAPACK path the plant's step evicts from the caches.
 
 Guards (runtime faults never raise and never return NaN; see
 :class:`AxisProjection`):
@@ -50,8 +60,8 @@ Guards (runtime faults never raise and never return NaN; see
   ``min_axis_jacobian_norm_m``, so it stays finite; v_u = J_u v is then ~0.
 - M not positive definite, not finite, or ill-conditioned (the smallest
   eigenvalue of its symmetric part below trace(M) / ``max_mass_matrix_condition``,
-  which bounds cond(M) <= ``max_mass_matrix_condition``; Drake's
-  ``IsPositiveDefinite``, :func:`mass_matrix_is_usable`): m_u = m_cap, the null-space torque is 0
+  which bounds cond(M) <= ``max_mass_matrix_condition``;
+  :func:`mass_matrix_is_usable`): m_u = m_cap, the null-space torque is 0
   (the posture term is dropped rather than applied without dynamic
   consistency), F_m,u and v_u (which do not need M) are kept.
 - A singular task Jacobian (the arm at a kinematic singularity): J_E M^-1
@@ -65,10 +75,10 @@ Guards (runtime faults never raise and never return NaN; see
 """
 
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.math import IsPositiveDefinite, inv
 
 from msea_drake.core.validation import require_finite, require_positive
 
@@ -80,6 +90,28 @@ STATUS_AXIS_DEGENERATE = 1
 STATUS_MASS_MATRIX_INVALID = 2
 #: An input was not finite; v_u = 0, m_u = m_cap, no posture term.
 STATUS_NON_FINITE_INPUT = 4
+
+
+def numpy_is_positive_definite(matrix: np.ndarray, tolerance: float) -> bool:
+    """Drake's ``IsPositiveDefinite(matrix, tolerance)`` in numpy (the default test).
+
+    True if ``matrix`` is symmetric and its smallest eigenvalue exceeds
+    tolerance max(1, max_i |lambda_i|), the test of
+    ``drake::math::IsPositiveDefinite`` (``math/matrix_util.h``), so either
+    can be a :class:`ContactAxisProjector`'s ``positive_definite_test``.
+
+    Args:
+        matrix: A square matrix.
+        tolerance: >= 0 (dimensionless).
+
+    Returns:
+        Whether the matrix is positive definite to the tolerance; False (no
+        exception) for non-finite entries.
+    """
+    if not np.isfinite(matrix).all() or not np.array_equal(matrix, matrix.T):
+        return False
+    eigenvalues = np.linalg.eigvalsh(matrix)  # ascending
+    return bool(eigenvalues[0] > tolerance * max(1.0, float(np.abs(eigenvalues).max())))
 
 
 class AxisProjection(NamedTuple):
@@ -116,6 +148,8 @@ class ContactAxisProjector:
         min_axis_jacobian_norm_m: float = 1e-6,
         max_mass_matrix_condition: float = 1e8,
         task_regularization: float = 1e-12,
+        positive_definite_test: Callable[[np.ndarray, float], bool] = numpy_is_positive_definite,
+        inverse: Callable[[np.ndarray], np.ndarray] = np.linalg.inv,
     ) -> None:
         """Validates and stores the limits.
 
@@ -131,6 +165,15 @@ class ContactAxisProjector:
                 (:func:`mass_matrix_is_usable`).
             task_regularization: Ridge factor (dimensionless), > 0, times the
                 mean diagonal of J_E M^-1 J_E^T, added to its diagonal.
+            positive_definite_test: ``(matrix, tolerance) -> bool`` with the
+                semantics of Drake's ``IsPositiveDefinite``; it may raise
+                ``RuntimeError`` or ``numpy.linalg.LinAlgError`` on
+                non-finite entries (read as "not usable"). Inside a Drake
+                simulation pass ``pydrake.math.IsPositiveDefinite`` (faster
+                there, see the module docstring).
+            inverse: ``matrix -> matrix^-1`` for the n x n M and the m x m
+                task Gram matrix of :func:`project_axes`; pass
+                ``pydrake.math.inv`` inside a Drake simulation.
 
         Raises:
             ValueError: If a parameter is out of range.
@@ -154,6 +197,8 @@ class ContactAxisProjector:
             )
         self._max_condition = condition
         self._regularization = require_positive("task_regularization", task_regularization)
+        self._is_positive_definite = positive_definite_test
+        self._inverse = inverse
         self._fallback_force_N = float(limits.min()) / self._min_jacobian
         self._zero_torque = np.zeros(limits.size)
         self._zero_torque.setflags(write=False)
@@ -172,6 +217,12 @@ class ContactAxisProjector:
     def max_effective_mass_kg(self) -> float:
         """m_cap (kg)."""
         return self._max_mass_kg
+
+    def mass_matrix_is_usable(self, mass_matrix: np.ndarray) -> bool:
+        """:func:`mass_matrix_is_usable` with this projector's bound and test."""
+        return mass_matrix_is_usable(
+            mass_matrix, self._max_condition, positive_definite_test=self._is_positive_definite
+        )
 
     def project(
         self,
@@ -212,7 +263,7 @@ class ContactAxisProjector:
             status = STATUS_AXIS_DEGENERATE
 
         factor = None
-        if mass_matrix_is_usable(mass_matrix, self._max_condition):
+        if self.mass_matrix_is_usable(mass_matrix):
             try:
                 factor = np.linalg.cholesky(mass_matrix)
             except np.linalg.LinAlgError:  # not expected once usable
@@ -411,7 +462,12 @@ class MultiAxisProjection(NamedTuple):
     mobilities: np.ndarray
 
 
-def mass_matrix_is_usable(mass_matrix: np.ndarray, max_condition: float) -> bool:
+def mass_matrix_is_usable(
+    mass_matrix: np.ndarray,
+    max_condition: float,
+    *,
+    positive_definite_test: Callable[[np.ndarray, float], bool] = numpy_is_positive_definite,
+) -> bool:
     """Whether M is finite, symmetric positive definite and cond(M) <= max_condition.
 
     The test is lambda_min((M + M^T) / 2) >= trace(M) / max_condition: the
@@ -419,14 +475,18 @@ def mass_matrix_is_usable(mass_matrix: np.ndarray, max_condition: float) -> bool
     max_condition (an M within a factor n of the bound may be refused, the
     safe side). Only the symmetric part counts, as in a Cholesky factor of
     the lower triangle, so a mass matrix from another library that is
-    symmetric only to rounding is accepted. Drake's ``IsPositiveDefinite``
-    (Eigen's self-adjoint eigensolver) does it in one call: measured in the
-    arm simulation, 10 us against 37 us for numpy's Cholesky factor (whose
-    Python wrapper and LAPACK path cost more than the 7 x 7 arithmetic).
+    symmetric only to rounding is accepted. One call of
+    ``positive_definite_test`` does it: Drake's ``IsPositiveDefinite``
+    (Eigen's self-adjoint eigensolver) took 10 us in the arm simulation
+    against 37 us for numpy's Cholesky factor (whose Python wrapper and
+    LAPACK path cost more than the 7 x 7 arithmetic), so the arm passes
+    Drake's; the default is :func:`numpy_is_positive_definite`.
 
     Args:
         mass_matrix: M (n, n).
         max_condition: The bound on cond(M), > 1.
+        positive_definite_test: ``(matrix, tolerance) -> bool``, Drake's
+            ``IsPositiveDefinite`` semantics (see :class:`ContactAxisProjector`).
 
     Returns:
         True if M may be used; never raises for non-finite entries.
@@ -437,11 +497,28 @@ def mass_matrix_is_usable(mass_matrix: np.ndarray, max_condition: float) -> bool
     try:
         # Scaled to trace 1, every eigenvalue is <= 1, so Drake's tolerance
         # test (lambda_min >= tol max(1, |lambda|_max)) reads lambda_min >= tol.
-        return IsPositiveDefinite(
-            (mass_matrix + mass_matrix.T) * (0.5 / trace), 1.0 / max_condition
+        return bool(
+            positive_definite_test(
+                (mass_matrix + mass_matrix.T) * (0.5 / trace), 1.0 / max_condition
+            )
         )
-    except RuntimeError:  # an infinite or NaN entry
+    except (RuntimeError, np.linalg.LinAlgError):  # an infinite or NaN entry
         return False
+
+
+def _unusable_mass_matrix(
+    count, cap_kg, max_forces, velocities, projector, status, axis_jacobians
+) -> MultiAxisProjection:
+    """The guard of an unusable M: m_cap on every axis, no mobility, no posture term."""
+    return MultiAxisProjection(
+        np.full(count, cap_kg),
+        max_forces,
+        velocities,
+        projector._zero_torque,
+        status | STATUS_MASS_MATRIX_INVALID,
+        axis_jacobians,
+        np.zeros_like(axis_jacobians),
+    )
 
 
 def project_axes(
@@ -460,8 +537,9 @@ def project_axes(
     force along u, :attr:`MultiAxisProjection.mobilities`). Small numpy calls
     dominate a 1 kHz Python controller, so this path tests M once
     (:func:`mass_matrix_is_usable`, as ``project`` does), inverts it and the
-    regularized task Gram matrix with Drake's ``inv`` (Eigen) and forms every
-    quantity with a few matrix products. Inside the arm simulation numpy's
+    regularized task Gram matrix with the projector's ``inverse`` (the arm
+    passes Drake's ``inv``, Eigen) and forms every quantity with a few matrix
+    products. Inside the arm simulation numpy's
     ``cholesky``, ``inv`` and ``solve`` cost 21-37 us each (4-6 us in a warm
     loop: the plant's step evicts their code from the caches), Drake's
     ``inv`` and ``IsPositiveDefinite`` 6-10 us; line-profiled there, this
@@ -510,17 +588,17 @@ def project_axes(
             np.zeros_like(axis_jacobians),
         )
     status = STATUS_AXIS_DEGENERATE if float(levers.max(axis=1).min()) < floor else STATUS_OK
-    if not mass_matrix_is_usable(mass_matrix, projector._max_condition):
-        return MultiAxisProjection(
-            np.full(count, cap_kg),
-            max_forces,
-            velocities,
-            projector._zero_torque,
-            status | STATUS_MASS_MATRIX_INVALID,
-            axis_jacobians,
-            np.zeros_like(axis_jacobians),
+    if not projector.mass_matrix_is_usable(mass_matrix):
+        return _unusable_mass_matrix(
+            count, cap_kg, max_forces, velocities, projector, status, axis_jacobians
         )
-    inverse_mass = inv(mass_matrix)
+    inverse = projector._inverse
+    try:
+        inverse_mass = inverse(mass_matrix)
+    except np.linalg.LinAlgError:  # numpy's inverse; not expected once M is usable
+        return _unusable_mass_matrix(
+            count, cap_kg, max_forces, velocities, projector, status, axis_jacobians
+        )
     mobilities = axis_jacobians @ inverse_mass  # rows: (M^-1 J_u,i^T)^T
     diagonal = (mobilities * axis_jacobians).sum(axis=1)  # J_u M^-1 J_u^T
     if float(diagonal.min()) * cap_kg < 1.0:
@@ -532,7 +610,12 @@ def project_axes(
     rows = task_gram.shape[0]
     ridge = projector._regularization * float(task_gram.trace()) / rows + 1e-300
     task_gram.flat[:: rows + 1] += ridge
-    multiplier = inv(task_gram) @ (task_mobility @ posture_torque_N_m)
+    try:
+        multiplier = inverse(task_gram) @ (task_mobility @ posture_torque_N_m)
+    except np.linalg.LinAlgError:  # the ridge keeps it regular; numpy's inverse only
+        return _unusable_mass_matrix(
+            count, cap_kg, max_forces, velocities, projector, status, axis_jacobians
+        )
     null_space_torque = posture_torque_N_m - multiplier @ task_jacobian
     if not math.isfinite(float(masses.sum() + null_space_torque.sum() + mobilities.sum())):
         return MultiAxisProjection(

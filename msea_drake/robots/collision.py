@@ -17,10 +17,10 @@ choice:
 - ``"capsules"``: the refused meshes of a link become ONE capsule
   (``<drake:capsule>``, URDF only) that contains all of their vertices in the
   link frame (:func:`capsule_fit`); primitives and meshes Drake reads on that
-  link are kept as they are. A capsule of length 0 is written as a sphere
-  (Drake's capsule needs a length > 0). The new collision element keeps the
-  name and the non-geometry children (e.g. ``<drake:proximity_properties>``)
-  of the link's first replaced collision.
+  link are kept as they are. A capsule of length 0 (below 1e-9 of its
+  radius) is written as a sphere (Drake's capsule needs a length > 0). The
+  new collision element keeps the name and the non-geometry children (e.g.
+  ``<drake:proximity_properties>``) of the link's first replaced collision.
 - ``"as_is"``: nothing is changed; the model path is returned and Drake
   refuses what it refuses.
 
@@ -527,7 +527,7 @@ def _apply_capsules(refused: list, hulls: list[np.ndarray]) -> None:
         origin.set("xyz", _format(center))
         origin.set("rpy", _format(_rpy_with_z_along(axis)))
         geometry = ElementTree.SubElement(replacement, "geometry")
-        if length > 0.0:
+        if length > 1e-9 * radius:
             ElementTree.SubElement(
                 geometry, _DRAKE + "capsule", radius=repr(radius), length=repr(length)
             )

@@ -145,6 +145,8 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
     if (
         contact_model != "point"
         and pair.obstacle_modulus_Pa is not None
+        and pair.robot_radius_m is not None
+        and pair.obstacle_radius_m is not None
         and np.isfinite(pair.normal_W).all()
     ):
         normal = pair.normal_W
@@ -173,7 +175,9 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
         "obstacle": obstacle.name,
         "body_region": region.name,
         "robot_geometry": pair.robot_geometry,
-        "robot_part": "cap" if pair.robot_on_cap else "cylinder",
+        "robot_part": (
+            "cap" if pair.robot_on_cap else "cylinder" if pair.robot_radius_m else "other"
+        ),
         "obstacle_part": "cap" if pair.obstacle_on_cap else "cylinder",
         "peak_force_N": peak_N,
         "impact_peak_force_N": impact_peak_N,

@@ -34,6 +34,8 @@ from msea_drake.core.validation import (
     require_non_negative,
     require_positive,
 )
+from msea_drake.diagrams.arm_scene import make_arm_control_plant
+from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenario import (
     ContactConfig,
     ObstacleConfig,
@@ -62,6 +64,50 @@ def _vector(name: str, value, size: int = 3) -> tuple[float, ...]:
     for index, item in enumerate(values):
         require_finite(f"{name}[{index}]", item)
     return values
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmRobotSection(RobotModelConfig):
+    """The YAML ``robot`` section: which arm (the model keys) and the stack's timing.
+
+    The model keys are :class:`msea_drake.robots.model.RobotModelConfig`'s
+    (``model``, ``tcp_frame``, ``tcp_offset_m``, ``base_position_m``,
+    ``base_rpy_rad``, ``home_position_rad``, ``torque_limits_N_m``,
+    ``velocity_limits_rad_per_s``, ``collision``); docs/robots.md explains
+    them. The rest is what the MSEA stack reads of the robot.
+
+    Attributes:
+        max_jerk_m_per_s3: j_m (m/s^3) of the Stage II profile (eqs. 8-9).
+        control_period_s: T_R (s), the controller's period = the plant step.
+        mass_kg: a representative m_u (kg), read only by the Remark 5 check
+            (1/2 m max|xdot_ref|^2 < E_max); per tick the laws use m_u of the
+            projection.
+        max_force_N: not read on the arm (F_m,u comes from the torque limits
+            per tick); kept so that files that set it keep loading.
+    """
+
+    max_jerk_m_per_s3: float = 6500.0
+    control_period_s: float = 0.001
+    mass_kg: float = 3.0
+    max_force_N: float = 100.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.limits()  # validates the timing values with the stack's own checks
+
+    def limits(self) -> RobotLimits:
+        """The stack's :class:`RobotLimits` (mass, force, jerk, period)."""
+        return RobotLimits(
+            mass_kg=self.mass_kg,
+            max_force_N=self.max_force_N,
+            max_jerk_m_per_s3=self.max_jerk_m_per_s3,
+            control_period_s=self.control_period_s,
+        )
+
+    def model_config(self) -> RobotModelConfig:
+        """The model keys alone (what the scene and the control plant read)."""
+        names = [field.name for field in dataclasses.fields(RobotModelConfig)]
+        return RobotModelConfig(**{name: getattr(self, name) for name in names})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -201,6 +247,9 @@ class ArmSceneSection:
             rigid hydroelastic meshes, in [0.002, 0.1].
         human_resolution_hint_m: edge length (m) of the human capsules'
             compliant hydroelastic meshes, in [0.002, 0.1].
+        table_size_m: the table top box (m), each in (0, 5]; its top is at
+            the robot base's height.
+        table_center_xy_m: the table top's centre (m), world x, y.
     """
 
     contact_model: str = "hydroelastic_with_fallback"
@@ -211,8 +260,17 @@ class ArmSceneSection:
     friction_coefficient: float = 0.2
     robot_resolution_hint_m: float = 0.005
     human_resolution_hint_m: float = 0.01
+    table_size_m: tuple[float, float, float] = (1.2, 1.2, 0.04)
+    table_center_xy_m: tuple[float, float] = (0.3, 0.0)
 
     def __post_init__(self) -> None:
+        size = _vector("table_size_m", self.table_size_m)
+        for index, value in enumerate(size):
+            require_in_range(f"table_size_m[{index}]", value, 0.0, 5.0, low_inclusive=False)
+        object.__setattr__(self, "table_size_m", size)
+        object.__setattr__(
+            self, "table_center_xy_m", _vector("table_center_xy_m", self.table_center_xy_m, 2)
+        )
         require_in_range("robot_resolution_hint_m", self.robot_resolution_hint_m, 0.002, 0.1)
         require_in_range("human_resolution_hint_m", self.human_resolution_hint_m, 0.002, 0.1)
         require_choice("contact_model", self.contact_model, CONTACT_MODELS)
@@ -236,10 +294,9 @@ class ArmScenario:
         name: a label.
         duration_s: simulated time (s), > 0.
         seed: sensor-noise seed, >= 0.
-        robot: ``mass_kg`` is a representative m_u for the Remark 5 check
-            only; ``max_force_N`` is unused (F_m,u comes from the torque
-            limits per tick); ``max_jerk_m_per_s3`` (Stage II) and
-            ``control_period_s`` (= the plant step) are used.
+        robot: the arm (its model file, TCP frame, base pose, home
+            posture, limits, collision choice) and the stack's timing
+            (:class:`ArmRobotSection`).
         sensor: range noise and dropout.
         estimator: eq. (11).
         obstacle: the bubble model (eq. 10) of both body regions; its path
@@ -253,7 +310,7 @@ class ArmScenario:
     name: str = "arm"
     duration_s: float = 6.0
     seed: int = 0
-    robot: RobotLimits = RobotLimits(mass_kg=3.0, max_force_N=100.0, max_jerk_m_per_s3=6500.0)
+    robot: ArmRobotSection = ArmRobotSection()
     sensor: SensorConfig = SensorConfig()
     estimator: EstimatorParams = EstimatorParams()
     obstacle: ObstacleConfig = ObstacleConfig()
@@ -269,6 +326,8 @@ class ArmScenario:
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r} is out of range: it must be an integer >= 0")
         self.stack_scenario()  # validates the stack sections together
+        # The keys only the model can check (joint count, limits, frames).
+        make_arm_control_plant(self.robot.model_config())
 
     def stack_scenario(self) -> Scenario:
         """The generic stack's Scenario (see the module docstring)."""
@@ -277,7 +336,7 @@ class ArmScenario:
             name=self.name,
             duration_s=self.duration_s,
             seed=self.seed,
-            robot=self.robot,
+            robot=self.robot.limits(),
             # Only its peak speed is read (Remark 5 along u).
             reference=Sinusoid(offset_m=0.0, amplitude_m=speed, angular_frequency_rad_per_s=1.0),
             obstacle=self.obstacle,
@@ -307,33 +366,114 @@ def _replace(obj, names, value, full_path):
     return dataclasses.replace(obj, **{name: value})
 
 
-def arm_scenario_from_yaml(text: str) -> ArmScenario:
+def arm_scenario_from_yaml(text: str, folder: Path | None = None) -> ArmScenario:
     """An ArmScenario from YAML text.
+
+    Args:
+        text: the YAML.
+        folder: the folder a relative ``robot.model`` path is relative to
+            (default: the working directory).
 
     Raises:
         ScenarioError: on malformed YAML, unknown keys or invalid values.
     """
+    data = _load_data_with_extends(text, folder, ())
+    robot = data.get("robot") if isinstance(data, dict) else None
+    model = robot.get("model") if isinstance(robot, dict) else None
+    if folder is not None and isinstance(model, str) and _is_relative_path(model):
+        robot["model"] = str((Path(folder) / model).resolve())
+    return _from_data(ArmScenario, data, "")
+
+
+def _yaml_data(text: str):
     try:
-        data = yaml_load_data(text)
+        return yaml_load_data(text) or {}
     except Exception as error:  # The YAML parser's own error types vary.
         raise ScenarioError("scenario", str(error).strip()[:200], "must be valid YAML") from error
-    return _from_data(ArmScenario, data or {}, "")
+
+
+def _load_data_with_extends(text: str, folder: Path | None, chain: tuple[str, ...]):
+    """The YAML data, merged over the file its ``extends`` key names.
+
+    ``extends: arm.yaml`` (a packaged scenario's name, or a path relative to
+    the file's folder) lets a file list only what differs from another:
+    mappings merge key by key, anything else (a number, a list) replaces.
+    """
+    data = _yaml_data(text)
+    if not isinstance(data, dict) or "extends" not in data:
+        return data
+    base = data.pop("extends")
+    if not isinstance(base, str):
+        raise ScenarioError("extends", repr(base), "must be the name or path of a scenario file")
+    if base in chain or len(chain) > 8:
+        raise ScenarioError("extends", repr(base), "must not extend itself (a cycle)")
+    file = Path(base) if folder is None else Path(folder) / base
+    if file.is_file():
+        base_text, base_folder = file.read_text(), file.resolve().parent
+    elif Path(base).name in packaged_arm_scenarios():
+        base_text = resources.files("msea_drake.scenarios").joinpath(Path(base).name).read_text()
+        base_folder = _packaged_folder()
+    else:
+        raise ScenarioError(
+            "extends",
+            repr(base),
+            f"must name a readable scenario file or one of {packaged_arm_scenarios()}",
+        )
+    merged = _load_data_with_extends(base_text, base_folder, (*chain, base))
+    model = merged.get("robot", {}).get("model") if isinstance(merged.get("robot"), dict) else None
+    if isinstance(model, str) and _is_relative_path(model):
+        merged["robot"]["model"] = str((base_folder / model).resolve())
+    return _merged(merged, data)
+
+
+def _merged(base: dict, override: dict) -> dict:
+    result = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(result.get(key), dict):
+            result[key] = _merged(result[key], value)
+        else:
+            result[key] = value
+    return result
+
+
+def _is_relative_path(model: str) -> bool:
+    return "://" not in model and not Path(model).expanduser().is_absolute()
+
+
+#: The arm scenarios shipped in ``msea_drake/scenarios/`` (by file name).
+def packaged_arm_scenarios() -> tuple[str, ...]:
+    """The file names of the packaged arm scenarios (``arm*.yaml``)."""
+    folder = resources.files("msea_drake.scenarios")
+    return tuple(sorted(item.name for item in folder.iterdir() if item.name.startswith("arm")))
 
 
 def load_arm_scenario(path: str | Path | None = None) -> ArmScenario:
-    """Loads an arm scenario YAML (None: the packaged ``arm.yaml``).
+    """Loads an arm scenario YAML.
+
+    Args:
+        path: a YAML file; or the name of a packaged scenario (``arm_ur5`` or
+            ``arm_ur5.yaml``, see :func:`packaged_arm_scenarios`) when no such
+            file exists; None: the packaged ``arm.yaml``.
 
     Raises:
         ScenarioError: for a missing file or invalid content.
     """
     if path is None:
-        text = resources.files("msea_drake.scenarios").joinpath("arm.yaml").read_text()
-        return arm_scenario_from_yaml(text)
+        path = "arm.yaml"
     file = Path(path)
+    if not file.exists():
+        name = file.name if file.suffix == ".yaml" else f"{file.name}.yaml"
+        if str(file.parent) == "." and name in packaged_arm_scenarios():
+            text = resources.files("msea_drake.scenarios").joinpath(name).read_text()
+            return arm_scenario_from_yaml(text, _packaged_folder())
     try:
         text = file.read_text()
     except OSError as error:
         raise ScenarioError(
             str(file), type(error).__name__, "must be a readable YAML file"
         ) from error
-    return arm_scenario_from_yaml(text)
+    return arm_scenario_from_yaml(text, file.resolve().parent)
+
+
+def _packaged_folder() -> Path:
+    return Path(str(resources.files("msea_drake.scenarios")))

@@ -41,8 +41,6 @@ from pydrake.systems.primitives import (
 
 from msea_drake.arm_scenario import ArmScenario, CartesianReference
 from msea_drake.diagrams.arm_scene import (
-    PANDA_HOME_POSITION_RAD,
-    PANDA_POSITION_LIMITS_RAD,
     ArmScene,
     ArmSceneConfig,
     HumanPathConfig,
@@ -61,7 +59,7 @@ def tcp_inverse_kinematics(
     control_plant,
     position_m,
     orientation_rpy_rad,
-    seed_rad=PANDA_HOME_POSITION_RAD,
+    seed_rad=None,
     *,
     iterations: int = 200,
     tolerance_m: float = 1e-9,
@@ -72,12 +70,13 @@ def tcp_inverse_kinematics(
         control_plant: an ``ArmControlPlant``.
         position_m: the TCP position (m), world.
         orientation_rpy_rad: the TCP orientation (roll, pitch, yaw).
-        seed_rad: the start (and the redundancy's preferred posture).
+        seed_rad: the start (and the redundancy's preferred posture);
+            None: the robot's home posture.
         iterations: at most this many Newton steps.
         tolerance_m: stop once the pose error norm is below it.
 
     Returns:
-        q (7,) (rad) within the joint limits.
+        q (n,) (rad) within the joint limits.
 
     Raises:
         ValueError: if the pose is not reached to 1e-6 (out of reach).
@@ -86,9 +85,12 @@ def tcp_inverse_kinematics(
     context = plant.CreateDefaultContext()
     target_rotation = RollPitchYaw(orientation_rpy_rad).ToRotationMatrix().matrix()
     target_position = np.asarray(position_m, dtype=float)
+    info = control_plant.info
+    if seed_rad is None:
+        seed_rad = info.home_position_rad
     q = np.array(seed_rad, dtype=float)
-    low = np.array([limit[0] for limit in PANDA_POSITION_LIMITS_RAD]) + 1e-3
-    high = np.array([limit[1] for limit in PANDA_POSITION_LIMITS_RAD]) - 1e-3
+    low = info.position_limits_rad[:, 0] + 1e-3
+    high = info.position_limits_rad[:, 1] - 1e-3
     error_norm = np.inf
     for _ in range(iterations):
         plant.SetPositions(context, q)
@@ -114,7 +116,7 @@ def tcp_inverse_kinematics(
         damping = 1e-4
         step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * np.eye(6), error)
         # Pull the redundant direction toward the seed posture.
-        null = np.eye(7) - np.linalg.pinv(jacobian) @ jacobian
+        null = np.eye(q.size) - np.linalg.pinv(jacobian) @ jacobian
         q = np.clip(q + step + 0.1 * null @ (np.asarray(seed_rad) - q), low, high)
     if error_norm > 1e-6:
         raise ValueError(
@@ -129,9 +131,11 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
     section = scenario.scene
     path = section.human_path
     reference = scenario.reference
-    control = make_arm_control_plant()
+    robot = scenario.robot.model_config()
+    control = make_arm_control_plant(robot)
     q0 = tcp_inverse_kinematics(control, reference.position_m(0.0), reference.orientation_rpy_rad)
     return ArmSceneConfig(
+        robot=robot,
         plant=MultibodyPlantConfig(
             time_step=scenario.robot.control_period_s,
             contact_model=contact_model or section.contact_model,
@@ -150,6 +154,8 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
         friction_coefficient=section.friction_coefficient,
         robot_resolution_hint_m=section.robot_resolution_hint_m,
         human_resolution_hint_m=section.human_resolution_hint_m,
+        table_size_m=section.table_size_m,
+        table_center_xy_m=section.table_center_xy_m,
     )
 
 
@@ -203,7 +209,7 @@ class ArmMseaScene:
         self.obstacles = arm.obstacles
         period_s = scenario.robot.control_period_s
         count = len(arm.obstacles)
-        self.control = make_arm_control_plant()
+        self.control = make_arm_control_plant(scenario.robot.model_config())
         inspector = arm.scene_graph.model_inspector()
         # In the order the range sensor counts them (it is built from
         # ``robot_geometry_ids``; add_contact_axes checks it).
@@ -407,7 +413,7 @@ class ArmRunLog:
     Attributes:
         controller_name: "IC", "SEA" or "MSEA".
         time_s: tick times (s).
-        robot_position_rad: q (7, T).
+        robot_position_rad: q (n, T).
         task: ``TASK_TELEMETRY_FIELDS`` -> (T,), along the critical axis of
             each tick.
         telemetry: the stack controller's ``TELEMETRY_FIELDS`` -> (T,),
@@ -537,7 +543,7 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
     return ArmRunLog(
         controller_name=built.controller_name,
         time_s=time_s,
-        robot_position_rad=robot[:7],
+        robot_position_rad=robot[: built.scene.control.info.num_joints],
         task={name: task[i] for i, name in enumerate(TASK_TELEMETRY_FIELDS)},
         telemetry={name: telemetry[i] for i, name in enumerate(TELEMETRY_FIELDS)},
         metric={name: decision[2 + i] for i, name in enumerate(METRIC_FIELDS)},
@@ -564,9 +570,10 @@ class ContactPair:
         robot_geometry: the robot geometry's name.
         distance_m: their signed distance (m).
         normal_W: u, from the robot toward the obstacle.
-        robot_radius_m: the robot capsule's radius (m).
+        robot_radius_m: the robot capsule's radius (m); None when the robot
+            geometry is not a capsule (a convex hull, a box).
         robot_on_cap: True if the robot's witness point is on a spherical cap.
-        robot_axis_W: the robot capsule's axis (world).
+        robot_axis_W: the robot capsule's axis (world), or None.
         obstacle_radius_m: the obstacle capsule's radius (m).
         obstacle_on_cap: True on the obstacle's cap.
         obstacle_axis_W: the obstacle capsule's axis (world).
@@ -600,7 +607,7 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
     Returns:
         A :class:`ContactPair`.
     """
-    from pydrake.geometry import Role
+    from pydrake.geometry import Capsule, Role
 
     arm = built.scene.arm
     plant = arm.plant
@@ -619,10 +626,13 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
                 best = pair
 
     def capsule(geometry_id, point_G):
+        """(radius, on a cap, axis) of a capsule; (None, False, None) for other shapes."""
         shape = inspector.GetShape(geometry_id)
+        if not isinstance(shape, Capsule):
+            return None, False, None
         axis_W = query.GetPoseInWorld(geometry_id).rotation().col(2)
         on_cap = abs(float(point_G[2])) > 0.5 * shape.length() + 1e-9
-        return shape.radius(), on_cap, axis_W
+        return shape.radius(), on_cap, np.asarray(axis_W)
 
     robot_radius, robot_cap, robot_axis = capsule(best.id_A, best.p_ACa)
     obstacle_radius, obstacle_cap, obstacle_axis = capsule(best.id_B, best.p_BCb)
@@ -647,10 +657,10 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
         normal_W=-np.asarray(best.nhat_BA_W),
         robot_radius_m=robot_radius,
         robot_on_cap=robot_cap,
-        robot_axis_W=np.asarray(robot_axis),
+        robot_axis_W=robot_axis,
         obstacle_radius_m=obstacle_radius,
         obstacle_on_cap=obstacle_cap,
-        obstacle_axis_W=np.asarray(obstacle_axis),
+        obstacle_axis_W=obstacle_axis,
         obstacle_modulus_Pa=modulus,
         relative_velocity_W=relative,
     )
@@ -705,15 +715,16 @@ def joint_reference_trajectory(scenario: ArmScenario, duration_s: float, rate_hz
     """
     from pydrake.trajectories import PiecewisePolynomial
 
-    control = make_arm_control_plant()
+    control = make_arm_control_plant(scenario.robot.model_config())
     plant = control.plant
     context = plant.CreateDefaultContext()
     reference = scenario.reference
     count = max(2, int(np.ceil(duration_s * rate_hz)) + 1)
     times = np.linspace(0.0, duration_s, count)
-    positions = np.empty((7, count))
-    velocities = np.empty((7, count))
-    seed = PANDA_HOME_POSITION_RAD
+    joints = control.info.num_joints
+    positions = np.empty((joints, count))
+    velocities = np.empty((joints, count))
+    seed = control.info.home_position_rad
     for index, time_s in enumerate(times):
         q = tcp_inverse_kinematics(
             control, reference.position_m(time_s), reference.orientation_rpy_rad, seed
@@ -758,14 +769,15 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
     count = len(arm.obstacles)
     sensor = add_scenario_range_sensor(builder, arm, scenario)
     add_cartesian_reference(builder, scenario.reference)
-    control = make_arm_control_plant()
+    control = make_arm_control_plant(scenario.robot.model_config())
+    joints = control.info.num_joints
     controller = builder.AddNamedSystem(
         "cpp_inverse_dynamics",
         InverseDynamicsController(
             control.plant,
-            kp=np.full(7, 100.0),
-            ki=np.zeros(7),
-            kd=np.full(7, 20.0),
+            kp=np.full(joints, 100.0),
+            ki=np.zeros(joints),
+            kd=np.full(joints, 20.0),
             has_reference_acceleration=False,
         ),
     )

@@ -66,6 +66,7 @@ Contact (properties set with ``ProximityProperties`` in code):
 """
 
 import dataclasses
+import functools
 import importlib.metadata
 import math
 import xml.etree.ElementTree as ElementTree
@@ -83,7 +84,7 @@ from pydrake.geometry import (
     RoleAssign,
     SceneGraph,
 )
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -106,17 +107,27 @@ from msea_drake.core.validation import (
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
 from msea_drake.models import urdf_directory
+from msea_drake.robots.model import (
+    OWN_PACKAGE,
+    RobotModel,
+    RobotModelConfig,
+    add_robot_model,
+    robot_model_info,
+)
 
 #: Folder holding the default URDFs (the repository's ``urdf/``).
 DEFAULT_URDF_DIRECTORY = urdf_directory()
 PANDA_URDF_FILENAME = "panda.urdf"
 
+#: The default robot (``robot.model``), our own Panda; the figures below are
+#: its published values, which the tests compare with what the model says.
+PANDA_MODEL = f"package://{OWN_PACKAGE}/{PANDA_URDF_FILENAME}"
 PANDA_NUM_JOINTS = 7
 PANDA_BASE_FRAME = "panda_link0"
 #: Tool centre point frame, 0.1034 m beyond the flange.
 PANDA_TCP_FRAME = "panda_tcp"
 #: Franka's "ready" posture (rad): TCP at (0.307, 0, 0.487) m, pointing down.
-PANDA_HOME_POSITION_RAD = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
+PANDA_HOME_POSITION_RAD = RobotModelConfig().home_position_rad
 #: Joint position limits (rad) of urdf/panda.urdf (Franka's published values).
 PANDA_POSITION_LIMITS_RAD = (
     (-2.8973, 2.8973),
@@ -269,13 +280,16 @@ class ArmSceneConfig:
             "sap", and ``use_sampled_output_ports`` must be False (the
             contact results are those of the step about to be taken, and a
             Python controller runs once per step; see the slider scene).
-        robot_initial_position_rad: q(0) (rad), 7 values within the joint
-            limits (default: Franka's ready posture).
-        robot_base_position_m: Where panda_link0 is welded (m), world; the
-            table's top is at its z.
+        robot: The arm: its model file, TCP frame, base pose, home posture
+            and limits (:class:`msea_drake.robots.model.RobotModelConfig`;
+            default: our Panda).
+        robot_initial_position_rad: q(0) (rad), one value per joint within
+            the model's limits; None: ``robot.home_position_rad``.
         mesh_visuals: "capsules" (default), "meshes" (the real Panda meshes
             from the optional ``example-robot-data`` package; ValueError at
             build time if it is missing) or "auto" (meshes when installed).
+            Only the default Panda has a capsule and a mesh variant; any
+            other model is drawn with its own visuals.
         hand: The human hand (ISO region "hand").
         forearm: The human forearm (ISO region "forearm").
         human_path: The hand's path; the forearm keeps a fixed offset.
@@ -304,8 +318,8 @@ class ArmSceneConfig:
     """
 
     plant: MultibodyPlantConfig = dataclasses.field(default_factory=default_plant_config)
-    robot_initial_position_rad: tuple[float, ...] = PANDA_HOME_POSITION_RAD
-    robot_base_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    robot: RobotModelConfig = RobotModelConfig()
+    robot_initial_position_rad: tuple[float, ...] | None = None
     mesh_visuals: str = "capsules"
     hand: HumanPartConfig = HumanPartConfig("hand", 0.03, 0.10)
     forearm: HumanPartConfig = HumanPartConfig("forearm", 0.04, 0.22)
@@ -340,19 +354,24 @@ class ArmSceneConfig:
                 "plant.use_sampled_output_ports = True is not allowed: it must be False "
                 "(contact results of the current step; one controller tick per step)"
             )
+        if not isinstance(self.robot, RobotModelConfig):
+            raise ValueError(
+                f"robot = {self.robot!r} is not allowed: it must be a RobotModelConfig"
+            )
+        info = make_arm_control_plant(self.robot).info
+        if self.robot_initial_position_rad is None:
+            object.__setattr__(self, "robot_initial_position_rad", tuple(info.home_position_rad))
         initial = tuple(float(value) for value in self.robot_initial_position_rad)
-        if len(initial) != PANDA_NUM_JOINTS:
+        if len(initial) != info.num_joints:
             raise ValueError(
                 f"robot_initial_position_rad = {self.robot_initial_position_rad!r} is not "
-                f"allowed: it must have {PANDA_NUM_JOINTS} values"
+                f"allowed: it must have {info.num_joints} values (one per joint of the model)"
             )
         for index, (value, (low, high)) in enumerate(
-            zip(initial, PANDA_POSITION_LIMITS_RAD, strict=True)
+            zip(initial, info.position_limits_rad, strict=True)
         ):
             require_in_range(f"robot_initial_position_rad[{index}]", value, low, high)
         object.__setattr__(self, "robot_initial_position_rad", initial)
-        base = _vector3("robot_base_position_m", self.robot_base_position_m)
-        object.__setattr__(self, "robot_base_position_m", base)
         require_choice("mesh_visuals", self.mesh_visuals, MESH_VISUAL_CHOICES)
         for name in ("hand", "forearm", "human_path"):
             expected = HumanPathConfig if name == "human_path" else HumanPartConfig
@@ -549,6 +568,24 @@ def panda_urdf_text(
     return ElementTree.tostring(root, encoding="unicode")
 
 
+def _panda_text_with_meshes(config: "ArmSceneConfig", urdf_directory: Path) -> str | None:
+    """The default Panda's URDF with its real meshes as visuals, or None."""
+    if config.mesh_visuals == "capsules":
+        return None
+    if config.robot.model != PANDA_MODEL:
+        if config.mesh_visuals == "meshes":
+            raise ValueError(
+                "mesh_visuals = 'meshes' is not allowed with robot.model = "
+                f"{config.robot.model!r}: only the default Panda has a mesh variant (any other "
+                "model is drawn with its own visuals)"
+            )
+        return None
+    mesh_directory = _resolve_mesh_directory(config.mesh_visuals)
+    if mesh_directory is None:
+        return None
+    return panda_urdf_text(mesh_directory, urdf_directory)
+
+
 def _resolve_mesh_directory(choice: str) -> Path | None:
     if choice == "capsules":
         return None
@@ -615,7 +652,7 @@ def _human_urdf_text(
 def _table_urdf_text(config: ArmSceneConfig) -> str:
     size = " ".join(repr(value) for value in config.table_size_m)
     x_m, y_m = config.table_center_xy_m
-    z_m = config.robot_base_position_m[2] - 0.5 * config.table_size_m[2]
+    z_m = config.robot.base_position_m[2] - 0.5 * config.table_size_m[2]
     origin = f'<origin xyz="{x_m!r} {y_m!r} {z_m!r}"/>'
     return (
         f'<robot name="table" xmlns:drake="{_DRAKE_NAMESPACE}"><link name="table">'
@@ -722,8 +759,6 @@ def add_vector_offset(builder: DiagramBuilder, name: str, offset) -> AffineSyste
 def add_arm_scene(
     builder: DiagramBuilder,
     config: ArmSceneConfig | None = None,
-    *,
-    urdf_directory: Path = DEFAULT_URDF_DIRECTORY,
 ) -> ArmScene:
     """Adds the arm scene to a DiagramBuilder and finalizes the plant.
 
@@ -734,7 +769,6 @@ def add_arm_scene(
     Args:
         builder: The builder to add to.
         config: Scene parameters (default :class:`ArmSceneConfig`).
-        urdf_directory: Folder holding ``panda.urdf``.
 
     Returns:
         The scene's handles and ports.
@@ -744,17 +778,11 @@ def add_arm_scene(
     """
     if config is None:
         config = ArmSceneConfig()
-    mesh_directory = _resolve_mesh_directory(config.mesh_visuals)
     plant, scene_graph = AddMultibodyPlant(config.plant, builder)
+    robot_model = add_robot_model(
+        plant, config.robot, model_text=_panda_text_with_meshes(config, DEFAULT_URDF_DIRECTORY)
+    )
     parser = Parser(plant)
-    (robot_model,) = parser.AddModelsFromString(
-        panda_urdf_text(mesh_directory, urdf_directory), "urdf"
-    )
-    plant.WeldFrames(
-        plant.world_frame(),
-        plant.GetFrameByName(PANDA_BASE_FRAME, robot_model),
-        RigidTransform(config.robot_base_position_m),
-    )
     (table_model,) = parser.AddModelsFromString(_table_urdf_text(config), "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table_model))
 
@@ -780,15 +808,10 @@ def add_arm_scene(
             joint.set_default_translation(float(value))
         human.append((name, part, model, reference_m))
 
-    robot_joints = [
-        plant.GetJointByName(f"panda_joint{index + 1}", robot_model)
-        for index in range(PANDA_NUM_JOINTS)
-    ]
-    for joint, value in zip(robot_joints, config.robot_initial_position_rad, strict=True):
-        joint.set_default_angle(value)
-
     robot_geometry_ids = _set_contact_properties(config, plant, scene_graph, robot_model, human)
     plant.Finalize()
+    robot_model_info(plant, robot_model, config.robot)
+    plant.SetDefaultPositions(robot_model, np.asarray(config.robot_initial_position_rad))
 
     # Desired state of both human parts: q_d = -A cos(omega t + phi) relative to
     # their references (C++ Sine: value and first derivative), [q_d, qdot_d].
@@ -896,51 +919,51 @@ class ArmControlPlant:
     """The robot-only plant a controller evaluates its model on.
 
     Attributes:
-        plant: A finalized continuous MultibodyPlant with only the Panda
+        plant: A finalized continuous MultibodyPlant with only the arm
             (welded like in the scene, no geometry).
-        robot_model: The Panda's model instance.
-        tcp_frame: The TCP frame (``panda_tcp``).
-        torque_limits_N_m: tau_max (7,) (N m), the actuators' effort limits.
+        robot_model: The arm's model instance.
+        tcp_frame: The TCP frame (``robot.tcp_frame``, or the frame at
+            ``robot.tcp_offset_m`` from it).
+        torque_limits_N_m: tau_max (n,) (N m): ``robot.torque_limits_N_m``
+            or the actuators' effort limits.
+        info: What else the model says (joints, limits, home posture).
     """
 
     plant: MultibodyPlant
     robot_model: ModelInstanceIndex
     tcp_frame: Frame
     torque_limits_N_m: tuple[float, ...]
+    info: RobotModel
 
 
-def make_arm_control_plant(
-    base_position_m=(0.0, 0.0, 0.0), urdf_directory: Path = DEFAULT_URDF_DIRECTORY
-) -> ArmControlPlant:
+@functools.lru_cache(maxsize=16)
+def make_arm_control_plant(robot: RobotModelConfig = RobotModelConfig()) -> ArmControlPlant:
     """Builds the controller's robot-only plant (M(q), Jacobians, gravity).
 
+    Built from the same ``robot`` section as the scene's arm (the same model
+    file, base pose and limits), once per section: the result is cached and
+    shared (a finalized plant is read-only; each user makes its own
+    Context).
+
     Args:
-        base_position_m: Where panda_link0 is welded (m), as in the scene
-            (``ArmSceneConfig.robot_base_position_m``).
-        urdf_directory: Folder holding ``panda.urdf``.
+        robot: The ``robot`` section (default: our Panda at the origin).
 
     Returns:
         The plant and its handles. Use its own Context; Drake's C++
         ``InverseDynamicsController`` accepts it as the robot model too.
+
+    Raises:
+        ValueError: naming the ``robot.*`` key the model contradicts.
     """
-    base = _vector3("base_position_m", base_position_m)
     plant = MultibodyPlant(time_step=0.0)
-    (robot_model,) = Parser(plant).AddModelsFromString(
-        panda_urdf_text(None, urdf_directory), "urdf"
-    )
-    plant.WeldFrames(
-        plant.world_frame(),
-        plant.GetFrameByName(PANDA_BASE_FRAME, robot_model),
-        RigidTransform(base),
-    )
+    # No SceneGraph: collision geometry is not read, so nothing to convert.
+    robot_model = add_robot_model(plant, dataclasses.replace(robot, collision="as_is"))
     plant.Finalize()
-    limits = tuple(
-        plant.get_joint_actuator(index).effort_limit()
-        for index in plant.GetJointActuatorIndices(robot_model)
-    )
+    info = robot_model_info(plant, robot_model, robot)
     return ArmControlPlant(
         plant=plant,
         robot_model=robot_model,
-        tcp_frame=plant.GetFrameByName(PANDA_TCP_FRAME, robot_model),
-        torque_limits_N_m=limits,
+        tcp_frame=info.tcp_frame,
+        torque_limits_N_m=tuple(float(value) for value in info.torque_limits_N_m),
+        info=info,
     )

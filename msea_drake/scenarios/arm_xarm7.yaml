@@ -1,0 +1,12 @@
+# The arm experiment on a UFactory xArm7 (7 joints, 11.3 kg), the model of
+# example-robot-data (pip install 'msea_drake[robots]'). Only what differs
+# from arm.yaml is listed; docs/robots.md explains each key.
+extends: arm.yaml
+name: arm_xarm7
+robot:
+  model: package://example-robot-data/robots/xarm_description/urdf/xarm7.urdf
+  tcp_frame: link7                 # the flange (the model has no tool frame)
+  base_position_m: [0.0, 0.0, 0.0]
+  base_rpy_rad: [0.0, 0.0, 0.0]
+  home_position_rad: [0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0]   # TCP above the table, down
+  collision: convex_hull           # its STL collision meshes, as convex hulls

@@ -343,3 +343,109 @@ def test_along_u_the_arm_obeys_the_laws_own_model(controller):
     assert acceleration == pytest.approx(force_u / mass_u, rel=1e-8, abs=1e-9)
     pair = closest_contact_pair(built, plant.GetPositionsAndVelocities(plant_context), critical)
     np.testing.assert_allclose(u, pair.normal_W, atol=1e-9)
+
+
+# ------------------------------------------------- non-finite state (faults)
+
+# Runs in a child interpreter: before the fix, Drake's failed AllFinite
+# assertion in SetPositionsAndVelocities arrived as SystemExit and ended the
+# process, which must not take pytest down with it.
+_FAULT_SCRIPT = """
+import json
+import numpy as np
+from msea_drake.arm_scenario import load_arm_scenario
+from msea_drake.diagrams.arm import build_arm_diagram
+
+built = build_arm_diagram(load_arm_scenario(), "MSEA")
+context = built.diagram.CreateDefaultContext()
+built.scene.set_initial_state(context)
+task = built.scene.task
+task_context = task.GetMyContextFromRoot(context)
+x0 = task.GetInputPort("robot_state").Eval(task_context).copy()
+reference0 = task.GetInputPort("reference").Eval(task_context).copy()
+force0 = task.GetInputPort("axis_force_N").Eval(task_context).copy()
+n = x0.size // 2
+control = built.scene.task._control.plant
+model_context = control.CreateDefaultContext()
+control.SetPositions(model_context, x0[:n])
+gravity_only = -control.CalcGravityGeneralizedForces(model_context)
+outputs = [task.get_output_port(i) for i in range(task.num_output_ports())]
+results = {}
+for case in ("q_nan", "v_inf", "reference_nan", "force_nan"):
+    local = task.CreateDefaultContext()
+    local.SetTimeStateAndParametersFrom(task_context)
+    for index in range(task.num_input_ports()):
+        port = task.get_input_port(index)
+        port.FixValue(local, port.Eval(task_context))
+    x = x0.copy()
+    reference = reference0.copy()
+    if case == "q_nan":
+        x[0] = np.nan
+    elif case == "v_inf":
+        x[n + 1] = np.inf
+    elif case == "reference_nan":
+        reference[2] = np.nan
+    else:
+        task.GetInputPort("axis_force_N").FixValue(local, [np.nan])
+    task.GetInputPort("robot_state").FixValue(local, x)
+    task.GetInputPort("reference").FixValue(local, reference)
+    # The reproduction: before the fix this call ended the process.
+    torque = task.GetOutputPort("actuation").Eval(local)
+    finite = all(bool(np.isfinite(port.Eval(local)).all()) for port in outputs)
+    fault = task.GetOutputPort("fault").Eval(local)[0]
+    # One tick's update latches the flag; a finite state afterwards runs the
+    # law again but keeps the flag.
+    local.SetDiscreteState(task.EvalUniquePeriodicDiscreteUpdate(local))
+    task.GetInputPort("robot_state").FixValue(local, x0)
+    task.GetInputPort("reference").FixValue(local, reference0)
+    task.GetInputPort("axis_force_N").FixValue(local, force0)
+    results[case] = {
+        "torque": torque.tolist(),
+        "finite": finite,
+        "fault": fault,
+        "latched": task.GetOutputPort("fault").Eval(local)[0],
+        "resumed": task.GetOutputPort("actuation").Eval(local).tolist(),
+    }
+results["fault_before"] = task.GetOutputPort("fault").Eval(task_context).tolist()
+results["gravity_only"] = gravity_only.tolist()
+results["law"] = task.GetOutputPort("actuation").Eval(task_context).tolist()
+print(json.dumps(results))
+"""
+
+
+@pytest.fixture(scope="module")
+def fault_results():
+    import json
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-c", _FAULT_SCRIPT],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert result.returncode == 0, f"the process ended ({result.returncode}): {result.stderr}"
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+def test_non_finite_position_commands_zero_torque_and_latches_the_fault(fault_results):
+    case = fault_results["q_nan"]
+    assert fault_results["fault_before"] == [0.0]
+    assert case["finite"]
+    # tau_g(q) needs q: with a NaN joint angle the only safe torque is zero.
+    assert case["torque"] == [0.0] * 7
+    assert case["fault"] == 1.0
+    assert case["latched"] == 1.0
+
+
+@pytest.mark.parametrize("name", ["v_inf", "reference_nan", "force_nan"])
+def test_non_finite_velocity_or_command_gives_gravity_compensation_only(fault_results, name):
+    case = fault_results[name]
+    assert case["finite"]
+    np.testing.assert_allclose(case["torque"], fault_results["gravity_only"], atol=1e-9)
+    assert case["fault"] == 1.0
+    assert case["latched"] == 1.0
+    # Only the flag latches: with finite inputs the law's torque is back.
+    np.testing.assert_allclose(case["resumed"], fault_results["law"], atol=1e-9)

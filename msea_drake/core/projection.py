@@ -218,6 +218,11 @@ class ContactAxisProjector:
         """m_cap (kg)."""
         return self._max_mass_kg
 
+    @property
+    def non_finite_max_force_N(self) -> float:
+        """F_m,u (N) reported when J_u is not finite: min_i tau_max,i / ``min_axis_jacobian_norm_m``."""
+        return self._fallback_force_N
+
     def mass_matrix_is_usable(self, mass_matrix: np.ndarray) -> bool:
         """:func:`mass_matrix_is_usable` with this projector's bound and test."""
         return mass_matrix_is_usable(

@@ -46,6 +46,30 @@ along u again (0.30 -> 0.42 m/s) with F_u ~ 0. With ``orthogonal_law="sea"`` the
 impedance of the SEA baseline obeys its energy and power limits on the task
 energy (see docs/arm.md).
 
+Faults: the robot state, the reference, the held axis state and the stack's
+forces are checked before anything reaches Drake. Drake's
+``SetPositionsAndVelocities`` asserts ``AllFinite``, and a failed assertion
+arrives in Python as ``SystemExit``, which ends the process (an ``except
+Exception`` does not catch it). A tick with a non-finite one of these inputs,
+or whose arithmetic overflowed (a vector's sum is not finite), commands the
+safe action instead of the law:
+
+- gravity compensation only, -tau_g(q), clamped to the torque limits, when q
+  is finite: no velocity, task or posture term (they need the state that
+  failed, or would amplify a bad command), and the arm does not sag onto the
+  human as it would with no torque;
+- zero torque when q itself is not finite: tau_g(q) cannot be evaluated.
+
+Every output stays finite (the held axes, m_cap and v_u = 0 along each
+axis). The ``fault`` output is 1 from the first such tick on: a discrete
+state latches it, because a non-finite state or command means the estimator,
+the wiring or the stack is broken, and a later finite sample does not prove
+it recovered; a supervisor or a logger that samples slower than the tick must
+still see it. Only the flag latches: the law resumes on the first tick whose
+inputs are finite again. Non-finite sensor data (a NaN normal at an exact
+touch, a missing witness point) is not a fault: the last trusted axis, or the
+TCP, stands in as before.
+
 Speed: one cache entry per tick does all of it except adding the law's new
 F_u (the actuation output): the model, the projection, the orthogonal and
 posture torques along the FSM's critical axis, the approach accelerations
@@ -117,11 +141,20 @@ class _Tick:
     __slots__ = (
         "acceleration",
         "axis_jacobian",
+        "fault",
+        "gravity_torque",
         "next_state",
         "rows",
+        "safe_torque",
         "telemetry",
         "torque_without_axis_force",
     )
+
+
+class _Command:
+    """The tick's joint torque and whether it is the safe action (not state)."""
+
+    __slots__ = ("fault", "torque")
 
 
 class ArmTaskController(LeafSystem):
@@ -148,9 +181,13 @@ class ArmTaskController(LeafSystem):
             (eq. (1) along the axis, without the contact force).
         next_axis_state: [s_i (N), u_i (3 N)] of this tick, to the
             ZeroOrderHold.
-        actuation: joint torques (7) (N m), clamped to the limits.
+        actuation: joint torques (7) (N m), clamped to the limits; the safe
+            action (module doc) on a faulted tick.
         task_telemetry: ``TASK_TELEMETRY_FIELDS`` of this tick, along the
             critical axis.
+        fault: 1 from the first tick whose robot state, reference, axis
+            state or axis forces were not finite (or overflowed) on, else 0;
+            latched in a discrete state (module doc).
     """
 
     def __init__(
@@ -273,11 +310,17 @@ class ArmTaskController(LeafSystem):
             lambda context, output: output.set_value(self._tick.Eval(context).next_state),
             prerequisites_of_calc=tick_ticket,
         )
+        self._command = self.DeclareCacheEntry(
+            "joint torque command",
+            ValueProducer(allocate=lambda: AbstractValue.Make(_Command()), calc=self._calc_command),
+            prerequisites_of_calc={self._tick.ticket(), self._force_port.ticket()},
+        )
+        command_ticket = {self._command.ticket()}
         self.DeclareVectorOutputPort(
             "actuation",
             n,
-            self._calc_actuation,
-            prerequisites_of_calc={self._tick.ticket(), self._force_port.ticket()},
+            lambda context, output: output.set_value(self._command.Eval(context).torque),
+            prerequisites_of_calc=command_ticket,
         )
         self.DeclareVectorOutputPort(
             "task_telemetry",
@@ -285,6 +328,17 @@ class ArmTaskController(LeafSystem):
             lambda context, output: output.set_value(self._tick.Eval(context).telemetry),
             prerequisites_of_calc=tick_ticket,
         )
+        # The latched fault flag (module doc): set by the tick's update, never
+        # cleared during a run.
+        self._fault_index = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period_s, 0.0, self._latch_fault)
+        self.DeclareVectorOutputPort(
+            "fault",
+            1,
+            self._calc_fault,
+            prerequisites_of_calc={self.xd_ticket(), self._command.ticket()},
+        )
+        self._zero_joints = np.zeros(n)
         #: Diagnostics only: how often the model was evaluated.
         self.num_ticks_computed = 0
 
@@ -295,19 +349,88 @@ class ArmTaskController(LeafSystem):
 
     def _calc_tick(self, context, value):
         self.num_ticks_computed += 1
+        tick = value.get_mutable_value()
+        x = self._state_port.Eval(context)
+        reference = self._reference_port.Eval(context)
+        held = self._axis_state_port.Eval(context)
+        applied_N = self._applied_port.Eval(context).item(0)
+        # Before anything reaches Drake (module doc: its AllFinite assertion
+        # ends the process). One sum per input: NaN or an infinity anywhere
+        # makes it non-finite (so does an overflowing sum: the safe side).
+        if not math.isfinite(
+            float(x.sum()) + float(reference.sum()) + float(held.sum()) + applied_N
+        ):
+            self._calc_fault_tick(context, x, reference, held, tick)
+            return
+        self._calc_law_tick(context, x, reference, held, applied_N, tick)
+        # Finite inputs can still overflow (e.g. a 1e200 velocity in C(q, v) v).
+        if not math.isfinite(
+            float(tick.rows.sum())
+            + float(tick.next_state.sum())
+            + float(tick.acceleration.sum())
+            + float(tick.telemetry.sum())
+        ):
+            self._calc_fault_tick(context, x, reference, held, tick)
+
+    def _calc_fault_tick(self, context, x, reference, held, tick):
+        """The safe action and finite outputs for a tick with bad input (module doc)."""
         plant = self._plant
         plant_context = self._plant_context
         n = self._num_joints
         count = self._count
-        x = self._state_port.Eval(context)
+        q = x[:n]
+        tcp_position = [0.0, 0.0, 0.0]
+        if math.isfinite(float(q.sum())):
+            # Gravity needs q only: v is set to zero, never to the bad values.
+            plant.SetPositionsAndVelocities(plant_context, np.concatenate((q, self._zero_joints)))
+            gravity = plant.CalcGravityGeneralizedForces(plant_context)
+            tick.safe_torque = np.minimum(np.maximum(-gravity, self._negative_limits), self._limits)
+            tcp_position = self._tcp.CalcPoseInWorld(plant_context).translation().tolist()
+        else:
+            tick.safe_torque = self._zero_joints.copy()
+        if not math.isfinite(float(tick.safe_torque.sum())):
+            tick.safe_torque = self._zero_joints.copy()
+        held = np.nan_to_num(held, nan=0.0, posinf=0.0, neginf=0.0)
+        positions = held[:count].tolist()
+        normals = held[count:].reshape(count, 3).tolist()
+        cap_kg = self._projector.max_effective_mass_kg
+        max_force_N = self._projector.non_finite_max_force_N
+        rows = []
+        for s_i in positions:
+            # m_cap and v_u = 0 (the guards of an unusable projection), the
+            # held position as both position and reference (no axis error).
+            rows += (cap_kg, max_force_N, s_i, 0.0, s_i)
+        index = self._decision_port.Eval(context)[_CRITICAL]
+        row = int(index) if 0 <= index < count else 0
+        reference_list = np.nan_to_num(reference[:3], nan=0.0, posinf=0.0, neginf=0.0).tolist()
+        tick.fault = True
+        tick.rows = np.array(rows)
+        tick.next_state = held.copy()
+        tick.axis_jacobian = self._zero_joints
+        tick.torque_without_axis_force = tick.safe_torque
+        tick.gravity_torque = None
+        tick.acceleration = np.zeros(count)
+        tick.telemetry = np.array(
+            tcp_position
+            + reference_list
+            + normals[row]
+            + [0.0, 0.0, 0.0]
+            + [cap_kg, max_force_N, 0.0, 0.0, float(row)]
+        )
+
+    def _calc_law_tick(self, context, x, reference, held, applied_N, tick):
+        """The model, the projection and the torques of a tick with finite inputs."""
+        plant = self._plant
+        plant_context = self._plant_context
+        n = self._num_joints
+        count = self._count
         plant.SetPositionsAndVelocities(plant_context, x)
         q = x[:n]
         v = x[n:]
         mass_matrix = plant.CalcMassMatrix(plant_context)
         # M vdot + C v = tau_g + tau: compensate tau_g and C v.
-        base_torque = plant.CalcBiasTerm(plant_context) - plant.CalcGravityGeneralizedForces(
-            plant_context
-        )
+        gravity = plant.CalcGravityGeneralizedForces(plant_context)
+        base_torque = plant.CalcBiasTerm(plant_context) - gravity
         # [R | p] in one pybind call (translation() and rotation().matrix()
         # are three).
         pose = self._tcp.CalcPoseInWorld(plant_context).GetAsMatrix34()
@@ -317,7 +440,7 @@ class ArmTaskController(LeafSystem):
         # 3-vectors below are plain floats: inside the simulation each numpy
         # call on them costs 2-5 us, the float arithmetic a fraction of that.
         tcp_velocity = (task_jacobian @ v).tolist()  # [omega; v_TCP]
-        reference_list = self._reference_port.Eval(context).tolist()
+        reference_list = reference.tolist()
         tcp_position_list = pose[:, 3].tolist()
         error = [reference_list[i] - tcp_position_list[i] for i in range(3)]
         # Orientation error, small-angle form of R_ref R^T: 1/2 sum_i r_i x r_ref,i
@@ -330,14 +453,22 @@ class ArmTaskController(LeafSystem):
             k_r * 0.5 * (a[1][0] - a[0][1]) - b_r * tcp_velocity[2],
         ]
 
-        held = self._axis_state_port.Eval(context)
         pairs = self._pairs_port.Eval(context).reshape(count, CLOSEST_PAIR_SIZE)
         normals = pairs[:, _NORMAL : _NORMAL + 3]
         pair_rows = pairs.tolist()
         gaps = [pair[_GAP] for pair in pair_rows]
         # Plain floats: np.all costs ~10 us a tick here. False for NaN too.
-        if not all(abs(gap) >= _TRUSTED_GAP_M for gap in gaps):
-            trusted = np.array([abs(gap) >= _TRUSTED_GAP_M for gap in gaps])
+        # A non-finite normal (NaN at an exact touch) is not trusted either.
+        if not (
+            all(abs(gap) >= _TRUSTED_GAP_M for gap in gaps) and math.isfinite(float(normals.sum()))
+        ):
+            trusted = np.array(
+                [
+                    abs(pair[_GAP]) >= _TRUSTED_GAP_M
+                    and math.isfinite(sum(pair[_NORMAL : _NORMAL + 3]))
+                    for pair in pair_rows
+                ]
+            )
             previous = held[count:].reshape(count, 3)
             # Before any trusted axis (a zero one) the sensor's, if finite.
             previous = np.where(
@@ -350,13 +481,15 @@ class ArmTaskController(LeafSystem):
         for i, pair in enumerate(pair_rows):
             index = pair[_GEOMETRY_INDEX]
             p_G = pair[_POINT_IN_GEOMETRY : _POINT_IN_GEOMETRY + 3]
-            if not (0 <= index < len(geometries) and math.isfinite(sum(p_G))):
-                # No closest robot point (never expected): the TCP.
+            if 0 <= index < len(geometries):
+                body_frame, X_BG = geometries[int(index)]
+                # p_B = R_BG p_G + p_BG in floats (rows of [R_BG | p_BG]).
+                p_B = [r[0] * p_G[0] + r[1] * p_G[1] + r[2] * p_G[2] + r[3] for r in X_BG]
+            if not (0 <= index < len(geometries) and math.isfinite(sum(p_B))):
+                # No closest robot point (never expected; a non-finite one
+                # must not reach Drake's Jacobian): the TCP.
                 jacobians[i] = task_jacobian[3:]
                 continue
-            body_frame, X_BG = geometries[int(index)]
-            # p_B = R_BG p_G + p_BG in floats (rows of [R_BG | p_BG]).
-            p_B = [r[0] * p_G[0] + r[1] * p_G[1] + r[2] * p_G[2] + r[3] for r in X_BG]
             jacobians[i] = plant.CalcJacobianTranslationalVelocity(
                 plant_context,
                 JacobianWrtVariable.kV,
@@ -385,7 +518,6 @@ class ArmTaskController(LeafSystem):
         index = self._decision_port.Eval(context)[_CRITICAL]
         row = int(index) if 0 <= index < count else 0
         u = normal_rows[row]
-        applied_N = self._applied_port.Eval(context).item(0)
         velocity = tcp_velocity[3:]
         stiffness, damping = self._orthogonal_gains(error, velocity, u, masses[row])
         nominal = [
@@ -398,7 +530,9 @@ class ArmTaskController(LeafSystem):
         # Decouple: no acceleration of C along u but the law's (module doc):
         # tau = other + (F_u - m_u J_u M^-1 other) J_u^T + bias - gravity.
         along_N = masses[row] * float(projection.mobilities[row] @ other)
-        tick = value.get_mutable_value()
+        tick.fault = False
+        tick.gravity_torque = gravity
+        tick.safe_torque = None
         tick.rows = np.array(rows)
         tick.next_state = np.array(positions + [c for n in normal_rows for c in n])
         tick.axis_jacobian = axis_jacobian
@@ -416,7 +550,10 @@ class ArmTaskController(LeafSystem):
             tcp_position_list
             + reference_list[:3]
             + u
-            + pair_rows[row][_ROBOT_POINT : _ROBOT_POINT + 3]
+            + [
+                c if math.isfinite(c) else 0.0
+                for c in pair_rows[row][_ROBOT_POINT : _ROBOT_POINT + 3]
+            ]
             + [masses[row], max_forces[row], velocities[row], axis_errors[row], float(row)]
         )
 
@@ -450,12 +587,28 @@ class ArmTaskController(LeafSystem):
         )
         return stiffness, min(damping, self._b) if stiffness > 0.0 else damping
 
-    def _calc_actuation(self, context, output):
+    def _calc_command(self, context, value):
+        command = value.get_mutable_value()
         tick = self._tick.Eval(context)
+        if tick.fault:
+            command.torque = tick.safe_torque
+            command.fault = True
+            return
         force_u = self._force_port.Eval(context).item(0)
         torque = tick.torque_without_axis_force + force_u * tick.axis_jacobian
-        if not math.isfinite(float(torque.sum())):
-            torque = np.zeros(self._num_joints)  # the safe side: the plant's gravity sag
+        command.fault = not math.isfinite(float(torque.sum()))  # NaN F_u, or an overflow
+        if command.fault:
+            # The safe action (module doc); q was finite, so tau_g is too.
+            torque = -tick.gravity_torque
         # Two ufuncs instead of np.clip: its Python wrapper cost 15 us a tick
         # in the simulation (line-profiled), the pair ~4 us.
-        output.set_value(np.minimum(np.maximum(torque, self._negative_limits), self._limits))
+        command.torque = np.minimum(np.maximum(torque, self._negative_limits), self._limits)
+
+    def _calc_fault(self, context, output):
+        latched = context.get_discrete_state(self._fault_index).GetAtIndex(0)
+        output.SetAtIndex(0, 1.0 if latched or self._command.Eval(context).fault else 0.0)
+
+    def _latch_fault(self, context, discrete_state):
+        # Latch (module doc): set once, never cleared within a run.
+        if self._command.Eval(context).fault:
+            discrete_state.get_mutable_vector(self._fault_index).SetAtIndex(0, 1.0)

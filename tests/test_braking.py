@@ -15,6 +15,7 @@ from numpy.testing import assert_allclose
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
 
 from msea_drake.core.braking import (
+    MAX_BRAKING_DISTANCE_M,
     BrakingLimits,
     BrakingProfile,
     braking_distance_m,
@@ -506,3 +507,52 @@ def test_denormal_acceleration_does_not_overflow_the_sampling_stretch():
     distance = braking_distance_m(0.0, 1.374604420383069e-308, limits)
     assert math.isfinite(distance) and 0.0 <= distance < 1e-12
     assert plan_stop(0.0, 1.374604420383069e-308, limits).forward_travel_m < 1e-12
+
+
+# Issue "Reliability and scale", item 1: extreme finite a_m (F_m,u / m_u along
+# a contact axis) gave d_R = +inf (a_m = 5e-324) or NaN (a_m = 1e308 with
+# a0 = 1e155), so that d of eq. (7) was -inf or NaN.
+@pytest.mark.parametrize(
+    "v0, a0, a_m",
+    [
+        (0.39, 0.0, 5e-324),  # stop ~ v0^2 / (2 a_m) = 1.5e322 m: beyond the cap
+        (2.47, 1e155, 1e308),  # a0^3 / j_m^2 ~ 1e459 m: beyond the cap
+        (1.0, 0.0, 1.7976931348623157e308),
+    ],
+)
+def test_extreme_axis_acceleration_saturates_at_a_finite_cap(v0, a0, a_m):
+    distance = braking_distance_m(v0, a0, PAPER_LIMITS, max_acceleration_m_per_s2=a_m)
+    lower_m = min(v0 * v0 / (2.0 * a_m), MAX_BRAKING_DISTANCE_M)
+    assert math.isfinite(distance) and lower_m <= distance <= MAX_BRAKING_DISTANCE_M
+    assert braking_distance_m(v0, a0, BrakingLimits(a_m, 1000.0, 0.0)) == distance
+
+
+def test_extreme_limits_keep_the_stop_exact():
+    # The closed forms are invariant under a change of units; limits outside
+    # the float path's window (here a_m ~ 1e-120 .. 1e240 m/s^2) are
+    # evaluated exactly, not bounded: d_R scales with the length unit.
+    reference = BrakingLimits(100.0, 1000.0, 1e-3)
+    for time_exp, length_exp in [(300, 400), (-300, -400), (0, 500), (-100, -700)]:
+        time_unit, length_unit = 2.0**time_exp, 2.0**length_exp
+        acceleration_unit = length_unit / time_unit**2
+        limits = BrakingLimits(
+            100.0 * acceleration_unit, 1000.0 * length_unit / time_unit**3, 1e-3 * time_unit
+        )
+        assert not 2.0**-60 <= limits.max_acceleration_m_per_s2 <= 2.0**60
+        for v0, a0 in [(2.0, 0.0), (0.39, 50.0), (1.0, -150.0), (-1.0, 80.0), (0.5, 250.0)]:
+            scaled = braking_distance_m(
+                v0 * length_unit / time_unit, a0 * acceleration_unit, limits
+            )
+            expected = braking_distance_m(v0, a0, reference) * length_unit
+            assert scaled == pytest.approx(expected, rel=1e-12)
+            assert braking_time_s(
+                v0 * length_unit / time_unit, a0 * acceleration_unit, limits
+            ) == pytest.approx(braking_time_s(v0, a0, reference) * time_unit, rel=1e-12)
+
+
+def test_tiny_jerk_limit_keeps_the_forward_travel():
+    # j_m = 5e-324: the acceleration a0 = -1 cannot change, so the robot
+    # coasts to v = 0 over v0^2 / (2 |a0|) = 0.5 m (a change of units that
+    # flushed v0 to 0 would give the smallest float instead).
+    limits = BrakingLimits(1.0, 5e-324, 0.0)
+    assert braking_distance_m(1.0, -1.0, limits) == pytest.approx(0.5, rel=1e-12)

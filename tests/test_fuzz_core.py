@@ -2,8 +2,8 @@
 
 Every core function gets huge finite values, denormals, negative distances,
 NaN and +-inf, alone and in sequences of faults. The properties are the
-project's runtime rules: outputs are finite (d_R may be +inf only when the
-true stop is too long for a float), forces stay bounded, and every fault
+project's runtime rules: outputs are finite (d_R saturates at
+MAX_BRAKING_DISTANCE_M when the true stop is longer), forces stay bounded, and every fault
 takes the safe side (d_R never below a physical lower bound of the stop,
 the tank never below its floor, the FSM never relaxes within its dwell).
 Examples are deterministic (the "msea" profile of conftest.py).
@@ -16,7 +16,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from msea_drake.core import laws, tank
-from msea_drake.core.braking import BrakingLimits, braking_distance_m, braking_time_s
+from msea_drake.core.braking import (
+    MAX_BRAKING_DISTANCE_M,
+    MAX_BRAKING_TIME_S,
+    BrakingLimits,
+    braking_distance_m,
+    braking_time_s,
+)
 from msea_drake.core.braking_plan import plan_braking
 from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
 from msea_drake.core.estimator import (
@@ -57,21 +63,84 @@ def test_braking_distance_is_never_nan_and_never_below_the_stop(v0, a0, control_
     limits = LIMITS[control_period_s]
     d_R = braking_distance_m(v0, a0, limits)
     t_b = braking_time_s(v0, a0, limits)
-    assert d_R == d_R and d_R >= 0.0
-    assert t_b == t_b and t_b >= 0.0
+    # Always finite, never NaN: a stop too long saturates at the cap.
+    assert 0.0 <= d_R <= MAX_BRAKING_DISTANCE_M
+    assert 0.0 <= t_b <= MAX_BRAKING_TIME_S
     if not (math.isfinite(v0) and math.isfinite(a0)):
-        # The documented worst case: finite unless a huge finite v0 is kept.
-        assert math.isfinite(d_R) or abs(v0) > 1e60
         return
     if v0 > 0.0 or (v0 == 0.0 and a0 > 0.0):
         assert d_R > 0.0  # a closing motion always needs room
     if v0 > 0.0:
         # No stop with |decel| <= max(a_m, -a0) is shorter than v^2 / (2 a).
         lower_m = (v0 / (2.0 * max(A_M, -a0))) * v0
-        assert d_R >= lower_m * (1.0 - 1e-12)
-    if d_R == math.inf:
-        # Only when the stop really is too long for a float.
-        assert abs(v0) > 1e60 or abs(a0) > 1e60
+        assert d_R >= min(lower_m * (1.0 - 1e-12), MAX_BRAKING_DISTANCE_M)
+    if d_R == MAX_BRAKING_DISTANCE_M:
+        # Only when the stop really is that long: v0^2 / (2 a_m) ~ 1e300 m
+        # needs v0 ~ 1.4e151 m/s, and the forward speed a0^2 / (2 j_m)
+        # gained while shedding a0 reaches it for a0 ~ 1.7e77 m/s^2 (the
+        # bound beyond the exact range is a few times the true stop).
+        assert abs(v0) > 1e150 or abs(a0) > 1e76
+
+
+positive_float = st.one_of(
+    st.floats(min_value=5e-324, max_value=1.7976931348623157e308),
+    st.sampled_from([5e-324, 1e-310, 2.2e-308, 1e-155, 1e155, 1e308, 1.7976931348623157e308]),
+)
+
+
+@settings(max_examples=3000)
+@given(
+    a_m=positive_float,
+    j_m=positive_float,
+    control_period_s=st.one_of(st.sampled_from([0.0, PERIOD_S]), positive_float),
+    v0=finite_float,
+    a0=finite_float,
+    clip=st.booleans(),
+)
+def test_braking_distance_is_finite_and_safe_for_any_positive_limits(
+    a_m, j_m, control_period_s, v0, a0, clip
+):
+    """Issue "Reliability and scale" item 1: a_m = 5e-324 gave +inf, 1e308 NaN.
+
+    Over the whole range of positive finite a_m (as the per-tick override
+    and as the limits), j_m and T_R, with any finite state, d_R is finite,
+    never NaN, within [0, cap], > 0 for a closing motion, and never below
+    the v^2 / (2 a) of the hardest braking the limits (or the measured
+    deceleration) allow, unless it saturates at the cap.
+    """
+    policy = "clip" if clip else "brake"
+    limits = BrakingLimits(a_m, j_m, control_period_s, acceleration_beyond_limit=policy)
+    override = BrakingLimits(A_M, j_m, control_period_s, acceleration_beyond_limit=policy)
+    for d_R in (
+        braking_distance_m(v0, a0, limits),
+        braking_distance_m(v0, a0, override, max_acceleration_m_per_s2=a_m),
+    ):
+        assert 0.0 <= d_R <= MAX_BRAKING_DISTANCE_M
+        if v0 > 0.0 or (v0 == 0.0 and a0 > 0.0):
+            assert d_R > 0.0
+        if v0 > 0.0:
+            deceleration = a_m if clip else max(a_m, -a0)
+            lower_m = (v0 / (2.0 * deceleration)) * v0
+            assert d_R >= min(lower_m * (1.0 - 1e-12), MAX_BRAKING_DISTANCE_M)
+    assert 0.0 <= braking_time_s(v0, a0, limits) <= MAX_BRAKING_TIME_S
+
+
+@settings(max_examples=1000)
+@given(
+    a_m=positive_float,
+    velocity=finite_float,
+    acceleration=finite_float,
+    distance=finite_float,
+)
+def test_safety_metric_is_finite_for_any_positive_axis_acceleration(
+    a_m, velocity, acceleration, distance
+):
+    """a_m = F_m,u / m_u of any positive finite size gives a finite d."""
+    metric = safety_metric(distance, 0.0, 0, 0.0, velocity, acceleration, METRIC, a_m)
+    assert _finite(*metric[:6]), metric
+    assert metric.braking_distance_m >= 0.0
+    if metric.braking_distance_m >= MAX_BRAKING_DISTANCE_M:
+        assert metric.safety_metric_m < 0.0  # saturated d_R: collision expected
 
 
 @settings(max_examples=300)

@@ -157,3 +157,27 @@ def test_controller_force_is_finite_and_bounded(name, ticks):
 def test_controller_telemetry_is_finite(name, ticks):
     for system, context, _ in _controller_ticks(name, ticks):
         assert _all_finite(system, context)
+
+
+@pytest.mark.parametrize(
+    "max_force_N, velocity, acceleration",
+    [(5e-324, 0.39, 0.0), (1e308, 2.47, 1e155)],
+)
+def test_stage_fsm_with_an_extreme_axis_acceleration(max_force_N, velocity, acceleration):
+    """Issue "Reliability and scale" item 1: a_m = F_m / m of 5e-324 or 1e308.
+
+    d_R was +inf or NaN, so d was -inf or NaN; now d is finite and negative
+    (the stop is longer than any perception range: Stage II).
+    """
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
+    context = system.CreateDefaultContext()
+    context.SetTime(0.5)
+    # A fresh single sample 1 m away: d < 0 only through d_R.
+    system.GetInputPort("perception").FixValue(context, [1.0, 0.0, 0.0, 1.0, 0.5])
+    system.GetInputPort("contact_axes").FixValue(context, [1.0, max_force_N, 0.0, velocity, 0.0])
+    system.GetInputPort("approach_acceleration_m_per_s2").FixValue(context, [acceleration])
+    system.GetInputPort("interaction_force_N").FixValue(context, [0.0])
+    _update(system, context)
+    assert _all_finite(system, context)
+    assert system.GetOutputPort("safety_metric_m").Eval(context)[0] < 0.0
+    assert system.GetOutputPort("stage").Eval(context)[0] == 2.0

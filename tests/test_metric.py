@@ -174,3 +174,27 @@ def test_params_type_checks():
         SafetyMetricParams(braking=BRAKING, bubble=EstimatorParams())
     with pytest.raises(ValueError, match="estimator"):
         SafetyMetricParams(braking=BRAKING, estimator=ObstacleBubbleParams())
+
+
+@pytest.mark.parametrize(
+    "velocity, acceleration, a_m",
+    [(0.39, 0.0, 5e-324), (2.47, 1e155, 1e308), (0.39, 0.0, 1e-300)],
+)
+def test_extreme_axis_acceleration_gives_a_finite_negative_metric(velocity, acceleration, a_m):
+    # Issue "Reliability and scale" item 1: d was -inf or NaN. With such an
+    # a_m the stop is longer than any perception range: d < 0, finite.
+    metric = safety_metric(1.0, 0.0, 1, 0.0, velocity, acceleration, PARAMS, a_m)
+    assert metric.perceived
+    assert all(math.isfinite(value) for value in metric[:6]), metric
+    assert metric.braking_distance_m > D_P
+    assert metric.safety_metric_m < 0.0
+
+
+def test_saturated_braking_distance_beats_any_perception_range():
+    # Even with d_P above the cap, a saturated d_R leaves d < 0 (finite).
+    params = SafetyMetricParams(
+        braking=BRAKING, estimator=EstimatorParams(perception_range_m=1.5e308)
+    )
+    metric = safety_metric(1e308, 0.0, 1, 0.0, 0.39, 0.0, params, 5e-324)
+    assert metric.perceived and metric.braking_distance_m >= 1.5e308
+    assert math.isfinite(metric.safety_metric_m) and metric.safety_metric_m < 0.0

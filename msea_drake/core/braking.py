@@ -65,15 +65,23 @@ Deviations from the paper and choices it leaves open, with reasons:
   U ((|a0| + 2 a_m) / j_m + 2 U / a_m + T_R) with
   U = max(v0, 0) + max(a0, 0)^2 / (2 j_m): U bounds the forward speed of the
   stop (the acceleration only falls, at j_m, while it is positive) and the
-  bracket bounds the time spent moving forward plus eq. (9)'s stretch. It is
-  +inf when the stop is too long for a float: the only float that is not
-  below it. A stop shorter than ``_NEGLIGIBLE_STOP_TIME_S`` is not stretched
+  bracket bounds the time spent moving forward plus eq. (9)'s stretch.
+  A stop shorter than ``_NEGLIGIBLE_STOP_TIME_S`` is not stretched
   but charged its bound U T_R (eq. 9 would stretch it to one period), and a
   closing motion (v0 > 0, or v0 = 0 < a0) never gets d_R = 0 by underflow:
   the smallest positive float is returned instead.
+* Extreme finite limits (a_m or j_m outside [2^-60, 2^60], e.g. a_m = F_m,u /
+  m_u = 5e-324 or 1e308 on a near-singular arm axis: the float closed forms
+  gave +inf or NaN) are evaluated with the same closed forms in Decimal
+  arithmetic (40 digits, exponents up to +-999999), where no intermediate
+  overflows or underflows; beyond the exact range there is no bound needed.
+* d_R saturates at ``MAX_BRAKING_DISTANCE_M`` (1e300 m): a longer stop, or one
+  too long for a float, returns the cap, which is beyond any perception
+  range (so d < 0, collision expected), instead of +inf. It is never NaN.
 """
 
 import dataclasses
+import decimal
 import math
 
 import numpy as np
@@ -110,6 +118,25 @@ _EXACT_RANGE = 1e60
 
 # Smallest positive float: d_R of a closing motion whose stop underflows.
 _SMALLEST_DISTANCE_M = 5e-324
+
+#: Largest d_R, m: a stop longer than this (or too long for a float, e.g.
+#: a_m = 5e-324 m/s^2) saturates here instead of returning +inf. 1e300 m is
+#: beyond any perception range a scene has, so d of eq. (7) stays finite and
+#: negative (collision expected), and d_R + d_O cannot overflow for any
+#: d_O < 1e308 m.
+MAX_BRAKING_DISTANCE_M = 1e300
+
+#: Largest stop time returned by braking_time_s, s (same reading as the
+#: distance cap: +inf or an overflowed NaN saturates here).
+MAX_BRAKING_TIME_S = 1e300
+
+# Scale window of a_m (m/s^2) and j_m (m/s^3) for the direct closed forms:
+# within it a_m^3 / j_m^2 <= 2^300 ~ 2e90, so with |v0| <= _EXACT_RANGE
+# a_m^2 / j_m and |a0| <= _EXACT_RANGE a_m every intermediate stays below
+# (1e60)^3 2e90 ~ 2e270, short of overflow. Outside it the stop is computed
+# in Decimal arithmetic (_decimal_stop).
+_SCALE_MIN = 2.0**-60
+_SCALE_MAX = 2.0**60
 
 # Above this many periods eq. (9)'s ceil is not evaluated (it would lose the
 # integer or overflow); the stretch is bounded by 1 + T_R / t_b instead.
@@ -634,11 +661,13 @@ def braking_distance_m(
             fault path (and only validated there, to keep the tick cheap).
         max_acceleration_m_per_s2: a_m of this tick (eq. 8 along the contact
             axis, F_m,u / m_u), m/s^2; None uses ``limits``. The caller
-            guarantees it is finite and > 0 (``msea_drake.core.metric`` does).
+            guarantees it is finite and > 0 (``msea_drake.core.metric`` does);
+            any such value is allowed, down to 5e-324 and up to 1.8e308.
 
     Returns:
-        d_R, m: finite and >= 0; 0 when moving away (v0 <= 0 and a0 <= 0,
-        Remark 1).
+        d_R, m: finite, >= 0 and <= ``MAX_BRAKING_DISTANCE_M`` (a stop longer
+        than that, or too long for a float, saturates there); 0 when moving
+        away (v0 <= 0 and a0 <= 0, Remark 1), > 0 for a closing motion.
     """
     v0 = float(v0_m_per_s)
     a0 = float(a0_m_per_s2)
@@ -651,17 +680,48 @@ def braking_distance_m(
         else max_acceleration_m_per_s2
     )
     j_m = limits.max_jerk_m_per_s3
-    control_period_s = limits.control_period_s
-    if not (math.isfinite(v0) and math.isfinite(a0)):
-        v_worst, a_worst = _fault_state(v0, a_m, nan_speed_m_per_s)
-        if _beyond_exact_range(v_worst, a_worst, a_m, j_m):
-            return _travel_bound_m(v_worst, a_worst, a_m, j_m, control_period_s)
-        _, travel = _continuous_stop_scalars(v_worst, a_worst, a_m, j_m)
-        peak_speed = v_worst + a_m * a_m / (2.0 * j_m)
-        return travel + control_period_s * peak_speed
+    fault = not (math.isfinite(v0) and math.isfinite(a0))
+    if fault:
+        v0, a0 = _fault_state(v0, a_m, nan_speed_m_per_s)
+    if _SCALE_MIN <= a_m <= _SCALE_MAX and _SCALE_MIN <= j_m <= _SCALE_MAX:
+        travel = _sampled_travel_m(
+            v0, a0, a_m, j_m, limits.control_period_s, limits.clip_acceleration, fault
+        )
+    else:
+        _, travel = _decimal_stop(
+            v0, a0, a_m, j_m, limits.control_period_s, limits.clip_acceleration, fault
+        )
+    if not travel <= MAX_BRAKING_DISTANCE_M:
+        # Too long for the cap, +inf or NaN (an overflowed closed form or
+        # bound: only ever from a stop far longer than the cap).
+        return MAX_BRAKING_DISTANCE_M
+    if travel <= 0.0 and (v0 > 0.0 or (v0 == 0.0 and a0 > 0.0)):
+        # A closing motion always needs some room: never 0 by underflow.
+        return _SMALLEST_DISTANCE_M
+    return travel
+
+
+def _sampled_travel_m(
+    v0: float,
+    a0: float,
+    a_m: float,
+    j_m: float,
+    control_period_s: float,
+    clip: bool,
+    fault: bool,
+) -> float:
+    """d_R for finite (v0, a0) (the worst case on the fault path), any units.
+
+    Exact (closed forms and eq. (9)) for limits within the scale window;
+    beyond ``_EXACT_RANGE`` the bound of the module doc. May return +inf or
+    NaN only when an intermediate overflows (the caller saturates it).
+    """
     if _beyond_exact_range(v0, a0, a_m, j_m):
         return _travel_bound_m(v0, a0, a_m, j_m, control_period_s)
-    t_b, travel = _stop_scalars(v0, a0, a_m, j_m, limits.clip_acceleration)
+    if fault:
+        _, travel = _continuous_stop_scalars(v0, a0, a_m, j_m)
+        return travel + control_period_s * (v0 + a_m * a_m / (2.0 * j_m))
+    t_b, travel = _stop_scalars(v0, a0, a_m, j_m, clip)
     if control_period_s > 0.0:
         if t_b <= _NEGLIGIBLE_STOP_TIME_S:
             # Eq. (9) stretches it to one period, travel T_R / t_b <= U T_R.
@@ -669,10 +729,108 @@ def braking_distance_m(
         elif travel > 0.0:
             # Uniform time stretch: distances scale by the same factor (eq. (9)).
             travel *= _sampled_time_scale(t_b, control_period_s)
-    if travel <= 0.0 and (v0 > 0.0 or (v0 == 0.0 and a0 > 0.0)):
-        # A closing motion always needs some room: never 0 by underflow.
-        return _SMALLEST_DISTANCE_M
     return travel
+
+
+# Decimal arithmetic for limits outside the scale window: 40 digits and an
+# exponent range far beyond any product of float inputs (|exponent| <= ~1e4).
+_DECIMAL_CONTEXT = decimal.Context(prec=40, Emax=999_999, Emin=-999_999)
+_DECIMAL_CEIL_TOLERANCE = decimal.Decimal(_CEIL_RELATIVE_TOLERANCE)
+
+
+def _decimal_continuous_stop(
+    v0: decimal.Decimal, a0: decimal.Decimal, a_m: decimal.Decimal, j_m: decimal.Decimal
+) -> tuple[decimal.Decimal, decimal.Decimal]:
+    """_continuous_stop_scalars (with its phases) in Decimal, |a0| <= a_m."""
+    sign_v, sign_a = v0, a0
+    braking = v0 + a0 * abs(a0) / (2 * j_m) >= 0
+    if not braking:
+        sign_v, sign_a = -v0, -a0
+    peak_squared = j_m * sign_v + sign_a * sign_a / 2
+    if peak_squared > a_m * a_m:
+        peak = a_m
+        t2 = (peak_squared - a_m * a_m) / (j_m * a_m)
+    else:
+        peak = max(peak_squared, decimal.Decimal(0)).sqrt()
+        t2 = decimal.Decimal(0)
+    t1 = max((sign_a + peak) / j_m, decimal.Decimal(0))
+    t3 = peak / j_m
+    t_b = t1 + t2 + t3
+    zero = decimal.Decimal(0)
+    if braking:
+        v1 = v0 + t1 * (a0 - j_m * t1 / 2)
+        jerk_peak = t3 * j_m
+        x_end = (
+            t1 * (v0 + t1 * (a0 / 2 - t1 * j_m / 6))
+            + t2 * (v1 - jerk_peak * t2 / 2)
+            + jerk_peak * t3 * t3 / 6
+        )
+        return t_b, max(x_end, zero)
+    if v0 <= 0:
+        return t_b, zero
+    t_zero = _decimal_first_zero_crossing(v0, a0, j_m)
+    return t_b, max(t_zero * (v0 + t_zero * (a0 / 2 + t_zero * j_m / 6)), zero)
+
+
+def _decimal_first_zero_crossing(
+    v0: decimal.Decimal, a0: decimal.Decimal, jerk: decimal.Decimal
+) -> decimal.Decimal:
+    """_first_zero_crossing_s in Decimal (v0 > 0 > a0)."""
+    return 2 * v0 / (-a0 + max(a0 * a0 - 2 * jerk * v0, decimal.Decimal(0)).sqrt())
+
+
+def _decimal_stop(
+    v0_m_per_s: float,
+    a0_m_per_s2: float,
+    a_m_m_per_s2: float,
+    j_m_m_per_s3: float,
+    control_period_s: float,
+    clip: bool,
+    fault: bool,
+) -> tuple[float, float]:
+    """(sampled stop time, sampled d_R) in Decimal, for any finite inputs.
+
+    The same closed forms as the float path (_stop_scalars, the fault path's
+    margin and eq. (9)), evaluated where no product can overflow or
+    underflow; the float results may be +inf or 0 (the caller saturates).
+    """
+    with decimal.localcontext(_DECIMAL_CONTEXT):
+        v0, a0, a_m, j_m, period = (
+            decimal.Decimal(x)
+            for x in (v0_m_per_s, a0_m_per_s2, a_m_m_per_s2, j_m_m_per_s3, control_period_s)
+        )
+        zero = decimal.Decimal(0)
+        if fault or -a_m <= a0 <= a_m or clip:
+            if not -a_m <= a0 <= a_m:
+                a0 = a_m if a0 > 0 else -a_m
+            t_b, travel = _decimal_continuous_stop(v0, a0, a_m, j_m)
+        else:
+            limit, jerk = (a_m, -j_m) if a0 > a_m else (-a_m, j_m)
+            t_pre = (a0 - limit) / -jerk
+            v1 = v0 + t_pre * (a0 + limit) / 2
+            x1 = t_pre * (v0 + t_pre * (a0 / 2 + t_pre * jerk / 6))
+            t_main, travel_main = _decimal_continuous_stop(v1, limit, a_m, j_m)
+            t_b = t_pre + t_main
+            if v0 > 0 > v1:
+                t_zero = _decimal_first_zero_crossing(v0, a0, jerk)
+                travel = max(t_zero * (v0 + t_zero * (a0 / 2 + t_zero * jerk / 6)), zero)
+            else:
+                travel = max(x1 + travel_main, zero)
+        if fault:
+            # The bound of braking_distance_m's fault path (peak speed x T_R).
+            travel += period * (v0 + a_m * a_m / (2 * j_m))
+        if period > 0 and t_b > 0:
+            ratio = t_b / period
+            nearest = ratio.to_integral_value(decimal.ROUND_HALF_EVEN)
+            if nearest >= 1 and abs(ratio - nearest) <= _DECIMAL_CEIL_TOLERANCE * ratio:
+                count = nearest
+            else:
+                count = ratio.to_integral_value(decimal.ROUND_CEILING)
+            sampled_time = count * period
+            if not fault:
+                travel *= max(sampled_time / t_b, decimal.Decimal(1))
+            t_b = sampled_time
+        return float(t_b), float(travel)
 
 
 def braking_time_s(
@@ -700,7 +858,9 @@ def braking_time_s(
         nan_speed_m_per_s: worst-case speed, m/s (>= 0), fault path only.
 
     Returns:
-        t_b, s: finite and >= 0.
+        t_b, s: finite, >= 0 and <= ``MAX_BRAKING_TIME_S`` (a longer stop,
+        or one whose closed form overflows with extreme limits, saturates
+        there).
     """
     a_m = limits.max_acceleration_m_per_s2
     v0 = float(v0_m_per_s)
@@ -709,13 +869,30 @@ def braking_time_s(
     if not (math.isfinite(v0) and math.isfinite(a0)):
         v0, a0 = _fault_state(v0, a_m, nan_speed_m_per_s)
     control_period_s = limits.control_period_s
+    clip = limits.clip_acceleration
+    if _SCALE_MIN <= a_m <= _SCALE_MAX and _SCALE_MIN <= j_m <= _SCALE_MAX:
+        t_b = _sampled_stop_time_s(v0, a0, a_m, j_m, control_period_s, clip)
+    else:
+        t_b, _ = _decimal_stop(v0, a0, a_m, j_m, control_period_s, clip, False)
+    # +inf, a period beyond the cap, or NaN from an overflowed intermediate.
+    return t_b if t_b <= MAX_BRAKING_TIME_S else MAX_BRAKING_TIME_S
+
+
+def _stop_time_bound_s(v0: float, a0: float, a_m: float, j_m: float, control_period_s: float):
+    """Bound of the stop time (module doc), by the (v, a) -> (-v, -a) symmetry
+    for either direction; finite or +inf."""
+    speed = abs(v0) + a0 * (a0 / (2.0 * j_m))
+    return (abs(a0) + 2.0 * a_m) / j_m + 2.0 * (speed / a_m) + control_period_s
+
+
+def _sampled_stop_time_s(
+    v0: float, a0: float, a_m: float, j_m: float, control_period_s: float, clip: bool
+) -> float:
+    """braking_time_s for finite (v0, a0) in any units; may be +inf or NaN."""
     if _beyond_exact_range(v0, a0, a_m, j_m):
-        # Bound of the stop time (module doc), by the (v, a) -> (-v, -a)
-        # symmetry for either direction; finite or +inf.
-        speed = abs(v0) + a0 * (a0 / (2.0 * j_m))
-        return (abs(a0) + 2.0 * a_m) / j_m + 2.0 * (speed / a_m) + control_period_s
-    t_b, _ = _stop_scalars(v0, a0, a_m, j_m, limits.clip_acceleration)
-    if control_period_s <= 0.0 or t_b <= 0.0:
+        return _stop_time_bound_s(v0, a0, a_m, j_m, control_period_s)
+    t_b, _ = _stop_scalars(v0, a0, a_m, j_m, clip)
+    if not t_b <= MAX_BRAKING_TIME_S or control_period_s <= 0.0 or t_b <= 0.0:
         return t_b
     if t_b > _MAX_EXACT_PERIOD_COUNT * control_period_s:
         return t_b + control_period_s

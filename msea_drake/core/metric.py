@@ -15,15 +15,19 @@ estimator's ``max_sample_age_s``, or a non-finite d_S, or a NaN or infinite
 sample count, the obstacle is assumed adjacent (d_S = 0), so d < 0 and the
 FSM expects a collision. Speeds beyond 1000 m/s and accelerations beyond
 1000 a_m (glitches) are clipped, and d_S below -d_P is raised to -d_P, so
-every output is finite for any input.
+every output is finite for any input, including any finite a_m > 0 (d_R
+saturates at ``MAX_BRAKING_DISTANCE_M``, at least d_P, and d at the most
+negative float).
 """
 
 import dataclasses
 import math
+import sys
 from typing import NamedTuple
 
 from msea_drake.core.braking import (
     DEFAULT_NAN_SPEED_M_PER_S,
+    MAX_BRAKING_DISTANCE_M,
     BrakingLimits,
     braking_distance_m,
 )
@@ -31,6 +35,7 @@ from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
 from msea_drake.core.estimator import EstimatorParams
 
 _MAX_SPEED_M_PER_S = 1000.0
+_MOST_NEGATIVE_M = -sys.float_info.max
 
 
 def _clip(value: float, limit: float, nan_value: float) -> float:
@@ -112,7 +117,9 @@ def safety_metric(
             contact axis (eq. 8), m/s^2; None uses ``params.braking``. A
             non-finite or non-positive value means the robot cannot brake
             along the axis: d_R is then taken as the perception range d_P,
-            so d < 0 (collision expected).
+            so d < 0 (collision expected). Any finite value > 0, down to
+            5e-324, gives a finite d_R (saturated at
+            ``MAX_BRAKING_DISTANCE_M`` when the stop is longer, then d < 0).
 
     Returns:
         The metric and its parts.
@@ -162,9 +169,16 @@ def safety_metric(
         braking = braking_distance_m(
             speed, robot_acceleration_m_per_s2, params.braking, max_acceleration_m_per_s2=a_max
         )
+        if braking >= MAX_BRAKING_DISTANCE_M:
+            # A saturated d_R (a stop too long for the cap, e.g. a_m =
+            # 5e-324) must leave d < 0 whatever d_P is, as "cannot brake".
+            braking = max(braking, estimator.perception_range_m)
     perceived_distance = min(distance, estimator.perception_range_m)
+    metric = perceived_distance - (braking + bubble)  # eq. (7)
+    if metric < _MOST_NEGATIVE_M:
+        metric = _MOST_NEGATIVE_M  # d_R + d_O overflowed: saturate, still d < 0
     return SafetyMetric(
-        perceived_distance - (braking + bubble),  # eq. (7)
+        metric,
         perceived_distance,
         braking,
         bubble,

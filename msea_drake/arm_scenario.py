@@ -37,6 +37,7 @@ from msea_drake.core.validation import (
 from msea_drake.diagrams.arm_scene import make_arm_control_plant
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenario import (
+    CONTROLLER_NAMES,
     ContactConfig,
     ObstacleConfig,
     Scenario,
@@ -49,9 +50,9 @@ from msea_drake.scenario import (
 ORTHOGONAL_LAWS = ("nominal", "sea")
 
 
-#: The controllers the arm scene runs, in table order (SSM is a slider
-#: controller so far).
-ARM_CONTROLLER_NAMES = ("IC", "SEA", "MSEA")
+#: The controllers the arm scene runs, in table order: the canonical list
+#: without SSM (a slider controller so far).
+ARM_CONTROLLER_NAMES = tuple(name for name in CONTROLLER_NAMES if name != "SSM")
 
 
 def _vector(name: str, value, size: int = 3) -> tuple[float, ...]:

@@ -12,9 +12,9 @@ import time
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
-from msea_drake.arm_scenario import ArmScenario
+from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario
+from msea_drake.core.validation import require_choice
 from msea_drake.diagrams.arm import build_arm_diagram
-from msea_drake.scenario import CONTROLLER_NAMES
 
 RESTART_BUTTON = "Restart"
 PAUSE_BUTTON = "Pause / resume"
@@ -22,6 +22,15 @@ SWITCH_BUTTON = "Switch controller"
 RATE_SLIDER = "real-time rate"
 #: Simulated time advanced between two looks at the buttons (s).
 _CHUNK_S = 0.05
+
+
+def next_controller(name: str) -> str:
+    """The controller after ``name`` in ``ARM_CONTROLLER_NAMES``, cyclically.
+
+    The arm's list, not the slider's: the arm does not run SSM.
+    """
+    index = ARM_CONTROLLER_NAMES.index(name)
+    return ARM_CONTROLLER_NAMES[(index + 1) % len(ARM_CONTROLLER_NAMES)]
 
 
 class ArmLiveViewer:
@@ -38,7 +47,7 @@ class ArmLiveViewer:
         meshcat: Meshcat | None = None,
     ):
         self._scenario = scenario
-        self._controller = controller
+        self._controller = require_choice("controller", controller, ARM_CONTROLLER_NAMES)
         params = MeshcatParams(host=host) if port is None else MeshcatParams(host=host, port=port)
         self.meshcat = meshcat if meshcat is not None else Meshcat(params)
         self._rate = realtime_rate
@@ -72,8 +81,7 @@ class ArmLiveViewer:
                     return
                 now = {name: self.meshcat.GetButtonClicks(name) for name in clicks}
                 if now[SWITCH_BUTTON] > clicks[SWITCH_BUTTON]:
-                    index = CONTROLLER_NAMES.index(self._controller)
-                    self._controller = CONTROLLER_NAMES[(index + 1) % len(CONTROLLER_NAMES)]
+                    self._controller = next_controller(self._controller)
                     printer(f"controller: {self._controller}")
                     restart = True
                 if now[RESTART_BUTTON] > clicks[RESTART_BUTTON]:

@@ -26,7 +26,12 @@ from pydrake.common.yaml import yaml_load_data
 from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
-from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
+from msea_drake.core.controllers import (
+    CONTROLLER_NAMES,
+    ImpedanceController,
+    MseaController,
+    SeaController,
+)
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.iso15066 import BODY_REGIONS, BodyRegion, body_region
 from msea_drake.core.metric import SafetyMetricParams
@@ -42,17 +47,15 @@ from msea_drake.core.validation import (
     require_positive,
 )
 
-#: The controllers a scenario can name, and how each is built from it: the
-#: baselines first (IC, SEA and the ISO/TS 15066 speed and separation
-#: monitoring baseline SSM, core/ssm.py), the paper's MSEA last. This order
-#: is the default column order of the paper job's table.
+#: How each controller a scenario can name (``CONTROLLER_NAMES``, the
+#: canonical list of ``msea_drake.core.controllers``, re-exported here; the
+#: paper job's default columns) is built from it.
 CONTROLLER_FACTORIES = {
     "IC": lambda scenario: ImpedanceController(scenario.robot, scenario.ic),
     "SEA": lambda scenario: SeaController(scenario.robot, scenario.sea),
     "SSM": lambda scenario: SsmController(scenario.robot, scenario.ssm),
     "MSEA": lambda scenario: MseaController(scenario.robot, scenario.msea),
 }
-CONTROLLER_NAMES = tuple(CONTROLLER_FACTORIES)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -449,3 +449,38 @@ def test_non_finite_velocity_or_command_gives_gravity_compensation_only(fault_re
     assert case["latched"] == 1.0
     # Only the flag latches: with finite inputs the law's torque is back.
     np.testing.assert_allclose(case["resumed"], fault_results["law"], atol=1e-9)
+
+
+# ------------------------------------------------------- controller names
+
+
+def test_controller_lists_derive_from_the_one_canonical_tuple():
+    from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES
+    from msea_drake.core.controllers import CONTROLLER_NAMES
+    from msea_drake.scenario import CONTROLLER_FACTORIES
+    from msea_drake.scenario import CONTROLLER_NAMES as SCENARIO_NAMES
+
+    assert SCENARIO_NAMES is CONTROLLER_NAMES
+    assert tuple(CONTROLLER_FACTORIES) == CONTROLLER_NAMES
+    # The arm's list: the canonical order, SSM left out.
+    assert ARM_CONTROLLER_NAMES == ("IC", "SEA", "MSEA")
+    assert [name for name in CONTROLLER_NAMES if name in ARM_CONTROLLER_NAMES] == list(
+        ARM_CONTROLLER_NAMES
+    )
+
+
+def test_arm_viewer_switches_through_the_arms_controllers_only():
+    from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES
+    from msea_drake.arm_viewer import ArmLiveViewer, next_controller
+
+    # SEA is followed by MSEA (the slider's list has SSM there), MSEA by IC.
+    assert next_controller("IC") == "SEA"
+    assert next_controller("SEA") == "MSEA"
+    assert next_controller("MSEA") == "IC"
+    name, seen = "IC", []
+    for _ in range(2 * len(ARM_CONTROLLER_NAMES)):
+        seen.append(name)
+        name = next_controller(name)
+    assert set(seen) == set(ARM_CONTROLLER_NAMES)
+    with pytest.raises(ValueError, match="controller"):
+        ArmLiveViewer(load_arm_scenario(), "SSM", meshcat=object())

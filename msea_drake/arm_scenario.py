@@ -452,8 +452,8 @@ def load_arm_scenario(path: str | Path | None = None) -> ArmScenario:
     """Loads an arm scenario YAML.
 
     Args:
-        path: a YAML file; or the name of a packaged scenario (``arm_ur5`` or
-            ``arm_ur5.yaml``, see :func:`packaged_arm_scenarios`) when no such
+        path: a YAML file; or the name of a packaged scenario (``arm`` or
+            ``arm.yaml``, see :func:`packaged_arm_scenarios`) when no such
             file exists; None: the packaged ``arm.yaml``.
 
     Raises:

@@ -31,6 +31,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
+    Adder,
     LogVectorOutput,
     MatrixGain,
     Multiplexer,
@@ -290,7 +291,52 @@ class ArmMseaScene:
         """F_u and the FSM's critical obstacle -> joint torques -> the plant."""
         builder.Connect(controller.GetOutputPort("force_N"), self.task.GetInputPort("axis_force_N"))
         builder.Connect(fsm.GetOutputPort("decision"), self.task.GetInputPort("decision"))
-        builder.Connect(self.task.GetOutputPort("actuation"), self.robot_actuation_input_port)
+        builder.Connect(
+            add_joint_damping_compensation(
+                builder,
+                self.control,
+                self.robot_state_output_port,
+                self.task.GetOutputPort("actuation"),
+            ),
+            self.robot_actuation_input_port,
+        )
+
+
+def add_joint_damping_compensation(builder: DiagramBuilder, control, state_port, torque_port):
+    """tau = tau_ctrl + D v: cancels the model's own viscous joint damping.
+
+    A model may declare viscous joint damping D (URDF ``<dynamics
+    damping>``; a shipped 7-joint arm has 2-10 N m s/rad), which the plant applies.
+    The arm's task law has no term for it, and uncompensated it holds the
+    TCP back by 0.2 m on the default sweep; a real arm's controller
+    compensates its identified friction, and so does this feedforward (C++
+    systems, no Python call per tick). Compensating exactly the plant's D
+    leaves the closed loop as passive as on an undamped arm: it adds back
+    only what the model's damping takes out. Without damping in the model
+    the port is returned unchanged.
+
+    Args:
+        builder: the builder.
+        control: the ``ArmControlPlant`` (its ``info`` has D).
+        state_port: the arm's [q, v] (2n) output port.
+        torque_port: the controller's joint torques (n) (N m).
+
+    Returns:
+        The output port to connect to the plant's actuation input.
+    """
+    damping = control.info.joint_damping_N_m_s_per_rad
+    if not np.any(damping):
+        return torque_port
+    joints = damping.size
+    gain = builder.AddNamedSystem(
+        "joint_damping_compensation",
+        MatrixGain(np.hstack((np.zeros((joints, joints)), np.diag(damping)))),
+    )
+    adder = builder.AddNamedSystem("actuation_with_damping_compensation", Adder(2, joints))
+    builder.Connect(state_port, gain.get_input_port())
+    builder.Connect(torque_port, adder.get_input_port(0))
+    builder.Connect(gain.get_output_port(), adder.get_input_port(1))
+    return adder.get_output_port()
 
 
 @dataclasses.dataclass
@@ -787,7 +833,12 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
     )
     builder.Connect(arm.robot_state_output_port, controller.get_input_port_estimated_state())
     builder.Connect(desired.get_output_port(), controller.get_input_port_desired_state())
-    builder.Connect(controller.get_output_port_control(), arm.robot_actuation_input_port)
+    builder.Connect(
+        add_joint_damping_compensation(
+            builder, control, arm.robot_state_output_port, controller.get_output_port_control()
+        ),
+        arm.robot_actuation_input_port,
+    )
     forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
     for index, obstacle in enumerate(arm.obstacles):
         builder.Connect(

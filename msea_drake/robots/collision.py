@@ -3,8 +3,8 @@
 Drake 1.51 computes the convex hull of every mesh collision geometry it
 registers with a SceneGraph, and only reads ``.obj``, ``.vtk`` and ``.gltf``
 files for that: ``Parser.AddModels`` on a plant connected to a SceneGraph
-refuses, e.g., example-robot-data's UR5 and xArm7 (``.stl`` collision meshes)
-and Kinova arm (``.dae``) with "MakeConvexHull only applies to .obj, .vtk, and
+refuses many published arm models, whose collision meshes are ``.stl`` or
+``.dae``, with "MakeConvexHull only applies to .obj, .vtk, and
 .gltf meshes". (A plant without a SceneGraph parses them, because nothing
 needs the hull then.) :func:`prepare_model_file` writes a copy of the model
 file whose refused collision meshes are replaced, per the ``collision``

@@ -19,7 +19,7 @@ Loading a third-party model:
   their convex hulls or to one fitted capsule per link
   (``robot.collision``, :mod:`msea_drake.robots.collision`), and cached
   outside the repository.
-- A URDF that welds itself to a ``world`` link (the UR and xArm files do)
+- A URDF that welds itself to a ``world`` link (many published ones do)
   is unwelded, so that ``base_position_m`` and ``base_rpy_rad`` place it;
   the file's own world joint pose is kept as the base's offset.
 - Every movable joint gets an actuator: the model's own transmissions where
@@ -465,6 +465,8 @@ class RobotModel:
         home_position_rad: (n,) q_home.
         tcp_frame: the TCP Frame (``tcp_frame`` or its offset frame).
         base_frame_name: the root link's name.
+        joint_damping_N_m_s_per_rad: (n,) the model's viscous joint damping
+            (URDF ``<dynamics damping>``), which the plant applies.
     """
 
     model_instance: object
@@ -475,6 +477,7 @@ class RobotModel:
     home_position_rad: np.ndarray
     tcp_frame: object
     base_frame_name: str
+    joint_damping_N_m_s_per_rad: np.ndarray
 
     @property
     def num_joints(self) -> int:
@@ -550,6 +553,9 @@ def robot_model_info(plant, model, config: RobotModelConfig) -> RobotModel:
         torque_limits_N_m=torque,
         home_position_rad=home,
         tcp_frame=tcp,
+        joint_damping_N_m_s_per_rad=np.array(
+            [float(joint.default_damping_vector()[0]) for joint in joints]
+        ),
         base_frame_name=next(
             plant.get_joint(index).child_body().name()
             for index in plant.GetJointIndices(model)

@@ -3,7 +3,13 @@
 name: arm
 duration_s: 6.0
 seed: 0
-robot:
+robot:                        # the arm: a model file plus these keys (docs/robots.md)
+  model: package://msea_drake/panda.urdf   # our own Panda (capsules, published inertias)
+  tcp_frame: panda_tcp        # 0.1034 m beyond the flange
+  base_position_m: [0.0, 0.0, 0.0]   # the table top is at this height
+  base_rpy_rad: [0.0, 0.0, 0.0]
+  home_position_rad: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]
+  collision: convex_hull      # for meshes Drake refuses (the Panda has capsules only)
   mass_kg: 3.0                # representative m_u: only the Remark 5 check reads it
   max_force_N: 100.0          # unused: F_m,u comes from the torque limits per tick
   max_jerk_m_per_s3: 6500.0   # Franka's Cartesian jerk limit (Stage II profile)
@@ -62,6 +68,8 @@ scene:
   friction_coefficient: 0.2
   robot_resolution_hint_m: 0.005   # rigid capsule meshes: 25 edges around the 2 cm finger
   human_resolution_hint_m: 0.01    # compliant capsule meshes (5 mm: same peaks, ~15 % slower)
+  table_size_m: [1.2, 1.2, 0.04]
+  table_center_xy_m: [0.3, 0.0]
 reference:                    # y sweep +-0.2 m, period 2 s (0.63 m/s at y = 0)
   center_m: [0.5, 0.0, 0.3]
   amplitude_m: [0.0, 0.2, -0.03]

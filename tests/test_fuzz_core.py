@@ -12,6 +12,7 @@ Examples are deterministic (the "msea" profile of conftest.py).
 import itertools
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -239,6 +240,35 @@ def test_laws_stay_finite_and_in_range(error, velocity, force):
     assert 0.0 <= b2 <= 200.0
     assert _finite(laws.impedance_force_N(k, b, error, velocity))
     assert _finite(laws.total_energy_J(1.0, k, error, velocity))
+
+
+@settings(max_examples=1000)
+@given(
+    mass=positive_float,
+    stiffness=finite_float,
+    error=finite_float,
+    velocity=finite_float,
+)
+def test_damping_laws_are_finite_for_any_effective_mass(mass, stiffness, error, velocity):
+    """Issue "Reliability and scale" item 2: m_u k beyond the float range.
+
+    b = 2 sqrt(m_u k) was +inf for m_u = 1.797e308 kg, k = 100 N/m (and the
+    controller latched it in its state); it is finite (2.7e155 N s/m).
+    """
+    b_crit = laws.critical_damping_N_s_per_m(mass, stiffness)
+    assert _finite(b_crit) and b_crit >= 0.0
+    if 1e-150 < mass < 1e150 and 1e-150 < stiffness < 1e150:
+        assert b_crit == pytest.approx(2.0 * math.sqrt(mass * stiffness), rel=1e-15)
+    b = laws.power_limited_damping_N_s_per_m(mass, stiffness, 0.5, error, velocity)
+    assert _finite(b) and b >= b_crit
+
+
+def test_critical_damping_of_the_reported_overflow():
+    # contact_axes [1.797e308, 100, 0, -1.5, 1.0]: m_u = 1.797e308 kg.
+    assert laws.critical_damping_N_s_per_m(1.797e308, 100.0) == pytest.approx(
+        2.0 * math.sqrt(1.797e308) * 10.0, rel=1e-15
+    )
+    assert laws.critical_damping_N_s_per_m(1.7e308, 1.7e308) == 1.7976931348623157e308
 
 
 # ------------------------------------------------------------------- tank

@@ -181,3 +181,31 @@ def test_stage_fsm_with_an_extreme_axis_acceleration(max_force_N, velocity, acce
     assert _all_finite(system, context)
     assert system.GetOutputPort("safety_metric_m").Eval(context)[0] < 0.0
     assert system.GetOutputPort("stage").Eval(context)[0] == 2.0
+
+
+@pytest.mark.parametrize("name", list(CORES))
+def test_controller_damping_stays_finite_for_a_huge_effective_mass(name):
+    """Issue "Reliability and scale" item 2: m_u k overflowed 2 sqrt(m_u k).
+
+    contact_axes [1.797e308, 100, 0, -1.5, 1.0] in Stage II gave
+    damping_N_s_per_m = +inf in the output and the telemetry, and the inf
+    stayed in the state for the next ticks (the blend floor of a switch
+    reads it). Every tick, with that axis and afterwards, is finite.
+    """
+    system = TankImpedanceController(CORES[name])
+    context = system.CreateDefaultContext()
+    axes = [[1.797e308, 100.0, 0.0, -1.5, 1.0]] * 3 + [[ROBOT.mass_kg, 100.0, 0.0, 0.5, 1.0]] * 3
+    stages = [2.0, 2.0, 3.0, 3.0, 1.0, 1.0]
+    for k, (axis, stage) in enumerate(zip(axes, stages, strict=True)):
+        context.SetTime(1e-3 * k)
+        system.GetInputPort("contact_axes").FixValue(context, axis)
+        decision = [0.0] * len(DECISION_FIELDS)
+        decision[0] = stage
+        decision[DECISION_FIELDS.index("available_distance_m")] = 1.0
+        system.GetInputPort("decision").FixValue(context, decision)
+        assert _all_finite(system, context), k
+        _update(system, context)
+        state = context.get_discrete_state()
+        for group in range(state.num_groups()):
+            assert np.all(np.isfinite(state.get_vector(group).get_value())), (k, group)
+        assert _all_finite(system, context), k

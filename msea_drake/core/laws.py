@@ -113,8 +113,17 @@ def energy_limited_stiffness_N_per_m(
 
 
 def critical_damping_N_s_per_m(mass_kg: float, stiffness_N_per_m: float) -> float:
-    """Critical damping b = 2 sqrt(m k), eq. (13), in N s/m."""
-    return 2.0 * math.sqrt(mass_kg * max(stiffness_N_per_m, 0.0))
+    """Critical damping b = 2 sqrt(m k), eq. (13), in N s/m.
+
+    Evaluated as 2 sqrt(m) sqrt(k), so that an m k beyond the float range
+    (an effective mass m_u ~ 1e308 kg along a near-singular arm axis) does
+    not overflow to +inf; where even that exceeds the largest float (m and k
+    both ~ 1e308) b saturates there. Finite for finite m >= 0, k.
+    """
+    damping = 2.0 * (math.sqrt(mass_kg) * math.sqrt(max(stiffness_N_per_m, 0.0)))
+    if damping <= _LARGEST_FINITE:
+        return damping
+    return _LARGEST_FINITE
 
 
 def power_limited_damping_N_s_per_m(
@@ -145,7 +154,9 @@ def power_limited_damping_N_s_per_m(
             bound m / T_R.
 
     Returns:
-        b in N s/m.
+        b in N s/m: finite for finite inputs (an overflowing k (x_V - x_R)
+        xdot_R saturates b at the largest float, more damping, the safe
+        side), never NaN.
     """
     damping = critical_damping_N_s_per_m(mass_kg, stiffness_N_per_m)
     velocity_sq = velocity_m_per_s * velocity_m_per_s
@@ -153,6 +164,8 @@ def power_limited_damping_N_s_per_m(
         spring_power_W = stiffness_N_per_m * error_m * velocity_m_per_s
         if spring_power_W - damping * velocity_sq > power_limit_W:
             damping = (spring_power_W - power_limit_W) / velocity_sq
+            if not damping <= _LARGEST_FINITE:
+                damping = _LARGEST_FINITE  # +inf (an overflowed spring power)
     return min(damping, max_damping_N_s_per_m)
 
 

@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out/paper
 
-.PHONY: setup paper test test-latest lint format benchmark clean
+.PHONY: setup paper test test-latest lint format docs benchmark clean
 
 setup: $(VENV)/.installed
 
@@ -34,6 +34,10 @@ lint: setup
 format: setup
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
+
+# Rerun the paper scenario and rewrite the generated tables of README.md and docs/*.md.
+docs: setup
+	$(BIN)/python -m msea_drake.doc_tables --update-readme --update-docs
 
 benchmark: setup
 	$(BIN)/python benchmarks/core_tick.py

@@ -6,11 +6,11 @@
   set of runs (e.g. MSEA with k_M = k_0 in ``docs/parameters.md``).
 - :func:`write_figures`: one figure per quantity (PNG and PDF) and
   ``paper_figures`` with the five panels stacked like Figs. 8-12.
-- ``python -m msea_drake.report --update-readme --update-docs`` reruns the
-  scenario and rewrites the generated blocks of README.md and docs/*.md (the
-  text between ``<!-- NAME:start -->`` and ``<!-- NAME:end -->``);
-  ``--check`` only reports stale blocks. ``tests/test_docs.py`` fails when a
-  block differs from the current output.
+
+The tables and figures are rendered from results only; rerunning the
+scenario and rewriting the generated blocks of README.md and docs/*.md is
+:mod:`msea_drake.doc_tables` (``python -m msea_drake.doc_tables
+--update-readme --update-docs``).
 
 Sign convention: the plant reports the interaction force on the robot along
 +x, which is <= 0 (the obstacle on the right pushes back). Eq. (2) defines
@@ -18,10 +18,8 @@ F_I = k_m (x_R - x_O) >= 0, the magnitude; the figures plot that (as the
 axis label says).
 """
 
-import argparse
 import dataclasses
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -576,52 +574,6 @@ def iso_regions_table_markdown() -> str:
     return "\n".join(lines)
 
 
-# ------------------------------------------------------- generated blocks
-
-
-def _markers(name: str) -> tuple[str, str]:
-    return f"<!-- {name}:start -->", f"<!-- {name}:end -->"
-
-
-def marked_block(text: str, name: str) -> str:
-    """The text between ``<!-- name:start -->`` and ``<!-- name:end -->`` (stripped).
-
-    Raises:
-        ValueError: if the markers are missing.
-    """
-    start, end = _markers(name)
-    match = re.search(re.escape(start) + r"\n(.*?)\n?" + re.escape(end), text, re.DOTALL)
-    if match is None:
-        raise ValueError(f"no block {name!r}: the markers {start} ... {end} are missing")
-    return match.group(1).strip("\n")
-
-
-def replace_marked_block(text: str, name: str, block: str) -> str:
-    """``text`` with the named block replaced by ``block``.
-
-    Raises:
-        ValueError: if the markers are missing.
-    """
-    marked_block(text, name)  # raises without markers
-    start, end = _markers(name)
-    pattern = re.escape(start) + r".*?" + re.escape(end)
-    return re.sub(pattern, lambda _: f"{start}\n{block}\n{end}", text, count=1, flags=re.DOTALL)
-
-
-def run_msea(scenario) -> dict:
-    """Runs MSEA on a scenario and returns its metrics (as in ``summary.json``)."""
-    from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
-    from msea_drake.metrics import run_metrics
-
-    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
-    return run_metrics(log, scenario.robot.control_period_s)
-
-
-def same_stiffness_changes(scenario) -> dict:
-    """Scenario values giving MSEA the free-motion stiffness k_M = k_0 of IC."""
-    return {"msea.free_motion_stiffness_N_per_m": scenario.msea.contact_stiffness_N_per_m}
-
-
 def stiffness_table_markdown(summary: dict, same_stiffness_metrics: dict, scenario) -> str:
     """IC, SEA, MSEA and MSEA with k_M = k_0 side by side."""
     controllers = summary["controllers"]
@@ -635,48 +587,6 @@ def stiffness_table_markdown(summary: dict, same_stiffness_metrics: dict, scenar
             (f"MSEA, k_M = k_0 = {k_0:g} N/m", same_stiffness_metrics),
         ]
     )
-
-
-def option_rows(scenario, default_metrics: dict | None = None) -> list:
-    """(label, changes, metrics) of MSEA under every reading of INTERPRETATION_OPTIONS.
-
-    Args:
-        scenario: the base scenario.
-        default_metrics: the MSEA metrics of ``scenario`` if already run.
-    """
-    rows = []
-    for label, changes in INTERPRETATION_OPTIONS:
-        if not changes and default_metrics is not None:
-            metrics = default_metrics
-        else:
-            metrics = run_msea(scenario.with_values(changes))
-        rows.append((label, changes, metrics))
-    return rows
-
-
-def generated_blocks(summary: dict, scenario, *, same_stiffness_metrics=None, options=None) -> dict:
-    """Every generated block, by file (relative to the repository) and block name.
-
-    Args:
-        summary: ``summary.json`` of IC, SEA and MSEA on ``scenario``.
-        scenario: the scenario the summary was run on.
-        same_stiffness_metrics: MSEA metrics with k_M = k_0 (run if None).
-        options: :func:`option_rows` (run if None).
-    """
-    if same_stiffness_metrics is None:
-        same_stiffness_metrics = run_msea(scenario.with_values(same_stiffness_changes(scenario)))
-    if options is None:
-        options = option_rows(scenario, summary["controllers"]["MSEA"])
-    return {
-        "README.md": {"paper-table": results_table_markdown(summary)},
-        "docs/parameters.md": {
-            "paper-parameters-table": paper_parameters_table_markdown(scenario),
-            "parameters-table": parameters_table_markdown(scenario),
-            "stiffness-table": stiffness_table_markdown(summary, same_stiffness_metrics, scenario),
-            "iso-regions-table": iso_regions_table_markdown(),
-        },
-        "docs/interpretation.md": {"options-table": options_table_markdown(options)},
-    }
 
 
 # ---------------------------------------------------------------- figures
@@ -921,90 +831,9 @@ def write_figures(logs: dict, summary: dict, out_dir, scenario, formats=FIGURE_F
     return paths
 
 
-# ---------------------------------------------------------------- command line
-
-
-def _repository_root() -> Path:
-    return Path(__file__).resolve().parents[1]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m msea_drake.report``: regenerate or check the generated doc blocks."""
-    parser = argparse.ArgumentParser(
-        prog="python -m msea_drake.report",
-        description=(
-            "Rerun the paper scenario and rewrite the generated tables of README.md "
-            "(--update-readme) and docs/*.md (--update-docs), or report stale ones (--check)."
-        ),
-    )
-    parser.add_argument("--update-readme", action="store_true", help="rewrite README.md's table")
-    parser.add_argument(
-        "--update-docs", action="store_true", help="rewrite the tables of docs/*.md"
-    )
-    parser.add_argument(
-        "--check", action="store_true", help="exit 1 if a block differs (writes nothing)"
-    )
-    parser.add_argument(
-        "--summary",
-        type=Path,
-        default=None,
-        help="an existing summary.json for the README table (default: run the scenario)",
-    )
-    parser.add_argument(
-        "--root", type=Path, default=_repository_root(), help="the repository folder"
-    )
-    args = parser.parse_args(argv)
-    if not (args.update_readme or args.update_docs or args.check):
-        parser.error("give --update-readme, --update-docs and/or --check")
-
-    import json
-
-    from msea_drake.scenario import load_scenario
-
-    scenario = load_scenario()
-    if args.summary is not None:
-        summary = json.loads(args.summary.read_text())
-    else:
-        from msea_drake.paper import run_paper
-
-        summary = run_paper(
-            scenario,
-            Path(args.root) / "out" / "report",
-            replay=False,
-            figures=False,
-            printer=lambda *_: None,
-        ).summary
-    wanted = set()
-    if args.update_readme or args.check:
-        wanted.add("README.md")
-    if args.update_docs or args.check:
-        wanted |= {"docs/parameters.md", "docs/interpretation.md"}
-    if wanted == {"README.md"}:
-        blocks = {"README.md": {"paper-table": results_table_markdown(summary)}}
-    else:
-        blocks = generated_blocks(summary, scenario)
-    stale = []
-    for relative, named in blocks.items():
-        if relative not in wanted:
-            continue
-        path = Path(args.root) / relative
-        text = path.read_text()
-        new_text = text
-        for name, block in named.items():
-            new_text = replace_marked_block(new_text, name, block)
-        if new_text != text:
-            stale.append(relative)
-            if not args.check:
-                path.write_text(new_text)
-                print(f"updated {relative}")
-    if args.check:
-        for relative in stale:
-            print(f"stale: {relative}")
-        return 1 if stale else 0
-    if not stale:
-        print("already up to date")
-    return 0
-
-
 if __name__ == "__main__":
+    # The command line moved to msea_drake.doc_tables (it runs the paper job,
+    # which imports this module); the old command keeps working.
+    from msea_drake.doc_tables import main
+
     sys.exit(main())

@@ -94,3 +94,35 @@ def test_limits_do_not_share_a_controller_colour(figures):
 def test_multi_panel_figure_has_the_papers_five_panels(figures):
     titles = [axis.get_title(loc="left") for axis in figures["paper_figures"].axes]
     assert [title.split(":")[0] for title in titles] == [f"Fig. {n}" for n in range(8, 13)]
+
+
+def test_report_renders_results_without_importing_the_jobs():
+    """report.py is tables and figures; the jobs import it, never the reverse."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, msea_drake.report; "
+        "print(sorted(m for m in ('msea_drake.paper', 'msea_drake.doc_tables', "
+        "'msea_drake.diagrams.one_dof') if m in sys.modules))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert result.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("module", ["msea_drake.doc_tables", "msea_drake.report"])
+def test_doc_tables_command_line_and_the_old_forwarding_one(module):
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", module, "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    assert "python -m msea_drake.doc_tables" in result.stdout
+    assert "--update-readme" in result.stdout and "--check" in result.stdout

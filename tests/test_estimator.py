@@ -77,9 +77,9 @@ def test_line_fit_three_sigma_bound_and_unbiased_speed(signal):
     estimates, true_m, closing_true = _run_stream(distance_fn, rate_fn, params, seed=11)
     fraction_below = float(np.mean(estimates[:, 0] <= true_m))
     print(f"{signal}: fraction d_S <= true distance = {fraction_below:.5f}")
-    # Eq. (11) promises 99.7 %; the brief's acceptance bound is 99 %. With the
-    # noise floor the theory gives 1 - 5e-5 for a straight line.
-    assert fraction_below >= 0.99
+    # Eq. (11) promises 99.7 % (3 sigma); with the noise floor the theory
+    # gives 1 - 5e-5 for a straight line (measured: 1.0 on every signal).
+    assert fraction_below >= 0.997
 
     full = estimates[:, 3] == params.window_size
     speed_error = estimates[full, 1] - closing_true[full]

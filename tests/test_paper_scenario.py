@@ -26,7 +26,7 @@ def summary(paper_result):
 
 
 def test_contact_force_is_series_spring_times_penetration(logs, paper_scenario):
-    """Eqs. (2)-(3): F_I = -k_m (x_R - x_O) in contact, within 2 %.
+    """Eqs. (2)-(3): F_I = -k_m (x_R - x_O) in contact, within 0.5 %.
 
     Drake's discrete contact is implicit: the force applied over the step
     [t_k, t_k+1] is k_m times the penetration at t_k+1, and the plant (with
@@ -44,8 +44,11 @@ def test_contact_force_is_series_spring_times_penetration(logs, paper_scenario):
             assert not np.any(deep) and np.all(force == 0.0), name
             continue
         assert np.count_nonzero(deep) > 100, name
+        # Measured: at most 1.6e-3 relative (IC; the contact's small
+        # Hunt-Crossley dissipation); 5e-3 leaves 3x margin and catches a
+        # 10x larger dissipation.
         np.testing.assert_allclose(
-            force[deep], -k_m * penetration_end[deep], rtol=0.02, err_msg=name
+            force[deep], -k_m * penetration_end[deep], rtol=5e-3, err_msg=name
         )
         # No force without penetration (eq. 2); F_I pushes back (<= 0).
         apart = (penetration_end < -1e-3) & (penetration[:-1] < -1e-3)
@@ -88,18 +91,19 @@ def _integrate_ic(scenario, duration_s, dt_s=1e-4):
 
 
 def test_ic_matches_independent_integration(logs, paper_scenario):
-    """The Drake IC run equals a numpy RK4 of eqs. (1), (2), (4) within 2 %."""
+    """The Drake IC run equals a numpy RK4 of eqs. (1), (2), (4) within 0.2 %."""
     log = logs["IC"]
     times, xs, forces = _integrate_ic(paper_scenario, log.time_s[-1])
     x_reference = np.interp(log.time_s, times, xs)
-    # 2 % of the motion's amplitude (max |x_R| ~ 2 m): the 1 ms zero-order
+    # 0.2 % of the motion's amplitude (max |x_R| ~ 2 m): the 1 ms zero-order
     # hold of the sampled controller differs from the continuous law by
-    # O(dt) ~ 1e-3 relative.
+    # O(dt) ~ 1e-3 relative. Measured: 3.9e-4 for the position, 3.8e-4 for
+    # the peak force (5x margin).
     amplitude = np.max(np.abs(xs))
-    assert np.max(np.abs(log.robot_position_m - x_reference)) <= 0.02 * amplitude
+    assert np.max(np.abs(log.robot_position_m - x_reference)) <= 2e-3 * amplitude
     peak_drake = np.max(np.abs(log.interaction_force_N))
     peak_numpy = np.max(np.abs(forces))
-    assert peak_drake == pytest.approx(peak_numpy, rel=0.02)
+    assert peak_drake == pytest.approx(peak_numpy, rel=2e-3)
 
 
 def test_msea_halves_the_peak_force_of_ic(summary):
@@ -122,9 +126,33 @@ def test_msea_tracks_better_than_sea_and_ic_outside_contact(summary):
     assert msea <= 1.0 * controllers["IC"]["tracking_rmse_free_m"]
 
 
-def test_msea_energy_in_stage3_respects_safe_energy(summary, paper_scenario):
+# Stage III energy bound: E_SAFE plus rounding. Measured on the paper
+# scenario: 1.0000000000000002 J for E_SAFE = 1 J (eq. 20 caps k exactly).
+ENERGY_ROUNDING_J = 1e-9
+
+
+def stage3_energy_J(log, mass_kg: float) -> np.ndarray:
+    """E_tot of eq. (5) in every logged Stage III sample, from the log.
+
+    1/2 m v^2 + 1/2 k (x_V - x_R)^2 with the plant's position and velocity
+    and the logged reference; k is the applied stiffness (telemetry: the
+    log has no other record of it), not the controller's own E_tot.
+    """
+    in_stage3 = np.rint(log.telemetry["applied_stage"]) == 3
+    velocity = log.robot_velocity_m_per_s[in_stage3]
+    error = (log.reference_position_m - log.robot_position_m)[in_stage3]
+    stiffness = log.telemetry["stiffness_N_per_m"][in_stage3]
+    return 0.5 * mass_kg * velocity**2 + 0.5 * stiffness * error**2
+
+
+def test_msea_energy_in_stage3_respects_safe_energy(summary, logs, paper_scenario):
     safe_energy = paper_scenario.msea.safe_energy_J
-    assert summary["controllers"]["MSEA"]["max_energy_stage3_J"] <= 1.05 * safe_energy
+    energy = stage3_energy_J(logs["MSEA"], paper_scenario.robot.mass_kg)
+    assert energy.size > 1000
+    assert energy.max() <= safe_energy + ENERGY_ROUNDING_J
+    assert summary["controllers"]["MSEA"]["max_energy_stage3_J"] <= (
+        safe_energy + ENERGY_ROUNDING_J
+    )
 
 
 def test_each_contact_visits_stages_without_chattering(summary, logs):
@@ -164,6 +192,30 @@ def test_tank_never_below_floor_and_no_nan(summary, logs, paper_scenario):
     for name, log in logs.items():
         for values in (*log.telemetry.values(), *log.metric.values()):
             assert np.all(np.isfinite(values)), name
+
+
+def test_drained_tank_holds_its_floor(paper_scenario):
+    """A tank that runs dry: the eq. (23) gate must hold H >= eps.
+
+    On the paper scenario the tank never comes near its floor (min 12.3 J
+    against eps = 0.1 J), so the check above cannot fail there. With
+    s(0) = 0.5, H(0) = 0.125 J, the first contact drains it to the floor
+    (measured: about 10^4 ticks within 1 mJ of eps, minimum exactly eps).
+    """
+    from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
+    from msea_drake.metrics import run_metrics
+
+    scenario = paper_scenario.with_values({"msea.initial_tank_state": 0.5})
+    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
+    metrics = run_metrics(log, PERIOD_S)
+    floor_J = scenario.msea.min_tank_energy_J
+    tank_J = log.telemetry["tank_energy_J"]
+    assert np.count_nonzero(tank_J < floor_J + 1e-3) > 1000  # the floor is reached
+    assert tank_J.min() >= floor_J
+    assert metrics["min_tank_energy_J"] >= floor_J
+    assert stage3_energy_J(log, scenario.robot.mass_kg).max() <= (
+        scenario.msea.safe_energy_J + ENERGY_ROUNDING_J
+    )
 
 
 SUMMARY_FIELDS = (
@@ -251,11 +303,14 @@ def test_literal_options_keep_the_safety_claims(changes, paper_scenario, summary
     from msea_drake.metrics import run_metrics
 
     scenario = paper_scenario.with_values(changes)
-    metrics = run_metrics(simulate(build_one_dof_diagram(scenario, "MSEA")), PERIOD_S)
+    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
+    metrics = run_metrics(log, PERIOD_S)
     assert metrics["all_finite"]
     ic_peak = summary["controllers"]["IC"]["peak_interaction_force_N"]
     # The paper's claim (<= 0.5 x IC) is made for the default reading; the
     # literal ones must still stay well below IC (measured: 0.36-0.49 x IC).
     assert metrics["peak_interaction_force_N"] <= 0.6 * ic_peak
-    assert metrics["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J
+    energy = stage3_energy_J(log, scenario.robot.mass_kg)
+    assert energy.size > 1000
+    assert energy.max() <= scenario.msea.safe_energy_J + ENERGY_ROUNDING_J
     assert metrics["min_tank_energy_J"] >= scenario.msea.min_tank_energy_J

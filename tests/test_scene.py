@@ -99,13 +99,15 @@ def test_static_push_force_is_series_stiffness_times_penetration(stiffness_N_per
     assert series_stiffness_N_per_m(k_R, k_O) == pytest.approx(stiffness_N_per_m, rel=1e-12)
 
     penetration_m = x_R[-1] - x_O[-1]
-    # Eq. (2) with the obstacle pushing back: F_I = -k_m (x_R - x_O). The 2 %
-    # tolerance is the lead's contract; measured agreement is ~1e-9.
-    assert force_N[-1] == pytest.approx(-stiffness_N_per_m * penetration_m, rel=0.02)
+    # Eq. (2) with the obstacle pushing back: F_I = -k_m (x_R - x_O).
+    # Measured agreement ~8e-10 relative (at rest the small dissipation
+    # adds nothing); 1e-6 leaves three orders of margin.
+    assert force_N[-1] == pytest.approx(-stiffness_N_per_m * penetration_m, rel=1e-6)
     assert force_N[-1] == pytest.approx(-push_force_N, rel=0.02)
     # Steady state: the whole last 0.5 s within 1e-4 N of -20 N.
     assert np.max(np.abs(force_N[-500:] + push_force_N)) < 1e-4
-    assert scene.robot_position_m(context) == pytest.approx(x_R[-1], abs=1e-2)
+    # The scene's accessor reads the same plant state the logger sampled last.
+    assert scene.robot_position_m(context) == x_R[-1]
 
 
 def test_impact_force_follows_contact_law_at_every_step():

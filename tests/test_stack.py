@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from test_paper_scenario import ENERGY_ROUNDING_J, stage3_energy_J
 
 from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
@@ -77,11 +78,19 @@ def test_two_obstacles_the_critical_one_drives_the_stages(paper_scenario):
     )[0]
     assert critical == 1
     log = simulate(built)
-    assert log.robot_position_m.max() < 1.2 + 0.5  # stopped by the static obstacle
+    # Stopped by the static obstacle: the penetration stays below
+    # sqrt(2 E_SAFE / k_m) = 0.141 m, a contact spring holding all of E_SAFE
+    # (measured: 0.065 m), plus 1 cm for the sampled log.
+    safe_energy_J = scenario.msea.safe_energy_J
+    k_m = scenario.contact.stiffness_N_per_m
+    penetration_m = log.robot_position_m.max() - 1.2
+    assert 0.0 < penetration_m < math.sqrt(2.0 * safe_energy_J / k_m) + 0.01
     stage = log.telemetry["applied_stage"]
     assert 3 in stage
-    energy = log.telemetry["total_energy_J"][stage == 3]
-    assert energy.max() <= 1.05 * scenario.msea.safe_energy_J
+    # E_tot recomputed from the log (the critical axis is +x, as x_V's).
+    energy = stage3_energy_J(log, scenario.robot.mass_kg)
+    assert energy.size > 100
+    assert energy.max() <= safe_energy_J + ENERGY_ROUNDING_J
     assert all(math.isfinite(v) for v in log.interaction_force_N)
 
 

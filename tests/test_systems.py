@@ -299,7 +299,9 @@ def test_tank_takes_no_work_across_a_switch_of_axis():
     simulator.AdvanceTo(0.0125)
     moved = system.GetOutputPort("telemetry").Eval(context)
     work_J = after_switch[force] * 0.001
-    assert before[tank] - moved[tank] == pytest.approx(work_J, rel=0.05)
+    # The exact work of the held force (measured: 1.5e-13 relative, rounding
+    # of the tank's difference of two ~12.5 J levels).
+    assert before[tank] - moved[tank] == pytest.approx(work_J, rel=1e-9)
 
 
 def test_controller_nan_state_gives_zero_force():

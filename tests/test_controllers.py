@@ -621,3 +621,34 @@ def test_default_stage2_ramp_target_is_the_handover_stiffness_moving_away_too():
     handover = controller.handover_stiffness_N_per_m(MASS, error_m, -0.5)
     assert handover < 0.5 * controller.params.contact_stiffness_N_per_m
     assert output.stiffness_N_per_m == pytest.approx(handover, rel=1e-12)
+
+
+@pytest.mark.parametrize("gap_m", [0.05, 0.1, 0.3])
+def test_tank_gate_holds_the_floor_when_the_robot_starts_from_rest(gap_m):
+    """The issue-8 gate's a_m T_R^2 term, in closed loop.
+
+    The robot rests in Stage III with its reference gap_m ahead and the tank
+    1 uJ above its floor. At v = 0 the draw predicted from the velocity
+    alone, F v T_R, is 0, yet over the period the force itself accelerates
+    the robot along it (dx = v T_R + a T_R^2 on the semi-implicit plant), so
+    without the a_m T_R^2 term the full force passes and the exact work
+    of the held force takes H below eps. With it, H never goes below eps.
+    """
+    eps = 0.1
+    params = MseaParams(initial_tank_state=math.sqrt(2.0 * (eps + 1e-6)), min_tank_energy_J=eps)
+    controller = MseaController(ROBOT, params)
+    state = controller.initial_state()
+    position, velocity = 0.0, 0.0
+    tank_J = params.initial_tank_state**2 / 2.0
+    for k in range(500):
+        inputs = slider_input(ROBOT, k * PERIOD, position, velocity, gap_m, 3, math.inf)
+        state, output = controller.step(state, inputs)
+        assert output.tank_energy_J >= eps, k
+        velocity += output.force_N / MASS * PERIOD
+        new_position = position + velocity * PERIOD
+        # The exact work of the zero-order-held force, independently of the
+        # controller's own accounting.
+        tank_J = min(tank_J - output.force_N * (new_position - position), params.tank_capacity_J)
+        assert tank_J >= eps - 1e-15, k
+        position = new_position
+    assert position > 0.0  # the gate let some force through

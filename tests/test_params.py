@@ -176,7 +176,25 @@ def test_out_of_range_parameter_is_refused(cls, kwargs, name):
     ],
 )
 def test_boundary_values_are_accepted(kwargs):
-    MseaParams(**kwargs)
+    params = MseaParams(**kwargs)
+    for name, value in kwargs.items():
+        assert getattr(params, name) == value, name
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"contact_stiffness_N_per_m": 400.001},  # k_0 > k_M
+        {"safe_energy_J": 10.0},  # E_SAFE = E_max
+        {"min_tank_energy_J": 12.5},  # eps = H(0)
+        {"max_tank_energy_J": 12.499},  # H_max < H(0)
+        {"min_braking_time_s": -1e-9},
+    ],
+)
+def test_values_just_past_the_boundaries_are_refused(kwargs):
+    # The other side of each accepted boundary above: the check is real.
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        MseaParams(**kwargs)
 
 
 def test_window_size_two_is_accepted():
@@ -188,9 +206,15 @@ def test_window_size_two_is_accepted():
 
 
 def test_remark_5_accepts_a_slow_reference():
-    # Section V: max |xdot_V| = 2 m/s, 1/2 m v^2 = 2 J < E_max = 10 J.
-    MseaParams().check_reference_speed(1.0, 2.0)
-    MseaParams().check_reference_speed(1.0, -2.0)  # the sign does not matter
+    # Section V: max |xdot_V| = 2 m/s, 1/2 m v^2 = 2 J < E_max = 10 J; and
+    # just below the limit sqrt(2 E_max / m) = sqrt(20) m/s (the refusal at
+    # exactly that speed is tested below, so this is the boundary's other
+    # side). A check that refused every speed would fail here.
+    params = MseaParams()
+    for speed in (2.0, -2.0, 0.0, math.nextafter(math.sqrt(20.0), 0.0)):
+        assert params.check_reference_speed(1.0, speed) is None, speed
+    # The limit scales with the mass: 2 kg at sqrt(10) - ulp m/s passes.
+    assert params.check_reference_speed(2.0, math.nextafter(math.sqrt(10.0), 0.0)) is None
 
 
 @pytest.mark.parametrize("speed", [math.sqrt(20.0), 5.0, -5.0])

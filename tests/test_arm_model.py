@@ -1,6 +1,7 @@
 """urdf/panda.urdf: loads offline, matches the published kinematics, limits and masses."""
 
 import math
+import os
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
@@ -138,7 +139,12 @@ def test_collision_capsules_and_tcp_frame():
 def test_mesh_visuals_when_example_robot_data_is_installed():
     mesh_directory = panda_mesh_directory()
     if mesh_directory is None:
-        pytest.skip("optional package example-robot-data is not installed")
+        message = "optional package example-robot-data is not installed"
+        # As tests/browser.py's require_browser: under CI=true (whose image
+        # installs the extras) a missing optional part is an error.
+        if os.environ.get("CI") == "true":
+            pytest.fail(message + " (CI=true: a missing optional part is an error)")
+        pytest.skip(message)
     text = panda_urdf_text(mesh_directory)
     plant = MultibodyPlant(0.0)
     Parser(plant).AddModelsFromString(text, "urdf")

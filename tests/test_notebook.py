@@ -1,11 +1,26 @@
 """examples/tutorial.ipynb runs top to bottom (shortened) in a fresh Jupyter kernel."""
 
+import importlib
+import os
 import pathlib
 
 import pytest
 
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
+
+def _require(module_name: str):
+    """importorskip, except under CI=true, where a missing extra is an error
+    (as tests/browser.py's require_browser does for the browser)."""
+    try:
+        return importlib.import_module(module_name)
+    except ImportError:
+        message = f"optional package {module_name!r} is not installed"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message + " (CI=true: a missing optional part is an error)", pytrace=False)
+        pytest.skip(message, allow_module_level=True)
+
+
+nbformat = _require("nbformat")
+nbclient = _require("nbclient")
 
 NOTEBOOK = pathlib.Path(__file__).resolve().parents[1] / "examples" / "tutorial.ipynb"
 # Long enough for the first approach to reach Stage II and contact (t ~ 1.2 s).

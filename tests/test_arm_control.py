@@ -94,7 +94,7 @@ def test_msea_halves_the_peak_force_and_the_closing_speed(runs):
 def test_msea_stage3_energy_along_u_stays_at_e_safe(runs, scenario):
     msea = metrics_of(runs, "MSEA")
     assert msea["stage_time_s"]["III"] > 0.1
-    assert msea["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J
+    assert msea["max_energy_stage3_J"] <= scenario.msea.safe_energy_J + 1e-9
 
 
 def test_msea_free_motion_tracking_beats_ic_and_sea(runs):

@@ -1,4 +1,4 @@
-"""The arm job: IC, SEA and MSEA on the 7-DOF Panda with a human hand and forearm.
+"""The arm job: IC, SEA and MSEA on an arm (default our Panda) with a human hand and forearm.
 
 ``run_arm(...)`` is what ``msea-drake arm`` calls. It simulates the arm
 scenario (``msea_drake/scenarios/arm.yaml``) once per controller in the
@@ -15,7 +15,8 @@ table and writes into the output folder:
   ``effective_mass_at_contact_kg`` (m_u at that touch) and ``contacts``:
   per contact the obstacle and ISO/TS 15066 body region hit, its transient
   force limit, whether the peak respected it, and the impact model's
-  prediction (:func:`analyse_contact`);
+  prediction (:func:`analyse_contact`); ``fault_latched`` (the
+  ArmTaskController met a non-finite input and commanded its safe action);
 - figures (PNG): TCP tracking error, contact force, energy along u with
   E_max and E_SAFE, k and b along u, d and its parts, MSEA's stages shaded;
 - ``replay.html``: a self-contained Meshcat replay of the MSEA run (capsule
@@ -245,6 +246,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             and np.isfinite(log.robot_position_rad).all()
             and np.isfinite(force).all()
         ),
+        "fault_latched": bool(np.any(log.fault > 0.5)),
         "wall_time_s": float(log.wall_time_s),
         "sim_time_s": float(time_s[-1] - time_s[0]),
         "controller_ticks_per_step": log.ticks / log.steps if log.steps else None,

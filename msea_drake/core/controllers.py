@@ -577,13 +577,41 @@ class MseaController(_ControllerBase):
             return self.collision_expected_step(state, inputs, error)
         return self.at_contact_step(state, inputs, error)
 
+    def free_motion_energy_limit_J(self, separation_m: float, error_m: float) -> float:
+        """The Stage I energy limit of eq. (12) at a perceived distance dbar.
+
+        E_max as printed when ``proximity_energy_range_m`` is 0, or when the
+        spring pulls the robot away from the obstacle (x_V - x < 0 along u:
+        its energy then brakes an approach). Otherwise Remark 5's
+        exteroception-adjusted E_I = E_SAFE + (E_max - E_SAFE)
+        min(1, dbar / range) (an extension; docs/interpretation.md). A NaN or
+        negative dbar reads as touching (E_SAFE), an infinite one as free.
+
+        Args:
+            separation_m: dbar = min(d_S, d_P) (m) of the critical obstacle.
+            error_m: x_V - x along u (m), positive toward the obstacle.
+
+        Returns:
+            The energy limit (J), in [E_SAFE, E_max].
+        """
+        params = self.params
+        range_m = params.proximity_energy_range_m
+        if range_m <= 0.0 or error_m < 0.0:
+            return params.max_energy_J
+        fraction = min(separation_m / range_m, 1.0) if separation_m > 0.0 else 0.0
+        return params.safe_energy_J + (params.max_energy_J - params.safe_energy_J) * fraction
+
     def free_motion_step(self, state: ControllerState, inputs: ControllerInput, error_m: float):
         """Stage I: eqs. (12)-(13), after the switch blend."""
         params = self.params
         mass = inputs.effective_mass_kg
         nominal = params.free_motion_stiffness_N_per_m
         stiffness = laws.energy_limited_stiffness_N_per_m(
-            nominal, params.max_energy_J, mass, error_m, inputs.velocity_m_per_s
+            nominal,
+            self.free_motion_energy_limit_J(inputs.separation_distance_m, error_m),
+            mass,
+            error_m,
+            inputs.velocity_m_per_s,
         )  # eq. (12)
         stiffness = min(stiffness, self._blend_cap(state, inputs.time_s, nominal))
         damping = laws.critical_damping_N_s_per_m(mass, stiffness)  # eq. (13)

@@ -127,6 +127,13 @@ class MseaParams:
             while the robot closes in, k_0 while it moves away: for an
             obstacle that retreats after a contact, as in Section V) or
             "contact_stiffness" (literal eq. 17: ramp to k_0).
+        proximity_energy_range_m: >= 0; 0 (default): Stage I keeps E_max
+            whatever the distance (eq. 12 as printed). > 0: Remark 5's
+            exteroception-adjusted limit, E_I = E_SAFE + (E_max - E_SAFE)
+            min(1, dbar / range): the energy Stage I may store falls
+            linearly to E_SAFE as the perceived distance dbar closes, so a
+            return to Stage I near a person cannot spring the robot back
+            into them (docs/interpretation.md, "Stage I near a person").
         switching: Remark 8 thresholds for the FSM.
     """
 
@@ -143,6 +150,7 @@ class MseaParams:
     stiffness_blend_time_s: float = 0.2
     braking_plan_mode: str = "exact"
     stiffness_ramp_target: str = "handover"
+    proximity_energy_range_m: float = 0.0
     switching: StageSwitchingParams = dataclasses.field(default_factory=StageSwitchingParams)
 
     def __post_init__(self):
@@ -179,6 +187,7 @@ class MseaParams:
         require_non_negative("stiffness_blend_time_s", self.stiffness_blend_time_s)
         require_choice("braking_plan_mode", self.braking_plan_mode, BRAKING_PLAN_MODES)
         require_choice("stiffness_ramp_target", self.stiffness_ramp_target, STIFFNESS_RAMP_TARGETS)
+        require_in_range("proximity_energy_range_m", self.proximity_energy_range_m, 0.0, 100.0)
         if not isinstance(self.switching, StageSwitchingParams):
             raise ValueError(
                 f"switching = {self.switching!r} is not allowed: it must be a StageSwitchingParams"

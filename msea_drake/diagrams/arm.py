@@ -403,6 +403,7 @@ def build_arm_diagram(
         "human_forces": force_hold.get_output_port(),
         "contact_axes": stack.contact_axes_output_port,
         "axis_state": scene.task.GetOutputPort("next_axis_state"),
+        "fault": scene.task.GetOutputPort("fault"),
     }
     loggers = {}
     for name, port in ports.items():
@@ -472,6 +473,8 @@ class ArmRunLog:
         plant_state: the whole plant's state (every model) (T columns).
         contact_axes: every obstacle's ``AXIS_FIELDS`` row (N, 5, T).
         axes: every obstacle's u (N, 3, T).
+        fault: the ArmTaskController's latched fault flag (T,): 1 once a
+            non-finite input made it command its safe action.
         obstacle_names: the obstacles' names.
         wall_time_s: the simulation's wall time (s).
         ticks: controller ticks computed in the run.
@@ -491,6 +494,7 @@ class ArmRunLog:
     plant_state: np.ndarray
     contact_axes: np.ndarray
     axes: np.ndarray
+    fault: np.ndarray
     obstacle_names: tuple
     wall_time_s: float
     ticks: int
@@ -600,6 +604,7 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
         plant_state=plant_state,
         contact_axes=axes_rows.reshape(count, 5, -1),
         axes=axis_state[count:].reshape(count, 3, -1),
+        fault=data("fault")[1][0],
         obstacle_names=tuple(obstacle.name for obstacle in built.scene.obstacles),
         wall_time_s=wall_time_s,
         ticks=ticks,

@@ -28,7 +28,10 @@ Human model (ISO/TS 15066's two-mass, one-spring transient contact):
   small (see ``urdf/obstacle.urdf`` for why that matters for SAP). The
   obstacles' state ports are in world coordinates.
 - The hand and forearm do not collide with each other; the robot does not
-  collide with itself (``CollisionFilterDeclaration().ExcludeWithin``).
+  collide with itself nor with the table it is mounted on
+  (``CollisionFilterDeclaration``: fitted capsules and hulls of a model's
+  base links would touch the table from the start). The human does collide
+  with the table.
 
 Contact (properties set with ``ProximityProperties`` in code):
 
@@ -901,7 +904,8 @@ def _set_contact_properties(
             human_ids.append(geometry_id)
 
     table_body = plant.GetBodyByName("table")
-    for geometry_id in plant.GetCollisionGeometriesForBody(table_body):
+    table_ids = plant.GetCollisionGeometriesForBody(table_body)
+    for geometry_id in table_ids:
         properties = _contact_material(config, config.table_point_stiffness_N_per_m)
         AddCompliantHydroelasticProperties(
             max(config.table_size_m), config.table_hydroelastic_modulus_Pa, properties
@@ -911,6 +915,12 @@ def _set_contact_properties(
     manager = scene_graph.collision_filter_manager()
     manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(robot_ids)))
     manager.Apply(CollisionFilterDeclaration().ExcludeWithin(GeometrySet(human_ids)))
+    # The table is the arm's mount: a model's collision geometry is often
+    # larger than the links (fitted capsules, hulls), and the links that sit
+    # on the table would touch it from the start.
+    manager.Apply(
+        CollisionFilterDeclaration().ExcludeBetween(GeometrySet(robot_ids), GeometrySet(table_ids))
+    )
     return tuple(robot_ids)
 
 

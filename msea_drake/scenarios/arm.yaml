@@ -51,6 +51,7 @@ msea:
   stiffness_blend_time_s: 0.2
   braking_plan_mode: exact
   stiffness_ramp_target: handover
+  proximity_energy_range_m: 0.0          # Stage I keeps E_max at any distance (eq. 12 as printed)
   switching:
     distance_margin_m: 0.02
     force_margin_N: 0.5

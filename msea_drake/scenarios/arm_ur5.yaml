@@ -10,3 +10,8 @@ robot:
   base_rpy_rad: [0.0, 0.0, 0.0]
   home_position_rad: [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]   # TCP above the table, down
   collision: convex_hull           # its STL collision meshes, as convex hulls
+msea:
+  # Remark 5's exteroception-adjusted E_max over the perception range d_P: without
+  # it the return to Stage I next to the hand springs this heavier arm back into
+  # it (docs/robots.md, "The catch-up after Stage II").
+  proximity_energy_range_m: 0.3

@@ -1,0 +1,148 @@
+"""The table of shipped robots in docs/robots.md, generated from their runs.
+
+``python -m msea_drake.robots.table`` runs IC, SEA and MSEA on every packaged
+arm scenario (``msea_drake/scenarios/arm*.yaml``; the third-party arms need
+the ``robots`` extra) and rewrites the marked block of docs/robots.md: one
+row per robot with its joint count, mass, m_u at the fastest contact, the
+peak forces and closing speeds of the three controllers, the free-motion
+TCP RMSE and the claims. ``--check`` only reports whether the block is
+current; ``--summaries DIR`` reads ``DIR/<scenario>/summary.json`` files
+(written by ``msea-drake arm --out DIR/<scenario>``) instead of running.
+About a minute per robot.
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+BLOCK_NAME = "robot-table"
+
+#: (claim, bound) as the issue states them; tests/test_robot_claims.py asserts
+#: the same bounds.
+CLAIM_BOUNDS = {
+    "msea_peak_force_over_ic": 0.5,
+    "msea_closing_speed_over_ic": 0.5,
+    "msea_stage3_energy_over_safe": 1.05,
+    "msea_free_rmse_over_ic": 1.0,
+}
+
+
+def robot_mass_kg(scenario) -> float:
+    """The arm's total mass (kg), from its model."""
+    from msea_drake.diagrams.arm_scene import make_arm_control_plant
+
+    control = make_arm_control_plant(scenario.robot.model_config())
+    plant = control.plant
+    return float(
+        sum(
+            plant.get_body(index).default_mass()
+            for index in plant.GetBodyIndices(control.robot_model)
+        )
+    )
+
+
+def claims_hold(claims: dict) -> dict:
+    """claim -> True / False / None (not evaluated), against ``CLAIM_BOUNDS``."""
+    held = {}
+    for name, bound in CLAIM_BOUNDS.items():
+        value = claims.get(name)
+        held[name] = None if value is None else bool(value <= bound)
+    sea = claims.get("msea_free_rmse_over_sea")
+    held["msea_free_rmse_over_sea"] = None if sea is None else bool(sea < 1.0)
+    return held
+
+
+def _cell(value, fmt: str) -> str:
+    return "-" if value is None else fmt.format(value)
+
+
+def robot_row(name: str, summary: dict, joints: int, mass_kg: float) -> str:
+    """One markdown row of the table."""
+    controllers = summary["controllers"]
+    ic, sea, msea = (controllers.get(key, {}) for key in ("IC", "SEA", "MSEA"))
+    claims = summary.get("claims") or {}
+    held = claims_hold(claims)
+    failed = [key for key, value in held.items() if value is False]
+    return (
+        "| "
+        + " | ".join(
+            [
+                f"`{name}`",
+                str(joints),
+                f"{mass_kg:.1f}",
+                _cell(msea.get("effective_mass_at_contact_kg"), "{:.2f}"),
+                " / ".join(
+                    _cell(c.get("peak_interaction_force_N"), "{:.1f}") for c in (ic, sea, msea)
+                ),
+                " / ".join(
+                    _cell(c.get("closing_speed_at_contact_m_per_s"), "{:.2f}")
+                    for c in (ic, sea, msea)
+                ),
+                " / ".join(_cell(c.get("tracking_rmse_free_m"), "{:.3f}") for c in (ic, sea, msea)),
+                _cell(claims.get("msea_stage3_energy_over_safe"), "{:.2f}"),
+                "all" if not failed else "fails: " + ", ".join(failed),
+            ]
+        )
+        + " |"
+    )
+
+
+TABLE_HEADER = (
+    "| scenario | joints | mass [kg] | m_u at contact [kg] | peak force IC / SEA / MSEA [N] "
+    "| closing speed IC / SEA / MSEA [m/s] | free TCP RMSE IC / SEA / MSEA [m] "
+    "| MSEA E_III / E_SAFE | claims |\n|---|---|---|---|---|---|---|---|---|"
+)
+
+
+def table(rows: list[str]) -> str:
+    """The markdown table."""
+    return "\n".join([TABLE_HEADER, *rows])
+
+
+def _summaries(names, folder: Path | None):
+    from msea_drake.arm_job import run_arm
+    from msea_drake.arm_scenario import load_arm_scenario
+
+    for name in names:
+        scenario = load_arm_scenario(name)
+        if folder is not None:
+            summary = json.loads((folder / Path(name).stem / "summary.json").read_text())
+        else:
+            import tempfile
+
+            with tempfile.TemporaryDirectory() as out:
+                summary = run_arm(
+                    scenario, Path(out), replay=False, figures=False, printer=lambda *_: None
+                ).summary
+        yield name, scenario, summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Regenerates (or checks) the robot table of docs/robots.md."""
+    from msea_drake.arm_scenario import packaged_arm_scenarios
+    from msea_drake.diagrams.arm_scene import make_arm_control_plant
+    from msea_drake.doc_tables import marked_block, replace_marked_block
+
+    parser = argparse.ArgumentParser(prog="python -m msea_drake.robots.table")
+    parser.add_argument("--check", action="store_true", help="only report a stale table")
+    parser.add_argument("--summaries", type=Path, default=None, help="read DIR/<name>/summary.json")
+    parser.add_argument("--docs", type=Path, default=Path("docs/robots.md"))
+    args = parser.parse_args(argv)
+    rows = []
+    for name, scenario, summary in _summaries(packaged_arm_scenarios(), args.summaries):
+        joints = make_arm_control_plant(scenario.robot.model_config()).info.num_joints
+        rows.append(robot_row(Path(name).stem, summary, joints, robot_mass_kg(scenario)))
+    block = table(rows)
+    text = args.docs.read_text()
+    if args.check:
+        stale = marked_block(text, BLOCK_NAME).strip() != block.strip()
+        print(f"{args.docs}: {'stale' if stale else 'current'}")
+        return 1 if stale else 0
+    args.docs.write_text(replace_marked_block(text, BLOCK_NAME, block))
+    print(f"wrote {args.docs}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,7 @@
+"""People as data: a person is a list of parts (docs/people.md).
+
+``msea_drake.humans.parts`` (pure Python): :class:`HumanPart`, a shape, a
+mass (default the ISO/TS 15066 region's effective mass), a body region and a
+motion; ``msea_drake.humans.regions``: every region of the one body-region
+table, those without a permitted contact included.
+"""

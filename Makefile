@@ -14,9 +14,10 @@ $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	@echo "make: upgrading pip"
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	@echo "make: installing msea_drake with drake, numpy, matplotlib and the test tools"
-	@echo "make: from PyPI (about a minute on the first run; pip prints nothing meanwhile)"
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@echo "make: installing msea_drake with drake, numpy, matplotlib, the test tools and the"
+	@echo "make: robots extra (UR5, xArm7 models) from PyPI (a minute or two on the first run;"
+	@echo "make: pip prints nothing meanwhile)"
+	$(BIN)/python -m pip install --quiet -e '.[test,robots]'
 	@echo "make: $(VENV) is ready"
 	touch $@
 
@@ -54,7 +55,7 @@ test-latest:
 	@echo "make: creating $(VENV_LATEST) with $(PYTHON_LATEST) and the newest drake"
 	$(PYTHON_LATEST) -m venv $(VENV_LATEST)
 	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade pip
-	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade drake -e '.[test]'
+	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade drake -e '.[test,robots]'
 	$(VENV_LATEST)/bin/python -c "import sys, importlib.metadata as m; print('make: python', sys.version.split()[0], 'drake', m.version('drake'))"
 	$(VENV_LATEST)/bin/pytest -q -ra
 

@@ -26,12 +26,12 @@ import time
 
 from pydrake.systems.analysis import Simulator
 
-from msea_drake.arm_scenario import load_arm_scenario
-from msea_drake.diagrams.arm import (
+from msea_drake.scenes.arm.diagram import (
     build_arm_cpp_reference_diagram,
     build_arm_diagram,
     simulate_arm,
 )
+from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.summary_json import drake_version
 
 

@@ -49,9 +49,9 @@ import time
 from pathlib import Path
 
 from msea_drake.campaign.engine import records_equal, run_samples, start_local_cluster
-from msea_drake.campaign.one_dof import DEFAULT_SPREAD, run_sample
 from msea_drake.campaign.sampling import draw_samples
-from msea_drake.scenario import Scenario
+from msea_drake.scenes.slider.campaign import DEFAULT_SPREAD, run_sample
+from msea_drake.scenes.slider.scenario import Scenario
 
 CONTROLLERS = ("IC", "SEA", "MSEA", "SSM")
 

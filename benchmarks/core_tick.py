@@ -18,7 +18,7 @@ from msea_drake.core.controllers import ImpedanceController, MseaController, sli
 from msea_drake.core.estimator import estimate_at_time, push_to_window
 from msea_drake.core.fsm import next_stage
 from msea_drake.core.metric import safety_metric
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.scenario import load_scenario
 
 TICKS = 20_000
 REPEATS = 5

@@ -26,8 +26,8 @@ import time
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
-from msea_drake.diagrams.one_dof import build_cpp_reference_diagram, build_one_dof_diagram
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.diagram import build_cpp_reference_diagram, build_slider_diagram
+from msea_drake.scenes.slider.scenario import load_scenario
 
 
 def _timed_run(diagram, scene, scenario, seed=None) -> tuple[float, float]:
@@ -51,7 +51,7 @@ def main():
     rounds = []
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
-        built = build_one_dof_diagram(scenario, "MSEA")
+        built = build_slider_diagram(scenario, "MSEA")
         cpp_wall_s, cpp_cpu_s = _timed_run(*build_cpp_reference_diagram(scenario), scenario)
         msea_wall_s, msea_cpu_s = _timed_run(
             built.diagram, built.scene, scenario, seed=scenario.seed

@@ -7,7 +7,7 @@ contact), the arm's projection and task-space torque (ArmMseaScene around an
 ArmTaskController), and the same MSEA stack as the paper's slider (range
 sensor, PerceptionEstimator, StageFsm, TankImpedanceController). Every
 number comes from the scenario (``msea_drake/scenarios/arm.yaml`` or
-``--scenario``). ``msea_drake.diagrams.arm.build_arm_diagram`` does the same
+``--scenario``). ``msea_drake.scenes.arm.diagram.build_arm_diagram`` does the same
 wiring with more loggers; ``msea-drake arm`` runs all three controllers.
 
 Run:
@@ -25,11 +25,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
-from msea_drake.arm_scenario import load_arm_scenario
-from msea_drake.diagrams.arm import ArmMseaScene, scene_config
-from msea_drake.diagrams.arm_scene import add_arm_scene
 from msea_drake.diagrams.msea_stack import add_msea_stack
-from msea_drake.scenario import CONTROLLER_NAMES
+from msea_drake.scenes.arm.diagram import ArmMseaScene, scene_config
+from msea_drake.scenes.arm.scenario import load_arm_scenario
+from msea_drake.scenes.arm.world import add_arm_scene
+from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 
@@ -64,7 +64,7 @@ def main():
     scene = ArmMseaScene(builder, arm, scenario, sea=args.controller == "SEA")
     # 4. The unchanged stack: noisy range sensor -> eq. (11) estimator ->
     #    eq. (7) metric per obstacle and the FSM -> the law along u.
-    stack = add_msea_stack(builder, scene, scenario.stack_scenario(), args.controller)
+    stack = add_msea_stack(builder, scene, scenario.stack_config(), args.controller)
 
     # 5. Loggers. The contact forces depend on the actuation: a ZeroOrderHold
     #    keeps their logger from running the controller a second time a step.

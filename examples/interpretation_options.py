@@ -10,9 +10,9 @@ Section V scenario with each option and prints a comparison table, e.g.:
 
 import argparse
 
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.scenario import load_scenario
 
 VARIANTS = (
     ("default reading", {}),
@@ -38,7 +38,7 @@ def main():
     )
     for label, changes in VARIANTS:
         scenario = base.with_values(changes)
-        metrics = run_metrics(simulate(build_one_dof_diagram(scenario, "MSEA")), period_s)
+        metrics = run_metrics(simulate(build_slider_diagram(scenario, "MSEA")), period_s)
         print(
             f"{label:28s} {metrics['peak_interaction_force_N']:15.2f} "
             f"{metrics['tracking_rmse_free_m']:14.3f} {metrics['stage_time_s']['II']:13.2f} "

@@ -4,7 +4,7 @@ Builds the MSEA diagram from msea_drake's public pieces (the slider scene with
 Drake contact, the MSEA stack: range sensor, PerceptionEstimator, StageFsm,
 TankImpedanceController; Meshcat), simulates it and prints the metrics. Every
 number comes from the scenario (``msea_drake/scenarios/paper.yaml`` or
-``--scenario``). ``msea_drake.diagrams.one_dof`` does the same wiring for all
+``--scenario``). ``msea_drake.scenes.slider.diagram`` does the same wiring for all
 three controllers, with more loggers.
 
 Run:
@@ -22,9 +22,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from msea_drake.diagrams.msea_stack import add_msea_stack
-from msea_drake.diagrams.one_dof import scene_config
-from msea_drake.diagrams.one_dof_scene import add_one_dof_scene
-from msea_drake.scenario import CONTROLLER_NAMES, load_scenario
+from msea_drake.scenes.slider.diagram import scene_config
+from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
+from msea_drake.scenes.slider.world import add_slider_scene
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 
 
@@ -50,11 +50,11 @@ def main():
     builder = DiagramBuilder()
     # 2. The physical scene: the 1-DOF robot, the moving obstacle, compliant
     #    contact with k_m from the scenario (eqs. 2-3), the reference x_V(t).
-    scene = add_one_dof_scene(builder, scene_config(scenario))
+    scene = add_slider_scene(builder, scene_config(scenario))
     # 3. The stack: noisy range sensor -> eq. (11) estimator -> eq. (7)
     #    metric and the three-stage FSM (Remark 8) -> the controller with its
     #    energy tank (eqs. 12-24), acting along each obstacle's contact axis.
-    stack = add_msea_stack(builder, scene, scenario, args.controller)
+    stack = add_msea_stack(builder, scene, scenario.stack_config(), args.controller)
 
     force_log = LogVectorOutput(scene.interaction_force_output_port, builder, period_s)
     telemetry_log = LogVectorOutput(stack.controller.GetOutputPort("telemetry"), builder, period_s)

@@ -11,7 +11,7 @@ The main entry points are available from the package itself::
     import msea_drake
 
     scenario = msea_drake.load_scenario().with_values({"duration_s": 2.0})
-    built = msea_drake.build_one_dof_diagram(scenario, "MSEA")
+    built = msea_drake.build_slider_diagram(scenario, "MSEA")
     log = msea_drake.simulate(built)
     metrics = msea_drake.run_metrics(log, scenario.robot.control_period_s)
 
@@ -25,19 +25,19 @@ __version__ = "0.1.0"
 
 #: Public name -> module that defines it.
 _LAZY_ATTRIBUTES = {
-    "Scenario": "msea_drake.scenario",
-    "load_scenario": "msea_drake.scenario",
-    "scenario_from_yaml": "msea_drake.scenario",
-    "CONTROLLER_NAMES": "msea_drake.scenario",
-    "build_one_dof_diagram": "msea_drake.diagrams.one_dof",
-    "simulate": "msea_drake.diagrams.one_dof",
-    "RunLog": "msea_drake.diagrams.one_dof",
+    "Scenario": "msea_drake.scenes.slider.scenario",
+    "load_scenario": "msea_drake.scenes.slider.scenario",
+    "scenario_from_yaml": "msea_drake.scenes.slider.scenario",
+    "CONTROLLER_NAMES": "msea_drake.scenes.slider.scenario",
+    "build_slider_diagram": "msea_drake.scenes.slider.diagram",
+    "simulate": "msea_drake.scenes.slider.diagram",
+    "RunLog": "msea_drake.scenes.slider.diagram",
     "run_metrics": "msea_drake.metrics",
-    "run_paper": "msea_drake.paper",
+    "run_paper": "msea_drake.scenes.slider.job",
     "comparison_table": "msea_drake.report",
     "results_table_markdown": "msea_drake.report",
     "write_figures": "msea_drake.report",
-    "LiveViewer": "msea_drake.viewer",
+    "LiveViewer": "msea_drake.scenes.slider.viewer",
 }
 
 __all__ = ["__version__", *_LAZY_ATTRIBUTES]

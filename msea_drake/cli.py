@@ -13,9 +13,10 @@ import sys
 import traceback
 from pathlib import Path
 
-from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
-from msea_drake.scenario import CONTROLLER_NAMES, load_scenario
+from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES
+from msea_drake.scenes.registry import SCENE_NAMES
+from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
 
 #: Exit code of a refused input (argparse's own convention).
 EXIT_BAD_INPUT = 2
@@ -195,10 +196,10 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "which",
         nargs="?",
-        default="paper",
-        choices=("paper", "arm"),
-        help="the scenario to view: paper (the slider) or arm (the Panda; --scenario then "
-        "names an arm scenario YAML)",
+        default="slider",
+        choices=SCENE_NAMES,
+        help="the scene to view: slider (the paper's, default) or arm (--scenario then "
+        "names an arm scenario)",
     )
     view.add_argument("--host", default="localhost", help="Meshcat host ('*': all interfaces)")
     view.add_argument(
@@ -225,6 +226,13 @@ def build_parser() -> argparse.ArgumentParser:
             "Print every value of the validated scenario as YAML that can be pasted into a "
             "scenario file, followed by the derived quantities as comments."
         ),
+    )
+    describe.add_argument(
+        "which",
+        nargs="?",
+        default="slider",
+        choices=SCENE_NAMES,
+        help="the scene whose scenario to describe: slider (default) or arm",
     )
     _add_scenario_options(describe)
     _add_debug_option(describe)
@@ -273,7 +281,7 @@ def _add_arm_parser(commands) -> None:
 
 
 def _arm_scenario(args):
-    from msea_drake.arm_scenario import load_arm_scenario
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
 
     return _scenario(args, load=load_arm_scenario)
 
@@ -312,7 +320,7 @@ def _guarded(args, label: str, load_scenario, run) -> int:
 
 def _run_arm_view(args, scenario) -> int:
     """``msea-drake view arm``."""
-    from msea_drake.arm_viewer import ArmLiveViewer
+    from msea_drake.scenes.arm.viewer import ArmLiveViewer
 
     viewer = ArmLiveViewer(
         scenario, args.controller, host=args.host, port=args.port, realtime_rate=args.rate
@@ -323,7 +331,7 @@ def _run_arm_view(args, scenario) -> int:
 
 def _run_arm(args, scenario) -> int:
     """``msea-drake arm``."""
-    from msea_drake.arm_job import run_arm
+    from msea_drake.scenes.arm.job import run_arm
 
     contact = args.contact
     if contact == "hydroelastic":
@@ -341,9 +349,9 @@ def _run_arm(args, scenario) -> int:
 
 def describe_text(scenario) -> str:
     """The ``describe`` output: the scenario's YAML and derived values as comments."""
-    from msea_drake.scenario import scenario_to_yaml
+    from msea_drake.config import scenario_to_yaml
 
-    robot = scenario.robot
+    robot = scenario.stack_config().robot
     msea = scenario.msea
     derived = [
         f"a_m = F_m / m_R = {robot.max_acceleration_m_per_s2!r} m/s^2 (eq. 8)",
@@ -352,6 +360,14 @@ def describe_text(scenario) -> str:
         f"range cap (readings beyond d_P) = {scenario.estimator.range_cap_m!r} m",
         f"estimator max_sample_age_s = {scenario.estimator.max_sample_age_s!r} s",
     ]
+    if hasattr(scenario.robot, "model_config"):  # an arm: what its model says
+        from msea_drake.scenes.arm.world import make_arm_control_plant
+
+        info = make_arm_control_plant(scenario.robot.model_config()).info
+        derived += [
+            f"joints = {', '.join(info.joint_names)}",
+            f"torque limits = {[float(v) for v in info.torque_limits_N_m]} N m",
+        ]
     header = f"# msea-drake scenario {scenario.name!r}: every validated value\n"
     return (
         header
@@ -366,7 +382,7 @@ def _run(args, scenario) -> int:
         print(describe_text(scenario), end="")
         return 0
     if args.command == "view":
-        from msea_drake.viewer import LiveViewer
+        from msea_drake.scenes.slider.viewer import LiveViewer
 
         viewer = LiveViewer(
             scenario,
@@ -377,7 +393,7 @@ def _run(args, scenario) -> int:
         )
         viewer.run(max_wall_s=args.max_wall)
         return 0
-    from msea_drake.paper import run_paper
+    from msea_drake.scenes.slider.job import run_paper
 
     meshcat = None
     if args.meshcat:
@@ -420,6 +436,8 @@ def main(argv: list[str] | None = None) -> int:
         return _guarded(args, "arm", _arm_scenario, _run_arm)
     if args.command == "view" and args.which == "arm":
         return _guarded(args, "view arm", _arm_scenario, _run_arm_view)
+    if args.command == "describe" and args.which == "arm":
+        return _guarded(args, "describe arm", _arm_scenario, _run)
     return _guarded(args, args.command, _scenario, _run)
 
 

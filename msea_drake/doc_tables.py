@@ -8,7 +8,7 @@ stale blocks (exit status 1). ``tests/test_docs.py`` fails when a block
 differs from the current output.
 
 This module runs jobs; :mod:`msea_drake.report` only renders tables and
-figures from results and :mod:`msea_drake.paper` is the paper job, so
+figures from results and :mod:`msea_drake.scenes.slider.job` is the paper job, so
 neither imports the other's caller (the paper job imports the report, this
 module imports both).
 """
@@ -19,9 +19,7 @@ import re
 import sys
 from pathlib import Path
 
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
-from msea_drake.paper import run_paper
 from msea_drake.report import (
     INTERPRETATION_OPTIONS,
     iso_regions_table_markdown,
@@ -31,7 +29,9 @@ from msea_drake.report import (
     results_table_markdown,
     stiffness_table_markdown,
 )
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.job import run_paper
+from msea_drake.scenes.slider.scenario import load_scenario
 
 
 def _markers(name: str) -> tuple[str, str]:
@@ -65,7 +65,7 @@ def replace_marked_block(text: str, name: str, block: str) -> str:
 
 def run_msea(scenario) -> dict:
     """Runs MSEA on a scenario and returns its metrics (as in ``summary.json``)."""
-    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
+    log = simulate(build_slider_diagram(scenario, "MSEA"))
     return run_metrics(log, scenario.robot.control_period_s)
 
 

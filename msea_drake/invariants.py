@@ -1,7 +1,7 @@
 """Closed-loop invariants of a 1-DOF run: what must hold whatever the scenario.
 
-:func:`check_run` takes a :class:`~msea_drake.diagrams.one_dof.RunLog` (from
-``msea_drake.diagrams.one_dof.simulate``) and its Scenario and returns the
+:func:`check_run` takes a :class:`~msea_drake.scenes.slider.diagram.RunLog` (from
+``msea_drake.scenes.slider.diagram.simulate``) and its Scenario and returns the
 violations of:
 
 - ``finite``: every logged signal is finite;

@@ -1,6 +1,6 @@
 """Run metrics for the comparison table and ``summary.json``.
 
-All metrics are computed from a :class:`msea_drake.diagrams.one_dof.RunLog`
+All metrics are computed from a :class:`msea_drake.scenes.slider.diagram.RunLog`
 (signals sampled every control period). Contact is F_I != 0 (eq. 2: the
 force is exactly zero without penetration).
 """

@@ -8,7 +8,7 @@ from pathlib import Path
 
 
 def urdf_directory() -> Path:
-    """Returns the folder holding ``one_dof_robot.urdf``, ``obstacle.urdf`` and ``panda.urdf``.
+    """Returns the folder holding ``slider_robot.urdf``, ``obstacle.urdf`` and ``panda.urdf``.
 
     A source checkout (also an editable install) uses its ``urdf/`` folder;
     an installed wheel uses the copy inside the package.

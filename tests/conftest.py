@@ -3,7 +3,7 @@
 import hypothesis
 import pytest
 
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.scenario import load_scenario
 
 # Property tests are deterministic (same examples every run, no database) and
 # have no deadline: the machines are shared and timings are not tested.
@@ -22,7 +22,7 @@ def paper_scenario():
 @pytest.fixture(scope="session")
 def paper_result(paper_scenario, tmp_path_factory):
     """IC, SEA and MSEA on the paper scenario, with figures and replay."""
-    from msea_drake.paper import run_paper
+    from msea_drake.scenes.slider.job import run_paper
 
     out_dir = tmp_path_factory.mktemp("paper")
     result = run_paper(paper_scenario, out_dir, printer=lambda *_: None)

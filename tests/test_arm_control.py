@@ -9,9 +9,9 @@ forces add up to the hand's generalized contact force.
 import numpy as np
 import pytest
 
-from msea_drake.arm_job import MAX_SLIDING_RATIO, MIN_IMPACT_SPEED_M_PER_S, arm_metrics
-from msea_drake.arm_scenario import load_arm_scenario
-from msea_drake.diagrams.arm import build_arm_diagram, contact_force_on_body_N, simulate_arm
+from msea_drake.scenes.arm.diagram import build_arm_diagram, contact_force_on_body_N, simulate_arm
+from msea_drake.scenes.arm.job import MAX_SLIDING_RATIO, MIN_IMPACT_SPEED_M_PER_S, arm_metrics
+from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 pytestmark = pytest.mark.slow
 

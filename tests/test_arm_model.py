@@ -9,7 +9,7 @@ import pytest
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from msea_drake.diagrams.arm_scene import (
+from msea_drake.scenes.arm.world import (
     DEFAULT_URDF_DIRECTORY,
     PANDA_HOME_POSITION_RAD,
     PANDA_POSITION_LIMITS_RAD,

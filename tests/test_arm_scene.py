@@ -13,8 +13,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from msea_drake.core.body_regions import body_region
-from msea_drake.diagrams.arm import contact_force_on_body_N
-from msea_drake.diagrams.arm_scene import (
+from msea_drake.scenes.arm.diagram import contact_force_on_body_N
+from msea_drake.scenes.arm.world import (
     PANDA_HOME_POSITION_RAD,
     ArmScene,
     ArmSceneConfig,
@@ -439,14 +439,14 @@ def test_range_sensor_refuses_a_bad_association_period():
 
 
 def test_the_arm_stack_associates_at_the_sensor_period_unless_told_every_tick():
-    from msea_drake.arm_scenario import load_arm_scenario
-    from msea_drake.diagrams.arm import build_arm_diagram
     from msea_drake.diagrams.msea_stack import association_period_s
+    from msea_drake.scenes.arm.diagram import build_arm_diagram
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
 
     scenario = load_arm_scenario()
-    assert association_period_s(scenario) == scenario.estimator.sample_period_s
+    assert association_period_s(scenario.stack_config()) == scenario.estimator.sample_period_s
     every_tick = scenario.with_values({"sensor.closest_pair_search": "every_tick"})
-    assert association_period_s(every_tick) is None
+    assert association_period_s(every_tick.stack_config()) is None
     for chosen, events in ((scenario, 1), (every_tick, 0)):
         sensor = build_arm_diagram(chosen, "MSEA").stack.sensor
         assert sensor.num_discrete_state_groups() == events

@@ -8,13 +8,6 @@ from pydrake.geometry import HydroelasticContactRepresentation
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from msea_drake.arm_scenario import (
-    ArmScenario,
-    CartesianReference,
-    TaskImpedanceConfig,
-    arm_scenario_from_yaml,
-    load_arm_scenario,
-)
 from msea_drake.core.contact import (
     energy_equivalent_stiffness_N_per_m,
     hydroelastic_contact_coefficient_N_per_m2,
@@ -24,14 +17,21 @@ from msea_drake.core.contact import (
     surface_curvature_tensor_per_m,
 )
 from msea_drake.core.projection import ContactAxisProjector, project_axes
-from msea_drake.diagrams.arm import (
+from msea_drake.scenes.arm.diagram import (
     build_arm_diagram,
     closest_contact_pair,
     scene_config,
     tcp_inverse_kinematics,
 )
-from msea_drake.diagrams.arm_scene import add_arm_scene, make_arm_control_plant
-from msea_drake.scenario import ScenarioError
+from msea_drake.scenes.arm.scenario import (
+    ArmScenario,
+    CartesianReference,
+    TaskImpedanceConfig,
+    arm_scenario_from_yaml,
+    load_arm_scenario,
+)
+from msea_drake.scenes.arm.world import add_arm_scene, make_arm_control_plant
+from msea_drake.scenes.slider.scenario import ScenarioError
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE
 
 # ------------------------------------------------------------- contact math
@@ -234,9 +234,11 @@ def test_packaged_arm_scenario_loads_and_round_trips_values():
     assert speed == pytest.approx(0.2 * math.pi, rel=1e-9)
     changed = scenario.with_values({"scene.contact_model": "point", "seed": 4})
     assert changed.scene.contact_model == "point" and changed.seed == 4
-    stack = scenario.stack_scenario()
+    stack = scenario.stack_config()
     assert stack.robot.control_period_s == scenario.robot.control_period_s
-    assert len(stack.obstacles) == 2
+    # One bubble model for every body part (the stack repeats it per obstacle).
+    assert stack.bubbles == (scenario.obstacle.bubble,)
+    assert len(stack.obstacle_metrics(2)) == 2
 
 
 @pytest.mark.parametrize(
@@ -353,8 +355,8 @@ def test_along_u_the_arm_obeys_the_laws_own_model(controller):
 _FAULT_SCRIPT = """
 import json
 import numpy as np
-from msea_drake.arm_scenario import load_arm_scenario
-from msea_drake.diagrams.arm import build_arm_diagram
+from msea_drake.scenes.arm.scenario import load_arm_scenario
+from msea_drake.scenes.arm.diagram import build_arm_diagram
 
 built = build_arm_diagram(load_arm_scenario(), "MSEA")
 context = built.diagram.CreateDefaultContext()
@@ -455,10 +457,10 @@ def test_non_finite_velocity_or_command_gives_gravity_compensation_only(fault_re
 
 
 def test_controller_lists_derive_from_the_one_canonical_tuple():
-    from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES
     from msea_drake.core.controllers import CONTROLLER_NAMES
-    from msea_drake.scenario import CONTROLLER_FACTORIES
-    from msea_drake.scenario import CONTROLLER_NAMES as SCENARIO_NAMES
+    from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES
+    from msea_drake.scenes.slider.scenario import CONTROLLER_FACTORIES
+    from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES as SCENARIO_NAMES
 
     assert SCENARIO_NAMES is CONTROLLER_NAMES
     assert tuple(CONTROLLER_FACTORIES) == CONTROLLER_NAMES
@@ -470,8 +472,8 @@ def test_controller_lists_derive_from_the_one_canonical_tuple():
 
 
 def test_arm_viewer_switches_through_the_arms_controllers_only():
-    from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES
-    from msea_drake.arm_viewer import ArmLiveViewer, next_controller
+    from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES
+    from msea_drake.scenes.arm.viewer import ArmLiveViewer, next_controller
 
     # SEA is followed by MSEA (the slider's list has SSM there), MSEA by IC.
     assert next_controller("IC") == "SEA"

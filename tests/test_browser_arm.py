@@ -8,8 +8,8 @@ import browser
 import numpy as np
 import pytest
 
-from msea_drake.arm_job import MAX_REPLAY_BYTES, write_replay
-from msea_drake.arm_scenario import load_arm_scenario
+from msea_drake.scenes.arm.job import MAX_REPLAY_BYTES, write_replay
+from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -57,7 +57,7 @@ def test_replay_loads_offline_with_the_robot_and_the_human(page, replay, tmp_pat
 def test_live_view_shows_the_arm_bubbles_and_controls(page):
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from msea_drake.arm_viewer import ArmLiveViewer
+    from msea_drake.scenes.arm.viewer import ArmLiveViewer
 
     meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
     scenario = load_arm_scenario().with_values({"duration_s": 0.5})

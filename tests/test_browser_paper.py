@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
-from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
-from msea_drake.viewer import (
+from msea_drake.scenes.slider.viewer import (
     NOTICE_PATH,
     PAUSE_BUTTON,
     RESTART_BUTTON,
@@ -26,10 +25,11 @@ from msea_drake.viewer import (
     SWITCH_BUTTON,
     LiveViewer,
 )
+from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
 
 pytestmark = pytest.mark.browser
 
-ROBOT_PATH = "/drake/visualizer/one_dof_robot"
+ROBOT_PATH = "/drake/visualizer/slider_robot"
 OBSTACLE_PATH = "/drake/visualizer/obstacle"
 ROBOT_BUBBLE_PATH = "/msea/robot_bubble"
 OBSTACLE_BUBBLE_PATH = "/msea/obstacle_bubble"

@@ -10,11 +10,11 @@ import pandas as pd
 import pytest
 
 from msea_drake.campaign.engine import flatten_metrics, records_equal, run_samples
-from msea_drake.campaign.one_dof import DEFAULT_SPREAD, run_sample
 from msea_drake.campaign.sampling import Choice, Spread, Uniform, draw_samples
 from msea_drake.campaign.summary import write_outputs
 from msea_drake.cli import build_parser, main
-from msea_drake.scenario import Scenario, load_scenario
+from msea_drake.scenes.slider.campaign import DEFAULT_SPREAD, run_sample
+from msea_drake.scenes.slider.scenario import Scenario, load_scenario
 
 CONTROLLERS = ("IC", "SEA", "MSEA")
 #: Every controller of the slider scene (the real campaign test runs them all).
@@ -85,7 +85,7 @@ def test_four_sample_campaign_is_identical_serial_and_on_two_dask_workers(dask_c
     # The written tables agree too (up to the wall time).
     frames = []
     for name, result in (("serial", serial), ("dask", distributed)):
-        write_outputs(tmp_path / name, samples, result, {"scene": "one_dof"}, SCENE_CONTROLLERS)
+        write_outputs(tmp_path / name, samples, result, {"scene": "slider"}, SCENE_CONTROLLERS)
         frames.append(pd.read_parquet(tmp_path / name / "results.parquet"))
     pd.testing.assert_frame_equal(
         frames[0].drop(columns="wall_time_s"), frames[1].drop(columns="wall_time_s")
@@ -301,7 +301,7 @@ def test_cli_serial_campaign_writes_every_output(tmp_path, capsys):
 
 def test_a_registered_scene_plugs_in_with_its_own_reproduce_command(tmp_path):
     """The one registration point: register_scene, then every piece finds the scene."""
-    from msea_drake.campaign import scenes
+    from msea_drake.scenes import registry as scenes
 
     def command(scenario_path, scenario, controller, out_dir):
         return f"my-arm-job --scenario {scenario_path} --controller {controller}"

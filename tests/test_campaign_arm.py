@@ -5,12 +5,12 @@ import json
 import pandas as pd
 import pytest
 
-from msea_drake.arm_scenario import load_arm_scenario
-from msea_drake.campaign.arm import DEFAULT_SPREAD, arm_run_violations, run_sample
 from msea_drake.campaign.sampling import draw_samples
-from msea_drake.campaign.scenes import get_scene
 from msea_drake.cli import main
 from msea_drake.core.body_regions import body_region
+from msea_drake.scenes.arm.campaign import DEFAULT_SPREAD, arm_run_violations, run_sample
+from msea_drake.scenes.arm.scenario import load_arm_scenario
+from msea_drake.scenes.registry import get_scene
 
 
 def test_the_arm_scene_is_registered_with_its_own_controllers_and_duration():

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from msea_drake.campaign.one_dof import DEFAULT_SPREAD
 from msea_drake.campaign.regions import body_region_values
 from msea_drake.campaign.sampling import (
     Choice,
@@ -20,7 +19,8 @@ from msea_drake.campaign.sampling import (
 )
 from msea_drake.campaign.summary import write_scenario_yaml
 from msea_drake.core.iso15066 import BODY_REGIONS, transferred_energy_J
-from msea_drake.scenario import Scenario, load_scenario
+from msea_drake.scenes.slider.campaign import DEFAULT_SPREAD
+from msea_drake.scenes.slider.scenario import Scenario, load_scenario
 
 BASE = Scenario().with_values({"duration_s": 2.0})
 

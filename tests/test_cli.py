@@ -7,7 +7,12 @@ import sys
 import pytest
 
 from msea_drake.cli import EXIT_BAD_INPUT, main
-from msea_drake.scenario import Scenario, load_scenario, scenario_from_yaml, scenario_to_yaml
+from msea_drake.scenes.slider.scenario import (
+    Scenario,
+    load_scenario,
+    scenario_from_yaml,
+    scenario_to_yaml,
+)
 
 BAD_SCENARIOS = {
     # file content -> (key path or None for the file, value as printed)

@@ -104,7 +104,7 @@ def test_package_offers_the_main_entry_points():
 
     for name in msea_drake.__all__:
         assert getattr(msea_drake, name) is not None, name
-    assert callable(msea_drake.build_one_dof_diagram)
+    assert callable(msea_drake.build_slider_diagram)
     with pytest.raises(AttributeError, match="no attribute"):
         _ = msea_drake.not_an_entry_point
 

@@ -25,8 +25,8 @@ import math
 import numpy as np
 import pytest
 
-from msea_drake.arm_scenario import load_arm_scenario
-from msea_drake.diagrams.arm import build_arm_diagram
+from msea_drake.scenes.arm.diagram import build_arm_diagram
+from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.systems.arm_bubble_visualizer import ArmBubbleVisualizer
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS

@@ -7,10 +7,10 @@ import types
 import numpy as np
 import pytest
 
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.invariants import Violation, check_pair, check_run
 from msea_drake.metrics import run_metrics
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.scenario import load_scenario
 
 PERIOD_S = 1e-3
 
@@ -52,7 +52,7 @@ def base():
 
 
 def _run(scenario, controller):
-    log = simulate(build_one_dof_diagram(scenario, controller))
+    log = simulate(build_slider_diagram(scenario, controller))
     return log, run_metrics(log, PERIOD_S)
 
 

@@ -116,7 +116,11 @@ def test_safe_energy_of_a_region_is_its_spring_energy_at_the_transient_limit():
 
 
 def test_a_scenario_region_sets_the_bubble_and_optionally_k_m_and_e_safe():
-    from msea_drake.scenario import load_scenario, scenario_from_yaml, scenario_to_yaml
+    from msea_drake.scenes.slider.scenario import (
+        load_scenario,
+        scenario_from_yaml,
+        scenario_to_yaml,
+    )
 
     base = load_scenario()
     assert base.transient_force_limit_N is None
@@ -142,7 +146,7 @@ def test_a_scenario_region_sets_the_bubble_and_optionally_k_m_and_e_safe():
 
 
 def test_bad_region_options_are_refused_by_key():
-    from msea_drake.scenario import ScenarioError, scenario_from_yaml
+    from msea_drake.scenes.slider.scenario import ScenarioError, scenario_from_yaml
 
     with pytest.raises(ScenarioError, match=r"body_region\.safe_energy: 'yes'"):
         scenario_from_yaml("body_region:\n  safe_energy: 'yes'\n")

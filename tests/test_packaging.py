@@ -10,7 +10,7 @@ import pytest
 from msea_drake.models import urdf_directory
 
 REPO = Path(__file__).resolve().parents[1]
-MODELS = ("one_dof_robot.urdf", "obstacle.urdf", "panda.urdf")
+MODELS = ("slider_robot.urdf", "obstacle.urdf", "panda.urdf")
 
 
 def test_checkout_urdf_directory_holds_every_model():

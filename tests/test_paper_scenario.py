@@ -202,11 +202,11 @@ def test_drained_tank_holds_its_floor(paper_scenario):
     s(0) = 0.5, H(0) = 0.125 J, the first contact drains it to the floor
     (measured: about 10^4 ticks within 1 mJ of eps, minimum exactly eps).
     """
-    from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
     from msea_drake.metrics import run_metrics
+    from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 
     scenario = paper_scenario.with_values({"msea.initial_tank_state": 0.5})
-    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
+    log = simulate(build_slider_diagram(scenario, "MSEA"))
     metrics = run_metrics(log, PERIOD_S)
     floor_J = scenario.msea.min_tank_energy_J
     tank_J = log.telemetry["tank_energy_J"]
@@ -269,7 +269,7 @@ def test_replay_is_self_contained_and_animated(paper_result):
 
 def test_same_seed_same_summary(paper_scenario, tmp_path):
     """Determinism: two MSEA runs with one seed give the same metrics."""
-    from msea_drake.paper import run_paper
+    from msea_drake.scenes.slider.job import run_paper
 
     def metrics(folder):
         result = run_paper(
@@ -299,11 +299,11 @@ def test_same_seed_same_summary(paper_scenario, tmp_path):
 )
 def test_literal_options_keep_the_safety_claims(changes, paper_scenario, summary):
     """Every literal reading of interpretation.md runs and stays safe."""
-    from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
     from msea_drake.metrics import run_metrics
+    from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 
     scenario = paper_scenario.with_values(changes)
-    log = simulate(build_one_dof_diagram(scenario, "MSEA"))
+    log = simulate(build_slider_diagram(scenario, "MSEA"))
     metrics = run_metrics(log, PERIOD_S)
     assert metrics["all_finite"]
     ic_peak = summary["controllers"]["IC"]["peak_interaction_force_N"]

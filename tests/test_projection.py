@@ -97,7 +97,7 @@ def test_two_link_general_pose_matches_closed_form(q1, q2, angle):
     np.testing.assert_allclose(result.axis_jacobian, a, rtol=0, atol=1e-15)
 
 
-def test_identity_case_one_dof_slider():
+def test_identity_case_slider():
     mass_kg, max_force_N = 1.0, 100.0
     projector = ContactAxisProjector([max_force_N])
     J = np.array([[1.0], [0.0], [0.0]])
@@ -346,7 +346,7 @@ def test_panda_matches_drake_forward_dynamics():
     acceleration Drake's forward dynamics gives for a unit force along u."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from msea_drake.diagrams.arm_scene import PANDA_HOME_POSITION_RAD, make_arm_control_plant
+    from msea_drake.scenes.arm.world import PANDA_HOME_POSITION_RAD, make_arm_control_plant
 
     control = make_arm_control_plant()
     plant = control.plant

@@ -10,7 +10,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from msea_drake.core.sinusoid import Sinusoid
-from msea_drake.diagrams.one_dof_scene import OneDofSceneConfig, add_one_dof_scene
+from msea_drake.scenes.slider.world import SliderSceneConfig, add_slider_scene
 from msea_drake.systems.range_sensor import RangeSensor, add_range_sensor
 
 #: The Section V obstacle held still at x_O = 2.5 m.
@@ -32,7 +32,7 @@ class _SensorRig:
         push_force_N=0.0,
     ):
         builder = DiagramBuilder()
-        self.scene = add_one_dof_scene(builder, config)
+        self.scene = add_slider_scene(builder, config)
         push = builder.AddSystem(ConstantVectorSource([push_force_N]))
         builder.Connect(push.get_output_port(), self.scene.robot_actuation_input_port)
         self.sensor = add_range_sensor(
@@ -69,11 +69,11 @@ class _SensorRig:
 @pytest.fixture(scope="module")
 def noisy_rig():
     # Free robot at 0, Section V obstacle path: gap between 1.5 m and 3.5 m.
-    return _SensorRig(OneDofSceneConfig(), NOISE_STD_M, dropout_probability=0.2)
+    return _SensorRig(SliderSceneConfig(), NOISE_STD_M, dropout_probability=0.2)
 
 
 def test_noise_free_range_equals_gap_from_plant_positions():
-    range_m, valid, gap_m = _SensorRig(OneDofSceneConfig(), 0.0, 0.0).run(4.0)
+    range_m, valid, gap_m = _SensorRig(SliderSceneConfig(), 0.0, 0.0).run(4.0)
     assert len(range_m) == 201  # t = 0, 0.02, ..., 4.0
     assert np.all(valid == 1.0)
     # Sphere-box signed distance is analytic: measured error ~1e-15 m.
@@ -83,7 +83,7 @@ def test_noise_free_range_equals_gap_from_plant_positions():
 
 def test_noise_free_range_is_minus_penetration_in_contact():
     # 20 N into a static obstacle: the gap ends near -0.2 m (penetration).
-    config = OneDofSceneConfig(obstacle_path=STATIC_OBSTACLE, robot_initial_position_m=2.4)
+    config = SliderSceneConfig(obstacle_path=STATIC_OBSTACLE, robot_initial_position_m=2.4)
     range_m, valid, gap_m = _SensorRig(config, 0.0, 0.0, push_force_N=20.0).run(1.0)
     assert np.min(gap_m) < -0.1
     assert np.all(valid == 1.0)
@@ -135,7 +135,7 @@ def test_same_seed_same_samples_different_seed_different(noisy_rig):
 def test_gap_beyond_max_range_is_invalid():
     # Gap 2.5 - sin t - 0 spans [1.5, 3.5]; with a 2.5 m range the samples with
     # sin t < 0 (the second half of each period) are out of range.
-    range_m, valid, gap_m = _SensorRig(OneDofSceneConfig(), 0.0, 0.0, max_range_m=2.5).run(
+    range_m, valid, gap_m = _SensorRig(SliderSceneConfig(), 0.0, 0.0, max_range_m=2.5).run(
         2.0 * math.pi
     )
     beyond = gap_m > 2.5 + 1e-9
@@ -148,7 +148,7 @@ def test_gap_beyond_max_range_is_invalid():
 
 
 def test_fixed_inputs_give_the_documented_measurement():
-    rig = _SensorRig(OneDofSceneConfig(), NOISE_STD_M, 0.2)
+    rig = _SensorRig(SliderSceneConfig(), NOISE_STD_M, 0.2)
     context = rig.diagram.CreateDefaultContext()
     rig.scene.set_initial_state(context)
     sensor_context = rig.sensor.GetMyContextFromRoot(context)
@@ -179,13 +179,13 @@ def test_fixed_inputs_give_the_documented_measurement():
 )
 def test_sensor_parameter_validation(kwargs, message):
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, OneDofSceneConfig())
+    scene = add_slider_scene(builder, SliderSceneConfig())
     with pytest.raises(ValueError, match=message):
         RangeSensor(scene.robot_geometry_id, scene.obstacle_geometry_id, **kwargs)
 
 
 def test_sample_period_validation():
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, OneDofSceneConfig())
+    scene = add_slider_scene(builder, SliderSceneConfig())
     with pytest.raises(ValueError, match="sample_period_s"):
         add_range_sensor(builder, scene, NOISE_STD_M, 0.0)

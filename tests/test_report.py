@@ -103,8 +103,8 @@ def test_report_renders_results_without_importing_the_jobs():
 
     code = (
         "import sys, msea_drake.report; "
-        "print(sorted(m for m in ('msea_drake.paper', 'msea_drake.doc_tables', "
-        "'msea_drake.diagrams.one_dof') if m in sys.modules))"
+        "print(sorted(m for m in ('msea_drake.scenes.slider.job', 'msea_drake.doc_tables', "
+        "'msea_drake.scenes.slider.diagram') if m in sys.modules))"
     )
     result = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 from test_robots import THIRD_PARTY_SCENARIOS, require_robot_data
 
-from msea_drake.arm_job import run_arm
-from msea_drake.arm_scenario import load_arm_scenario
 from msea_drake.robots.table import CLAIM_BOUNDS
+from msea_drake.scenes.arm.job import run_arm
+from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 pytestmark = pytest.mark.slow
 

@@ -10,14 +10,7 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.framework import DiagramBuilder
 
-from msea_drake.arm_scenario import load_arm_scenario, packaged_arm_scenarios
-from msea_drake.diagrams.arm import scene_config
-from msea_drake.diagrams.arm_scene import (
-    PANDA_HOME_POSITION_RAD,
-    ArmSceneConfig,
-    add_arm_scene,
-    make_arm_control_plant,
-)
+from msea_drake.config import ScenarioError
 from msea_drake.models import urdf_directory
 from msea_drake.robots.model import (
     ROBOT_DATA_DISTRIBUTION,
@@ -25,7 +18,14 @@ from msea_drake.robots.model import (
     package_paths,
     resolve_model_path,
 )
-from msea_drake.scenario import ScenarioError
+from msea_drake.scenes.arm.diagram import scene_config
+from msea_drake.scenes.arm.scenario import load_arm_scenario, packaged_arm_scenarios
+from msea_drake.scenes.arm.world import (
+    PANDA_HOME_POSITION_RAD,
+    ArmSceneConfig,
+    add_arm_scene,
+    make_arm_control_plant,
+)
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 

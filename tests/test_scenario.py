@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from msea_drake.scenario import Scenario, load_scenario, scenario_from_yaml
+from msea_drake.scenes.slider.scenario import Scenario, load_scenario, scenario_from_yaml
 
 
 def test_packaged_paper_scenario_is_the_default_scenario():

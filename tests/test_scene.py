@@ -17,13 +17,13 @@ from pydrake.systems.primitives import (
 )
 
 from msea_drake.core.sinusoid import Sinusoid
-from msea_drake.diagrams.one_dof_scene import (
+from msea_drake.scenes.slider.world import (
     DEFAULT_URDF_DIRECTORY,
     MAX_CLEAN_PENETRATION_M,
     OBSTACLE_URDF_FILENAME,
     ROBOT_URDF_FILENAME,
-    OneDofSceneConfig,
-    add_one_dof_scene,
+    SliderSceneConfig,
+    add_slider_scene,
     series_stiffness_N_per_m,
     split_contact_stiffness_N_per_m,
 )
@@ -40,7 +40,7 @@ def _simulate(config, push_force_N, damping_N_s_per_m, duration_s):
         (times_s, x_R, x_O, xdot_O, F_I, scene, root_context).
     """
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, config)
+    scene = add_slider_scene(builder, config)
     push = builder.AddSystem(ConstantVectorSource([push_force_N]))
     damper = builder.AddSystem(MatrixGain(np.array([[0.0, -damping_N_s_per_m]])))
     adder = builder.AddSystem(Adder(2, 1))
@@ -76,7 +76,7 @@ def test_series_stiffness_formula():
 @pytest.mark.parametrize(("stiffness_N_per_m", "ratio"), [(100.0, 1.0), (250.0, 3.0), (100.0, 0.2)])
 def test_static_push_force_is_series_stiffness_times_penetration(stiffness_N_per_m, ratio):
     push_force_N = 20.0
-    config = OneDofSceneConfig(
+    config = SliderSceneConfig(
         contact_stiffness_N_per_m=stiffness_N_per_m,
         robot_to_obstacle_stiffness_ratio=ratio,
         obstacle_path=STATIC_OBSTACLE,
@@ -113,7 +113,7 @@ def test_static_push_force_is_series_stiffness_times_penetration(stiffness_N_per
 def test_impact_force_follows_contact_law_at_every_step():
     # The robot starts 0.2 m away at rest and is pushed by 20 N (no damper):
     # it hits at 2 m/s and penetrates ~0.55 m, a harder contact than Section V's.
-    config = OneDofSceneConfig(obstacle_path=STATIC_OBSTACLE, robot_initial_position_m=2.3)
+    config = SliderSceneConfig(obstacle_path=STATIC_OBSTACLE, robot_initial_position_m=2.3)
     _, x_R, x_O, _, force_N, _, _ = _simulate(config, 20.0, 0.0, 1.0)
     penetration_m = np.maximum(x_R - x_O, 0.0)
     spring_force_N = -config.contact_stiffness_N_per_m * penetration_m
@@ -132,7 +132,7 @@ def test_impact_force_follows_contact_law_at_every_step():
 
 def test_obstacle_tracks_path_and_free_robot_stays_at_rest():
     # Section V: x_O(t) = 2.5 - sin t over 4 pi s; robot at 0 with F_C = 0.
-    config = OneDofSceneConfig()
+    config = SliderSceneConfig()
     times_s, x_R, x_O, xdot_O, force_N, _, _ = _simulate(config, 0.0, 0.0, 4.0 * math.pi)
     assert times_s[-1] == pytest.approx(4.0 * math.pi, abs=2e-3)
     path = config.obstacle_path
@@ -151,7 +151,7 @@ def test_obstacle_tracks_path_and_free_robot_stays_at_rest():
 def test_obstacle_tracks_path_while_in_contact():
     # The robot is pushed (30 N, damped) against the moving obstacle and
     # rides it for half a period, penetration ~0.3 m.
-    config = OneDofSceneConfig(robot_initial_position_m=2.5)
+    config = SliderSceneConfig(robot_initial_position_m=2.5)
     times_s, x_R, x_O, _, force_N, _, _ = _simulate(config, 30.0, 20.0, math.pi)
     path = config.obstacle_path
     expected_m = np.array([path.position_m(t) for t in times_s])
@@ -164,13 +164,13 @@ def test_obstacle_tracks_path_while_in_contact():
 
 
 def test_set_initial_state_sets_velocities_and_positions():
-    config = OneDofSceneConfig(
+    config = SliderSceneConfig(
         robot_initial_position_m=0.3,
         robot_initial_velocity_m_per_s=0.7,
         obstacle_path=Sinusoid(offset_m=2.5, amplitude_m=-1.0, phase_rad=0.5),
     )
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, config)
+    scene = add_slider_scene(builder, config)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = scene.plant.GetMyContextFromRoot(context)
@@ -192,7 +192,7 @@ def test_set_initial_state_sets_velocities_and_positions():
 def test_actuation_is_clamped_to_max_force():
     # 150 N asked, F_m = 100 N: free flight for 0.2 s covers a t^2 / 2 = 2 m
     # with a = 100 m/s^2, i.e. before the robot reaches the obstacle.
-    config = OneDofSceneConfig(obstacle_path=Sinusoid(offset_m=10.0, amplitude_m=0.0))
+    config = SliderSceneConfig(obstacle_path=Sinusoid(offset_m=10.0, amplitude_m=0.0))
     times_s, x_R, *_ = _simulate(config, 150.0, 0.0, 0.2)
     # Symplectic Euler: x_n = a dt^2 n (n + 1) / 2, exact for F_m = 100 N.
     step_count = round(times_s[-1] / config.plant_time_step_s)
@@ -209,7 +209,7 @@ def test_default_urdf_files_parse_and_hold_the_default_numbers():
     (robot,) = parser.AddModels(str(DEFAULT_URDF_DIRECTORY / ROBOT_URDF_FILENAME))
     (obstacle,) = parser.AddModels(str(DEFAULT_URDF_DIRECTORY / OBSTACLE_URDF_FILENAME))
     plant.Finalize()
-    defaults = OneDofSceneConfig()
+    defaults = SliderSceneConfig()
     assert plant.GetBodyByName("robot_body").default_mass() == defaults.robot_mass_kg
     assert plant.GetBodyByName("obstacle_body").default_mass() == defaults.obstacle_mass_kg
     actuator = plant.GetJointActuatorByName("robot_actuator", robot)
@@ -241,11 +241,11 @@ def test_default_urdf_files_parse_and_hold_the_default_numbers():
 )
 def test_config_validation(field, value, message):
     with pytest.raises(ValueError, match=message):
-        OneDofSceneConfig(**{field: value})
+        SliderSceneConfig(**{field: value})
 
 
 def test_config_is_frozen_and_path_matches_paper():
-    config = OneDofSceneConfig()
+    config = SliderSceneConfig()
     with pytest.raises(dataclasses.FrozenInstanceError):
         config.robot_mass_kg = 2.0  # type: ignore[misc]
     path = config.obstacle_path
@@ -265,9 +265,9 @@ def test_sinusoid_path_source_in_cpp_matches_the_python_source():
     # The slider's sinusoidal paths are driven by C++ systems (no Python call
     # per step); they must give ObstaclePathSource's one-step-ahead target.
     path = Sinusoid(offset_m=2.4, amplitude_m=-0.7, angular_frequency_rad_per_s=1.3, phase_rad=0.4)
-    config = OneDofSceneConfig(obstacle_path=path)
+    config = SliderSceneConfig(obstacle_path=path)
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, config)
+    scene = add_slider_scene(builder, config)
     builder.ExportInput(scene.robot_actuation_input_port)
     diagram = builder.Build()
     assert not isinstance(scene.obstacle_source, ObstaclePathSource)
@@ -292,7 +292,7 @@ def test_any_other_path_uses_the_python_source():
             return -0.1
 
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, OneDofSceneConfig(), obstacle_path=Ramp())
+    scene = add_slider_scene(builder, SliderSceneConfig(), obstacle_path=Ramp())
     assert isinstance(scene.obstacle_source, ObstaclePathSource)
     np.testing.assert_allclose(
         _desired_state(scene.obstacle_source, 1.0), [-0.1 * (1.0 + 1e-3), -0.1], atol=1e-12

@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 from test_paper_scenario import ENERGY_ROUNDING_J, stage3_energy_J
 
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 
 PERIOD_S = 1e-3
 
 
 def _run(scenario, dropout_probability, controller="MSEA"):
     scenario = scenario.with_values({"sensor.dropout_probability": dropout_probability})
-    log = simulate(build_one_dof_diagram(scenario, controller))
+    log = simulate(build_slider_diagram(scenario, controller))
     return log, run_metrics(log, PERIOD_S)
 
 

@@ -23,8 +23,8 @@ from msea_drake.core.ssm import (
     allowed_robot_speed_m_per_s,
     protective_distance_m,
 )
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.scenario import load_scenario
 
 PARAMS = SsmParams(
     reaction_time_s=0.1,
@@ -282,7 +282,7 @@ def _constant_speed_scenario(robot_speed, human_speed, duration_s=3.0):
 def approach(request):
     human_speed = request.param
     scenario = _constant_speed_scenario(1.0, human_speed)
-    logs = {name: simulate(build_one_dof_diagram(scenario, name)) for name in ("SSM", "IC")}
+    logs = {name: simulate(build_slider_diagram(scenario, name)) for name in ("SSM", "IC")}
     return scenario, human_speed, logs
 
 

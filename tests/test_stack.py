@@ -8,9 +8,9 @@ from pydrake.systems.analysis import Simulator
 from test_paper_scenario import ENERGY_ROUNDING_J, stage3_energy_J
 
 from msea_drake.core.sinusoid import Sinusoid
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
-from msea_drake.scenario import ObstacleConfig
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.scenario import ObstacleConfig
 
 
 @pytest.mark.parametrize("controller_name", ["IC", "MSEA"])
@@ -18,7 +18,7 @@ def test_exactly_one_controller_tick_per_plant_step(paper_scenario, controller_n
     """The law runs once per control period: the plant, the loggers and the
     update share the cached tick (no second evaluation per step)."""
     duration_s = 1.0
-    built = build_one_dof_diagram(paper_scenario, controller_name)
+    built = build_slider_diagram(paper_scenario, controller_name)
     simulate(built, duration_s=duration_s)
     steps = round(duration_s / paper_scenario.robot.control_period_s)
     # Ticks at t = 0, T_R, ..., T (the logger's final publish reads one more).
@@ -32,7 +32,7 @@ def test_hydroelastic_slider_contact_force_is_E_A_over_h(paper_scenario):
     E delta / h over the face area A); with E derived from k_m the run
     resembles the point-contact one."""
     scenario = paper_scenario.with_values({"contact.contact_model": "hydroelastic"})
-    built = build_one_dof_diagram(scenario, "IC")
+    built = build_slider_diagram(scenario, "IC")
     assert built.scene.hydroelastic_modulus_Pa == pytest.approx(200.0)  # 100 N/m * 0.5 m / 0.25
     log = simulate(built, duration_s=3.0)
     penetration_m = log.robot_position_m - log.obstacle_position_m
@@ -50,7 +50,7 @@ def test_hydroelastic_slider_contact_force_is_E_A_over_h(paper_scenario):
     ratio = -log.interaction_force_N[deep] / penetration_m[deep]
     assert np.median(ratio) == pytest.approx(k_eff, rel=0.01)
     point = run_metrics(
-        simulate(build_one_dof_diagram(paper_scenario, "IC"), duration_s=3.0),
+        simulate(build_slider_diagram(paper_scenario, "IC"), duration_s=3.0),
         paper_scenario.robot.control_period_s,
     )
     hydro = run_metrics(log, scenario.robot.control_period_s)
@@ -66,7 +66,7 @@ def test_two_obstacles_the_critical_one_drives_the_stages(paper_scenario):
     meets it and MSEA keeps the Stage III energy limit."""
     static = ObstacleConfig(path=Sinusoid(offset_m=1.2, amplitude_m=0.0))
     scenario = paper_scenario.with_values({"extra_obstacles": (static,), "duration_s": 3.0})
-    built = build_one_dof_diagram(scenario, "MSEA")
+    built = build_slider_diagram(scenario, "MSEA")
     assert built.fsm.num_obstacles == 2
     assert built.stack.sensor.num_obstacles == 2
     simulator = Simulator(built.diagram)
@@ -120,17 +120,17 @@ def test_stack_bubble_visualizer_draws_the_critical_obstacle(paper_scenario):
     from pydrake.systems.framework import DiagramBuilder
 
     from msea_drake.diagrams.msea_stack import add_msea_stack
-    from msea_drake.diagrams.one_dof import scene_config
-    from msea_drake.diagrams.one_dof_scene import add_one_dof_scene
     from msea_drake.diagrams.visualization import add_stack_bubble_visualizer
+    from msea_drake.scenes.slider.diagram import scene_config
+    from msea_drake.scenes.slider.world import add_slider_scene
     from msea_drake.systems.bubble_visualizer import BubbleVisualizerParams
     from msea_drake.systems.stage_fsm import METRIC_FIELDS
 
     static = ObstacleConfig(path=Sinusoid(offset_m=1.2, amplitude_m=0.0))
     scenario = paper_scenario.with_values({"extra_obstacles": (static,)})
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, scene_config(scenario))
-    stack = add_msea_stack(builder, scene, scenario, "MSEA")
+    scene = add_slider_scene(builder, scene_config(scenario))
+    stack = add_msea_stack(builder, scene, scenario.stack_config(), "MSEA")
     meshcat = _RecordingMeshcat()
     bubbles = add_stack_bubble_visualizer(
         builder, scene, stack, meshcat, BubbleVisualizerParams(legend_origin_m=None)

@@ -18,10 +18,10 @@
   effort limit is large so that the PD is never saturated.
 
   Collision geometry (registered in code with its contact properties by
-  msea_drake.diagrams.one_dof_scene): a 1 m cube whose left face is at x_O, so
+  msea_drake.scenes.slider.world): a 1 m cube whose left face is at x_O, so
   against the robot's sphere the signed distance is exactly x_O - x_R.
 
-  The numbers below are the defaults (m_O = 5 kg); msea_drake.diagrams.one_dof_scene
+  The numbers below are the defaults (m_O = 5 kg); msea_drake.scenes.slider.world
   rewrites mass, joint origin and PD gains before parsing.
 -->
 <robot name="obstacle" xmlns:drake="http://drake.mit.edu">

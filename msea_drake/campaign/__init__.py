@@ -2,7 +2,7 @@
 
 ``msea-drake campaign`` (``msea_drake.campaign.cli``) draws N scenarios from
 a spread (``sampling``), runs every controller on each through the scene's
-``run_sample`` (``scenes``: "one_dof" now, others register themselves) on a
+``run_sample`` (``scenes``: "slider" now, others register themselves) on a
 Dask cluster or serially (``engine``) and writes results.parquet,
 summary.json, pareto.png and violations.csv (``summary``). See
 docs/campaigns.md.

@@ -3,7 +3,7 @@
 ``add_campaign_parser(subparsers)`` adds the sub-command to the main CLI and
 ``run_campaign(args)`` runs it::
 
-    msea-drake campaign --scene one_dof --samples 200 --seed 1 --duration 3.2 \\
+    msea-drake campaign --scene slider --samples 200 --seed 1 --duration 3.2 \\
         [--vary spread.yaml] [--controllers IC,SEA,MSEA] \\
         [--workers 2 | --scheduler tcp://host:8786 | --serial] --out out/campaign
 """
@@ -16,8 +16,8 @@ from pathlib import Path
 
 from msea_drake.campaign.engine import default_workers, run_samples
 from msea_drake.campaign.sampling import draw_samples, load_spread
-from msea_drake.campaign.scenes import SCENE_MODULES, check_controllers, get_scene
 from msea_drake.campaign.summary import write_outputs
+from msea_drake.scenes.registry import SCENE_MODULES, check_controllers, get_scene
 
 
 def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
@@ -35,8 +35,8 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--scene",
-        default="one_dof",
-        help=f"scene to simulate: {' or '.join(SCENE_MODULES)} (default one_dof)",
+        default="slider",
+        help=f"scene to simulate: {' or '.join(SCENE_MODULES)} (default slider)",
     )
     parser.add_argument("--samples", type=int, default=None, help="number of scenarios N")
     parser.add_argument("--seed", type=int, default=0, help="campaign seed S (default 0)")
@@ -44,7 +44,7 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         "--duration",
         type=float,
         default=None,
-        help="simulated time per run in s (default: pi on one_dof, the scenario's on arm)",
+        help="simulated time per run in s (default: pi on slider, the scenario's on arm)",
     )
     parser.add_argument("--vary", type=Path, default=None, help="spread YAML (default: built in)")
     parser.add_argument(

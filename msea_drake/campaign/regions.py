@@ -2,7 +2,7 @@
 
 A scenario names the body region its obstacle stands for in
 ``obstacle.body_region`` and applies it itself (``ObstacleConfig`` and the
-scenario's ``body_region`` options, ``msea_drake.scenario``).
+scenario's ``body_region`` options, ``msea_drake.scenes.slider.scenario``).
 :func:`body_region_values` spells out the same dotted scenario values, so a
 campaign records them as parameter columns (it applies them right after a
 draw, which gives the scenario the region would give anyway):

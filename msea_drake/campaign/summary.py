@@ -278,7 +278,7 @@ def write_scenario_yaml(scenario, path: Path) -> Path:
     """The sample's full scenario as YAML that ``load_scenario`` reads back exactly."""
     import yaml
 
-    from msea_drake.scenario import scenario_to_dict
+    from msea_drake.scenes.slider.scenario import scenario_to_dict
 
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
@@ -384,7 +384,7 @@ def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> 
 
 
 def _scene_command(scene_name):
-    from msea_drake.campaign.scenes import registered_scene
+    from msea_drake.scenes.registry import registered_scene
 
     spec = registered_scene(scene_name) if isinstance(scene_name, str) else None
     if spec is None or spec.reproduce_command is None:

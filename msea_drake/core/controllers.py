@@ -66,7 +66,7 @@ from msea_drake.core.fsm import Stage
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 
 #: Every controller name, the one list the scenes derive theirs from (the arm
-#: runs a subset, ``msea_drake.arm_scenario.ARM_CONTROLLER_NAMES``): the
+#: runs a subset, ``msea_drake.scenes.arm.scenario.ARM_CONTROLLER_NAMES``): the
 #: baselines first (IC, SEA and the ISO/TS 15066 speed and separation
 #: monitoring baseline SSM of ``ssm.py``), the paper's MSEA last. This order
 #: is the column order of the jobs' tables.

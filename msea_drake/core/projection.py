@@ -220,7 +220,10 @@ class ContactAxisProjector:
 
     @property
     def non_finite_max_force_N(self) -> float:
-        """F_m,u (N) reported when J_u is not finite: min_i tau_max,i / ``min_axis_jacobian_norm_m``."""
+        """F_m,u (N) reported when J_u is not finite.
+
+        min_i tau_max,i / ``min_axis_jacobian_norm_m``.
+        """
         return self._fallback_force_N
 
     def mass_matrix_is_usable(self, mass_matrix: np.ndarray) -> bool:

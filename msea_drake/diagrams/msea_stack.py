@@ -18,7 +18,7 @@ import dataclasses
 
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 
-from msea_drake.scenario import Scenario
+from msea_drake.stack_config import StackConfig
 from msea_drake.systems.controller import TankImpedanceController
 from msea_drake.systems.perception import PerceptionEstimator
 from msea_drake.systems.range_sensor import RangeSensor, add_range_sensor
@@ -48,58 +48,58 @@ class MseaStack:
     approach_acceleration_output_port: OutputPort
 
 
-def association_period_s(scenario: Scenario) -> float | None:
-    """The RangeSensor's closest-pair association period for a scenario (s).
+def association_period_s(stack: StackConfig) -> float | None:
+    """The RangeSensor's closest-pair association period of a stack (s).
 
     ``sensor.closest_pair_search`` "sensor_period": T_s; "every_tick": None.
     """
-    if scenario.sensor.closest_pair_search == "every_tick":
+    if stack.sensor.closest_pair_search == "every_tick":
         return None
-    return scenario.estimator.sample_period_s
+    return stack.estimator.sample_period_s
 
 
-def add_scenario_range_sensor(builder: DiagramBuilder, scene, scenario: Scenario) -> RangeSensor:
-    """``add_range_sensor`` with the scenario's noise, dropout, T_s and pair search.
+def add_scenario_range_sensor(builder: DiagramBuilder, scene, stack: StackConfig) -> RangeSensor:
+    """``add_range_sensor`` with the stack's noise, dropout, T_s and pair search.
 
     The stack and the matched C++ baselines use it, so their sensors agree.
     """
     return add_range_sensor(
         builder,
         scene,
-        sigma_m=scenario.sensor.noise_sigma_m,
-        sample_period_s=scenario.estimator.sample_period_s,
-        dropout_probability=scenario.sensor.dropout_probability,
-        association_period_s=association_period_s(scenario),
+        sigma_m=stack.sensor.noise_sigma_m,
+        sample_period_s=stack.estimator.sample_period_s,
+        dropout_probability=stack.sensor.dropout_probability,
+        association_period_s=association_period_s(stack),
     )
 
 
 def add_msea_stack(
-    builder: DiagramBuilder, scene, scenario: Scenario, controller_name: str
+    builder: DiagramBuilder, scene, stack: StackConfig, controller_name: str
 ) -> MseaStack:
     """Adds and wires the perception, FSM and controller for one controller.
 
     Args:
         builder: the builder that already holds ``scene``.
         scene: any ``msea_drake.diagrams.scene.Scene``.
-        scenario: sensor, estimator, metric, switching and controller
-            parameters.
-        controller_name: one of ``msea_drake.scenario.CONTROLLER_NAMES``.
+        stack: what the stack reads (a scene scenario's ``stack_config()``):
+            sensor, estimator, bubbles, switching and controller parameters.
+        controller_name: one of ``msea_drake.core.controllers.CONTROLLER_NAMES``.
 
     Returns:
         The stack's handles. The robot's actuation is connected; the
-        controller's period is ``scenario.robot.control_period_s``.
+        controller's period is ``stack.robot.control_period_s``.
     """
     count = len(scene.obstacles)
-    period_s = scenario.robot.control_period_s
-    sensor = add_scenario_range_sensor(builder, scene, scenario)
+    period_s = stack.robot.control_period_s
+    sensor = add_scenario_range_sensor(builder, scene, stack)
     estimator = builder.AddNamedSystem(
-        "perception_estimator", PerceptionEstimator(scenario.estimator, count)
+        "perception_estimator", PerceptionEstimator(stack.estimator, count)
     )
     fsm = builder.AddNamedSystem(
         "stage_fsm",
         StageFsm(
-            scenario.obstacle_metrics(count),
-            scenario.msea.switching,
+            stack.obstacle_metrics(count),
+            stack.msea.switching,
             period_s,
             count,
             interaction_force_size=scene.interaction_force_output_port.size(),
@@ -108,7 +108,7 @@ def add_msea_stack(
     controller = builder.AddNamedSystem(
         f"{controller_name.lower()}_controller",
         TankImpedanceController(
-            scenario.make_controller(controller_name), period_s, num_obstacles=count
+            stack.make_controller(controller_name), period_s, num_obstacles=count
         ),
     )
     axes = scene.add_contact_axes(builder, sensor)

@@ -1,6 +1,6 @@
 """Starting and finishing a run of a built diagram (slider or arm).
 
-Both ``one_dof.simulate`` and ``arm.simulate_arm`` run a built diagram the
+Both ``the slider's simulate`` and ``arm.simulate_arm`` run a built diagram the
 same way: a Simulator at the scene's initial state, the sensor's random
 sources seeded, and an optional Meshcat recording around the run. The
 built object needs ``diagram``, ``scene`` (with ``set_initial_state``) and

@@ -5,7 +5,7 @@ and N obstacles, their driven paths, the robot's reference, and the
 projection of the robot's state on each obstacle's contact axis. The stack
 (range sensor -> PerceptionEstimator -> StageFsm -> TankImpedanceController)
 is the same for every scene: an arm is "another scene plus a projection".
-The paper's 1-DOF slider (``msea_drake.diagrams.one_dof_scene``) implements
+The paper's 1-DOF slider (``msea_drake.scenes.slider.world``) implements
 this protocol; write your own scene by implementing it too.
 """
 

@@ -246,7 +246,7 @@ def add_visualization(builder, scene, fsm, controller, scenario, meshcat, *, sen
 
     Args:
         builder: the DiagramBuilder (before Build).
-        scene: the OneDofScene.
+        scene: the SliderScene.
         fsm: the StageFsm.
         controller: the TankImpedanceController.
         scenario: the Scenario (energy and tank references).

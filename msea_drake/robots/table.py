@@ -30,7 +30,7 @@ CLAIM_BOUNDS = {
 
 def robot_mass_kg(scenario) -> float:
     """The arm's total mass (kg), from its model."""
-    from msea_drake.diagrams.arm_scene import make_arm_control_plant
+    from msea_drake.scenes.arm.world import make_arm_control_plant
 
     control = make_arm_control_plant(scenario.robot.model_config())
     plant = control.plant
@@ -101,8 +101,8 @@ def table(rows: list[str]) -> str:
 
 
 def _summaries(names, folder: Path | None):
-    from msea_drake.arm_job import run_arm
-    from msea_drake.arm_scenario import load_arm_scenario
+    from msea_drake.scenes.arm.job import run_arm
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
 
     for name in names:
         scenario = load_arm_scenario(name)
@@ -120,9 +120,9 @@ def _summaries(names, folder: Path | None):
 
 def main(argv: list[str] | None = None) -> int:
     """Regenerates (or checks) the robot table of docs/robots.md."""
-    from msea_drake.arm_scenario import packaged_arm_scenarios
-    from msea_drake.diagrams.arm_scene import make_arm_control_plant
     from msea_drake.doc_tables import marked_block, replace_marked_block
+    from msea_drake.scenes.arm.scenario import packaged_arm_scenarios
+    from msea_drake.scenes.arm.world import make_arm_control_plant
 
     parser = argparse.ArgumentParser(prog="python -m msea_drake.robots.table")
     parser.add_argument("--check", action="store_true", help="only report a stale table")

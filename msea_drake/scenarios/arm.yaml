@@ -1,5 +1,5 @@
 # The 7-DOF arm experiment (docs/arm.md explains every value). Keys are the
-# fields of msea_drake.arm_scenario.ArmScenario; units are in the key names.
+# fields of msea_drake.scenes.arm.scenario.ArmScenario; units are in the key names.
 name: arm
 duration_s: 6.0
 seed: 0

@@ -1,6 +1,6 @@
 # Section V of the paper, with the defaults of docs/interpretation.md and
 # docs/parameters.md for what the paper leaves unstated. Keys are the fields of
-# msea_drake.scenario.Scenario and of the core parameter classes; units are in
+# msea_drake.scenes.slider.scenario.Scenario and of the core parameter classes; units are in
 # the key names.
 name: paper
 duration_s: 12.566370614359172   # 4 pi: two contacts

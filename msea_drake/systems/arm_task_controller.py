@@ -1,7 +1,7 @@
 """ArmTaskController: the arm's projection onto u and the task-space torque.
 
 One LeafSystem carries the arm's side of the MSEA stack (``Scene`` hooks of
-``msea_drake.diagrams.arm``). Once per control tick, in one cache entry, it
+``msea_drake.scenes.arm.diagram``). Once per control tick, in one cache entry, it
 evaluates the robot model on its own robot-only plant (M(q), the TCP's
 spatial Jacobian, gravity and bias forces) and, for each obstacle i, the
 translational Jacobian of the robot's closest point C_i (the range sensor's
@@ -603,6 +603,18 @@ class ArmTaskController(LeafSystem):
         # Two ufuncs instead of np.clip: its Python wrapper cost 15 us a tick
         # in the simulation (line-profiled), the pair ~4 us.
         command.torque = np.minimum(np.maximum(torque, self._negative_limits), self._limits)
+
+    def fault_latched(self, root_context) -> bool:
+        """Whether the fault flag is latched in a Context (as of its last update).
+
+        Reads the state only, so unlike the ``fault`` output it never
+        evaluates this tick (nor, through ``axis_force_N``, the stack's).
+
+        Args:
+            root_context: a Context of the diagram that contains this system.
+        """
+        context = self.GetMyContextFromRoot(root_context)
+        return bool(context.get_discrete_state(self._fault_index).GetAtIndex(0) > 0.5)
 
     def _calc_fault(self, context, output):
         latched = context.get_discrete_state(self._fault_index).GetAtIndex(0)

@@ -1,32 +1,36 @@
 """Typed configuration of the 7-DOF arm experiment, loadable from YAML.
 
 An :class:`ArmScenario` holds what the arm job needs: the generic MSEA stack's
-sections (the same classes as the slider's :class:`msea_drake.scenario.Scenario`:
+sections (the same classes as the slider's :class:`msea_drake.scenes.slider.scenario.Scenario`:
 robot timing and jerk, sensor, estimator, the obstacle's bubble model, IC,
 SEA and MSEA parameters) plus three arm sections: the scene (contact model,
 the human's path), the TCP's Cartesian reference and the task-space
 impedance. ``msea_drake/scenarios/arm.yaml`` holds the defaults; docs/arm.md
 explains every value.
 
-The stack is built from :meth:`ArmScenario.stack_scenario`, a slider
-``Scenario`` whose unused slider-only sections (the 1-DOF reference and
-obstacle path, the slider contact) carry neutral values; its ``robot.mass_kg``
-is a representative effective mass along u, used only for the Remark 5 check
+The stack is built from :meth:`ArmScenario.stack_config`, which holds
+exactly what the stack reads; ``robot.mass_kg`` is a representative
+effective mass along u, used only for the Remark 5 check
 (1/2 m max|xdot_ref|^2 < E_max). Per tick the laws use m_u of the projection.
 """
 
 import dataclasses
 import math
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_data
 
+from msea_drake.config import (
+    config_from_yaml,
+    load_config,
+    packaged_scenarios,
+    with_values,
+)
+from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
+from msea_drake.core.controllers import CONTROLLER_NAMES
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
-from msea_drake.core.sinusoid import Sinusoid
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -34,17 +38,9 @@ from msea_drake.core.validation import (
     require_non_negative,
     require_positive,
 )
-from msea_drake.diagrams.arm_scene import make_arm_control_plant
 from msea_drake.robots.model import RobotModelConfig
-from msea_drake.scenario import (
-    CONTROLLER_NAMES,
-    ContactConfig,
-    ObstacleConfig,
-    Scenario,
-    ScenarioError,
-    SensorConfig,
-    _from_data,
-)
+from msea_drake.scenes.arm.world import make_arm_control_plant
+from msea_drake.stack_config import SensorConfig, StackConfig
 
 #: The orthogonal-direction laws :class:`TaskImpedanceConfig` offers.
 ORTHOGONAL_LAWS = ("nominal", "sea")
@@ -65,6 +61,20 @@ def _vector(name: str, value, size: int = 3) -> tuple[float, ...]:
     for index, item in enumerate(values):
         require_finite(f"{name}[{index}]", item)
     return values
+
+
+@dataclasses.dataclass(frozen=True)
+class ObstacleBubbleSection:
+    """The YAML ``obstacle`` section on the arm: the person's bubble model.
+
+    The scene drives the person itself (``scene.human_path``), so only the
+    eq. (10) model is read here, for every body part.
+
+    Attributes:
+        bubble: the K functions and dbar_O of eq. (10).
+    """
+
+    bubble: ObstacleBubbleParams = ObstacleBubbleParams()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -211,7 +221,7 @@ class TaskImpedanceConfig:
 
 @dataclasses.dataclass(frozen=True)
 class HumanPathSection:
-    """The hand's path (see ``msea_drake.diagrams.arm_scene.HumanPathConfig``).
+    """The hand's path (see ``msea_drake.scenes.arm.world.HumanPathConfig``).
 
     Attributes:
         hand_retracted_position_m: p_r (m), world.
@@ -300,8 +310,8 @@ class ArmScenario:
             (:class:`ArmRobotSection`).
         sensor: range noise and dropout.
         estimator: eq. (11).
-        obstacle: the bubble model (eq. 10) of both body regions; its path
-            and mass are unused (the scene drives the human).
+        obstacle: the bubble model (eq. 10) of every body part (the scene
+            drives the human).
         ic, sea, msea: the three controllers' laws along u.
         scene: contact model and the human's path.
         reference: the TCP's Cartesian reference.
@@ -314,7 +324,7 @@ class ArmScenario:
     robot: ArmRobotSection = ArmRobotSection()
     sensor: SensorConfig = SensorConfig()
     estimator: EstimatorParams = EstimatorParams()
-    obstacle: ObstacleConfig = ObstacleConfig()
+    obstacle: ObstacleBubbleSection = ObstacleBubbleSection()
     ic: ImpedanceGains = ImpedanceGains(1000.0, 100.0)
     sea: SeaLimits = SeaLimits(1000.0, 1.0, 2.0)
     msea: MseaParams = MseaParams()
@@ -326,25 +336,20 @@ class ArmScenario:
         require_positive("duration_s", self.duration_s)
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r} is out of range: it must be an integer >= 0")
-        self.stack_scenario()  # validates the stack sections together
+        # Remark 5: the reference must be trackable within E_max (along u,
+        # with the representative m_u of robot.mass_kg).
+        self.msea.check_reference_speed(self.robot.mass_kg, self.reference.max_speed_m_per_s)
         # The keys only the model can check (joint count, limits, frames).
         make_arm_control_plant(self.robot.model_config())
 
-    def stack_scenario(self) -> Scenario:
-        """The generic stack's Scenario (see the module docstring)."""
-        speed = self.reference.max_speed_m_per_s
-        return Scenario(
-            name=self.name,
-            duration_s=self.duration_s,
-            seed=self.seed,
+    def stack_config(self) -> StackConfig:
+        """What the MSEA stack reads: robot timing and limits, sensor,
+        estimator, the bubble model, IC, SEA and MSEA."""
+        return StackConfig(
             robot=self.robot.limits(),
-            # Only its peak speed is read (Remark 5 along u).
-            reference=Sinusoid(offset_m=0.0, amplitude_m=speed, angular_frequency_rad_per_s=1.0),
-            obstacle=self.obstacle,
-            extra_obstacles=(self.obstacle,),
-            contact=ContactConfig(plant_time_step_s=self.robot.control_period_s),
             sensor=self.sensor,
             estimator=self.estimator,
+            bubbles=(self.obstacle.bubble,),
             ic=self.ic,
             sea=self.sea,
             msea=self.msea,
@@ -352,129 +357,37 @@ class ArmScenario:
 
     def with_values(self, values: dict) -> "ArmScenario":
         """A copy with fields changed by dotted path (``{"scene.contact_model": "point"}``)."""
-        scenario = self
-        for path, value in values.items():
-            scenario = _replace(scenario, path.split("."), value, path)
-        return scenario
-
-
-def _replace(obj, names, value, full_path):
-    name = names[0]
-    if not dataclasses.is_dataclass(obj) or name not in {f.name for f in dataclasses.fields(obj)}:
-        raise ValueError(f"{full_path!r} is not an arm scenario field")
-    if len(names) > 1:
-        value = _replace(getattr(obj, name), names[1:], value, full_path)
-    return dataclasses.replace(obj, **{name: value})
+        return with_values(self, values)
 
 
 def arm_scenario_from_yaml(text: str, folder: Path | None = None) -> ArmScenario:
-    """An ArmScenario from YAML text.
+    """An ArmScenario from YAML text (``extends`` allowed).
 
     Args:
         text: the YAML.
-        folder: the folder a relative ``robot.model`` path is relative to
-            (default: the working directory).
+        folder: the folder a relative ``robot.model`` path (and ``extends``)
+            is relative to (default: the working directory).
 
     Raises:
         ScenarioError: on malformed YAML, unknown keys or invalid values.
     """
-    data = _load_data_with_extends(text, folder, ())
-    robot = data.get("robot") if isinstance(data, dict) else None
-    model = robot.get("model") if isinstance(robot, dict) else None
-    if folder is not None and isinstance(model, str) and _is_relative_path(model):
-        robot["model"] = str((Path(folder) / model).resolve())
-    return _from_data(ArmScenario, data, "")
+    return config_from_yaml(ArmScenario, text, folder)
 
 
-def _yaml_data(text: str):
-    try:
-        return yaml_load_data(text) or {}
-    except Exception as error:  # The YAML parser's own error types vary.
-        raise ScenarioError("scenario", str(error).strip()[:200], "must be valid YAML") from error
-
-
-def _load_data_with_extends(text: str, folder: Path | None, chain: tuple[str, ...]):
-    """The YAML data, merged over the file its ``extends`` key names.
-
-    ``extends: arm.yaml`` (a packaged scenario's name, or a path relative to
-    the file's folder) lets a file list only what differs from another:
-    mappings merge key by key, anything else (a number, a list) replaces.
-    """
-    data = _yaml_data(text)
-    if not isinstance(data, dict) or "extends" not in data:
-        return data
-    base = data.pop("extends")
-    if not isinstance(base, str):
-        raise ScenarioError("extends", repr(base), "must be the name or path of a scenario file")
-    if base in chain or len(chain) > 8:
-        raise ScenarioError("extends", repr(base), "must not extend itself (a cycle)")
-    file = Path(base) if folder is None else Path(folder) / base
-    if file.is_file():
-        base_text, base_folder = file.read_text(), file.resolve().parent
-    elif Path(base).name in packaged_arm_scenarios():
-        base_text = resources.files("msea_drake.scenarios").joinpath(Path(base).name).read_text()
-        base_folder = _packaged_folder()
-    else:
-        raise ScenarioError(
-            "extends",
-            repr(base),
-            f"must name a readable scenario file or one of {packaged_arm_scenarios()}",
-        )
-    merged = _load_data_with_extends(base_text, base_folder, (*chain, base))
-    model = merged.get("robot", {}).get("model") if isinstance(merged.get("robot"), dict) else None
-    if isinstance(model, str) and _is_relative_path(model):
-        merged["robot"]["model"] = str((base_folder / model).resolve())
-    return _merged(merged, data)
-
-
-def _merged(base: dict, override: dict) -> dict:
-    result = dict(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(result.get(key), dict):
-            result[key] = _merged(result[key], value)
-        else:
-            result[key] = value
-    return result
-
-
-def _is_relative_path(model: str) -> bool:
-    return "://" not in model and not Path(model).expanduser().is_absolute()
-
-
-#: The arm scenarios shipped in ``msea_drake/scenarios/`` (by file name).
 def packaged_arm_scenarios() -> tuple[str, ...]:
-    """The file names of the packaged arm scenarios (``arm*.yaml``)."""
-    folder = resources.files("msea_drake.scenarios")
-    return tuple(sorted(item.name for item in folder.iterdir() if item.name.startswith("arm")))
+    """The file names of the shipped arm scenarios (``arm*.yaml``)."""
+    return packaged_scenarios("arm")
 
 
 def load_arm_scenario(path: str | Path | None = None) -> ArmScenario:
     """Loads an arm scenario YAML.
 
     Args:
-        path: a YAML file; or the name of a packaged scenario (``arm`` or
+        path: a YAML file; or the name of a shipped scenario (``arm`` or
             ``arm.yaml``, see :func:`packaged_arm_scenarios`) when no such
-            file exists; None: the packaged ``arm.yaml``.
+            file exists; None: the shipped ``arm.yaml``.
 
     Raises:
         ScenarioError: for a missing file or invalid content.
     """
-    if path is None:
-        path = "arm.yaml"
-    file = Path(path)
-    if not file.exists():
-        name = file.name if file.suffix == ".yaml" else f"{file.name}.yaml"
-        if str(file.parent) == "." and name in packaged_arm_scenarios():
-            text = resources.files("msea_drake.scenarios").joinpath(name).read_text()
-            return arm_scenario_from_yaml(text, _packaged_folder())
-    try:
-        text = file.read_text()
-    except OSError as error:
-        raise ScenarioError(
-            str(file), type(error).__name__, "must be a readable YAML file"
-        ) from error
-    return arm_scenario_from_yaml(text, file.resolve().parent)
-
-
-def _packaged_folder() -> Path:
-    return Path(str(resources.files("msea_drake.scenarios")))
+    return load_config(ArmScenario, path, "arm.yaml", prefix="arm")

@@ -1,13 +1,13 @@
 """The scene registry: what a campaign simulates.
 
-A scene is a name ("one_dof", later "arm"), a ``run_sample(scenario,
+A scene is a name ("slider", "arm"), a ``run_sample(scenario,
 controller_name) -> dict`` function that builds that scene's diagram for one
 controller, simulates it and returns its metrics (a dict like one controller
 entry of the paper job's ``summary.json``; an optional ``"violations"`` list
 of dicts is taken out and recorded separately), a default spread and the
 controllers it supports. A new scene plugs in by registering itself::
 
-    from msea_drake.campaign.scenes import register_scene
+    from msea_drake.scenes.registry import register_scene
     register_scene("arm", run_sample, default_spread=..., load_scenario=...,
                    controllers=("IC", "SEA", "MSEA"))
 
@@ -21,14 +21,20 @@ import importlib
 import importlib.util
 from collections.abc import Callable
 
+from msea_drake.core.controllers import CONTROLLER_NAMES
+
 #: Every controller name a campaign knows (a scene supports a subset).
-KNOWN_CONTROLLERS = ("IC", "SEA", "MSEA", "SSM")
+KNOWN_CONTROLLERS = CONTROLLER_NAMES
 
 #: Module that registers each built-in scene when imported.
 SCENE_MODULES = {
-    "one_dof": "msea_drake.campaign.one_dof",
-    "arm": "msea_drake.campaign.arm",
+    "slider": "msea_drake.scenes.slider.campaign",
+    "arm": "msea_drake.scenes.arm.campaign",
 }
+
+#: The scenes, in the order the command line lists them (``view``, ``describe``,
+#: ``campaign --scene``).
+SCENE_NAMES = tuple(SCENE_MODULES)
 
 #: Why a controller a scene lacks is missing (for the error message), for
 #: controllers that are known but not available everywhere yet.
@@ -117,7 +123,7 @@ def get_scene(name: str) -> SceneSpec:
                 raise
             raise ValueError(
                 f"scene {name!r} is not available yet: no module {SCENE_MODULES[name]} registers "
-                "it (it plugs in by calling msea_drake.campaign.scenes.register_scene); the "
+                "it (it plugs in by calling msea_drake.scenes.registry.register_scene); the "
                 f"available scenes are {available_scenes()}"
             ) from None
     if name not in _SCENES:

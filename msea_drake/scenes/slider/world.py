@@ -11,12 +11,12 @@ robot's front is a rigid flat face of area A pressed into a compliant
 hydroelastic obstacle; its modulus E = k_m h / A (h: the obstacle's half
 thickness) gives the same k_m for a flat contact.
 
-``add_one_dof_scene(builder, config)`` adds a MultibodyPlant + SceneGraph, the
-models (parsed from ``urdf/one_dof_robot.urdf`` and ``urdf/obstacle.urdf``
+``add_slider_scene(builder, config)`` adds a MultibodyPlant + SceneGraph, the
+models (parsed from ``urdf/slider_robot.urdf`` and ``urdf/obstacle.urdf``
 after the config's mass, effort and PD numbers are written into them; the
 collision geometry and its contact properties are registered in code with
 ``ProximityProperties``), each obstacle's path source, the reference x_V(t),
-finalizes the plant and returns a ``OneDofScene``: the slider implementation
+finalizes the plant and returns a ``SliderScene``: the slider implementation
 of ``msea_drake.diagrams.scene.Scene``. Extra obstacles (``extra_obstacles``)
 approach from the right too, so every contact axis is u = +x and the
 projection is the identity (m_u = m_R, F_m,u = F_m); obstacles do not
@@ -57,7 +57,7 @@ Deviations from a literal model, with reasons:
   above the SAP-family solvers' absolute tolerance and they fail to converge
   when the obstacle is still (see urdf/obstacle.urdf).
 - Drake 1.51 has no default joint velocity, so a default Context starts the
-  obstacle at rest; ``OneDofScene.set_initial_state`` sets xdot_O(0) (and
+  obstacle at rest; ``SliderScene.set_initial_state`` sets xdot_O(0) (and
   xdot_R(0)) from the config. Skipping it costs a ~0.2 mm transient at t=0.
 """
 
@@ -117,7 +117,7 @@ from msea_drake.systems.obstacle_path import ObstaclePath, ObstaclePathSource
 
 #: Folder holding the default URDFs (the repository's ``urdf/``).
 DEFAULT_URDF_DIRECTORY = urdf_directory()
-ROBOT_URDF_FILENAME = "one_dof_robot.urdf"
+ROBOT_URDF_FILENAME = "slider_robot.urdf"
 OBSTACLE_URDF_FILENAME = "obstacle.urdf"
 
 #: Radius of the robot's collision sphere (m), centred at x_R - r (point contact).
@@ -160,7 +160,7 @@ class SliderObstacle:
 
 
 @dataclasses.dataclass(frozen=True)
-class OneDofSceneConfig:
+class SliderSceneConfig:
     """Parameters of the Section V scene (defaults: the paper's numbers).
 
     Attributes:
@@ -189,7 +189,7 @@ class OneDofSceneConfig:
         plant_time_step_s: Discrete plant period (s).
         robot_initial_position_m: x_R(0) (m).
         robot_initial_velocity_m_per_s: xdot_R(0) (m/s), applied by
-            ``OneDofScene.set_initial_state``.
+            ``SliderScene.set_initial_state``.
         obstacle_mass_kg: m_O (kg); barely matters under the stiff PD.
         obstacle_path: x_O(t) (Section V: 2.5 - sin t); its offset is also
             the obstacle joint's reference x_ref (q_O = x_O - x_ref).
@@ -286,8 +286,8 @@ class OneDofSceneConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class OneDofScene:
-    """Handles to the scene that ``add_one_dof_scene`` built (a ``Scene``).
+class SliderScene:
+    """Handles to the scene that ``add_slider_scene`` built (a ``Scene``).
 
     Attributes:
         config: The configuration used.
@@ -325,7 +325,7 @@ class OneDofScene:
             contact.
     """
 
-    config: OneDofSceneConfig
+    config: SliderSceneConfig
     plant: MultibodyPlant
     scene_graph: SceneGraph
     robot_model: ModelInstanceIndex
@@ -471,13 +471,13 @@ def _rewrite_inertia(root: ElementTree.Element, *, mass_kg: float, inertia_per_k
 
 
 def robot_urdf_text(
-    config: OneDofSceneConfig, urdf_directory: Path = DEFAULT_URDF_DIRECTORY
+    config: SliderSceneConfig, urdf_directory: Path = DEFAULT_URDF_DIRECTORY
 ) -> str:
     """The robot URDF with the config's mass and effort limit written in.
 
     Args:
         config: Scene parameters.
-        urdf_directory: Folder holding ``one_dof_robot.urdf``.
+        urdf_directory: Folder holding ``slider_robot.urdf``.
 
     Returns:
         URDF text for ``Parser.AddModelsFromString(text, "urdf")``.
@@ -494,7 +494,7 @@ def robot_urdf_text(
 
 
 def obstacle_urdf_text(
-    config: OneDofSceneConfig,
+    config: SliderSceneConfig,
     urdf_directory: Path = DEFAULT_URDF_DIRECTORY,
     *,
     index: int = 0,
@@ -530,7 +530,7 @@ def obstacle_urdf_text(
 
 
 def _proximity_properties(
-    config: OneDofSceneConfig, point_stiffness_N_per_m: float, hydroelastic: str | None
+    config: SliderSceneConfig, point_stiffness_N_per_m: float, hydroelastic: str | None
 ) -> ProximityProperties:
     """Contact properties of one geometry.
 
@@ -559,17 +559,17 @@ def _proximity_properties(
     return properties
 
 
-def add_one_dof_scene(
+def add_slider_scene(
     builder: DiagramBuilder,
-    config: OneDofSceneConfig | None = None,
+    config: SliderSceneConfig | None = None,
     *,
     obstacle_path: ObstaclePath | None = None,
     urdf_directory: Path = DEFAULT_URDF_DIRECTORY,
-) -> OneDofScene:
+) -> SliderScene:
     """Adds the Section V scene to a DiagramBuilder and finalizes the plant.
 
     The robot's actuation input port is left unconnected (the caller connects
-    its controller, e.g. with ``OneDofScene.connect_actuation``); each
+    its controller, e.g. with ``SliderScene.connect_actuation``); each
     obstacle's desired-state port is connected to its path source (C++
     systems for a Sinusoid, an ``ObstaclePathSource`` for any other path).
 
@@ -587,7 +587,7 @@ def add_one_dof_scene(
         The scene's handles and ports.
     """
     if config is None:
-        config = OneDofSceneConfig()
+        config = SliderSceneConfig()
     paths = list(config.obstacle_paths)
     if obstacle_path is not None:
         paths[0] = obstacle_path
@@ -696,7 +696,7 @@ def add_one_dof_scene(
             obstacle_models, obstacle_bodies, obstacle_geometry_ids, states, strict=True
         )
     )
-    return OneDofScene(
+    return SliderScene(
         config=config,
         plant=plant,
         scene_graph=scene_graph,

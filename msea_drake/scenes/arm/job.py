@@ -2,7 +2,7 @@
 
 ``run_arm(...)`` is what ``msea-drake arm`` calls. It simulates the arm
 scenario (``msea_drake/scenarios/arm.yaml``) once per controller in the
-identical diagram (``msea_drake.diagrams.arm.build_arm_diagram``), prints a
+identical diagram (``msea_drake.scenes.arm.diagram.build_arm_diagram``), prints a
 table and writes into the output folder:
 
 - ``summary.json``: ``{"scenario", "contact_model", "controllers": {name: M},
@@ -36,7 +36,6 @@ from typing import NamedTuple
 import numpy as np
 
 from msea_drake import __version__
-from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario
 from msea_drake.core.contact import (
     energy_equivalent_stiffness_N_per_m,
     hydroelastic_contact_coefficient_N_per_m2,
@@ -46,14 +45,15 @@ from msea_drake.core.contact import (
     surface_curvature_tensor_per_m,
 )
 from msea_drake.core.fsm import Stage
-from msea_drake.diagrams.arm import (
+from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
+from msea_drake.scenes.arm.diagram import (
     ArmDiagram,
     ArmRunLog,
     build_arm_diagram,
     closest_contact_pair,
     simulate_arm,
 )
-from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
+from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
 from msea_drake.summary_json import drake_version, write_job_outputs
 
 #: |F| above which a tick counts as contact (N).
@@ -246,7 +246,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             and np.isfinite(log.robot_position_rad).all()
             and np.isfinite(force).all()
         ),
-        "fault_latched": bool(np.any(log.fault > 0.5)),
+        "fault_latched": log.fault_latched,
         "wall_time_s": float(log.wall_time_s),
         "sim_time_s": float(time_s[-1] - time_s[0]),
         "controller_ticks_per_step": log.ticks / log.steps if log.steps else None,
@@ -494,7 +494,7 @@ def run_arm(
     Returns:
         The summary, the logs and the written paths.
     """
-    from msea_drake.scenario import scenario_to_dict
+    from msea_drake.scenes.slider.scenario import scenario_to_dict
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

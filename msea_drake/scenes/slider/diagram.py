@@ -1,7 +1,7 @@
 """Builds the Section V diagram: 1-DOF arm, moving obstacle, sensor, controller.
 
-``build_one_dof_diagram(scenario, "MSEA")`` adds the slider scene
-(``msea_drake.diagrams.one_dof_scene``: plant, obstacles and their paths,
+``build_slider_diagram(scenario, "MSEA")`` adds the slider scene
+(``msea_drake.scenes.slider.world``: plant, obstacles and their paths,
 x_V(t), point or hydroelastic contact) and the MSEA stack
 (``msea_drake.diagrams.msea_stack.add_msea_stack``)::
 
@@ -28,21 +28,21 @@ from pydrake.systems.primitives import (
 )
 
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
-from msea_drake.diagrams.one_dof_scene import (
-    OneDofScene,
-    OneDofSceneConfig,
-    SliderObstacle,
-    add_one_dof_scene,
-)
 from msea_drake.diagrams.run import finish_recording, start_run
-from msea_drake.scenario import Scenario
+from msea_drake.scenes.slider.scenario import Scenario
+from msea_drake.scenes.slider.world import (
+    SliderObstacle,
+    SliderScene,
+    SliderSceneConfig,
+    add_slider_scene,
+)
 from msea_drake.systems.controller import TELEMETRY_FIELDS, TankImpedanceController
 from msea_drake.systems.perception import ESTIMATE_FIELDS, PerceptionEstimator
 from msea_drake.systems.stage_fsm import DECISION_FIELDS, METRIC_FIELDS, StageFsm
 
 
 @dataclasses.dataclass
-class OneDofDiagram:
+class SliderDiagram:
     """A built diagram and the handles to run and read it.
 
     Attributes:
@@ -62,7 +62,7 @@ class OneDofDiagram:
     diagram: Diagram
     scenario: Scenario
     controller_name: str
-    scene: OneDofScene
+    scene: SliderScene
     controller: TankImpedanceController
     fsm: StageFsm
     estimator: PerceptionEstimator
@@ -100,9 +100,9 @@ class RunLog:
 _METRIC_OFFSET = DECISION_FIELDS.index(METRIC_FIELDS[0])
 
 
-def scene_config(scenario: Scenario) -> OneDofSceneConfig:
-    """The OneDofSceneConfig of a scenario."""
-    return OneDofSceneConfig(
+def scene_config(scenario: Scenario) -> SliderSceneConfig:
+    """The SliderSceneConfig of a scenario."""
+    return SliderSceneConfig(
         robot_mass_kg=scenario.robot.mass_kg,
         max_force_N=scenario.robot.max_force_N,
         contact_stiffness_N_per_m=scenario.contact.stiffness_N_per_m,
@@ -137,13 +137,13 @@ def _add_loggers(builder, scene, stack_ports: dict, log_period_s: float):
     return loggers
 
 
-def build_one_dof_diagram(
+def build_slider_diagram(
     scenario: Scenario,
     controller_name: str,
     *,
     meshcat: Meshcat | None = None,
     log_period_s: float | None = None,
-) -> OneDofDiagram:
+) -> SliderDiagram:
     """Builds the diagram for one controller.
 
     Args:
@@ -161,8 +161,8 @@ def build_one_dof_diagram(
     sensor_period_s = scenario.estimator.sample_period_s
 
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, scene_config(scenario))
-    stack = add_msea_stack(builder, scene, scenario, controller_name)
+    scene = add_slider_scene(builder, scene_config(scenario))
+    stack = add_msea_stack(builder, scene, scenario.stack_config(), controller_name)
     loggers = _add_loggers(
         builder,
         scene,
@@ -187,8 +187,8 @@ def build_one_dof_diagram(
         )
 
     diagram = builder.Build()
-    diagram.set_name(f"one_dof_{controller_name.lower()}")
-    return OneDofDiagram(
+    diagram.set_name(f"slider_{controller_name.lower()}")
+    return SliderDiagram(
         diagram=diagram,
         scenario=scenario,
         controller_name=controller_name,
@@ -208,7 +208,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
 
     Scene (plant, obstacle paths, x_V(t)), range sensor with its random
     sources and the same number of loggers at the same rates as
-    ``build_one_dof_diagram``; the PerceptionEstimator, StageFsm and
+    ``build_slider_diagram``; the PerceptionEstimator, StageFsm and
     TankImpedanceController are replaced by Drake's C++ ``PidController``
     (kp = k_0, kd = b_0 on the desired state [x_V, 0]: exactly the IC law of
     eq. (4)) and constant sources standing in for their logged outputs. The
@@ -224,8 +224,8 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
     log_period_s = period_s if log_period_s is None else log_period_s
     sensor_period_s = scenario.estimator.sample_period_s
     builder = DiagramBuilder()
-    scene = add_one_dof_scene(builder, scene_config(scenario))
-    sensor = add_scenario_range_sensor(builder, scene, scenario)
+    scene = add_slider_scene(builder, scene_config(scenario))
+    sensor = add_scenario_range_sensor(builder, scene, scenario.stack_config())
     desired = builder.AddNamedSystem("desired_state", Multiplexer([1, 1]))
     zero_velocity = builder.AddNamedSystem("zero_velocity", ConstantVectorSource([0.0]))
     builder.Connect(scene.reference_output_port, desired.get_input_port(0))
@@ -262,7 +262,7 @@ def build_cpp_reference_diagram(scenario: Scenario, *, log_period_s: float | Non
 
 
 def simulate(
-    built: OneDofDiagram,
+    built: SliderDiagram,
     *,
     seed: int | None = None,
     duration_s: float | None = None,
@@ -272,7 +272,7 @@ def simulate(
     """Runs a built diagram from its initial state and returns the logs.
 
     Args:
-        built: from ``build_one_dof_diagram``.
+        built: from ``build_slider_diagram``.
         seed: sensor-noise seed (default: the scenario's).
         duration_s: simulated time (default: the scenario's).
         record: record a Meshcat animation (needs a Meshcat).
@@ -310,7 +310,7 @@ def _align_latched(telemetry: np.ndarray, time_s: np.ndarray) -> np.ndarray:
     return aligned
 
 
-def read_logs(built: OneDofDiagram, context, wall_time_s: float) -> RunLog:
+def read_logs(built: SliderDiagram, context, wall_time_s: float) -> RunLog:
     """Copies the loggers' data out of a Context into a RunLog."""
 
     def data(name):

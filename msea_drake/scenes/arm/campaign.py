@@ -26,11 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario, load_arm_scenario
 from msea_drake.campaign.sampling import spread_from_data
-from msea_drake.campaign.scenes import register_scene
 from msea_drake.campaign.summary import job_reproduce_command
-from msea_drake.diagrams.arm import build_arm_diagram, simulate_arm
+from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
+from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario, load_arm_scenario
+from msea_drake.scenes.registry import register_scene
 
 DEFAULT_SPREAD_DATA = {
     "parameters": {
@@ -98,7 +98,7 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
             law along u differs).
 
     Returns:
-        ``msea_drake.arm_job.arm_metrics`` of the run, plus
+        ``msea_drake.scenes.arm.job.arm_metrics`` of the run, plus
         ``iso_body_region`` and ``iso_transient_force_limit_N`` (the region
         and limit of the contact with the largest peak-to-limit ratio, None
         without contact), ``iso_within_limit`` (every contact within its
@@ -106,7 +106,7 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
     """
     # Imported here: the job module pulls in matplotlib, which a worker
     # needs only for this.
-    from msea_drake.arm_job import arm_metrics
+    from msea_drake.scenes.arm.job import arm_metrics
 
     model = scenario.scene.contact_model
     built = build_arm_diagram(scenario, controller_name, contact_model=model)

@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import NamedTuple
 
 from msea_drake import __version__
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
 from msea_drake.report import comparison_table, write_figures
-from msea_drake.scenario import CONTROLLER_NAMES, Scenario, scenario_to_dict
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, Scenario, scenario_to_dict
 from msea_drake.summary_json import drake_version, write_job_outputs
 
 #: The claims of Section V, in summary.json's "claims" (each None when n/a).
@@ -142,7 +142,7 @@ def run_paper(
     logs = {}
     metrics = {}
     for name in controllers:
-        built = build_one_dof_diagram(scenario, name)
+        built = build_slider_diagram(scenario, name)
         log = simulate(built)
         logs[name] = log
         metrics[name] = run_metrics(log, period_s)
@@ -192,7 +192,7 @@ def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: st
             meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
         finally:
             drake_logger.setLevel(previous_level)
-    built = build_one_dof_diagram(scenario, controller, meshcat=meshcat)
+    built = build_slider_diagram(scenario, controller, meshcat=meshcat)
     simulate(built, record=True)
     Path(path).write_text(meshcat.StaticHtml())
     return Path(path)

@@ -35,8 +35,8 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from msea_drake.core.validation import require_choice, require_non_negative, require_positive
-from msea_drake.diagrams.one_dof import build_one_dof_diagram
-from msea_drake.scenario import CONTROLLER_NAMES, Scenario
+from msea_drake.scenes.slider.diagram import build_slider_diagram
+from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, Scenario
 from msea_drake.systems.meshcat_text import image_plane, notice_png
 
 RESTART_BUTTON = "Restart"
@@ -216,7 +216,7 @@ class LiveViewer:
         """(Re)builds the diagram from the accepted slider values and starts at t = 0."""
         self.check_controls()
         self.scenario = self._accepted_scenario
-        self.built = build_one_dof_diagram(self.scenario, self.controller, meshcat=self.meshcat)
+        self.built = build_slider_diagram(self.scenario, self.controller, meshcat=self.meshcat)
         self.simulator = Simulator(self.built.diagram)
         context = self.simulator.get_mutable_context()
         self.built.diagram.SetRandomContext(context, RandomGenerator(int(self.scenario.seed)))

@@ -6,7 +6,7 @@
   Gravity acts along -z, across the joint, so it never enters the x motion.
 
   Collision geometry (registered in code with its contact properties by
-  msea_drake.diagrams.one_dof_scene, so point or hydroelastic contact can be
+  msea_drake.scenes.slider.world, so point or hydroelastic contact can be
   chosen per scenario): with point contact a sphere of radius r = 0.5 m whose centre sits at
   x_R - r, so its front point is exactly x_R. Against the obstacle's 1 m cube
   the signed distance is exactly x_O - x_R (sphere-box is an analytic query),
@@ -18,10 +18,10 @@
 
   The numbers below are the defaults: m_R = 1 kg, F_m = 100 N (the effort
   limit, which the discrete plant enforces on the actuation).
-  msea_drake.diagrams.one_dof_scene rewrites mass, inertia and effort limit
-  from its OneDofSceneConfig before parsing.
+  msea_drake.scenes.slider.world rewrites mass, inertia and effort limit
+  from its SliderSceneConfig before parsing.
 -->
-<robot name="one_dof_robot" xmlns:drake="http://drake.mit.edu">
+<robot name="slider_robot" xmlns:drake="http://drake.mit.edu">
   <link name="world"/>
   <link name="robot_body">
     <inertial>

@@ -12,9 +12,9 @@ import time
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
-from msea_drake.arm_scenario import ARM_CONTROLLER_NAMES, ArmScenario
 from msea_drake.core.validation import require_choice
-from msea_drake.diagrams.arm import build_arm_diagram
+from msea_drake.scenes.arm.diagram import build_arm_diagram
+from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
 
 RESTART_BUTTON = "Restart"
 PAUSE_BUTTON = "Pause / resume"

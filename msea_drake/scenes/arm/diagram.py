@@ -1,7 +1,7 @@
 """Builds the 7-DOF arm diagram: Panda, human hand and forearm, MSEA along u.
 
 ``build_arm_diagram(scenario, "MSEA")`` adds the arm scene
-(``msea_drake.diagrams.arm_scene``), the TCP's Cartesian reference (C++
+(``msea_drake.scenes.arm.world``), the TCP's Cartesian reference (C++
 ``Sine``), the arm's side of the ``Scene`` protocol (:class:`ArmMseaScene`,
 around one :class:`~msea_drake.systems.arm_task_controller.ArmTaskController`)
 and the unchanged MSEA stack (``add_msea_stack``)::
@@ -40,8 +40,10 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
-from msea_drake.arm_scenario import ArmScenario, CartesianReference
-from msea_drake.diagrams.arm_scene import (
+from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
+from msea_drake.diagrams.run import finish_recording, start_run
+from msea_drake.scenes.arm.scenario import ArmScenario, CartesianReference
+from msea_drake.scenes.arm.world import (
     ArmScene,
     ArmSceneConfig,
     HumanPathConfig,
@@ -49,8 +51,6 @@ from msea_drake.diagrams.arm_scene import (
     add_vector_offset,
     make_arm_control_plant,
 )
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
-from msea_drake.diagrams.run import finish_recording, start_run
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 from msea_drake.systems.stage_fsm import METRIC_FIELDS
@@ -382,12 +382,11 @@ def build_arm_diagram(
     Returns:
         The diagram and its handles.
     """
-    stack_scenario = scenario.stack_scenario()
     period_s = scenario.robot.control_period_s
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, scene_config(scenario, contact_model))
     scene = ArmMseaScene(builder, arm, scenario, sea=controller_name == "SEA")
-    stack = add_msea_stack(builder, scene, stack_scenario, controller_name)
+    stack = add_msea_stack(builder, scene, scenario.stack_config(), controller_name)
     count = len(arm.obstacles)
     # The contact forces depend on the actuation: a hold keeps their logger
     # from re-evaluating the controller (one tick per plant step).
@@ -403,7 +402,6 @@ def build_arm_diagram(
         "human_forces": force_hold.get_output_port(),
         "contact_axes": stack.contact_axes_output_port,
         "axis_state": scene.task.GetOutputPort("next_axis_state"),
-        "fault": scene.task.GetOutputPort("fault"),
     }
     loggers = {}
     for name, port in ports.items():
@@ -473,8 +471,8 @@ class ArmRunLog:
         plant_state: the whole plant's state (every model) (T columns).
         contact_axes: every obstacle's ``AXIS_FIELDS`` row (N, 5, T).
         axes: every obstacle's u (N, 3, T).
-        fault: the ArmTaskController's latched fault flag (T,): 1 once a
-            non-finite input made it command its safe action.
+        fault_latched: the ArmTaskController's fault flag at the end of the
+            run: a non-finite input made it command its safe action.
         obstacle_names: the obstacles' names.
         wall_time_s: the simulation's wall time (s).
         ticks: controller ticks computed in the run.
@@ -494,7 +492,7 @@ class ArmRunLog:
     plant_state: np.ndarray
     contact_axes: np.ndarray
     axes: np.ndarray
-    fault: np.ndarray
+    fault_latched: bool
     obstacle_names: tuple
     wall_time_s: float
     ticks: int
@@ -604,7 +602,7 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
         plant_state=plant_state,
         contact_axes=axes_rows.reshape(count, 5, -1),
         axes=axis_state[count:].reshape(count, 3, -1),
-        fault=data("fault")[1][0],
+        fault_latched=built.scene.task.fault_latched(context),
         obstacle_names=tuple(obstacle.name for obstacle in built.scene.obstacles),
         wall_time_s=wall_time_s,
         ticks=ticks,
@@ -818,7 +816,7 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, scene_config(scenario, contact_model))
     count = len(arm.obstacles)
-    sensor = add_scenario_range_sensor(builder, arm, scenario)
+    sensor = add_scenario_range_sensor(builder, arm, scenario.stack_config())
     add_cartesian_reference(builder, scenario.reference)
     control = make_arm_control_plant(scenario.robot.model_config())
     joints = control.info.num_joints

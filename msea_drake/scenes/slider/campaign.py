@@ -32,10 +32,10 @@ drawn: a sensor noisier than its rating is part of what is tested.
 
 from msea_drake.campaign.checks import check_run_violations
 from msea_drake.campaign.sampling import spread_from_data
-from msea_drake.campaign.scenes import register_scene
-from msea_drake.diagrams.one_dof import build_one_dof_diagram, simulate
 from msea_drake.metrics import run_metrics
-from msea_drake.scenario import load_scenario
+from msea_drake.scenes.registry import register_scene
+from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
+from msea_drake.scenes.slider.scenario import load_scenario
 
 DEFAULT_SPREAD_DATA = {
     "parameters": {
@@ -86,7 +86,7 @@ def run_sample(scenario, controller_name: str) -> dict:
         ``msea_drake.metrics.run_metrics`` of the run, plus ``"violations"``
         (dicts from ``msea_drake.invariants.check_run``, [] if absent).
     """
-    built = build_one_dof_diagram(scenario, controller_name)
+    built = build_slider_diagram(scenario, controller_name)
     log = simulate(built)
     metrics = run_metrics(log, scenario.robot.control_period_s)
     metrics["violations"] = check_run_violations(scenario, log)
@@ -94,7 +94,7 @@ def run_sample(scenario, controller_name: str) -> dict:
 
 
 SCENE = register_scene(
-    "one_dof",
+    "slider",
     run_sample,
     default_spread=DEFAULT_SPREAD,
     controllers=("IC", "SEA", "SSM", "MSEA"),

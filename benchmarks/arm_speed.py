@@ -13,8 +13,11 @@ Prints one JSON line: ``ratio_vs_cpp`` (median over ``--repeats`` rounds of
 MSEA wall time / baseline wall time of the same round), ``realtime_factor``
 (simulated / median MSEA wall time, hydroelastic contact),
 ``cpp_realtime_factor`` (the same for the baseline: how fast the host was),
-``controller_ticks_per_step``, the medians, the load average, the Python
-and drake versions and the goals.
+``controller_ticks_per_step``, the medians, the same from CPU time
+(``msea_cpu_s``, ``cpu_realtime_factor``: less sensitive to the wait for a
+shared core), the scenario (``--scenario``, default ``arm.yaml``; e.g.
+``arm_whole_body``), its obstacles and range-sensor pairs, the load average,
+the Python and drake versions and the goals.
 """
 
 import argparse
@@ -44,26 +47,46 @@ def _cpp_wall_s(scenario, duration_s: float) -> float:
     return time.perf_counter() - start
 
 
+def _msea_run(scenario, duration_s: float):
+    """(log, CPU seconds) of one MSEA run; the diagram is built outside the timing."""
+    built = build_arm_diagram(scenario, "MSEA")
+    start = time.process_time()
+    log = simulate_arm(built, duration_s=duration_s)
+    return built, log, time.process_time() - start
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (>= 3)")
     parser.add_argument("--duration", type=float, default=None, help="simulated s (default 6)")
+    parser.add_argument(
+        "--scenario", default=None, help="arm scenario YAML or packaged name (default arm.yaml)"
+    )
     args = parser.parse_args()
-    scenario = load_arm_scenario()
+    scenario = load_arm_scenario(args.scenario)
     duration_s = scenario.duration_s if args.duration is None else args.duration
-    msea, cpp, ratios = [], [], []
+    msea, msea_cpu, cpp, ratios = [], [], [], []
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
         cpp_s = _cpp_wall_s(scenario, duration_s)
-        log = simulate_arm(build_arm_diagram(scenario, "MSEA"), duration_s=duration_s)
+        built, log, cpu_s = _msea_run(scenario, duration_s)
         ticks_per_step = log.ticks / log.steps
         cpp.append(cpp_s)
         msea.append(log.wall_time_s)
+        msea_cpu.append(cpu_s)
         ratios.append(log.wall_time_s / cpp_s)
     msea_wall_s = statistics.median(msea)
+    sensor = built.stack.sensor
+    obstacles = built.scene.obstacles
     print(
         json.dumps(
             {
+                "scenario": scenario.name,
+                "scenario_file": args.scenario or "arm.yaml",
+                "obstacles": len(obstacles),
+                "sensor_pairs": len(sensor.robot_geometry_ids)
+                * sum(len(obstacle.geometry_ids) for obstacle in obstacles),
+                "sensor_broadphase_distance_m": scenario.scene.sensor_broadphase_distance_m,
                 "sim_time_s": duration_s,
                 "contact_model": scenario.scene.contact_model,
                 "repeats": len(msea),
@@ -71,6 +94,8 @@ def main():
                 "cpp_wall_s": statistics.median(cpp),
                 "ratio_vs_cpp": statistics.median(ratios),
                 "realtime_factor": duration_s / msea_wall_s,
+                "msea_cpu_s": statistics.median(msea_cpu),
+                "cpu_realtime_factor": duration_s / statistics.median(msea_cpu),
                 # The host's speed in the same run: the shared cores of this
                 # project vary by +-20 % within minutes.
                 "cpp_realtime_factor": duration_s / statistics.median(cpp),

@@ -95,6 +95,7 @@ def test_arm_scene_fields_are_the_scene_protocol():
         "contact_results_output_port",
         "robot_geometry_ids",
         "obstacles",
+        "sensor_broadphase_distance_m",
     ]
 
 

@@ -175,6 +175,7 @@ class RangeSensor(LeafSystem):
         max_range_m: float = math.inf,
         association_period_s: float | None = None,
         exact_within_m: float = 0.0,
+        broadphase_distance_m: float | None = None,
     ) -> None:
         """Builds the sensor.
 
@@ -200,6 +201,19 @@ class RangeSensor(LeafSystem):
                 The default 0 does so in contact (gap < 0), where the axis
                 is the contact normal. (0.05 m measured almost no saving on
                 the arm: MSEA spends most of a run within 5 cm of the hand.)
+            broadphase_distance_m: None: the full search queries every pair
+                itself. A distance D (m) > 0 (needs an association period):
+                the full search is one SceneGraph query of every unfiltered
+                pair within D (``ComputeSignedDistancePairwiseClosestPoints``,
+                SceneGraph's broadphase in C++; the scene's collision filters
+                keep robot-robot, obstacle-obstacle and table pairs out of it),
+                and the closest of them is re-queried for its row. An
+                obstacle with no pair within D keeps its associated pair
+                (its gap then exceeds D: a range beyond d_P, so eq. (7)'s
+                dbar = d_P as with the exact gap), and once every N periods
+                (N obstacles, in turn) it is searched pair by pair so that
+                its association follows the robot. Choose D above
+                d_P plus the travel of one estimator window.
 
         Raises:
             ValueError: If a parameter is out of range.
@@ -238,26 +252,61 @@ class RangeSensor(LeafSystem):
         )
         self._noise_port = self.DeclareVectorInputPort("noise", count)
         self._dropout_port = self.DeclareVectorInputPort("dropout_uniform", count)
-        # The closest pairs (noise-free) of a full search, with each one's
-        # position in the obstacle's pair list; the measurements use them.
-        self._search_cache = self.DeclareCacheEntry(
-            description="closest pairs (CLOSEST_PAIR_FIELDS) x N, full search",
-            value_producer=ValueProducer(
-                allocate=lambda: AbstractValue.Make((np.zeros(CLOSEST_PAIR_SIZE * count), ())),
-                calc=self._calc_search,
-            ),
-            prerequisites_of_calc={self._query_port.ticket()},
-        )
         self._associated = association_period_s is not None and any(
             len(pairs) > 1 for pairs in self._pairs
         )
         if association_period_s is not None:
             require_positive("association_period_s", association_period_s)
         self._exact_within_m = require_non_negative("exact_within_m", exact_within_m)
+        self._association_index = None
+        self._broadphase_distance_m = None
+        if broadphase_distance_m is not None:
+            self._broadphase_distance_m = require_positive(
+                "broadphase_distance_m", broadphase_distance_m
+            )
+            if association_period_s is None:
+                raise ValueError(
+                    f"broadphase_distance_m = {broadphase_distance_m!r} is not allowed: it "
+                    "needs an association_period_s (far obstacles keep their associated pair)"
+                )
+            self._association_period_s = float(association_period_s)
+        # (robot, obstacle) geometry pair, either order -> (obstacle, position).
+        self._pair_positions = {}
+        for obstacle_index, pairs in enumerate(self._pairs):
+            for position, (_, robot_id, obstacle_id) in enumerate(pairs):
+                self._pair_positions[(robot_id, obstacle_id)] = (obstacle_index, position)
+                self._pair_positions[(obstacle_id, robot_id)] = (obstacle_index, position)
         if self._associated:
             # Per obstacle the position of its associated pair (-1: none
             # yet, search), updated every period from a full search.
             self._association_index = self.DeclareDiscreteState(BasicVector(np.full(count, -1.0)))
+        self._held_rows = None
+        if self._broadphase_distance_m is not None and self._associated:
+            # The full search's rows and, per obstacle, 1.0 where it had no
+            # pair within D: between searches such an obstacle's geometry
+            # row is held (no query per tick for the far parts of a person).
+            self._held_rows = self.DeclareDiscreteState(
+                BasicVector(np.zeros((CLOSEST_PAIR_SIZE + 1) * count))
+            )
+        # The closest pairs (noise-free) of a full search, with each one's
+        # position in the obstacle's pair list; the measurements use them.
+        search_prerequisites = {self._query_port.ticket()}
+        if self._broadphase_distance_m is not None and self._associated:
+            search_prerequisites |= {
+                self.discrete_state_ticket(self._association_index),
+                self.time_ticket(),
+            }
+        self._search_cache = self.DeclareCacheEntry(
+            description="closest pairs (CLOSEST_PAIR_FIELDS) x N, full search",
+            value_producer=ValueProducer(
+                allocate=lambda: AbstractValue.Make((np.zeros(CLOSEST_PAIR_SIZE * count), ())),
+                calc=self._calc_search
+                if self._broadphase_distance_m is None or not self._associated
+                else self._calc_broadphase_search,
+            ),
+            prerequisites_of_calc=search_prerequisites,
+        )
+        if self._associated:
             self.DeclareInitializationDiscreteUpdateEvent(self._associate)
             self.DeclarePeriodicDiscreteUpdateEvent(association_period_s, 0.0, self._associate)
             self._geometry_cache = self.DeclareCacheEntry(
@@ -269,6 +318,11 @@ class RangeSensor(LeafSystem):
                 prerequisites_of_calc={
                     self._query_port.ticket(),
                     self.discrete_state_ticket(self._association_index),
+                    *(
+                        ()
+                        if self._held_rows is None
+                        else (self.discrete_state_ticket(self._held_rows),)
+                    ),
                 },
             )
             geometry_ticket = self._geometry_cache.ticket()
@@ -387,11 +441,62 @@ class RangeSensor(LeafSystem):
             positions.append(position)
         value.set_value((np.array(rows), tuple(positions)))
 
+    def _calc_broadphase_search(self, context: Context, value) -> None:
+        query_object = self._query_port.Eval(context)
+        count = len(self._pairs)
+        # The closest pair within D of each obstacle: (distance, position).
+        nearest = [None] * count
+        for pair in query_object.ComputeSignedDistancePairwiseClosestPoints(
+            self._broadphase_distance_m
+        ):
+            found = self._pair_positions.get((pair.id_A, pair.id_B))
+            if found is None:  # not robot x obstacle (the scene's filters keep them out)
+                continue
+            obstacle_index, position = found
+            best = nearest[obstacle_index]
+            # The first of least distance, as the pair-by-pair search.
+            if best is None or (pair.distance, position) < best:
+                nearest[obstacle_index] = (pair.distance, position)
+        association = context.get_discrete_state(self._association_index).get_value().tolist()
+        # The period's index (the small offset: t = k T exactly, in floats).
+        turn = math.floor(context.get_time() / self._association_period_s + 1e-6) % count
+        rows = []
+        positions = []
+        for obstacle_index, pairs in enumerate(self._pairs):
+            position = -1
+            if nearest[obstacle_index] is not None:
+                position = nearest[obstacle_index][1]
+            elif obstacle_index != turn and 0 <= association[obstacle_index] < len(pairs):
+                position = int(association[obstacle_index])
+            if position >= 0:
+                # Robot first, the same call as the pair-by-pair search.
+                index, robot_id, obstacle_id = pairs[position]
+                best = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+            else:
+                best, position = _closest_of(query_object, pairs)
+                index = pairs[position][0]
+            rows.extend(_pair_row(query_object, best, index))
+            positions.append(position)
+        far = tuple(1.0 if found is None else 0.0 for found in nearest)
+        value.set_value((np.array(rows), tuple(positions), far))
+
     def _calc_tracked(self, context: Context, value) -> None:
         query_object = self._query_port.Eval(context)
         association = context.get_discrete_state(self._association_index).get_value().tolist()
+        held = None
+        if self._held_rows is not None:
+            held = context.get_discrete_state(self._held_rows).get_value()
+            far = held[CLOSEST_PAIR_SIZE * len(self._pairs) :].tolist()
         rows = []
-        for pairs, position in zip(self._pairs, association, strict=True):
+        for obstacle_index, pairs in enumerate(self._pairs):
+            position = association[obstacle_index]
+            if held is not None and far[obstacle_index] > 0.5:
+                # Beyond D at the last search: that search's row (at most
+                # one sensor period old; the robot point is in its geometry's
+                # frame, so the projection still uses the current pose).
+                start = CLOSEST_PAIR_SIZE * obstacle_index
+                rows.extend(held[start : start + CLOSEST_PAIR_SIZE].tolist())
+                continue
             best = None
             if 0 <= position < len(pairs):
                 index, robot_id, obstacle_id = pairs[int(position)]
@@ -405,8 +510,10 @@ class RangeSensor(LeafSystem):
         value.set_value(np.array(rows))
 
     def _associate(self, context: Context, discrete_state):
-        positions = self._search_cache.Eval(context)[1]
-        discrete_state.set_value(self._association_index, np.array(positions, dtype=float))
+        search = self._search_cache.Eval(context)
+        discrete_state.set_value(self._association_index, np.array(search[1], dtype=float))
+        if self._held_rows is not None:
+            discrete_state.set_value(self._held_rows, np.concatenate((search[0], search[2])))
         return _SUCCEEDED
 
     def _calc_measurement_value(self, context: Context, value) -> None:
@@ -430,7 +537,10 @@ class RangeSensor(LeafSystem):
 
 
 class RangeSensorScene(Protocol):
-    """What ``add_range_sensor`` needs from a scene (any ``Scene``)."""
+    """What ``add_range_sensor`` needs from a scene (any ``Scene``).
+
+    A scene may also have ``sensor_broadphase_distance_m`` (m or None).
+    """
 
     scene_graph: SceneGraph
     robot_geometry_ids: tuple
@@ -447,6 +557,7 @@ def add_range_sensor(
     *,
     name: str = "range_sensor",
     association_period_s: float | None = None,
+    broadphase_distance_m: float | None = None,
 ) -> RangeSensor:
     """Adds a RangeSensor with its two random sources and wires them.
 
@@ -462,12 +573,19 @@ def add_range_sensor(
         name: Name of the sensor system (sources get suffixes).
         association_period_s: see :class:`RangeSensor` (None: search every
             pair at every evaluation).
+        broadphase_distance_m: see :class:`RangeSensor`; None: the scene's
+            ``sensor_broadphase_distance_m`` if it has one (the arm scene),
+            else every pair is queried one by one.
 
     Returns:
         The sensor; seed a run with
         ``diagram.SetRandomContext(context, RandomGenerator(seed))``.
     """
     sample_period_s = require_positive("sample_period_s", sample_period_s)
+    if broadphase_distance_m is None:
+        broadphase_distance_m = getattr(scene, "sensor_broadphase_distance_m", None)
+    if association_period_s is None:
+        broadphase_distance_m = None  # the broadphase needs the association
     sensor = builder.AddNamedSystem(
         name,
         RangeSensor(
@@ -477,6 +595,7 @@ def add_range_sensor(
             dropout_probability=dropout_probability,
             max_range_m=max_range_m,
             association_period_s=association_period_s,
+            broadphase_distance_m=broadphase_distance_m,
         ),
     )
     noise_source = builder.AddNamedSystem(

@@ -14,14 +14,20 @@ sensor.noise_sigma_m                        normal 2 +- 1 mm in [0, 6]  range no
 sensor.dropout_probability                  uniform [0, 0.1]           lost samples
 msea.safe_energy_J                          log-uniform [0.1, 0.4] J   E_SAFE along u
 msea.safe_power_W                           log-uniform [0.25, 1] W    P_SAFE along u
+reference.center_m                          choice of 3 (1/2, 1/4, 1/4)  the hand's, chest's, head's height
+reference.amplitude_m                       choice of 2                the y sweep, or a lunge in x
 ==========================================  =========================  ===========================
 
-Each contact is judged against the ISO/TS 15066 transient force limit of the
-body region it hit (the hand or the forearm), so a run's
+The reference draws reach the chest and the head of the whole-body person
+(``arm_whole_body.yaml``, docs/people.md; its x frequency makes the lunge
+move, on ``arm.yaml`` the lunge only narrows the sweep). Each contact is
+judged against the ISO/TS 15066 transient force limit of the body region it
+hit (a region without a permitted contact: any contact), so a run's
 ``iso_within_limit`` is True when every contact respected its region's
 limit. The arm has IC, SEA and MSEA (SSM is a slider controller so far).
 """
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +58,19 @@ DEFAULT_SPREAD_DATA = {
         "sensor.dropout_probability": {"distribution": "uniform", "low": 0.0, "high": 0.1},
         "msea.safe_energy_J": {"distribution": "log_uniform", "low": 0.1, "high": 0.4},
         "msea.safe_power_W": {"distribution": "log_uniform", "low": 0.25, "high": 1.0},
+        # The reference's height (the hand's, the chest's, the head's of the
+        # whole-body person) and shape (the sweep along y; a lunge toward the
+        # person, x to 0.80-0.82 m, where a scenario's x frequency is set):
+        # every combination starts reachable with the TCP pointing down.
+        "reference.center_m": {
+            "distribution": "choice",
+            "values": [[0.5, 0.0, 0.3], [0.58, 0.0, 0.42], [0.6, 0.0, 0.52]],
+            "weights": [0.5, 0.25, 0.25],
+        },
+        "reference.amplitude_m": {
+            "distribution": "choice",
+            "values": [[0.0, 0.2, -0.03], [0.22, 0.1, -0.03]],
+        },
     },
 }
 
@@ -112,16 +131,26 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
     built = build_arm_diagram(scenario, controller_name, contact_model=model)
     log = simulate_arm(built)
     metrics = arm_metrics(built, log, model)
+    # A region without a permitted contact has a limit of 0 N: any contact
+    # with it is the worst (ratio inf) and breaks iso_within_limit.
     contacts = [
         item
         for item in metrics.get("contacts") or []
-        if np.isfinite(item.get("transient_force_limit_N") or np.nan)
+        if np.isfinite(
+            np.nan
+            if item.get("transient_force_limit_N") is None
+            else item["transient_force_limit_N"]
+        )
     ]
     # The contact closest to (or furthest past) its region's limit speaks for
     # the run: its region and limit, and whether every contact kept within.
     worst = max(
         contacts,
-        key=lambda item: item["peak_force_N"] / item["transient_force_limit_N"],
+        key=lambda item: (
+            item["peak_force_N"] / item["transient_force_limit_N"]
+            if item["transient_force_limit_N"] > 0.0
+            else math.inf
+        ),
         default=None,
     )
     metrics["iso_body_region"] = worst["body_region"] if worst else None

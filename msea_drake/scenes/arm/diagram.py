@@ -41,7 +41,7 @@ from pydrake.systems.primitives import (
 )
 
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
-from msea_drake.diagrams.run import finish_recording, start_run
+from msea_drake.diagrams.run import align_latched, finish_recording, start_run
 from msea_drake.scenes.arm.scenario import ArmScenario, CartesianReference
 from msea_drake.scenes.arm.world import (
     ArmScene,
@@ -157,6 +157,8 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
         human_resolution_hint_m=section.human_resolution_hint_m,
         table_size_m=section.table_size_m,
         table_center_xy_m=section.table_center_xy_m,
+        human_parts=section.human_parts,
+        sensor_broadphase_distance_m=section.sensor_broadphase_distance_m,
     )
 
 
@@ -208,6 +210,8 @@ class ArmMseaScene:
         self.contact_results_output_port = arm.contact_results_output_port
         self.robot_geometry_ids = arm.robot_geometry_ids
         self.obstacles = arm.obstacles
+        # Read by add_range_sensor (None: every pair queried one by one).
+        self.sensor_broadphase_distance_m = arm.sensor_broadphase_distance_m
         period_s = scenario.robot.control_period_s
         count = len(arm.obstacles)
         self.control = make_arm_control_plant(scenario.robot.model_config())
@@ -560,14 +564,6 @@ def simulate_arm(
     return read_arm_logs(built, context, wall_time_s, ticks, steps)
 
 
-def _align_latched(values: np.ndarray) -> np.ndarray:
-    """A state output logged at t_k+1 holds what the tick at t_k computed."""
-    aligned = np.empty_like(values)
-    aligned[:, :-1] = values[:, 1:]
-    aligned[:, -1] = values[:, -1]
-    return aligned
-
-
 def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, steps: int):
     """Copies the loggers' data out of a Context into an ArmRunLog."""
 
@@ -578,11 +574,11 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
     time_s, robot = data("robot_state")
     _, task = data("task")
     _, telemetry = data("telemetry")
-    telemetry = _align_latched(telemetry)
+    telemetry = align_latched(telemetry, time_s)
     _, decision = data("decision")
-    decision = _align_latched(decision)
+    decision = align_latched(decision)
     _, forces = data("human_forces")
-    forces = _align_latched(forces)
+    forces = align_latched(forces)
     count = len(built.scene.obstacles)
     obstacle_states = np.array([data(f"obstacle_{i}")[1] for i in range(count)])
     _, plant_state = data("plant_state")

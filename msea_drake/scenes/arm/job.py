@@ -71,6 +71,10 @@ MIN_IMPACT_SPEED_M_PER_S = 0.2
 #: sliding contacts lose energy to friction and peak lower, slower ones are
 #: pushes whose peak the controller's and the hold's forces set).
 MAX_SLIDING_RATIO = 0.5
+#: A contact's force from this long after the touch (s) on is judged
+#: against the region's quasi-static limit (our reading of ISO/TS 15066's
+#: transient phase; docs/people.md).
+QUASI_STATIC_AFTER_S = 0.5
 #: Largest tolerated replay size (bytes).
 MAX_REPLAY_BYTES = 20 * 1024 * 1024
 
@@ -170,6 +174,8 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
         predicted = quadratic_impact_peak_force_N(closing_speed, mu, coefficient)
     error = impact_peak_N / predicted - 1.0 if predicted else None
     limit_N = region.transient_force_limit_N
+    held = total[start + round(QUASI_STATIC_AFTER_S / period_s) : end]
+    held_peak_N = float(held.max()) if held.size else None
     return {
         "start_s": float(log.time_s[start]),
         "end_s": float(log.time_s[end - 1] + period_s),
@@ -187,6 +193,11 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
         "sliding_speed_m_per_s": sliding,
         "transient_force_limit_N": limit_N,
         "respects_transient_limit": bool(peak_N <= limit_N),
+        "quasi_static_force_limit_N": region.quasi_static_force_limit_N,
+        "held_peak_force_N": held_peak_N,
+        "respects_quasi_static_limit": bool(
+            held_peak_N is None or held_peak_N <= region.quasi_static_force_limit_N
+        ),
         "closing_speed_m_per_s": closing_speed,
         "robot_approach_speed_m_per_s": robot_speed,
         "effective_mass_at_contact_kg": effective_mass_kg,

@@ -38,6 +38,7 @@ from msea_drake.core.validation import (
     require_non_negative,
     require_positive,
 )
+from msea_drake.humans.parts import HumanPart, validate_parts
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.world import make_arm_control_plant
 from msea_drake.stack_config import SensorConfig, StackConfig
@@ -261,6 +262,12 @@ class ArmSceneSection:
         table_size_m: the table top box (m), each in (0, 5]; its top is at
             the robot base's height.
         table_center_xy_m: the table top's centre (m), world x, y.
+        human_parts: the person as a list of parts
+            (:class:`msea_drake.humans.parts.HumanPart`, docs/people.md);
+            empty: the hand and the forearm.
+        sensor_broadphase_distance_m: null: the range sensor queries every
+            robot x human pair itself; D (m) in [0.05, 5]: its full search
+            is one SceneGraph broadphase query of the pairs within D.
     """
 
     contact_model: str = "hydroelastic_with_fallback"
@@ -273,8 +280,15 @@ class ArmSceneSection:
     human_resolution_hint_m: float = 0.01
     table_size_m: tuple[float, float, float] = (1.2, 1.2, 0.04)
     table_center_xy_m: tuple[float, float] = (0.3, 0.0)
+    human_parts: tuple[HumanPart, ...] = ()
+    sensor_broadphase_distance_m: float | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "human_parts", validate_parts(self.human_parts))
+        if self.sensor_broadphase_distance_m is not None:
+            require_in_range(
+                "sensor_broadphase_distance_m", self.sensor_broadphase_distance_m, 0.05, 5.0
+            )
         size = _vector("table_size_m", self.table_size_m)
         for index, value in enumerate(size):
             require_in_range(f"table_size_m[{index}]", value, 0.0, 5.0, low_inclusive=False)

@@ -30,8 +30,9 @@ Human model (ISO/TS 15066's two-mass, one-spring transient contact):
 - The hand and forearm do not collide with each other; the robot does not
   collide with itself nor with the table it is mounted on
   (``CollisionFilterDeclaration``: fitted capsules and hulls of a model's
-  base links would touch the table from the start). The human does collide
-  with the table.
+  base links would touch the table from the start), nor the person with
+  the table (it stands clear of it; the pairs would only cost broadphase
+  time in the plant and the range sensor).
 
 Contact (properties set with ``ProximityProperties`` in code):
 
@@ -87,7 +88,6 @@ from pydrake.geometry import (
     RoleAssign,
     SceneGraph,
 )
-from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -97,7 +97,6 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort
-from pydrake.systems.primitives import AffineSystem, Multiplexer, Sine
 
 from msea_drake.core.body_regions import BodyRegion, body_region
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
@@ -109,6 +108,15 @@ from msea_drake.core.validation import (
     require_positive,
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
+from msea_drake.humans.parts import HumanPart, validate_parts
+from msea_drake.humans.scene import (
+    HumanPathGeometry,
+    add_human_models,
+    add_vector_offset,  # noqa: F401 (re-exported: the diagram's reference offset)
+    connect_human_motion,
+    human_contact_properties,
+    human_point_stiffness_N_per_m,
+)
 from msea_drake.models import urdf_directory
 from msea_drake.robots.model import (
     OWN_PACKAGE,
@@ -293,9 +301,18 @@ class ArmSceneConfig:
             build time if it is missing) or "auto" (meshes when installed).
             Only the default Panda has a capsule and a mesh variant; any
             other model is drawn with its own visuals.
-        hand: The human hand (ISO region "hand").
-        forearm: The human forearm (ISO region "forearm").
+        hand: The human hand (ISO region "hand"), when ``human_parts`` is
+            empty.
+        forearm: The human forearm (ISO region "forearm"), likewise.
         human_path: The hand's path; the forearm keeps a fixed offset.
+        human_parts: The person as a list of parts
+            (:class:`msea_drake.humans.parts.HumanPart`, docs/people.md);
+            empty: the hand and the forearm above (:attr:`parts`).
+        sensor_broadphase_distance_m: None: the range sensor queries every
+            robot x human geometry pair itself. A distance D (m) in
+            [0.05, 5]: its full search is one SceneGraph broadphase query
+            of the pairs within D (``RangeSensor``'s
+            ``broadphase_distance_m``).
         human_hold_stiffness_N_per_m: PD stiffness (N/m) of the soft hold,
             in [1, 1e5].
         human_hold_damping_ratio: Damping ratio of that PD per body (b =
@@ -327,6 +344,8 @@ class ArmSceneConfig:
     hand: HumanPartConfig = HumanPartConfig("hand", 0.03, 0.10)
     forearm: HumanPartConfig = HumanPartConfig("forearm", 0.04, 0.22)
     human_path: HumanPathConfig = HumanPathConfig()
+    human_parts: tuple[HumanPart, ...] = ()
+    sensor_broadphase_distance_m: float | None = None
     human_hold_stiffness_N_per_m: float = 1e3
     human_hold_damping_ratio: float = 1.0
     friction_coefficient: float = 0.2
@@ -390,9 +409,12 @@ class ArmSceneConfig:
             "hunt_crossley_dissipation_s_per_m", self.hunt_crossley_dissipation_s_per_m
         )
         require_non_negative("relaxation_time_s", self.relaxation_time_s)
-        stiffest_N_per_m = max(
-            self.hand.body_region.stiffness_N_per_m, self.forearm.body_region.stiffness_N_per_m
-        )
+        object.__setattr__(self, "human_parts", validate_parts(self.human_parts))
+        if self.sensor_broadphase_distance_m is not None:
+            require_in_range(
+                "sensor_broadphase_distance_m", self.sensor_broadphase_distance_m, 0.05, 5.0
+            )
+        stiffest_N_per_m = max(part.body_region.stiffness_N_per_m for part in self.parts)
         require_in_range(
             "robot_point_stiffness_N_per_m",
             self.robot_point_stiffness_N_per_m,
@@ -422,6 +444,32 @@ class ArmSceneConfig:
         object.__setattr__(self, "table_center_xy_m", center)
         require_positive("table_hydroelastic_modulus_Pa", self.table_hydroelastic_modulus_Pa)
         require_positive("table_point_stiffness_N_per_m", self.table_point_stiffness_N_per_m)
+
+    @property
+    def parts(self) -> tuple[HumanPart, ...]:
+        """The person's parts: ``human_parts``, or the hand and the forearm.
+
+        The default person is two ``path`` parts of gain 1: the hand on the
+        path and the forearm at :attr:`forearm_offset_m` behind it, both
+        along the reach axis (the scene before parts were data).
+        """
+        if self.human_parts:
+            return self.human_parts
+        return tuple(
+            HumanPart(
+                name,
+                part.region,
+                shape="capsule",
+                radius_m=part.radius_m,
+                length_m=part.length_m,
+                motion="path",
+                position_m=offset_m,
+            )
+            for name, part, offset_m in (
+                ("hand", self.hand, (0.0, 0.0, 0.0)),
+                ("forearm", self.forearm, tuple(self.forearm_offset_m)),
+            )
+        )
 
     @property
     def forearm_offset_m(self) -> np.ndarray:
@@ -601,57 +649,6 @@ def _resolve_mesh_directory(choice: str) -> Path | None:
     return directory
 
 
-def _human_urdf_text(
-    name: str,
-    part: HumanPartConfig,
-    direction: np.ndarray,
-    reference_m: np.ndarray,
-    hold_stiffness_N_per_m: float,
-    hold_damping_N_s_per_m: float,
-) -> str:
-    """A capsule on x/y/z prismatic joints (zero at reference_m) with PD actuators."""
-    rpy = RollPitchYaw(RotationMatrix.MakeFromOneVector(direction, 2)).vector()
-    origin = f'<origin xyz="0 0 0" rpy="{" ".join(repr(float(a)) for a in rpy)}"/>'
-    mass_kg = part.body_region.effective_mass_kg
-    # Solid-cylinder moments; the body never rotates, so they do not matter.
-    moment_kg_m2 = mass_kg * (3 * part.radius_m**2 + part.length_m**2) / 12.0
-    capsule = f'<drake:capsule radius="{part.radius_m!r}" length="{part.length_m!r}"/>'
-    links = [f'<link name="{name}_x"/>', f'<link name="{name}_y"/>']
-    links.append(
-        f'<link name="{name}"><inertial><mass value="{mass_kg!r}"/>'
-        f'<inertia ixx="{moment_kg_m2!r}" iyy="{moment_kg_m2!r}" izz="{moment_kg_m2!r}" '
-        'ixy="0" ixz="0" iyz="0"/></inertial>'
-        f'<visual name="{name}_visual">{origin}<geometry>{capsule}</geometry>'
-        '<material name="skin"><color rgba="0.93 0.72 0.6 1"/></material></visual>'
-        f'<collision name="{name}_collision">{origin}<geometry>{capsule}</geometry>'
-        "</collision></link>"
-    )
-    joints = []
-    transmissions = []
-    chain = ("world", f"{name}_x", f"{name}_y", name)
-    for index, axis in enumerate(("1 0 0", "0 1 0", "0 0 1")):
-        joint = f"{name}_{'xyz'[index]}"
-        offset = " ".join(repr(float(value)) for value in reference_m) if index == 0 else "0 0 0"
-        joints.append(
-            f'<joint name="{joint}" type="prismatic"><parent link="{chain[index]}"/>'
-            f'<child link="{chain[index + 1]}"/><origin xyz="{offset}"/><axis xyz="{axis}"/>'
-            '<limit effort="10000"/></joint>'
-        )
-        transmissions.append(
-            f'<transmission name="{joint}_transmission">'
-            "<type>transmission_interface/SimpleTransmission</type>"
-            f'<joint name="{joint}"><hardwareInterface>EffortJointInterface'
-            f'</hardwareInterface></joint><actuator name="{joint}_actuator">'
-            f'<drake:controller_gains p="{hold_stiffness_N_per_m!r}" '
-            f'd="{hold_damping_N_s_per_m!r}"/></actuator></transmission>'
-        )
-    return (
-        f'<robot name="{name}" xmlns:drake="{_DRAKE_NAMESPACE}"><link name="world"/>'
-        + "".join(links + joints + transmissions)
-        + "</robot>"
-    )
-
-
 def _table_urdf_text(config: ArmSceneConfig) -> str:
     size = " ".join(repr(value) for value in config.table_size_m)
     x_m, y_m = config.table_center_xy_m
@@ -681,7 +678,10 @@ class ArmScene:
         robot_state_output_port: [q (rad), v (rad/s)] (14,).
         contact_results_output_port: The plant's ContactResults (abstract).
         robot_geometry_ids: The Panda's collision geometries (14 capsules).
-        obstacles: The human hand and forearm, in that order.
+        obstacles: The person's parts (default: the hand and the
+            forearm), in ``ArmSceneConfig.parts`` order.
+        sensor_broadphase_distance_m: the range sensor's broadphase
+            distance D (m), or None (``ArmSceneConfig``).
     """
 
     plant: MultibodyPlant
@@ -692,6 +692,7 @@ class ArmScene:
     contact_results_output_port: OutputPort
     robot_geometry_ids: tuple[GeometryId, ...]
     obstacles: tuple[SceneObstacle, ...]
+    sensor_broadphase_distance_m: float | None = None
     initial_velocities: dataclasses.InitVar[tuple[tuple[ModelInstanceIndex, np.ndarray], ...]] = ()
 
     def __post_init__(self, initial_velocities) -> None:
@@ -733,32 +734,6 @@ def _contact_material(config: ArmSceneConfig, point_stiffness_N_per_m: float):
     return properties
 
 
-def add_vector_offset(builder: DiagramBuilder, name: str, offset) -> AffineSystem:
-    """Adds y = u + offset, stateless and in C++ (an AffineSystem with D = I).
-
-    Args:
-        builder: The builder to add to.
-        name: The system's name.
-        offset: The constant added to the input (its size sets the port's).
-
-    Returns:
-        The system (connect its input port; read its output port).
-    """
-    offset = np.asarray(offset, dtype=float)
-    size = offset.size
-    return builder.AddNamedSystem(
-        name,
-        AffineSystem(
-            A=np.zeros((0, 0)),
-            B=np.zeros((0, size)),
-            f0=np.zeros(0),
-            C=np.zeros((size, 0)),
-            D=np.eye(size),
-            y0=offset,
-        ),
-    )
-
-
 def add_arm_scene(
     builder: DiagramBuilder,
     config: ArmSceneConfig | None = None,
@@ -789,70 +764,38 @@ def add_arm_scene(
     (table_model,) = parser.AddModelsFromString(_table_urdf_text(config), "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table_model))
 
-    path = config.human_path
-    direction = path.reach_direction
-    hold_k = config.human_hold_stiffness_N_per_m
-    parts = (
-        ("human_hand", config.hand, path.midpoint_m),
-        ("human_forearm", config.forearm, path.midpoint_m + config.forearm_offset_m),
+    path = HumanPathGeometry.of(config.human_path)
+    human = add_human_models(
+        plant,
+        parser,
+        config.parts,
+        path,
+        config.human_hold_stiffness_N_per_m,
+        config.human_hold_damping_ratio,
     )
-    human = []
-    for name, part, reference_m in parts:
-        mass_kg = part.body_region.effective_mass_kg
-        damping = 2.0 * config.human_hold_damping_ratio * math.sqrt(hold_k * mass_kg)
-        (model,) = parser.AddModelsFromString(
-            _human_urdf_text(name, part, direction, reference_m, hold_k, damping), "urdf"
-        )
-        # The human holds its arm up: the path is where the hand is meant to be.
-        plant.set_gravity_enabled(model, False)
-        joints = [plant.GetJointByName(f"{name}_{axis}", model) for axis in "xyz"]
-        initial_m = path.hand_position_m(0.0) - path.midpoint_m
-        for joint, value in zip(joints, initial_m, strict=True):
-            joint.set_default_translation(float(value))
-        human.append((name, part, model, reference_m))
 
     robot_geometry_ids = _set_contact_properties(config, plant, scene_graph, robot_model, human)
     plant.Finalize()
     robot_model_info(plant, robot_model, config.robot)
     plant.SetDefaultPositions(robot_model, np.asarray(config.robot_initial_position_rad))
 
-    # Desired state of both human parts: q_d = -A cos(omega t + phi) relative to
-    # their references (C++ Sine: value and first derivative), [q_d, qdot_d].
-    omega = path.angular_frequency_rad_per_s
-    sine = builder.AddNamedSystem(
-        "human_path",
-        Sine(
-            amplitudes=path.half_stroke_m,
-            frequencies=np.full(3, omega),
-            phases=np.full(3, path.phase_rad - 0.5 * math.pi),
-            is_time_based=True,
-        ),
-    )
-    desired_state = builder.AddNamedSystem("human_desired_state", Multiplexer([3, 3]))
-    builder.Connect(sine.get_output_port(0), desired_state.get_input_port(0))
-    builder.Connect(sine.get_output_port(1), desired_state.get_input_port(1))
-
+    # Desired states: C++ Sine sources for the path parts, a constant for
+    # the fixed ones; each part's state in world (msea_drake.humans.scene).
     obstacles = []
     initial_velocities = []
-    for name, part, model, reference_m in human:
-        builder.Connect(desired_state.get_output_port(), plant.get_desired_state_input_port(model))
-        # [q, v] relative to the reference -> world [p, pdot] (stateless, C++).
-        to_world = add_vector_offset(
-            builder, f"{name}_state_in_world", np.concatenate((reference_m, np.zeros(3)))
-        )
-        builder.Connect(plant.get_state_output_port(model), to_world.get_input_port())
-        body = plant.GetBodyByName(name, model)
+    for model, state_port, velocity in connect_human_motion(builder, plant, human, path):
+        body = plant.GetBodyByName(model.name, model.model_instance)
         obstacles.append(
             SceneObstacle(
-                name=name,
-                model_instance=model,
+                name=model.name,
+                model_instance=model.model_instance,
                 body=body,
                 geometry_ids=tuple(plant.GetCollisionGeometriesForBody(body)),
-                state_output_port=to_world.get_output_port(),
-                body_region=part.body_region,
+                state_output_port=state_port,
+                body_region=model.part.body_region,
             )
         )
-        initial_velocities.append((model, path.hand_velocity_m_per_s(0.0)))
+        initial_velocities.append((model.model_instance, velocity))
 
     return ArmScene(
         plant=plant,
@@ -863,6 +806,7 @@ def add_arm_scene(
         contact_results_output_port=plant.get_contact_results_output_port(),
         robot_geometry_ids=robot_geometry_ids,
         obstacles=tuple(obstacles),
+        sensor_broadphase_distance_m=config.sensor_broadphase_distance_m,
         initial_velocities=tuple(initial_velocities),
     )
 
@@ -887,18 +831,19 @@ def _set_contact_properties(
         _set_proximity(scene_graph, plant, geometry_id, properties)
 
     human_ids = []
-    k_robot = config.robot_point_stiffness_N_per_m
-    for name, part, model, _ in human:
-        region = part.body_region
-        # In series with the robot's stiffness (eq. (3)) this is exactly k.
-        k_human = region.stiffness_N_per_m * k_robot / (k_robot - region.stiffness_N_per_m)
-        modulus_Pa = human_hydroelastic_modulus_Pa(
-            region, part.radius_m, config.hydroelastic_reference_robot_radius_m
-        )
-        for geometry_id in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, model)):
-            properties = _contact_material(config, k_human)
-            AddCompliantHydroelasticProperties(
-                config.human_resolution_hint_m, modulus_Pa, properties
+    for model in human:
+        body = plant.GetBodyByName(model.name, model.model_instance)
+        for geometry_id in plant.GetCollisionGeometriesForBody(body):
+            # In series with the robot's stiffness (eq. (3)) this is exactly k.
+            properties = _contact_material(
+                config,
+                human_point_stiffness_N_per_m(model.part, config.robot_point_stiffness_N_per_m),
+            )
+            human_contact_properties(
+                properties,
+                model.part,
+                config.human_resolution_hint_m,
+                config.hydroelastic_reference_robot_radius_m,
             )
             _set_proximity(scene_graph, plant, geometry_id, properties)
             human_ids.append(geometry_id)
@@ -920,6 +865,12 @@ def _set_contact_properties(
     # on the table would touch it from the start.
     manager.Apply(
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(robot_ids), GeometrySet(table_ids))
+    )
+    # The person stands at the table and holds its parts clear of it (every
+    # part starts out of it, tests/test_humans.py): the table pairs would
+    # only cost the plant's and the range sensor's broadphase.
+    manager.Apply(
+        CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), GeometrySet(table_ids))
     )
     return tuple(robot_ids)
 

@@ -14,7 +14,7 @@ sensor.noise_sigma_m                        normal 2 +- 1 mm in [0, 6]  range no
 sensor.dropout_probability                  uniform [0, 0.1]           lost samples
 msea.safe_energy_J                          log-uniform [0.1, 0.4] J   E_SAFE along u
 msea.safe_power_W                           log-uniform [0.25, 1] W    P_SAFE along u
-reference.center_m                          choice of 3 (1/2, 1/4, 1/4)  the hand's, chest's, head's height
+reference.center_m                          choice of 3 (1/2, 1/4, 1/4)  hand, chest, head height
 reference.amplitude_m                       choice of 2                the y sweep, or a lunge in x
 ==========================================  =========================  ===========================
 

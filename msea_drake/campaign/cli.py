@@ -5,17 +5,32 @@
 
     msea-drake campaign --scene slider --samples 200 --seed 1 --duration 3.2 \\
         [--vary spread.yaml] [--controllers IC,SEA,MSEA] \\
-        [--workers 2 | --scheduler tcp://host:8786 | --serial] --out out/campaign
+        [--workers 2 | --scheduler tcp://host:8786 | --serial] --out out/campaign [--resume]
+
+Finished samples are written to ``--out`` as they complete
+(``msea_drake.campaign.store``); Ctrl-C, SIGTERM or a lost scheduler stop
+the campaign with one line on stderr, and the same command with
+``--resume`` runs only what is missing.
 """
 
 import argparse
 import logging
 import shlex
+import signal
 import sys
+import threading
 from pathlib import Path
 
-from msea_drake.campaign.engine import default_workers, run_samples
+from msea_drake.campaign.engine import (
+    CTRL_C,
+    LOST_SCHEDULER,
+    EngineResult,
+    Stop,
+    default_workers,
+    run_samples,
+)
 from msea_drake.campaign.sampling import draw_samples, load_spread
+from msea_drake.campaign.store import ResultStore, StoreError, manifest_for
 from msea_drake.campaign.summary import write_outputs
 from msea_drake.scenes.registry import SCENE_MODULES, check_controllers, get_scene
 
@@ -77,6 +92,12 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     )
     engine.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     parser.add_argument("--out", type=Path, default=None, help="output folder")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the campaign stored in --out (same arguments): run only the samples "
+        "not finished there",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
         "--show-spread", action="store_true", help="print the spread as YAML and exit"
@@ -112,13 +133,44 @@ def prepare_campaign(args):
     return scene, base, spread, controllers
 
 
+#: Exit codes of a stopped campaign, by reason.
+STOP_EXIT_CODES = {CTRL_C: 130, "SIGTERM": 143, LOST_SCHEDULER: 1}
+
+
+def _raise_stop(signum, frame):
+    raise Stop(signal.Signals(signum).name)
+
+
 def run_campaign(args) -> int:
     """Runs ``msea-drake campaign`` (see the module docstring); returns the exit code."""
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _raise_stop)
+    try:
+        return _run_campaign(args)
+    except KeyboardInterrupt as interrupt:  # before or after the runs
+        reason = getattr(interrupt, "reason", CTRL_C)
+        print(
+            f"msea-drake campaign: stopped ({reason}); the finished samples are in {args.out}, "
+            "the same command with --resume runs the others",
+            file=sys.stderr,
+        )
+        return STOP_EXIT_CODES.get(reason, 130)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _error(message) -> int:
+    print(f"msea-drake campaign: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _run_campaign(args) -> int:
     try:
         scene, base, spread, controllers = prepare_campaign(args)
     except ValueError as error:
-        print(f"msea-drake campaign: error: {error}", file=sys.stderr)
-        return 2
+        return _error(error)
     if args.show_spread:
         import yaml
 
@@ -126,28 +178,54 @@ def run_campaign(args) -> int:
         return 0
     try:
         samples = draw_samples(base, spread, args.samples, args.seed)
-    except ValueError as error:
-        print(f"msea-drake campaign: error: {error}", file=sys.stderr)
-        return 2
+        manifest = manifest_for(
+            scene.name,
+            args.seed,
+            base.duration_s,
+            controllers,
+            spread.to_data(),
+            base,
+            args.samples,
+        )
+        store = ResultStore(args.out, manifest, resume=args.resume)
+        store.check_samples(samples)
+    except (ValueError, StoreError) as error:
+        return _error(error)
     refused = sum(sample.refused_draws for sample in samples)
+    stored = {index: store.done[index] for index in store.done if index < len(samples)}
+    todo = [sample for sample in samples if sample.index not in stored]
     print(
         f"campaign: scene {scene.name}, {len(samples)} samples (seed {args.seed}, "
         f"{refused} refused draws redrawn), controllers {','.join(controllers)}, "
-        f"{base.duration_s:.3f} s each",
+        f"{base.duration_s:.3f} s each"
+        + (f"; {len(stored)} finished in {args.out}, {len(todo)} to run" if args.resume else ""),
         flush=True,
     )
-    # Dask's INFO lines (workers starting and closing) would break the bar.
-    logging.getLogger("distributed").setLevel(logging.WARNING)
-    result = run_samples(
-        scene.run_sample,
-        samples,
-        controllers,
-        serial=args.serial,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=None if args.no_progress else sys.stderr,
-        runs_per_task=args.runs_per_task,
-    )
+    # Dask's INFO lines (workers starting and closing) would break the bar;
+    # a lost scheduler is reported in one line below, not by its reconnects.
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    by_index = {sample.index: sample for sample in samples}
+    try:
+        if todo:
+            result = run_samples(
+                scene.run_sample,
+                todo,
+                controllers,
+                serial=args.serial,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=None if args.no_progress else sys.stderr,
+                runs_per_task=args.runs_per_task,
+                on_sample=lambda index, records: store.add(by_index[index], records),
+            )
+        else:
+            result = EngineResult([], [], False, {"kind": "none", "workers": 0, "run_s": 0.0})
+    except OSError as error:  # the scheduler cannot be reached
+        store.flush()
+        return _error(f"--scheduler {args.scheduler}: {type(error).__name__}: {error}")
+    finally:
+        store.flush()
+    result = _with_stored(result, stored, controllers)
     from msea_drake.campaign.checks import invariants_available
 
     campaign = {
@@ -159,10 +237,40 @@ def run_campaign(args) -> int:
         "spread": spread.to_data(),
         "invariants_checked": invariants_available(),
         "command": _command(args, base.duration_s, controllers),
+        "resumed_samples": len(stored),
     }
     summary = write_outputs(args.out, samples, result, campaign, controllers)
+    if result.interrupted:
+        print(
+            f"msea-drake campaign: stopped ({result.stopped}) after "
+            f"{len(result.completed)}/{len(samples)} samples; they are in {args.out}, the same "
+            "command with --resume runs the others",
+            file=sys.stderr,
+        )
+        return STOP_EXIT_CODES.get(result.stopped, 130)
     _print_summary(summary, args.out)
-    return 130 if result.interrupted else 0
+    return 0
+
+
+def _with_stored(result: EngineResult, stored: dict, controllers) -> EngineResult:
+    """The engine's result with the samples read back from the output folder."""
+    if not stored:
+        return result
+    order = {name: position for position, name in enumerate(controllers)}
+    done = {index: records for index, records in stored.items()}
+    for record in result.records:
+        done.setdefault(record["sample"], [])
+    fresh: dict[int, list] = {}
+    for record in result.records:
+        fresh.setdefault(record["sample"], []).append(record)
+    done.update(fresh)
+    records = [
+        record
+        for index in sorted(done)
+        for record in sorted(done[index], key=lambda record: order[record["controller"]])
+    ]
+    engine = {**result.engine, "resumed_samples": len(stored)}
+    return EngineResult(records, sorted(done), result.interrupted, engine, result.stopped)
 
 
 def _command(args, duration_s: float, controllers) -> str:

@@ -21,8 +21,17 @@ Engines:
 Every sample carries its own seed (see ``sampling``), so the records are
 identical whatever the engine, the worker count and the completion order
 (records are sorted by sample and controller); only ``wall_time_s``, a
-measurement, differs. Ctrl-C (KeyboardInterrupt) stops submitting, cancels
-what is pending and returns what is done, marked ``interrupted``.
+measurement, differs. Ctrl-C (KeyboardInterrupt, or :class:`Stop` raised by a
+signal handler, e.g. for SIGTERM) or a lost scheduler stops submitting,
+cancels what is pending and returns what is done, marked ``interrupted``
+with the reason in ``stopped``.
+
+Results are gathered as they complete (``distributed.as_completed``): each
+finished task's records are taken into this process and its future released
+at once, so a worker that dies later loses nothing that had finished (the
+scheduler would otherwise recompute every result it held). ``on_sample``
+sees each sample as soon as all its runs are in (the campaign writes it to
+disk there, ``msea_drake.campaign.store``).
 """
 
 import dataclasses
@@ -73,6 +82,53 @@ def _clean(value):
 
 def _error_text() -> str:
     return traceback.format_exc(limit=8)
+
+
+class Stop(KeyboardInterrupt):
+    """Raised (by a signal handler) to stop a campaign like Ctrl-C does.
+
+    Args:
+        reason: what stopped it, e.g. "SIGTERM"; it becomes
+            ``EngineResult.stopped``.
+    """
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+#: ``EngineResult.stopped`` after Ctrl-C.
+CTRL_C = "Ctrl-C"
+#: ``EngineResult.stopped`` when the connection to the scheduler was lost.
+LOST_SCHEDULER = "lost the scheduler"
+
+
+def _stop_reason(interrupt: KeyboardInterrupt) -> str:
+    return getattr(interrupt, "reason", CTRL_C)
+
+
+def error_message(text: str | None) -> str | None:
+    """The one line of an error text that names what failed.
+
+    For a traceback: the exception's type and the first line of its message
+    (Drake's multi-line errors put the cause there and end with a matrix
+    such as ``[inf  inf  inf]``, which names nothing); of chained
+    exceptions, the last. Other texts: their first non-empty line.
+    """
+    if text is None:
+        return None
+    lines = [line.rstrip() for line in str(text).strip().splitlines()]
+    starts = [i for i, line in enumerate(lines) if line.startswith("Traceback (most recent call")]
+    body = lines[starts[-1] + 1 :] if starts else lines
+    candidates = [line for line in body if line and not line[0].isspace()]
+    if not candidates:
+        candidates = [line.strip() for line in body if line.strip()] or [""]
+    first = candidates[0]
+    if first.endswith(":"):  # "RuntimeError:" with its message on the next lines
+        rest = [line.strip() for line in body[body.index(first) + 1 :] if line.strip()]
+        if rest:
+            first = f"{first} {rest[0]}"
+    return first
 
 
 def run_one(run_sample, index: int, scenario, controller: str) -> dict:
@@ -218,18 +274,21 @@ class EngineResult:
         records: flat records (see ``run_sample_task``), sorted by sample and
             controller order; only completed samples.
         completed: indices of the completed samples.
-        interrupted: True if Ctrl-C stopped the campaign early.
+        interrupted: True if the campaign was stopped early.
         engine: ``{"kind": "serial"|"local"|"scheduler"|"client", "workers":
             n, "address": ..., "startup_s": ..., "run_s": ...}``; on Dask also
             ``task_s`` (the tasks' own compute time, summed: ``task_s /
             (workers run_s)`` is the workers' utilisation), ``tasks`` and
             ``runs_per_task``.
+        stopped: why it stopped early (``CTRL_C``, ``LOST_SCHEDULER``, a
+            ``Stop`` reason such as "SIGTERM"), None if it was not.
     """
 
     records: list
     completed: list
     interrupted: bool
     engine: dict
+    stopped: str | None = None
 
 
 def default_workers() -> int:
@@ -290,6 +349,7 @@ def run_samples(
     client=None,
     progress=sys.stderr,
     runs_per_task: int = 1,
+    on_sample=None,
 ) -> EngineResult:
     """Runs every sample and returns the records.
 
@@ -306,6 +366,8 @@ def run_samples(
         progress: stream for the progress bar, or None.
         runs_per_task: runs (sample, controller) per Dask task, >= 1. The
             records do not depend on it.
+        on_sample: ``on_sample(index, records)``, called in this process as
+            soon as every run of a sample is in (in completion order).
 
     Returns:
         The records of the completed samples (a sample is completed when all
@@ -319,7 +381,7 @@ def run_samples(
     bar = ProgressBar(len(samples), progress)
     done: dict[int, list] = {}
     errors = 0
-    interrupted = False
+    stopped = None
     start = time.perf_counter()
     engine = {"kind": "serial", "workers": 1, "address": None, "startup_s": 0.0}
 
@@ -327,6 +389,8 @@ def run_samples(
         nonlocal errors
         done[index] = records
         errors += sum(record["error"] is not None for record in records)
+        if on_sample is not None:
+            on_sample(index, records)
         bar.update(len(done), errors)
 
     if serial:
@@ -337,10 +401,12 @@ def run_samples(
                     sample.index,
                     run_sample_task(run_sample, sample.index, sample.scenario, controllers),
                 )
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as interrupt:
+            stopped = _stop_reason(interrupt)
         engine["run_s"] = time.perf_counter() - run_start
     else:
+        from concurrent.futures import CancelledError
+
         from distributed import Client, as_completed
 
         cluster = None
@@ -373,30 +439,43 @@ def run_samples(
             ]
             pending = {sample.index: len(controllers) for sample in samples}
             partial: dict[int, list] = {sample.index: [] for sample in samples}
-            futures = {}
+            chunk_of = {}
             task_s = 0.0
+            completed = as_completed()
             try:
                 for chunk in chunks:
                     future = client.submit(run_runs_task, run_sample, chunk, pure=False)
-                    futures[future.key] = (future, chunk)
-                for future in as_completed([future for future, _ in futures.values()]):
-                    chunk = futures[future.key][1]
+                    chunk_of[future.key] = chunk
+                    completed.add(future)
+                del future  # as_completed and chunk_of hold what is pending
+                for future in completed:
+                    chunk = chunk_of.pop(future.key)
                     try:
                         records, seconds = future.result()
                         task_s += seconds
+                    except CancelledError:
+                        # Nobody cancels a campaign's tasks but the client
+                        # itself, when its connection to the scheduler is lost.
+                        stopped = LOST_SCHEDULER
+                        break
                     except Exception as error:
                         records = _failed_records(
                             chunk, f"task failed: {type(error).__name__}: {error}"
                         )
+                    # The result is here: let the scheduler forget it, so a
+                    # worker lost later does not make it recompute this task.
+                    future.release()
+                    del future
                     for record in records:
                         index = record["sample"]
                         partial[index].append(record)
                         pending[index] -= 1
                         if pending[index] == 0:
                             collect(index, add_pair_violations(partial.pop(index)))
-            except KeyboardInterrupt:
-                interrupted = True
-                _quietly(lambda: client.cancel([future for future, _ in futures.values()]))
+            except KeyboardInterrupt as interrupt:
+                stopped = _stop_reason(interrupt)
+            if stopped is not None:
+                _quietly(lambda: client.cancel(list(completed.futures)))
             engine["task_s"] = task_s
             engine["tasks"] = len(chunks)
             engine["runs_per_task"] = runs_per_task
@@ -412,7 +491,7 @@ def run_samples(
         for index in sorted(done)
         for record in sorted(done[index], key=lambda record: order[record["controller"]])
     ]
-    return EngineResult(records, sorted(done), interrupted, engine)
+    return EngineResult(records, sorted(done), stopped is not None, engine, stopped)
 
 
 def _quietly(close) -> None:

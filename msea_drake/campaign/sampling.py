@@ -280,14 +280,30 @@ def load_spread(path: str | Path, default: Spread | None = None) -> Spread:
     """Reads a spread YAML file (``--vary FILE.yaml``).
 
     Raises:
-        ValueError: naming the file, on a bad spread.
+        ValueError: one line naming the file, for a missing or unreadable
+            file, invalid YAML or a bad spread.
     """
     from pydrake.common.yaml import yaml_load_data
 
+    file = Path(path)
+    if not file.is_file():
+        what = "is a directory" if file.is_dir() else "no such file"
+        raise ValueError(f"--vary {file}: {what}: it must be a spread YAML file")
     try:
-        return spread_from_data(yaml_load_data(Path(path).read_text()) or {}, default)
+        text = file.read_text()
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(
+            f"--vary {file}: {type(error).__name__}: it must be a readable UTF-8 YAML file"
+        ) from None
+    try:
+        data = yaml_load_data(text)
+    except Exception as error:  # the YAML parser's own error types vary
+        lines = str(error).strip().splitlines() or [type(error).__name__]
+        raise ValueError(f"--vary {file}: not valid YAML: {lines[0]}") from None
+    try:
+        return spread_from_data(data or {}, default)
     except ValueError as error:
-        raise ValueError(f"{path}: {error}") from error
+        raise ValueError(f"{file}: {error}") from error
 
 
 @dataclasses.dataclass(frozen=True)

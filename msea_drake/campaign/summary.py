@@ -3,7 +3,9 @@
 ``results.parquet`` has one row per (sample, controller) with the columns
 
 - ``sample``, ``controller``, ``seed`` (the scenario's noise seed),
-  ``refused_draws``, ``error`` (None or the traceback);
+  ``refused_draws``, ``error`` (None or the traceback), ``error_message``
+  (its one line that names what failed) and ``reproduce`` (the command that
+  re-runs a failed run; None for the others);
 - the applied parameters under their dotted scenario keys
   (``obstacle.path.amplitude_m``, ..., including the values a body region
   implies);
@@ -33,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from msea_drake.campaign.engine import error_message
+from msea_drake.campaign.store import write_atomically
 from msea_drake.core.iso15066 import BODY_REGIONS
 from msea_drake.summary_json import write_summary_json
 
@@ -42,7 +46,17 @@ FREE_RMSE = "tracking_rmse_free_m"
 #: Percentiles reported per metric.
 PERCENTILES = (5, 25, 50, 75, 95)
 #: Columns that are not metrics.
-BOOKKEEPING = ("sample", "controller", "seed", "refused_draws", "error")
+BOOKKEEPING = (
+    "sample",
+    "controller",
+    "seed",
+    "refused_draws",
+    "error",
+    "error_message",
+    "reproduce",
+)
+#: Text columns (``string`` dtype even when every row has None).
+TEXT_COLUMNS = ("controller", "error", "error_message", "reproduce")
 
 
 def result_rows(samples, records) -> list[dict]:
@@ -58,6 +72,8 @@ def result_rows(samples, records) -> list[dict]:
             "seed": sample.seed,
             "refused_draws": sample.refused_draws,
             "error": record.get("error"),
+            "error_message": error_message(record.get("error")),
+            "reproduce": None,
         }
         row.update({key: sample.values[key] for key in sorted(sample.values)})
         row.update(
@@ -109,7 +125,8 @@ def results_frame(rows: list[dict]):
     names = [
         name
         for name in columns
-        if not (
+        if name in BOOKKEEPING
+        or not (
             all(row.get(name) is None for row in rows)
             and any(other.startswith(f"{name}_") for other in columns)
         )
@@ -120,6 +137,8 @@ def results_frame(rows: list[dict]):
         present = [value for value in values if value is not None]
         if name in ("sample", "seed", "refused_draws", "violation_count"):
             dtype = "int64"
+        elif name in TEXT_COLUMNS:
+            dtype = "string"
         elif present and all(isinstance(value, bool) for value in present):
             dtype = "boolean"
         elif present and all(
@@ -355,7 +374,7 @@ def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> 
                     "time_s": None,
                     "value": None,
                     "limit": None,
-                    "message": row["error"].strip().splitlines()[-1],
+                    "message": row.get("error_message") or error_message(row["error"]),
                 }
             )
         if not found:
@@ -381,6 +400,16 @@ def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> 
                 }
             )
     return rows
+
+
+def _failed_run_command(row: dict, by_index: dict, out_dir: Path, command) -> str:
+    """The command that re-runs a failed run (its scenario file written first)."""
+    sample = by_index[row["sample"]]
+    scenario_path = out_dir / "scenarios" / f"sample_{row['sample']:05d}.yaml"
+    if not scenario_path.exists():
+        write_scenario_yaml(sample.scenario, scenario_path)
+    reproduce_dir = out_dir / "reproduce" / f"sample_{row['sample']:05d}"
+    return command(scenario_path, sample.scenario, row["controller"], reproduce_dir)
 
 
 def _scene_command(scene_name):
@@ -410,10 +439,16 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     parameter_columns = sorted({key for sample in samples for key in sample.values})
-    frame = results_frame(result_rows(samples, result.records))
-    frame.to_parquet(out_dir / "results.parquet", index=False)
+    command = _scene_command(campaign.get("scene"))
+    rows = result_rows(samples, result.records)
+    by_index = {sample.index: sample for sample in samples}
+    for row in rows:
+        if row["error"] is not None:
+            row["reproduce"] = _failed_run_command(row, by_index, out_dir, command)
+    frame = results_frame(rows)
+    write_atomically(out_dir / "results.parquet", lambda path: frame.to_parquet(path, index=False))
     violations = pd.DataFrame(
-        violation_rows(frame, samples, out_dir, _scene_command(campaign.get("scene"))),
+        violation_rows(frame, samples, out_dir, command),
         columns=[
             "sample",
             "controller",
@@ -426,7 +461,7 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
             "command",
         ],
     )
-    violations.to_csv(out_dir / "violations.csv", index=False)
+    write_atomically(out_dir / "violations.csv", lambda path: violations.to_csv(path, index=False))
     write_pareto(frame, out_dir / "pareto.png", controllers)
     completed = set(result.completed)
     summary = {
@@ -434,6 +469,7 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
             **campaign,
             "samples_completed": len(completed),
             "interrupted": result.interrupted,
+            "stopped": getattr(result, "stopped", None),
             "engine": result.engine,
             "refused_draws": int(sum(sample.refused_draws for sample in samples)),
             "parameters": parameter_columns,
@@ -441,14 +477,16 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
         "controllers": controller_summary(frame, parameter_columns),
         "dominance": dominance(frame),
         "violations": len(violations),
+        "error_count": int(frame["error"].notna().sum()),
         "errors": [
             {
                 "sample": int(row["sample"]),
                 "controller": str(row["controller"]),
-                "error": str(row["error"]).strip().splitlines()[-1],
+                "error": str(row["error_message"]),
+                "reproduce": str(row["reproduce"]),
             }
             for row in frame[frame["error"].notna()].to_dict("records")
         ],
     }
-    write_summary_json(out_dir / "summary.json", summary)
+    write_atomically(out_dir / "summary.json", lambda path: write_summary_json(path, summary))
     return summary

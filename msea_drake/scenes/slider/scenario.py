@@ -38,6 +38,7 @@ from msea_drake.core.ssm import SsmParams
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
+    require_in_range,
     require_int_at_least,
     require_non_negative,
     require_positive,
@@ -59,6 +60,13 @@ __all__ = [
     "scenario_to_dict",
     "scenario_to_yaml",
 ]
+
+
+#: Range of ``obstacle.mass_kg`` (kg): every ISO/TS 15066 body region
+#: (0.6-40 kg) and heavier objects, where the obstacle's PD still follows
+#: its path; see ``ObstacleConfig``.
+OBSTACLE_MIN_MASS_KG = 0.01
+OBSTACLE_MAX_MASS_KG = 1000.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,7 +95,13 @@ class ObstacleConfig:
     body_region: str | None = None
 
     def __post_init__(self):
-        require_positive("obstacle.mass_kg", self.mass_kg)
+        # The stiff PD (1e7 N/m) moves the obstacle along its path alike from
+        # 0.01 to 1e4 kg (IC's peak force within 0.2 % on Section V); far
+        # outside it the run changes and Drake fails (its solver below ~1e-300
+        # kg, its parser's inertia check above ~4e186 kg).
+        require_in_range(
+            "obstacle.mass_kg", self.mass_kg, OBSTACLE_MIN_MASS_KG, OBSTACLE_MAX_MASS_KG
+        )
         if self.body_region is not None:
             require_choice("obstacle.body_region", self.body_region, tuple(BODY_REGIONS))
             region = BODY_REGIONS[self.body_region]

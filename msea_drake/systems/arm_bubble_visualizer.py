@@ -6,7 +6,11 @@ For the critical obstacle (the FSM's choice) it draws, every publish:
   radius d_R (the braking distance along u of eq. 7's metric);
 - ``{prefix}/obstacle_bubble``: a sphere at the obstacle's closest point of
   radius d_O (the obstacle's bubble, eq. 10);
-- ``{prefix}/axis``: a thin rod from C along u to the obstacle's closest point.
+- ``{prefix}/axis``: a thin rod from C along u to the obstacle's closest point;
+- ``{prefix}/legend`` (once :meth:`ArmBubbleVisualizer.set_legend_pose` has
+  placed it): a text plane, as the slider's (``meshcat_text.legend_png``),
+  saying what the stage colours, the bubbles and the contact arrows of
+  Drake's ContactVisualizer mean.
 
 Colours are the applied stage's (``bubble_visualizer.STAGE_COLORS_RGB``:
 grey-blue for IC and SEA, green / yellow / red for Stages I / II / III). As
@@ -21,12 +25,14 @@ import math
 
 import numpy as np
 from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
 from msea_drake.systems.controller import TELEMETRY_FIELDS
+from msea_drake.systems.meshcat_text import image_plane, legend_png, png_size_px
 from msea_drake.systems.stage_fsm import DECISION_FIELDS
 
 STAGE_INDICES = tuple(sorted(STAGE_COLORS_RGB))
@@ -40,6 +46,11 @@ _BUBBLE = DECISION_FIELDS.index("obstacle_bubble_m")
 _MIN_SIZE_M = 0.003
 #: Largest drawn radius (m).
 _MAX_RADIUS_M = 0.3
+#: The legend is rendered as the slider's (6 m at meshcat_text.PIXELS_PER_M:
+#: 1200 pixels wide, sharp when it spans a browser window) and then shown at
+#: the width the scene asks for.
+_LEGEND_RENDER_WIDTH_M = 6.0
+_LEGEND_RENDER_ROW_M = 0.3
 
 
 def _quaternion_z_to(direction: np.ndarray) -> list[float]:
@@ -72,12 +83,32 @@ class ArmBubbleVisualizer(LeafSystem):
         prefix: str = "/msea/arm",
         publish_period_s: float = 1.0 / 32.0,
         opacity: float = 0.35,
+        newtons_per_m: float = 100.0,
+        force_rgb: tuple[float, float, float] = (0.05, 0.05, 0.05),
+        moment_rgb: tuple[float, float, float] = (0.55, 0.15, 0.75),
     ):
+        """See the class doc.
+
+        Args:
+            meshcat: where to draw.
+            num_obstacles: N, the range sensor's obstacles.
+            prefix: the Meshcat path of the shapes.
+            publish_period_s: > 0, the drawing period (s).
+            opacity: of the bubbles, in [0, 1].
+            newtons_per_m: > 0, the ContactVisualizer's arrow scale (N per m
+                of arrow), for the legend.
+            force_rgb, moment_rgb: the ContactVisualizer's arrow colours
+                (0-1), for the legend.
+        """
         super().__init__()
         self._meshcat = meshcat
         self._count = require_int_at_least("num_obstacles", num_obstacles, 1)
         self._prefix = prefix
         self._opacity = opacity
+        self._newtons_per_m = require_positive("newtons_per_m", newtons_per_m)
+        self._force_rgb = tuple(force_rgb)
+        self._moment_rgb = tuple(moment_rgb)
+        self._legend = None  # (X_WL, width in m) once placed
         self._task_port = self.DeclareVectorInputPort("task_telemetry", len(TASK_TELEMETRY_FIELDS))
         self._witness_port = self.DeclareVectorInputPort("obstacle_witness_W", 3 * self._count)
         self._decision_port = self.DeclareVectorInputPort("decision", len(DECISION_FIELDS))
@@ -88,8 +119,47 @@ class ArmBubbleVisualizer(LeafSystem):
         self.DeclareInitializationPublishEvent(self._initialize)
 
     def path(self, name: str) -> str:
-        """The Meshcat path of ``robot_bubble``, ``obstacle_bubble`` or ``axis``."""
+        """The Meshcat path of ``robot_bubble``, ``obstacle_bubble``, ``axis`` or ``legend``."""
         return f"{self._prefix}/{name}"
+
+    def legend_rows(self) -> tuple:
+        """The legend's rows: (kind, rgb, text) entries for ``meshcat_text.legend_png``."""
+        names = {0: "no stages (IC, SEA)", 1: "Stage I", 2: "Stage II", 3: "Stage III"}
+        return (
+            (
+                (
+                    "title",
+                    (0.0, 0.0, 0.0),
+                    "along u, by stage: robot braking distance $d_R$, obstacle bubble $d_O$",
+                ),
+            ),
+            tuple(("swatch", STAGE_COLORS_RGB[index], names[index]) for index in (1, 2, 3, 0)),
+            (
+                (
+                    "arrow",
+                    self._force_rgb,
+                    f"contact force on the robot: 1 m = {self._newtons_per_m:g} N",
+                ),
+                ("arrow", self._moment_rgb, "moment"),
+            ),
+        )
+
+    def legend_png(self) -> bytes:
+        """The legend image (PNG bytes)."""
+        return legend_png(self.legend_rows(), _LEGEND_RENDER_WIDTH_M, _LEGEND_RENDER_ROW_M)
+
+    def legend_aspect(self) -> float:
+        """The legend's height / width."""
+        width_px, height_px = png_size_px(self.legend_png())
+        return height_px / width_px
+
+    def set_legend_pose(self, X_WL: RigidTransform, width_m: float) -> None:
+        """Places the legend: its lower-left corner's pose in world and its width (m).
+
+        The legend plane lies in its frame's x-z plane facing -y; it is drawn
+        at the next initialization (before the simulation starts).
+        """
+        self._legend = (RigidTransform(X_WL), require_positive("legend width_m", width_m))
 
     def _initialize(self, context):
         meshcat = self._meshcat
@@ -103,6 +173,11 @@ class ArmBubbleVisualizer(LeafSystem):
                 if name == "axis":
                     # The rod from z = 0 to z = 1 of its parent (scaled).
                     meshcat.SetProperty(child, "position", [0.0, 0.0, 0.5])
+        if self._legend is not None:
+            X_WL, width_m = self._legend
+            shape, _ = image_plane(self.legend_png(), width_m, "legend")
+            meshcat.SetObject(self.path("legend"), shape, Rgba(1.0, 1.0, 1.0, 1.0))
+            meshcat.SetTransform(self.path("legend"), X_WL)
         return self._publish(context)
 
     def _publish(self, context):

@@ -419,34 +419,18 @@ def build_arm_diagram(
     loggers["plant_state"] = LogVectorOutput(arm.plant.get_state_output_port(), builder, period_s)
     visualizer = None
     if meshcat is not None:
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
-        from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+        # Robot, person, contact arrows, bubbles, legend and the camera that
+        # frames them (msea_drake/scenes/arm/visualization.py).
+        from msea_drake.scenes.arm.visualization import add_arm_visualization
 
-        visualizer = MeshcatVisualizer.AddToBuilder(
+        visualizer, _, _ = add_arm_visualization(
             builder,
-            arm.scene_graph,
+            scenario,
+            scene_config(scenario, contact_model),
+            arm,
+            stack,
+            scene.task,
             meshcat,
-            MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1.0 / 32.0),
-        )
-        ContactVisualizer.AddToBuilder(
-            builder,
-            arm.plant,
-            meshcat,
-            ContactVisualizerParams(publish_period=1.0 / 32.0, newtons_per_meter=200.0),
-        )
-        from msea_drake.systems.arm_bubble_visualizer import ArmBubbleVisualizer
-
-        bubbles = builder.AddNamedSystem("arm_bubbles", ArmBubbleVisualizer(meshcat, count))
-        builder.Connect(
-            scene.task.GetOutputPort("task_telemetry"), bubbles.GetInputPort("task_telemetry")
-        )
-        builder.Connect(
-            stack.sensor.GetOutputPort("obstacle_witness_W"),
-            bubbles.GetInputPort("obstacle_witness_W"),
-        )
-        builder.Connect(stack.fsm.GetOutputPort("decision"), bubbles.GetInputPort("decision"))
-        builder.Connect(
-            stack.controller.GetOutputPort("telemetry"), bubbles.GetInputPort("telemetry")
         )
     diagram = builder.Build()
     diagram.set_name(f"arm_{controller_name.lower()}")

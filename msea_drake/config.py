@@ -324,7 +324,7 @@ def load_config(cls, path: str | Path | None, default_name: str, prefix: str = "
     Args:
         cls: the scenario dataclass.
         path: a YAML file; or, when no such file exists, the name of a
-            shipped scenario (``arm_ur5`` or ``arm_ur5.yaml``); None: the
+            shipped scenario (``paper`` or ``paper.yaml``); None: the
             shipped ``default_name``.
         default_name: the shipped default (``"paper.yaml"``).
         prefix: the shipped scenarios this scene accepts by name.

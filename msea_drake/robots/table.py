@@ -16,6 +16,8 @@ import json
 import sys
 from pathlib import Path
 
+from msea_drake.robots.model import RobotModelConfig
+
 BLOCK_NAME = "robot-table"
 
 #: (claim, bound) as the issue states them; tests/test_robot_claims.py asserts
@@ -118,10 +120,29 @@ def _summaries(names, folder: Path | None):
         yield name, scenario, summary
 
 
+def robot_scenarios() -> tuple[str, ...]:
+    """The shipped arm scenarios that each bring a robot.
+
+    ``arm.yaml`` (the default Panda) and every other one whose own file sets
+    ``robot.model`` (a scenario that only changes the person or the task is
+    not a robot). Reads the files' text only, so it works without the
+    optional models installed.
+    """
+    from msea_drake.config import load_data, packaged_folder
+    from msea_drake.scenes.arm.scenario import packaged_arm_scenarios
+
+    names = []
+    for name in packaged_arm_scenarios():
+        data = load_data((packaged_folder() / name).read_text(), packaged_folder())
+        model = (data.get("robot") or {}).get("model")
+        if name == "arm.yaml" or model != RobotModelConfig().model:
+            names.append(name)
+    return tuple(names)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Regenerates (or checks) the robot table of docs/robots.md."""
     from msea_drake.doc_tables import marked_block, replace_marked_block
-    from msea_drake.scenes.arm.scenario import packaged_arm_scenarios
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
     parser = argparse.ArgumentParser(prog="python -m msea_drake.robots.table")
@@ -130,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--docs", type=Path, default=Path("docs/robots.md"))
     args = parser.parse_args(argv)
     rows = []
-    for name, scenario, summary in _summaries(packaged_arm_scenarios(), args.summaries):
+    for name, scenario, summary in _summaries(robot_scenarios(), args.summaries):
         joints = make_arm_control_plant(scenario.robot.model_config()).info.num_joints
         rows.append(robot_row(Path(name).stem, summary, joints, robot_mass_kg(scenario)))
     block = table(rows)

@@ -9,7 +9,7 @@ controllers it supports. A new scene plugs in by registering itself::
 
     from msea_drake.scenes.registry import register_scene
     register_scene("arm", run_sample, default_spread=..., load_scenario=...,
-                   controllers=("IC", "SEA", "MSEA"))
+                   controllers=ARM_CONTROLLER_NAMES)
 
 in a module named in ``SCENE_MODULES`` (imported on first use), so
 ``msea-drake campaign --scene arm`` finds it. ``run_sample`` must be a
@@ -78,7 +78,7 @@ def register_scene(
     run_sample: Callable,
     *,
     default_spread,
-    controllers: tuple = ("IC", "SEA", "MSEA"),
+    controllers: tuple = CONTROLLER_NAMES,
     load_scenario: Callable,
     description: str = "",
     reproduce_command: Callable | None = None,

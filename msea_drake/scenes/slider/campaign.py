@@ -32,6 +32,7 @@ drawn: a sensor noisier than its rating is part of what is tested.
 
 from msea_drake.campaign.checks import check_run_violations
 from msea_drake.campaign.sampling import spread_from_data
+from msea_drake.core.controllers import CONTROLLER_NAMES
 from msea_drake.metrics import run_metrics
 from msea_drake.scenes.registry import register_scene
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
@@ -97,7 +98,7 @@ SCENE = register_scene(
     "slider",
     run_sample,
     default_spread=DEFAULT_SPREAD,
-    controllers=("IC", "SEA", "SSM", "MSEA"),
+    controllers=CONTROLLER_NAMES,
     load_scenario=load_scenario,
     description="Section V: 1-DOF robot, sinusoidal obstacle, compliant point contact",
     # pi covers Section V's first approach, contact and release.

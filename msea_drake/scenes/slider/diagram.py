@@ -28,7 +28,7 @@ from pydrake.systems.primitives import (
 )
 
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
-from msea_drake.diagrams.run import finish_recording, start_run
+from msea_drake.diagrams.run import align_latched, finish_recording, start_run
 from msea_drake.scenes.slider.scenario import Scenario
 from msea_drake.scenes.slider.world import (
     SliderObstacle,
@@ -294,22 +294,6 @@ def simulate(
     return read_logs(built, context, wall_time_s)
 
 
-def _align_latched(telemetry: np.ndarray, time_s: np.ndarray) -> np.ndarray:
-    """Re-times the controller's latched telemetry onto its tick times.
-
-    A logger publishing at t_k+1 sees what the tick at t_k commanded (the
-    update at t_k+1 runs after the publish). Column i of the result is the
-    tick at time_s[i]; the last tick's values are only published at the next
-    time, so the final column repeats the previous one.
-    """
-    aligned = np.empty_like(telemetry)
-    aligned[:, :-1] = telemetry[:, 1:]
-    aligned[:, -1] = telemetry[:, -1]
-    if aligned.shape[1] > 1 and not np.allclose(aligned[0, :-1], time_s[:-1], atol=1e-9):
-        raise RuntimeError("controller telemetry is not latched one log period behind")
-    return aligned
-
-
 def read_logs(built: SliderDiagram, context, wall_time_s: float) -> RunLog:
     """Copies the loggers' data out of a Context into a RunLog."""
 
@@ -323,7 +307,7 @@ def read_logs(built: SliderDiagram, context, wall_time_s: float) -> RunLog:
     _, reference = data("reference")
     sensor_time_s, range_m = data("range")
     _, telemetry = data("telemetry")
-    telemetry = _align_latched(telemetry, time_s)
+    telemetry = align_latched(telemetry, time_s)
     _, decision = data("decision")
     stage = decision[:1]
     metric = decision[_METRIC_OFFSET:]

@@ -201,9 +201,8 @@ def _run_campaign(args) -> int:
         + (f"; {len(stored)} finished in {args.out}, {len(todo)} to run" if args.resume else ""),
         flush=True,
     )
-    # Dask's INFO lines (workers starting and closing) would break the bar;
-    # a lost scheduler is reported in one line below, not by its reconnects.
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+    if not args.serial:
+        _quiet_dask_logs()
     by_index = {sample.index: sample for sample in samples}
     try:
         if todo:
@@ -250,6 +249,22 @@ def _run_campaign(args) -> int:
         return STOP_EXIT_CODES.get(result.stopped, 130)
     _print_summary(summary, args.out)
     return 0
+
+
+def _quiet_dask_logs() -> None:
+    """Silences Dask's loggers below CRITICAL.
+
+    Its INFO lines (workers starting and closing) would break the bar, and a
+    lost scheduler or worker is reported by the campaign in one line (or an
+    error row), not by the client's reconnect tracebacks. Dask's logging
+    configuration sets the level of some child loggers itself
+    (``distributed.client``), so each is set after it is applied.
+    """
+    import distributed  # noqa: F401  (applies Dask's logging configuration)
+
+    for name in [*logging.root.manager.loggerDict, "distributed"]:
+        if name == "distributed" or name.startswith("distributed."):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def _with_stored(result: EngineResult, stored: dict, controllers) -> EngineResult:

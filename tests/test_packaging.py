@@ -34,3 +34,17 @@ def test_wheel_ships_models_and_scenarios(tmp_path):
         assert f"msea_drake/urdf/{name}" in names
     assert "msea_drake/scenarios/paper.yaml" in names
     assert "msea_drake/models.py" in names
+
+
+def test_every_subpackage_is_listed_for_the_wheel():
+    """A package folder missing from pyproject's list would be left out of the wheel."""
+    import tomllib
+
+    listed = set(
+        tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    found = {
+        ".".join(init.parent.relative_to(REPO).parts)
+        for init in (REPO / "msea_drake").rglob("__init__.py")
+    }
+    assert found - listed == set()

@@ -553,7 +553,7 @@ def iso_regions_table_markdown() -> str:
     from msea_drake.core.iso15066 import BODY_REGION_TABLE, BODY_REGIONS
 
     lines = [
-        "| body region | arm name | k [N/mm] | m_H [kg] | F quasi-static [N] "
+        "| body region | ISO/TS 15066 region | k [N/mm] | m_H [kg] | F quasi-static [N] "
         "| F_T transient [N] | E limit [J] | F_T^2 / (2k) [J] |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -568,7 +568,7 @@ def iso_regions_table_markdown() -> str:
                 f"{region.energy_limit_J:.2f}{derived} | {region.safe_energy_J:.2f}"
             )
         lines.append(
-            f"| `{row.name}` | `{row.short_name}` | {row.stiffness_N_per_mm:g} | "
+            f"| `{row.name}` | {row.iso_name.replace('_', ' / ')} | {row.stiffness_N_per_mm:g} | "
             f"{row.effective_mass_kg:g} | {limits} |"
         )
     return "\n".join(lines)

@@ -12,7 +12,7 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from msea_drake.core.body_regions import body_region
+from msea_drake.core.iso15066 import body_region
 from msea_drake.scenes.arm.diagram import contact_force_on_body_N
 from msea_drake.scenes.arm.world import (
     PANDA_HOME_POSITION_RAD,

@@ -107,7 +107,7 @@ def test_obstacle_property_gains():
 
 
 def test_iso_ts_15066_presets():
-    hand = ObstacleBubbleParams.for_body_region("hand_fingers", frontal_impact_gain=2.0)
+    hand = ObstacleBubbleParams.for_body_region("hand", frontal_impact_gain=2.0)
     assert hand.obstacle_stiffness_n_per_m == 75.0e3
     assert hand.obstacle_mass_kg == 0.6
     assert hand.frontal_impact_gain == 2.0

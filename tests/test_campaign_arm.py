@@ -7,7 +7,7 @@ import pytest
 
 from msea_drake.campaign.sampling import draw_samples
 from msea_drake.cli import main
-from msea_drake.core.body_regions import body_region
+from msea_drake.core.iso15066 import body_region
 from msea_drake.scenes.arm.campaign import DEFAULT_SPREAD, arm_run_violations, run_sample
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.scenes.registry import get_scene

@@ -60,7 +60,7 @@ SPREAD = Spread(
     {
         "name": Choice(("ok", "ok", "ok", "boom")),
         "msea.safe_energy_J": Uniform(0.5, 1.5),
-        "obstacle.body_region": Choice(("hand_fingers", "chest")),
+        "obstacle.body_region": Choice(("hand", "chest")),
     }
 )
 

@@ -148,8 +148,8 @@ def test_extends_default_replaces_only_the_given_keys():
 
 
 def test_body_region_values_and_options():
-    values = body_region_values("hand_fingers", contact_stiffness=True, safe_energy=True)
-    assert values["obstacle.body_region"] == "hand_fingers"
+    values = body_region_values("hand", contact_stiffness=True, safe_energy=True)
+    assert values["obstacle.body_region"] == "hand"
     assert values["obstacle.bubble.obstacle_mass_kg"] == 0.6
     assert values["contact.stiffness_N_per_m"] == 75e3
     assert values["msea.safe_energy_J"] == pytest.approx(transferred_energy_J(280.0, 75e3))

@@ -6,7 +6,7 @@ import re
 import numpy as np
 import pytest
 
-from msea_drake.core.body_regions import body_region
+from msea_drake.core.iso15066 import body_region
 from msea_drake.humans.parts import HumanPart, part_centre_m, total_mass_kg, validate_parts
 from msea_drake.humans.regions import (
     HUMAN_REGIONS,

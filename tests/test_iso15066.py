@@ -1,6 +1,5 @@
 """ISO/TS 15066 formulas and the body-region table."""
 
-import dataclasses
 import math
 
 import pytest
@@ -29,14 +28,14 @@ def test_transient_limit_is_twice_the_quasi_static_one_and_energies_match_the_sp
 
 
 def test_unknown_region_is_refused_with_the_allowed_names():
-    with pytest.raises(ValueError, match="hand_fingers"):
+    with pytest.raises(ValueError, match="hand"):
         body_region("elbow")
 
 
 def test_allowed_speed_converts_all_kinetic_energy_into_the_limit_force():
     # A mass mu at speed v compressing a spring k peaks at F with
     # 1/2 mu v^2 = F^2 / (2 k): the speed of eq. A.6 gives exactly F_T.
-    region = body_region("hand_fingers")
+    region = body_region("hand")
     mu = reduced_mass_kg(region.effective_mass_kg, 1.0)
     assert mu == pytest.approx(0.6 / 1.6)
     speed = max_transient_speed_m_per_s(region.transient_force_N, mu, region.stiffness_N_per_m)
@@ -79,35 +78,40 @@ def test_iso13855_speed_switches_at_half_a_metre():
 # ------------------------------------------------- one table, three views
 
 
-def test_the_three_body_region_views_come_from_one_table():
-    from msea_drake.core import body_regions, bubble, iso15066
+def test_the_body_region_views_come_from_one_table():
+    from msea_drake.core import bubble, iso15066
 
     assert len(iso15066.BODY_REGION_TABLE) == 12
     assert set(bubble.ISO_TS_15066_BODY_REGIONS) == {row.name for row in iso15066.BODY_REGION_TABLE}
-    assert len(body_regions.BODY_REGIONS) == len(BODY_REGIONS) == 7
+    assert len(BODY_REGIONS) == 7
     for row in iso15066.BODY_REGION_TABLE:
         k_N_per_m, mass_kg = bubble.ISO_TS_15066_BODY_REGIONS[row.name]
         assert (k_N_per_m, mass_kg) == (row.stiffness_N_per_mm * 1e3, row.effective_mass_kg)
+        assert iso15066.BODY_REGION_ISO_NAMES[row.name] == row.iso_name
         if row.quasi_static_force_N is None:
-            assert row.name not in BODY_REGIONS and row.short_name not in body_regions.BODY_REGIONS
+            assert row.name not in BODY_REGIONS
             continue
-        iso, short = BODY_REGIONS[row.name], body_regions.body_region(row.short_name)
-        assert (iso.name, short.name) == (row.name, row.short_name)
-        assert dataclasses.replace(short, name=iso.name) == iso
-        assert (
-            short.transient_force_limit_N == iso.transient_force_N == 2 * row.quasi_static_force_N
-        )
-        assert (k_N_per_m, mass_kg) == (iso.stiffness_N_per_m, iso.effective_mass_kg)
-        assert isinstance(short, body_regions.BodyRegion)
-    # The arm's names and attribute spellings still work.
-    hand = body_regions.body_region("hand")
+        region = body_region(row.name)
+        assert region.name == row.name
+        assert region.transient_force_limit_N == region.transient_force_N
+        assert region.transient_force_N == 2 * row.quasi_static_force_N
+        assert (k_N_per_m, mass_kg) == (region.stiffness_N_per_m, region.effective_mass_kg)
+    hand = body_region("hand")
     assert (hand.effective_mass_kg, hand.quasi_static_force_limit_N) == (0.6, 140.0)
-    with pytest.raises(ValueError, match="hand"):
-        body_regions.body_region("hand_fingers")
+
+
+def test_one_name_per_region_and_the_iso_label_names_the_new_one():
+    """The ISO labels are not a second set of keys: they point to the one name."""
+    assert {"hand", "forearm", "upper_arm", "chest"} <= set(BODY_REGIONS)
+    for label, name in (("hand_fingers", "hand"), ("forearm_wrist", "forearm")):
+        with pytest.raises(ValueError, match=f"is called '{name}'"):
+            body_region(label)
+    with pytest.raises(ValueError, match="must be one of"):
+        body_region("elbow")
 
 
 def test_safe_energy_of_a_region_is_its_spring_energy_at_the_transient_limit():
-    hand = body_region("hand_fingers")
+    hand = body_region("hand")
     assert hand.safe_energy_J == pytest.approx(280.0**2 / (2 * 75e3))
     assert hand.safe_energy_J == pytest.approx(0.5227, abs=1e-4)
 
@@ -124,18 +128,18 @@ def test_a_scenario_region_sets_the_bubble_and_optionally_k_m_and_e_safe():
 
     base = load_scenario()
     assert base.transient_force_limit_N is None
-    plain = base.with_values({"obstacle.body_region": "forearm_wrist"})
-    forearm = body_region("forearm_wrist")
+    plain = base.with_values({"obstacle.body_region": "forearm"})
+    forearm = body_region("forearm")
     assert plain.obstacle.bubble.obstacle_mass_kg == forearm.effective_mass_kg == 2.0
     assert plain.obstacle.bubble.obstacle_stiffness_n_per_m == forearm.stiffness_N_per_m
     assert plain.transient_force_limit_N == 320.0
     assert plain.contact == base.contact and plain.msea == base.msea  # options off
     text = (
-        "obstacle:\n  body_region: hand_fingers\n"
+        "obstacle:\n  body_region: hand\n"
         "body_region:\n  contact_stiffness: true\n  safe_energy: true\n"
     )
     scenario = scenario_from_yaml(text)
-    hand = body_region("hand_fingers")
+    hand = body_region("hand")
     assert scenario.contact.stiffness_N_per_m == hand.stiffness_N_per_m
     assert scenario.msea.safe_energy_J == pytest.approx(hand.safe_energy_J)
     assert scenario.obstacle.bubble.obstacle_mass_kg == 0.6

@@ -7,7 +7,7 @@ A *spread* maps dotted scenario keys (``"obstacle.path.amplitude_m"``,
       obstacle.path.amplitude_m: {distribution: uniform, low: -1.5, high: -0.5}
       msea.safe_energy_J: {distribution: log_uniform, low: 0.5, high: 2.0}
       sensor.noise_sigma_m: {distribution: normal, mean: 0.005, std: 0.002, low: 0.0}
-      obstacle.body_region: {distribution: choice, values: [hand_fingers, chest]}
+      obstacle.body_region: {distribution: choice, values: [hand, chest]}
     body_region: {contact_stiffness: false, safe_energy: false}   # optional
     max_attempts: 100                                              # optional
     extends_default: false                                         # optional

@@ -141,7 +141,7 @@ class ObstacleBubbleParams:
         unless given in ``overrides``.
 
         Args:
-            region: a key of ``ISO_TS_15066_BODY_REGIONS``, e.g. "hand_fingers".
+            region: a key of ``ISO_TS_15066_BODY_REGIONS``, e.g. "hand".
             **overrides: any other ``ObstacleBubbleParams`` field.
 
         Raises:

@@ -26,9 +26,9 @@ This module holds the one body-region table of the package
 
 * :data:`BODY_REGIONS` (here): the regions where ISO/TS 15066 permits
   transient contact, as :class:`BodyRegion` entries with their force and
-  energy limits, under ISO-style names ("hand_fingers", "forearm_wrist", ...);
-* ``msea_drake.core.body_regions.BODY_REGIONS``: the same entries under the
-  arm scene's short names ("hand", "forearm", "upper_arm", ...);
+  energy limits, under the one name of each region ("hand", "forearm",
+  "upper_arm", "chest", ...; :data:`BODY_REGION_ISO_NAMES` gives the ISO
+  label each stands for, "hand_fingers", "forearm_wrist", ...);
 * ``msea_drake.core.bubble.ISO_TS_15066_BODY_REGIONS``: (k, m_H) of every
   region, including those without a transient limit, for eq. (10)'s K_m and
   K_s.
@@ -79,9 +79,8 @@ class BodyRegion:
     """Biomechanical limits of one body region (ISO/TS 15066 Annex A).
 
     Attributes:
-        name: snake_case region name, e.g. "hand_fingers" (the arm scene's
-            view ``msea_drake.core.body_regions`` names the same entries
-            "hand", ...).
+        name: the region's name, e.g. "hand" (``BodyRegionRow.name``; the
+            ISO/TS 15066 label is ``BODY_REGION_ISO_NAMES[name]``).
         effective_mass_kg: m_H, the region's effective mass (Table A.3), > 0.
         stiffness_N_per_m: k, its effective spring constant (Table A.3), > 0.
         quasi_static_force_N: the quasi-static (clamping) force limit (Table
@@ -129,8 +128,10 @@ class BodyRegionRow(NamedTuple):
     """One row of :data:`BODY_REGION_TABLE` (units as stored in the sources).
 
     Attributes:
-        name: ISO-style snake_case name.
-        short_name: the arm scene's name for it.
+        name: the region's one name in this package ("hand", "forearm", ...):
+            scenario files, campaigns and reports use it.
+        iso_name: the ISO/TS 15066 body region it stands for, as a label
+            ("hand_fingers": hand and fingers), never as a key.
         stiffness_N_per_mm: k (N/mm, as Table A.3 gives it).
         effective_mass_kg: m_H (kg).
         quasi_static_force_N: quasi-static limit (N), or None (no transient
@@ -140,7 +141,7 @@ class BodyRegionRow(NamedTuple):
     """
 
     name: str
-    short_name: str
+    iso_name: str
     stiffness_N_per_mm: float
     effective_mass_kg: float
     quasi_static_force_N: float | None
@@ -149,16 +150,16 @@ class BodyRegionRow(NamedTuple):
 
 #: The one body-region table (sources: see the module docstring).
 BODY_REGION_TABLE = (
-    BodyRegionRow("skull_forehead", "skull", 150.0, 4.4, None, None),
+    BodyRegionRow("skull", "skull_forehead", 150.0, 4.4, None, None),
     BodyRegionRow("face", "face", 75.0, 4.4, None, None),
     BodyRegionRow("neck", "neck", 50.0, 1.2, None, None),
     BodyRegionRow("back_shoulders", "back_shoulders", 35.0, 40.0, 210.0, None),  # E derived
     BodyRegionRow("chest", "chest", 25.0, 40.0, 140.0, 1.6),
     BodyRegionRow("abdomen", "abdomen", 10.0, 40.0, 110.0, None),  # E derived
     BodyRegionRow("pelvis", "pelvis", 25.0, 40.0, 180.0, None),  # E derived
-    BodyRegionRow("upper_arm_elbow", "upper_arm", 30.0, 3.0, 150.0, 1.5),
-    BodyRegionRow("forearm_wrist", "forearm", 40.0, 2.0, 160.0, 1.3),
-    BodyRegionRow("hand_fingers", "hand", 75.0, 0.6, 140.0, 0.49),
+    BodyRegionRow("upper_arm", "upper_arm_elbow", 30.0, 3.0, 150.0, 1.5),
+    BodyRegionRow("forearm", "forearm_wrist", 40.0, 2.0, 160.0, 1.3),
+    BodyRegionRow("hand", "hand_fingers", 75.0, 0.6, 140.0, 0.49),
     BodyRegionRow("thigh", "thigh", 50.0, 75.0, None, None),
     BodyRegionRow("lower_leg", "lower_leg", 60.0, 75.0, None, None),
 )
@@ -204,7 +205,7 @@ BODY_REGION_MODELS = MappingProxyType(
     }
 )
 
-#: The regions with a transient force limit, by ISO-style name.
+#: The regions with a transient force limit, by name.
 BODY_REGIONS = MappingProxyType(
     {
         row.name: _region(row, row.name)
@@ -213,22 +214,25 @@ BODY_REGIONS = MappingProxyType(
     }
 )
 
-#: The same regions under the arm scene's short names (entries named so).
-BODY_REGIONS_BY_SHORT_NAME = MappingProxyType(
-    {
-        row.short_name: _region(row, row.short_name)
-        for row in BODY_REGION_TABLE
-        if row.quasi_static_force_N is not None
-    }
-)
+#: name -> the ISO/TS 15066 region label it stands for ("hand" -> "hand_fingers").
+BODY_REGION_ISO_NAMES = MappingProxyType({row.name: row.iso_name for row in BODY_REGION_TABLE})
 
 
 def body_region(name: str) -> BodyRegion:
     """The ``BODY_REGIONS`` entry of ``name``.
 
     Raises:
-        ValueError: naming the allowed regions, for an unknown name.
+        ValueError: naming the allowed regions, for an unknown name (and the
+            name to use, for an ISO/TS 15066 label such as "hand_fingers").
     """
+    if name in BODY_REGIONS:
+        return BODY_REGIONS[name]
+    renamed = {iso: short for short, iso in BODY_REGION_ISO_NAMES.items() if iso != short}
+    if name in renamed:
+        raise ValueError(
+            f"body_region = {name!r} is not allowed: it must be one of {tuple(BODY_REGIONS)} "
+            f"(the region {name!r} is called {renamed[name]!r})"
+        )
     require_choice("body_region", name, tuple(BODY_REGIONS))
     return BODY_REGIONS[name]
 

@@ -12,7 +12,7 @@ from pydrake.geometry import GeometryId
 from pydrake.multibody.tree import ModelInstanceIndex, RigidBody
 from pydrake.systems.framework import OutputPort
 
-from msea_drake.core.body_regions import BodyRegion
+from msea_drake.core.iso15066 import BodyRegion
 
 
 @dataclasses.dataclass(frozen=True)

@@ -20,7 +20,7 @@ import dataclasses
 from types import MappingProxyType
 
 from msea_drake.core.iso15066 import BODY_REGION_TABLE, BodyRegion
-from msea_drake.core.iso15066 import BODY_REGIONS_BY_SHORT_NAME as _PERMITTED
+from msea_drake.core.iso15066 import BODY_REGIONS as _PERMITTED
 from msea_drake.core.validation import require_positive
 
 _N_PER_MM = 1e3
@@ -63,14 +63,12 @@ def contact_permitted(region: BodyRegion) -> bool:
 
 
 #: Every region of the table by short name: the permitted ones as
-#: ``msea_drake.core.body_regions`` has them, the others as NoContactRegion.
+#: ``msea_drake.core.iso15066`` has them, the others as NoContactRegion.
 HUMAN_REGIONS = MappingProxyType(
     {
-        row.short_name: _PERMITTED[row.short_name]
-        if row.short_name in _PERMITTED
-        else NoContactRegion(
-            row.short_name, row.effective_mass_kg, row.stiffness_N_per_mm * _N_PER_MM
-        )
+        row.name: _PERMITTED[row.name]
+        if row.name in _PERMITTED
+        else NoContactRegion(row.name, row.effective_mass_kg, row.stiffness_N_per_mm * _N_PER_MM)
         for row in BODY_REGION_TABLE
     }
 )

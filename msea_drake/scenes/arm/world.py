@@ -13,7 +13,7 @@ RussTedrake/manipulation's station does).
 Human model (ISO/TS 15066's two-mass, one-spring transient contact):
 
 - Each body region is a separate body with the region's effective mass m_H
-  (hand 0.6 kg, forearm 2 kg, ``msea_drake.core.body_regions``) on three
+  (hand 0.6 kg, forearm 2 kg, ``msea_drake.core.iso15066``) on three
   prismatic joints, so a contact on the hand meets exactly m_H (the standard's
   model), not the whole arm. Gravity is disabled on the human: the person
   holds the arm up; the path is where the person wants the hand to be.
@@ -98,8 +98,8 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
 from pydrake.systems.framework import Context, DiagramBuilder, InputPort, OutputPort
 
-from msea_drake.core.body_regions import BodyRegion, body_region
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
+from msea_drake.core.iso15066 import BodyRegion, body_region
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -260,7 +260,7 @@ class HumanPartConfig:
     """One body region of the human, a capsule.
 
     Attributes:
-        region: Name in ``msea_drake.core.body_regions.BODY_REGIONS``.
+        region: Name in ``msea_drake.core.iso15066.BODY_REGIONS``.
         radius_m: Capsule radius (m), in [0.005, 0.2].
         length_m: Capsule cylinder length (m, without the caps), in [0, 1].
     """

@@ -20,7 +20,7 @@ msea.safe_power_W                          log-uniform [0.25, 1] W     P_SAFE
 contact.stiffness_N_per_m                  log-uniform [50, 400] N/m   k_m of eq. (3)
 =========================================  ==========================  =================
 
-The body region (hand_fingers, forearm_wrist, upper_arm_elbow, chest) sets the
+The body region (hand, forearm, upper_arm, chest) sets the
 bubble's obstacle mass and stiffness and the ISO/TS 15066 transient force
 limit the contact is judged against; it does not set the contact stiffness
 (``body_region: {contact_stiffness: true}`` in a spread file does), so the
@@ -50,7 +50,7 @@ DEFAULT_SPREAD_DATA = {
         "obstacle.mass_kg": {"distribution": "log_uniform", "low": 1.0, "high": 20.0},
         "obstacle.body_region": {
             "distribution": "choice",
-            "values": ["hand_fingers", "forearm_wrist", "upper_arm_elbow", "chest"],
+            "values": ["hand", "forearm", "upper_arm", "chest"],
         },
         "estimator.sample_period_s": {"distribution": "log_uniform", "low": 0.005, "high": 0.05},
         "sensor.noise_sigma_m": {

@@ -164,7 +164,7 @@ def test_bad_scene_config_raises(kwargs, name):
         (lambda: HumanPathConfig(period_s=0.1), "period_s"),
         (lambda: HumanPathConfig(hand_extended_position_m=(0.95, 0.0, 0.25)), "hand_extended"),
         (lambda: HumanPathConfig(hand_retracted_position_m=(1.0, math.nan, 0.0)), "retracted"),
-        (lambda: HumanPartConfig("elbow", 0.03, 0.1), "body region"),
+        (lambda: HumanPartConfig("elbow", 0.03, 0.1), "body_region"),
         (lambda: HumanPartConfig("hand", 0.0, 0.1), "radius_m"),
     ],
 )

@@ -70,3 +70,23 @@ def require_choice(name: str, value: str, choices: tuple[str, ...]) -> str:
     if value not in choices:
         raise ValueError(f"{name} = {value!r} is not allowed: it must be one of {choices}")
     return value
+
+
+def require_vector(name: str, value, size: int | None = None) -> tuple[float, ...]:
+    """Returns ``value`` as a tuple of finite floats, or raises.
+
+    Args:
+        name: the parameter's name (entries are named ``name[i]``).
+        value: any iterable of numbers.
+        size: the required length (None: any).
+    """
+    try:
+        values = tuple(float(item) for item in value)
+    except (TypeError, ValueError):
+        values = None
+    if values is None or (size is not None and len(values) != size):
+        count = f"{size} numbers" if size is not None else "a list of numbers"
+        raise ValueError(f"{name} = {value!r} is not allowed: it must be {count}")
+    for index, item in enumerate(values):
+        require_finite(f"{name}[{index}]", item)
+    return values

@@ -34,8 +34,8 @@ import math
 
 from msea_drake.core.validation import (
     require_choice,
-    require_finite,
     require_in_range,
+    require_vector,
 )
 from msea_drake.humans.regions import human_region
 
@@ -43,18 +43,6 @@ from msea_drake.humans.regions import human_region
 PART_SHAPES = ("capsule", "sphere", "box")
 #: How a part moves.
 PART_MOTIONS = ("path", "fixed")
-
-
-def _vector3(name: str, value) -> tuple[float, float, float]:
-    try:
-        values = tuple(float(item) for item in value)
-    except (TypeError, ValueError):
-        values = ()
-    if len(values) != 3:
-        raise ValueError(f"{name} = {value!r} is not allowed: it must be 3 numbers")
-    for index, item in enumerate(values):
-        require_finite(f"{name}[{index}]", item)
-    return values
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,19 +93,19 @@ class HumanPart:
         require_choice("shape", self.shape, PART_SHAPES)
         require_in_range("radius_m", self.radius_m, 0.005, 0.3)
         require_in_range("length_m", self.length_m, 0.0, 1.0)
-        size = _vector3("box_size_m", self.box_size_m)
+        size = require_vector("box_size_m", self.box_size_m, 3)
         for index, value in enumerate(size):
             require_in_range(f"box_size_m[{index}]", value, 0.01, 1.0)
         object.__setattr__(self, "box_size_m", size)
         if self.axis is not None:
-            axis = _vector3("axis", self.axis)
+            axis = require_vector("axis", self.axis, 3)
             if math.hypot(*axis) < 1e-9:
                 raise ValueError(f"axis = {axis!r} is not allowed: it must be a nonzero vector")
             object.__setattr__(self, "axis", axis)
         if self.mass_kg is not None:
             require_in_range("mass_kg", self.mass_kg, 0.0, 200.0, low_inclusive=False)
         require_choice("motion", self.motion, PART_MOTIONS)
-        object.__setattr__(self, "position_m", _vector3("position_m", self.position_m))
+        object.__setattr__(self, "position_m", require_vector("position_m", self.position_m, 3))
         require_in_range("path_gain", self.path_gain, 0.0, 1.0)
 
     @property

@@ -36,7 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
-from msea_drake.core.validation import require_choice, require_finite, require_in_range
+from msea_drake.core.validation import (
+    require_choice,
+    require_in_range,
+    require_vector,
+)
 from msea_drake.models import urdf_directory
 
 #: ``robot.collision`` choices (see :mod:`msea_drake.robots.collision`).
@@ -60,19 +64,6 @@ DEFAULT_HOME_POSITION_RAD = (
     math.pi / 2,
     math.pi / 4,
 )
-
-
-def _vector(name: str, value, size: int | None = None) -> tuple[float, ...]:
-    try:
-        values = tuple(float(item) for item in value)
-    except (TypeError, ValueError):
-        values = None
-    if values is None or (size is not None and len(values) != size):
-        count = f"{size} numbers" if size is not None else "a list of numbers"
-        raise ValueError(f"{name} = {value!r} is not allowed: it must be {count}")
-    for index, item in enumerate(values):
-        require_finite(f"{name}[{index}]", item)
-    return values
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,10 +116,10 @@ class RobotModelConfig:
                 f"robot.tcp_frame = {self.tcp_frame!r} is not allowed: it must be a frame name"
             )
         for name in ("tcp_offset_m", "base_position_m", "base_rpy_rad"):
-            object.__setattr__(self, name, _vector(f"robot.{name}", getattr(self, name), 3))
+            object.__setattr__(self, name, require_vector(f"robot.{name}", getattr(self, name), 3))
         for index, value in enumerate(self.tcp_offset_m):
             require_in_range(f"robot.tcp_offset_m[{index}]", value, -1.0, 1.0)
-        home = _vector("robot.home_position_rad", self.home_position_rad)
+        home = require_vector("robot.home_position_rad", self.home_position_rad)
         if not 1 <= len(home) <= 20:
             raise ValueError(
                 f"robot.home_position_rad = {self.home_position_rad!r} is not allowed: it "
@@ -139,7 +130,7 @@ class RobotModelConfig:
             value = getattr(self, name)
             if value is None:
                 continue
-            limits = _vector(f"robot.{name}", value, len(home))
+            limits = require_vector(f"robot.{name}", value, len(home))
             for index, limit in enumerate(limits):
                 require_in_range(f"robot.{name}[{index}]", limit, 0.0, 1e6, low_inclusive=False)
             object.__setattr__(self, name, limits)

@@ -37,6 +37,7 @@ from msea_drake.core.validation import (
     require_in_range,
     require_non_negative,
     require_positive,
+    require_vector,
 )
 from msea_drake.humans.parts import HumanPart, validate_parts
 from msea_drake.robots.model import RobotModelConfig
@@ -50,18 +51,6 @@ ORTHOGONAL_LAWS = ("nominal", "sea")
 #: The controllers the arm scene runs, in table order: the canonical list
 #: without SSM (a slider controller so far).
 ARM_CONTROLLER_NAMES = tuple(name for name in CONTROLLER_NAMES if name != "SSM")
-
-
-def _vector(name: str, value, size: int = 3) -> tuple[float, ...]:
-    try:
-        values = tuple(float(item) for item in value)
-    except TypeError:
-        values = ()
-    if len(values) != size:
-        raise ValueError(f"{name} = {value!r} is not allowed: it must be {size} numbers")
-    for index, item in enumerate(values):
-        require_finite(f"{name}[{index}]", item)
-    return values
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,7 +143,7 @@ class CartesianReference:
             "phase_rad",
             "orientation_rpy_rad",
         ):
-            object.__setattr__(self, name, _vector(name, getattr(self, name)))
+            object.__setattr__(self, name, require_vector(name, getattr(self, name), 3))
         for index, value in enumerate(self.amplitude_m):
             require_in_range(f"amplitude_m[{index}]", value, -1.0, 1.0)
         for index, value in enumerate(self.angular_frequency_rad_per_s):
@@ -238,7 +227,7 @@ class HumanPathSection:
 
     def __post_init__(self) -> None:
         for name in ("hand_retracted_position_m", "hand_extended_position_m"):
-            object.__setattr__(self, name, _vector(name, getattr(self, name)))
+            object.__setattr__(self, name, require_vector(name, getattr(self, name), 3))
         require_in_range("period_s", self.period_s, 0.5, 120.0)
         require_finite("phase_rad", self.phase_rad)
 
@@ -289,12 +278,14 @@ class ArmSceneSection:
             require_in_range(
                 "sensor_broadphase_distance_m", self.sensor_broadphase_distance_m, 0.05, 5.0
             )
-        size = _vector("table_size_m", self.table_size_m)
+        size = require_vector("table_size_m", self.table_size_m, 3)
         for index, value in enumerate(size):
             require_in_range(f"table_size_m[{index}]", value, 0.0, 5.0, low_inclusive=False)
         object.__setattr__(self, "table_size_m", size)
         object.__setattr__(
-            self, "table_center_xy_m", _vector("table_center_xy_m", self.table_center_xy_m, 2)
+            self,
+            "table_center_xy_m",
+            require_vector("table_center_xy_m", self.table_center_xy_m, 2),
         )
         require_in_range("robot_resolution_hint_m", self.robot_resolution_hint_m, 0.002, 0.1)
         require_in_range("human_resolution_hint_m", self.human_resolution_hint_m, 0.002, 0.1)

@@ -106,6 +106,7 @@ from msea_drake.core.validation import (
     require_in_range,
     require_non_negative,
     require_positive,
+    require_vector,
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
 from msea_drake.humans.parts import HumanPart, validate_parts
@@ -162,18 +163,6 @@ _MESH_FOLDER = "cmeel.prefix/share/example-robot-data/robots/panda_description/m
 _DRAKE_NAMESPACE = "http://drake.mit.edu"
 
 
-def _vector3(name: str, value) -> tuple[float, float, float]:
-    try:
-        values = tuple(float(item) for item in value)
-    except TypeError:
-        values = ()
-    if len(values) != 3:
-        raise ValueError(f"{name} = {value!r} is not allowed: it must be 3 numbers")
-    for index, item in enumerate(values):
-        require_finite(f"{name}[{index}]", item)
-    return values
-
-
 def default_plant_config() -> MultibodyPlantConfig:
     """The arm scene's plant settings (see :class:`ArmSceneConfig`)."""
     return MultibodyPlantConfig(
@@ -209,8 +198,8 @@ class HumanPathConfig:
     phase_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        retracted = _vector3("hand_retracted_position_m", self.hand_retracted_position_m)
-        extended = _vector3("hand_extended_position_m", self.hand_extended_position_m)
+        retracted = require_vector("hand_retracted_position_m", self.hand_retracted_position_m, 3)
+        extended = require_vector("hand_extended_position_m", self.hand_extended_position_m, 3)
         object.__setattr__(self, "hand_retracted_position_m", retracted)
         object.__setattr__(self, "hand_extended_position_m", extended)
         stroke_m = float(np.linalg.norm(np.subtract(extended, retracted)))
@@ -429,7 +418,7 @@ class ArmSceneConfig:
             0.005,
             0.2,
         )
-        size = _vector3("table_size_m", self.table_size_m)
+        size = require_vector("table_size_m", self.table_size_m, 3)
         for index, value in enumerate(size):
             require_in_range(f"table_size_m[{index}]", value, 0.0, 5.0, low_inclusive=False)
         object.__setattr__(self, "table_size_m", size)

@@ -46,7 +46,6 @@ from msea_drake.scenes.arm.scenario import ArmScenario, CartesianReference
 from msea_drake.scenes.arm.world import (
     ArmScene,
     ArmSceneConfig,
-    HumanPathConfig,
     add_arm_scene,
     add_vector_offset,
     make_arm_control_plant,
@@ -130,7 +129,6 @@ def tcp_inverse_kinematics(
 def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> ArmSceneConfig:
     """The ArmSceneConfig of a scenario; q(0) puts the TCP on its reference."""
     section = scenario.scene
-    path = section.human_path
     reference = scenario.reference
     robot = scenario.robot.model_config()
     control = make_arm_control_plant(robot)
@@ -144,12 +142,7 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
             use_sampled_output_ports=False,
         ),
         robot_initial_position_rad=tuple(q0),
-        human_path=HumanPathConfig(
-            hand_retracted_position_m=path.hand_retracted_position_m,
-            hand_extended_position_m=path.hand_extended_position_m,
-            period_s=path.period_s,
-            phase_rad=path.phase_rad,
-        ),
+        human_path=section.human_path,
         human_hold_stiffness_N_per_m=section.human_hold_stiffness_N_per_m,
         hunt_crossley_dissipation_s_per_m=section.hunt_crossley_dissipation_s_per_m,
         friction_coefficient=section.friction_coefficient,

@@ -33,7 +33,6 @@ from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.validation import (
     require_choice,
-    require_finite,
     require_in_range,
     require_non_negative,
     require_positive,
@@ -41,7 +40,7 @@ from msea_drake.core.validation import (
 )
 from msea_drake.humans.parts import HumanPart, validate_parts
 from msea_drake.robots.model import RobotModelConfig
-from msea_drake.scenes.arm.world import make_arm_control_plant
+from msea_drake.scenes.arm.world import HumanPathConfig, make_arm_control_plant
 from msea_drake.stack_config import SensorConfig, StackConfig
 
 #: The orthogonal-direction laws :class:`TaskImpedanceConfig` offers.
@@ -210,29 +209,6 @@ class TaskImpedanceConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class HumanPathSection:
-    """The hand's path (see ``msea_drake.scenes.arm.world.HumanPathConfig``).
-
-    Attributes:
-        hand_retracted_position_m: p_r (m), world.
-        hand_extended_position_m: p_e (m), world.
-        period_s: T (s).
-        phase_rad: phi (rad).
-    """
-
-    hand_retracted_position_m: tuple[float, float, float] = (0.95, 0.0, 0.27)
-    hand_extended_position_m: tuple[float, float, float] = (0.55, 0.0, 0.27)
-    period_s: float = 6.0
-    phase_rad: float = math.pi / 6.0
-
-    def __post_init__(self) -> None:
-        for name in ("hand_retracted_position_m", "hand_extended_position_m"):
-            object.__setattr__(self, name, require_vector(name, getattr(self, name), 3))
-        require_in_range("period_s", self.period_s, 0.5, 120.0)
-        require_finite("phase_rad", self.phase_rad)
-
-
-@dataclasses.dataclass(frozen=True)
 class ArmSceneSection:
     """The arm scene's YAML-settable values (``ArmSceneConfig``).
 
@@ -261,7 +237,7 @@ class ArmSceneSection:
 
     contact_model: str = "hydroelastic_with_fallback"
     discrete_contact_approximation: str = "lagged"
-    human_path: HumanPathSection = HumanPathSection()
+    human_path: HumanPathConfig = HumanPathConfig()
     human_hold_stiffness_N_per_m: float = 1000.0
     hunt_crossley_dissipation_s_per_m: float = 0.2
     friction_coefficient: float = 0.2

@@ -46,6 +46,44 @@ def print_job_report(summary: dict, table: str, printer) -> None:
         printer(f"note: {summary['claims_note']}")
 
 
+def run_controllers(controllers, run_one, duration_s: float, printer) -> tuple[dict, dict]:
+    """Runs one simulation per controller, in order, printing each wall time.
+
+    Args:
+        controllers: the controller names.
+        run_one: ``run_one(name) -> (log, metrics)``; the log has
+            ``wall_time_s``.
+        duration_s: the simulated time (s), for the progress line.
+        printer: ``print``-like.
+
+    Returns:
+        (logs, metrics), each keyed by controller name.
+    """
+    logs, metrics = {}, {}
+    for name in controllers:
+        logs[name], metrics[name] = run_one(name)
+        printer(f"{name}: simulated {duration_s:.3f} s in {logs[name].wall_time_s:.2f} s")
+    return logs, metrics
+
+
+def job_summary(scenario_dict: dict, metrics: dict, claims: tuple, **fields) -> dict:
+    """The ``summary.json`` of a job: scenario, the job's own fields, metrics, claims.
+
+    Args:
+        scenario_dict: every scenario value (``scenario_to_dict``).
+        metrics: per controller.
+        claims: (claims dict, note or None).
+        fields: further top-level entries, after the scenario (e.g.
+            ``contact_model``).
+    """
+    from msea_drake import __version__
+
+    summary = {"scenario": scenario_dict, **fields, "controllers": metrics}
+    summary["claims"], summary["claims_note"] = claims
+    summary["versions"] = {"msea_drake": __version__, "drake": drake_version()}
+    return summary
+
+
 def write_job_outputs(
     summary: dict, table: str, out_dir: Path, printer, *, write_figures=None, write_replay=None
 ) -> list[Path]:

@@ -35,7 +35,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from msea_drake import __version__
 from msea_drake.core.contact import (
     energy_equivalent_stiffness_N_per_m,
     hydroelastic_contact_coefficient_N_per_m2,
@@ -54,7 +53,7 @@ from msea_drake.scenes.arm.diagram import (
     simulate_arm,
 )
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
-from msea_drake.summary_json import drake_version, write_job_outputs
+from msea_drake.summary_json import job_summary, run_controllers, write_job_outputs
 
 #: |F| above which a tick counts as contact (N).
 CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
@@ -510,23 +509,19 @@ def run_arm(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     model = contact_model or scenario.scene.contact_model
-    logs = {}
-    metrics = {}
-    for name in controllers:
+
+    def run_one(name):
         built = build_arm_diagram(scenario, name, contact_model=model)
         log = simulate_arm(built)
-        logs[name] = log
-        metrics[name] = arm_metrics(built, log, model)
-        printer(f"{name}: simulated {scenario.duration_s:.3f} s in {log.wall_time_s:.2f} s")
-    summary = {
-        "scenario": scenario_to_dict(scenario),
-        "contact_model": model,
-        "controllers": metrics,
-        "claims": None,
-        "claims_note": None,
-        "versions": {"msea_drake": __version__, "drake": drake_version()},
-    }
-    summary["claims"], summary["claims_note"] = arm_claims(metrics, scenario.msea.safe_energy_J)
+        return log, arm_metrics(built, log, model)
+
+    logs, metrics = run_controllers(controllers, run_one, scenario.duration_s, printer)
+    summary = job_summary(
+        scenario_to_dict(scenario),
+        metrics,
+        arm_claims(metrics, scenario.msea.safe_energy_J),
+        contact_model=model,
+    )
     paths = write_job_outputs(
         summary,
         comparison_table(summary),

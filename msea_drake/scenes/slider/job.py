@@ -16,12 +16,11 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
-from msea_drake import __version__
 from msea_drake.metrics import run_metrics
 from msea_drake.report import comparison_table, write_figures
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, Scenario, scenario_to_dict
-from msea_drake.summary_json import drake_version, write_job_outputs
+from msea_drake.summary_json import job_summary, run_controllers, write_job_outputs
 
 #: The claims of Section V, in summary.json's "claims" (each None when n/a).
 CLAIM_NAMES = (
@@ -139,22 +138,15 @@ def run_paper(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     period_s = scenario.robot.control_period_s
-    logs = {}
-    metrics = {}
-    for name in controllers:
-        built = build_slider_diagram(scenario, name)
-        log = simulate(built)
-        logs[name] = log
-        metrics[name] = run_metrics(log, period_s)
-        printer(f"{name}: simulated {scenario.duration_s:.3f} s in {log.wall_time_s:.2f} s")
-    summary = {
-        "scenario": scenario_to_dict(scenario),
-        "controllers": metrics,
-        "claims": None,
-        "claims_note": None,
-        "versions": {"msea_drake": __version__, "drake": drake_version()},
-    }
-    summary["claims"], summary["claims_note"] = paper_claims(metrics, scenario.msea.safe_energy_J)
+
+    def run_one(name):
+        log = simulate(build_slider_diagram(scenario, name))
+        return log, run_metrics(log, period_s)
+
+    logs, metrics = run_controllers(controllers, run_one, scenario.duration_s, printer)
+    summary = job_summary(
+        scenario_to_dict(scenario), metrics, paper_claims(metrics, scenario.msea.safe_energy_J)
+    )
     paths = write_job_outputs(
         summary,
         comparison_table(summary),

@@ -426,7 +426,14 @@ def run_samples(
                 engine.update(kind="client", address=client.scheduler.address)
             # Import the scene on every worker now: a cluster without
             # msea_drake fails here, loudly, instead of in every task.
-            client.run(importlib.import_module, run_sample.__module__)
+            for attempt in range(3):
+                try:
+                    client.run(importlib.import_module, run_sample.__module__)
+                    break
+                except OSError:  # a worker died during the broadcast
+                    if attempt == 2:
+                        raise
+                    time.sleep(1.0)
             engine["workers"] = len(client.scheduler_info(n_workers=-1)["workers"])
             engine["address"] = engine["address"] or client.scheduler.address
             engine["startup_s"] = time.perf_counter() - start

@@ -5,11 +5,15 @@ scene (plant, obstacle path sources, reference), the same range sensor with
 its random sources and the same eight loggers at the same rates; only the three
 msea systems (PerceptionEstimator, StageFsm, TankImpedanceController) are
 replaced by Drake's C++ PidController with k_0, b_0 (= the IC law, eq. 4) and
-constant sources standing in for their logged outputs. The two are run
-interleaved, so machine load affects both alike.
+constant sources standing in for their logged outputs. A second baseline is
+the Python floor (``msea_drake.diagrams.floor.FloorSystem``): the same diagram
+with the three systems replaced by do-nothing Python LeafSystems of the same
+ports, state sizes, rates and feedthrough, so it differs only in the work our
+systems do (C++ systems cannot be built from the pip wheel). The three are run
+interleaved, so machine load affects them alike.
 
-Prints one JSON line: ``ratio_vs_cpp`` (median over ``--repeats`` of MSEA wall
-time / baseline wall time of the same round), ``realtime_factor`` (simulated /
+Prints one JSON line: ``ratio_vs_cpp`` and ``ratio_vs_python_floor`` (medians
+over ``--repeats`` of MSEA wall time / baseline wall time of the same round), ``realtime_factor`` (simulated /
 median MSEA wall time), ``controller_ticks_per_step`` (the law's evaluations
 per plant step in one MSEA run), the medians, and the goals. On a machine
 shared with other jobs the wall times mostly measure the wait for a core:
@@ -26,6 +30,7 @@ import time
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
+from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.scenes.slider.diagram import build_cpp_reference_diagram, build_slider_diagram
 from msea_drake.scenes.slider.scenario import load_scenario
 
@@ -52,13 +57,17 @@ def main():
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
         built = build_slider_diagram(scenario, "MSEA")
+        floor = build_slider_diagram(scenario, "MSEA", wrap_system=FloorSystem)
         cpp_wall_s, cpp_cpu_s = _timed_run(*build_cpp_reference_diagram(scenario), scenario)
+        floor_wall_s, floor_cpu_s = _timed_run(
+            floor.diagram, floor.scene, scenario, seed=scenario.seed
+        )
         msea_wall_s, msea_cpu_s = _timed_run(
             built.diagram, built.scene, scenario, seed=scenario.seed
         )
         ticks_per_step = built.controller.num_ticks_computed / steps
-        rounds.append((msea_wall_s, cpp_wall_s, msea_cpu_s, cpp_cpu_s))
-    msea_wall, cpp_wall, msea_cpu, cpp_cpu = (
+        rounds.append((msea_wall_s, cpp_wall_s, msea_cpu_s, cpp_cpu_s, floor_wall_s, floor_cpu_s))
+    msea_wall, cpp_wall, msea_cpu, cpp_cpu, floor_wall, floor_cpu = (
         statistics.median(column) for column in zip(*rounds, strict=True)
     )
     print(
@@ -68,15 +77,20 @@ def main():
                 "repeats": len(rounds),
                 "msea_wall_s": msea_wall,
                 "cpp_wall_s": cpp_wall,
-                "ratio_vs_cpp": statistics.median(m / c for m, c, _, _ in rounds),
+                "ratio_vs_cpp": statistics.median(r[0] / r[1] for r in rounds),
+                "floor_wall_s": floor_wall,
+                "ratio_vs_python_floor": statistics.median(r[0] / r[4] for r in rounds),
+                "floor_cpu_s": floor_cpu,
+                "cpu_ratio_vs_python_floor": statistics.median(r[2] / r[5] for r in rounds),
                 "realtime_factor": scenario.duration_s / msea_wall,
                 "msea_cpu_s": msea_cpu,
                 "cpp_cpu_s": cpp_cpu,
-                "cpu_ratio_vs_cpp": statistics.median(m / c for _, _, m, c in rounds),
+                "cpu_ratio_vs_cpp": statistics.median(r[2] / r[3] for r in rounds),
                 "cpu_realtime_factor": scenario.duration_s / msea_cpu,
                 "controller_ticks_per_step": ticks_per_step,
                 "load_average_1min": os.getloadavg()[0],
                 "goals": {
+                    "ratio_vs_python_floor": 1.15,
                     "ratio_vs_cpp": 1.4,
                     "realtime_factor": 10.0,
                     "controller_ticks_per_step": 1.0,

@@ -74,7 +74,12 @@ def add_scenario_range_sensor(builder: DiagramBuilder, scene, stack: StackConfig
 
 
 def add_msea_stack(
-    builder: DiagramBuilder, scene, stack: StackConfig, controller_name: str
+    builder: DiagramBuilder,
+    scene,
+    stack: StackConfig,
+    controller_name: str,
+    *,
+    wrap_system=None,
 ) -> MseaStack:
     """Adds and wires the perception, FSM and controller for one controller.
 
@@ -84,6 +89,10 @@ def add_msea_stack(
         stack: what the stack reads (a scene scenario's ``stack_config()``):
             sensor, estimator, bubbles, switching and controller parameters.
         controller_name: one of ``msea_drake.core.controllers.CONTROLLER_NAMES``.
+        wrap_system: None, or ``wrap_system(system) -> system`` applied to
+            the estimator, the FSM and the controller before they are added
+            (``msea_drake.diagrams.floor.FloorSystem`` builds the speed
+            benchmarks' Python floor this way).
 
     Returns:
         The stack's handles. The robot's actuation is connected; the
@@ -92,23 +101,28 @@ def add_msea_stack(
     count = len(scene.obstacles)
     period_s = stack.robot.control_period_s
     sensor = add_scenario_range_sensor(builder, scene, stack)
+    wrap = wrap_system or (lambda system: system)
     estimator = builder.AddNamedSystem(
-        "perception_estimator", PerceptionEstimator(stack.estimator, count)
+        "perception_estimator", wrap(PerceptionEstimator(stack.estimator, count))
     )
     fsm = builder.AddNamedSystem(
         "stage_fsm",
-        StageFsm(
-            stack.obstacle_metrics(count),
-            stack.msea.switching,
-            period_s,
-            count,
-            interaction_force_size=scene.interaction_force_output_port.size(),
+        wrap(
+            StageFsm(
+                stack.obstacle_metrics(count),
+                stack.msea.switching,
+                period_s,
+                count,
+                interaction_force_size=scene.interaction_force_output_port.size(),
+            )
         ),
     )
     controller = builder.AddNamedSystem(
         f"{controller_name.lower()}_controller",
-        TankImpedanceController(
-            stack.make_controller(controller_name), period_s, num_obstacles=count
+        wrap(
+            TankImpedanceController(
+                stack.make_controller(controller_name), period_s, num_obstacles=count
+            )
         ),
     )
     axes = scene.add_contact_axes(builder, sensor)

@@ -143,6 +143,7 @@ def build_slider_diagram(
     *,
     meshcat: Meshcat | None = None,
     log_period_s: float | None = None,
+    wrap_system=None,
 ) -> SliderDiagram:
     """Builds the diagram for one controller.
 
@@ -152,6 +153,8 @@ def build_slider_diagram(
         meshcat: optional Meshcat to visualise in (robot, obstacle, contact
             force, safety bubbles, stage colours).
         log_period_s: logger period (s); default the control period.
+        wrap_system: passed to ``add_msea_stack`` (the speed benchmark's
+            Python floor: ``msea_drake.diagrams.floor.FloorSystem``).
 
     Returns:
         The diagram and its handles.
@@ -162,7 +165,9 @@ def build_slider_diagram(
 
     builder = DiagramBuilder()
     scene = add_slider_scene(builder, scene_config(scenario))
-    stack = add_msea_stack(builder, scene, scenario.stack_config(), controller_name)
+    stack = add_msea_stack(
+        builder, scene, scenario.stack_config(), controller_name, wrap_system=wrap_system
+    )
     loggers = _add_loggers(
         builder,
         scene,

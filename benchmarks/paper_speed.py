@@ -13,9 +13,10 @@ systems do (C++ systems cannot be built from the pip wheel). The three are run
 interleaved, so machine load affects them alike.
 
 Prints one JSON line: ``ratio_vs_cpp`` and ``ratio_vs_python_floor`` (medians
-over ``--repeats`` of MSEA wall time / baseline wall time of the same round), ``realtime_factor`` (simulated /
-median MSEA wall time), ``controller_ticks_per_step`` (the law's evaluations
-per plant step in one MSEA run), the medians, and the goals. On a machine
+over ``--repeats`` of MSEA wall time / baseline wall time of the same round),
+``realtime_factor`` (simulated / median MSEA wall time),
+``controller_ticks_per_step`` (the law's evaluations per plant step in one
+MSEA run), the medians, and the goals. On a machine
 shared with other jobs the wall times mostly measure the wait for a core:
 ``cpu_ratio_vs_cpp`` and ``cpu_realtime_factor`` are the same figures from the
 process CPU time, and ``load_average_1min`` says how busy the machine was.

@@ -65,6 +65,35 @@ def _quaternion_z_to(direction: np.ndarray) -> list[float]:
     return quaternion.tolist()
 
 
+def arm_legend_rows(newtons_per_m: float, force_rgb, moment_rgb) -> tuple:
+    """The legend's rows: (kind, rgb, text) entries for ``meshcat_text.legend_png``.
+
+    Args:
+        newtons_per_m: the ContactVisualizer's arrow scale (N per m).
+        force_rgb, moment_rgb: its force and moment arrows' colours (0-1).
+    """
+    names = {0: "no stages (IC, SEA)", 1: "Stage I", 2: "Stage II", 3: "Stage III"}
+    return (
+        (
+            (
+                "title",
+                (0.0, 0.0, 0.0),
+                "along u, by stage: robot braking distance $d_R$, obstacle bubble $d_O$",
+            ),
+        ),
+        tuple(("swatch", STAGE_COLORS_RGB[index], names[index]) for index in (1, 2, 3, 0)),
+        (
+            ("arrow", tuple(force_rgb), f"contact force on the robot: 1 m = {newtons_per_m:g} N"),
+            ("arrow", tuple(moment_rgb), "moment"),
+        ),
+    )
+
+
+def arm_legend_png(rows: tuple) -> bytes:
+    """The legend image of ``rows`` (PNG bytes, cached by ``legend_png``)."""
+    return legend_png(rows, _LEGEND_RENDER_WIDTH_M, _LEGEND_RENDER_ROW_M)
+
+
 class ArmBubbleVisualizer(LeafSystem):
     """Draws the critical obstacle's bubbles and axis (module doc).
 
@@ -123,30 +152,12 @@ class ArmBubbleVisualizer(LeafSystem):
         return f"{self._prefix}/{name}"
 
     def legend_rows(self) -> tuple:
-        """The legend's rows: (kind, rgb, text) entries for ``meshcat_text.legend_png``."""
-        names = {0: "no stages (IC, SEA)", 1: "Stage I", 2: "Stage II", 3: "Stage III"}
-        return (
-            (
-                (
-                    "title",
-                    (0.0, 0.0, 0.0),
-                    "along u, by stage: robot braking distance $d_R$, obstacle bubble $d_O$",
-                ),
-            ),
-            tuple(("swatch", STAGE_COLORS_RGB[index], names[index]) for index in (1, 2, 3, 0)),
-            (
-                (
-                    "arrow",
-                    self._force_rgb,
-                    f"contact force on the robot: 1 m = {self._newtons_per_m:g} N",
-                ),
-                ("arrow", self._moment_rgb, "moment"),
-            ),
-        )
+        """The legend's rows (:func:`arm_legend_rows` with this system's arrows)."""
+        return arm_legend_rows(self._newtons_per_m, self._force_rgb, self._moment_rgb)
 
     def legend_png(self) -> bytes:
         """The legend image (PNG bytes)."""
-        return legend_png(self.legend_rows(), _LEGEND_RENDER_WIDTH_M, _LEGEND_RENDER_ROW_M)
+        return arm_legend_png(self.legend_rows())
 
     def legend_aspect(self) -> float:
         """The legend's height / width."""

@@ -34,6 +34,7 @@ SetCamera and SetCameraPose are part of the Meshcat's static scene, so a
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role
@@ -42,7 +43,12 @@ from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 
 from msea_drake.humans.parts import part_centre_m
 from msea_drake.humans.scene import HumanPathGeometry, part_axis
-from msea_drake.systems.arm_bubble_visualizer import ArmBubbleVisualizer
+from msea_drake.systems.arm_bubble_visualizer import (
+    ArmBubbleVisualizer,
+    arm_legend_png,
+    arm_legend_rows,
+)
+from msea_drake.systems.meshcat_text import png_size_px
 
 #: Publish period of every visualizer (s): 32 frames per simulated second.
 PUBLISH_PERIOD_S = 1.0 / 32.0
@@ -353,6 +359,59 @@ def frame_view(meshcat: Meshcat, view: CameraView) -> None:
         meshcat.SetProperty(path, "visible", False)
 
 
+class SceneFraming(NamedTuple):
+    """The camera and the legend's place (:func:`frame_scene`)."""
+
+    view: CameraView
+    legend_pose: RigidTransform
+    legend_width_m: float
+
+
+def frame_scene(scenario, config, plant, robot_model, legend_aspect: float) -> SceneFraming:
+    """The camera and the legend's place for an arm scene (module doc).
+
+    Args:
+        scenario: the ArmScenario (robot base, reference sweep).
+        config: the scene's ArmSceneConfig (the person's parts and path).
+        plant: the scene's finalized plant (its default state is q(0)).
+        robot_model: the robot's model instance.
+        legend_aspect: the legend image's height / width.
+    """
+    robot_m, person_m = view_points_m(scenario, config, plant, robot_model)
+    points = np.vstack([robot_m, person_m])
+    occluders = robot_occluders_m(
+        robot_points_m(plant, robot_model), sweep_points_m(scenario.reference)
+    )
+    right, up, forward = choose_basis(
+        points, robot_m, person_m, occluders, person_samples_m(config), CAMERA_ELEVATION_DEG
+    )
+    scene_view = fit_view(points, right, up, forward, CAMERA_FOV_DEG)
+    pose, width, height = legend_pose(points, scene_view, legend_aspect)
+    corners = np.array([pose.multiply([x, 0.0, z]) for x in (0.0, width) for z in (0.0, height)])
+    view = fit_view(np.vstack([points, corners]), right, up, forward, CAMERA_FOV_DEG)
+    return SceneFraming(view, pose, width)
+
+
+def scenario_framing(scenario, contact_model: str | None = None) -> SceneFraming:
+    """:func:`frame_scene` for a scenario alone (builds its scene, no Meshcat).
+
+    What ``build_arm_diagram(scenario, ..., meshcat=m)`` sets, for checks.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+
+    from msea_drake.scenes.arm.diagram import scene_config
+    from msea_drake.scenes.arm.world import add_arm_scene
+
+    config = scene_config(scenario, contact_model)
+    arm = add_arm_scene(DiagramBuilder(), config)
+    png = arm_legend_png(
+        arm_legend_rows(NEWTONS_PER_M, CONTACT_FORCE_RGBA[:3], CONTACT_MOMENT_RGBA[:3])
+    )
+    width_px, height_px = png_size_px(png)
+    aspect = height_px / width_px
+    return frame_scene(scenario, config, arm.plant, arm.robot_model, aspect)
+
+
 def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: Meshcat):
     """Adds the arm's Meshcat visualisation (module doc) to an unbuilt diagram.
 
@@ -388,14 +447,6 @@ def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: 
             radius=CONTACT_ARROW_RADIUS_M,
         ),
     )
-    robot_m, person_m = view_points_m(scenario, config, arm.plant, arm.robot_model)
-    points = np.vstack([robot_m, person_m])
-    occluders = robot_occluders_m(
-        robot_points_m(arm.plant, arm.robot_model), sweep_points_m(scenario.reference)
-    )
-    right, up, forward = choose_basis(
-        points, robot_m, person_m, occluders, person_samples_m(config), CAMERA_ELEVATION_DEG
-    )
     bubbles = ArmBubbleVisualizer(
         meshcat,
         len(arm.obstacles),
@@ -404,12 +455,9 @@ def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: 
         force_rgb=CONTACT_FORCE_RGBA[:3],
         moment_rgb=CONTACT_MOMENT_RGBA[:3],
     )
-    scene_view = fit_view(points, right, up, forward, CAMERA_FOV_DEG)
-    pose, width, height = legend_pose(points, scene_view, bubbles.legend_aspect())
-    bubbles.set_legend_pose(pose, width)
-    corners = np.array([pose.multiply([x, 0.0, z]) for x in (0.0, width) for z in (0.0, height)])
-    view = fit_view(np.vstack([points, corners]), right, up, forward, CAMERA_FOV_DEG)
-    frame_view(meshcat, view)
+    framing = frame_scene(scenario, config, arm.plant, arm.robot_model, bubbles.legend_aspect())
+    bubbles.set_legend_pose(framing.legend_pose, framing.legend_width_m)
+    frame_view(meshcat, framing.view)
     builder.AddNamedSystem("arm_bubbles", bubbles)
     builder.Connect(task.GetOutputPort("task_telemetry"), bubbles.GetInputPort("task_telemetry"))
     builder.Connect(
@@ -418,4 +466,4 @@ def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: 
     )
     builder.Connect(stack.fsm.GetOutputPort("decision"), bubbles.GetInputPort("decision"))
     builder.Connect(stack.controller.GetOutputPort("telemetry"), bubbles.GetInputPort("telemetry"))
-    return visualizer, bubbles, view
+    return visualizer, bubbles, framing.view

@@ -88,15 +88,32 @@ def _closest_of(query_object, pairs: tuple):
     return best, best_position
 
 
-def _pair_row(query_object, best, robot_index: int) -> list:
-    """One obstacle's ``CLOSEST_PAIR_FIELDS`` from its closest pair (robot = A)."""
+def _pair_row(query_object, best, robot_index: int, robot_id=None, poses=None) -> list:
+    """One obstacle's ``CLOSEST_PAIR_FIELDS`` from its closest pair (robot = A).
+
+    ``robot_id`` is A's GeometryId when the caller knows it (it asked for
+    the pair robot first), saving the attribute read; ``poses`` maps a
+    GeometryId to the rows of its [R | p] in world, filled as the rows are
+    made, so one call per tick that makes several rows on the same robot
+    geometry reads its pose once (the same floats).
+    """
     # The normal nhat_BA_W points from the obstacle to the robot.
     distance = best.distance
     normal_BA = best.nhat_BA_W.tolist()
     p_ACa = best.p_ACa.tolist()
+    if robot_id is None:
+        robot_id = best.id_A
     # X_WA p_ACa in plain floats: RigidTransform @ ndarray costs ~3x more
     # through pybind's overload resolution (measured).
-    robot_point = _transform_point(query_object.GetPoseInWorld(best.id_A), p_ACa)
+    if poses is None:
+        X_WA = query_object.GetPoseInWorld(robot_id).GetAsMatrix34().tolist()
+    else:
+        X_WA = poses.get(robot_id)
+        if X_WA is None:
+            X_WA = query_object.GetPoseInWorld(robot_id).GetAsMatrix34().tolist()
+            poses[robot_id] = X_WA
+    x, y, z = p_ACa
+    robot_point = [row[0] * x + row[1] * y + row[2] * z + row[3] for row in X_WA]
     # Drake's SignedDistancePair guarantees p_WCa - p_WCb = distance
     # nhat_BA_W, which saves the obstacle's pose and a transform; at distance
     # 0 the normal may be NaN, then Cb is mapped.
@@ -435,9 +452,11 @@ class RangeSensor(LeafSystem):
         query_object = self._query_port.Eval(context)
         rows = []
         positions = []
+        poses = {}
         for pairs in self._pairs:
             best, position = _closest_of(query_object, pairs)
-            rows.extend(_pair_row(query_object, best, pairs[position][0]))
+            index, robot_id = pairs[position][:2]
+            rows.extend(_pair_row(query_object, best, index, robot_id, poses))
             positions.append(position)
         value.set_value((np.array(rows), tuple(positions)))
 
@@ -462,6 +481,7 @@ class RangeSensor(LeafSystem):
         turn = math.floor(context.get_time() / self._association_period_s + 1e-6) % count
         rows = []
         positions = []
+        poses = {}
         for obstacle_index, pairs in enumerate(self._pairs):
             position = -1
             if nearest[obstacle_index] is not None:
@@ -474,8 +494,8 @@ class RangeSensor(LeafSystem):
                 best = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
             else:
                 best, position = _closest_of(query_object, pairs)
-                index = pairs[position][0]
-            rows.extend(_pair_row(query_object, best, index))
+                index, robot_id = pairs[position][:2]
+            rows.extend(_pair_row(query_object, best, index, robot_id, poses))
             positions.append(position)
         far = tuple(1.0 if found is None else 0.0 for found in nearest)
         value.set_value((np.array(rows), tuple(positions), far))
@@ -485,9 +505,10 @@ class RangeSensor(LeafSystem):
         association = context.get_discrete_state(self._association_index).get_value().tolist()
         held = None
         if self._held_rows is not None:
-            held = context.get_discrete_state(self._held_rows).get_value()
-            far = held[CLOSEST_PAIR_SIZE * len(self._pairs) :].tolist()
+            held = context.get_discrete_state(self._held_rows).get_value().tolist()
+            far = held[CLOSEST_PAIR_SIZE * len(self._pairs) :]
         rows = []
+        poses = {}
         for obstacle_index, pairs in enumerate(self._pairs):
             position = association[obstacle_index]
             if held is not None and far[obstacle_index] > 0.5:
@@ -495,7 +516,7 @@ class RangeSensor(LeafSystem):
                 # one sensor period old; the robot point is in its geometry's
                 # frame, so the projection still uses the current pose).
                 start = CLOSEST_PAIR_SIZE * obstacle_index
-                rows.extend(held[start : start + CLOSEST_PAIR_SIZE].tolist())
+                rows.extend(held[start : start + CLOSEST_PAIR_SIZE])
                 continue
             best = None
             if 0 <= position < len(pairs):
@@ -505,8 +526,8 @@ class RangeSensor(LeafSystem):
             # normal: no lag there, search every pair (also for a NaN gap).
             if best is None or not (best.distance >= self._exact_within_m):
                 best, found = _closest_of(query_object, pairs)
-                index = pairs[found][0]
-            rows.extend(_pair_row(query_object, best, index))
+                index, robot_id = pairs[found][:2]
+            rows.extend(_pair_row(query_object, best, index, robot_id, poses))
         value.set_value(np.array(rows))
 
     def _associate(self, context: Context, discrete_state):

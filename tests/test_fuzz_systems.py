@@ -209,3 +209,104 @@ def test_controller_damping_stays_finite_for_a_huge_effective_mass(name):
         for group in range(state.num_groups()):
             assert np.all(np.isfinite(state.get_vector(group).get_value())), (k, group)
         assert _all_finite(system, context), k
+
+
+# The StageFsm's shortcut (msea_drake.core.metric.critical_safety_metric):
+# obstacles seen beyond d_P with fresh data skip eq. (7) when a lower bound
+# of their d already loses. The decision must equal the full evaluation's.
+_SHORTCUT_PARAMS = (
+    SafetyMetricParams(
+        BrakingLimits.from_force_limit(1.0, 100.0, 1000.0, 1e-3),
+        estimator=EstimatorParams(sample_period_s=0.01, perception_range_m=0.3),
+    ),
+    SafetyMetricParams(
+        BrakingLimits.from_force_limit(2.0, 60.0, 500.0, 1e-3, acceleration_beyond_limit="clip"),
+        estimator=EstimatorParams(sample_period_s=0.01, perception_range_m=0.3),
+    ),
+    METRIC,
+)
+_distance = st.one_of(
+    st.floats(-0.5, 2.0), st.sampled_from([0.3, 0.2999999, 0.3000001, 1.5, math.nan, math.inf])
+)
+_speed = st.one_of(st.floats(-3.0, 3.0), st.floats(-2e3, 2e3), st.sampled_from(EDGES))
+_a_max = st.one_of(
+    st.floats(1e-3, 1e4), st.sampled_from([None, math.nan, 0.0, -1.0, math.inf, 5e-324, 1e300])
+)
+_obstacle = st.tuples(
+    _distance,
+    _speed,
+    st.sampled_from([0, 1, 2, 5]),
+    st.one_of(st.floats(0.0, 0.05), st.sampled_from([0.03, 1e9])),
+    _speed,
+    st.one_of(st.floats(-100.0, 100.0), st.floats(-1e6, 1e6), st.sampled_from(EDGES)),
+    _a_max,
+    st.integers(0, len(_SHORTCUT_PARAMS) - 1),
+)
+
+
+@settings(max_examples=2000, deadline=None)
+@given(obstacles=st.lists(_obstacle, min_size=1, max_size=14))
+def test_fsm_shortcut_gives_the_full_evaluation_decision(obstacles):
+    from msea_drake.core.metric import critical_safety_metric
+
+    inputs = [row[:7] for row in obstacles]
+    params = tuple(_SHORTCUT_PARAMS[row[7]] for row in obstacles)
+    full = critical_safety_metric(inputs, params, shortcut=False)
+    fast = critical_safety_metric(inputs, params, shortcut=True)
+    assert fast[0] == full[0]
+    # Bit for bit (tuples of floats compare NaN unequal, so via repr).
+    assert repr(fast[1]) == repr(full[1])
+
+
+@settings(max_examples=3000, deadline=None)
+@given(
+    speed=st.one_of(st.floats(-1e3, 1e3), st.floats(-1e-6, 1e-6)),
+    acceleration_ratio=st.one_of(st.floats(-1e3, 1e3), st.floats(-2.0, 2.0)),
+    a_max=st.floats(1e-3, 1e5),
+    jerk_ratio=st.floats(1e-2, 1e4),
+    period_s=st.sampled_from([0.0, 1e-4, 1e-3, 1e-2]),
+    clip=st.booleans(),
+)
+def test_fsm_shortcut_bound_is_above_the_braking_distance(
+    speed, acceleration_ratio, a_max, jerk_ratio, period_s, clip
+):
+    from msea_drake.core.braking import braking_distance_m
+    from msea_drake.core.metric import _braking_upper_bound_m
+
+    limits = BrakingLimits(
+        max_acceleration_m_per_s2=1.0,
+        max_jerk_m_per_s3=jerk_ratio * a_max,
+        control_period_s=period_s,
+        acceleration_beyond_limit="clip" if clip else "brake",
+    )
+    acceleration = acceleration_ratio * a_max
+    travel = braking_distance_m(speed, acceleration, limits, max_acceleration_m_per_s2=a_max)
+    assert travel <= _braking_upper_bound_m(speed, acceleration, a_max, limits)
+
+
+def test_fsm_shortcut_skips_a_far_obstacle_and_keeps_a_fast_one_critical():
+    from msea_drake.core import metric as metric_module
+
+    params = (_SHORTCUT_PARAMS[0],) * 3
+    # 0: perceived at 0.1 m; 1: fresh at 0.5 m, still; 2: fresh at 0.5 m,
+    # the robot closing on it at 3 m/s with a_m = 1 m/s^2 (d_R >> d_P).
+    inputs = [
+        (0.1, 0.0, 5, 0.0, 0.0, 0.0, 100.0),
+        (0.5, 0.0, 5, 0.0, 0.0, 0.0, 100.0),
+        (0.5, 0.0, 5, 0.0, 3.0, 0.0, 1.0),
+    ]
+    calls = []
+    original = metric_module.safety_metric
+
+    def counting(*args):
+        calls.append(args[0])
+        return original(*args)
+
+    metric_module.safety_metric = counting
+    try:
+        index, metric = metric_module.critical_safety_metric(inputs, params)
+    finally:
+        metric_module.safety_metric = original
+    assert index == 2 and metric.safety_metric_m < 0.0  # not perceived, yet critical
+    assert len(calls) == 2  # the still one at 0.5 m was skipped
+    assert (index, metric) == metric_module.critical_safety_metric(inputs, params, shortcut=False)

@@ -186,3 +186,146 @@ def safety_metric(
         speed,
         perceived,
     )
+
+
+def _braking_upper_bound_m(speed: float, acceleration: float, a_max: float, limits) -> float:
+    """An upper bound of ``braking_distance_m(speed, acceleration, limits, a_max)``.
+
+    For the clipped, finite inputs of :func:`safety_metric` and a finite
+    a_max > 0: U (t + T_R) bounds the sampled forward travel, where
+    U = max(v0, 0) + max(a0, 0)^2 / (2 j_m) bounds the stop's forward speed
+    and t = (|a0| + 2 a_m) / j_m + 2 U / a_m its duration (the braking
+    module's overflow-free bound; eq. (9) adds at most U T_R). It is doubled,
+    plus 1 nm, so that rounding, the pre-brake of |a0| > a_m and the smallest
+    positive d_R of an underflowing closing stop stay below it. May be +inf
+    (an overflow: no shortcut then).
+    """
+    return _upper_bound_m(
+        speed, acceleration, a_max, limits.max_jerk_m_per_s3, limits.control_period_s
+    )
+
+
+def _upper_bound_m(speed, acceleration, a_max, j_m, period_s) -> float:
+    rise = acceleration * (acceleration / (2.0 * j_m)) if acceleration > 0.0 else 0.0
+    bound_speed = max(speed, 0.0) + rise
+    duration_s = (abs(acceleration) + 2.0 * a_max) / j_m + 2.0 * (bound_speed / a_max) + period_s
+    return 2.0 * (bound_speed * duration_s) + 1e-9
+
+
+def critical_metric_constants(params: tuple) -> tuple:
+    """Per obstacle what :func:`critical_safety_metric`'s shortcut reads.
+
+    (d_P, max sample age, dbar_O, a_m of ``braking``, j_m, T_R), computed
+    once per run instead of per tick.
+    """
+    return tuple(
+        (
+            p.estimator.perception_range_m,
+            p.estimator.max_sample_age_s,
+            p.bubble.nominal_bubble_m,
+            p.braking.max_acceleration_m_per_s2,
+            p.braking.max_jerk_m_per_s3,
+            p.braking.control_period_s,
+        )
+        for p in params
+    )
+
+
+def critical_safety_metric(
+    inputs, params: tuple, *, shortcut: bool = True, constants: tuple | None = None
+) -> tuple[int, SafetyMetric]:
+    """The critical obstacle of eq. (7): the first of least d, and its metric.
+
+    Args:
+        inputs: per obstacle i, the arguments of :func:`safety_metric`
+            without ``params``: (d_S, closing speed, num_samples, sample age,
+            robot velocity, robot acceleration, a_m or None).
+        params: per obstacle its SafetyMetricParams.
+        shortcut: False evaluates eq. (7) for every obstacle. True (the
+            same result, bit for bit, tested) first evaluates every obstacle
+            that is perceived, stale or without an estimate, then, for an
+            obstacle seen beyond d_P with fresh data (d = d_P - (d_R +
+            dbar_O), Remark 4, whose d_R along its own axis can still make it
+            critical: it is not skipped for being far), eq. (7) only when the
+            lower bound d_P - (U + dbar_O) of its d (U >= d_R:
+            :func:`_braking_upper_bound_m`) does not already lose to the best
+            so far (smaller d, or equal d and a smaller index, wins).
+        constants: ``critical_metric_constants(params)`` (None: computed).
+
+    Returns:
+        (index, its SafetyMetric). The shortcut relies on d never being NaN
+        (safety_metric's outputs are finite for any input); a NaN d all the
+        same makes it fall back to every obstacle in order.
+    """
+    if not shortcut:
+        return _critical_in_order(inputs, params)
+    if constants is None:
+        constants = critical_metric_constants(params)
+    best = None
+    best_value = 0.0
+    best_index = 0
+    far = None
+    for i, row in enumerate(inputs):
+        distance = row[0]
+        num_samples = row[2]
+        const = constants[i]
+        if (
+            num_samples >= 1
+            and distance >= const[0]  # False for NaN
+            and distance != math.inf
+            and num_samples != math.inf
+            and row[3] <= const[1]
+        ):
+            # Fresh, beyond d_P (max(d_S, -d_P) = d_S here): later.
+            if far is None:
+                far = [i]
+            else:
+                far.append(i)
+            continue
+        candidate = safety_metric(*row[:6], params[i], row[6])
+        value = candidate.safety_metric_m
+        if value != value:
+            return _critical_in_order(inputs, params)
+        if best is None or value < best_value:
+            best, best_value, best_index = candidate, value, i
+    if far is None:
+        return best_index, best
+    for i in far:
+        row = inputs[i]
+        if best is not None:
+            range_m, _, nominal_m, default_a_m, j_m, period_s = constants[i]
+            a_max = row[6]
+            if a_max is None:
+                a_max = default_a_m
+            if 0.0 < a_max < math.inf:
+                # The inputs as safety_metric clips them; the speed is the
+                # robot's (Remark 4).
+                acceleration = _clip(row[5], 1000.0 * a_max, a_max)
+                speed = _clip(row[4], _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S)
+                if speed <= 0.0 and acceleration <= 0.0:
+                    bound = 0.0  # d_R = 0 exactly (Remark 1)
+                else:
+                    bound = _upper_bound_m(speed, acceleration, a_max, j_m, period_s)
+                if bound < MAX_BRAKING_DISTANCE_M:
+                    lower = range_m - (bound + nominal_m)
+                    if lower > best_value or (lower == best_value and i > best_index):
+                        continue  # d >= lower: it cannot be the critical one
+        candidate = safety_metric(*row[:6], params[i], row[6])
+        value = candidate.safety_metric_m
+        if value != value:
+            return _critical_in_order(inputs, params)
+        if best is None or value < best_value or (value == best_value and i < best_index):
+            best, best_value, best_index = candidate, value, i
+    return best_index, best
+
+
+def _critical_in_order(inputs, params: tuple) -> tuple[int, SafetyMetric]:
+    """Eq. (7) for every obstacle in order; the first of least d (NaN: critical)."""
+    metric = None
+    critical = 0
+    for i, row in enumerate(inputs):
+        candidate = safety_metric(*row[:6], params[i], row[6])
+        # NaN d (never expected from safety_metric) counts as critical.
+        if metric is None or not (candidate.safety_metric_m >= metric.safety_metric_m):
+            metric, critical = candidate, i
+    return critical, metric

@@ -7,7 +7,12 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from msea_drake.core.axis import AXIS_FIELDS, AXIS_SIZE
 from msea_drake.core.fsm import FsmState, Stage, StageSwitchingParams, step_fsm
-from msea_drake.core.metric import SafetyMetric, SafetyMetricParams, safety_metric
+from msea_drake.core.metric import (
+    SafetyMetric,
+    SafetyMetricParams,
+    critical_metric_constants,
+    critical_safety_metric,
+)
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.perception import ESTIMATE_FIELDS, ESTIMATE_SIZE
 
@@ -93,6 +98,10 @@ class StageFsm(LeafSystem):
                 f"switching = {switching!r} is not allowed: it must be a StageSwitchingParams"
             )
         self._metric_params = metric_params
+        #: Whether obstacles beyond d_P may skip eq. (7) (same decisions; False
+        #: evaluates every obstacle every tick, for comparisons).
+        self._shortcut = True
+        self._metric_constants = critical_metric_constants(metric_params)
         self._switching = switching
         require_positive("control_period_s", control_period_s)
         self._perception_port = self.DeclareVectorInputPort("perception", ESTIMATE_SIZE * count)
@@ -182,28 +191,30 @@ class StageFsm(LeafSystem):
         # |F_I| in floats (a numpy dot costs a few us a tick here); for size 1
         # it is |F_I|. A non-finite entry stays non-finite (step_fsm: contact).
         interaction_N = math.hypot(*self._interaction_port.Eval(context).tolist())
-        metric = None
-        critical = 0
-        metric_params = self._metric_params
+        inputs = []
         for i in range(self._num_obstacles):
             e = ESTIMATE_SIZE * i
             a = AXIS_SIZE * i
             mass_kg = axes[a + _AXIS_MASS]
             num_samples = estimates[e + 3]
-            candidate = safety_metric(
-                estimates[e],
-                estimates[e + 1],
-                # A non-finite count is no estimate (the safe side).
-                int(num_samples) if math.isfinite(num_samples) else 0,
-                now_s - estimates[e + _ESTIMATE_AGE_BASE],
-                axes[a + _AXIS_VELOCITY],
-                accelerations[i],
-                metric_params[i],
-                axes[a + _AXIS_FORCE] / mass_kg if mass_kg > 0.0 else math.nan,  # eq. (8)
+            inputs.append(
+                (
+                    estimates[e],
+                    estimates[e + 1],
+                    # A non-finite count is no estimate (the safe side).
+                    int(num_samples) if math.isfinite(num_samples) else 0,
+                    now_s - estimates[e + _ESTIMATE_AGE_BASE],
+                    axes[a + _AXIS_VELOCITY],
+                    accelerations[i],
+                    axes[a + _AXIS_FORCE] / mass_kg if mass_kg > 0.0 else math.nan,  # eq. (8)
+                )
             )
-            # NaN d (never expected from safety_metric) counts as critical.
-            if metric is None or not (candidate.safety_metric_m >= metric.safety_metric_m):
-                metric, critical = candidate, i
+        # The first obstacle of least d (eq. (7)); an obstacle seen beyond d_P
+        # is evaluated only when its lower bound does not already lose
+        # (critical_safety_metric: the same decision, bit for bit).
+        critical, metric = critical_safety_metric(
+            inputs, self._metric_params, shortcut=self._shortcut, constants=self._metric_constants
+        )
         # A stored stage that is not 1, 2 or 3 is handled by step_fsm (the
         # conservative stage); int() of it must not raise here.
         previous = FsmState(

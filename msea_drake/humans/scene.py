@@ -28,8 +28,9 @@ from pydrake.geometry import AddCompliantHydroelasticProperties, ProximityProper
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import DiagramBuilder, OutputPort
-from pydrake.systems.primitives import AffineSystem, ConstantVectorSource, Multiplexer, Sine
+from pydrake.systems.primitives import ConstantVectorSource
 
+from msea_drake.diagrams.sources import add_sinusoid_state, add_vector_offset
 from msea_drake.humans.parts import HumanPart, path_part_reference_m
 from msea_drake.humans.regions import calibration_force_N
 
@@ -328,23 +329,6 @@ def human_contact_properties(
     return base_properties
 
 
-def add_vector_offset(builder: DiagramBuilder, name: str, offset) -> AffineSystem:
-    """y = u + offset, stateless and in C++ (an AffineSystem with D = I)."""
-    offset = np.asarray(offset, dtype=float)
-    size = offset.size
-    return builder.AddNamedSystem(
-        name,
-        AffineSystem(
-            A=np.zeros((0, 0)),
-            B=np.zeros((0, size)),
-            f0=np.zeros(0),
-            C=np.zeros((size, 0)),
-            D=np.eye(size),
-            y0=offset,
-        ),
-    )
-
-
 def connect_human_motion(
     builder: DiagramBuilder, plant, models, path: HumanPathGeometry
 ) -> list[tuple[HumanModel, OutputPort, np.ndarray]]:
@@ -397,17 +381,12 @@ def connect_human_motion(
 def _add_path_source(builder: DiagramBuilder, path: HumanPathGeometry, gain: float) -> OutputPort:
     suffix = "" if gain == 1.0 else f"_gain_{gain:g}"
     amplitudes = path.half_stroke_m if gain == 1.0 else gain * path.half_stroke_m
-    omega = path.angular_frequency_rad_per_s
-    sine = builder.AddNamedSystem(
+    # q_d = -A cos(omega t + phi) = A sin(omega t + phi - pi/2), relative to
+    # the joints' reference (no offset).
+    return add_sinusoid_state(
+        builder,
         f"human_path{suffix}",
-        Sine(
-            amplitudes=amplitudes,
-            frequencies=np.full(3, omega),
-            phases=np.full(3, path.phase_rad - 0.5 * math.pi),
-            is_time_based=True,
-        ),
-    )
-    desired_state = builder.AddNamedSystem(f"human_desired_state{suffix}", Multiplexer([3, 3]))
-    builder.Connect(sine.get_output_port(0), desired_state.get_input_port(0))
-    builder.Connect(sine.get_output_port(1), desired_state.get_input_port(1))
-    return desired_state.get_output_port()
+        amplitudes,
+        path.angular_frequency_rad_per_s,
+        path.phase_rad - 0.5 * math.pi,
+    ).get_output_port()

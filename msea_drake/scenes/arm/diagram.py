@@ -35,19 +35,18 @@ from pydrake.systems.primitives import (
     LogVectorOutput,
     MatrixGain,
     Multiplexer,
-    Sine,
     VectorLogSink,
     ZeroOrderHold,
 )
 
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
 from msea_drake.diagrams.run import align_latched, finish_recording, start_run
+from msea_drake.diagrams.sources import add_sinusoid_state
 from msea_drake.scenes.arm.scenario import ArmScenario, CartesianReference
 from msea_drake.scenes.arm.world import (
     ArmScene,
     ArmSceneConfig,
     add_arm_scene,
-    add_vector_offset,
     make_arm_control_plant,
 )
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
@@ -156,24 +155,15 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
 
 
 def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReference):
-    """[p_ref, dp_ref/dt] (6) from C++ systems (Sine, Multiplexer, an offset)."""
-    sine = builder.AddNamedSystem(
-        "tcp_reference_sine",
-        Sine(
-            amplitudes=np.array(reference.amplitude_m),
-            frequencies=np.array(reference.angular_frequency_rad_per_s),
-            phases=np.array(reference.phase_rad),
-            is_time_based=True,
-        ),
-    )
-    mux = builder.AddNamedSystem("tcp_reference_mux", Multiplexer([3, 3]))
-    builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
-    builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
-    offset = add_vector_offset(
-        builder, "tcp_reference", np.concatenate((reference.center_m, np.zeros(3)))
-    )
-    builder.Connect(mux.get_output_port(), offset.get_input_port())
-    return offset.get_output_port()
+    """[p_ref, dp_ref/dt] (6) from C++ systems (``diagrams.sources``)."""
+    return add_sinusoid_state(
+        builder,
+        "tcp_reference",
+        reference.amplitude_m,
+        reference.angular_frequency_rad_per_s,
+        reference.phase_rad,
+        offset=reference.center_m,
+    ).get_output_port()
 
 
 class ArmMseaScene:

@@ -113,7 +113,6 @@ from msea_drake.humans.parts import HumanPart, validate_parts
 from msea_drake.humans.scene import (
     HumanPathGeometry,
     add_human_models,
-    add_vector_offset,  # noqa: F401 (re-exported: the diagram's reference offset)
     connect_human_motion,
     human_contact_properties,
     human_point_stiffness_N_per_m,

@@ -112,6 +112,7 @@ from msea_drake.core.validation import (
     require_positive,
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
+from msea_drake.diagrams.sources import add_sinusoid_state, static_affine
 from msea_drake.models import urdf_directory
 from msea_drake.systems.obstacle_path import ObstaclePath, ObstaclePathSource
 
@@ -410,7 +411,7 @@ class SliderScene:
             D[base + AXIS_FIELDS.index("position_m"), 0] = 1.0
             D[base + AXIS_FIELDS.index("velocity_m_per_s"), 1] = 1.0
             D[base + AXIS_FIELDS.index("reference_position_m"), 2] = 1.0
-        axes = builder.AddNamedSystem("contact_axes", _static_affine(D, y0))
+        axes = builder.AddNamedSystem("contact_axes", static_affine(D, y0))
         builder.Connect(mux.get_output_port(), axes.get_input_port())
         return axes.get_output_port()
 
@@ -427,7 +428,7 @@ class SliderScene:
         inverse_mass = 1.0 / self.config.robot_mass_kg
         acceleration = builder.AddNamedSystem(
             "approach_acceleration",
-            _static_affine(np.full((count, 2), inverse_mass), np.zeros(count)),
+            static_affine(np.full((count, 2), inverse_mass), np.zeros(count)),
         )
         builder.Connect(mux.get_output_port(), acceleration.get_input_port())
         return acceleration.get_output_port()
@@ -435,19 +436,6 @@ class SliderScene:
     def connect_actuation(self, builder: DiagramBuilder, controller, fsm=None) -> None:
         """The force along u = +x is the actuation itself (``fsm`` unused)."""
         builder.Connect(controller.GetOutputPort("force_N"), self.robot_actuation_input_port)
-
-
-def _static_affine(D: np.ndarray, y0: np.ndarray) -> AffineSystem:
-    """y = D u + y0 as a stateless C++ system."""
-    outputs, inputs = D.shape
-    return AffineSystem(
-        A=np.zeros((0, 0)),
-        B=np.zeros((0, inputs)),
-        f0=np.zeros(0),
-        C=np.zeros((outputs, 0)),
-        D=D,
-        y0=y0,
-    )
 
 
 def _set_value(element: ElementTree.Element, path: str, value: float) -> None:
@@ -678,7 +666,7 @@ def add_slider_scene(
         # [q_O, qdot_O] -> [x_O, xdot_O]: a stateless affine map (C++, cheap).
         in_world = builder.AddNamedSystem(
             f"obstacle_state_in_world{suffix}",
-            _static_affine(np.eye(2), np.array([reference_m, 0.0])),
+            static_affine(np.eye(2), np.array([reference_m, 0.0])),
         )
         builder.Connect(plant.get_state_output_port(model), in_world.get_input_port())
         sources.append(source)
@@ -747,24 +735,14 @@ def _add_sinusoid_path_source(
         The affine system whose output is [q_O,d (m), qdot_O,d (m/s)].
     """
     omega = path.angular_frequency_rad_per_s
-    sine = builder.AddNamedSystem(
-        f"obstacle_path_sine{suffix}",
-        Sine(
-            amplitude=path.amplitude_m,
-            frequency=omega,
-            phase=path.phase_rad + omega * lookahead_s,
-            size=1,
-        ),
-    )
-    mux = builder.AddNamedSystem(f"obstacle_path_mux{suffix}", Multiplexer([1, 1]))
-    builder.Connect(sine.get_output_port(0), mux.get_input_port(0))
-    builder.Connect(sine.get_output_port(1), mux.get_input_port(1))
-    desired = builder.AddNamedSystem(
+    return add_sinusoid_state(
+        builder,
         f"obstacle_path_source{suffix}",
-        _static_affine(np.eye(2), np.array([path.offset_m - joint_reference_position_m, 0.0])),
+        path.amplitude_m,
+        omega,
+        path.phase_rad + omega * lookahead_s,
+        offset=[path.offset_m - joint_reference_position_m],
     )
-    builder.Connect(mux.get_output_port(), desired.get_input_port())
-    return desired
 
 
 def _add_reference(builder: DiagramBuilder, reference: Sinusoid) -> OutputPort:

@@ -24,6 +24,7 @@ from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.ssm import SsmController, SsmParams
 from msea_drake.core.validation import require_choice, require_in_range, require_non_negative
+from msea_drake.perception.config import DepthCameraConfig
 
 #: How each controller of ``CONTROLLER_NAMES`` (the canonical list of
 #: ``msea_drake.core.controllers``) is built from a :class:`StackConfig`.
@@ -37,6 +38,10 @@ CONTROLLER_FACTORIES = {
 
 #: ``SensorConfig.closest_pair_search`` choices.
 CLOSEST_PAIR_SEARCHES = ("sensor_period", "every_tick")
+#: ``SensorConfig.kind`` choices: SceneGraph's signed distances plus noise
+#: (``msea_drake.systems.range_sensor``), or a rendered depth camera
+#: (``msea_drake.perception.depth_range_sensor``, docs/perception.md).
+SENSOR_KINDS = ("geometry", "depth_camera")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,6 +49,13 @@ class SensorConfig:
     """The simulated range sensor (its period is ``estimator.sample_period_s``).
 
     Attributes:
+        kind: "geometry" (default): SceneGraph's signed distances with the
+            Gaussian noise and dropouts below; "depth_camera": ranges from
+            the points of a rendered depth image (``camera``; the noise,
+            dropout and pair-search keys here are not read), never from
+            SceneGraph's distances.
+        camera: the depth camera (read only when ``kind`` is
+            "depth_camera"; its frame period is ``estimator.sample_period_s``).
         noise_sigma_m: Gaussian range noise, >= 0.
         dropout_probability: probability in [0, 1) that a sample is lost.
         closest_pair_search: how the contact axis (normal, witness points)
@@ -58,8 +70,15 @@ class SensorConfig:
     noise_sigma_m: float = 0.005
     dropout_probability: float = 0.0
     closest_pair_search: str = "sensor_period"
+    kind: str = "geometry"
+    camera: DepthCameraConfig = DepthCameraConfig()
 
     def __post_init__(self):
+        require_choice("sensor.kind", self.kind, SENSOR_KINDS)
+        if not isinstance(self.camera, DepthCameraConfig):
+            raise ValueError(
+                f"sensor.camera = {self.camera!r} is not allowed: it must be a DepthCameraConfig"
+            )
         require_choice(
             "sensor.closest_pair_search", self.closest_pair_search, CLOSEST_PAIR_SEARCHES
         )

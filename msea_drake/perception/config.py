@@ -1,0 +1,142 @@
+"""The ``sensor.camera`` section: a simulated depth camera (no Drake import).
+
+Read by ``msea_drake.perception.depth_range_sensor`` when ``sensor.kind`` is
+``depth_camera`` (``msea_drake.stack_config.SensorConfig``). The camera's
+frame period is the estimator's T_s (``estimator.sample_period_s``), as for
+the geometry sensor: T_s follows the camera.
+
+Depth noise (per pixel, along the optical axis, Gaussian):
+
+    sigma_z(z) = a + b (z - z_0)^2
+
+the axial noise model of a structured-light sensor measured by Nguyen,
+Izadi and Lovell, "Modeling Kinect Sensor Noise for Improved 3D
+Reconstruction and Tracking", 3DIMPVT 2012, eq. (5) (a = 1.2 mm,
+b = 1.9 mm/m^2, z_0 = 0.4 m, for surfaces within 60 deg of facing the
+camera): sigma grows with the depth squared, as the disparity error of any
+triangulating (structured-light or stereo) sensor does.
+"""
+
+import dataclasses
+
+from msea_drake.core.validation import (
+    require_in_range,
+    require_int_at_least,
+    require_vector,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class DepthCameraConfig:
+    """A depth camera looking at the cell, mounted in world.
+
+    Attributes:
+        width_px: image width (pixels), in [16, 1920].
+        height_px: image height (pixels), in [16, 1080].
+        fov_y_rad: vertical field of view (rad), in [0.1, 3.0].
+        position_m: the camera's optical centre in world (m).
+        target_m: a world point (m) on the optical axis (+z of the camera
+            frame, which looks along +z, x right, y down); at least 1 cm
+            from ``position_m``.
+        min_depth_m: nearest measurable depth (m), in [0.01, 10).
+        max_depth_m: farthest measurable depth (m), in (min_depth_m, 20].
+        noise_sigma_m: a of sigma_z(z) (m), in [0, 0.1].
+        noise_quadratic_per_m: b of sigma_z(z) (1/m), in [0, 1].
+        noise_reference_depth_m: z_0 of sigma_z(z) (m), in [0, 10].
+        dropout_probability: per pixel, the probability that its depth is
+            lost (no return), in [0, 1).
+        latency_s: a frame captured at t_c reaches the stack at t_c +
+            latency_s (s), in [0, 1].
+        mislabel_probability: per pixel, the probability that the
+            segmentation (the label image, a stand-in for a person-
+            segmentation network) is wrong, in [0, 1): a person pixel is
+            dropped, a robot or table pixel is labelled as a random person
+            part.
+        self_filter_margin_m: None: trust the labels. A margin (m) in
+            [0, 0.1]: also drop every point within this distance of the
+            robot's collision geometry (its own pose from forward
+            kinematics); gaps below the margin then read as the margin or
+            more (docs/perception.md).
+        min_points: fewest points of a part for a valid range (fewer:
+            occluded or out of view, ``valid`` = 0), >= 1.
+        max_points_per_part: at most this many points per part and frame
+            (a regular subsample beyond), >= 1.
+    """
+
+    width_px: int = 320
+    height_px: int = 240
+    fov_y_rad: float = 0.9
+    position_m: tuple[float, float, float] = (0.5, 0.2, 1.5)
+    target_m: tuple[float, float, float] = (0.5, 0.2, 0.3)
+    min_depth_m: float = 0.1
+    max_depth_m: float = 4.0
+    noise_sigma_m: float = 0.0012
+    noise_quadratic_per_m: float = 0.0019
+    noise_reference_depth_m: float = 0.4
+    dropout_probability: float = 0.0
+    latency_s: float = 0.0
+    mislabel_probability: float = 0.0
+    self_filter_margin_m: float | None = None
+    min_points: int = 5
+    max_points_per_part: int = 4000
+
+    def __post_init__(self) -> None:
+        prefix = "sensor.camera."
+        object.__setattr__(
+            self, "width_px", require_int_at_least(prefix + "width_px", self.width_px, 16)
+        )
+        object.__setattr__(
+            self, "height_px", require_int_at_least(prefix + "height_px", self.height_px, 16)
+        )
+        require_in_range(prefix + "width_px", self.width_px, 16, 1920)
+        require_in_range(prefix + "height_px", self.height_px, 16, 1080)
+        require_in_range(prefix + "fov_y_rad", self.fov_y_rad, 0.1, 3.0)
+        position = require_vector(prefix + "position_m", self.position_m, 3)
+        target = require_vector(prefix + "target_m", self.target_m, 3)
+        object.__setattr__(self, "position_m", position)
+        object.__setattr__(self, "target_m", target)
+        gap_m = sum((a - b) ** 2 for a, b in zip(position, target, strict=True)) ** 0.5
+        if gap_m < 0.01:
+            raise ValueError(
+                f"{prefix}target_m = {target!r} is not allowed: it must lie at least 0.01 m "
+                f"from {prefix}position_m = {position!r} (it sets the optical axis)"
+            )
+        require_in_range(prefix + "min_depth_m", self.min_depth_m, 0.01, 10.0, high_inclusive=False)
+        require_in_range(
+            prefix + "max_depth_m", self.max_depth_m, self.min_depth_m, 20.0, low_inclusive=False
+        )
+        require_in_range(prefix + "noise_sigma_m", self.noise_sigma_m, 0.0, 0.1)
+        require_in_range(prefix + "noise_quadratic_per_m", self.noise_quadratic_per_m, 0.0, 1.0)
+        require_in_range(
+            prefix + "noise_reference_depth_m", self.noise_reference_depth_m, 0.0, 10.0
+        )
+        require_in_range(
+            prefix + "dropout_probability",
+            self.dropout_probability,
+            0.0,
+            1.0,
+            high_inclusive=False,
+        )
+        require_in_range(prefix + "latency_s", self.latency_s, 0.0, 1.0)
+        require_in_range(
+            prefix + "mislabel_probability",
+            self.mislabel_probability,
+            0.0,
+            1.0,
+            high_inclusive=False,
+        )
+        if self.self_filter_margin_m is not None:
+            require_in_range(prefix + "self_filter_margin_m", self.self_filter_margin_m, 0.0, 0.1)
+        object.__setattr__(
+            self, "min_points", require_int_at_least(prefix + "min_points", self.min_points, 1)
+        )
+        object.__setattr__(
+            self,
+            "max_points_per_part",
+            require_int_at_least(prefix + "max_points_per_part", self.max_points_per_part, 1),
+        )
+
+    def depth_sigma_m(self, depth_m):
+        """sigma_z(z) (m) of the module's noise model, for z (m, float or array)."""
+        offset = depth_m - self.noise_reference_depth_m
+        return self.noise_sigma_m + self.noise_quadratic_per_m * offset * offset

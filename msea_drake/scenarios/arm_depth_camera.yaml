@@ -1,0 +1,26 @@
+# The arm scenario with a depth camera as the range sensor (docs/perception.md):
+# a 320x240 camera mounted 1.1 m over the table, looking down at the hand's
+# path. Only what differs from arm.yaml.
+name: arm_depth_camera
+extends: arm.yaml
+estimator:
+  sample_period_s: 0.033      # T_s = the camera's frame period (30.3 Hz, on the 1 ms plant grid)
+sensor:
+  kind: depth_camera
+  camera:
+    width_px: 320
+    height_px: 240
+    fov_y_rad: 0.9
+    position_m: [0.5, 0.2, 1.4]     # over the table
+    target_m: [0.5, 0.2, 0.29]      # the hand's path
+    min_depth_m: 0.1
+    max_depth_m: 4.0
+    noise_sigma_m: 0.0012           # sigma_z = a + b (z - z0)^2: Nguyen et al. 2012 (Kinect)
+    noise_quadratic_per_m: 0.0019
+    noise_reference_depth_m: 0.4
+    dropout_probability: 0.0
+    latency_s: 0.0
+    mislabel_probability: 0.0
+    self_filter_margin_m: null
+    min_points: 5
+    max_points_per_part: 4000

@@ -15,7 +15,11 @@ MSEA wall time / baseline wall time of the same round), ``realtime_factor``
 ``cpp_realtime_factor`` (the same for the baseline: how fast the host was),
 ``controller_ticks_per_step``, the medians, the same from CPU time
 (``msea_cpu_s``, ``cpu_realtime_factor``: less sensitive to the wait for a
-shared core), the scenario (``--scenario``, default ``arm.yaml``; e.g.
+shared core), with ``--split`` the CPU time a tick of one more MSEA run
+spends in each Python system (``split_us_per_tick``: exclusive thread CPU
+time, nested calls counted in their own system; ``rest`` is the plant, the
+C++ systems, the simulator and the output-port callbacks), the scenario
+(``--scenario``, default ``arm.yaml``; e.g.
 ``arm_whole_body``), its obstacles and range-sensor pairs, the load average,
 the Python and drake versions and the goals.
 """
@@ -55,12 +59,78 @@ def _msea_run(scenario, duration_s: float):
     return built, log, time.process_time() - start
 
 
+# The Python systems' per-tick callbacks: (module, class, method, label).
+_SPLIT = (
+    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_tracked", "sensor_rows"),
+    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_broadphase_search", "sensor_search"),
+    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_search", "sensor_search"),
+    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_measurement_value", "sensor_search"),
+    ("msea_drake.systems.perception", "PerceptionEstimator", "_sample", "perception"),
+    ("msea_drake.systems.stage_fsm", "StageFsm", "_update", "stage_fsm"),
+    ("msea_drake.systems.arm_task_controller", "ArmTaskController", "_calc_tick", "task_tick"),
+    (
+        "msea_drake.systems.arm_task_controller",
+        "ArmTaskController",
+        "_calc_command",
+        "task_command",
+    ),
+    ("msea_drake.systems.controller", "TankImpedanceController", "_calc_tick", "controller"),
+    ("msea_drake.systems.controller", "TankImpedanceController", "_update", "controller"),
+)
+
+
+def _split_us_per_tick(scenario, duration_s: float) -> dict:
+    """Exclusive thread CPU time (us) a tick spends in each Python system."""
+    import importlib
+
+    clock = time.thread_time
+    totals = {}
+    stack = []
+    originals = []
+
+    def wrapped(method, label):
+        def call(*args):
+            stack.append(0.0)
+            start = clock()
+            try:
+                return method(*args)
+            finally:
+                elapsed = clock() - start
+                children = stack.pop()
+                totals[label] = totals.get(label, 0.0) + elapsed - children
+                if stack:
+                    stack[-1] += elapsed
+
+        return call
+
+    for module_name, class_name, method_name, label in _SPLIT:
+        cls = getattr(importlib.import_module(module_name), class_name)
+        originals.append((cls, method_name, cls.__dict__[method_name]))
+        setattr(cls, method_name, wrapped(cls.__dict__[method_name], label))
+    try:
+        # Built after the patch: the systems bind their callbacks at construction.
+        built = build_arm_diagram(scenario, "MSEA")
+        start = clock()
+        log = simulate_arm(built, duration_s=duration_s)
+        total = clock() - start
+    finally:
+        for cls, method_name, method in originals:
+            setattr(cls, method_name, method)
+    split = {label: 1e6 * value / log.ticks for label, value in sorted(totals.items())}
+    split["rest"] = 1e6 * total / log.ticks - sum(split.values())
+    split["total"] = 1e6 * total / log.ticks
+    return split
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (>= 3)")
     parser.add_argument("--duration", type=float, default=None, help="simulated s (default 6)")
     parser.add_argument(
         "--scenario", default=None, help="arm scenario YAML or packaged name (default arm.yaml)"
+    )
+    parser.add_argument(
+        "--split", action="store_true", help="add the per-system CPU time of a tick (one more run)"
     )
     args = parser.parse_args()
     scenario = load_arm_scenario(args.scenario)
@@ -76,6 +146,7 @@ def main():
         msea_cpu.append(cpu_s)
         ratios.append(log.wall_time_s / cpp_s)
     msea_wall_s = statistics.median(msea)
+    split = _split_us_per_tick(scenario, duration_s) if args.split else None
     sensor = built.stack.sensor
     obstacles = built.scene.obstacles
     print(
@@ -100,6 +171,7 @@ def main():
                 # project vary by +-20 % within minutes.
                 "cpp_realtime_factor": duration_s / statistics.median(cpp),
                 "controller_ticks_per_step": ticks_per_step,
+                "split_us_per_tick": split,
                 "load_average_1min": os.getloadavg()[0],
                 # Drake 1.58 (Python >= 3.12) runs the Python systems ~15 %
                 # faster than 1.51.1, the newest for Python 3.11 (docs/arm.md).

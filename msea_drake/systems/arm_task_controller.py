@@ -76,7 +76,11 @@ posture torques along the FSM's critical axis, the approach accelerations
 and the telemetry; the outputs only copy from it. The decision and the held
 axis force it reads are state outputs upstream, so they change only at the
 tick and the entry is evaluated once. Nothing allocates an n x n projector
-or an inverse.
+or an inverse. The closest points that lie on one body (several parts of a
+person are often closest to the same link) share one
+``CalcJacobianTranslationalVelocity`` call with a 3 x k matrix of points:
+Drake forms each point's rows exactly as for that point alone (the runs are
+bit-identical), and the whole-body scenario's 11 calls a tick become 2-4.
 """
 
 import math
@@ -244,6 +248,9 @@ class ArmTaskController(LeafSystem):
             (
                 plant.GetBodyByName(name, control_plant.robot_model).body_frame(),
                 X_BG.GetAsMatrix34().tolist(),
+                # The body's index: the closest points on one body share one
+                # Jacobian call (module doc, Speed).
+                int(plant.GetBodyByName(name, control_plant.robot_model).index()),
             )
             for name, X_BG in robot_geometries
         )
@@ -478,26 +485,44 @@ class ArmTaskController(LeafSystem):
             normals = np.nan_to_num(normals, nan=0.0)
         jacobians = np.empty((count, 3, n))
         geometries = self._geometries
+        num_geometries = len(geometries)
+        # Per body: its frame, the obstacles whose closest point lies on it
+        # and those points in the body's frame.
+        bodies = {}
         for i, pair in enumerate(pair_rows):
             index = pair[_GEOMETRY_INDEX]
-            p_G = pair[_POINT_IN_GEOMETRY : _POINT_IN_GEOMETRY + 3]
-            if 0 <= index < len(geometries):
-                body_frame, X_BG = geometries[int(index)]
+            if 0 <= index < num_geometries:
+                body_frame, X_BG, body = geometries[int(index)]
+                x, y, z = pair[_POINT_IN_GEOMETRY : _POINT_IN_GEOMETRY + 3]
                 # p_B = R_BG p_G + p_BG in floats (rows of [R_BG | p_BG]).
-                p_B = [r[0] * p_G[0] + r[1] * p_G[1] + r[2] * p_G[2] + r[3] for r in X_BG]
-            if not (0 <= index < len(geometries) and math.isfinite(sum(p_B))):
-                # No closest robot point (never expected; a non-finite one
-                # must not reach Drake's Jacobian): the TCP.
-                jacobians[i] = task_jacobian[3:]
-                continue
-            jacobians[i] = plant.CalcJacobianTranslationalVelocity(
+                p_B = [r[0] * x + r[1] * y + r[2] * z + r[3] for r in X_BG]
+                if math.isfinite(p_B[0] + p_B[1] + p_B[2]):
+                    group = bodies.get(body)
+                    if group is None:
+                        bodies[body] = (body_frame, [i], [p_B])
+                    else:
+                        group[1].append(i)
+                        group[2].append(p_B)
+                    continue
+            # No closest robot point (never expected; a non-finite one must
+            # not reach Drake's Jacobian): the TCP.
+            jacobians[i] = task_jacobian[3:]
+        world = self._world
+        for body_frame, obstacles, points in bodies.values():
+            # One call for every point on the body: Drake computes each
+            # point's rows exactly as for that point alone (3 k x n).
+            stacked = plant.CalcJacobianTranslationalVelocity(
                 plant_context,
                 JacobianWrtVariable.kV,
                 body_frame,
-                p_B,
-                self._world,
-                self._world,
+                np.array(points).T,
+                world,
+                world,
             )
+            if len(obstacles) == 1:
+                jacobians[obstacles[0]] = stacked
+            else:
+                jacobians[obstacles] = stacked.reshape(len(obstacles), 3, n)
         posture = self._k_q * (self._q0 - q) - self._b_q * v
         projection = project_axes(
             self._projector, jacobians, task_jacobian, mass_matrix, v, normals, posture

@@ -256,6 +256,16 @@ def test_fsm_shortcut_gives_the_full_evaluation_decision(obstacles):
     assert fast[0] == full[0]
     # Bit for bit (tuples of floats compare NaN unequal, so via repr).
     assert repr(fast[1]) == repr(full[1])
+    # With the StageFsm's bubble memos (one per obstacle, with its fixed
+    # params): cold, warm, and warm from other rows (the rows rotated).
+    memos = [[(math.nan, math.nan)] for _ in inputs]
+    for _ in range(2):
+        memoized = critical_safety_metric(inputs, params, bubble_memos=memos)
+        assert memoized[0] == full[0] and repr(memoized[1]) == repr(full[1])
+    shifted = inputs[1:] + inputs[:1]
+    expected = critical_safety_metric(shifted, params, shortcut=False)
+    memoized = critical_safety_metric(shifted, params, bubble_memos=memos)
+    assert memoized[0] == expected[0] and repr(memoized[1]) == repr(expected[1])
 
 
 @settings(max_examples=3000, deadline=None)

@@ -102,6 +102,7 @@ def safety_metric(
     robot_acceleration_m_per_s2: float,
     params: SafetyMetricParams,
     max_acceleration_m_per_s2: float | None = None,
+    bubble_memo: list | None = None,
 ) -> SafetyMetric:
     """Evaluates eq. (7).
 
@@ -120,6 +121,11 @@ def safety_metric(
             so d < 0 (collision expected). Any finite value > 0, down to
             5e-324, gives a finite d_R (saturated at
             ``MAX_BRAKING_DISTANCE_M`` when the stop is longer, then d < 0).
+        bubble_memo: None, or [(speed, d_O)] of this obstacle's last eq. (10)
+            evaluation with these ``params`` (start with [(nan, nan)]): d_O is
+            reused when the speed is the same nonzero float (a perceived
+            obstacle's closing speed is held for a sensor period), and the
+            list is updated otherwise. The same value either way.
 
     Returns:
         The metric and its parts.
@@ -160,7 +166,15 @@ def safety_metric(
     else:
         speed = robot_velocity_m_per_s  # Remark 4.
     if perceived or not fresh:
-        bubble = obstacle_bubble_m(speed, estimator.sample_period_s, params.bubble)
+        if bubble_memo is None:
+            bubble = obstacle_bubble_m(speed, estimator.sample_period_s, params.bubble)
+        else:
+            # One tuple, read and replaced whole: a pair never mixes two
+            # evaluations, even across threads.
+            memo_speed, bubble = bubble_memo[0]
+            if not (memo_speed == speed and speed != 0.0):  # (0.0 == -0.0: recompute)
+                bubble = obstacle_bubble_m(speed, estimator.sample_period_s, params.bubble)
+                bubble_memo[0] = (speed, bubble)
     else:
         bubble = params.bubble.nominal_bubble_m  # Remark 4.
     if cannot_brake:
@@ -232,7 +246,12 @@ def critical_metric_constants(params: tuple) -> tuple:
 
 
 def critical_safety_metric(
-    inputs, params: tuple, *, shortcut: bool = True, constants: tuple | None = None
+    inputs,
+    params: tuple,
+    *,
+    shortcut: bool = True,
+    constants: tuple | None = None,
+    bubble_memos: list | None = None,
 ) -> tuple[int, SafetyMetric]:
     """The critical obstacle of eq. (7): the first of least d, and its metric.
 
@@ -251,6 +270,9 @@ def critical_safety_metric(
             :func:`_braking_upper_bound_m`) does not already lose to the best
             so far (smaller d, or equal d and a smaller index, wins).
         constants: ``critical_metric_constants(params)`` (None: computed).
+        bubble_memos: None, or per obstacle the ``bubble_memo`` of
+            :func:`safety_metric` (a caller that keeps them between ticks
+            saves eq. (10) while a closing speed is held).
 
     Returns:
         (index, its SafetyMetric). The shortcut relies on d never being NaN
@@ -258,7 +280,9 @@ def critical_safety_metric(
         same makes it fall back to every obstacle in order.
     """
     if not shortcut:
-        return _critical_in_order(inputs, params)
+        return _critical_in_order(inputs, params, bubble_memos)
+    if bubble_memos is None:
+        bubble_memos = (None,) * len(inputs)
     if constants is None:
         constants = critical_metric_constants(params)
     best = None
@@ -282,7 +306,7 @@ def critical_safety_metric(
             else:
                 far.append(i)
             continue
-        candidate = safety_metric(*row[:6], params[i], row[6])
+        candidate = safety_metric(*row[:6], params[i], row[6], bubble_memos[i])
         value = candidate.safety_metric_m
         if value != value:
             return _critical_in_order(inputs, params)
@@ -310,7 +334,7 @@ def critical_safety_metric(
                     lower = range_m - (bound + nominal_m)
                     if lower > best_value or (lower == best_value and i > best_index):
                         continue  # d >= lower: it cannot be the critical one
-        candidate = safety_metric(*row[:6], params[i], row[6])
+        candidate = safety_metric(*row[:6], params[i], row[6], bubble_memos[i])
         value = candidate.safety_metric_m
         if value != value:
             return _critical_in_order(inputs, params)
@@ -319,12 +343,12 @@ def critical_safety_metric(
     return best_index, best
 
 
-def _critical_in_order(inputs, params: tuple) -> tuple[int, SafetyMetric]:
+def _critical_in_order(inputs, params: tuple, memos=None) -> tuple[int, SafetyMetric]:
     """Eq. (7) for every obstacle in order; the first of least d (NaN: critical)."""
     metric = None
     critical = 0
     for i, row in enumerate(inputs):
-        candidate = safety_metric(*row[:6], params[i], row[6])
+        candidate = safety_metric(*row[:6], params[i], row[6], None if memos is None else memos[i])
         # NaN d (never expected from safety_metric) counts as critical.
         if metric is None or not (candidate.safety_metric_m >= metric.safety_metric_m):
             metric, critical = candidate, i

@@ -92,10 +92,11 @@ def _pair_row(query_object, best, robot_index: int, robot_id=None, poses=None) -
     """One obstacle's ``CLOSEST_PAIR_FIELDS`` from its closest pair (robot = A).
 
     ``robot_id`` is A's GeometryId when the caller knows it (it asked for
-    the pair robot first), saving the attribute read; ``poses`` maps a
-    GeometryId to the rows of its [R | p] in world, filled as the rows are
-    made, so one call per tick that makes several rows on the same robot
-    geometry reads its pose once (the same floats).
+    the pair robot first), saving the attribute read; ``poses`` maps the
+    robot geometry's index (an int hashes faster than a GeometryId) to the
+    rows of its [R | p] in world, filled as the rows are made, so one call
+    per tick that makes several rows on the same robot geometry reads its
+    pose once (the same floats).
     """
     # The normal nhat_BA_W points from the obstacle to the robot.
     distance = best.distance
@@ -108,10 +109,10 @@ def _pair_row(query_object, best, robot_index: int, robot_id=None, poses=None) -
     if poses is None:
         X_WA = query_object.GetPoseInWorld(robot_id).GetAsMatrix34().tolist()
     else:
-        X_WA = poses.get(robot_id)
+        X_WA = poses.get(robot_index)
         if X_WA is None:
             X_WA = query_object.GetPoseInWorld(robot_id).GetAsMatrix34().tolist()
-            poses[robot_id] = X_WA
+            poses[robot_index] = X_WA
     x, y, z = p_ACa
     robot_point = [row[0] * x + row[1] * y + row[2] * z + row[3] for row in X_WA]
     # Drake's SignedDistancePair guarantees p_WCa - p_WCb = distance

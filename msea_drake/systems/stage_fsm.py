@@ -102,6 +102,9 @@ class StageFsm(LeafSystem):
         #: evaluates every obstacle every tick, for comparisons).
         self._shortcut = True
         self._metric_constants = critical_metric_constants(metric_params)
+        # Per obstacle [closing speed, d_O] of its last eq. (10) (not state:
+        # a cache of a pure function, the same d_O either way).
+        self._bubble_memos = [[(math.nan, math.nan)] for _ in range(count)]
         self._switching = switching
         require_positive("control_period_s", control_period_s)
         self._perception_port = self.DeclareVectorInputPort("perception", ESTIMATE_SIZE * count)
@@ -213,7 +216,11 @@ class StageFsm(LeafSystem):
         # is evaluated only when its lower bound does not already lose
         # (critical_safety_metric: the same decision, bit for bit).
         critical, metric = critical_safety_metric(
-            inputs, self._metric_params, shortcut=self._shortcut, constants=self._metric_constants
+            inputs,
+            self._metric_params,
+            shortcut=self._shortcut,
+            constants=self._metric_constants,
+            bubble_memos=self._bubble_memos,
         )
         # A stored stage that is not 1, 2 or 3 is handled by step_fsm (the
         # conservative stage); int() of it must not raise here.

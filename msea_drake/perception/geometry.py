@@ -65,9 +65,10 @@ def points_to_capsules(points_W, rotations_WG, origins_W, half_lengths_m, radii_
         radii_m: (K,) r (m).
 
     Returns:
-        (distance (K, M) (m), surface point in G (K, M, 3) (m), unit
-        direction from the capsule's surface point towards the point, in
-        world (K, M, 3)); a point on the axis gets the capsule's +x axis.
+        (distance (K, M) (m), surface point in G (K, M, 3) (m), the
+        capsule's outward unit normal there, in world (K, M, 3): towards
+        the point, and out of the capsule for a point inside it); a point
+        on the axis gets the capsule's +x axis.
     """
     points_W = np.asarray(points_W, dtype=float).reshape(-1, 3)
     relative = points_W[None, :, :] - np.asarray(origins_W)[:, None, :]

@@ -320,3 +320,44 @@ def test_fsm_shortcut_skips_a_far_obstacle_and_keeps_a_fast_one_critical():
     assert index == 2 and metric.safety_metric_m < 0.0  # not perceived, yet critical
     assert len(calls) == 2  # the still one at 0.5 m was skipped
     assert (index, metric) == metric_module.critical_safety_metric(inputs, params, shortcut=False)
+
+
+_finite_row = st.tuples(
+    st.floats(-0.2, 1.0),  # d_S
+    st.floats(-2.0, 2.0),  # closing speed
+    st.sampled_from([0.0, 1.0, 3.0, 5.0]),  # samples
+    st.floats(0.45, 0.5),  # newest sample time (now 0.5 s; stale beyond 0.03 s)
+    st.floats(0.5, 5.0),  # m_u
+    st.floats(1.0, 200.0),  # F_m,u
+    st.floats(-1.0, 1.0),  # v_u
+    st.floats(-50.0, 50.0),  # approach acceleration
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(rows=st.lists(_finite_row, min_size=2, max_size=11), force=st.floats(0.0, 1.0))
+def test_stage_fsm_decision_with_and_without_the_shortcut(rows, force):
+    """The StageFsm's decision with the shortcut and memos equals the full loop's."""
+    params = _SHORTCUT_PARAMS[0]
+    outputs = []
+    for shortcut in (True, False):
+        system = StageFsm(params, StageSwitchingParams(), 1e-3, num_obstacles=len(rows))
+        system._shortcut = shortcut
+        context = system.CreateDefaultContext()
+        context.SetTime(0.5)
+        system.GetInputPort("perception").FixValue(
+            context, [value for row in rows for value in (row[0], row[1], 0.0, row[2], row[3])]
+        )
+        system.GetInputPort("contact_axes").FixValue(
+            context, [value for row in rows for value in (row[4], row[5], 0.0, row[6], 0.0)]
+        )
+        system.GetInputPort("approach_acceleration_m_per_s2").FixValue(
+            context, [row[7] for row in rows]
+        )
+        system.GetInputPort("interaction_force_N").FixValue(context, [force])
+        decisions = []
+        for _ in range(2):  # the second tick with warm memos
+            _update(system, context)
+            decisions.append(system.GetOutputPort("decision").Eval(context).tolist())
+        outputs.append(decisions)
+    assert repr(outputs[0]) == repr(outputs[1])

@@ -98,10 +98,11 @@ def _pair_row(query_object, best, robot_index: int, robot_id=None, poses=None) -
     per tick that makes several rows on the same robot geometry reads its
     pose once (the same floats).
     """
-    # The normal nhat_BA_W points from the obstacle to the robot.
+    # The normal nhat_BA_W points from the obstacle to the robot. Plain
+    # floats, unrolled: this runs once per obstacle and tick.
     distance = best.distance
-    normal_BA = best.nhat_BA_W.tolist()
-    p_ACa = best.p_ACa.tolist()
+    nx, ny, nz = best.nhat_BA_W.tolist()
+    x, y, z = best.p_ACa.tolist()
     if robot_id is None:
         robot_id = best.id_A
     # X_WA p_ACa in plain floats: RigidTransform @ ndarray costs ~3x more
@@ -113,26 +114,19 @@ def _pair_row(query_object, best, robot_index: int, robot_id=None, poses=None) -
         if X_WA is None:
             X_WA = query_object.GetPoseInWorld(robot_id).GetAsMatrix34().tolist()
             poses[robot_index] = X_WA
-    x, y, z = p_ACa
-    robot_point = [row[0] * x + row[1] * y + row[2] * z + row[3] for row in X_WA]
+    r0, r1, r2 = X_WA
+    px = r0[0] * x + r0[1] * y + r0[2] * z + r0[3]
+    py = r1[0] * x + r1[1] * y + r1[2] * z + r1[3]
+    pz = r2[0] * x + r2[1] * y + r2[2] * z + r2[3]
     # Drake's SignedDistancePair guarantees p_WCa - p_WCb = distance
     # nhat_BA_W, which saves the obstacle's pose and a transform; at distance
     # 0 the normal may be NaN, then Cb is mapped.
-    obstacle_point = [a - distance * n for a, n in zip(robot_point, normal_BA, strict=True)]
-    if not math.isfinite(sum(obstacle_point)):
-        obstacle_point = _transform_point(
-            query_object.GetPoseInWorld(best.id_B), best.p_BCb.tolist()
-        )
-    return [
-        distance,
-        -normal_BA[0],
-        -normal_BA[1],
-        -normal_BA[2],
-        *robot_point,
-        *obstacle_point,
-        float(robot_index),
-        *p_ACa,
-    ]
+    ox = px - distance * nx
+    oy = py - distance * ny
+    oz = pz - distance * nz
+    if not math.isfinite(ox + oy + oz):
+        ox, oy, oz = _transform_point(query_object.GetPoseInWorld(best.id_B), best.p_BCb.tolist())
+    return [distance, -nx, -ny, -nz, px, py, pz, ox, oy, oz, float(robot_index), x, y, z]
 
 
 def _transform_point(X_WA, p_A: list) -> list:

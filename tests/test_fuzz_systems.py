@@ -335,13 +335,14 @@ _finite_row = st.tuples(
 
 
 @settings(max_examples=150, deadline=None)
-@given(rows=st.lists(_finite_row, min_size=2, max_size=11), force=st.floats(0.0, 1.0))
+@given(rows=st.lists(_finite_row, min_size=3, max_size=11), force=st.floats(0.0, 1.0))
 def test_stage_fsm_decision_with_and_without_the_shortcut(rows, force):
     """The StageFsm's decision with the shortcut and memos equals the full loop's."""
     params = _SHORTCUT_PARAMS[0]
     outputs = []
     for shortcut in (True, False):
         system = StageFsm(params, StageSwitchingParams(), 1e-3, num_obstacles=len(rows))
+        assert system._shortcut  # on from 3 obstacles
         system._shortcut = shortcut
         context = system.CreateDefaultContext()
         context.SetTime(0.5)

@@ -392,6 +392,8 @@ def _yaml_scalar(value) -> str:
             mantissa, exponent = text.split("e")
             text = f"{mantissa}.0e{exponent}"
         return text
+    if isinstance(value, tuple | list):  # a vector field: a YAML flow list
+        return "[" + ", ".join(_yaml_scalar(item) for item in value) + "]"
     return json.dumps(str(value))  # a double-quoted YAML string
 
 

@@ -11,6 +11,7 @@ Examples are deterministic (the "msea" profile of conftest.py).
 
 import itertools
 import math
+from fractions import Fraction
 
 import pytest
 from hypothesis import given, settings
@@ -121,8 +122,12 @@ def test_braking_distance_is_finite_and_safe_for_any_positive_limits(
             assert d_R > 0.0
         if v0 > 0.0:
             deceleration = a_m if clip else max(a_m, -a0)
-            lower_m = (v0 / (2.0 * deceleration)) * v0
-            assert d_R >= min(lower_m * (1.0 - 1e-12), MAX_BRAKING_DISTANCE_M)
+            # v0^2 / (2 a) in exact arithmetic: with a subnormal a the float
+            # quotient v0 / (2 a) overflows although the product is finite.
+            lower_m = Fraction(v0) ** 2 / (2 * Fraction(deceleration))
+            bound_m = float(min(lower_m, Fraction(MAX_BRAKING_DISTANCE_M)))
+            # Relative 1e-12, or 4 ulps where the result is subnormal (fewer digits).
+            assert d_R >= min(bound_m * (1.0 - 1e-12), bound_m - 4.0 * math.ulp(bound_m))
     assert 0.0 <= braking_time_s(v0, a0, limits) <= MAX_BRAKING_TIME_S
 
 

@@ -292,3 +292,12 @@ def test_the_robot_extra_is_declared():
     text = (REPOSITORY / "pyproject.toml").read_text()
     assert 'robots = ["example-robot-data"]' in text
     assert len(THIRD_PARTY_SCENARIOS) >= 2
+
+
+def test_describe_arm_prints_yaml_that_loads_back(capsys):
+    """``msea-drake describe arm`` output is a scenario file (vectors as YAML lists)."""
+    from msea_drake.cli import main
+    from msea_drake.scenes.arm.scenario import arm_scenario_from_yaml
+
+    assert main(["describe", "arm"]) == 0
+    assert arm_scenario_from_yaml(capsys.readouterr().out) == load_arm_scenario()

@@ -33,6 +33,7 @@ import time
 
 from pydrake.systems.analysis import Simulator
 
+from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.scenes.arm.diagram import (
     build_arm_cpp_reference_diagram,
     build_arm_diagram,
@@ -49,6 +50,18 @@ def _cpp_wall_s(scenario, duration_s: float) -> float:
     start = time.perf_counter()
     simulator.AdvanceTo(duration_s)
     return time.perf_counter() - start
+
+
+def _floor_run_s(scenario, duration_s: float) -> tuple[float, float]:
+    """(wall, CPU) seconds of the Python floor: the same diagram with the
+    ArmTaskController and the stack's systems replaced by do-nothing Python
+    systems of the same ports, states, rates and feedthrough."""
+    built = build_arm_diagram(scenario, "MSEA", wrap_system=FloorSystem)
+    simulator = Simulator(built.diagram)
+    built.scene.set_initial_state(simulator.get_mutable_context())
+    wall, cpu = time.perf_counter(), time.process_time()
+    simulator.AdvanceTo(duration_s)
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def _msea_run(scenario, duration_s: float):
@@ -136,10 +149,15 @@ def main():
     scenario = load_arm_scenario(args.scenario)
     duration_s = scenario.duration_s if args.duration is None else args.duration
     msea, msea_cpu, cpp, ratios = [], [], [], []
+    floor, floor_ratios, floor_cpu_ratios = [], [], []
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
         cpp_s = _cpp_wall_s(scenario, duration_s)
+        floor_s, floor_cpu_s = _floor_run_s(scenario, duration_s)
         built, log, cpu_s = _msea_run(scenario, duration_s)
+        floor.append(floor_s)
+        floor_ratios.append(log.wall_time_s / floor_s)
+        floor_cpu_ratios.append(cpu_s / floor_cpu_s)
         ticks_per_step = log.ticks / log.steps
         cpp.append(cpp_s)
         msea.append(log.wall_time_s)
@@ -164,6 +182,9 @@ def main():
                 "msea_wall_s": msea_wall_s,
                 "cpp_wall_s": statistics.median(cpp),
                 "ratio_vs_cpp": statistics.median(ratios),
+                "floor_wall_s": statistics.median(floor),
+                "ratio_vs_python_floor": statistics.median(floor_ratios),
+                "cpu_ratio_vs_python_floor": statistics.median(floor_cpu_ratios),
                 "realtime_factor": duration_s / msea_wall_s,
                 "msea_cpu_s": statistics.median(msea_cpu),
                 "cpu_realtime_factor": duration_s / statistics.median(msea_cpu),
@@ -178,6 +199,7 @@ def main():
                 "python": platform.python_version(),
                 "drake": drake_version(),
                 "goals": {
+                    "ratio_vs_python_floor": 1.25,
                     "ratio_vs_cpp": 2.0,
                     "realtime_factor": 1.0,
                     "controller_ticks_per_step": 1.0,

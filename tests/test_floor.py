@@ -60,3 +60,15 @@ def test_the_floor_diagram_runs_with_the_same_plant_and_sensor():
     # The real range sensor is in it: its samples are logged, finite.
     log = floor.loggers["range"].FindLog(simulator.get_context())
     assert log.num_samples() > 0 and np.isfinite(log.data()).all()
+
+
+def test_the_arm_floor_mirrors_the_task_controller_too():
+    from msea_drake.scenes.arm.diagram import build_arm_diagram
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
+
+    scenario = load_arm_scenario()
+    real = build_arm_diagram(scenario, "MSEA")
+    floor = build_arm_diagram(scenario, "MSEA", wrap_system=FloorSystem)
+    assert isinstance(floor.scene.task, FloorSystem)
+    assert interface(floor.scene.task) == interface(real.scene.task)
+    assert interface(floor.stack.fsm) == interface(real.stack.fsm)

@@ -183,7 +183,14 @@ class ArmMseaScene:
         plus the ``Scene`` attributes.
     """
 
-    def __init__(self, builder: DiagramBuilder, arm: ArmScene, scenario: ArmScenario, sea: bool):
+    def __init__(
+        self,
+        builder: DiagramBuilder,
+        arm: ArmScene,
+        scenario: ArmScenario,
+        sea: bool,
+        wrap_system=None,
+    ):
         self.arm = arm
         self.plant = arm.plant
         self.scene_graph = arm.scene_graph
@@ -210,24 +217,23 @@ class ArmMseaScene:
         ]
         task = scenario.task
         self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
-        self.task = builder.AddNamedSystem(
-            "arm_task_controller",
-            ArmTaskController(
-                self.control,
-                geometries,
-                count,
-                control_period_s=period_s,
-                stiffness_N_per_m=task.stiffness_N_per_m,
-                damping_N_s_per_m=task.damping_N_s_per_m,
-                rotational_stiffness_N_m_per_rad=task.rotational_stiffness_N_m_per_rad,
-                rotational_damping_N_m_s_per_rad=task.rotational_damping_N_m_s_per_rad,
-                posture_position_rad=arm.plant.GetDefaultPositions(arm.robot_model),
-                posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
-                posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
-                reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
-                sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
-            ),
+        task_controller = ArmTaskController(
+            self.control,
+            geometries,
+            count,
+            control_period_s=period_s,
+            stiffness_N_per_m=task.stiffness_N_per_m,
+            damping_N_s_per_m=task.damping_N_s_per_m,
+            rotational_stiffness_N_m_per_rad=task.rotational_stiffness_N_m_per_rad,
+            rotational_damping_N_m_s_per_rad=task.rotational_damping_N_m_s_per_rad,
+            posture_position_rad=arm.plant.GetDefaultPositions(arm.robot_model),
+            posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
+            posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
+            reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
+            sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
         )
+        wrap = wrap_system or (lambda system: system)
+        self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))
         builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
         builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
         forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
@@ -357,6 +363,7 @@ def build_arm_diagram(
     *,
     contact_model: str | None = None,
     meshcat=None,
+    wrap_system=None,
 ) -> ArmDiagram:
     """Builds the arm diagram for one controller.
 
@@ -365,6 +372,9 @@ def build_arm_diagram(
         controller_name: "IC", "SEA" or "MSEA".
         contact_model: overrides ``scenario.scene.contact_model``.
         meshcat: optional Meshcat (robot, human, contact forces).
+        wrap_system: None, or ``wrap_system(system) -> system`` applied to
+            the ArmTaskController and the stack's systems (the speed
+            benchmark's Python floor, ``msea_drake.diagrams.floor``).
 
     Returns:
         The diagram and its handles.
@@ -372,8 +382,12 @@ def build_arm_diagram(
     period_s = scenario.robot.control_period_s
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, scene_config(scenario, contact_model))
-    scene = ArmMseaScene(builder, arm, scenario, sea=controller_name == "SEA")
-    stack = add_msea_stack(builder, scene, scenario.stack_config(), controller_name)
+    scene = ArmMseaScene(
+        builder, arm, scenario, sea=controller_name == "SEA", wrap_system=wrap_system
+    )
+    stack = add_msea_stack(
+        builder, scene, scenario.stack_config(), controller_name, wrap_system=wrap_system
+    )
     count = len(arm.obstacles)
     # The contact forces depend on the actuation: a hold keeps their logger
     # from re-evaluating the controller (one tick per plant step).

@@ -229,14 +229,6 @@ def resolve_model_path(model: str, packages: dict[str, Path] | None = None) -> P
     return path
 
 
-def resolve_relative_model(config: RobotModelConfig, folder: Path) -> RobotModelConfig:
-    """A copy whose relative ``model`` path is made absolute against ``folder``."""
-    model = config.model
-    if "://" in model or Path(model).expanduser().is_absolute():
-        return config
-    return dataclasses.replace(config, model=str((folder / model).resolve()))
-
-
 def _absolute_mesh_references(root, source_folder: Path) -> None:
     """Mesh file names (URDF ``filename``, SDFormat ``uri``) as ``file://`` URIs.
 

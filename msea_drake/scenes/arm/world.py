@@ -119,7 +119,6 @@ from msea_drake.humans.scene import (
 )
 from msea_drake.models import urdf_directory
 from msea_drake.robots.model import (
-    OWN_PACKAGE,
     RobotModel,
     RobotModelConfig,
     add_robot_model,
@@ -132,11 +131,7 @@ PANDA_URDF_FILENAME = "panda.urdf"
 
 #: The default robot (``robot.model``), our own Panda; the figures below are
 #: its published values, which the tests compare with what the model says.
-PANDA_MODEL = f"package://{OWN_PACKAGE}/{PANDA_URDF_FILENAME}"
-PANDA_NUM_JOINTS = 7
-PANDA_BASE_FRAME = "panda_link0"
-#: Tool centre point frame, 0.1034 m beyond the flange.
-PANDA_TCP_FRAME = "panda_tcp"
+PANDA_MODEL = RobotModelConfig().model
 #: Franka's "ready" posture (rad): TCP at (0.307, 0, 0.487) m, pointing down.
 PANDA_HOME_POSITION_RAD = RobotModelConfig().home_position_rad
 #: Joint position limits (rad) of urdf/panda.urdf (Franka's published values).

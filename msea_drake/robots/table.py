@@ -17,17 +17,13 @@ import sys
 from pathlib import Path
 
 from msea_drake.robots.model import RobotModelConfig
+from msea_drake.scenes.arm.cases import CASE_CLAIM_BOUNDS, claims_hold
 
 BLOCK_NAME = "robot-table"
 
 #: (claim, bound) as the issue states them; tests/test_robot_claims.py asserts
 #: the same bounds.
-CLAIM_BOUNDS = {
-    "msea_peak_force_over_ic": 0.5,
-    "msea_closing_speed_over_ic": 0.5,
-    "msea_stage3_energy_over_safe": 1.05,
-    "msea_free_rmse_over_ic": 1.0,
-}
+CLAIM_BOUNDS = CASE_CLAIM_BOUNDS["transient"]
 
 
 def robot_mass_kg(scenario) -> float:
@@ -44,17 +40,6 @@ def robot_mass_kg(scenario) -> float:
     )
 
 
-def claims_hold(claims: dict) -> dict:
-    """claim -> True / False / None (not evaluated), against ``CLAIM_BOUNDS``."""
-    held = {}
-    for name, bound in CLAIM_BOUNDS.items():
-        value = claims.get(name)
-        held[name] = None if value is None else bool(value <= bound)
-    sea = claims.get("msea_free_rmse_over_sea")
-    held["msea_free_rmse_over_sea"] = None if sea is None else bool(sea < 1.0)
-    return held
-
-
 def _cell(value, fmt: str) -> str:
     return "-" if value is None else fmt.format(value)
 
@@ -64,7 +49,7 @@ def robot_row(name: str, summary: dict, joints: int, mass_kg: float) -> str:
     controllers = summary["controllers"]
     ic, sea, msea = (controllers.get(key, {}) for key in ("IC", "SEA", "MSEA"))
     claims = summary.get("claims") or {}
-    held = claims_hold(claims)
+    held = claims_hold("transient", claims)
     failed = [key for key, value in held.items() if value is False]
     return (
         "| "

@@ -45,6 +45,7 @@ from msea_drake.core.contact import (
 )
 from msea_drake.core.fsm import Stage
 from msea_drake.metrics import STAGE_NAMES, intervals, stage_intervals
+from msea_drake.scenes.arm.cases import case_claims
 from msea_drake.scenes.arm.diagram import (
     ArmDiagram,
     ArmRunLog,
@@ -76,14 +77,6 @@ MAX_SLIDING_RATIO = 0.5
 QUASI_STATIC_AFTER_S = 0.5
 #: Largest tolerated replay size (bytes).
 MAX_REPLAY_BYTES = 20 * 1024 * 1024
-
-CLAIM_NAMES = (
-    "msea_peak_force_over_ic",
-    "msea_closing_speed_over_ic",
-    "msea_free_rmse_over_ic",
-    "msea_free_rmse_over_sea",
-    "msea_stage3_energy_over_safe",
-)
 
 
 def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, contact_model: str):
@@ -282,45 +275,6 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     return metrics
 
 
-def _ratio(numerator, denominator):
-    if numerator is None or denominator is None or not denominator > 0.0:
-        return None
-    return numerator / denominator
-
-
-def arm_claims(controllers: dict, safe_energy_J: float) -> tuple[dict, str | None]:
-    """The issue's claims on the arm (each None where it cannot be evaluated)."""
-    ic, sea, msea = (controllers.get(name) for name in CONTROLLER_NAMES)
-    claims = dict.fromkeys(CLAIM_NAMES)
-    notes = []
-    if ic and msea:
-        if ic["contacts"]:
-            claims["msea_peak_force_over_ic"] = _ratio(
-                msea["peak_interaction_force_N"], ic["peak_interaction_force_N"]
-            )
-            claims["msea_closing_speed_over_ic"] = _ratio(
-                msea["closing_speed_at_contact_m_per_s"] or 0.0,
-                ic["closing_speed_at_contact_m_per_s"],
-            )
-        else:
-            notes.append("IC made no contact: the contact claims are not defined")
-        claims["msea_free_rmse_over_ic"] = _ratio(
-            msea["tracking_rmse_free_m"], ic["tracking_rmse_free_m"]
-        )
-    if sea and msea:
-        claims["msea_free_rmse_over_sea"] = _ratio(
-            msea["tracking_rmse_free_m"], sea["tracking_rmse_free_m"]
-        )
-    if msea and msea["max_energy_stage3_J"] is not None:
-        claims["msea_stage3_energy_over_safe"] = msea["max_energy_stage3_J"] / safe_energy_J
-    elif msea:
-        notes.append("MSEA never reached Stage III")
-    missing = [name for name, value in claims.items() if value is None]
-    if missing and not notes:
-        notes.append(f"not evaluated: {', '.join(missing)} (controller missing)")
-    return claims, ("; ".join(notes) if notes else None)
-
-
 def comparison_table(summary: dict) -> str:
     """A fixed-width text table of the main per-controller figures."""
     rows = (
@@ -516,12 +470,11 @@ def run_arm(
         return log, arm_metrics(built, log, model)
 
     logs, metrics = run_controllers(controllers, run_one, scenario.duration_s, printer)
+    claims, held, note = case_claims(metrics, scenario)
     summary = job_summary(
-        scenario_to_dict(scenario),
-        metrics,
-        arm_claims(metrics, scenario.msea.safe_energy_J),
-        contact_model=model,
+        scenario_to_dict(scenario), metrics, (claims, note), contact_model=model, case=scenario.case
     )
+    summary["claims_hold"] = held
     paths = write_job_outputs(
         summary,
         comparison_table(summary),

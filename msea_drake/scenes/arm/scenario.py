@@ -40,6 +40,7 @@ from msea_drake.core.validation import (
 )
 from msea_drake.humans.parts import HumanPart, validate_parts
 from msea_drake.robots.model import RobotModelConfig
+from msea_drake.scenes.arm.cases import CASE_NAMES
 from msea_drake.scenes.arm.world import HumanPathConfig, make_arm_control_plant
 from msea_drake.stack_config import SensorConfig, StackConfig
 
@@ -297,6 +298,8 @@ class ArmScenario:
         scene: contact model and the human's path.
         reference: the TCP's Cartesian reference.
         task: the task-space impedance and posture terms.
+        case: which situation the scenario builds, and so which claims its
+            summary.json carries (``msea_drake.scenes.arm.cases.CASE_NAMES``).
     """
 
     name: str = "arm"
@@ -312,9 +315,11 @@ class ArmScenario:
     scene: ArmSceneSection = ArmSceneSection()
     reference: CartesianReference = CartesianReference()
     task: TaskImpedanceConfig = TaskImpedanceConfig()
+    case: str = "transient"
 
     def __post_init__(self) -> None:
         require_positive("duration_s", self.duration_s)
+        require_choice("case", self.case, CASE_NAMES)
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r} is out of range: it must be an integer >= 0")
         # Remark 5: the reference must be trackable within E_max (along u,

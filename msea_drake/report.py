@@ -419,6 +419,14 @@ UNSTATED_PARAMETERS = (
         "no switch towards a less conservative stage within this time of the last one.",
     ),
     UnstatedParameter(
+        "repeat hold",
+        "msea.switching.repeat_hold_s",
+        "s",
+        "a second or later II -> I return within one approach waits this long in Stage II "
+        "(one I -> II -> I cycle per hold: a flickering sensor cannot chatter, a hovering "
+        "hand does not hold the robot in Stage II).",
+    ),
+    UnstatedParameter(
         "min braking time",
         "msea.min_braking_time_s",
         "s",

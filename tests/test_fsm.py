@@ -231,28 +231,70 @@ def _cycles(stages):
     )
 
 
-def test_one_cycle_per_approach():
+#: The first reading of Remark 8's memory: no second return until the approach ends.
+HOLD_TO_THE_END = StageSwitchingParams(repeat_hold_s=1e6)
+
+
+def _flicker(ticks, block=100):
+    """100 ms blocks alternating "stale" (d = -1) and "fresh, room" (d = 1),
+    the obstacle perceived all the time (not clear): one approach."""
+    return [((-1.0 if (k // block) % 2 == 0 else 1.0), 0.0, False) for k in range(ticks)]
+
+
+def test_one_cycle_per_approach_when_the_hold_lasts_the_approach():
     """Remark 8: a flickering d gives one I -> II -> I cycle, then II holds."""
-    # 100 ms blocks alternating "stale" (d = -1) and "fresh, room" (d = 1),
-    # the obstacle perceived all the time (not clear): one approach.
-    samples = [((-1.0 if (k // 100) % 2 == 0 else 1.0), 0.0, False) for k in range(2000)]
-    stages, state = _run_memory_fsm(samples)
+    stages, state = _run_memory_fsm(_flicker(2000), HOLD_TO_THE_END)
     assert _cycles(stages) == 1
     assert stages[-1] == STAGE_II
     assert state.returns_this_approach == 1
 
 
+def _stage_runs(stages, period_s=1e-3):
+    """[(stage, duration in s)] of consecutive equal stages."""
+    runs, start = [], 0
+    for k in range(1, len(stages) + 1):
+        if k == len(stages) or stages[k] != stages[start]:
+            runs.append((stages[start], (k - start) * period_s))
+            start = k
+    return runs
+
+
+def test_a_later_return_within_one_approach_waits_the_repeat_hold():
+    """The default: one cycle per repeat_hold_s, never the 100 ms flicker."""
+    params = StageSwitchingParams(repeat_hold_s=0.5)
+    stages, _ = _run_memory_fsm(_flicker(4000), params)
+    runs = _stage_runs(stages)
+    stage2 = [duration for stage, duration in runs if stage == STAGE_II]
+    # The first return waits for the first fresh block only (100 ms), every
+    # later one the hold: Stage II is entered at a stale block and left on the
+    # first fresh tick 0.5 s later (blocks start on whole 100 ms).
+    assert stage2[0] == pytest.approx(0.1, abs=2e-3)
+    for duration in stage2[1:-1]:
+        assert duration == pytest.approx(params.repeat_hold_s, abs=2e-3)
+    # 4 s: the first cycle by 0.2 s, then one per 0.6 s (0.5 s II + 0.1 s I).
+    assert _cycles(stages) == 1 + int((4.0 - 0.2) / 0.6)
+    # Without the hold the same flicker cycles every 200 ms.
+    no_hold = StageSwitchingParams(repeat_hold_s=PARAMS.min_dwell_s)
+    assert _cycles(_run_memory_fsm(_flicker(4000), no_hold)[0]) >= 19
+
+
+def test_the_repeat_hold_is_validated_by_name():
+    for value in (0.01, math.nan, 2e6):  # below the 50 ms dwell, not a number, too long
+        with pytest.raises(ValueError, match="repeat_hold_s"):
+            StageSwitchingParams(repeat_hold_s=value)
+
+
 def test_a_clear_obstacle_or_a_contact_starts_a_new_approach():
-    flicker = [((-1.0 if (k // 100) % 2 == 0 else 1.0), 0.0, False) for k in range(400)]
+    flicker = _flicker(400)
     clear = [(1.0, 0.0, True)] * 100
-    stages, _ = _run_memory_fsm(flicker + clear + flicker)
+    stages, _ = _run_memory_fsm(flicker + clear + flicker, HOLD_TO_THE_END)
     compact = [s for i, s in enumerate(stages) if i == 0 or s != stages[i - 1]]
     # Approach 1: one cycle, then II holds until the obstacle is seen clear
     # (that ends the approach and releases II); approach 2: one cycle, II holds.
     assert compact == [1, 2, 1, 2, 1, 2, 1, 2]
     assert stages[400] == STAGE_II and stages[401] == STAGE_I
     contact = [(-1.0, 2.0, False)] * 100 + [(-1.0, 0.0, False)] * 100
-    stages, state = _run_memory_fsm(flicker + contact + [(1.0, 0.0, False)] * 100)
+    stages, state = _run_memory_fsm(flicker + contact + [(1.0, 0.0, False)] * 100, HOLD_TO_THE_END)
     # The return after the contact is that approach's one return.
     assert stages[-1] == STAGE_I
     assert state.returns_this_approach == 1

@@ -9,6 +9,7 @@ the tank never below its floor, the FSM never relaxes within its dwell).
 Examples are deterministic (the "msea" profile of conftest.py).
 """
 
+import dataclasses
 import itertools
 import math
 from fractions import Fraction
@@ -340,17 +341,19 @@ def test_next_stage_always_returns_a_stage(stage, dwell, d, force):
 
 
 fsm_tick = st.tuples(any_float, any_float, st.booleans())
+#: A repeat hold that 400 ticks of 1 ms can exercise (the default is 0.5 s).
+REPEAT_HOLD = dataclasses.replace(SWITCHING, repeat_hold_s=0.08)
 
 
 @settings(max_examples=300)
 @given(ticks=st.lists(fsm_tick, min_size=1, max_size=400))
-def test_step_fsm_never_relaxes_within_the_dwell_and_cycles_once(ticks):
+def test_step_fsm_never_relaxes_within_the_dwell_nor_repeats_within_the_hold(ticks):
     state = FsmState()
     last_switch_s = -math.inf
     returns = 0
     for k, (d, force, clear) in enumerate(ticks):
         now_s = k * PERIOD_S
-        new = step_fsm(state, now_s, d, force, SWITCHING, obstacle_clear=clear)
+        new = step_fsm(state, now_s, d, force, REPEAT_HOLD, obstacle_clear=clear)
         if clear:
             returns = 0
         if new.stage != state.stage:
@@ -360,7 +363,8 @@ def test_step_fsm_never_relaxes_within_the_dwell_and_cycles_once(ticks):
                 returns = 0
             elif (state.stage, new.stage) == (Stage.COLLISION_EXPECTED, Stage.FREE_MOTION):
                 returns += 1
-                assert returns <= 1  # one I -> II -> I cycle per approach
+                if returns > 1:  # a later return within one approach waits the hold
+                    assert now_s - last_switch_s >= REPEAT_HOLD.repeat_hold_s - 1e-12
             last_switch_s = now_s
         state = new
 

@@ -24,12 +24,17 @@ fall to the more conservative stage.
 One I -> II -> I cycle per approach (Remark 8, interpretation.md): an
 *approach* begins when the obstacle is out of the perception range with fresh
 data (dbar = d_P) or at a contact (entry into Stage III) and lasts until the
-next such moment. Within one approach Stage II may be left for Stage I only
-once; a later entry into Stage II on the same approach holds it until the
-contact (III) or until the approach is over. Without this memory a sensor
-that drops 60 % of its samples made the robot cycle I -> II -> I fourteen
-times on two approaches (stale data reads as "obstacle adjacent", fresh
-data as "clear"), each cycle a stiffness drop and a 0.2 s blend back.
+next such moment. Within one approach Stage II is left for Stage I after the
+dwell ``min_dwell_s`` once; a later entry into Stage II on the same approach
+is held for at least ``repeat_hold_s`` (or until the contact, III, or the end
+of the approach). Without this memory a sensor that drops 60 % of its
+samples made the robot cycle I -> II -> I fourteen times on two approaches
+(stale data reads as "obstacle adjacent", fresh data as "clear"), each cycle
+a stiffness drop and a 0.2 s blend back. The hold bounds the cycling at one
+cycle per ``repeat_hold_s``; holding to the end of the approach instead (the
+first reading of this rule, ``repeat_hold_s`` = 1e6) kept the robot in Stage
+II, at k_0, for as long as a hand hovered within d_P: seconds, at 2.2 times
+IC's tracking error (docs/interpretation.md, "A hand that hovers").
 :func:`step_fsm` keeps that memory in :class:`FsmState`; :func:`next_stage`
 is the memory-less table (its ``allow_return_to_free_motion`` argument is
 what the memory decides).
@@ -40,7 +45,7 @@ import enum
 import math
 from typing import NamedTuple
 
-from msea_drake.core.validation import require_non_negative, require_positive
+from msea_drake.core.validation import require_in_range, require_non_negative, require_positive
 
 
 class Stage(enum.IntEnum):
@@ -62,16 +67,21 @@ class StageSwitchingParams:
             and released below F_delta / 2.
         min_dwell_s: >= 0; minimum time in a stage before a transition to a
             less conservative one.
+        repeat_hold_s: the dwell (s) in Stage II before a second or later
+            return to Stage I within one approach (module doc), in
+            [min_dwell_s, 1e6]; 1e6: no second return until the approach ends.
     """
 
     distance_margin_m: float = 0.1
     force_margin_N: float = 0.5
     min_dwell_s: float = 0.05
+    repeat_hold_s: float = 0.5
 
     def __post_init__(self):
         require_positive("distance_margin_m", self.distance_margin_m)
         require_positive("force_margin_N", self.force_margin_N)
         require_non_negative("min_dwell_s", self.min_dwell_s)
+        require_in_range("repeat_hold_s", self.repeat_hold_s, self.min_dwell_s, 1e6)
 
 
 def next_stage(
@@ -92,8 +102,9 @@ def next_stage(
         safety_metric_m: d of eq. (7), in m.
         interaction_force_N: F_I (N, any sign; its magnitude is used).
         params: thresholds.
-        allow_return_to_free_motion: False blocks II -> I (this approach
-            has had its I -> II -> I cycle, see the module doc).
+        allow_return_to_free_motion: False: II -> I needs the longer dwell
+            ``params.repeat_hold_s`` (this approach has had its I -> II -> I
+            cycle, see the module doc).
 
     Returns:
         The stage for the next control period.
@@ -112,11 +123,8 @@ def next_stage(
     if stage == Stage.COLLISION_EXPECTED:
         if in_contact:
             return Stage.AT_CONTACT
-        if (
-            safety_metric_m >= params.distance_margin_m
-            and dwell_done
-            and allow_return_to_free_motion
-        ):
+        held_s = params.min_dwell_s if allow_return_to_free_motion else params.repeat_hold_s
+        if safety_metric_m >= params.distance_margin_m and time_in_stage_s >= held_s:
             return Stage.FREE_MOTION
         return stage
     # Stage.AT_CONTACT

@@ -66,6 +66,7 @@ msea:
     distance_margin_m: 0.1               # d_delta
     force_margin_N: 0.5                  # F_delta
     min_dwell_s: 0.05
+    repeat_hold_s: 0.5                   # a later return within one approach waits this long
 ssm:                          # ISO/TS 15066 speed and separation monitoring baseline
   reaction_time_s: 0.1        # T_r: sensor period, controller and stop latency
   deceleration_m_per_s2: 10.0 # a, the guaranteed braking deceleration

@@ -38,10 +38,14 @@ def write_summary_json(path: Path, summary: dict) -> Path:
 
 
 def print_job_report(summary: dict, table: str, printer) -> None:
-    """Prints a job's comparison table, its claims (n/a when None) and the claims note."""
+    """Prints a job's comparison table, its claims (n/a when None; with holds
+    or FAILS where the summary has ``claims_hold``) and the claims note."""
     printer(table)
+    held = summary.get("claims_hold") or {}
+    verdicts = {True: " (holds)", False: " (FAILS)", None: ""}
     for key, value in summary["claims"].items():
-        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}")
+        verdict = verdicts[held.get(key)]
+        printer(f"{key}: {'n/a' if value is None else f'{value:.3f}'}{verdict}")
     if summary["claims_note"]:
         printer(f"note: {summary['claims_note']}")
 

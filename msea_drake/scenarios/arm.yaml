@@ -51,11 +51,12 @@ msea:
   stiffness_blend_time_s: 0.2
   braking_plan_mode: exact
   stiffness_ramp_target: handover
-  proximity_energy_range_m: 0.0          # Stage I keeps E_max at any distance (eq. 12 as printed)
+  proximity_energy_range_m: 0.25         # Stage I's E_max falls to E_SAFE within 25 cm (Remark 5)
   switching:
-    distance_margin_m: 0.02
+    distance_margin_m: 0.03               # d_delta
     force_margin_N: 0.5
     min_dwell_s: 0.05
+    repeat_hold_s: 0.5                   # a later return within one approach waits this long
 scene:
   contact_model: hydroelastic_with_fallback
   discrete_contact_approximation: lagged

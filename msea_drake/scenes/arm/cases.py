@@ -4,7 +4,9 @@ A scenario's ``case`` key says which situation it builds, and so which claims
 its ``summary.json`` carries:
 
 - ``transient`` (the default, ``arm.yaml`` and the robots' scenarios): a hand
-  that reaches into the sweep, is touched and leaves.
+  that reaches into the sweep, is touched and leaves;
+- ``hover`` (``arm_hover.yaml``): a hand that lingers 3-17 cm beside the
+  sweep for the whole run, never reached by IC.
 
 Each case's claim function turns the controllers' metrics into two dicts of
 ``summary.json``: ``claims`` (claim -> the figure, a ratio or a normalised
@@ -16,7 +18,7 @@ when its figure is <= the bound, or < it for the names in ``STRICT_CLAIMS``.
 from collections.abc import Callable
 
 #: The cases a scenario can name, in the order docs list them.
-CASE_NAMES = ("transient",)
+CASE_NAMES = ("transient", "hover")
 
 #: Per case: claim -> its bound (the figure must be <= it, or < it for the
 #: names in STRICT_CLAIMS).
@@ -27,8 +29,21 @@ CASE_CLAIM_BOUNDS = {
         "msea_stage3_energy_over_safe": 1.05,
         "msea_free_rmse_over_ic": 1.0,
         "msea_free_rmse_over_sea": 1.0,
+        # The catch-up after Stage II (issue 19): what MSEA carries toward the
+        # person in Stage I within 10 cm, against IC (transient_claims).
+        "msea_stage1_near_energy_over_ic": 1.0,
+        "msea_stage1_near_closing_speed_over_ic": 1.0,
+    },
+    "hover": {
+        "msea_no_contact_rmse_over_ic": 1.2,
+        "msea_peak_force_above_ic_N": 0.0,
+        "msea_max_switches_per_window": 1.0,
     },
 }
+
+#: The window (s) of the hover case's switching claim: no more than one
+#: stage switch in any window this long.
+SWITCH_WINDOW_S = 0.2
 
 #: Claims that hold only strictly below their bound.
 STRICT_CLAIMS = frozenset({"msea_free_rmse_over_sea"})
@@ -98,15 +113,69 @@ def transient_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
         )
     elif msea:
         notes.append("MSEA never reached Stage III")
+    if ic and msea:
+        # The catch-up (issue 19): MSEA's energy toward the person in Stage I
+        # within 10 cm against the largest energy along u IC's spring holds
+        # anywhere in its run (the issue's comparator), and MSEA's closing
+        # speed there against IC's at every tick within 10 cm (IC has no
+        # stages: its FSM's Stage I would leave out its closest ticks).
+        claims["msea_stage1_near_energy_over_ic"] = _ratio(
+            msea["stage1_near_energy_toward_J"] or 0.0, ic["max_energy_J"]
+        )
+        claims["msea_stage1_near_closing_speed_over_ic"] = _ratio(
+            max(msea["stage1_near_closing_speed_m_per_s"] or 0.0, 0.0),
+            ic["near_closing_speed_m_per_s"],
+        )
     missing = [name for name, value in claims.items() if value is None]
     if missing and not notes:
         notes.append(f"not evaluated: {', '.join(missing)} (controller missing)")
     return claims, ("; ".join(notes) if notes else None)
 
 
+def max_switches_in_window(stage_intervals: list | None, window_s: float) -> int:
+    """The largest number of stage switches within any window of ``window_s``.
+
+    Args:
+        stage_intervals: the run's ``stage_intervals`` (start_s of each
+            interval after the first is a switch); None: no stages.
+        window_s: the window (s).
+    """
+    times = [interval["start_s"] for interval in (stage_intervals or [])[1:]]
+    most = 0
+    for i, start in enumerate(times):
+        most = max(most, sum(1 for t in times[i:] if t < start + window_s))
+    return most
+
+
+def hover_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
+    """The hover case's claims (docs/arm.md, "A hand that hovers").
+
+    - MSEA's TCP RMSE over the contact-free ticks <= 1.2 x IC's (not the
+      Stage I ticks of each run: that would leave out exactly MSEA's Stage
+      II time, which is what hovering costs);
+    - no contact above IC's peak (IC, in this case, touches nothing);
+    - no more than one MSEA stage switch within any 0.2 s.
+    """
+    ic, msea = controllers.get("IC"), controllers.get("MSEA")
+    claims = dict.fromkeys(CASE_CLAIM_BOUNDS["hover"])
+    if not (ic and msea):
+        return claims, "not evaluated: the hover claims compare MSEA with IC"
+    claims["msea_no_contact_rmse_over_ic"] = _ratio(
+        msea["tracking_rmse_no_contact_m"], ic["tracking_rmse_no_contact_m"]
+    )
+    claims["msea_peak_force_above_ic_N"] = max(
+        msea["peak_interaction_force_N"] - ic["peak_interaction_force_N"], 0.0
+    )
+    claims["msea_max_switches_per_window"] = float(
+        max_switches_in_window(msea["stage_intervals"], SWITCH_WINDOW_S)
+    )
+    return claims, None
+
+
 #: case -> its claim function ``f(controllers, scenario) -> (claims, note)``.
 CASE_CLAIMS: dict[str, Callable] = {
     "transient": transient_claims,
+    "hover": hover_claims,
 }
 
 

@@ -75,6 +75,9 @@ MAX_SLIDING_RATIO = 0.5
 #: against the region's quasi-static limit (our reading of ISO/TS 15066's
 #: transient phase; docs/people.md).
 QUASI_STATIC_AFTER_S = 0.5
+#: "Near the person" for the catch-up figures: the critical obstacle's
+#: perceived distance dbar below this (m), as issue 19's measurement reads it.
+NEAR_PERSON_M = 0.10
 #: Largest tolerated replay size (bytes).
 MAX_REPLAY_BYTES = 20 * 1024 * 1024
 
@@ -208,6 +211,48 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
     }
 
 
+def near_person_figures(log: ArmRunLog, contact: np.ndarray) -> dict:
+    """What a controller carries toward the person while near, not touching.
+
+    Near: the critical obstacle's perceived distance dbar < ``NEAR_PERSON_M``
+    and no contact. The closing speed is the true one along that obstacle's
+    u (v_u - u . v_H, from the plant, not the estimator's noisy one). The
+    energy along u (the law's E_tot = 1/2 m_u v_u^2 + 1/2 k e^2) counts on
+    the ticks that close in only: energy that moves the robot away from the
+    person along u can reach them only by turning back, and then the spring
+    pulls toward them, where Stage I's limit applies (docs/arm.md, "The
+    catch-up after Stage II").
+
+    Args:
+        log: the run.
+        contact: per tick, True where a contact force acts.
+
+    Returns:
+        ``near_energy_toward_J`` (closing ticks), ``near_energy_J`` (every
+        near tick, either direction) and ``near_closing_speed_m_per_s`` over
+        every near tick, ``stage1_*`` over those the FSM called Stage I (None
+        where there are no such ticks), and ``max_energy_J`` over the run.
+    """
+    critical = np.rint(log.task["critical_obstacle"]).astype(int)
+    ticks = np.arange(critical.size)
+    axes = log.axes[critical, :, ticks]
+    closing = log.contact_axes[critical, 3, ticks] - np.einsum(
+        "ij,ij->i", axes, log.obstacle_velocities_m_per_s[critical, :, ticks]
+    )
+    energy = log.telemetry["total_energy_J"]
+    near = (log.metric["perceived_distance_m"] < NEAR_PERSON_M) & ~contact
+    stage1 = near & (np.rint(log.stage).astype(int) == int(Stage.FREE_MOTION))
+    figures = {"max_energy_J": float(energy.max())}
+    for prefix, mask in (("near", near), ("stage1_near", stage1)):
+        toward = mask & (closing > 0.0)
+        figures[f"{prefix}_energy_toward_J"] = float(energy[toward].max()) if toward.any() else None
+        figures[f"{prefix}_energy_J"] = float(energy[mask].max()) if mask.any() else None
+        figures[f"{prefix}_closing_speed_m_per_s"] = (
+            float(closing[mask].max()) if mask.any() else None
+        )
+    return figures
+
+
 def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     """The per-controller metrics of the arm's ``summary.json`` (module doc)."""
     time_s = log.time_s
@@ -261,6 +306,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
         "all_contacts_respect_transient_limit": all(
             item["respects_transient_limit"] for item in contacts
         ),
+        **near_person_figures(log, contact),
     }
     if has_stages:
         in_stage3 = applied_stage == int(Stage.AT_CONTACT)

@@ -14,7 +14,7 @@ import traceback
 from pathlib import Path
 
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
-from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES
+from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ARM_DEFAULT_CONTROLLERS
 from msea_drake.scenes.registry import SCENE_NAMES
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
 
@@ -265,8 +265,11 @@ def _add_arm_parser(commands) -> None:
     arm.add_argument(
         "--controllers",
         type=_arm_controllers,
-        default=_ARM_CONTROLLER_NAMES,
-        help="comma-separated subset of IC,SEA,MSEA",
+        default=ARM_DEFAULT_CONTROLLERS,
+        help=(
+            f"comma-separated subset of {','.join(_ARM_CONTROLLER_NAMES)} "
+            f"(default {','.join(ARM_DEFAULT_CONTROLLERS)})"
+        ),
     )
     arm.add_argument(
         "--scenario", type=Path, default=None, help="arm scenario YAML (default: arm.yaml)"

@@ -33,8 +33,14 @@ from matplotlib.patches import Patch
 # orange and bluish green, the SSM baseline sky blue and dashed; limits are
 # near-black dashed lines labelled at the right edge, the tank is reddish
 # purple, so no limit shares a controller's colour.
-CONTROLLER_COLORS = {"IC": "#0072B2", "SEA": "#E69F00", "MSEA": "#009E73", "SSM": "#56B4E9"}
-CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-", "SSM": "--"}
+CONTROLLER_COLORS = {
+    "IC": "#0072B2",
+    "SEA": "#E69F00",
+    "MSEA": "#009E73",
+    "SSM": "#56B4E9",
+    "PFL": "#D55E00",
+}
+CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-", "SSM": "--", "PFL": "-."}
 LIMIT_COLOR = "#1a1a1a"
 TANK_COLOR = "#CC79A7"
 REFERENCE_COLOR = "#000000"

@@ -4,8 +4,9 @@
 PerceptionEstimator, StageFsm and TankImpedanceController from exactly these
 values: the robot's timing and limits (T_R, j_m, F_m for eq. 8), the range
 sensor, the estimator (eq. 11), each obstacle's bubble model (eq. 10) and the
-controllers' parameters (IC, SEA, MSEA, SSM). Each scene's scenario holds
-them among its own sections and hands them over with ``stack_config()``.
+controllers' parameters (IC, SEA, MSEA, SSM, PFL) and, for PFL, the body
+region each obstacle stands for. Each scene's scenario holds them among its
+own sections and hands them over with ``stack_config()``.
 """
 
 import dataclasses
@@ -20,9 +21,11 @@ from msea_drake.core.controllers import (
     SeaController,
 )
 from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.iso15066 import BodyRegion
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
-from msea_drake.core.ssm import SsmController, SsmParams
+from msea_drake.core.pfl import PflController, PflParams
+from msea_drake.core.ssm import SsmController, SsmParams, SsmPathParams
 from msea_drake.core.validation import require_choice, require_in_range, require_non_negative
 from msea_drake.perception.config import DepthCameraConfig
 
@@ -31,7 +34,15 @@ from msea_drake.perception.config import DepthCameraConfig
 CONTROLLER_FACTORIES = {
     "IC": lambda stack: ImpedanceController(stack.robot, stack.ic),
     "SEA": lambda stack: SeaController(stack.robot, stack.sea),
-    "SSM": lambda stack: SsmController(stack.robot, stack.ssm),
+    "SSM": lambda stack: SsmController(
+        stack.robot,
+        stack.ssm,
+        govern_reference=stack.ssm_path is None,
+        human_speed_margin_m_per_s=0.0
+        if stack.ssm_path is None
+        else stack.ssm_path.human_speed_margin_m_per_s,
+    ),
+    "PFL": lambda stack: PflController(stack.robot, stack.ic, stack.pfl, stack.body_regions),
     "MSEA": lambda stack: MseaController(stack.robot, stack.msea),
 }
 
@@ -103,7 +114,16 @@ class StackConfig:
         estimator: eq. (11): T_s, window, sigma floor, d_P, mode.
         bubbles: each obstacle's eq. (10) model, in the scene's obstacle
             order (a scene with more obstacles uses the first for the rest).
-        ic, sea, msea, ssm: the controllers' parameters.
+        ic, sea, msea, ssm, pfl: the controllers' parameters (PFL runs IC's
+            gains, ``ic``, with its speed cap).
+        ssm_path: None (the slider): SSM's governor scales the reference
+            along u; an ``SsmPathParams`` (the arm): the scene time-scales
+            its own reference (``msea_drake.core.ssm.PathTimeScaling``) and
+            SSM along u adds its Z_v to the human speed.
+        body_regions: the ISO/TS 15066 body region each obstacle stands for
+            (``BodyRegion`` or None), in the scene's obstacle order: PFL's
+            cap reads the critical obstacle's (docs/arm.md). Empty: none
+            (the slider; PFL is then IC).
     """
 
     robot: RobotLimits = RobotLimits()
@@ -114,8 +134,21 @@ class StackConfig:
     sea: SeaLimits = SeaLimits()
     msea: MseaParams = MseaParams()
     ssm: SsmParams = SsmParams()
+    pfl: PflParams = PflParams()
+    ssm_path: SsmPathParams | None = None
+    body_regions: tuple[BodyRegion | None, ...] = ()
 
     def __post_init__(self):
+        if self.ssm_path is not None and not isinstance(self.ssm_path, SsmPathParams):
+            raise ValueError(
+                f"ssm_path = {self.ssm_path!r} is not allowed: it must be an SsmPathParams or None"
+            )
+        regions = self.body_regions
+        if not all(region is None or isinstance(region, BodyRegion) for region in regions):
+            raise ValueError(
+                f"body_regions = {self.body_regions!r} is not allowed: each must be a "
+                "BodyRegion or None"
+            )
         if not self.bubbles or not all(
             isinstance(bubble, ObstacleBubbleParams) for bubble in self.bubbles
         ):

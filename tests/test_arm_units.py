@@ -458,26 +458,26 @@ def test_non_finite_velocity_or_command_gives_gravity_compensation_only(fault_re
 
 def test_controller_lists_derive_from_the_one_canonical_tuple():
     from msea_drake.core.controllers import CONTROLLER_NAMES
-    from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES
+    from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ARM_DEFAULT_CONTROLLERS
     from msea_drake.scenes.slider.scenario import CONTROLLER_FACTORIES
     from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES as SCENARIO_NAMES
 
-    assert SCENARIO_NAMES is CONTROLLER_NAMES
     assert tuple(CONTROLLER_FACTORIES) == CONTROLLER_NAMES
-    # The arm's list: the canonical order, SSM left out.
-    assert ARM_CONTROLLER_NAMES == ("IC", "SEA", "MSEA")
-    assert [name for name in CONTROLLER_NAMES if name in ARM_CONTROLLER_NAMES] == list(
-        ARM_CONTROLLER_NAMES
-    )
+    # The slider's list: the canonical order, PFL left out (no body region).
+    assert SCENARIO_NAMES == tuple(name for name in CONTROLLER_NAMES if name != "PFL")
+    # The arm runs all five; without --controllers the paper's three.
+    assert ARM_CONTROLLER_NAMES is CONTROLLER_NAMES
+    assert CONTROLLER_NAMES == ("IC", "SEA", "SSM", "PFL", "MSEA")
+    assert ARM_DEFAULT_CONTROLLERS == ("IC", "SEA", "MSEA")
 
 
-def test_arm_viewer_switches_through_the_arms_controllers_only():
+def test_arm_viewer_switches_through_the_arms_controllers():
     from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES
     from msea_drake.scenes.arm.viewer import ArmLiveViewer, next_controller
 
-    # SEA is followed by MSEA (the slider's list has SSM there), MSEA by IC.
     assert next_controller("IC") == "SEA"
-    assert next_controller("SEA") == "MSEA"
+    assert next_controller("SEA") == "SSM"
+    assert next_controller("PFL") == "MSEA"
     assert next_controller("MSEA") == "IC"
     name, seen = "IC", []
     for _ in range(2 * len(ARM_CONTROLLER_NAMES)):
@@ -485,4 +485,4 @@ def test_arm_viewer_switches_through_the_arms_controllers_only():
         name = next_controller(name)
     assert set(seen) == set(ARM_CONTROLLER_NAMES)
     with pytest.raises(ValueError, match="controller"):
-        ArmLiveViewer(load_arm_scenario(), "SSM", meshcat=object())
+        ArmLiveViewer(load_arm_scenario(), "XYZ", meshcat=object())

@@ -15,7 +15,9 @@ from msea_drake.scenes.registry import get_scene
 
 def test_the_arm_scene_is_registered_with_its_own_controllers_and_duration():
     spec = get_scene("arm")
-    assert spec.controllers == ("IC", "SEA", "MSEA")
+    assert spec.controllers == ("IC", "SEA", "SSM", "PFL", "MSEA")
+    # Without --controllers a campaign runs the paper's three.
+    assert spec.campaign_controllers == ("IC", "SEA", "MSEA")
     # Without --duration an arm run keeps the scenario's 6 s (one human reach).
     assert spec.default_duration_s is None
     command = spec.reproduce_command("s.yaml", load_arm_scenario(), "IC", "out")

@@ -121,7 +121,7 @@ def prepare_campaign(args):
     scene = get_scene(args.scene)
     if args.runs_per_task < 1:
         raise ValueError(f"--runs-per-task = {args.runs_per_task} is out of range: it must be >= 1")
-    names = scene.controllers if args.controllers is None else args.controllers.split(",")
+    names = scene.campaign_controllers if args.controllers is None else args.controllers.split(",")
     controllers = check_controllers(scene, names)
     spread = scene.default_spread
     if args.vary is not None:

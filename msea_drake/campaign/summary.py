@@ -195,7 +195,11 @@ def dominance(frame) -> dict:
             continue
         table.setdefault(row["sample"], {})[row["controller"]] = (force, rmse)
     result = {}
-    for others in (("IC",), ("SEA",), ("IC", "SEA")):
+    comparisons = [("IC",), ("SEA",), ("IC", "SEA")]
+    # PFL (the arm's power and force limiting baseline) joins where it ran.
+    if any("PFL" in entry for entry in table.values()):
+        comparisons.append(("PFL",))
+    for others in comparisons:
         label = "msea_dominates_" + "_and_".join(name.lower() for name in others)
         compared = [entry for entry in table.values() if all(n in entry for n in ("MSEA", *others))]
         wins = sum(
@@ -263,7 +267,13 @@ def write_pareto(frame, path: Path, controllers) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green", "SSM": "tab:purple"}
+    colors = {
+        "IC": "tab:blue",
+        "SEA": "tab:orange",
+        "MSEA": "tab:green",
+        "SSM": "tab:purple",
+        "PFL": "tab:red",
+    }
     figure, axes = plt.subplots(figsize=(7.0, 5.0))
     ok = frame[frame["error"].isna()]
     for name in controllers:

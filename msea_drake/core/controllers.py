@@ -65,12 +65,14 @@ from msea_drake.core.braking_plan import BrakingPlan, plan_braking
 from msea_drake.core.fsm import Stage
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 
-#: Every controller name, the one list the scenes derive theirs from (the arm
-#: runs a subset, ``msea_drake.scenes.arm.scenario.ARM_CONTROLLER_NAMES``): the
-#: baselines first (IC, SEA and the ISO/TS 15066 speed and separation
-#: monitoring baseline SSM of ``ssm.py``), the paper's MSEA last. This order
-#: is the column order of the jobs' tables.
-CONTROLLER_NAMES = ("IC", "SEA", "SSM", "MSEA")
+#: Every controller name, the one list the scenes derive theirs from (the
+#: slider runs a subset, ``msea_drake.scenes.slider.scenario.CONTROLLER_NAMES``,
+#: without PFL; the arm all, ``msea_drake.scenes.arm.scenario``): the
+#: baselines first (IC, SEA, the ISO/TS 15066 speed and separation
+#: monitoring baseline SSM of ``ssm.py`` and its power and force limiting
+#: speed cap PFL of ``pfl.py``), the paper's MSEA last. This order is the
+#: column order of the jobs' tables.
+CONTROLLER_NAMES = ("IC", "SEA", "SSM", "PFL", "MSEA")
 
 #: Stage value reported by controllers that have no stages (IC, SEA).
 NO_STAGE = 0
@@ -172,7 +174,10 @@ class ControllerInput(NamedTuple):
         separation_distance_m: dbar = min(d_S, d_P) (m), for controllers that
             act on the separation itself (SSM).
         closing_speed_m_per_s: estimated closing speed (m/s, positive when the
-            gap shrinks), for SSM.
+            gap shrinks), for SSM and PFL.
+        obstacle_index: which obstacle u points to (the FSM's critical one,
+            in the scene's obstacle order), for controllers with data per
+            obstacle (PFL's body regions).
     """
 
     time_s: float
@@ -185,6 +190,7 @@ class ControllerInput(NamedTuple):
     available_distance_m: float = math.inf
     separation_distance_m: float = math.inf
     closing_speed_m_per_s: float = 0.0
+    obstacle_index: int = 0
 
 
 class Controller(Protocol):

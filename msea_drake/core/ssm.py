@@ -37,6 +37,18 @@ robot speed.
 
 Faults degrade to the safe side: a NaN or infinite separation gives
 v_allowed = 0, a NaN human speed the ISO 13855 reaching speed (2 m/s).
+
+On the arm (docs/arm.md, "SSM on the arm") the speed is scaled along the
+reference instead of governing one axis: the TCP's Cartesian reference
+p_ref(sigma) is replayed at a path time sigma whose rate r = dsigma/dt in
+[0, 1] keeps the reference's speed towards every part of the human,
+r (u_i . dp_ref/dsigma), at or below its v_allowed (:func:`path_rate`,
+:func:`next_path_rate`, :class:`PathTimeScaling`, :class:`SsmPathParams`).
+Along u the controller then runs with ``govern_reference=False``: the
+nominal impedance on the (already scaled) reference and the protective stop
+on the robot's own speed. The governor's
+x_G would lie in the coordinate of one contact axis, which the arm switches
+between obstacles.
 """
 
 import dataclasses
@@ -109,6 +121,53 @@ class SsmParams:
     def margin_m(self) -> float:
         """C + Z_d + Z_r in m."""
         return self.intrusion_distance_m + self.sensor_uncertainty_m + self.robot_uncertainty_m
+
+
+@dataclasses.dataclass(frozen=True)
+class SsmPathParams:
+    """SSM scaling the speed along a path (the arm) instead of governing one axis.
+
+    Attributes:
+        max_rate_increase_per_s: r_dot (1/s), > 0: the path rate r returns
+            towards 1 at most this fast once the human leaves (it falls at
+            once). Default 2 (0 to 1 in 0.5 s).
+        human_speed_margin_m_per_s: Z_v (m/s), >= 0, added to the estimated
+            human speed v_h before S_p is evaluated, as Z_d is added to the
+            distance: the closing speed is the slope of a line fit to noisy
+            ranges, whose standard deviation is sigma_d sqrt(12 / (n (n^2 -
+            1))) / T_s (n samples T_s apart). Default 0.19 m/s: 3 sigma for
+            the arm's sigma_d = 2 mm, n = 5, T_s = 10 ms.
+    """
+
+    max_rate_increase_per_s: float = 2.0
+    human_speed_margin_m_per_s: float = 0.19
+
+    def __post_init__(self):
+        require_positive("ssm.max_rate_increase_per_s", self.max_rate_increase_per_s)
+        require_non_negative("ssm.human_speed_margin_m_per_s", self.human_speed_margin_m_per_s)
+
+
+def speed_estimate_sigma_m_per_s(
+    range_sigma_m: float, num_samples: int, sample_period_s: float
+) -> float:
+    """sigma of a least-squares slope through n samples T_s apart with range noise sigma_d.
+
+    sigma_v = sigma_d sqrt(12 / (n (n^2 - 1))) / T_s.
+
+    Args:
+        range_sigma_m: sigma_d (m), >= 0.
+        num_samples: n >= 2.
+        sample_period_s: T_s (s), > 0.
+
+    Returns:
+        sigma_v (m/s).
+    """
+    require_non_negative("range_sigma_m", range_sigma_m)
+    require_positive("sample_period_s", sample_period_s)
+    if not isinstance(num_samples, int) or num_samples < 2:
+        raise ValueError(f"num_samples = {num_samples!r} is out of range: it must be an int >= 2")
+    n = num_samples
+    return range_sigma_m * math.sqrt(12.0 / (n * (n * n - 1))) / sample_period_s
 
 
 def _safe_human_speed(human_speed_m_per_s: float) -> float:
@@ -190,6 +249,156 @@ def governed_reference(
     if sign * speed > allowed_speed_m_per_s:
         speed = sign * allowed_speed_m_per_s
     return governed_m + speed * period_s, speed
+
+
+def path_rate(allowed_speed_m_per_s: float, path_speed_to_human_m_per_s: float) -> float:
+    """The largest path rate r in [0, 1] with r v_path <= v_allowed.
+
+    Args:
+        allowed_speed_m_per_s: v_allowed(D, v_h) (m/s), >= 0; NaN gives 0.
+        path_speed_to_human_m_per_s: u . dp_ref/dsigma, the reference's speed
+            towards the human at rate 1 (m/s); <= 0 (moving away, or
+            orthogonal) is never limited; NaN gives 0 (the safe side).
+
+    Returns:
+        r in [0, 1].
+    """
+    if not (math.isfinite(allowed_speed_m_per_s) and allowed_speed_m_per_s > 0.0):
+        allowed_speed_m_per_s = 0.0
+    if math.isnan(path_speed_to_human_m_per_s):
+        return 0.0
+    if path_speed_to_human_m_per_s <= allowed_speed_m_per_s:
+        return 1.0
+    return allowed_speed_m_per_s / path_speed_to_human_m_per_s
+
+
+def next_path_rate(
+    rate: float, target_rate: float, max_rate_increase_per_s: float, period_s: float
+) -> float:
+    """One tick of the rate: it falls to ``target_rate`` at once, rises by at most r_dot T.
+
+    A fall is the safe side (S_p shrinks with the speed); a bounded rise
+    keeps the reference's acceleration along the path at r_dot |dp_ref/dsigma|
+    when the human leaves.
+
+    Args:
+        rate: r of the last tick, in [0, 1].
+        target_rate: :func:`path_rate` now, in [0, 1] (NaN: 0).
+        max_rate_increase_per_s: r_dot (1/s), > 0.
+        period_s: T (s), > 0.
+
+    Returns:
+        The new r in [0, 1].
+    """
+    target = min(max(target_rate, 0.0), 1.0) if math.isfinite(target_rate) else 0.0
+    return min(target, rate + max_rate_increase_per_s * period_s)
+
+
+class PathTimeScalingState(NamedTuple):
+    """The path parameter of the time-scaled reference.
+
+    Attributes:
+        path_time_s: sigma, the time at which the nominal reference is
+            evaluated (s); sigma = t while nothing slows it.
+        rate: r = dsigma/dt of the last tick, in [0, 1].
+        allowed_speed_m_per_s: v_allowed(D, v_h) of the last tick (m/s).
+        human_speed_m_per_s: v_h of the last tick (m/s).
+    """
+
+    path_time_s: float
+    rate: float
+    allowed_speed_m_per_s: float
+    human_speed_m_per_s: float
+
+
+class PathTimeScaling:
+    """SSM as a time scaling of a path: sigma advances at the S_p-allowed rate.
+
+    Every tick T, for each obstacle i (each body part of the person: S_p
+    must hold for all of them, not only the one the law along u acts on):
+    v_h,i = max(closing speed_i - robot speed along u_i, 0) (NaN: 2 m/s),
+    v_allowed,i = :func:`allowed_robot_speed_m_per_s` (D_i, v_h,i) and
+    r_i = :func:`path_rate` (v_allowed,i, u_i . dp/dsigma); then r =
+    :func:`next_path_rate` of min_i r_i and sigma += r T. The reference to
+    track is p(sigma) with velocity r dp/dsigma: its speed towards every
+    obstacle is <= that obstacle's v_allowed.
+
+    v_h,i includes the margin Z_v of ``path`` (``SsmPathParams``).
+
+    Args:
+        params: the S_p closed form (``control_period_s`` is T).
+        path: r_dot and Z_v.
+
+    Raises:
+        ValueError: for a wrong type.
+    """
+
+    def __init__(self, params: SsmParams, path: SsmPathParams = SsmPathParams()):
+        if not isinstance(params, SsmParams):
+            raise ValueError(f"params = {params!r} is not allowed: it must be an SsmParams")
+        if not isinstance(path, SsmPathParams):
+            raise ValueError(f"path = {path!r} is not allowed: it must be an SsmPathParams")
+        self.params = params
+        self.path = path
+
+    @staticmethod
+    def initial_state() -> PathTimeScalingState:
+        """sigma = 0 at full rate."""
+        return PathTimeScalingState(0.0, 1.0, 0.0, 0.0)
+
+    def obstacle_rate(
+        self,
+        separation_m: float,
+        closing_speed_m_per_s: float,
+        robot_speed_m_per_s: float,
+        path_speed_to_human_m_per_s: float,
+    ) -> tuple[float, float, float]:
+        """(r_i, v_allowed,i, v_h,i) of one obstacle.
+
+        Args:
+            separation_m: D_i (m); NaN or inf: v_allowed = 0.
+            closing_speed_m_per_s: the estimated closing speed (m/s).
+            robot_speed_m_per_s: the robot's own speed towards it (m/s,
+                along u_i).
+            path_speed_to_human_m_per_s: u_i . dp_ref/dsigma at sigma (m/s);
+                NaN (no trusted u_i): r_i = 0.
+        """
+        if math.isfinite(closing_speed_m_per_s) and math.isfinite(robot_speed_m_per_s):
+            human_speed = (
+                max(closing_speed_m_per_s - robot_speed_m_per_s, 0.0)
+                + self.path.human_speed_margin_m_per_s
+            )
+        else:
+            human_speed = HUMAN_REACHING_SPEED_M_PER_S
+        allowed = allowed_robot_speed_m_per_s(separation_m, human_speed, self.params)
+        return path_rate(allowed, path_speed_to_human_m_per_s), allowed, human_speed
+
+    def step(self, state: PathTimeScalingState, obstacles) -> PathTimeScalingState:
+        """One tick.
+
+        Args:
+            state: the last tick's.
+            obstacles: per obstacle (D_i, closing speed_i, robot speed along
+                u_i, u_i . dp_ref/dsigma), as for :meth:`obstacle_rate`;
+                none: full rate.
+
+        Returns:
+            The new state; its v_allowed and v_h are the limiting obstacle's.
+        """
+        target, allowed, human_speed = 1.0, math.inf, 0.0
+        for obstacle in obstacles:
+            rate, obstacle_allowed, obstacle_human = self.obstacle_rate(*obstacle)
+            if rate < target or (rate == target and obstacle_allowed < allowed):
+                target, allowed, human_speed = rate, obstacle_allowed, obstacle_human
+        rate = next_path_rate(
+            state.rate, target, self.path.max_rate_increase_per_s, self.params.control_period_s
+        )
+        return PathTimeScalingState(
+            state.path_time_s + rate * self.params.control_period_s,
+            rate,
+            min(allowed, self.params.max_speed_m_per_s),
+            human_speed,
+        )
 
 
 class GovernorState(NamedTuple):
@@ -328,9 +537,17 @@ class SsmController:
     Moving away from the obstacle is never limited. Without an obstacle in
     range (D = d_P) SSM is IC, up to the speed v_allowed(d_P).
 
+    With ``govern_reference=False`` step 2 is skipped (x_G = x_V): the
+    scene scales the speed along its reference itself (the arm's
+    :class:`PathTimeScaling`), and the protective stop of step 4 still caps
+    the robot's own approach speed.
+
     Args:
         robot: T_R (the tick; it must equal ``params.control_period_s``).
         params: the SSM closed form, the governor and k_0, b_0.
+        govern_reference: True (the slider): the governor of step 2.
+        human_speed_margin_m_per_s: Z_v (m/s) added to v_h (the arm's,
+            ``SsmPathParams``); 0 on the slider.
 
     Raises:
         ValueError: for a wrong type, or a governor period that is not T_R.
@@ -343,7 +560,14 @@ class SsmController:
     has_tank = False
     reads_decision = True
 
-    def __init__(self, robot: RobotLimits, params: SsmParams | None = None):
+    def __init__(
+        self,
+        robot: RobotLimits,
+        params: SsmParams | None = None,
+        *,
+        govern_reference: bool = True,
+        human_speed_margin_m_per_s: float = 0.0,
+    ):
         if not isinstance(robot, RobotLimits):
             raise ValueError(f"robot = {robot!r} is not allowed: it must be a RobotLimits")
         params = SsmParams() if params is None else params
@@ -356,6 +580,10 @@ class SsmController:
             )
         self.robot = robot
         self.params = params
+        self.govern_reference = bool(govern_reference)
+        self.human_speed_margin_m_per_s = require_non_negative(
+            "human_speed_margin_m_per_s", human_speed_margin_m_per_s
+        )
 
     def initial_state(self) -> ControllerState:
         """Stage 0, the nominal stiffness, no governor position yet."""
@@ -376,18 +604,26 @@ class SsmController:
         velocity = inputs.velocity_m_per_s
         governed = ssm.governed_position_m if ssm.initialized > 0.5 else inputs.position_m
         if math.isfinite(inputs.closing_speed_m_per_s):
-            human_speed = max(inputs.closing_speed_m_per_s - velocity, 0.0)
+            human_speed = (
+                max(inputs.closing_speed_m_per_s - velocity, 0.0) + self.human_speed_margin_m_per_s
+            )
         else:
             human_speed = HUMAN_REACHING_SPEED_M_PER_S
         separation = inputs.separation_distance_m
         allowed = allowed_robot_speed_m_per_s(separation, human_speed, params)
-        governed, governed_speed = governed_reference(
-            governed,
-            inputs.reference_position_m,
-            allowed,
-            params.max_speed_m_per_s,
-            period_s,
-        )
+        if self.govern_reference:
+            governed, governed_speed = governed_reference(
+                governed,
+                inputs.reference_position_m,
+                allowed,
+                params.max_speed_m_per_s,
+                period_s,
+            )
+        elif math.isfinite(inputs.reference_position_m):
+            governed, governed_speed = inputs.reference_position_m, 0.0
+        else:
+            # No trustworthy target: no spring (pure damping), as IC.
+            governed, governed_speed = inputs.position_m, 0.0
         error = governed - inputs.position_m
         stiffness = params.stiffness_N_per_m
         damping = params.damping_N_s_per_m

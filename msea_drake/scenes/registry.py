@@ -58,6 +58,9 @@ class SceneSpec:
             (violations.csv); None: the paper job's (``msea-drake paper``).
         default_duration_s: simulated time per run (s) without
             ``--duration``; None: the base scenario's own ``duration_s``.
+        default_controllers: what a campaign runs without
+            ``--controllers`` (a subset of ``controllers``); None: all of
+            ``controllers``.
     """
 
     name: str
@@ -68,6 +71,21 @@ class SceneSpec:
     description: str = ""
     reproduce_command: Callable | None = None
     default_duration_s: float | None = None
+    default_controllers: tuple | None = None
+
+    def __post_init__(self):
+        if self.default_controllers is not None and not set(self.default_controllers) <= set(
+            self.controllers
+        ):
+            raise ValueError(
+                f"default_controllers = {self.default_controllers!r} is not allowed: it must be "
+                f"a subset of controllers = {self.controllers!r}"
+            )
+
+    @property
+    def campaign_controllers(self) -> tuple:
+        """What a campaign runs without ``--controllers``."""
+        return self.controllers if self.default_controllers is None else self.default_controllers
 
 
 _SCENES: dict[str, SceneSpec] = {}
@@ -83,6 +101,7 @@ def register_scene(
     description: str = "",
     reproduce_command: Callable | None = None,
     default_duration_s: float | None = None,
+    default_controllers: tuple | None = None,
 ) -> SceneSpec:
     """Registers (or replaces) a scene; returns its spec (fields as in SceneSpec).
 
@@ -98,6 +117,7 @@ def register_scene(
         description,
         reproduce_command,
         default_duration_s,
+        None if default_controllers is None else tuple(default_controllers),
     )
     _SCENES[name] = spec
     return spec

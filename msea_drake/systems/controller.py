@@ -213,6 +213,7 @@ class TankImpedanceController(LeafSystem):
                 distance,
                 separation,
                 closing,
+                row,
             ),
         )
         value.set_value((new_state, out, float(row)))

@@ -24,7 +24,9 @@ move, on ``arm.yaml`` the lunge only narrows the sweep). Each contact is
 judged against the ISO/TS 15066 transient force limit of the body region it
 hit (a region without a permitted contact: any contact), so a run's
 ``iso_within_limit`` is True when every contact respected its region's
-limit. The arm has IC, SEA and MSEA (SSM is a slider controller so far).
+limit. The arm has IC, SEA, SSM, PFL and MSEA; a campaign runs IC, SEA and
+MSEA unless ``--controllers`` asks for more (``--controllers
+IC,SEA,SSM,PFL,MSEA``).
 """
 
 import math
@@ -35,7 +37,12 @@ import numpy as np
 from msea_drake.campaign.sampling import spread_from_data
 from msea_drake.campaign.summary import job_reproduce_command
 from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
-from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario, load_arm_scenario
+from msea_drake.scenes.arm.scenario import (
+    ARM_CONTROLLER_NAMES,
+    ARM_DEFAULT_CONTROLLERS,
+    ArmScenario,
+    load_arm_scenario,
+)
 from msea_drake.scenes.registry import register_scene
 
 DEFAULT_SPREAD_DATA = {
@@ -113,8 +120,8 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
 
     Args:
         scenario: a validated ArmScenario.
-        controller_name: "IC", "SEA" or "MSEA" (the same diagram; only the
-            law along u differs).
+        controller_name: one of ``ARM_CONTROLLER_NAMES`` (the same diagram;
+            only the law along u differs, and SSM's reference is time-scaled).
 
     Returns:
         ``msea_drake.scenes.arm.job.arm_metrics`` of the run, plus
@@ -172,6 +179,7 @@ SCENE = register_scene(
     run_sample,
     default_spread=DEFAULT_SPREAD,
     controllers=ARM_CONTROLLER_NAMES,
+    default_controllers=ARM_DEFAULT_CONTROLLERS,
     load_scenario=load_arm_scenario,
     description="7-DOF Panda, human hand and forearm on a soft hold, hydroelastic contact",
     reproduce_command=reproduce_command,

@@ -39,6 +39,7 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from msea_drake.core.ssm import PathTimeScaling
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
 from msea_drake.diagrams.run import align_latched, finish_recording, start_run
 from msea_drake.diagrams.sources import add_sinusoid_state
@@ -52,6 +53,7 @@ from msea_drake.scenes.arm.world import (
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS, ArmTaskController
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 from msea_drake.systems.stage_fsm import METRIC_FIELDS
+from msea_drake.systems.time_scaled_reference import TIME_SCALING_FIELDS, TimeScaledReference
 
 
 def tcp_inverse_kinematics(
@@ -190,6 +192,7 @@ class ArmMseaScene:
         scenario: ArmScenario,
         sea: bool,
         wrap_system=None,
+        time_scaled: bool = False,
     ):
         self.arm = arm
         self.plant = arm.plant
@@ -216,7 +219,23 @@ class ArmMseaScene:
             for geometry_id in arm.robot_geometry_ids
         ]
         task = scenario.task
-        self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
+        # SSM replays the reference at the S_p-allowed path rate (its inputs
+        # are wired to the stack by ``connect_time_scaling``); the other
+        # controllers track the C++ sinusoid.
+        self.time_scaled_reference = None
+        if time_scaled:
+            self.time_scaled_reference = builder.AddNamedSystem(
+                "time_scaled_reference",
+                TimeScaledReference(
+                    scenario.reference,
+                    PathTimeScaling(scenario.ssm.params(), scenario.ssm.path()),
+                    scenario.estimator,
+                    count,
+                ),
+            )
+            self.reference_output_port = self.time_scaled_reference.GetOutputPort("reference")
+        else:
+            self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
         task_controller = ArmTaskController(
             self.control,
             geometries,
@@ -253,7 +272,21 @@ class ArmMseaScene:
         hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
         builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
         builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
+        self._axis_state_hold = hold
         self.interaction_force_output_port = total.get_output_port()
+
+    def connect_time_scaling(self, builder: DiagramBuilder, stack: MseaStack) -> None:
+        """Wires the time-scaled reference (SSM) to the estimates and the axes."""
+        if self.time_scaled_reference is None:
+            return
+        reference = self.time_scaled_reference
+        builder.Connect(
+            stack.estimator.GetOutputPort("estimate"), reference.GetInputPort("perception")
+        )
+        builder.Connect(
+            self._axis_state_hold.get_output_port(), reference.GetInputPort("axis_state")
+        )
+        builder.Connect(stack.contact_axes_output_port, reference.GetInputPort("contact_axes"))
 
     def set_initial_state(self, root_context) -> None:
         """The arm scene's initial state (robot at rest on its reference)."""
@@ -383,11 +416,20 @@ def build_arm_diagram(
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, scene_config(scenario, contact_model))
     scene = ArmMseaScene(
-        builder, arm, scenario, sea=controller_name == "SEA", wrap_system=wrap_system
+        builder,
+        arm,
+        scenario,
+        sea=controller_name == "SEA",
+        wrap_system=wrap_system,
+        time_scaled=controller_name == "SSM",
     )
-    stack = add_msea_stack(
-        builder, scene, scenario.stack_config(), controller_name, wrap_system=wrap_system
+    # PFL's cap reads the body region of the obstacle in reach: the built
+    # scene's regions, in its obstacle order (the stack's).
+    stack_config = scenario.stack_config(
+        body_regions=tuple(obstacle.body_region for obstacle in arm.obstacles)
     )
+    stack = add_msea_stack(builder, scene, stack_config, controller_name, wrap_system=wrap_system)
+    scene.connect_time_scaling(builder, stack)
     count = len(arm.obstacles)
     # The contact forces depend on the actuation: a hold keeps their logger
     # from re-evaluating the controller (one tick per plant step).
@@ -405,6 +447,8 @@ def build_arm_diagram(
         "axis_state": scene.task.GetOutputPort("next_axis_state"),
     }
     loggers = {}
+    if scene.time_scaled_reference is not None:
+        ports["time_scaling"] = scene.time_scaled_reference.GetOutputPort("time_scaling")
     for name, port in ports.items():
         loggers[name] = LogVectorOutput(port, builder, period_s)
         loggers[name].set_name(f"log_{name}")
@@ -462,6 +506,12 @@ class ArmRunLog:
         wall_time_s: the simulation's wall time (s).
         ticks: controller ticks computed in the run.
         steps: plant steps in the run.
+        nominal_reference_m: p_ref(t) of the scenario's reference (3, T),
+            the path every controller is judged against (SSM tracks it
+            time-scaled, ``task``'s reference_* is the scaled one).
+        time_scaling: SSM's ``TIME_SCALING_FIELDS`` -> (T,) (sigma, r,
+            v_allowed, v_h), re-timed onto the tick that computed them;
+            None for the other controllers.
     """
 
     controller_name: str
@@ -482,12 +532,21 @@ class ArmRunLog:
     wall_time_s: float
     ticks: int
     steps: int
+    nominal_reference_m: np.ndarray | None = None
+    time_scaling: dict | None = None
 
     @property
     def tcp_error_m(self) -> np.ndarray:
-        """|p_ref - p_TCP| (T,) (m)."""
+        """|p_ref(t) - p_TCP| (T,) (m), against the nominal reference.
+
+        For SSM the reference it tracks is time-scaled; the time it loses
+        counts as tracking error. Without ``nominal_reference_m``: the
+        reference the task controller was given.
+        """
         tcp = np.array([self.task[f"tcp_{axis}_m"] for axis in "xyz"])
-        reference = np.array([self.task[f"reference_{axis}_m"] for axis in "xyz"])
+        reference = self.nominal_reference_m
+        if reference is None:
+            reference = np.array([self.task[f"reference_{axis}_m"] for axis in "xyz"])
         return np.linalg.norm(reference - tcp, axis=0)
 
     @property
@@ -565,6 +624,19 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
     _, plant_state = data("plant_state")
     _, axes_rows = data("contact_axes")
     _, axis_state = data("axis_state")
+    time_scaling = None
+    if "time_scaling" in built.loggers:
+        _, scaling = data("time_scaling")
+        scaling = align_latched(scaling)
+        time_scaling = {name: scaling[i] for i, name in enumerate(TIME_SCALING_FIELDS)}
+    reference = built.scenario.reference
+    angle = (
+        np.multiply.outer(reference.angular_frequency_rad_per_s, time_s)
+        + np.asarray(reference.phase_rad)[:, np.newaxis]
+    )
+    nominal = np.asarray(reference.center_m)[:, np.newaxis] + np.asarray(reference.amplitude_m)[
+        :, np.newaxis
+    ] * np.sin(angle)
     return ArmRunLog(
         controller_name=built.controller_name,
         time_s=time_s,
@@ -584,6 +656,8 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
         wall_time_s=wall_time_s,
         ticks=ticks,
         steps=steps,
+        nominal_reference_m=nominal,
+        time_scaling=time_scaling,
     )
 
 

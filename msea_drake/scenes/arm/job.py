@@ -1,4 +1,4 @@
-"""The arm job: IC, SEA and MSEA on an arm (default our Panda) with a human hand and forearm.
+"""The arm job: IC, SEA, SSM, PFL and MSEA on an arm (default our Panda) next to a person.
 
 ``run_arm(...)`` is what ``msea-drake arm`` calls. It simulates the arm
 scenario (``msea_drake/scenarios/arm.yaml``) once per controller in the
@@ -53,12 +53,17 @@ from msea_drake.scenes.arm.diagram import (
     closest_contact_pair,
     simulate_arm,
 )
-from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
+from msea_drake.scenes.arm.scenario import (
+    ARM_CONTROLLER_NAMES,
+    ARM_DEFAULT_CONTROLLERS,
+    ArmScenario,
+)
 from msea_drake.summary_json import job_summary, run_controllers, write_job_outputs
 
-#: |F| above which a tick counts as contact (N).
+#: The controllers the arm job can run (IC, SEA, SSM, PFL, MSEA).
 CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
 
+#: |F| above which a tick counts as contact (N).
 CONTACT_FORCE_THRESHOLD_N = 1e-6
 #: The impact peak is the first local maximum of the force after the touch,
 #: at most this long after it (s). A 0.6 m/s strike on the hand peaks ~6 ms
@@ -307,7 +312,15 @@ def comparison_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-COLORS = {"IC": "tab:blue", "SEA": "tab:orange", "MSEA": "tab:green"}
+COLORS = {
+    "IC": "tab:blue",
+    "SEA": "tab:orange",
+    "MSEA": "tab:green",
+    "SSM": "tab:purple",
+    "PFL": "tab:red",
+}
+#: The baselines of ISO/TS 15066's modes are dashed (SSM) and dash-dotted (PFL).
+STYLES = {"SSM": "--", "PFL": "-."}
 STAGE_COLORS = {"I": "white", "II": "#fff2b3", "III": "#f7c6c6"}
 
 
@@ -330,7 +343,14 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
 
     def each(axis, signal, ylabel):
         for name, log in logs.items():
-            axis.plot(log.time_s, signal(log), color=COLORS.get(name), lw=1.0, label=name)
+            axis.plot(
+                log.time_s,
+                signal(log),
+                color=COLORS.get(name),
+                ls=STYLES.get(name, "-"),
+                lw=1.0,
+                label=name,
+            )
         axis.set_ylabel(ylabel)
         axis.set_xlabel("time (s)")
         shade(axis)
@@ -438,7 +458,7 @@ def run_arm(
     scenario: ArmScenario,
     out_dir: Path,
     *,
-    controllers: tuple[str, ...] = CONTROLLER_NAMES,
+    controllers: tuple[str, ...] = ARM_DEFAULT_CONTROLLERS,
     contact_model: str | None = None,
     replay: bool = True,
     figures: bool = True,
@@ -449,7 +469,8 @@ def run_arm(
     Args:
         scenario: the arm experiment.
         out_dir: output folder (created).
-        controllers: a subset of ("IC", "SEA", "MSEA").
+        controllers: a subset of ``CONTROLLER_NAMES`` (IC, SEA, SSM, PFL,
+            MSEA); default IC, SEA, MSEA.
         contact_model: overrides the scenario's ("point", "hydroelastic", ...).
         replay: write replay.html of the MSEA run (when MSEA is run).
         figures: write the figures.

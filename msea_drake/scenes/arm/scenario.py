@@ -31,6 +31,8 @@ from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATI
 from msea_drake.core.controllers import CONTROLLER_NAMES
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
+from msea_drake.core.pfl import PflParams
+from msea_drake.core.ssm import SsmParams, SsmPathParams
 from msea_drake.core.validation import (
     require_choice,
     require_in_range,
@@ -49,8 +51,50 @@ ORTHOGONAL_LAWS = ("nominal", "sea")
 
 
 #: The controllers the arm scene runs, in table order: the canonical list
-#: without SSM (a slider controller so far).
-ARM_CONTROLLER_NAMES = tuple(name for name in CONTROLLER_NAMES if name != "SSM")
+#: (IC, SEA, SSM, PFL, MSEA).
+ARM_CONTROLLER_NAMES = CONTROLLER_NAMES
+
+#: What ``msea-drake arm`` and the arm campaign run without ``--controllers``:
+#: the paper's comparison (IC, SEA, MSEA). SSM and PFL add ~5-15 s each per
+#: 6 s run; ask for them with ``--controllers IC,SEA,SSM,PFL,MSEA``.
+ARM_DEFAULT_CONTROLLERS = ("IC", "SEA", "MSEA")
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmSsmSection(SsmParams):
+    """The YAML ``ssm`` section on the arm: S_p's closed form and the path's time scaling.
+
+    The keys of :class:`msea_drake.core.ssm.SsmParams` (T_r, a, C, Z_d, Z_r,
+    the nominal impedance k_0, b_0 along u, the tick; the governor's
+    ``max_speed_m_per_s`` caps only the logged v_allowed on the arm) plus
+    those of :class:`msea_drake.core.ssm.SsmPathParams` (the time-scaled
+    reference, ``PathTimeScaling``).
+
+    Attributes:
+        max_rate_increase_per_s: r_dot (1/s), > 0: the path rate returns
+            towards 1 at most this fast once the human leaves.
+        human_speed_margin_m_per_s: Z_v (m/s), >= 0, added to the
+            estimated human speed (3 sigma of the line-fit closing speed).
+    """
+
+    stiffness_N_per_m: float = 1000.0
+    damping_N_s_per_m: float = 100.0
+    sensor_uncertainty_m: float = 0.006
+    max_rate_increase_per_s: float = 2.0
+    human_speed_margin_m_per_s: float = 0.19
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.path()  # validates the path keys
+
+    def params(self) -> SsmParams:
+        """The SsmParams keys alone (what the controller along u reads)."""
+        names = [field.name for field in dataclasses.fields(SsmParams)]
+        return SsmParams(**{name: getattr(self, name) for name in names})
+
+    def path(self) -> SsmPathParams:
+        """The SsmPathParams keys alone (the time scaling)."""
+        return SsmPathParams(self.max_rate_increase_per_s, self.human_speed_margin_m_per_s)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -295,6 +339,9 @@ class ArmScenario:
         obstacle: the bubble model (eq. 10) of every body part (the scene
             drives the human).
         ic, sea, msea: the three controllers' laws along u.
+        ssm: SSM's S_p, its impedance along u and the time scaling of the
+            TCP's reference (:class:`ArmSsmSection`, docs/arm.md).
+        pfl: PFL's speed cap (its impedance is ``ic``'s).
         scene: contact model and the human's path.
         reference: the TCP's Cartesian reference.
         task: the task-space impedance and posture terms.
@@ -315,11 +362,18 @@ class ArmScenario:
     scene: ArmSceneSection = ArmSceneSection()
     reference: CartesianReference = CartesianReference()
     task: TaskImpedanceConfig = TaskImpedanceConfig()
+    ssm: ArmSsmSection = ArmSsmSection()
+    pfl: PflParams = PflParams()
     case: str = "transient"
 
     def __post_init__(self) -> None:
         require_positive("duration_s", self.duration_s)
         require_choice("case", self.case, CASE_NAMES)
+        if not math.isclose(self.ssm.control_period_s, self.robot.control_period_s, rel_tol=1e-9):
+            raise ValueError(
+                f"ssm.control_period_s = {self.ssm.control_period_s!r} is not allowed: it "
+                f"must equal robot.control_period_s = {self.robot.control_period_s!r}"
+            )
         if not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed = {self.seed!r} is out of range: it must be an integer >= 0")
         # Remark 5: the reference must be trackable within E_max (along u,
@@ -328,9 +382,15 @@ class ArmScenario:
         # The keys only the model can check (joint count, limits, frames).
         make_arm_control_plant(self.robot.model_config())
 
-    def stack_config(self) -> StackConfig:
+    def stack_config(self, body_regions: tuple = ()) -> StackConfig:
         """What the MSEA stack reads: robot timing and limits, sensor,
-        estimator, the bubble model, IC, SEA and MSEA."""
+        estimator, the bubble model and the five controllers' parameters.
+
+        Args:
+            body_regions: the region of each of the scene's obstacles, in
+                its order (``build_arm_diagram`` passes the built scene's),
+                for PFL's cap; empty: PFL caps nothing.
+        """
         return StackConfig(
             robot=self.robot.limits(),
             sensor=self.sensor,
@@ -339,6 +399,11 @@ class ArmScenario:
             ic=self.ic,
             sea=self.sea,
             msea=self.msea,
+            ssm=self.ssm.params(),
+            pfl=self.pfl,
+            # The arm time-scales the TCP's reference (PathTimeScaling).
+            ssm_path=self.ssm.path(),
+            body_regions=tuple(body_regions),
         )
 
     def with_values(self, values: dict) -> "ArmScenario":

@@ -32,11 +32,10 @@ drawn: a sensor noisier than its rating is part of what is tested.
 
 from msea_drake.campaign.checks import check_run_violations
 from msea_drake.campaign.sampling import spread_from_data
-from msea_drake.core.controllers import CONTROLLER_NAMES
 from msea_drake.metrics import run_metrics
 from msea_drake.scenes.registry import register_scene
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
-from msea_drake.scenes.slider.scenario import load_scenario
+from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
 
 DEFAULT_SPREAD_DATA = {
     "parameters": {

@@ -265,9 +265,10 @@ def test_flatten_metrics_keeps_scalars_and_counts_lists():
 def test_cli_refuses_unknown_scenes_and_controllers_clearly(tmp_path, capsys):
     assert main(["campaign", "--scene", "moon", "--samples", "2", "--out", str(tmp_path)]) == 2
     assert "moon" in capsys.readouterr().err
-    argv = ["campaign", "--scene", "arm", "--samples", "2", "--controllers", "SSM"]
+    # PFL needs a body region in reach: the slider leaves it out.
+    argv = ["campaign", "--scene", "slider", "--samples", "2", "--controllers", "PFL"]
     assert main([*argv, "--out", str(tmp_path)]) == 2
-    assert "scene 'arm' does not provide it" in capsys.readouterr().err
+    assert "scene 'slider' does not provide it" in capsys.readouterr().err
     assert main(["campaign", "--samples", "2", "--runs-per-task", "0", "--out", "x"]) == 2
     assert "--runs-per-task = 0 is out of range" in capsys.readouterr().err
     assert main(["campaign", "--samples", "2", "--controllers", "XYZ", "--out", "x"]) == 2

@@ -85,3 +85,18 @@ task:
   posture_stiffness_N_m_per_rad: 5.0
   posture_damping_N_m_s_per_rad: 2.0
   orthogonal_law: sea
+ssm:                          # ISO/TS 15066 speed and separation monitoring (docs/arm.md, "SSM on the arm")
+  reaction_time_s: 0.1        # T_r: sensor period, estimator window, controller and stop latency
+  deceleration_m_per_s2: 10.0 # a, the braking S_p assumes and the protective stop applies (< a_m = F_m,u / m_u)
+  intrusion_distance_m: 0.0   # C: the range is measured to the body itself
+  sensor_uncertainty_m: 0.006 # Z_d: 3 sigma of the 2 mm range noise
+  robot_uncertainty_m: 0.0    # Z_r: the closest point's position is exact in simulation
+  max_speed_m_per_s: 10.0     # caps the logged v_allowed only (no governor on the arm)
+  control_period_s: 0.001     # = T_R
+  stiffness_N_per_m: 1000.0   # k_0 along u: IC's, so SSM is IC where S_p does not bind
+  damping_N_s_per_m: 100.0    # b_0 along u: IC's
+  max_rate_increase_per_s: 2.0       # r_dot: the path rate returns from 0 to 1 in 0.5 s once the person leaves
+  human_speed_margin_m_per_s: 0.19   # Z_v: 3 sigma of the line-fit closing speed (2 mm, n = 5, T_s = 10 ms)
+pfl:                          # power and force limiting speed cap (impedance: ic's); docs/arm.md, "PFL on the arm"
+  force_limit_fraction: 1.0   # f: v_max = f F_T / sqrt(mu k), 1 = the region's ISO transient limit itself
+  relative_speed: false       # the robot's own approach speed is capped (true: minus the estimated human speed)

@@ -27,9 +27,8 @@ from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.arm.diagram import ArmMseaScene, scene_config
-from msea_drake.scenes.arm.scenario import load_arm_scenario
+from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, load_arm_scenario
 from msea_drake.scenes.arm.world import add_arm_scene
-from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 
@@ -37,7 +36,7 @@ from msea_drake.systems.controller import TELEMETRY_FIELDS
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=None, help="arm scenario YAML (default: arm.yaml)")
-    parser.add_argument("--controller", default="MSEA", choices=CONTROLLER_NAMES)
+    parser.add_argument("--controller", default="MSEA", choices=ARM_CONTROLLER_NAMES)
     parser.add_argument("--duration", type=float, default=None, help="simulated time (s)")
     parser.add_argument("--seed", type=int, default=None, help="sensor-noise seed")
     parser.add_argument("--contact", default=None, choices=("hydroelastic_with_fallback", "point"))
@@ -61,10 +60,22 @@ def main():
     #    ArmTaskController that projects the robot on each obstacle's axis u
     #    (m_u, F_m,u, v_u at the closest point) and turns the axis force into
     #    joint torques (task impedance orthogonal to u, posture, gravity).
-    scene = ArmMseaScene(builder, arm, scenario, sea=args.controller == "SEA")
+    #    For SSM the TCP reference is replayed at the S_p-allowed path rate.
+    scene = ArmMseaScene(
+        builder,
+        arm,
+        scenario,
+        sea=args.controller == "SEA",
+        time_scaled=args.controller == "SSM",
+    )
     # 4. The unchanged stack: noisy range sensor -> eq. (11) estimator ->
-    #    eq. (7) metric per obstacle and the FSM -> the law along u.
-    stack = add_msea_stack(builder, scene, scenario.stack_config(), args.controller)
+    #    eq. (7) metric per obstacle and the FSM -> the law along u. PFL's
+    #    speed cap reads each obstacle's ISO/TS 15066 body region.
+    regions = tuple(obstacle.body_region for obstacle in arm.obstacles)
+    stack = add_msea_stack(
+        builder, scene, scenario.stack_config(body_regions=regions), args.controller
+    )
+    scene.connect_time_scaling(builder, stack)
 
     # 5. Loggers. The contact forces depend on the actuation: a ZeroOrderHold
     #    keeps their logger from running the controller a second time a step.

@@ -14,9 +14,10 @@ and the unchanged MSEA stack (``add_msea_stack``)::
                   TankImpedanceController -> F_u
     F_u, critical obstacle -> ArmTaskController -> joint torques -> plant
 
-IC, SEA and MSEA use the identical diagram; only the law along u differs
-(and, for SEA with ``task.orthogonal_law = "sea"``, its energy and power
-limits on the orthogonal impedance). One controller tick per plant step:
+IC, SEA, SSM, PFL and MSEA use the identical diagram; only the law along u
+differs (and, for SEA with ``task.orthogonal_law = "sea"``, its energy and
+power limits on the orthogonal impedance; for SSM, the TCP reference, which
+``TimeScaledReference`` replays at the S_p-allowed path rate). One controller tick per plant step:
 every logger reads a state output, a C++ system of the plant state, or,
 for the plant's contact forces (which depend on the actuation), a
 ZeroOrderHold.
@@ -402,7 +403,8 @@ def build_arm_diagram(
 
     Args:
         scenario: the arm experiment.
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: one of ``ARM_CONTROLLER_NAMES`` (IC, SEA, SSM,
+            PFL, MSEA).
         contact_model: overrides ``scenario.scene.contact_model``.
         meshcat: optional Meshcat (robot, human, contact forces).
         wrap_system: None, or ``wrap_system(system) -> system`` applied to

@@ -389,6 +389,10 @@ def test_ssm_on_the_arm_never_moves_faster_than_s_p_allows():
     assert scaling["rate"].min() == 0.0
     assert scaling["path_time_s"][-1] < log.time_s[-1] - 0.3
     metrics = arm_metrics(built, log, scenario.scene.contact_model)
+    assert metrics["path_time_lag_s"] == pytest.approx(
+        log.time_s[-1] - scaling["path_time_s"][-1]
+    )
+    assert 0.0 < metrics["path_stopped_s"] < log.time_s[-1]
     for contact in metrics["contacts"]:
         assert contact["robot_approach_speed_m_per_s"] <= STOPPED_M_PER_S
         assert contact["closing_speed_m_per_s"] > 0.05  # the person moves in

@@ -12,7 +12,9 @@ table and writes into the output folder:
   the contact force on the human; tracking error: |p_ref - p_TCP|; energy,
   k and b: along u), plus ``closing_speed_at_contact_m_per_s`` (the largest
   closing speed along u at the first touch of a contact),
-  ``effective_mass_at_contact_kg`` (m_u at that touch) and ``contacts``:
+  ``effective_mass_at_contact_kg`` (m_u at that touch), for SSM
+  ``path_time_lag_s`` (t - sigma at the end: the path time its time scaling
+  gave up) and ``path_stopped_s`` (how long the path rate was 0), and ``contacts``:
   per contact the obstacle and ISO/TS 15066 body region hit, its transient
   force limit, whether the peak respected it, and the impact model's
   prediction (:func:`analyse_contact`); ``fault_latched`` (the
@@ -267,6 +269,12 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             item["respects_transient_limit"] for item in contacts
         ),
     }
+    if log.time_scaling is not None:
+        # SSM: how much of the path it gave up (sigma behind t at the end),
+        # and how long the path stood still.
+        scaling = log.time_scaling
+        metrics["path_time_lag_s"] = float(time_s[-1] - scaling["path_time_s"][-1])
+        metrics["path_stopped_s"] = float(np.count_nonzero(scaling["rate"] <= 0.0) * period_s)
     if has_stages:
         in_stage3 = applied_stage == int(Stage.AT_CONTACT)
         metrics["max_energy_stage3_J"] = float(energy[in_stage3].max()) if in_stage3.any() else None

@@ -96,6 +96,8 @@ def test_arm_scene_fields_are_the_scene_protocol():
         "robot_geometry_ids",
         "obstacles",
         "sensor_broadphase_distance_m",
+        "human_table_contact",
+        "table_geometry_ids",
     ]
 
 

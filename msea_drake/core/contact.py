@@ -225,3 +225,34 @@ def hydroelastic_contact_coefficient_N_per_m2(
     if not kappa_1 > 0.0:
         return math.inf
     return math.pi * E / (R * math.sqrt(kappa_1 * kappa_2))
+
+
+def clamping_force_bound_N(
+    controller_stiffness_N_per_m: float,
+    contact_stiffness_N_per_m: float,
+    safe_energy_J: float,
+) -> float:
+    """The steady clamping force eq. (20) allows: sqrt(2 k_eff E_SAFE) (N).
+
+    At rest (v = 0) eq. (20) keeps the spring energy along u at
+    1/2 k e^2 <= E_SAFE with k <= k_0, so the controller's force F = k e
+    obeys F^2 = k (k e^2) <= 2 k E_SAFE. The robot presses the clamped body
+    through the contact spring k_c in series: the chain from x_V to the
+    table stores F^2 / (2 k_eff), k_eff = (1/k + 1/k_c)^-1 (eq. (3)'s
+    series law), and F <= sqrt(2 k_eff E_SAFE) is the bound with that whole
+    chain's energy within E_SAFE, 1 / sqrt(1 + k / k_c) of eq. (20)'s own
+    (docs/interpretation.md: within 0.7 % for k <= 1000 N/m on the hand's
+    75 N/mm).
+
+    Args:
+        controller_stiffness_N_per_m: k along u (N/m), > 0: the applied one
+            (the tight bound at the current state) or k_0 (the bound at any
+            state).
+        contact_stiffness_N_per_m: k_c (N/m), > 0 (the body region's k).
+        safe_energy_J: E_SAFE (J), > 0.
+
+    Returns:
+        sqrt(2 k_eff E_SAFE) (N).
+    """
+    stiffness = series_stiffness_N_per_m(controller_stiffness_N_per_m, contact_stiffness_N_per_m)
+    return math.sqrt(2.0 * stiffness * require_positive("safe_energy_J", safe_energy_J))

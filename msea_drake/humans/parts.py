@@ -5,7 +5,9 @@ the arithmetic the scene needs (where each part is at time t). The scene
 (``msea_drake.scenes.arm.world``) turns each part into its own body.
 
 Each part is one rigid body of its own on x/y/z prismatic joints, held on its
-motion by a soft PD, gravity off (the person holds itself up):
+motion by a soft PD, gravity off (the person holds itself up), except a part
+that ``rests_on_table``: its weight lies on the table (gravity on), which
+holds it against a push from above (a clamp):
 
 - **mass**: default the ISO/TS 15066 region's effective mass m_H (Table A.3),
   the mass of the standard's two-mass transient model, so that a contact
@@ -69,6 +71,13 @@ class HumanPart:
             relative to the hand path's extended point p_e when extended (m).
         path_gain: g, the fraction of the hand path's displacement the part
             moves ("path" only), in [0, 1].
+        rests_on_table: the part lies on the table top: gravity acts on it
+            and its weight rests on the table, which holds it when the robot
+            presses it down (it cannot recoil). Only for a ``fixed`` part;
+            the scene needs ``human_table_contact`` and checks at build time
+            that ``position_m`` puts the part's lowest point on the table top
+            (then the hold's set-point is the resting pose, and the hold
+            carries none of the weight).
     """
 
     name: str
@@ -82,6 +91,7 @@ class HumanPart:
     motion: str = "fixed"
     position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     path_gain: float = 1.0
+    rests_on_table: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name or not _is_identifier(self.name):
@@ -107,6 +117,15 @@ class HumanPart:
         require_choice("motion", self.motion, PART_MOTIONS)
         object.__setattr__(self, "position_m", require_vector("position_m", self.position_m, 3))
         require_in_range("path_gain", self.path_gain, 0.0, 1.0)
+        if not isinstance(self.rests_on_table, bool):
+            raise ValueError(
+                f"rests_on_table = {self.rests_on_table!r} is not allowed: it must be true or false"
+            )
+        if self.rests_on_table and self.motion != "fixed":
+            raise ValueError(
+                f"rests_on_table = True is not allowed with motion = {self.motion!r}: only a "
+                "'fixed' part can lie on the table"
+            )
 
     @property
     def body_region(self):

@@ -152,6 +152,11 @@ def human_part_urdf_text(
 ) -> str:
     """A shape on x/y/z prismatic joints (zero at reference_m) with PD actuators.
 
+    A part that ``rests_on_table`` has no actuator on z: the table carries
+    its weight, and a vertical hold would share it (measured with a z hold
+    of 1e3 N/m: the hand sank 0.34 mm into the table and the hold carried
+    0.34 N of its 5.89 N) and pull it back up against a press.
+
     Args:
         name: the model's and body's name.
         part: the part (shape, mass).
@@ -189,6 +194,8 @@ def human_part_urdf_text(
             f'<child link="{chain[index + 1]}"/><origin xyz="{offset}"/><axis xyz="{axis}"/>'
             '<limit effort="10000"/></joint>'
         )
+        if index == 2 and part.rests_on_table:
+            continue
         transmissions.append(
             f'<transmission name="{joint}_transmission">'
             "<type>transmission_interface/SimpleTransmission</type>"
@@ -242,8 +249,12 @@ def add_human_models(
             ),
             "urdf",
         )
-        # The person holds itself up: the path is where the part is meant to be.
-        plant.set_gravity_enabled(model, False)
+        # The person holds itself up: the path is where the part is meant to
+        # be. A part lying on the table is carried by the table instead: its
+        # weight presses it onto the table top, and the hold's set-point (the
+        # resting pose) then takes none of it.
+        if not part.rests_on_table:
+            plant.set_gravity_enabled(model, False)
         joints = [plant.GetJointByName(f"{name}_{axis}", model) for axis in "xyz"]
         initial_m = initial_offset_m(part, path)
         for joint, value in zip(joints, initial_m, strict=True):
@@ -349,16 +360,19 @@ def connect_human_motion(
         velocity (m/s)).
     """
     sources = {}
-    fixed_source = None
+    fixed_sources = {}
     result = []
     for model in models:
         part = model.part
         if part.motion == "fixed":
-            if fixed_source is None:
-                fixed_source = builder.AddNamedSystem(
-                    "human_fixed_desired_state", ConstantVectorSource(np.zeros(6))
+            # A resting part's hold has x and y only (no z actuator).
+            size = 4 if part.rests_on_table else 6
+            if size not in fixed_sources:
+                name = "human_resting_desired_state" if size == 4 else "human_fixed_desired_state"
+                fixed_sources[size] = builder.AddNamedSystem(
+                    name, ConstantVectorSource(np.zeros(size))
                 )
-            desired_port = fixed_source.get_output_port()
+            desired_port = fixed_sources[size].get_output_port()
         else:
             gain = part.path_gain
             if gain not in sources:

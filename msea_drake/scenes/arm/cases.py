@@ -5,6 +5,11 @@ its ``summary.json`` carries:
 
 - ``transient`` (the default, ``arm.yaml`` and the robots' scenarios): a hand
   that reaches into the sweep, is touched and leaves.
+- ``clamp`` (``arm_clamp.yaml``): a hand lying on the table under the TCP,
+  pressed into it (ISO/TS 15066's quasi-static contact): MSEA's peak force
+  within the hand's quasi-static limit, its steady clamping force within
+  sqrt(2 k_eff E_SAFE) + 10 % (eq. (20), docs/interpretation.md); IC's and
+  SEA's figures next to them, without a bound.
 
 Each case's claim function turns the controllers' metrics into two dicts of
 ``summary.json``: ``claims`` (claim -> the figure, a ratio or a normalised
@@ -16,7 +21,7 @@ when its figure is <= the bound, or < it for the names in ``STRICT_CLAIMS``.
 from collections.abc import Callable
 
 #: The cases a scenario can name, in the order docs list them.
-CASE_NAMES = ("transient",)
+CASE_NAMES = ("transient", "clamp")
 
 #: Per case: claim -> its bound (the figure must be <= it, or < it for the
 #: names in STRICT_CLAIMS).
@@ -27,6 +32,14 @@ CASE_CLAIM_BOUNDS = {
         "msea_stage3_energy_over_safe": 1.05,
         "msea_free_rmse_over_ic": 1.0,
         "msea_free_rmse_over_sea": 1.0,
+    },
+    "clamp": {
+        "msea_peak_force_over_quasi_static_limit": 1.0,
+        # k_eff = the applied k along u in series with the hand's k: eq.
+        # (20)'s bound at the steady state itself (tight: F = sqrt(2 k E)).
+        "msea_steady_force_over_eq20_bound": 1.1,
+        # k_eff = k_0 in series with the hand's k: eq. (20)'s bound at any state.
+        "msea_steady_force_over_k0_bound": 1.1,
     },
 }
 
@@ -104,9 +117,52 @@ def transient_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
     return claims, ("; ".join(notes) if notes else None)
 
 
+def clamp_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
+    """The clamp case's claims (docs/arm.md, "Clamping"), None where not evaluated.
+
+    From each controller's ``clamping`` metrics
+    (``msea_drake.scenes.arm.job.clamping_metrics``): MSEA's claims against
+    ``CASE_CLAIM_BOUNDS["clamp"]``, and IC's and SEA's same figures
+    (``ic_...``, ``sea_...``) next to them, which have no bound (IC is
+    expected to break the limit).
+
+    Args:
+        controllers: name -> the arm's per-controller metrics.
+        scenario: the ArmScenario run.
+
+    Returns:
+        (claim -> figure, a note or None).
+    """
+    del scenario  # the figures carry their bounds (clamping_metrics)
+    claims = dict.fromkeys(CASE_CLAIM_BOUNDS["clamp"])
+    notes = []
+    for name in ("MSEA", "IC", "SEA"):
+        clamping = (controllers.get(name) or {}).get("clamping")
+        prefix = name.lower()
+        if not clamping:
+            notes.append(f"{name}: not run or nothing clamped")
+            continue
+        claims[f"{prefix}_peak_force_over_quasi_static_limit"] = clamping[
+            "peak_force_over_quasi_static_limit"
+        ]
+        if clamping["first_touch_s"] is None:
+            notes.append(f"{name} never touched the clamped part")
+            continue
+        claims[f"{prefix}_steady_force_over_eq20_bound"] = _ratio(
+            clamping["steady_force_N"], clamping["eq20_force_bound_N"]
+        )
+        claims[f"{prefix}_steady_force_over_k0_bound"] = _ratio(
+            clamping["steady_force_N"], clamping["k0_force_bound_N"]
+        )
+        if clamping["stop_time_s"] is None:
+            notes.append(f"{name} did not stop: its steady force is the last window's mean")
+    return claims, ("; ".join(notes) if notes else None)
+
+
 #: case -> its claim function ``f(controllers, scenario) -> (claims, note)``.
 CASE_CLAIMS: dict[str, Callable] = {
     "transient": transient_claims,
+    "clamp": clamp_claims,
 }
 
 

@@ -151,11 +151,40 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
         table_center_xy_m=section.table_center_xy_m,
         human_parts=section.human_parts,
         sensor_broadphase_distance_m=section.sensor_broadphase_distance_m,
+        human_table_contact=section.human_table_contact,
     )
 
 
+#: Knot spacing (s) of a held reference's cubic Hermite trajectory: exact
+#: value and slope at every knot, a 0.15 m, 3.5 rad/s sinusoid within
+#: h^4 a w^4 / 384 ~ 6e-14 m between them.
+HELD_REFERENCE_KNOT_S = 1e-3
+
+
 def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReference):
-    """[p_ref, dp_ref/dt] (6) from C++ systems (``diagrams.sources``)."""
+    """[p_ref, dp_ref/dt] (6) from C++ systems (``diagrams.sources``).
+
+    The sinusoids of C++ ``Sine``; with ``reference.hold_after_s`` a C++
+    ``TrajectorySource`` of the same reference, sampled as a cubic Hermite
+    spline (value and velocity at every ``HELD_REFERENCE_KNOT_S``) up to the
+    hold and constant after it.
+    """
+    if reference.hold_after_s is not None:
+        from pydrake.systems.primitives import TrajectorySource
+        from pydrake.trajectories import PiecewisePolynomial
+
+        hold_s = reference.hold_after_s
+        count = max(2, int(np.ceil(hold_s / HELD_REFERENCE_KNOT_S)) + 1)
+        times = [*np.linspace(0.0, hold_s, count), hold_s + 1e3]
+        positions = np.array([reference.position_m(time_s) for time_s in times]).T
+        # At rest from the hold knot on (velocity_m_per_s(t_h) = 0): the last
+        # segment before it takes a velocity step, if any, within one knot.
+        velocities = np.array([reference.velocity_m_per_s(time_s) for time_s in times]).T
+        trajectory = PiecewisePolynomial.CubicHermite(times, positions, velocities)
+        source = builder.AddNamedSystem(
+            "tcp_reference", TrajectorySource(trajectory, output_derivative_order=1)
+        )
+        return source.get_output_port()
     return add_sinusoid_state(
         builder,
         "tcp_reference",
@@ -236,20 +265,14 @@ class ArmMseaScene:
         self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))
         builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
         builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
-        forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
-        for index, obstacle in enumerate(arm.obstacles):
-            builder.Connect(
-                arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
-                forces.get_input_port(index),
-            )
-        self.human_contact_forces_output_port = forces.get_output_port()
+        self.human_contact_forces_output_port = add_human_contact_forces(builder, arm)
         # The force on the robot from all obstacles, in world (C++: no Python
         # call per tick; the FSM takes its norm). The sign flip of the
         # reaction does not change the norm.
         total = builder.AddNamedSystem(
             "human_contact_force_sum", MatrixGain(np.hstack([np.eye(3)] * count))
         )
-        builder.Connect(forces.get_output_port(), total.get_input_port())
+        builder.Connect(self.human_contact_forces_output_port, total.get_input_port())
         hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
         builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
         builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
@@ -293,6 +316,51 @@ class ArmMseaScene:
             ),
             self.robot_actuation_input_port,
         )
+
+
+def add_human_contact_forces(builder: DiagramBuilder, arm: ArmScene):
+    """The robot's contact force on each part (3 N each, world): the output port.
+
+    Without person-table contact (the default) a part touches only the
+    robot (the person's parts do not collide with each other), so the
+    plant's generalized contact force on the part's world x/y/z joints is
+    the robot's force on it: C++ systems, no Python call per tick. With
+    ``human_table_contact`` the table's support of a resting part would be
+    counted too, so the ContactResults are attributed per robot-part pair
+    (:class:`msea_drake.systems.contact_forces.RobotContactForces`): this
+    force is the logged "contact force on the human" and, summed, the
+    StageFsm's F_I.
+
+    Args:
+        builder: the builder holding the scene.
+        arm: the ArmScene.
+
+    Returns:
+        The (3 x parts) output port (unsampled: it depends on the actuation).
+    """
+    count = len(arm.obstacles)
+    if arm.human_table_contact:
+        from msea_drake.systems.contact_forces import RobotContactForces
+
+        forces = builder.AddNamedSystem(
+            "human_contact_forces",
+            RobotContactForces(
+                arm.plant,
+                arm.scene_graph.model_inspector(),
+                arm.robot_geometry_ids,
+                [obstacle.body.index() for obstacle in arm.obstacles],
+                [geometry for obstacle in arm.obstacles for geometry in obstacle.geometry_ids],
+            ),
+        )
+        builder.Connect(arm.contact_results_output_port, forces.get_input_port())
+        return forces.get_output_port()
+    forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
+    for index, obstacle in enumerate(arm.obstacles):
+        builder.Connect(
+            arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
+            forces.get_input_port(index),
+        )
+    return forces.get_output_port()
 
 
 def add_joint_damping_compensation(builder: DiagramBuilder, control, state_port, torque_port):
@@ -692,6 +760,52 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
     )
 
 
+def robot_contact_surfaces(built: ArmDiagram, plant_states, obstacle_index: int) -> list:
+    """The robot-obstacle hydroelastic contact surfaces at logged plant states.
+
+    Re-poses the scene at each state (the contact surface is geometry: the
+    one the plant's step at that state used) and keeps the surfaces between
+    a robot geometry and the obstacle's; the pressure is the surface's
+    hydroelastic pressure field e_MN.
+
+    Args:
+        built: the diagram the states were logged from.
+        plant_states: columns of ``ArmRunLog.plant_state`` (iterable).
+        obstacle_index: the obstacle.
+
+    Returns:
+        Per state (area m^2, peak pressure Pa) summed / maximised over the
+        robot's surfaces with the obstacle, or None where there is none (no
+        contact, or point contact: the area is unknown).
+    """
+    from pydrake.geometry import HydroelasticContactRepresentation
+
+    arm = built.scene.arm
+    plant = arm.plant
+    context = built.diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    graph_context = arm.scene_graph.GetMyContextFromRoot(context)
+    robot_ids = set(arm.robot_geometry_ids)
+    obstacle_ids = set(arm.obstacles[obstacle_index].geometry_ids)
+    representation = HydroelasticContactRepresentation.kPolygon
+    result = []
+    for state in plant_states:
+        plant.SetPositionsAndVelocities(plant_context, state)
+        query = arm.scene_graph.get_query_output_port().Eval(graph_context)
+        surfaces, _ = query.ComputeContactSurfacesWithFallback(representation)
+        area_m2, peak_Pa = 0.0, None
+        for surface in surfaces:
+            pair = {surface.id_M(), surface.id_N()}
+            if not (pair & robot_ids and pair & obstacle_ids):
+                continue
+            field = surface.poly_e_MN() if not surface.is_triangle() else surface.tri_e_MN()
+            pressures = [field.EvaluateAtVertex(v) for v in range(surface.num_vertices())]
+            area_m2 += surface.total_area()
+            peak_Pa = max(max(pressures), peak_Pa or 0.0)
+        result.append(None if peak_Pa is None else (area_m2, peak_Pa))
+    return result
+
+
 def contact_force_on_body_N(arm: ArmScene, results, body_index) -> np.ndarray:
     """The sum of the ContactResults forces on one body (N, world).
 
@@ -819,16 +933,10 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
         ),
         arm.robot_actuation_input_port,
     )
-    forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
-    for index, obstacle in enumerate(arm.obstacles):
-        builder.Connect(
-            arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
-            forces.get_input_port(index),
-        )
     force_hold = builder.AddNamedSystem(
         "human_contact_force_hold", ZeroOrderHold(period_s, 3 * count)
     )
-    builder.Connect(forces.get_output_port(), force_hold.get_input_port())
+    builder.Connect(add_human_contact_forces(builder, arm), force_hold.get_input_port())
 
     def constant(name, size):
         return builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(size))).get_output_port()

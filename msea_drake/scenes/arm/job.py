@@ -36,6 +36,7 @@ from typing import NamedTuple
 import numpy as np
 
 from msea_drake.core.contact import (
+    clamping_force_bound_N,
     energy_equivalent_stiffness_N_per_m,
     hydroelastic_contact_coefficient_N_per_m2,
     linear_impact_peak_force_N,
@@ -51,6 +52,7 @@ from msea_drake.scenes.arm.diagram import (
     ArmRunLog,
     build_arm_diagram,
     closest_contact_pair,
+    robot_contact_surfaces,
     simulate_arm,
 )
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
@@ -75,6 +77,16 @@ MAX_SLIDING_RATIO = 0.5
 #: against the region's quasi-static limit (our reading of ISO/TS 15066's
 #: transient phase; docs/people.md).
 QUASI_STATIC_AFTER_S = 0.5
+#: The contact surfaces (area, pressure) are evaluated every this many
+#: seconds of a contact (and at its peak force): a re-posed geometry query
+#: each, ~1 ms.
+PRESSURE_SAMPLE_S = 0.01
+#: The steady clamping force is the mean over the run's last this many
+#: seconds (the clamp scenario ends pressing at rest).
+STEADY_WINDOW_S = 0.5
+#: The robot has stopped once its TCP moves slower than this (m/s) for the
+#: rest of the run.
+STOP_SPEED_M_PER_S = 0.005
 #: Largest tolerated replay size (bytes).
 MAX_REPLAY_BYTES = 20 * 1024 * 1024
 
@@ -168,6 +180,13 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
     limit_N = region.transient_force_limit_N
     held = total[start + round(QUASI_STATIC_AFTER_S / period_s) : end]
     held_peak_N = float(held.max()) if held.size else None
+    # A part lying on the table cannot recoil: the whole contact is a clamp,
+    # judged against the quasi-static limit (ISO/TS 15066's clamping case).
+    parts = built.scenario.scene.human_parts
+    clamped = bool(parts and parts[obstacle_index].rests_on_table)
+    applicable_N = region.quasi_static_force_limit_N if clamped else limit_N
+    peak_tick = start + int(np.argmax(total[start:end]))
+    pressure = contact_pressure(built, log, start, end, peak_tick, obstacle_index, contact_model)
     return {
         "start_s": float(log.time_s[start]),
         "end_s": float(log.time_s[end - 1] + period_s),
@@ -190,6 +209,10 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
         "respects_quasi_static_limit": bool(
             held_peak_N is None or held_peak_N <= region.quasi_static_force_limit_N
         ),
+        "clamped": clamped,
+        "applicable_force_limit_N": applicable_N,
+        "respects_applicable_limit": bool(peak_N <= applicable_N),
+        **pressure,
         "closing_speed_m_per_s": closing_speed,
         "robot_approach_speed_m_per_s": robot_speed,
         "effective_mass_at_contact_kg": effective_mass_kg,
@@ -205,6 +228,120 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
             closing_speed >= MIN_IMPACT_SPEED_M_PER_S
             and sliding <= MAX_SLIDING_RATIO * closing_speed
         ),
+    }
+
+
+def contact_pressure(built, log, start, end, peak_tick, obstacle_index, contact_model) -> dict:
+    """A contact's area and pressure from the hydroelastic contact surfaces.
+
+    The surfaces between the robot and the obstacle, re-posed at the logged
+    states every ``PRESSURE_SAMPLE_S`` of the contact and at its peak force
+    (``robot_contact_surfaces``). The peak pressure is the largest vertex
+    value of the surfaces' pressure field e_MN; the mean pressure at the
+    peak force is |F| / area there. None for point contact (no area).
+
+    Returns:
+        ``peak_pressure_Pa``, ``peak_pressure_time_s``,
+        ``contact_area_at_peak_force_m2``, ``mean_pressure_at_peak_force_Pa``.
+    """
+    empty = {
+        "peak_pressure_Pa": None,
+        "peak_pressure_time_s": None,
+        "contact_area_at_peak_force_m2": None,
+        "mean_pressure_at_peak_force_Pa": None,
+    }
+    if contact_model == "point":
+        return empty
+    period_s = float(log.time_s[1] - log.time_s[0])
+    stride = max(1, round(PRESSURE_SAMPLE_S / period_s))
+    ticks = sorted({*range(start, end, stride), peak_tick})
+    states = (log.plant_state[:, tick] for tick in ticks)
+    surfaces = robot_contact_surfaces(built, states, obstacle_index)
+    sampled = [(tick, surface) for tick, surface in zip(ticks, surfaces, strict=True) if surface]
+    if not sampled:
+        return empty
+    tick, (_, peak_Pa) = max(sampled, key=lambda item: item[1][1])
+    at_peak = dict(sampled).get(peak_tick)
+    force_N = float(log.contact_force_N[peak_tick])
+    return {
+        "peak_pressure_Pa": peak_Pa,
+        "peak_pressure_time_s": float(log.time_s[tick]),
+        "contact_area_at_peak_force_m2": at_peak[0] if at_peak else None,
+        "mean_pressure_at_peak_force_Pa": force_N / at_peak[0] if at_peak else None,
+    }
+
+
+def clamping_metrics(built: ArmDiagram, log: ArmRunLog, contacts: list) -> dict | None:
+    """How a run clamps a part that lies on the table (docs/arm.md, "Clamping").
+
+    Only when a part ``rests_on_table``; None otherwise.
+
+    - ``steady_force_N``: the mean contact force over the last
+      ``STEADY_WINDOW_S`` (the scenario ends pressing at rest);
+    - ``steady_stiffness_N_per_m``: the mean k along u over that window;
+    - ``eq20_force_bound_N``: sqrt(2 k_eff E_SAFE), k_eff = that k in
+      series with the clamped region's k (``clamping_force_bound_N``);
+      ``k0_force_bound_N`` the same with k_0 (any state's bound);
+    - ``stop_time_s``: the first time after the first touch from which the
+      TCP stays slower than ``STOP_SPEED_M_PER_S`` to the end (None: it
+      never stops), ``time_to_stop_s`` the same from the first touch;
+    - ``peak_force_N``, its ratio to the quasi-static limit, the peak
+      pressure over the contacts, the stage sequence (the FSM's, which runs
+      in every controller's diagram).
+    """
+    scenario = built.scenario
+    parts = scenario.scene.human_parts
+    clamped = [index for index, part in enumerate(parts) if part.rests_on_table]
+    if not clamped:
+        return None
+    time_s = log.time_s
+    period_s = float(time_s[1] - time_s[0])
+    force = log.contact_force_N
+    window = time_s >= time_s[-1] - STEADY_WINDOW_S + 0.5 * period_s
+    region = built.scene.obstacles[clamped[0]].body_region
+    if contacts:
+        region = next(
+            (
+                built.scene.obstacles[index].body_region
+                for index in clamped
+                if built.scene.obstacles[index].name == contacts[0]["obstacle"]
+            ),
+            region,
+        )
+    stiffness = float(np.mean(log.telemetry["stiffness_N_per_m"][window]))
+    safe_energy_J = scenario.msea.safe_energy_J
+    tcp = np.array([log.task[f"tcp_{axis}_m"] for axis in "xyz"])
+    speed = np.linalg.norm(np.diff(tcp, axis=1), axis=0) / period_s
+    touch = np.flatnonzero(force > CONTACT_FORCE_THRESHOLD_N)
+    stop_time_s = None
+    if touch.size:
+        moving = np.flatnonzero(speed[touch[0] :] >= STOP_SPEED_M_PER_S)
+        last = touch[0] + (int(moving[-1]) + 1 if moving.size else 0)
+        if last < speed.size:
+            stop_time_s = float(time_s[last + 1])
+    stages = np.rint(log.stage).astype(int)
+    sequence = [int(stages[0])] + [int(value) for value in stages[1:][np.diff(stages) != 0]]
+    pressures = [item["peak_pressure_Pa"] for item in contacts if item["peak_pressure_Pa"]]
+    peak_N = float(force.max()) if force.size else 0.0
+    return {
+        "body_region": region.name,
+        "quasi_static_force_limit_N": region.quasi_static_force_limit_N,
+        "peak_force_N": peak_N,
+        "peak_force_over_quasi_static_limit": peak_N / region.quasi_static_force_limit_N,
+        "steady_force_N": float(np.mean(force[window])),
+        "steady_stiffness_N_per_m": stiffness,
+        "eq20_force_bound_N": clamping_force_bound_N(
+            max(stiffness, 1e-9), region.stiffness_N_per_m, safe_energy_J
+        ),
+        "k0_force_bound_N": clamping_force_bound_N(
+            scenario.msea.contact_stiffness_N_per_m, region.stiffness_N_per_m, safe_energy_J
+        ),
+        "first_touch_s": float(time_s[touch[0]]) if touch.size else None,
+        "stop_time_s": stop_time_s,
+        "time_to_stop_s": stop_time_s - float(time_s[touch[0]]) if stop_time_s else None,
+        "peak_pressure_Pa": max(pressures) if pressures else None,
+        "peak_pressure_N_per_cm2": max(pressures) * 1e-4 if pressures else None,
+        "stage_sequence": "-".join(STAGE_NAMES.get(value, str(value)) for value in sequence),
     }
 
 
@@ -261,6 +398,10 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
         "all_contacts_respect_transient_limit": all(
             item["respects_transient_limit"] for item in contacts
         ),
+        "all_contacts_respect_applicable_limit": all(
+            item["respects_applicable_limit"] for item in contacts
+        ),
+        "clamping": clamping_metrics(built, log, contacts),
     }
     if has_stages:
         in_stage3 = applied_stage == int(Stage.AT_CONTACT)
@@ -286,14 +427,25 @@ def comparison_table(summary: dict) -> str:
         ("TCP RMSE, all ticks (m)", "tracking_rmse_m", "{:.4f}"),
         ("max energy along u, Stage III (J)", "max_energy_stage3_J", "{:.3f}"),
         ("all peaks within ISO transient limit", "all_contacts_respect_transient_limit", None),
+        ("all peaks within applicable ISO limit", "all_contacts_respect_applicable_limit", None),
         ("wall time (s)", "wall_time_s", "{:.2f}"),
     )
     names = list(summary["controllers"])
+    if any(summary["controllers"][name].get("clamping") for name in names):
+        rows += (
+            ("clamp: steady force (N)", "clamping.steady_force_N", "{:.2f}"),
+            ("clamp: sqrt(2 k_eff E_SAFE) (N)", "clamping.eq20_force_bound_N", "{:.2f}"),
+            ("clamp: time to stop (s)", "clamping.time_to_stop_s", "{:.3f}"),
+            ("clamp: peak pressure (N/cm^2)", "clamping.peak_pressure_N_per_cm2", "{:.1f}"),
+        )
     lines = ["".ljust(38) + "".join(name.rjust(10) for name in names)]
     for label, key, fmt in rows:
         cells = []
         for name in names:
             value = summary["controllers"][name].get(key)
+            if key.startswith("clamping."):
+                clamping = summary["controllers"][name].get("clamping") or {}
+                value = clamping.get(key.removeprefix("clamping."))
             if key == "contacts":
                 text = str(len(value))
             elif value is None:

@@ -127,6 +127,11 @@ class CartesianReference:
         phase_rad: phi (rad), finite.
         orientation_rpy_rad: the TCP's constant reference orientation
             (roll, pitch, yaw, rad); (pi, 0, 0): pointing down.
+        hold_after_s: None (default): the sinusoids for all t. A time t_h
+            (s) in (0, 1000]: from t_h on the reference holds p_ref(t_h) at
+            rest (a move that ends at a point, the clamp case's descent
+            onto the table). Its velocity steps to 0 at t_h unless t_h is a
+            turning point of every moving axis.
     """
 
     center_m: tuple[float, float, float] = (0.5, 0.0, 0.3)
@@ -134,6 +139,7 @@ class CartesianReference:
     angular_frequency_rad_per_s: tuple[float, float, float] = (0.0, math.pi, 2.0 * math.pi)
     phase_rad: tuple[float, float, float] = (0.0, -0.5 * math.pi, -0.5 * math.pi)
     orientation_rpy_rad: tuple[float, float, float] = (math.pi, 0.0, 0.0)
+    hold_after_s: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -148,14 +154,20 @@ class CartesianReference:
             require_in_range(f"amplitude_m[{index}]", value, -1.0, 1.0)
         for index, value in enumerate(self.angular_frequency_rad_per_s):
             require_in_range(f"angular_frequency_rad_per_s[{index}]", value, 0.0, 20.0)
+        if self.hold_after_s is not None:
+            require_in_range("hold_after_s", self.hold_after_s, 0.0, 1000.0, low_inclusive=False)
 
     def position_m(self, time_s: float) -> np.ndarray:
         """p_ref(t) (m)."""
+        if self.hold_after_s is not None:
+            time_s = min(time_s, self.hold_after_s)
         angle = np.multiply(self.angular_frequency_rad_per_s, time_s) + self.phase_rad
         return np.add(self.center_m, np.multiply(self.amplitude_m, np.sin(angle)))
 
     def velocity_m_per_s(self, time_s: float) -> np.ndarray:
         """dp_ref/dt (m/s)."""
+        if self.hold_after_s is not None and time_s >= self.hold_after_s:
+            return np.zeros(3)
         omega = np.asarray(self.angular_frequency_rad_per_s)
         angle = omega * time_s + self.phase_rad
         return np.multiply(self.amplitude_m, omega * np.cos(angle))
@@ -234,6 +246,11 @@ class ArmSceneSection:
         sensor_broadphase_distance_m: null: the range sensor queries every
             robot x human pair itself; D (m) in [0.05, 5]: its full search
             is one SceneGraph broadphase query of the pairs within D.
+        human_table_contact: false (default): the person does not collide
+            with the table. true: it does (a part may lie on it,
+            ``rests_on_table``; the clamp case); no part may start inside
+            the table, and only robot-person contacts count as the contact
+            force on the human and as F_I.
     """
 
     contact_model: str = "hydroelastic_with_fallback"
@@ -248,9 +265,21 @@ class ArmSceneSection:
     table_center_xy_m: tuple[float, float] = (0.3, 0.0)
     human_parts: tuple[HumanPart, ...] = ()
     sensor_broadphase_distance_m: float | None = None
+    human_table_contact: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "human_parts", validate_parts(self.human_parts))
+        if not isinstance(self.human_table_contact, bool):
+            raise ValueError(
+                f"human_table_contact = {self.human_table_contact!r} is not allowed: it must be "
+                "true or false"
+            )
+        for index, part in enumerate(self.human_parts):
+            if part.rests_on_table and not self.human_table_contact:
+                raise ValueError(
+                    f"human_parts[{index}].rests_on_table = True is not allowed with "
+                    "human_table_contact = false: a part can only rest on a table it touches"
+                )
         if self.sensor_broadphase_distance_m is not None:
             require_in_range(
                 "sensor_broadphase_distance_m", self.sensor_broadphase_distance_m, 0.05, 5.0

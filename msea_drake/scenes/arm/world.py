@@ -30,9 +30,14 @@ Human model (ISO/TS 15066's two-mass, one-spring transient contact):
 - The hand and forearm do not collide with each other; the robot does not
   collide with itself nor with the table it is mounted on
   (``CollisionFilterDeclaration``: fitted capsules and hulls of a model's
-  base links would touch the table from the start), nor the person with
-  the table (it stands clear of it; the pairs would only cost broadphase
-  time in the plant and the range sensor).
+  base links would touch the table from the start), nor, by default, the
+  person with the table (it stands clear of it; the pairs would only cost
+  broadphase time in the plant and the range sensor). With
+  ``human_table_contact`` the person-table pairs are kept (a hand lying on
+  the table, pressed into it: the clamp); no part may then start inside the
+  table (checked at build time, :func:`check_human_table_start`), and the
+  contact force "on the human" counts only the robot-person pairs
+  (``msea_drake.systems.contact_forces``), not the table's support.
 
 Contact (properties set with ``ProximityProperties`` in code):
 
@@ -318,6 +323,11 @@ class ArmSceneConfig:
         table_center_xy_m: Table top centre (m), world x, y.
         table_hydroelastic_modulus_Pa: The table's (compliant) modulus (Pa).
         table_point_stiffness_N_per_m: The table's point stiffness (N/m).
+        human_table_contact: False (default): the person does not collide
+            with the table (a collision filter). True: it does, so a part
+            can lie on it (``HumanPart.rests_on_table``); at build time no
+            part may start more than ``TABLE_START_TOLERANCE_M`` inside the
+            table, and a resting part must touch its top.
     """
 
     plant: MultibodyPlantConfig = dataclasses.field(default_factory=default_plant_config)
@@ -342,6 +352,7 @@ class ArmSceneConfig:
     table_center_xy_m: tuple[float, float] = (0.3, 0.0)
     table_hydroelastic_modulus_Pa: float = 1e8
     table_point_stiffness_N_per_m: float = 1e6
+    human_table_contact: bool = False
 
     def __post_init__(self) -> None:
         plant = self.plant
@@ -427,6 +438,17 @@ class ArmSceneConfig:
         object.__setattr__(self, "table_center_xy_m", center)
         require_positive("table_hydroelastic_modulus_Pa", self.table_hydroelastic_modulus_Pa)
         require_positive("table_point_stiffness_N_per_m", self.table_point_stiffness_N_per_m)
+        if not isinstance(self.human_table_contact, bool):
+            raise ValueError(
+                f"human_table_contact = {self.human_table_contact!r} is not allowed: it must be "
+                "true or false"
+            )
+        for index, part in enumerate(self.human_parts):
+            if part.rests_on_table and not self.human_table_contact:
+                raise ValueError(
+                    f"human_parts[{index}].rests_on_table = True is not allowed with "
+                    "human_table_contact = False: a part can only rest on a table it touches"
+                )
 
     @property
     def parts(self) -> tuple[HumanPart, ...]:
@@ -665,6 +687,10 @@ class ArmScene:
             forearm), in ``ArmSceneConfig.parts`` order.
         sensor_broadphase_distance_m: the range sensor's broadphase
             distance D (m), or None (``ArmSceneConfig``).
+        human_table_contact: whether the person touches the table
+            (``ArmSceneConfig.human_table_contact``): then the contact force
+            on a part is not the plant's generalized contact force on it.
+        table_geometry_ids: the table's collision geometries.
     """
 
     plant: MultibodyPlant
@@ -676,6 +702,8 @@ class ArmScene:
     robot_geometry_ids: tuple[GeometryId, ...]
     obstacles: tuple[SceneObstacle, ...]
     sensor_broadphase_distance_m: float | None = None
+    human_table_contact: bool = False
+    table_geometry_ids: tuple[GeometryId, ...] = ()
     initial_velocities: dataclasses.InitVar[tuple[tuple[ModelInstanceIndex, np.ndarray], ...]] = ()
 
     def __post_init__(self, initial_velocities) -> None:
@@ -759,6 +787,9 @@ def add_arm_scene(
 
     robot_geometry_ids = _set_contact_properties(config, plant, scene_graph, robot_model, human)
     plant.Finalize()
+    table_geometry_ids = tuple(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("table")))
+    if config.human_table_contact:
+        check_human_table_start(config, plant, scene_graph, human, table_geometry_ids)
     robot_model_info(plant, robot_model, config.robot)
     plant.SetDefaultPositions(robot_model, np.asarray(config.robot_initial_position_rad))
 
@@ -790,8 +821,64 @@ def add_arm_scene(
         robot_geometry_ids=robot_geometry_ids,
         obstacles=tuple(obstacles),
         sensor_broadphase_distance_m=config.sensor_broadphase_distance_m,
+        human_table_contact=config.human_table_contact,
+        table_geometry_ids=table_geometry_ids,
         initial_velocities=tuple(initial_velocities),
     )
+
+
+#: How deep (m) a part may start inside the table, and how far a resting part
+#: may be from its top: 0.1 mm, far below the millimetres that matter (a
+#: forearm 8 mm inside the table pushed it out with 886 N at t = 0).
+TABLE_START_TOLERANCE_M = 1e-4
+
+
+def check_human_table_start(
+    config: ArmSceneConfig, plant: MultibodyPlant, scene_graph: SceneGraph, human, table_ids
+) -> None:
+    """Refuses a person that starts inside the table, or a resting part off it.
+
+    The signed distance of each part to the table at t = 0 (the plant's
+    default positions; SceneGraph's exact shapes) must be >= -tol, and that
+    of a part that ``rests_on_table`` within +-tol (tol =
+    ``TABLE_START_TOLERANCE_M``): a part that starts inside the table is
+    pushed out at t = 0 with a force no robot caused, and a resting part
+    that floats would hang on its hold.
+
+    Raises:
+        ValueError: naming the key that places the part
+            (``human_parts[i].position_m``, or ``human_path`` for a part on
+            the hand's path).
+    """
+    plant_context = plant.CreateDefaultContext()
+    graph_context = scene_graph.CreateDefaultContext()
+    scene_graph.get_source_pose_port(plant.get_source_id()).FixValue(
+        graph_context, plant.get_geometry_pose_output_port().Eval(plant_context)
+    )
+    query = scene_graph.get_query_output_port().Eval(graph_context)
+    for index, model in enumerate(human):
+        part = model.part
+        body = plant.GetBodyByName(model.name, model.model_instance)
+        distance_m = min(
+            query.ComputeSignedDistancePairClosestPoints(part_id, table_id).distance
+            for part_id in plant.GetCollisionGeometriesForBody(body)
+            for table_id in table_ids
+        )
+        if part.motion == "fixed":
+            key = f"human_parts[{index}].position_m = {tuple(part.position_m)!r}"
+        else:
+            key = f"human_path (part {part.name!r} at t = 0)"
+        if distance_m < -TABLE_START_TOLERANCE_M:
+            raise ValueError(
+                f"{key} is not allowed: the part starts {-distance_m:.4g} m inside the table "
+                f"(at most {TABLE_START_TOLERANCE_M} m); lift it onto or above the table top"
+            )
+        if part.rests_on_table and distance_m > TABLE_START_TOLERANCE_M:
+            raise ValueError(
+                f"{key} is not allowed: the part rests_on_table but its lowest point is "
+                f"{distance_m:.4g} m above the table (at most {TABLE_START_TOLERANCE_M} m); "
+                "lower it onto the table top"
+            )
 
 
 def _set_contact_properties(
@@ -851,10 +938,14 @@ def _set_contact_properties(
     )
     # The person stands at the table and holds its parts clear of it (every
     # part starts out of it, tests/test_humans.py): the table pairs would
-    # only cost the plant's and the range sensor's broadphase.
-    manager.Apply(
-        CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), GeometrySet(table_ids))
-    )
+    # only cost the plant's and the range sensor's broadphase. A person that
+    # lays a hand on the table (the clamp) keeps them.
+    if not config.human_table_contact:
+        manager.Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                GeometrySet(human_ids), GeometrySet(table_ids)
+            )
+        )
     return tuple(robot_ids)
 
 

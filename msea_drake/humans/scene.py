@@ -7,7 +7,8 @@ Drake code for ``msea_drake.humans.parts``; the arm scene
    per part, ``human_<name>``, a body of the part's shape and mass on x/y/z
    prismatic joints whose zero is the part's reference point, each joint a
    PD actuator (``<drake:controller_gains>``, the plant's implicit PD: the
-   soft hold), gravity off;
+   soft hold), gravity off; a part that ``rests_on_table`` has gravity on
+   and no z actuator (the table carries it);
 2. :func:`human_contact_properties` per part when assigning proximity
    properties (compliant hydroelastic, calibrated per region; the point
    stiffness that in series with the robot's is the region's k);

@@ -16,7 +16,9 @@ Human model (ISO/TS 15066's two-mass, one-spring transient contact):
   (hand 0.6 kg, forearm 2 kg, ``msea_drake.core.iso15066``) on three
   prismatic joints, so a contact on the hand meets exactly m_H (the standard's
   model), not the whole arm. Gravity is disabled on the human: the person
-  holds the arm up; the path is where the person wants the hand to be.
+  holds the arm up; the path is where the person wants the hand to be. A
+  part that ``rests_on_table`` is the exception: its weight lies on the
+  table (gravity on, no vertical hold).
 - Drake has no kinematic bodies: the path is imposed by the plant's implicit
   PD (``<drake:controller_gains>`` on the transmissions), fed the desired
   state from C++ ``Sine`` sources. The hold is soft, about 1e3 N/m and

@@ -60,7 +60,7 @@ MSEA details (see docs/interpretation.md):
 import math
 from typing import NamedTuple, Protocol
 
-from msea_drake.core import laws, tank
+from msea_drake.core import laws, push, tank
 from msea_drake.core.braking_plan import BrakingPlan, plan_braking
 from msea_drake.core.fsm import Stage
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
@@ -97,6 +97,14 @@ class ControllerState(NamedTuple):
         plan_ramp_down_s: dt3.
         ramp_duration_s: duration T of the eq. (17) stiffness ramp.
         initialized: 0.0 before the first tick.
+
+    In Stage III there is no plan (``plan_active`` = 0), and the Stage III
+    yield law (``push_response = "yield"``, ``msea_drake.core.push``) keeps
+    its anchor offset delta (m) in ``plan_plateau_s`` and -(1 + t) with t
+    the time (s) of its last Stage III tick in ``plan_ramp_down_s`` (see
+    :data:`YIELD_OFFSET_FIELD`, :data:`YIELD_TIME_FIELD`; a plan's ramp
+    time is never negative, so a Stage II plan in between erases them): the
+    layout stays the one SSM shares.
     """
 
     stage: float = NO_STAGE
@@ -131,6 +139,11 @@ assert ControllerState._fields[_FORCE:_TANK] == (
     "position_m",
 )
 _new_state = ControllerState._make
+#: The field that holds the Stage III yield law's anchor offset delta (m):
+#: a Stage II plan field, unused in Stage III (ControllerState's doc).
+YIELD_OFFSET_FIELD = "plan_plateau_s"
+#: The field that holds -(1 + t), t the yield law's last Stage III tick (s).
+YIELD_TIME_FIELD = "plan_ramp_down_s"
 
 
 class ControlOutput(NamedTuple):
@@ -674,27 +687,49 @@ class MseaController(_ControllerBase):
         return self._finish(state, inputs, stiffness, damping, error_m)
 
     def at_contact_step(self, state: ControllerState, inputs: ControllerInput, error_m: float):
-        """Stage III: eqs. (19)-(21), then the tank, eqs. (23)-(24)."""
+        """Stage III: eqs. (19)-(21), then the tank, eqs. (23)-(24).
+
+        With ``push_response = "yield"`` the law yields to a person who
+        pushes (:meth:`yield_terms`, ``msea_drake.core.push``).
+        """
         params = self.params
         mass = inputs.effective_mass_kg
         velocity = inputs.velocity_m_per_s
         nominal = params.contact_stiffness_N_per_m
-        stiffness = self.handover_stiffness_N_per_m(mass, error_m, velocity)  # eq. (20)
+        yielding = params.push_response == "yield"
+        offset_m = 0.0
+        if yielding:
+            offset_m = self.yield_offset_m(state, inputs, error_m)
+            state = state._replace(
+                **{YIELD_OFFSET_FIELD: offset_m, YIELD_TIME_FIELD: -1.0 - inputs.time_s}
+            )
+        spring_error_m = error_m - offset_m
+        stiffness = self.handover_stiffness_N_per_m(mass, spring_error_m, velocity)  # eq. (20)
         stiffness = min(stiffness, self._blend_cap(state, inputs.time_s, nominal))
-        damping = laws.power_limited_damping_N_s_per_m(
-            mass,
-            stiffness,
-            params.safe_power_W,
-            error_m,
-            velocity,
-            self._max_damping(inputs),
-        )  # eq. (21)
+        if yielding and velocity <= 0.0:
+            # Moving away from the person: no power cap (routing), and the
+            # damping of k_0, so the push's kinetic energy is shed even where
+            # eq. (20) has switched the spring off.
+            damping = laws.critical_damping_N_s_per_m(mass, nominal)
+        else:
+            damping = laws.power_limited_damping_N_s_per_m(
+                mass,
+                stiffness,
+                params.safe_power_W,
+                spring_error_m,
+                velocity,
+                self._max_damping(inputs),
+            )  # eq. (21)
         damping = min(
             max(damping, self._damping_floor(state, inputs.time_s)), self._max_damping(inputs)
         )
         desired = _clip_force(
-            laws.impedance_force_N(stiffness, damping, error_m, velocity), inputs.max_force_N
+            laws.impedance_force_N(stiffness, damping, spring_error_m, velocity),
+            inputs.max_force_N,
         )
+        if yielding:
+            # Never press on the person harder than eq. (20)'s spring can.
+            desired = min(desired, push.yield_force_limit_N(nominal, params.safe_energy_J))
         command = tank.gate_force(
             desired,
             velocity,
@@ -703,12 +738,52 @@ class MseaController(_ControllerBase):
             self.robot.control_period_s,
             inputs.max_force_N / mass,
         )
-        new_state = _after_tick(state, command.force_N, stiffness, damping, inputs.position_m)
+        # The stiffness a following stage starts from (its spring acts on the
+        # true error x_V - x): with the yield law no more than eq. (20)
+        # allows on it, or leaving Stage III would release the push at once.
+        handed_over = (
+            min(stiffness, self.handover_stiffness_N_per_m(mass, error_m, velocity))
+            if offset_m > 0.0
+            else stiffness
+        )
+        new_state = _after_tick(state, command.force_N, handed_over, damping, inputs.position_m)
         return new_state, ControlOutput(
             command.force_N,
             stiffness,
             damping,
-            laws.total_energy_J(mass, stiffness, error_m, velocity),
+            laws.total_energy_J(mass, stiffness, spring_error_m, velocity),
             command.predicted_power_W,
             new_state.tank_energy_J,
         )
+
+    def yield_offset_m(
+        self, state: ControllerState, inputs: ControllerInput, error_m: float
+    ) -> float:
+        """The yield law's anchor offset delta this tick (``core.push.ratchet_offset_m``).
+
+        A new Stage III stay starts from delta = 0 (its first tick is the one
+        whose time is the stage's entry time, which ``step`` has just set),
+        unless it begins within ``push_memory_s`` of the last Stage III tick
+        with no Stage II plan in between: a contact that flickers (the
+        person's force dips below F_delta / 2 for a few ticks) goes on
+        yielding instead of springing the push back at the person. The
+        displacement is the one since the last tick (0 on a tick whose axis
+        changed: the adapter then resets the last position, as for the
+        tank).
+
+        Args:
+            state: the state before this tick (its stage entry already set).
+            inputs: this tick's measurements.
+            error_m: x_V - x along u (m).
+
+        Returns:
+            delta (m), in [0, max(error_m, 0)].
+        """
+        previous = getattr(state, YIELD_OFFSET_FIELD)
+        if inputs.time_s == state.stage_entry_time_s:
+            marker = getattr(state, YIELD_TIME_FIELD)
+            last_s = -1.0 - marker
+            if not (marker < 0.0 and inputs.time_s - last_s <= self.params.push_memory_s):
+                previous = 0.0
+        displacement = inputs.position_m - state.position_m if state.initialized > 0.5 else 0.0
+        return push.ratchet_offset_m(previous, error_m, displacement)

@@ -21,6 +21,8 @@ from msea_drake.core.validation import (
 )
 
 STIFFNESS_RAMP_TARGETS = ("handover", "handover_closing", "contact_stiffness")
+#: Stage III's response to a person who pushes (``msea_drake.core.push``).
+PUSH_RESPONSES = ("paper", "yield")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -134,6 +136,16 @@ class MseaParams:
             linearly to E_SAFE as the perceived distance dbar closes, so a
             return to Stage I near a person cannot spring the robot back
             into them (docs/interpretation.md, "Stage I near a person").
+        push_response: "paper" (eqs. 19-21 as printed) or "yield" (an
+            extension, ``msea_drake.core.push``: the retreat a person
+            causes does not stretch the spring, the force toward the person
+            is at most sqrt(2 k_0 E_SAFE), motion away is damped at k_0 and
+            not power-capped; docs/interpretation.md, "A person who
+            pushes").
+        push_memory_s: in [0, 10]; with "yield", a Stage III stay that
+            begins within this time (s) of the last one (with no Stage II
+            braking plan in between) keeps its yield offset: a flickering
+            contact goes on yielding.
         switching: Remark 8 thresholds for the FSM.
     """
 
@@ -151,6 +163,8 @@ class MseaParams:
     braking_plan_mode: str = "exact"
     stiffness_ramp_target: str = "handover"
     proximity_energy_range_m: float = 0.0
+    push_response: str = "paper"
+    push_memory_s: float = 0.2
     switching: StageSwitchingParams = dataclasses.field(default_factory=StageSwitchingParams)
 
     def __post_init__(self):
@@ -188,6 +202,8 @@ class MseaParams:
         require_choice("braking_plan_mode", self.braking_plan_mode, BRAKING_PLAN_MODES)
         require_choice("stiffness_ramp_target", self.stiffness_ramp_target, STIFFNESS_RAMP_TARGETS)
         require_in_range("proximity_energy_range_m", self.proximity_energy_range_m, 0.0, 100.0)
+        require_choice("push_response", self.push_response, PUSH_RESPONSES)
+        require_in_range("push_memory_s", self.push_memory_s, 0.0, 10.0)
         if not isinstance(self.switching, StageSwitchingParams):
             raise ValueError(
                 f"switching = {self.switching!r} is not allowed: it must be a StageSwitchingParams"

@@ -5,6 +5,8 @@ its ``summary.json`` carries:
 
 - ``transient`` (the default, ``arm.yaml`` and the robots' scenarios): a hand
   that reaches into the sweep, is touched and leaves.
+- ``push`` (``arm_push.yaml``): the person drives into a robot that holds
+  still (docs/arm.md, "A person who pushes").
 
 Each case's claim function turns the controllers' metrics into two dicts of
 ``summary.json``: ``claims`` (claim -> the figure, a ratio or a normalised
@@ -16,7 +18,7 @@ when its figure is <= the bound, or < it for the names in ``STRICT_CLAIMS``.
 from collections.abc import Callable
 
 #: The cases a scenario can name, in the order docs list them.
-CASE_NAMES = ("transient",)
+CASE_NAMES = ("transient", "push")
 
 #: Per case: claim -> its bound (the figure must be <= it, or < it for the
 #: names in STRICT_CLAIMS).
@@ -27,6 +29,10 @@ CASE_CLAIM_BOUNDS = {
         "msea_stage3_energy_over_safe": 1.05,
         "msea_free_rmse_over_ic": 1.0,
         "msea_free_rmse_over_sea": 1.0,
+    },
+    "push": {
+        "msea_robot_energy_stage3_over_safe": 1.05,
+        "msea_peak_force_over_ic": 1.0,
     },
 }
 
@@ -104,9 +110,61 @@ def transient_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
     return claims, ("; ".join(notes) if notes else None)
 
 
+def push_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
+    """The push case's claims (docs/arm.md, "A person who pushes").
+
+    Bounded: MSEA's robot-attributable Stage III energy (eq. 5's energy
+    along u minus the person's share, ``msea_drake.core.push``) over E_SAFE,
+    and its peak contact force over IC's. Recorded next to them, per
+    controller (``ic_``, ``sea_``, ``msea_``): the person's injected work
+    along u (J), the robot's largest speed toward the person within
+    ``REBOUND_WINDOW_S`` after a push ends (m/s) and its robot-attributable
+    Stage III energy over E_SAFE (for IC and SEA: over the FSM's Stage III
+    ticks).
+
+    Args:
+        controllers: name -> the arm's per-controller metrics.
+        scenario: the ArmScenario run.
+
+    Returns:
+        (claim -> figure, a note or None).
+    """
+    ic, msea = controllers.get("IC"), controllers.get("MSEA")
+    safe_J = scenario.msea.safe_energy_J
+    claims = dict.fromkeys(CASE_CLAIM_BOUNDS["push"])
+    notes = []
+    if msea:
+        if msea["robot_energy_stage3_J"] is None:
+            notes.append("MSEA never reached Stage III")
+        else:
+            claims["msea_robot_energy_stage3_over_safe"] = msea["robot_energy_stage3_J"] / safe_J
+    if ic and msea:
+        claims["msea_peak_force_over_ic"] = _ratio(
+            msea["peak_interaction_force_N"], ic["peak_interaction_force_N"]
+        )
+    for name in ("IC", "SEA", "MSEA"):
+        metrics = controllers.get(name)
+        if not metrics:
+            continue
+        prefix = name.lower()
+        claims[f"{prefix}_person_injected_work_J"] = metrics["person_injected_work_J"]
+        claims[f"{prefix}_rebound_speed_m_per_s"] = metrics["rebound_speed_m_per_s"]
+        energy_J = metrics["robot_energy_stage3_J"]
+        claims[f"{prefix}_robot_energy_stage3_over_safe"] = (
+            None if energy_J is None else energy_J / safe_J
+        )
+    if msea and msea["rebound_speed_m_per_s"] is None:
+        notes.append("the person did no work on MSEA's robot: no push")
+    missing = [name for name in CASE_CLAIM_BOUNDS["push"] if claims[name] is None]
+    if missing and not notes:
+        notes.append(f"not evaluated: {', '.join(missing)} (controller missing)")
+    return claims, ("; ".join(notes) if notes else None)
+
+
 #: case -> its claim function ``f(controllers, scenario) -> (claims, note)``.
 CASE_CLAIMS: dict[str, Callable] = {
     "transient": transient_claims,
+    "push": push_claims,
 }
 
 

@@ -17,6 +17,12 @@ table and writes into the output folder:
   force limit, whether the peak respected it, and the impact model's
   prediction (:func:`analyse_contact`); ``fault_latched`` (the
   ArmTaskController met a non-finite input and commanded its safe action);
+  the energy books along u of :func:`push_books` (docs/arm.md, "A person who
+  pushes"): ``person_work_J`` (the person's net work on the robot over the
+  contacts, also per contact), ``person_injected_work_J`` (per contact the
+  largest running sum of it, summed), ``robot_energy_stage3_J`` (the
+  robot-attributable energy, its largest value in Stage III),
+  ``energy_books_residual_J`` and ``rebound_speed_m_per_s``;
 - figures (PNG): TCP tracking error, contact force, energy along u with
   E_max and E_SAFE, k and b along u, d and its parts, MSEA's stages shaded;
 - ``replay.html``: a self-contained Meshcat replay of the MSEA run (capsule
@@ -35,6 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from msea_drake.core import push
 from msea_drake.core.contact import (
     energy_equivalent_stiffness_N_per_m,
     hydroelastic_contact_coefficient_N_per_m2,
@@ -75,6 +82,8 @@ MAX_SLIDING_RATIO = 0.5
 #: against the region's quasi-static limit (our reading of ISO/TS 15066's
 #: transient phase; docs/people.md).
 QUASI_STATIC_AFTER_S = 0.5
+#: A push's rebound is looked for this long after it ends (s).
+REBOUND_WINDOW_S = 0.5
 #: Largest tolerated replay size (bytes).
 MAX_REPLAY_BYTES = 20 * 1024 * 1024
 
@@ -208,6 +217,63 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
     }
 
 
+def push_books(log: ArmRunLog, stage3) -> dict:
+    """The energy books along u of a run with a person who pushes (docs/arm.md).
+
+    Along the critical axis u of each tick (the axis the law acts on):
+
+    - the person's work, dW_H,k = F_H,k-1 (s_k - s_k-1), with F_H = -u . (the
+      sum of the contact forces on the human), the contact force on the
+      robot along u, and s the axis position (``core.push.held_work_steps_J``);
+    - the control's work, dW_C,k = F_C,k-1 (s_k - s_k-1);
+    - the books along u: dK = dW_C + dW_H per tick, K = m_u v_u^2 / 2; their
+      largest imbalance within a Stage III stay is ``energy_books_residual_J``;
+    - the robot-attributable energy: eq. (5)'s E minus the person's share
+      K_P of the kinetic energy (``core.push.push_energy_books``), its
+      largest value over the Stage III ticks.
+
+    Args:
+        log: the run.
+        stage3: per tick, True in Stage III (MSEA's applied stage; for IC and
+            SEA, which have none, the FSM's).
+
+    Returns:
+        The JSON-ready fields, and per-contact person's work (key
+        ``"contact_person_work_J"``, one value per contact).
+    """
+    count = log.time_s.size
+    critical = np.clip(np.rint(log.task["critical_obstacle"]).astype(int), 0, None)
+    ticks = np.arange(count)
+    rows = log.contact_axes[critical, :, ticks]
+    mass, position, velocity = rows[:, 0], rows[:, 2], rows[:, 3]
+    same_axis = np.concatenate(([True], critical[1:] == critical[:-1]))
+    axis = np.array([log.task[f"axis_{name}"] for name in "xyz"])
+    force_on_robot_N = -(axis * log.human_forces_N.sum(axis=0)).sum(axis=0)
+    person = push.held_work_steps_J(force_on_robot_N, position, same_axis)
+    control = push.held_work_steps_J(log.telemetry["force_N"], position, same_axis)
+    kinetic = push.kinetic_energy_steps_J(mass, velocity, same_axis)
+    contact = log.contact_force_N > CONTACT_FORCE_THRESHOLD_N
+    books = push.push_energy_books(
+        log.telemetry["total_energy_J"], 0.5 * mass * velocity**2, person, control
+    )
+    contact_work = [float(person[a:b].sum()) for a, b in push.stays(contact)]
+    injected = [max(float(np.cumsum(person[a:b]).max()), 0.0) for a, b in push.stays(contact)]
+    period_s = float(log.time_s[1] - log.time_s[0])
+    ends = push.push_ends(person, contact)
+    return {
+        "person_work_J": float(sum(contact_work)),
+        "person_injected_work_J": float(sum(injected)),
+        "robot_energy_stage3_J": float(books.robot_energy_J[stage3].max())
+        if np.any(stage3)
+        else None,
+        "energy_books_residual_J": push.books_residual_J(kinetic, control, person, stage3),
+        "rebound_speed_m_per_s": push.rebound_speed_m_per_s(
+            log.task["approach_speed_m_per_s"], ends, round(REBOUND_WINDOW_S / period_s)
+        ),
+        "contact_person_work_J": contact_work,
+    }
+
+
 def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     """The per-controller metrics of the arm's ``summary.json`` (module doc)."""
     time_s = log.time_s
@@ -227,6 +293,9 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     ]
     fastest = max(contacts, key=lambda item: item["closing_speed_m_per_s"], default=None)
     has_stages = bool(np.any(applied_stage > 0))
+    books = push_books(log, (applied_stage if has_stages else fsm_stage) == int(Stage.AT_CONTACT))
+    for contact_entry, work in zip(contacts, books.pop("contact_person_work_J"), strict=True):
+        contact_entry["person_work_J"] = work
     metrics = {
         "peak_interaction_force_N": float(force.max()) if force.size else 0.0,
         "contact_impulse_Ns": float(force.sum() * period_s),
@@ -261,6 +330,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
         "all_contacts_respect_transient_limit": all(
             item["respects_transient_limit"] for item in contacts
         ),
+        **books,
     }
     if has_stages:
         in_stage3 = applied_stage == int(Stage.AT_CONTACT)
@@ -285,6 +355,9 @@ def comparison_table(summary: dict) -> str:
         ("free-motion TCP RMSE (m)", "tracking_rmse_free_m", "{:.4f}"),
         ("TCP RMSE, all ticks (m)", "tracking_rmse_m", "{:.4f}"),
         ("max energy along u, Stage III (J)", "max_energy_stage3_J", "{:.3f}"),
+        ("  of it the robot's, at most (J)", "robot_energy_stage3_J", "{:.3f}"),
+        ("person's injected work along u (J)", "person_injected_work_J", "{:.3f}"),
+        ("rebound speed after a push (m/s)", "rebound_speed_m_per_s", "{:.3f}"),
         ("all peaks within ISO transient limit", "all_contacts_respect_transient_limit", None),
         ("wall time (s)", "wall_time_s", "{:.2f}"),
     )

@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from msea_drake.core import push
-from msea_drake.core.controllers import MseaController, slider_input
+from msea_drake.core.controllers import YIELD_OFFSET_FIELD, MseaController, slider_input
 from msea_drake.core.fsm import Stage
 from msea_drake.core.params import MseaParams, RobotLimits
 
@@ -289,3 +289,36 @@ def test_a_bad_push_response_is_refused_by_name():
         MseaParams(push_response="shove")
     with pytest.raises(ValueError, match="push_memory_s"):
         MseaParams(push_memory_s=-1.0)
+
+
+def _offset_after_flicker(memory_s: float, gap_ticks: int) -> tuple[float, float]:
+    """delta before and after a III -> II -> III flicker while being pushed back."""
+    params = dataclasses.replace(ARM_MSEA, push_response="yield", push_memory_s=memory_s)
+    robot = RobotLimits(mass_kg=1.5, max_force_N=300.0)
+    controller = MseaController(robot, params)
+    state = controller.initial_state()
+    position, tick = 0.0, 0
+    stages = [Stage.AT_CONTACT] * 50 + [Stage.COLLISION_EXPECTED] * gap_ticks
+    stages += [Stage.AT_CONTACT]
+    for stage in stages:
+        # Pushed back at 0.3 m/s, the reference still at 0.
+        state, _ = controller.step(
+            state, slider_input(robot, tick * PERIOD_S, position, -0.3, 0.0, int(stage))
+        )
+        if tick == 49:
+            before = getattr(state, YIELD_OFFSET_FIELD)
+        position -= 0.3 * PERIOD_S
+        tick += 1
+    return before, getattr(state, YIELD_OFFSET_FIELD)
+
+
+def test_a_flickering_contact_goes_on_yielding_and_a_new_one_starts_afresh():
+    before, after = _offset_after_flicker(memory_s=0.2, gap_ticks=20)
+    # 49 retreats of 0.3 mm taken up (the first tick has no last position),
+    # then the 21 over the Stage II gap and the re-entry at once.
+    assert before == pytest.approx(49 * 0.3e-3)
+    assert after == pytest.approx(70 * 0.3e-3)
+    _, reset = _offset_after_flicker(memory_s=0.2, gap_ticks=300)
+    assert reset == pytest.approx(0.3e-3)  # only this tick's retreat
+    _, no_memory = _offset_after_flicker(memory_s=0.0, gap_ticks=20)
+    assert no_memory == pytest.approx(0.3e-3)

@@ -100,11 +100,11 @@ class ControllerState(NamedTuple):
 
     In Stage III there is no plan (``plan_active`` = 0), and the Stage III
     yield law (``push_response = "yield"``, ``msea_drake.core.push``) keeps
-    its anchor offset delta (m) in ``plan_plateau_s`` and -(1 + t) with t
-    the time (s) of its last Stage III tick in ``plan_ramp_down_s`` (see
-    :data:`YIELD_OFFSET_FIELD`, :data:`YIELD_TIME_FIELD`; a plan's ramp
-    time is never negative, so a Stage II plan in between erases them): the
-    layout stays the one SSM shares.
+    its anchor offset delta (m) in ``plan_plateau_s``, the position (m) of
+    its last Stage III tick in ``plan_ramp_up_s`` and -(1 + t) with t that
+    tick's time (s) in ``plan_ramp_down_s`` (see :data:`YIELD_OFFSET_FIELD`;
+    a plan's ramp time is never negative, so a Stage II plan in between
+    erases the marker): the layout stays the one SSM shares.
     """
 
     stage: float = NO_STAGE
@@ -144,6 +144,8 @@ _new_state = ControllerState._make
 YIELD_OFFSET_FIELD = "plan_plateau_s"
 #: The field that holds -(1 + t), t the yield law's last Stage III tick (s).
 YIELD_TIME_FIELD = "plan_ramp_down_s"
+#: The field that holds the position along u (m) at that tick.
+YIELD_POSITION_FIELD = "plan_ramp_up_s"
 
 
 class ControlOutput(NamedTuple):
@@ -701,7 +703,11 @@ class MseaController(_ControllerBase):
         if yielding:
             offset_m = self.yield_offset_m(state, inputs, error_m)
             state = state._replace(
-                **{YIELD_OFFSET_FIELD: offset_m, YIELD_TIME_FIELD: -1.0 - inputs.time_s}
+                **{
+                    YIELD_OFFSET_FIELD: offset_m,
+                    YIELD_TIME_FIELD: -1.0 - inputs.time_s,
+                    YIELD_POSITION_FIELD: inputs.position_m,
+                }
             )
         spring_error_m = error_m - offset_m
         stiffness = self.handover_stiffness_N_per_m(mass, spring_error_m, velocity)  # eq. (20)
@@ -766,10 +772,12 @@ class MseaController(_ControllerBase):
         unless it begins within ``push_memory_s`` of the last Stage III tick
         with no Stage II plan in between: a contact that flickers (the
         person's force dips below F_delta / 2 for a few ticks) goes on
-        yielding instead of springing the push back at the person. The
-        displacement is the one since the last tick (0 on a tick whose axis
-        changed: the adapter then resets the last position, as for the
-        tank).
+        yielding instead of springing the push back at the person, and the
+        retreat over the gap is taken up too. Otherwise the displacement is
+        the one since the last tick (0 on a tick whose axis changed: the
+        adapter then resets the last position, as for the tank). A
+        displacement across an axis change is no displacement, but either
+        sign errs on the safe side: delta never exceeds max(x_V - x, 0).
 
         Args:
             state: the state before this tick (its stage entry already set).
@@ -780,10 +788,12 @@ class MseaController(_ControllerBase):
             delta (m), in [0, max(error_m, 0)].
         """
         previous = getattr(state, YIELD_OFFSET_FIELD)
+        displacement = inputs.position_m - state.position_m if state.initialized > 0.5 else 0.0
         if inputs.time_s == state.stage_entry_time_s:
             marker = getattr(state, YIELD_TIME_FIELD)
             last_s = -1.0 - marker
-            if not (marker < 0.0 and inputs.time_s - last_s <= self.params.push_memory_s):
+            if marker < 0.0 and inputs.time_s - last_s <= self.params.push_memory_s:
+                displacement = inputs.position_m - getattr(state, YIELD_POSITION_FIELD)
+            else:
                 previous = 0.0
-        displacement = inputs.position_m - state.position_m if state.initialized > 0.5 else 0.0
         return push.ratchet_offset_m(previous, error_m, displacement)

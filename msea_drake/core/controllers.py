@@ -51,6 +51,12 @@ MSEA details (see docs/interpretation.md):
   (free-motion RMSE 0.1611 m instead of 0.1639 m; peak force and impulse
   unchanged); on the arm, whose human keeps coming, it raised the Stage III
   energy to 1.12 E_SAFE, so it is not the default.
+- Stage III yield (``MseaParams.push_response = "yield"``, an extension for
+  a person who pushes; default "paper", eqs. 19-21 as printed): the retreat
+  the person causes does not stretch the spring (a ratchet on its anchor),
+  the force toward the person is at most sqrt(2 k_0 E_SAFE), and motion
+  away from them is damped at k_0 without the P_SAFE cap
+  (``msea_drake.core.push``).
 - Non-finite measurements take the safe side: a non-finite position,
   velocity, time, effective mass or force limit (or a non-positive mass or
   limit) gives zero force; a non-finite reference gives pure damping; an
@@ -692,7 +698,10 @@ class MseaController(_ControllerBase):
         """Stage III: eqs. (19)-(21), then the tank, eqs. (23)-(24).
 
         With ``push_response = "yield"`` the law yields to a person who
-        pushes (:meth:`yield_terms`, ``msea_drake.core.push``).
+        pushes (``msea_drake.core.push``): the spring acts on e' = x_V -
+        delta - x with delta from :meth:`yield_offset_m`, the force toward
+        the person is at most sqrt(2 k_0 E_SAFE), and motion away from them
+        is damped at 2 sqrt(m_u k_0) without eq. (21)'s power cap.
         """
         params = self.params
         mass = inputs.effective_mass_kg

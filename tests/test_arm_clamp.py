@@ -142,10 +142,10 @@ def test_clamp_claims_and_the_pair_attribution(clamp):
                 records.append((robot, total - table))
 
         logs[name] = simulate_arm(
-            built, probe=probe, probe_window_s=(0.7, 0.8) if probe else (0.0, 0.0)
+            built, probe=probe, probe_window_s=(0.78, 0.88) if probe else (0.0, 0.0)
         )
         metrics[name] = arm_metrics(built, logs[name], clamp.scene.contact_model)
-    # Through MSEA's strike on the clamped hand (touch at ~0.72 s): the
+    # Through MSEA's strike on the clamped hand (touch at 0.798 s): the
     # robot-hand force is the hand's total contact force less the table's.
     pressed = [robot for robot, _ in records if np.linalg.norm(robot) > 1.0]
     assert len(pressed) > 20

@@ -305,9 +305,11 @@ def _clip_force(force_N: float, max_force_N: float) -> float:
     return min(max(force_N, -max_force_N), max_force_N)
 
 
-def _unsafe_inputs(inputs: ControllerInput) -> bool:
-    """True when the tick cannot be trusted: zero force is the safe side."""
-    return not (
+def trusted_inputs(inputs: ControllerInput) -> bool:
+    """False when the tick cannot be trusted (a non-finite robot state or time,
+    a mass or force limit outside (0, inf)): every controller then commands
+    zero force, the safe side."""
+    return (
         math.isfinite(inputs.position_m)
         and math.isfinite(inputs.velocity_m_per_s)
         and math.isfinite(inputs.time_s)
@@ -400,7 +402,7 @@ class ImpedanceController(_ControllerBase):
 
     def step(self, state: ControllerState, inputs: ControllerInput):
         """One control tick; returns (new state, output)."""
-        if _unsafe_inputs(inputs):
+        if not trusted_inputs(inputs):
             return self._safe_output(state)
         return self._finish(
             state,
@@ -427,7 +429,7 @@ class SeaController(_ControllerBase):
 
     def step(self, state: ControllerState, inputs: ControllerInput):
         """One control tick; returns (new state, output)."""
-        if _unsafe_inputs(inputs):
+        if not trusted_inputs(inputs):
             return self._safe_output(state)
         mass = inputs.effective_mass_kg
         error = self._error(inputs)
@@ -574,7 +576,7 @@ class MseaController(_ControllerBase):
 
     def step(self, state: ControllerState, inputs: ControllerInput):
         """One control tick; returns (new state, output)."""
-        if _unsafe_inputs(inputs):
+        if not trusted_inputs(inputs):
             return self._safe_output(state)
         params = self.params
         if state.initialized < 0.5:

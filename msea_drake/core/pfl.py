@@ -46,6 +46,7 @@ from msea_drake.core.controllers import (
     ControllerInput,
     ControllerState,
     ControlOutput,
+    trusted_inputs,
 )
 from msea_drake.core.iso15066 import (
     HUMAN_REACHING_SPEED_M_PER_S,
@@ -105,17 +106,6 @@ def pfl_speed_limit_m_per_s(
     mu = reduced_mass_kg(region.effective_mass_kg, effective_mass_kg)
     return max_transient_speed_m_per_s(
         force_limit_fraction * region.transient_force_limit_N, mu, region.stiffness_N_per_m
-    )
-
-
-def _trusted(inputs: ControllerInput) -> bool:
-    """False when the robot state cannot be trusted (zero force is the safe side)."""
-    return (
-        math.isfinite(inputs.position_m)
-        and math.isfinite(inputs.velocity_m_per_s)
-        and math.isfinite(inputs.time_s)
-        and 0.0 < inputs.effective_mass_kg < math.inf
-        and 0.0 < inputs.max_force_N < math.inf
     )
 
 
@@ -202,7 +192,7 @@ class PflController:
         """One control tick; returns (new state, output)."""
         stiffness = self.gains.stiffness_N_per_m
         damping = self.gains.damping_N_s_per_m
-        if not _trusted(inputs):
+        if not trusted_inputs(inputs):
             new = state._replace(force_N=0.0, initialized=1.0)
             return new, ControlOutput(0.0, stiffness, damping, 0.0, 0.0, 0.0)
         mass = inputs.effective_mass_kg

@@ -61,6 +61,7 @@ from msea_drake.core.controllers import (
     ControllerInput,
     ControllerState,
     ControlOutput,
+    trusted_inputs,
 )
 from msea_drake.core.iso15066 import (
     HUMAN_REACHING_SPEED_M_PER_S,
@@ -508,17 +509,6 @@ class SsmState(NamedTuple):
 _MAX_DISTANCE_M = 1e9
 
 
-def _trusted(inputs: ControllerInput) -> bool:
-    """False when the robot state cannot be trusted (zero force is the safe side)."""
-    return (
-        math.isfinite(inputs.position_m)
-        and math.isfinite(inputs.velocity_m_per_s)
-        and math.isfinite(inputs.time_s)
-        and 0.0 < inputs.effective_mass_kg < math.inf
-        and 0.0 < inputs.max_force_N < math.inf
-    )
-
-
 class SsmController:
     """ISO/TS 15066 speed and separation monitoring over a nominal impedance (SSM).
 
@@ -595,7 +585,7 @@ class SsmController:
         """One control tick; returns (new state, output)."""
         ssm = SsmState._make(state)
         params = self.params
-        if not _trusted(inputs):
+        if not trusted_inputs(inputs):
             new = ssm._replace(force_N=0.0, protective_stop=0.0, initialized=1.0)
             output = ControlOutput(0.0, ssm.stiffness_N_per_m, ssm.damping_N_s_per_m, 0.0, 0.0, 0.0)
             return ControllerState._make(new), output

@@ -177,6 +177,30 @@ def validate_parts(parts) -> tuple[HumanPart, ...]:
     return parts
 
 
+def validate_table_contact(parts, human_table_contact) -> None:
+    """Checks that resting parts rest on a table they touch.
+
+    Args:
+        parts: the person's :class:`HumanPart` entries.
+        human_table_contact: the scene's ``human_table_contact`` flag.
+
+    Raises:
+        ValueError: naming ``human_table_contact`` when it is not a bool, or
+            ``human_parts[i].rests_on_table`` when the flag is false.
+    """
+    if not isinstance(human_table_contact, bool):
+        raise ValueError(
+            f"human_table_contact = {human_table_contact!r} is not allowed: it must be "
+            "true or false"
+        )
+    for index, part in enumerate(parts):
+        if part.rests_on_table and not human_table_contact:
+            raise ValueError(
+                f"human_parts[{index}].rests_on_table = True is not allowed with "
+                "human_table_contact = false: a part can only rest on a table it touches"
+            )
+
+
 def path_part_reference_m(part: HumanPart, midpoint_m, extended_m) -> tuple[float, ...]:
     """A ``path`` part's centre (m) when the hand is at the path's midpoint.
 

@@ -40,7 +40,7 @@ from msea_drake.core.validation import (
     require_positive,
     require_vector,
 )
-from msea_drake.humans.parts import HumanPart, validate_parts
+from msea_drake.humans.parts import HumanPart, validate_parts, validate_table_contact
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.cases import CASE_NAMES
 from msea_drake.scenes.arm.world import HumanPathConfig, make_arm_control_plant
@@ -313,17 +313,7 @@ class ArmSceneSection:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "human_parts", validate_parts(self.human_parts))
-        if not isinstance(self.human_table_contact, bool):
-            raise ValueError(
-                f"human_table_contact = {self.human_table_contact!r} is not allowed: it must be "
-                "true or false"
-            )
-        for index, part in enumerate(self.human_parts):
-            if part.rests_on_table and not self.human_table_contact:
-                raise ValueError(
-                    f"human_parts[{index}].rests_on_table = True is not allowed with "
-                    "human_table_contact = false: a part can only rest on a table it touches"
-                )
+        validate_table_contact(self.human_parts, self.human_table_contact)
         if self.sensor_broadphase_distance_m is not None:
             require_in_range(
                 "sensor_broadphase_distance_m", self.sensor_broadphase_distance_m, 0.05, 5.0

@@ -116,7 +116,7 @@ from msea_drake.core.validation import (
     require_vector,
 )
 from msea_drake.diagrams.scene_types import SceneObstacle
-from msea_drake.humans.parts import HumanPart, validate_parts
+from msea_drake.humans.parts import HumanPart, validate_parts, validate_table_contact
 from msea_drake.humans.scene import (
     HumanPathGeometry,
     add_human_models,
@@ -440,17 +440,7 @@ class ArmSceneConfig:
         object.__setattr__(self, "table_center_xy_m", center)
         require_positive("table_hydroelastic_modulus_Pa", self.table_hydroelastic_modulus_Pa)
         require_positive("table_point_stiffness_N_per_m", self.table_point_stiffness_N_per_m)
-        if not isinstance(self.human_table_contact, bool):
-            raise ValueError(
-                f"human_table_contact = {self.human_table_contact!r} is not allowed: it must be "
-                "true or false"
-            )
-        for index, part in enumerate(self.human_parts):
-            if part.rests_on_table and not self.human_table_contact:
-                raise ValueError(
-                    f"human_parts[{index}].rests_on_table = True is not allowed with "
-                    "human_table_contact = False: a part can only rest on a table it touches"
-                )
+        validate_table_contact(self.human_parts, self.human_table_contact)
 
     @property
     def parts(self) -> tuple[HumanPart, ...]:

@@ -262,3 +262,30 @@ def test_live_view_shows_the_arm_bubbles_and_controls(page):
     target = page.evaluate("() => viewer.controls.target.toArray()")
     np.testing.assert_allclose(target, _three(scenario_framing(scenario).view.target_m), atol=1e-3)
     _assert_legend_shown(page)
+
+
+def test_camera_replay_shows_one_point_cloud_at_a_time(page, tmp_path):
+    """The depth camera's replay (0.3 s, 160x120): frustum and per-frame clouds."""
+    from test_depth_camera import require_egl
+
+    require_egl()
+    scenario = load_arm_scenario("arm_depth_camera").with_values(
+        {"duration_s": 0.3, "sensor.camera.width_px": 160, "sensor.camera.height_px": 120}
+    )
+    path = write_replay(scenario, tmp_path / "replay.html")
+    frames = [f"/msea/camera/cloud/frame_{ms:07d}" for ms in (0, 32, 65, 98)]
+    browser.open_meshcat(page, path)
+    browser.wait_for_paths(page, ["/msea/camera/frustum", *frames])
+    browser.wait_for_animation(page)
+    # Visualizers publish every 1/32 s: the frame captured at 32 ms is drawn
+    # at 62.5 ms, the one of 65 ms at 93.75 ms; in between the first alone
+    # is shown.
+    browser.seek_replay(page, 0.08)
+    shown = [
+        frame
+        for frame in frames
+        if browser.object_color_and_visibility(page, frame)["effective_visible"]
+    ]
+    assert shown == [frames[1]], shown
+    assert browser.object_color_and_visibility(page, "/msea/camera/frustum")["effective_visible"]
+    assert not browser.page_errors(page)

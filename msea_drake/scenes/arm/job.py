@@ -719,6 +719,15 @@ def write_replay(
         finally:
             drake_logger.setLevel(previous)
     built = build_arm_diagram(scenario, controller, contact_model=contact_model, meshcat=meshcat)
+    from msea_drake.perception.cloud_visualizer import REPLAY_CLOUD_POINTS
+    from msea_drake.scenes.arm.visualization import CLOUD_SYSTEM_NAME
+
+    if built.diagram.HasSubsystemNamed(CLOUD_SYSTEM_NAME):
+        # The depth camera's points: one object per frame (a recording
+        # animates properties, not geometry), within the point budget.
+        frames = math.ceil(scenario.duration_s / scenario.estimator.sample_period_s) + 1
+        per_frame = max(1, REPLAY_CLOUD_POINTS // frames)
+        built.diagram.GetSubsystemByName(CLOUD_SYSTEM_NAME).record_frames(per_frame)
     simulate_arm(built, record=True)
     html = meshcat.StaticHtml()
     if len(html.encode()) > MAX_REPLAY_BYTES:

@@ -2,7 +2,10 @@
 
 Shows the Panda, the table and the human, the contact forces and hydroelastic
 patches (Drake's ContactVisualizer), and the critical obstacle's bubbles along
-u in stage colours (``ArmBubbleVisualizer``). Buttons: "Restart", "Pause /
+u in stage colours (``ArmBubbleVisualizer``); with ``sensor.kind:
+depth_camera`` also the camera's person points, coloured by part, and its
+frustum (``msea_drake.perception.cloud_visualizer``, under ``/msea/camera``;
+each new frame replaces the last). Buttons: "Restart", "Pause /
 resume" and "Switch controller" (IC -> SEA -> MSEA -> IC, rebuilt on the
 next start); a slider sets the real-time rate.
 """

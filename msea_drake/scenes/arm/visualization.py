@@ -13,6 +13,11 @@ same scene):
 - the :class:`~msea_drake.systems.arm_bubble_visualizer.ArmBubbleVisualizer`
   (``/msea/arm``): the critical obstacle's bubbles along u in stage colours
   and a legend facing the camera;
+- with ``sensor.kind: depth_camera``, the
+  :class:`~msea_drake.perception.cloud_visualizer.PointCloudVisualizer`
+  (``/msea/camera``, the system ``camera_cloud``): the depth camera's person
+  points coloured by part and its frustum (a second view of what the stack
+  perceives);
 - a camera that frames the robot and the person (:func:`frame_view`).
 
 The framing is computed from the scene, not from numbers for one robot: the
@@ -86,6 +91,8 @@ SAMPLES_PER_AXIS = 3
 #: legend is added), and the gap (m) between the scene's top and the legend.
 LEGEND_WIDTH_FRACTION = 0.7
 LEGEND_GAP_M = 0.04
+#: The name of the depth camera's point-cloud visualizer in the diagram.
+CLOUD_SYSTEM_NAME = "camera_cloud"
 
 
 def _box_corners(low, high) -> np.ndarray:
@@ -466,4 +473,33 @@ def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: 
     )
     builder.Connect(stack.fsm.GetOutputPort("decision"), bubbles.GetInputPort("decision"))
     builder.Connect(stack.controller.GetOutputPort("telemetry"), bubbles.GetInputPort("telemetry"))
+    if stack.sensor.HasOutputPort("point_cloud"):
+        add_point_cloud_visualization(builder, stack.sensor, meshcat)
     return visualizer, bubbles, framing.view
+
+
+def add_point_cloud_visualization(builder, sensor, meshcat: Meshcat):
+    """Adds the depth camera's point cloud and frustum (``/msea/camera``).
+
+    Args:
+        builder: the DiagramBuilder holding ``sensor``.
+        sensor: a ``DepthRangeSensor`` (its ``point_cloud`` port, camera and pose).
+        meshcat: where to draw.
+
+    Returns:
+        The PointCloudVisualizer (named :data:`CLOUD_SYSTEM_NAME`).
+    """
+    from msea_drake.perception.cloud_visualizer import PointCloudVisualizer
+
+    cloud = builder.AddNamedSystem(
+        CLOUD_SYSTEM_NAME,
+        PointCloudVisualizer(
+            meshcat,
+            sensor.camera,
+            sensor.X_WC,
+            publish_period_s=PUBLISH_PERIOD_S,
+            max_points_per_frame=sensor.camera.max_points_per_part,
+        ),
+    )
+    builder.Connect(sensor.GetOutputPort("point_cloud"), cloud.GetInputPort("point_cloud"))
+    return cloud

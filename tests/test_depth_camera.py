@@ -94,6 +94,8 @@ def test_the_shipped_camera_scenarios_load():
         scenario = load_arm_scenario(name)
         assert scenario.sensor.kind == "depth_camera"
         assert scenario.estimator.sample_period_s == pytest.approx(0.033)
+        assert scenario.sensor.camera.range_model == "capsule"
+        assert scenario.sensor.camera.bubble_shape == "perceived"
     assert load_arm_scenario("arm").sensor.kind == "geometry"
 
 
@@ -274,3 +276,55 @@ def test_closed_loop_run_with_the_camera_is_finite_and_reproducible(small_camera
     assert not logs[0].fault_latched
     assert np.all(np.isfinite(logs[0].robot_position_rad))
     np.testing.assert_array_equal(logs[0].robot_position_rad, logs[1].robot_position_rad)
+
+
+@pytest.mark.slow
+def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
+    """The occlusion case (camera over the table): in contact the visible
+    points lie on the top of the hand, 4-7 cm from the robot; the remembered
+    capsule puts the hidden side back (docs/perception.md)."""
+    require_egl()
+    from msea_drake.diagrams.run import start_run
+    from msea_drake.perception.evidence import ground_truth_gaps_m
+    from msea_drake.perception.geometry import min_distance_to_capsules
+    from msea_drake.scenes.arm.diagram import build_arm_diagram
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
+
+    scenario = load_arm_scenario("arm_depth_camera").with_values(
+        {"sensor.camera.width_px": 160, "sensor.camera.height_px": 120}
+    )
+    assert scenario.sensor.camera.range_model == "capsule"
+    # MSEA's Panda reaches the hand at ~0.8 s and touches it at 1.25-1.4 s.
+    built = build_arm_diagram(scenario, "MSEA")
+    simulator = start_run(built, 0, False)
+    context = simulator.get_mutable_context()
+    sensor = built.stack.sensor
+    sensor_context = sensor.GetMyContextFromRoot(context)
+    query_port = built.scene.scene_graph.get_query_output_port()
+    graph_context = built.scene.scene_graph.GetMyContextFromRoot(context)
+    half, radii = sensor._half_lengths, sensor._radii
+    period_s = scenario.estimator.sample_period_s
+    rows = []
+    for step in range(1, 46):  # frames to 1.48 s
+        simulator.AdvanceTo(step * period_s - 1e-3 + 1e-6)  # just after the capture
+        truth = ground_truth_gaps_m(built.scene, context)[0]
+        frame = sensor.GetOutputPort("point_cloud").Eval(sensor_context)
+        points = frame.points_W[frame.point_parts == 0]
+        if truth > 0.01 or frame.valid[0] < 0.5:
+            continue
+        query = query_port.Eval(graph_context)
+        poses = [query.GetPoseInWorld(g) for g in sensor.robot_geometry_ids]
+        rotations = np.array([pose.rotation().matrix() for pose in poses])
+        origins = np.array([pose.translation() for pose in poses])
+        nearest_point = min_distance_to_capsules(points, rotations, origins, half, radii).min()
+        rows.append((truth, nearest_point, frame.ranges_m[0]))
+    rows = np.array(rows)
+    assert len(rows) >= 5, rows  # frames within 1 cm of the hand, the hand seen
+    truth, nearest_point, measured = rows.T
+    # The visible points alone read the hidden side's 2.5 cm or more
+    # (measured: 3.2-6.4 cm) ...
+    assert np.all(nearest_point - truth > 0.025), rows
+    # ... the capsule reads within 1.5 cm (its radius and length each within
+    # a pixel's footprint, 8 mm at 1.1 m for 120 rows, and the circle fit;
+    # measured: at most 9 mm).
+    assert np.all(np.abs(measured - truth) < 0.015), rows

@@ -120,6 +120,8 @@ def add_msea_stack(
                 period_s,
                 count,
                 interaction_force_size=scene.interaction_force_output_port.size(),
+                # A depth camera's perceived curvature and meeting angle (eq. 10).
+                bubble_shape_input=sensor.HasOutputPort("bubble_shape"),
             )
         ),
     )
@@ -139,6 +141,8 @@ def add_msea_stack(
     builder.Connect(axes, fsm.GetInputPort("contact_axes"))
     builder.Connect(acceleration, fsm.GetInputPort("approach_acceleration_m_per_s2"))
     builder.Connect(scene.interaction_force_output_port, fsm.GetInputPort("interaction_force_N"))
+    if sensor.HasOutputPort("bubble_shape"):
+        builder.Connect(sensor.GetOutputPort("bubble_shape"), fsm.GetInputPort("bubble_shape"))
     builder.Connect(axes, controller.GetInputPort("contact_axes"))
     builder.Connect(fsm.GetOutputPort("decision"), controller.GetInputPort("decision"))
     scene.connect_actuation(builder, controller, fsm)

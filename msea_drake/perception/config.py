@@ -20,10 +20,16 @@ triangulating (structured-light or stereo) sensor does.
 import dataclasses
 
 from msea_drake.core.validation import (
+    require_choice,
     require_in_range,
     require_int_at_least,
     require_vector,
 )
+
+#: ``sensor.camera.range_model``: to the nearest point, or also to the fitted capsule.
+RANGE_MODELS = ("points", "capsule")
+#: ``sensor.camera.bubble_shape``: the bubble's shape inputs from the points or the scenario.
+BUBBLE_SHAPE_SOURCES = ("perceived", "scenario")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,6 +67,17 @@ class DepthCameraConfig:
             occluded or out of view, ``valid`` = 0), >= 1.
         max_points_per_part: at most this many points per part and frame
             (a regular subsample beyond), >= 1.
+        range_model: "points": the range is to the nearest visible point.
+            "capsule": also to the part's capsule fitted to its points and
+            remembered across frames (``geometry.place_remembered_capsule``),
+            so the side or the end the robot hides counts; the lesser of the
+            two is the range (docs/perception.md).
+        fit_min_points: fewest points of a part for a shape fit (its
+            capsule, the bubble's shape and meeting angle), >= 3.
+        bubble_shape: "perceived": the StageFsm's bubble (eq. 10) takes the
+            curvature C_r = 1 / r and the meeting angle phi of each part from
+            its fitted shape (the scenario's where the part is not seen or
+            not yet fitted). "scenario": the scenario's values always.
     """
 
     width_px: int = 320
@@ -79,6 +96,9 @@ class DepthCameraConfig:
     self_filter_margin_m: float | None = None
     min_points: int = 5
     max_points_per_part: int = 4000
+    range_model: str = "points"
+    fit_min_points: int = 30
+    bubble_shape: str = "perceived"
 
     def __post_init__(self) -> None:
         prefix = "sensor.camera."
@@ -135,6 +155,13 @@ class DepthCameraConfig:
             "max_points_per_part",
             require_int_at_least(prefix + "max_points_per_part", self.max_points_per_part, 1),
         )
+        require_choice(prefix + "range_model", self.range_model, RANGE_MODELS)
+        object.__setattr__(
+            self,
+            "fit_min_points",
+            require_int_at_least(prefix + "fit_min_points", self.fit_min_points, 3),
+        )
+        require_choice(prefix + "bubble_shape", self.bubble_shape, BUBBLE_SHAPE_SOURCES)
 
     def depth_sigma_m(self, depth_m):
         """sigma_z(z) (m) of the module's noise model, for z (m, float or array)."""

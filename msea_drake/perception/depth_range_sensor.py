@@ -27,6 +27,13 @@ Per frame (every T_s, just before the estimator samples):
    ``min_points`` points (occluded, out of view): ``valid`` = 0 and the
    part's geometry row is held from the last frame that saw it (NaN before
    any), so the estimator's staleness fail-safe reads "collision expected".
+5. per part with at least ``fit_min_points`` points: a capsule fitted to
+   them (``geometry.fit_capsule``) updates the part's remembered shape
+   (axis, radius, visible length; ``geometry.update_shape_memory``), which
+   gives the bubble's curvature C_r = 1 / r and meeting angle phi (eq. 10;
+   ``bubble_shape``); with ``range_model: capsule`` the remembered capsule
+   is placed on this frame's points and the range is the lesser of the
+   points' and the capsule's (``geometry.place_remembered_capsule``).
 
 The relative velocity is the estimator's, from the differenced ranges
 (Remark 2). A frame captured at t_c is published at t_c + ``latency_s``.
@@ -60,10 +67,15 @@ from pydrake.systems.sensors import CameraInfo, ImageDepth32F, ImageLabel16I, Rg
 
 from msea_drake.perception.config import DepthCameraConfig
 from msea_drake.perception.geometry import (
+    SHAPE_MEMORY_SIZE,
     closest_to_capsules,
     deproject,
+    fit_capsule,
     look_at_rotation,
+    meeting_angle_rad,
     min_distance_to_capsules,
+    place_remembered_capsule,
+    update_shape_memory,
 )
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE
 
@@ -87,6 +99,14 @@ class DepthFrame:
         point_parts: each point's part index (M,).
         render_time_s: wall time of the rendering (s).
         process_time_s: wall time of the rest (s).
+        shape_memory: per part its remembered shape (N, 5)
+            (``geometry.update_shape_memory``: axis, radius, visible
+            length; NaN before a fit), carried from frame to frame; None:
+            nothing remembered.
+        bubble_shape: per part [C_r (1/m), phi (rad)] for eq. (10) (N, 2),
+            NaN where the scenario's values apply; None: all NaN.
+        capsules: per part the placed capsule [centre (3), axis (3), half
+            length, radius] (N, 8) (m), NaN where none; None: none.
     """
 
     capture_time_s: float
@@ -97,6 +117,9 @@ class DepthFrame:
     point_parts: np.ndarray
     render_time_s: float = 0.0
     process_time_s: float = 0.0
+    shape_memory: np.ndarray | None = None
+    bubble_shape: np.ndarray | None = None
+    capsules: np.ndarray | None = None
 
 
 def camera_pose(camera: DepthCameraConfig) -> RigidTransform:
@@ -148,7 +171,9 @@ class DepthRangeSensor(LeafSystem):
     ``closest_pairs`` (N rows of ``CLOSEST_PAIR_FIELDS``),
     ``contact_normal_W``, ``robot_witness_W``, ``obstacle_witness_W`` (3 N),
     ``capture_time_s`` (1: the published frame's capture time, -inf before
-    any) and ``point_cloud`` (abstract: the published :class:`DepthFrame`).
+    any), ``bubble_shape`` (2 N: per part [C_r (1/m), phi (rad)] for the
+    StageFsm's eq. (10), NaN where the scenario's values apply) and
+    ``point_cloud`` (abstract: the published :class:`DepthFrame`).
     """
 
     def __init__(
@@ -249,6 +274,7 @@ class DepthRangeSensor(LeafSystem):
         ):
             vector(name, 3 * count, lambda frame, o=offset: rows(frame)[:, o : o + 3].ravel())
         vector("capture_time_s", 1, lambda frame: [frame.capture_time_s])
+        vector("bubble_shape", 2 * count, self._bubble_shape_of)
         self.DeclareAbstractOutputPort(
             "point_cloud",
             lambda: AbstractValue.Make(empty),
@@ -275,6 +301,12 @@ class DepthRangeSensor(LeafSystem):
     def X_WC(self) -> RigidTransform:
         """The camera's pose in world."""
         return self._X_WC
+
+    def _bubble_shape_of(self, frame: DepthFrame) -> np.ndarray:
+        count = len(self._part_labels)
+        if frame.bubble_shape is None or self._camera.bubble_shape != "perceived":
+            return np.full(2 * count, math.nan)
+        return frame.bubble_shape.ravel()
 
     def _empty_frame(self) -> DepthFrame:
         count = len(self._part_labels)
@@ -367,6 +399,13 @@ class DepthRangeSensor(LeafSystem):
         ranges = np.full(count, math.nan)
         valid = np.zeros(count)
         rows = previous.rows.reshape(count, CLOSEST_PAIR_SIZE).copy()
+        memory = (
+            np.full((count, SHAPE_MEMORY_SIZE), math.nan)
+            if previous.shape_memory is None
+            else previous.shape_memory.copy()
+        )
+        bubble_shape = np.full((count, 2), math.nan)
+        capsules = np.full((count, 8), math.nan)
         for index in range(count):
             points = points_W[point_parts == index]
             if points.shape[0] < camera.min_points:
@@ -377,16 +416,36 @@ class DepthRangeSensor(LeafSystem):
             gap, capsule, point, surface_G, surface_W, direction = closest_to_capsules(
                 points, rotations, origins, self._half_lengths, self._radii
             )
+            row = [gap, *direction, *surface_W, *points[point], float(capsule), *surface_G]
+            memory[index] = self._remember(memory[index], points)
+            if camera.range_model == "capsule":
+                placed = place_remembered_capsule(
+                    points,
+                    memory[index],
+                    self._p_WC,
+                    rotations,
+                    origins,
+                    self._half_lengths,
+                    self._radii,
+                )
+                if placed is not None:
+                    fitted_gap, fitted_capsule, fitted_G, fitted_W, fitted_u, person_W, pose = (
+                        placed
+                    )
+                    capsules[index] = [*pose[0], *memory[index, :3], pose[1], memory[index, 3]]
+                    # The lesser of the two ranges: the safe side.
+                    if fitted_gap < gap:
+                        gap, direction = fitted_gap, fitted_u
+                        row = [gap, *fitted_u, *fitted_W, *person_W, float(fitted_capsule)]
+                        row += list(fitted_G)
+            if np.all(np.isfinite(memory[index])):
+                bubble_shape[index] = (
+                    1.0 / memory[index, 3],
+                    meeting_angle_rad(memory[index, :3], direction),
+                )
             ranges[index] = gap
             valid[index] = 1.0
-            rows[index] = [
-                gap,
-                *direction,
-                *surface_W,
-                *points[point],
-                float(capsule),
-                *surface_G,
-            ]
+            rows[index] = row
         return DepthFrame(
             capture_time_s=time_s,
             ranges_m=ranges,
@@ -394,7 +453,22 @@ class DepthRangeSensor(LeafSystem):
             rows=rows.ravel(),
             points_W=points_W,
             point_parts=point_parts,
+            shape_memory=memory,
+            bubble_shape=bubble_shape,
+            capsules=capsules,
         )
+
+    def _remember(self, memory, points):
+        """The part's shape memory after this frame (``geometry.update_shape_memory``)."""
+        if points.shape[0] < self._camera.fit_min_points:
+            return memory
+        fit = fit_capsule(points, self._p_WC)
+        if fit is None:
+            return memory
+        # One pixel's footprint at the part's depth z_C (m).
+        depth_m = float(np.mean((points - self._p_WC) @ self._R_WC[:, 2]))
+        pixel_m = 2.0 * depth_m * math.tan(0.5 * self._camera.fov_y_rad) / self._camera.height_px
+        return update_shape_memory(memory, fit, pixel_m)
 
 
 def _producer(empty, calc):

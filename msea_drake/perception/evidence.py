@@ -43,7 +43,8 @@ def run_with_ground_truth(scenario, controller_name: str = "MSEA", duration_s=No
     Returns:
         (ArmRunLog, dict of arrays: time_s (F,), capture_time_s (F,),
         range_m (N, F), valid (N, F), truth_at_capture_m (N, F),
-        truth_now_m (N, F)), the sensor.
+        truth_now_m (N, F)), the sensor; the built diagram is the sensor's
+        ``evidence_built`` attribute (for the job's metrics).
     """
     from msea_drake.diagrams.run import start_run
 
@@ -87,6 +88,7 @@ def run_with_ground_truth(scenario, controller_name: str = "MSEA", duration_s=No
     trace = {key: np.array(value) for key, value in rows.items()}
     for key in ("range_m", "valid", "truth_now_m", "truth_at_capture_m"):
         trace[key] = trace[key].T
+    sensor.evidence_built = built
     return log, trace, sensor
 
 
@@ -130,6 +132,26 @@ def summarize(scenario, log, trace, sensor) -> dict:
         "process_ms_median": 1e3 * float(np.median(sensor.process_times_s)),
         "wall_time_s": log.wall_time_s,
         "fault_latched": bool(log.fault_latched),
+        "job": job_figures(scenario, log, sensor),
+    }
+
+
+def job_figures(scenario, log, sensor) -> dict:
+    """The arm job's figures of this run (``msea-drake arm``'s summary.json keys)."""
+    built = getattr(sensor, "evidence_built", None)
+    if built is None:
+        return {}
+    from msea_drake.scenes.arm.job import arm_metrics
+
+    metrics = arm_metrics(built, log, scenario.scene.contact_model)
+    safe_J = scenario.msea.safe_energy_J
+    stage3 = metrics["max_energy_stage3_J"]
+    return {
+        "peak_interaction_force_N": metrics["peak_interaction_force_N"],
+        "closing_speed_at_contact_m_per_s": metrics["closing_speed_at_contact_m_per_s"],
+        "max_energy_stage3_over_E_SAFE": None if stage3 is None else stage3 / safe_J,
+        "tracking_rmse_free_m": metrics["tracking_rmse_free_m"],
+        "stage_time_s": metrics["stage_time_s"],
     }
 
 

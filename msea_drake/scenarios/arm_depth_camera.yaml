@@ -24,3 +24,6 @@ sensor:
     self_filter_margin_m: null
     min_points: 5
     max_points_per_part: 4000
+    range_model: capsule            # also to each part's fitted, remembered capsule (the hidden side counts)
+    fit_min_points: 30
+    bubble_shape: perceived         # eq. (10)'s C_r = 1/r and phi from each part's fitted shape

@@ -1,5 +1,6 @@
 """StageFsm: the safety metric of eq. (7) and the stage FSM of Remark 8."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -55,6 +56,10 @@ class StageFsm(LeafSystem):
         interaction_force_N: the contact force on the robot (N; size
             ``interaction_force_size``): its Euclidean norm decides Stage
             III (for size 1 the sign is ignored).
+        bubble_shape (only with ``bubble_shape_input``): per obstacle
+            [C_r (1/m), phi (rad)], a perceived curvature and meeting angle
+            for its eq. (10) (``msea_drake.perception``); a NaN entry keeps
+            the obstacle's ``metric_params`` value.
 
     Output ports:
         decision: ``DECISION_FIELDS``: stage, critical obstacle index and its
@@ -76,6 +81,7 @@ class StageFsm(LeafSystem):
         num_obstacles: int = 1,
         initial_stage: Stage = Stage.FREE_MOTION,
         interaction_force_size: int = 1,
+        bubble_shape_input: bool = False,
     ):
         super().__init__()
         self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
@@ -117,6 +123,14 @@ class StageFsm(LeafSystem):
         # A vector force (an arm's, in world) needs no Python system for its
         # norm in front of the FSM: the norm is taken here.
         self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", force_size)
+        # Perceived shape inputs of eq. (10): the params are rebuilt when they
+        # change (once per camera frame), a cache of a pure function of the
+        # input, like the bubble memos.
+        self._shape_port = (
+            self.DeclareVectorInputPort("bubble_shape", 2 * count) if bubble_shape_input else None
+        )
+        self._base_metric_params = metric_params
+        self._shape_applied = None
         # State (all discrete, updated together once per tick): the decision
         # [stage, critical index, metric of the last tick] and the bookkeeping
         # [stage entry time (s), number of switches, II -> I returns in this
@@ -179,6 +193,28 @@ class StageFsm(LeafSystem):
         """N, the number of obstacles whose metric is evaluated."""
         return self._num_obstacles
 
+    def _apply_bubble_shape(self, shape: list) -> None:
+        """Per obstacle C_r and phi into its bubble params (NaN: the given ones)."""
+        key = tuple(value if math.isfinite(value) else None for value in shape)
+        if key == self._shape_applied:
+            return
+        params = []
+        for i, base in enumerate(self._base_metric_params):
+            curvature, angle = key[2 * i], key[2 * i + 1]
+            bubble = base.bubble
+            changes = {}
+            if curvature is not None and curvature >= 0.0:
+                changes["obstacle_curvature_per_m"] = curvature
+            if angle is not None:
+                changes["default_meeting_angle_rad"] = angle
+            if changes:
+                base = dataclasses.replace(base, bubble=dataclasses.replace(bubble, **changes))
+            params.append(base)
+        self._metric_params = tuple(params)
+        self._metric_constants = critical_metric_constants(self._metric_params)
+        self._bubble_memos = [[(math.nan, math.nan)] for _ in range(self._num_obstacles)]
+        self._shape_applied = key
+
     def _decision(self, context) -> np.ndarray:
         return context.get_discrete_state(self._decision_index).get_value()
 
@@ -196,6 +232,8 @@ class StageFsm(LeafSystem):
         # |F_I| in floats (a numpy dot costs a few us a tick here); for size 1
         # it is |F_I|. A non-finite entry stays non-finite (step_fsm: contact).
         interaction_N = math.hypot(*self._interaction_port.Eval(context).tolist())
+        if self._shape_port is not None:
+            self._apply_bubble_shape(self._shape_port.Eval(context).tolist())
         inputs = []
         for i in range(self._num_obstacles):
             e = ESTIMATE_SIZE * i

@@ -208,3 +208,27 @@ def test_stage_fsm_takes_the_perceived_shape_for_its_bubble():
         StageFsm(params, StageSwitchingParams(), 1e-3).get_input_port(i).get_name()
         for i in range(4)
     ]
+
+
+def test_the_memory_averages_full_views_jumps_to_longer_and_holds_shorter():
+    from msea_drake.perception.geometry import MEMORY_GAIN, CapsuleFit
+
+    pixel = 0.004
+
+    def fit(length, radius=RADIUS_M):
+        return CapsuleFit(CENTRE_M, AXIS, 0.0, radius, -0.5 * length, 0.5 * length, 0.001)
+
+    memory = update_shape_memory(empty_shape_memory(), fit(0.15), pixel)
+    np.testing.assert_allclose(memory, [*AXIS, RADIUS_M + 0.5 * pixel, 0.15 + pixel])
+    # Full views 1 pixel longer and shorter in turn: the average stays put
+    # (a running maximum would keep the longer ones).
+    for step in range(40):
+        memory = update_shape_memory(memory, fit(0.15 + (-1) ** step * pixel), pixel)
+    assert memory[4] == pytest.approx(0.15 + pixel, abs=MEMORY_GAIN * pixel)
+    # A view longer by more than two pixels is a better one: taken at once.
+    memory = update_shape_memory(memory, fit(0.17), pixel)
+    assert memory[4] == pytest.approx(0.17 + pixel)
+    # A partly hidden part (shorter by more than two pixels): held.
+    held = update_shape_memory(memory, fit(0.12, radius=0.01), pixel)
+    np.testing.assert_array_equal(held, memory)
+    np.testing.assert_array_equal(update_shape_memory(memory, None, pixel), memory)

@@ -392,6 +392,11 @@ def segments_closest(center_a, axis_a, half_a, center_b, axis_b, half_b):
 SHAPE_MEMORY_SIZE = 5
 
 
+#: The weight of a frame in the remembered shape while the part is fully seen
+#: (an exponential average over ~10 frames, 0.3 s at 30 Hz).
+MEMORY_GAIN = 0.1
+
+
 def empty_shape_memory() -> np.ndarray:
     """A shape memory with nothing remembered (all NaN)."""
     return np.full(SHAPE_MEMORY_SIZE, np.nan)
@@ -401,10 +406,11 @@ def update_shape_memory(memory, fit: CapsuleFit | None, pixel_m: float) -> np.nd
     """The part's remembered shape after one frame's fit (a rigid part's shape).
 
     A body part does not change its size, but the robot hides some of it
-    near contact. The memory takes a frame's axis and radius while the part
-    is seen at least as long as ever (its visible length within two pixel
-    footprints of the longest so far), and keeps the longest visible
-    length; otherwise it is held.
+    near contact. The memory starts from the first fit and jumps to any fit
+    that is longer by more than two pixel footprints (a better view); while
+    the part is seen as long as the memory within two footprints, its axis,
+    radius and length follow the frames' (an exponential average of weight
+    :data:`MEMORY_GAIN`); a shorter view (the part partly hidden) holds it.
 
     Args:
         memory: (5,) the previous memory (NaN: none).
@@ -421,11 +427,20 @@ def update_shape_memory(memory, fit: CapsuleFit | None, pixel_m: float) -> np.nd
     if fit is None:
         return memory.copy()
     length = fit.axial_max_m - fit.axial_min_m + pixel_m
+    radius = fit.radius_m + 0.5 * pixel_m
     remembered = memory[4]
-    if np.isfinite(remembered) and length < remembered - 2.0 * pixel_m:
-        return memory.copy()
-    longest = length if not np.isfinite(remembered) else max(length, remembered)
-    return np.array([*fit.axis, fit.radius_m + 0.5 * pixel_m, longest])
+    if not np.isfinite(remembered) or length > remembered + 2.0 * pixel_m:
+        return np.array([*fit.axis, radius, length])  # the first or a longer view
+    if length < remembered - 2.0 * pixel_m:
+        return memory.copy()  # partly hidden: held
+    # As long as ever within the pixel quantisation: average (a running
+    # maximum would keep the frames' largest noise).
+    gain = MEMORY_GAIN
+    axis = memory[:3] + gain * (np.sign(float(fit.axis @ memory[:3])) * fit.axis - memory[:3])
+    axis /= np.linalg.norm(axis)
+    return np.array(
+        [*axis, memory[3] + gain * (radius - memory[3]), remembered + gain * (length - remembered)]
+    )
 
 
 def meeting_angle_rad(axis, direction) -> float:

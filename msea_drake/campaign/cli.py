@@ -29,10 +29,10 @@ from msea_drake.campaign.engine import (
     default_workers,
     run_samples,
 )
-from msea_drake.campaign.sampling import draw_samples, load_spread
+from msea_drake.campaign.sampling import draw_samples, load_case_bases, load_spread
 from msea_drake.campaign.store import ResultStore, StoreError, manifest_for
 from msea_drake.campaign.summary import write_outputs
-from msea_drake.scenes.registry import SCENE_MODULES, check_controllers, get_scene
+from msea_drake.scenes.registry import SCENE_MODULES, check_controllers, get_scene, scene_spread
 
 
 def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
@@ -62,6 +62,12 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         help="simulated time per run in s (default: pi on slider, the scenario's on arm)",
     )
     parser.add_argument("--vary", type=Path, default=None, help="spread YAML (default: built in)")
+    parser.add_argument(
+        "--spread",
+        default=None,
+        help="a named spread of the scene instead of its default (arm: hard_cases, the "
+        "transient, whole-body, clamp, push and hover cases; see --show-spread)",
+    )
     parser.add_argument(
         "--scenario",
         type=Path,
@@ -108,6 +114,9 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
 def prepare_campaign(args):
     """(scene, base scenario, spread, controllers) from the arguments.
 
+    For a spread with cases, the base is a mapping case name -> that case's
+    base scenario (the case's own file; ``--scenario`` is refused there).
+
     Raises:
         ValueError: on a bad scene, controller, scenario, spread or count.
     """
@@ -123,14 +132,31 @@ def prepare_campaign(args):
         raise ValueError(f"--runs-per-task = {args.runs_per_task} is out of range: it must be >= 1")
     names = scene.campaign_controllers if args.controllers is None else args.controllers.split(",")
     controllers = check_controllers(scene, names)
-    spread = scene.default_spread
+    spread_name = getattr(args, "spread", None)
+    if spread_name is not None and args.vary is not None:
+        raise ValueError("--spread and --vary are exclusive: give one spread")
+    spread = scene_spread(scene, spread_name)
     if args.vary is not None:
         spread = load_spread(args.vary, default=scene.default_spread)
-    base = scene.load_scenario(args.scenario)
     duration_s = scene.default_duration_s if args.duration is None else args.duration
+    if spread.cases:
+        if args.scenario is not None:
+            raise ValueError(
+                "--scenario is not allowed with a spread that has cases: each case names its "
+                f"own base scenario ({', '.join(spread.cases)})"
+            )
+        return scene, load_case_bases(spread, scene.load_scenario, duration_s), spread, controllers
+    base = scene.load_scenario(args.scenario)
     if duration_s is not None:
         base = base.with_values({"duration_s": duration_s})
     return scene, base, spread, controllers
+
+
+def base_duration(base):
+    """The simulated seconds per run: a number, or case -> seconds for a spread with cases."""
+    if isinstance(base, dict):
+        return {name: scenario.duration_s for name, scenario in base.items()}
+    return base.duration_s
 
 
 #: Exit codes of a stopped campaign, by reason.
@@ -181,7 +207,7 @@ def _run_campaign(args) -> int:
         manifest = manifest_for(
             scene.name,
             args.seed,
-            base.duration_s,
+            base_duration(base),
             controllers,
             spread.to_data(),
             base,
@@ -194,10 +220,15 @@ def _run_campaign(args) -> int:
     refused = sum(sample.refused_draws for sample in samples)
     stored = {index: store.done[index] for index in store.done if index < len(samples)}
     todo = [sample for sample in samples if sample.index not in stored]
+    duration = base_duration(base)
     print(
         f"campaign: scene {scene.name}, {len(samples)} samples (seed {args.seed}, "
         f"{refused} refused draws redrawn), controllers {','.join(controllers)}, "
-        f"{base.duration_s:.3f} s each"
+        + (
+            f"{duration:.3f} s each"
+            if not isinstance(duration, dict)
+            else "cases " + ", ".join(f"{name} {value:.3f} s" for name, value in duration.items())
+        )
         + (f"; {len(stored)} finished in {args.out}, {len(todo)} to run" if args.resume else ""),
         flush=True,
     )
@@ -231,11 +262,11 @@ def _run_campaign(args) -> int:
         "scene": scene.name,
         "samples_requested": len(samples),
         "seed": args.seed,
-        "duration_s": base.duration_s,
+        "duration_s": duration,
         "controllers": list(controllers),
         "spread": spread.to_data(),
         "invariants_checked": invariants_available(),
-        "command": _command(args, base.duration_s, controllers),
+        "command": _command(args, duration, controllers),
         "resumed_samples": len(stored),
     }
     summary = write_outputs(args.out, samples, result, campaign, controllers)
@@ -291,8 +322,17 @@ def _with_stored(result: EngineResult, stored: dict, controllers) -> EngineResul
 def _command(args, duration_s: float, controllers) -> str:
     """The canonical command line of this campaign (for summary.json)."""
     words = ["msea-drake", "campaign", "--scene", args.scene, "--samples", str(args.samples)]
-    words += ["--seed", str(args.seed), "--duration", repr(duration_s)]
-    for option, value in (("--vary", args.vary), ("--scenario", args.scenario)):
+    words += ["--seed", str(args.seed)]
+    if not isinstance(duration_s, dict):
+        words += ["--duration", repr(duration_s)]
+    elif args.duration is not None:
+        words += ["--duration", repr(args.duration)]
+    spread_name = getattr(args, "spread", None)
+    for option, value in (
+        ("--spread", spread_name),
+        ("--vary", args.vary),
+        ("--scenario", args.scenario),
+    ):
         if value is not None:
             words += [option, str(value)]
     words += ["--controllers", ",".join(controllers), "--out", str(args.out)]
@@ -321,6 +361,10 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
             f"{_number(force, '.2f', ' N'):>14} {_number(rmse, '.3f', ' m'):>17} "
             f"{_number(iso, '.1%'):>10} {entry['violations']['total']:>10}"
         )
+    if summary.get("cases"):
+        from msea_drake.campaign.summary import case_table_markdown
+
+        print(case_table_markdown(summary["cases"]), end="")
     for label, entry in summary["dominance"].items():
         if entry["samples"]:
             print(f"{label}: {entry['fraction']:.1%} of {entry['samples']} samples")

@@ -11,6 +11,9 @@ A *spread* maps dotted scenario keys (``"obstacle.path.amplitude_m"``,
     body_region: {contact_stiffness: false, safe_energy: false}   # optional
     max_attempts: 100                                              # optional
     extends_default: false                                         # optional
+    cases:                                                         # optional
+      clamp: {scenario: arm_clamp.yaml, weight: 1, parameters: {...}}
+    case_draw: random                                              # or cycle
 
 Distributions: ``uniform`` (low, high), ``log_uniform`` (0 < low < high),
 ``normal`` (mean, std > 0, optional low/high truncation, drawn by rejection)
@@ -27,6 +30,17 @@ expanded by :func:`msea_drake.campaign.regions.body_region_values`. A draw
 that the Scenario validation refuses (``ValueError``, e.g. E_SAFE >= E_max)
 is drawn again from the same generator, up to ``max_attempts`` times; the
 refusals are counted per sample.
+
+A spread with ``cases`` draws a *case* per sample first: each case names its
+own base scenario (a file, or a scene's packaged scenario name) and the keys
+drawn only for it (``parameters`` of the case, added to the shared top-level
+``parameters``; a key may not be in both). ``case_draw: random`` (default)
+draws the case from the first generator with the cases' weights;
+``case_draw: cycle`` gives sample i the case i mod n in the listed order, so
+every case has its share of a small campaign. The case is drawn once per
+sample; a refused draw redraws its parameters, not its case. Such a spread
+needs one base scenario per case (``draw_sample(bases, ...)`` with a mapping
+case -> scenario, see ``load_case_bases``).
 """
 
 import dataclasses
@@ -196,6 +210,45 @@ def distribution_to_data(distribution) -> dict:
     raise TypeError(f"not a campaign distribution: {distribution!r}")
 
 
+#: How a spread with cases picks each sample's case.
+CASE_DRAWS = ("random", "cycle")
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseSpread:
+    """One case of a spread: its base scenario and the keys drawn only for it.
+
+    Attributes:
+        scenario: the base scenario, a YAML path or a scene's packaged name
+            (e.g. ``arm_clamp.yaml``), read by the scene's ``load_scenario``.
+        parameters: dotted scenario key -> distribution, drawn only in this
+            case (on top of the spread's shared ``parameters``).
+        weight: its relative probability with ``case_draw: random`` (>= 0).
+    """
+
+    scenario: str
+    parameters: dict = dataclasses.field(default_factory=dict)
+    weight: float = 1.0
+
+    def __post_init__(self):
+        if not isinstance(self.scenario, str) or not self.scenario:
+            raise ValueError(
+                f"scenario = {self.scenario!r} is not allowed: it must be a scenario file or name"
+            )
+        if not (math.isfinite(self.weight) and self.weight >= 0.0):
+            raise ValueError(f"weight = {self.weight!r} is out of range: it must be >= 0")
+
+    def to_data(self) -> dict:
+        """The YAML mapping of this case."""
+        return {
+            "scenario": self.scenario,
+            "weight": self.weight,
+            "parameters": {
+                key: distribution_to_data(self.parameters[key]) for key in sorted(self.parameters)
+            },
+        }
+
+
 @dataclasses.dataclass(frozen=True)
 class Spread:
     """What a campaign varies.
@@ -206,19 +259,54 @@ class Spread:
             stiffness (see ``regions.body_region_values``).
         region_safe_energy: a drawn body region also sets E_SAFE.
         max_attempts: draws per sample before giving up (>= 1).
+        cases: case name -> CaseSpread, in draw order; empty: one base
+            scenario for every sample.
+        case_draw: "random" (by the cases' weights) or "cycle" (sample i
+            gets case i mod n).
     """
 
     parameters: dict
     region_contact_stiffness: bool = False
     region_safe_energy: bool = False
     max_attempts: int = DEFAULT_MAX_ATTEMPTS
+    cases: dict = dataclasses.field(default_factory=dict)
+    case_draw: str = "random"
 
     def __post_init__(self):
         require_int_at_least("max_attempts", self.max_attempts, 1)
+        if self.case_draw not in CASE_DRAWS:
+            raise ValueError(
+                f"case_draw = {self.case_draw!r} is not allowed: it must be one of {CASE_DRAWS}"
+            )
+        for name, case in self.cases.items():
+            shared = sorted(set(case.parameters) & set(self.parameters))
+            if shared:
+                raise ValueError(
+                    f"cases.{name}.parameters: {shared} are also shared parameters: a key is "
+                    "drawn either for every case or per case, not both"
+                )
+        if self.cases and self.case_draw == "random":
+            if sum(case.weight for case in self.cases.values()) <= 0.0:
+                raise ValueError("cases: the weights must not all be 0")
+
+    def case_for(self, index: int, rng: np.random.Generator) -> str | None:
+        """The case of sample ``index`` (None without cases); random: one draw from ``rng``."""
+        if not self.cases:
+            return None
+        names = list(self.cases)
+        if self.case_draw == "cycle":
+            return names[index % len(names)]
+        return Choice(tuple(names), tuple(self.cases[name].weight for name in names)).draw(rng)
+
+    def parameters_for(self, case: str | None) -> dict:
+        """The distributions drawn for a sample of ``case``: shared plus the case's."""
+        if case is None:
+            return dict(self.parameters)
+        return {**self.parameters, **self.cases[case].parameters}
 
     def to_data(self) -> dict:
         """The YAML mapping of this spread."""
-        return {
+        data = {
             "parameters": {
                 key: distribution_to_data(self.parameters[key]) for key in sorted(self.parameters)
             },
@@ -228,6 +316,10 @@ class Spread:
             },
             "max_attempts": self.max_attempts,
         }
+        if self.cases:
+            data["cases"] = {name: case.to_data() for name, case in self.cases.items()}
+            data["case_draw"] = self.case_draw
+        return data
 
 
 def spread_from_data(data, default: Spread | None = None) -> Spread:
@@ -242,7 +334,7 @@ def spread_from_data(data, default: Spread | None = None) -> Spread:
     """
     if not isinstance(data, dict):
         raise ValueError(f"spread: {data!r} is not a mapping")
-    allowed = {"parameters", "body_region", "max_attempts", "extends_default"}
+    allowed = {"parameters", "body_region", "max_attempts", "extends_default", "cases", "case_draw"}
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise ValueError(f"spread: unknown keys {unknown}; the allowed keys are {sorted(allowed)}")
@@ -268,12 +360,69 @@ def spread_from_data(data, default: Spread | None = None) -> Spread:
     if unknown:
         raise ValueError(f"spread.body_region: unknown keys {unknown}")
     region.update(region_data)
+    cases = _cases_from_data(data.get("cases") or {})
     return Spread(
         parameters=parameters,
         region_contact_stiffness=bool(region.get("contact_stiffness", False)),
         region_safe_energy=bool(region.get("safe_energy", False)),
         max_attempts=data.get("max_attempts", max_attempts),
+        cases=cases,
+        case_draw=data.get("case_draw", "random"),
     )
+
+
+def _cases_from_data(raw) -> dict:
+    """case name -> CaseSpread from the ``cases`` mapping of a spread."""
+    if not isinstance(raw, dict):
+        raise ValueError(f"spread.cases: {raw!r} is not a mapping of case name -> case")
+    cases = {}
+    for name, entry in raw.items():
+        where = f"spread.cases.{name}"
+        if not isinstance(entry, dict) or "scenario" not in entry:
+            raise ValueError(f"{where}: {entry!r} must be a mapping with a 'scenario'")
+        unknown = sorted(set(entry) - {"scenario", "parameters", "weight"})
+        if unknown:
+            raise ValueError(
+                f"{where}: unknown keys {unknown}; the allowed keys are "
+                "['parameters', 'scenario', 'weight']"
+            )
+        parameters = entry.get("parameters") or {}
+        if not isinstance(parameters, dict):
+            raise ValueError(f"{where}.parameters: {parameters!r} is not a mapping")
+        try:
+            cases[str(name)] = CaseSpread(
+                scenario=entry["scenario"],
+                parameters={
+                    str(key): distribution_from_data(f"{where}.{key}", value)
+                    for key, value in parameters.items()
+                },
+                weight=float(entry.get("weight", 1.0)),
+            )
+        except ValueError as error:
+            raise ValueError(f"{where}: {error}") from error
+    return cases
+
+
+def load_case_bases(spread: Spread, load_scenario, duration_s: float | None = None) -> dict:
+    """case name -> its validated base scenario (``duration_s`` applied when given).
+
+    Args:
+        spread: a spread with cases.
+        load_scenario: the scene's ``load_scenario(path or name)``.
+        duration_s: simulated seconds per run for every case; None keeps
+            each case scenario's own.
+
+    Raises:
+        ValueError: naming the case whose scenario cannot be read.
+    """
+    bases = {}
+    for name, case in spread.cases.items():
+        try:
+            base = load_scenario(case.scenario)
+        except ValueError as error:  # ScenarioError is a ValueError
+            raise ValueError(f"spread.cases.{name}.scenario: {error}") from error
+        bases[name] = base if duration_s is None else base.with_values({"duration_s": duration_s})
+    return bases
 
 
 def load_spread(path: str | Path, default: Spread | None = None) -> Spread:
@@ -301,9 +450,17 @@ def load_spread(path: str | Path, default: Spread | None = None) -> Spread:
         lines = str(error).strip().splitlines() or [type(error).__name__]
         raise ValueError(f"--vary {file}: not valid YAML: {lines[0]}") from None
     try:
-        return spread_from_data(data or {}, default)
+        spread = spread_from_data(data or {}, default)
     except ValueError as error:
         raise ValueError(f"{file}: {error}") from error
+    # A case's scenario is a path relative to the spread file when that file
+    # exists there, else a name the scene resolves (its packaged scenarios).
+    cases = {}
+    for name, case in spread.cases.items():
+        beside = file.parent / case.scenario
+        scenario = str(beside.resolve()) if beside.is_file() else case.scenario
+        cases[name] = dataclasses.replace(case, scenario=scenario)
+    return dataclasses.replace(spread, cases=cases) if cases else spread
 
 
 @dataclasses.dataclass(frozen=True)
@@ -319,6 +476,7 @@ class Sample:
         scenario: the validated Scenario.
         refused_draws: draws the validation refused before this one.
         refusal: the message of the last refusal, or None.
+        case: the spread's case of this sample (None without cases).
     """
 
     index: int
@@ -328,6 +486,7 @@ class Sample:
     scenario: object
     refused_draws: int = 0
     refusal: str | None = None
+    case: str | None = None
 
 
 def sample_seed_sequences(campaign_seed: int, index: int):
@@ -336,9 +495,10 @@ def sample_seed_sequences(campaign_seed: int, index: int):
     return tuple(root.spawn(2))
 
 
-def draw_values(spread: Spread, rng: np.random.Generator) -> dict:
-    """One draw of every key (in sorted key order), body region expanded."""
-    values = {key: spread.parameters[key].draw(rng) for key in sorted(spread.parameters)}
+def draw_values(spread: Spread, rng: np.random.Generator, case: str | None = None) -> dict:
+    """One draw of every key of ``case`` (in sorted key order), body region expanded."""
+    parameters = spread.parameters_for(case)
+    values = {key: parameters[key].draw(rng) for key in sorted(parameters)}
     region = values.get(BODY_REGION_KEY)
     if region is not None:
         values.update(
@@ -355,7 +515,8 @@ def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
     """Sample ``index`` of a campaign: drawn values applied to ``base`` and validated.
 
     Args:
-        base: the base Scenario (duration and every key not drawn).
+        base: the base Scenario (duration and every key not drawn); for a
+            spread with cases, a mapping case name -> base Scenario.
         spread: what to vary.
         campaign_seed: S, an integer >= 0.
         index: i >= 0.
@@ -372,9 +533,17 @@ def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
     rng = np.random.default_rng(draw_sequence)
     # Drake's RandomGenerator takes a 32-bit seed; the scenario wants >= 0.
     seed = int(simulation_sequence.generate_state(1, dtype=np.uint32)[0])
+    case = spread.case_for(index, rng)
+    if case is not None:
+        if not isinstance(base, dict) or case not in base:
+            raise ValueError(
+                f"sample {index}: the spread's case {case!r} needs its base scenario: base must "
+                f"map every case ({', '.join(spread.cases)}) to a scenario (load_case_bases)"
+            )
+        base = base[case]
     refusal = None
     for attempt in range(spread.max_attempts):
-        values = draw_values(spread, rng)
+        values = draw_values(spread, rng, case)
         try:
             scenario = base.with_values({**values, "seed": seed})
         except ValueError as error:
@@ -384,13 +553,16 @@ def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
             index=index,
             seed=seed,
             values=values,
-            drawn_keys=tuple(sorted(spread.parameters)),
+            drawn_keys=tuple(sorted(spread.parameters_for(case))),
             scenario=scenario,
             refused_draws=attempt,
             refusal=refusal,
+            case=case,
         )
     raise ValueError(
-        f"sample {index}: all {spread.max_attempts} draws were refused by the scenario "
+        f"sample {index}"
+        + (f" (case {case})" if case else "")
+        + f": all {spread.max_attempts} draws were refused by the scenario "
         f"validation; the last refusal: {refusal}"
     )
 

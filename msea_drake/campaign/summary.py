@@ -26,6 +26,13 @@ force, free-motion RMSE): no worse on both and better on one.
 ``violations.csv`` lists every invariant violation, ISO/TS 15066 exceedance
 and failed run with a command that reproduces it from the sample's scenario
 file, written to ``scenarios/sample_NNNNN.yaml``.
+
+A spread with cases adds the column ``case`` and ``summary.json["cases"]``:
+per case and controller (:func:`case_summary`) the runs with contact, the
+peak force's median, p95 and max over the runs, the contacts within the
+limit that applies to each (quasi-static or transient), the
+robot-attributable Stage III energy over E_SAFE, and the free-motion RMSE
+over IC's on the same sample.
 """
 
 import json
@@ -56,7 +63,14 @@ BOOKKEEPING = (
     "reproduce",
 )
 #: Text columns (``string`` dtype even when every row has None).
-TEXT_COLUMNS = ("controller", "error", "error_message", "reproduce")
+TEXT_COLUMNS = ("controller", "error", "error_message", "reproduce", "case")
+#: The per-case summary's columns: contacts per run, those within the
+#: applicable limit, and the robot's Stage III energy over E_SAFE.
+CONTACTS = "contacts_count"
+CONTACTS_WITHIN = "contacts_within_applicable_limit"
+ROBOT_ENERGY_OVER_SAFE = "robot_energy_stage3_over_safe"
+#: The robot-attributable Stage III energy's bound (issue 19's push claim).
+ROBOT_ENERGY_BOUND = 1.05
 
 
 def result_rows(samples, records) -> list[dict]:
@@ -75,6 +89,8 @@ def result_rows(samples, records) -> list[dict]:
             "error_message": error_message(record.get("error")),
             "reproduce": None,
         }
+        if getattr(sample, "case", None) is not None:
+            row["case"] = sample.case
         row.update({key: sample.values[key] for key in sorted(sample.values)})
         row.update(
             {
@@ -258,6 +274,136 @@ def controller_summary(frame, parameter_columns) -> dict:
             )
         summary[str(name)] = entry
     return summary
+
+
+def _figures(values) -> dict:
+    """count, median, p95 and max of the finite values (count 0 and None without any)."""
+    array = np.asarray([value for value in values if value is not None], dtype=float)
+    array = array[np.isfinite(array)]
+    if array.size == 0:
+        return {"count": 0, "median": None, "p95": None, "max": None}
+    return {
+        "count": int(array.size),
+        "median": float(np.median(array)),
+        "p95": float(np.percentile(array, 95)),
+        "max": float(np.max(array)),
+    }
+
+
+def _column(rows, name) -> list:
+    """The values of ``name`` in ``rows`` (None where missing or NaN)."""
+    if name not in rows:
+        return [None] * len(rows)
+    return [
+        None if value is None or value is pd_na() or _is_nan(value) else value
+        for value in rows[name].tolist()
+    ]
+
+
+def pd_na():
+    import pandas as pd
+
+    return pd.NA
+
+
+def _is_nan(value) -> bool:
+    return isinstance(value, float) and math.isnan(value)
+
+
+def case_summary(frame, controllers=None) -> dict:
+    """Per case and controller: contact, force, limit, energy and tracking figures.
+
+    Args:
+        frame: the results table with a ``case`` column.
+        controllers: controller names in order (default: as they appear).
+
+    Returns:
+        case -> controller -> {``runs``, ``ok``, ``runs_with_contact``,
+        ``peak_force_N`` (count, median, p95, max over the ok runs, 0 N for
+        a run without contact), ``contacts``, ``contacts_within_limit`` (the
+        limit that applies to each: quasi-static for a part on the table,
+        transient otherwise), ``robot_energy_stage3_over_safe`` (figures over
+        the runs that reached Stage III, and ``above_bound``: runs above
+        ``ROBOT_ENERGY_BOUND``), ``free_rmse_over_ic`` (per sample, the
+        controller's free-motion RMSE over IC's on the same sample; figures
+        over the samples where both have one) and ``peak_force_above_ic``
+        (samples whose peak is above IC's by more than 1e-9 N)}. Empty
+        without a ``case`` column.
+    """
+    if "case" not in frame or not len(frame):
+        return {}
+    ok_all = frame[frame["error"].isna()]
+    ic = ok_all[ok_all["controller"] == "IC"]
+    ic_rmse = dict(zip(ic["sample"], _column(ic, FREE_RMSE), strict=True))
+    ic_peak = dict(zip(ic["sample"], _column(ic, PEAK_FORCE), strict=True))
+    names = list(controllers) if controllers else list(frame["controller"].dropna().unique())
+    result = {}
+    for case in frame["case"].dropna().unique():
+        by_controller = {}
+        for name in names:
+            rows = frame[(frame["case"] == case) & (frame["controller"] == name)]
+            if not len(rows):
+                continue
+            ok = rows[rows["error"].isna()]
+            contacts = [int(value or 0) for value in _column(ok, CONTACTS)]
+            within = [int(value or 0) for value in _column(ok, CONTACTS_WITHIN)]
+            peaks = _column(ok, PEAK_FORCE)
+            energy = _figures(_column(ok, ROBOT_ENERGY_OVER_SAFE))
+            energy["above_bound"] = sum(
+                value is not None and value > ROBOT_ENERGY_BOUND
+                for value in _column(ok, ROBOT_ENERGY_OVER_SAFE)
+            )
+            ratios = []
+            above_ic = 0
+            for sample, rmse, peak in zip(ok["sample"], _column(ok, FREE_RMSE), peaks, strict=True):
+                reference = ic_rmse.get(sample)
+                if rmse is not None and reference is not None and reference > 0.0:
+                    ratios.append(rmse / reference)
+                reference_peak = ic_peak.get(sample)
+                if peak is not None and reference_peak is not None:
+                    above_ic += bool(peak > reference_peak + 1e-9)
+            by_controller[str(name)] = {
+                "runs": len(rows),
+                "ok": len(ok),
+                "runs_with_contact": sum(count > 0 for count in contacts),
+                "peak_force_N": _figures(peaks),
+                "contacts": sum(contacts),
+                "contacts_within_limit": sum(within),
+                "robot_energy_stage3_over_safe": energy,
+                "free_rmse_over_ic": _figures(ratios),
+                "peak_force_above_ic": above_ic,
+            }
+        result[str(case)] = by_controller
+    return result
+
+
+def _cell(value, spec: str) -> str:
+    return "-" if value is None else f"{value:{spec}}"
+
+
+def case_table_markdown(cases: dict) -> str:
+    """The per-case table of ``case_summary`` as Markdown (docs/campaigns.md)."""
+    lines = [
+        "| case | controller | runs with contact | peak force median / p95 / max [N] "
+        "| contacts within the applicable limit | robot E_III / E_SAFE median / max "
+        "(runs > 1.05) | free RMSE / IC's median / p95 |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for case, by_controller in cases.items():
+        for name, entry in by_controller.items():
+            force = entry["peak_force_N"]
+            energy = entry["robot_energy_stage3_over_safe"]
+            rmse = entry["free_rmse_over_ic"]
+            lines.append(
+                f"| {case} | {name} | {entry['runs_with_contact']} / {entry['ok']} "
+                f"| {_cell(force['median'], '.1f')} / {_cell(force['p95'], '.1f')} / "
+                f"{_cell(force['max'], '.1f')} "
+                f"| {entry['contacts_within_limit']} / {entry['contacts']} "
+                f"| {_cell(energy['median'], '.2f')} / {_cell(energy['max'], '.2f')} "
+                f"({energy['above_bound']} of {energy['count']}) "
+                f"| {_cell(rmse['median'], '.2f')} / {_cell(rmse['p95'], '.2f')} |"
+            )
+    return "\n".join(lines) + "\n"
 
 
 def write_pareto(frame, path: Path, controllers) -> Path:
@@ -486,6 +632,7 @@ def write_outputs(out_dir: Path, samples, result, campaign: dict, controllers) -
         },
         "controllers": controller_summary(frame, parameter_columns),
         "dominance": dominance(frame),
+        **({"cases": case_summary(frame, controllers)} if "case" in frame else {}),
         "violations": len(violations),
         "error_count": int(frame["error"].notna().sum()),
         "errors": [

@@ -61,6 +61,8 @@ class SceneSpec:
         default_controllers: what a campaign runs without
             ``--controllers`` (a subset of ``controllers``); None: all of
             ``controllers``.
+        spreads: name -> Spread, the scene's named spreads besides the
+            default (``--spread NAME``).
     """
 
     name: str
@@ -72,6 +74,7 @@ class SceneSpec:
     reproduce_command: Callable | None = None
     default_duration_s: float | None = None
     default_controllers: tuple | None = None
+    spreads: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         if self.default_controllers is not None and not set(self.default_controllers) <= set(
@@ -102,6 +105,7 @@ def register_scene(
     reproduce_command: Callable | None = None,
     default_duration_s: float | None = None,
     default_controllers: tuple | None = None,
+    spreads: dict | None = None,
 ) -> SceneSpec:
     """Registers (or replaces) a scene; returns its spec (fields as in SceneSpec).
 
@@ -118,6 +122,7 @@ def register_scene(
         reproduce_command,
         default_duration_s,
         None if default_controllers is None else tuple(default_controllers),
+        dict(spreads or {}),
     )
     _SCENES[name] = spec
     return spec
@@ -161,6 +166,22 @@ def available_scenes() -> list[str]:
         if importlib.util.find_spec(module) is not None:
             names.add(name)
     return sorted(names)
+
+
+def scene_spread(spec: SceneSpec, name: str | None):
+    """The scene's spread ``name`` ("default" or None: its default spread).
+
+    Raises:
+        ValueError: for a name the scene does not have, listing the ones it has.
+    """
+    if name is None or name == "default":
+        return spec.default_spread
+    if name not in spec.spreads:
+        raise ValueError(
+            f"--spread {name!r} is not available for scene {spec.name!r}: it must be one of "
+            f"{['default', *sorted(spec.spreads)]}"
+        )
+    return spec.spreads[name]
 
 
 def check_controllers(spec: SceneSpec, names) -> tuple:

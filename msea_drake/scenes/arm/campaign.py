@@ -27,6 +27,57 @@ hit (a region without a permitted contact: any contact), so a run's
 limit. The arm has IC, SEA, SSM, PFL and MSEA; a campaign runs IC, SEA and
 MSEA unless ``--controllers`` asks for more (``--controllers
 IC,SEA,SSM,PFL,MSEA``).
+
+The hard-case spread (``--spread hard_cases``, ``HARD_CASES_SPREAD``) draws
+a case per sample, in turn (``case_draw: cycle``: sample i gets case i mod
+5), each on its own packaged scenario (docs/arm.md, docs/campaigns.md "The
+hard-case campaign"). The sensing and E_SAFE / P_SAFE keys are shared: they
+mean the same in every case. The motion keys are drawn only where they keep
+the case what it is:
+
+=============  ===================  ==========================================
+case           base scenario        keys drawn for it (besides the shared ones)
+=============  ===================  ==========================================
+transient      arm.yaml             human_path.period_s [4.5, 8] s, .phase_rad
+                                    [0.2, 0.9], human_hold_stiffness_N_per_m
+                                    [500, 2000] (the default spread's)
+whole_body     arm_whole_body.yaml  the same three, reference.center_m (hand,
+                                    chest or head height), .amplitude_m
+                                    (sweep or lunge)
+clamp          arm_clamp.yaml       reference.center_m: where the TCP comes
+                                    down on the hand, x 0.47-0.53 m, y +-15 mm
+push           arm_push.yaml        human_path.period_s [1.25, 2.4] s,
+                                    human_hold_stiffness_N_per_m [2500, 1e4]
+hover          arm_hover.yaml       human_path.period_s [2, 4] s, .phase_rad
+                                    [0, 2 pi], .hand_extended_position_m x
+                                    0.645, 0.65 or 0.655 m, the hold [500, 2000]
+=============  ===================  ==========================================
+
+Why these and not the others:
+
+- transient: the default spread's hand motion; the reference stays at the
+  hand's height, the sweep the hand crosses (the chest and head heights
+  would only lift the sweep over the hand and forearm).
+- whole_body: the chest and head heights and the lunge reach the
+  whole-body person's other regions (chest, abdomen, upper arm, skull).
+- clamp: the hand and forearm lie fixed on the table (no path: no path or
+  hold draw); every landing point is on the hand's top, within 3 cm of its
+  centre along its axis and 15 mm across (the radius is 3 cm), and the
+  descent's speed and hold time stay the case file's (they are tied:
+  ``hold_after_s`` = pi / omega).
+- push: the person drives in at a peak pi * 0.39 m / T = 0.98-0.51 m/s
+  (issue 19's 0.5-1.0 m/s) and holds 2.5-10 x IC's k along u, so the
+  person, not the robot, sets the motion; the reference holds still.
+- hover: the hand sways beside the sweep; its closest point is never
+  nearer than the case file's 0.645 m (3 cm from the passing fingers).
+
+Shared by every case: estimator.sample_period_s, sensor.noise_sigma_m,
+sensor.dropout_probability, msea.safe_energy_J and msea.safe_power_W, as in
+the default spread. Each run adds to ``arm_metrics`` the figures the
+per-case summary needs (``run_sample``): the contacts within the limit that
+applies to each (quasi-static for a part lying on the table, transient
+otherwise), the worst contact, the robot-attributable Stage III energy over
+the sample's E_SAFE and the stage sequence.
 """
 
 import math
@@ -82,6 +133,96 @@ DEFAULT_SPREAD_DATA = {
 }
 
 DEFAULT_SPREAD = spread_from_data(DEFAULT_SPREAD_DATA)
+
+_PARAMETERS = DEFAULT_SPREAD_DATA["parameters"]
+#: Keys that mean the same in every case: the sensing, E_SAFE and P_SAFE.
+SHARED_KEYS = (
+    "estimator.sample_period_s",
+    "sensor.noise_sigma_m",
+    "sensor.dropout_probability",
+    "msea.safe_energy_J",
+    "msea.safe_power_W",
+)
+#: The default spread's hand motion (the transient reach).
+_HAND_MOTION = {
+    key: _PARAMETERS[key]
+    for key in (
+        "scene.human_path.period_s",
+        "scene.human_path.phase_rad",
+        "scene.human_hold_stiffness_N_per_m",
+    )
+}
+
+HARD_CASES_SPREAD_DATA = {
+    "parameters": {key: _PARAMETERS[key] for key in SHARED_KEYS},
+    "case_draw": "cycle",
+    "cases": {
+        "transient": {"scenario": "arm.yaml", "parameters": dict(_HAND_MOTION)},
+        "whole_body": {
+            "scenario": "arm_whole_body.yaml",
+            "parameters": {
+                **_HAND_MOTION,
+                "reference.center_m": _PARAMETERS["reference.center_m"],
+                "reference.amplitude_m": _PARAMETERS["reference.amplitude_m"],
+            },
+        },
+        "clamp": {
+            # The hand lies at (0.5, 0, 0.03) m along x (capsule R 3 cm,
+            # L 10 cm): each landing point is within 3 cm of its centre along
+            # its axis and 15 mm across it, on the hand's top.
+            "scenario": "arm_clamp.yaml",
+            "parameters": {
+                "reference.center_m": {
+                    "distribution": "choice",
+                    "values": [
+                        [0.5, 0.0, 0.15],
+                        [0.47, 0.0, 0.15],
+                        [0.53, 0.0, 0.15],
+                        [0.5, 0.015, 0.15],
+                        [0.5, -0.015, 0.15],
+                    ],
+                },
+            },
+        },
+        "push": {
+            "scenario": "arm_push.yaml",
+            "parameters": {
+                # The 0.39 m stroke's peak speed pi * 0.39 / T: 0.98-0.51 m/s.
+                "scene.human_path.period_s": {
+                    "distribution": "uniform",
+                    "low": 1.25,
+                    "high": 2.4,
+                },
+                "scene.human_hold_stiffness_N_per_m": {
+                    "distribution": "log_uniform",
+                    "low": 2500.0,
+                    "high": 10000.0,
+                },
+            },
+        },
+        "hover": {
+            "scenario": "arm_hover.yaml",
+            "parameters": {
+                "scene.human_path.period_s": {"distribution": "uniform", "low": 2.0, "high": 4.0},
+                "scene.human_path.phase_rad": {
+                    "distribution": "uniform",
+                    "low": 0.0,
+                    "high": 2.0 * math.pi,
+                },
+                "scene.human_path.hand_extended_position_m": {
+                    "distribution": "choice",
+                    "values": [[0.645, 0.0, 0.28], [0.65, 0.0, 0.28], [0.655, 0.0, 0.28]],
+                },
+                "scene.human_hold_stiffness_N_per_m": _PARAMETERS[
+                    "scene.human_hold_stiffness_N_per_m"
+                ],
+            },
+        },
+    },
+}
+
+#: The hard-case spread: a case per sample, in turn (module docstring).
+HARD_CASES_SPREAD = spread_from_data(HARD_CASES_SPREAD_DATA)
 
 
 def arm_run_violations(scenario: ArmScenario, controller_name: str, metrics: dict) -> list:
@@ -165,8 +306,58 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
     metrics["iso_within_limit"] = (
         bool(all(item["respects_transient_limit"] for item in contacts)) if contacts else None
     )
+    metrics.update(case_figures(scenario, metrics))
     metrics["violations"] = arm_run_violations(scenario, controller_name, metrics)
     return metrics
+
+
+def case_figures(scenario: ArmScenario, metrics: dict) -> dict:
+    """The per-run figures of the hard-case summary (flat, campaign columns).
+
+    Args:
+        scenario: the sample's arm scenario (its E_SAFE).
+        metrics: ``arm_metrics`` of the run.
+
+    Returns:
+        ``contacts_within_applicable_limit`` (contacts whose peak is within
+        the limit that applies to them: quasi-static for a part lying on the
+        table, transient otherwise), the worst contact by peak over that
+        limit (``worst_contact_*``: part, region, peak N, limit N, clamped,
+        closing speed m/s, stage at the touch, start s; None without
+        contact), ``robot_energy_stage3_over_safe`` (the push books'
+        robot-attributable Stage III energy over E_SAFE, None without Stage
+        III) and ``stage_sequence`` (e.g. "I-II-III-I", None without stages).
+    """
+    contacts = metrics.get("contacts") or []
+
+    def over_limit(item):
+        limit_N = item.get("applicable_force_limit_N")
+        return item["peak_force_N"] / limit_N if limit_N else math.inf
+
+    worst = max(contacts, key=over_limit, default=None)
+    energy_J = metrics.get("robot_energy_stage3_J")
+    intervals = metrics.get("stage_intervals") or []
+    return {
+        "contacts_within_applicable_limit": sum(
+            bool(item.get("respects_applicable_limit")) for item in contacts
+        ),
+        "worst_contact_obstacle": worst["obstacle"] if worst else None,
+        "worst_contact_body_region": worst["body_region"] if worst else None,
+        "worst_contact_peak_force_N": worst["peak_force_N"] if worst else None,
+        "worst_contact_applicable_limit_N": worst.get("applicable_force_limit_N")
+        if worst
+        else None,
+        "worst_contact_clamped": worst.get("clamped") if worst else None,
+        "worst_contact_closing_speed_m_per_s": worst.get("closing_speed_m_per_s")
+        if worst
+        else None,
+        "worst_contact_stage_at_touch": worst.get("stage_at_touch") if worst else None,
+        "worst_contact_start_s": worst.get("start_s") if worst else None,
+        "robot_energy_stage3_over_safe": None
+        if energy_J is None
+        else energy_J / scenario.msea.safe_energy_J,
+        "stage_sequence": "-".join(item["stage"] for item in intervals) if intervals else None,
+    }
 
 
 def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: Path) -> str:
@@ -183,4 +374,5 @@ SCENE = register_scene(
     load_scenario=load_arm_scenario,
     description="7-DOF Panda, human hand and forearm on a soft hold, hydroelastic contact",
     reproduce_command=reproduce_command,
+    spreads={"hard_cases": HARD_CASES_SPREAD},
 )

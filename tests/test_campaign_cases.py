@@ -1,0 +1,277 @@
+"""Spreads with cases: the arm's hard-case spread, its draws and its per-case summary."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from msea_drake.campaign.sampling import (
+    Spread,
+    draw_sample,
+    draw_samples,
+    load_case_bases,
+    load_spread,
+    spread_from_data,
+)
+from msea_drake.campaign.summary import case_summary, case_table_markdown, results_frame
+from msea_drake.cli import main
+from msea_drake.scenes.arm.campaign import HARD_CASES_SPREAD, case_figures
+from msea_drake.scenes.arm.scenario import load_arm_scenario
+from msea_drake.scenes.registry import get_scene, scene_spread
+
+#: The case file each case must keep (a drawn key may not turn one into another).
+CASE_OF = {
+    "transient": "transient",
+    "whole_body": "transient",
+    "clamp": "clamp",
+    "push": "push",
+    "hover": "hover",
+}
+
+
+@pytest.fixture(scope="module")
+def hard_samples():
+    bases = load_case_bases(HARD_CASES_SPREAD, load_arm_scenario)
+    # 30 samples: 6 of each case (case_draw: cycle).
+    return bases, draw_samples(bases, HARD_CASES_SPREAD, 30, campaign_seed=3)
+
+
+def test_the_case_draw_cycles_through_valid_case_scenarios(hard_samples):
+    bases, samples = hard_samples
+    assert list(HARD_CASES_SPREAD.cases) == list(CASE_OF)
+    assert [sample.case for sample in samples] == [list(CASE_OF)[i % 5] for i in range(30)]
+    for sample in samples:
+        assert sample.scenario.case == CASE_OF[sample.case]
+        # The case's own file sets the duration (clamp 2.5 s, push 1.9 s, ...).
+        assert sample.scenario.duration_s == bases[sample.case].duration_s
+        assert set(sample.drawn_keys) == set(HARD_CASES_SPREAD.parameters_for(sample.case))
+    # Sample i depends on (seed, i) only, not on how many are drawn.
+    again = draw_sample(bases, HARD_CASES_SPREAD, 3, 17)
+    assert again.values == samples[17].values and again.case == samples[17].case
+
+
+def test_each_case_keeps_its_invariants(hard_samples):
+    bases, samples = hard_samples
+    for sample in samples:
+        scenario, base = sample.scenario, bases[sample.case]
+        path = scenario.scene.human_path
+        if sample.case == "clamp":
+            # The hand stays lying on the table, fixed; the TCP comes down
+            # onto it, on its top (within its half-length and radius / 2).
+            parts = {part.name: part for part in scenario.scene.human_parts}
+            assert parts == {part.name: part for part in base.scene.human_parts}
+            assert all(part.rests_on_table and part.motion == "fixed" for part in parts.values())
+            hand = parts["hand"]
+            x, y, z = scenario.reference.center_m
+            assert abs(x - hand.position_m[0]) <= hand.length_m / 2.0
+            assert abs(y - hand.position_m[1]) <= hand.radius_m / 2.0
+            # It ends at the table top (z = 0), below the hand's top, and holds.
+            bottom_m = z - scenario.reference.amplitude_m[2]
+            assert bottom_m < hand.position_m[2] + hand.radius_m
+            assert scenario.reference.hold_after_s == base.reference.hold_after_s
+        elif sample.case == "push":
+            # The hand drives in across the still TCP at 0.5-1.0 m/s (peak).
+            reference_y = scenario.reference.center_m[1]
+            extended, retracted = path.hand_extended_position_m, path.hand_retracted_position_m
+            assert extended[1] < reference_y < retracted[1]
+            assert np.allclose(scenario.reference.amplitude_m, 0.0)
+            stroke_m = np.linalg.norm(
+                np.subtract(path.hand_extended_position_m, path.hand_retracted_position_m)
+            )
+            assert 0.5 <= math.pi * stroke_m / path.period_s <= 1.0
+            # The person sets the motion: a hold stiffer than IC's k along u.
+            hold = scenario.scene.human_hold_stiffness_N_per_m
+            assert hold >= 2.5 * scenario.ic.stiffness_N_per_m
+        elif sample.case == "hover":
+            # Never nearer the sweep than the case file's hover.
+            closest_x = base.scene.human_path.hand_extended_position_m[0]
+            assert path.hand_extended_position_m[0] >= closest_x
+            assert scenario.reference == base.reference
+        elif sample.case == "whole_body":
+            regions = {part.region for part in scenario.scene.human_parts}
+            assert {"chest", "skull", "abdomen"} <= regions
+        else:
+            assert scenario.reference == base.reference
+            assert not scenario.scene.human_parts
+
+
+def test_case_spreads_are_validated_and_read_back(tmp_path):
+    data = HARD_CASES_SPREAD.to_data()
+    assert spread_from_data(data) == HARD_CASES_SPREAD
+    shared = {"msea.safe_energy_J": {"distribution": "uniform", "low": 0.1, "high": 0.2}}
+    overlap = {
+        "parameters": shared,
+        "cases": {"a": {"scenario": "arm.yaml", "parameters": shared}},
+    }
+    with pytest.raises(ValueError, match=r"cases.a.parameters: \['msea.safe_energy_J'\]"):
+        spread_from_data(overlap)
+    with pytest.raises(ValueError, match="case_draw = 'sorted' is not allowed"):
+        spread_from_data({"cases": {"a": {"scenario": "arm.yaml"}}, "case_draw": "sorted"})
+    with pytest.raises(ValueError, match=r"spread.cases.a: unknown keys \['scene'\]"):
+        spread_from_data({"cases": {"a": {"scenario": "arm.yaml", "scene": 1}}})
+    with pytest.raises(ValueError, match=r"weight = -1\.0 is out of range"):
+        spread_from_data({"cases": {"a": {"scenario": "arm.yaml", "weight": -1}}})
+    # A cased spread needs one base per case.
+    with pytest.raises(ValueError, match="needs its base scenario"):
+        draw_sample(load_arm_scenario(), HARD_CASES_SPREAD, 0, 0)
+    # A case's scenario file is found beside the spread file; a name stays a name.
+    (tmp_path / "mine.yaml").write_text("extends: arm.yaml\nname: mine\n")
+    vary = tmp_path / "vary.yaml"
+    vary.write_text(
+        "cases:\n  mine: {scenario: mine.yaml}\n  push: {scenario: arm_push.yaml, weight: 0}\n"
+    )
+    spread = load_spread(vary)
+    assert spread.cases["mine"].scenario == str((tmp_path / "mine.yaml").resolve())
+    assert spread.cases["push"].scenario == "arm_push.yaml"
+    bases = load_case_bases(spread, load_arm_scenario, duration_s=0.5)
+    assert bases["mine"].name == "mine" and bases["push"].duration_s == 0.5
+    # case_draw random: by weight, so a case of weight 0 is never drawn.
+    assert {draw_sample(bases, spread, 0, i).case for i in range(20)} == {"mine"}
+
+
+def test_the_default_arm_spread_has_no_cases_and_hard_cases_is_named():
+    spec = get_scene("arm")
+    assert scene_spread(spec, None) is spec.default_spread
+    assert not spec.default_spread.cases
+    assert scene_spread(spec, "hard_cases") is HARD_CASES_SPREAD
+    with pytest.raises(ValueError, match=r"--spread 'hard' is not available .* \['default'"):
+        scene_spread(spec, "hard")
+    # A spread without cases draws exactly as before: no case, no extra draw.
+    plain = Spread(parameters=dict(spec.default_spread.parameters))
+    assert draw_sample(load_arm_scenario(), plain, 5, 2).case is None
+
+
+def test_the_cli_refuses_mixing_spreads_and_a_base_scenario_with_cases(tmp_path, capsys):
+    argv = ["campaign", "--scene", "arm", "--samples", "1", "--serial", "--out", str(tmp_path)]
+    assert main([*argv, "--spread", "hard_cases", "--scenario", "arm.yaml"]) == 2
+    assert "--scenario is not allowed with a spread that has cases" in capsys.readouterr().err
+    assert main([*argv, "--spread", "hard_cases", "--vary", str(tmp_path / "x.yaml")]) == 2
+    assert "--spread and --vary are exclusive" in capsys.readouterr().err
+    assert main(["campaign", "--scene", "arm", "--spread", "hard_cases", "--show-spread"]) == 0
+    assert "case_draw: cycle" in capsys.readouterr().out
+
+
+def _row(sample, case, controller, peak, contacts, within, energy, rmse, error=None):
+    return {
+        "sample": sample,
+        "controller": controller,
+        "seed": 0,
+        "refused_draws": 0,
+        "error": error,
+        "error_message": None,
+        "reproduce": None,
+        "case": case,
+        "peak_interaction_force_N": peak,
+        "contacts_count": contacts,
+        "contacts_within_applicable_limit": within,
+        "robot_energy_stage3_over_safe": energy,
+        "tracking_rmse_free_m": rmse,
+        "violation_count": 0,
+        "violations": "[]",
+    }
+
+
+def test_case_summary_aggregates_synthetic_rows():
+    rows = []
+    # Case "a": 10 samples; IC peaks i N, MSEA i / 2 N except sample 9 (above
+    # IC's); one MSEA contact of sample 3 breaks its limit.
+    for i in range(10):
+        rows.append(_row(i, "a", "IC", float(i), int(i > 0), int(i > 0), None, 0.02))
+        peak = 12.0 if i == 9 else i / 2.0
+        within = 0 if i == 3 else int(i > 0)
+        energy = 0.5 + 0.1 * i
+        rows.append(_row(i, "a", "MSEA", peak, int(i > 0), within, energy, 0.01 * (1 + i % 3)))
+    # Case "b": one sample with a failed MSEA run, and no IC on sample 11.
+    rows.append(_row(10, "b", "IC", 5.0, 2, 1, None, 0.04))
+    rows.append(_row(10, "b", "MSEA", None, None, None, None, None, error="Traceback"))
+    rows.append(_row(11, "b", "MSEA", 3.0, 1, 1, 2.0, 0.05))
+    cases = case_summary(results_frame(rows), ["IC", "MSEA"])
+    ic, msea = cases["a"]["IC"], cases["a"]["MSEA"]
+    assert (ic["runs"], ic["runs_with_contact"], ic["contacts"], ic["contacts_within_limit"]) == (
+        10,
+        9,
+        9,
+        9,
+    )
+    # p95 of 0..9 N, linear between the 9th and 10th values: 8 + 0.55 N.
+    assert ic["peak_force_N"] == pytest.approx({"count": 10, "median": 4.5, "p95": 8.55, "max": 9})
+    assert msea["contacts_within_limit"] == 8 and msea["contacts"] == 9
+    peaks = [i / 2.0 for i in range(9)] + [12.0]
+    assert msea["peak_force_N"]["median"] == pytest.approx(np.median(peaks))
+    assert msea["peak_force_N"]["p95"] == pytest.approx(np.percentile(peaks, 95))
+    assert msea["peak_force_above_ic"] == 1
+    energy = msea["robot_energy_stage3_over_safe"]
+    assert energy["count"] == 10 and energy["above_bound"] == 4  # 1.1, 1.2, 1.3, 1.4 > 1.05
+    assert energy["max"] == pytest.approx(1.4)
+    ratios = [(1 + i % 3) / 2.0 for i in range(10)]
+    assert msea["free_rmse_over_ic"]["median"] == pytest.approx(np.median(ratios))
+    assert msea["free_rmse_over_ic"]["p95"] == pytest.approx(np.percentile(ratios, 95))
+    assert ic["free_rmse_over_ic"]["median"] == 1.0
+    # Case b: the failed run counts as a run, not ok; sample 11 has no IC ratio.
+    b = cases["b"]["MSEA"]
+    assert (b["runs"], b["ok"], b["runs_with_contact"]) == (2, 1, 1)
+    assert b["free_rmse_over_ic"]["count"] == 0 and b["free_rmse_over_ic"]["median"] is None
+    assert b["robot_energy_stage3_over_safe"]["above_bound"] == 1
+    table = case_table_markdown(cases)
+    assert "| a | MSEA | 9 / 10 |" in table and "| 8 / 9 |" in table
+    # No case column: no per-case summary.
+    assert case_summary(results_frame([{**rows[0], "case": None} | {}])) == {}
+
+
+def test_case_figures_pick_the_worst_contact_against_its_applicable_limit():
+    scenario = load_arm_scenario().with_values({"msea.safe_energy_J": 0.25})
+    contacts = [
+        {
+            "obstacle": "hand",
+            "body_region": "hand",
+            "peak_force_N": 150.0,
+            "applicable_force_limit_N": 280.0,
+            "respects_applicable_limit": True,
+            "clamped": False,
+            "closing_speed_m_per_s": 0.4,
+            "stage_at_touch": "II",
+            "start_s": 2.0,
+        },
+        {
+            "obstacle": "forearm",
+            "body_region": "forearm",
+            "peak_force_N": 100.0,
+            "applicable_force_limit_N": 80.0,
+            "respects_applicable_limit": False,
+            "clamped": True,
+            "closing_speed_m_per_s": 0.1,
+            "stage_at_touch": "III",
+            "start_s": 3.0,
+        },
+    ]
+    metrics = {
+        "contacts": contacts,
+        "robot_energy_stage3_J": 0.3,
+        "stage_intervals": [{"stage": "I"}, {"stage": "II"}, {"stage": "III"}],
+    }
+    figures = case_figures(scenario, metrics)
+    assert figures["contacts_within_applicable_limit"] == 1
+    assert figures["worst_contact_obstacle"] == "forearm"  # 1.25 x its limit, the hand 0.54 x
+    assert figures["worst_contact_clamped"] is True
+    assert figures["robot_energy_stage3_over_safe"] == pytest.approx(1.2)
+    assert figures["stage_sequence"] == "I-II-III"
+    empty = case_figures(scenario, {"contacts": [], "robot_energy_stage3_J": None})
+    assert empty["worst_contact_obstacle"] is None and empty["stage_sequence"] is None
+    assert empty["robot_energy_stage3_over_safe"] is None
+
+
+def test_one_short_sample_per_case_runs_end_to_end(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["campaign", "--scene", "arm", "--spread", "hard_cases", "--samples", "5"]
+    argv += ["--duration", "0.2", "--serial", "--controllers", "IC,MSEA", "--no-progress"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert "| clamp | MSEA |" in capsys.readouterr().out
+    frame = pd.read_parquet(out / "results.parquet")
+    assert list(frame["case"][::2]) == list(CASE_OF) and frame["error"].isna().all()
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["cases"]) == list(CASE_OF)
+    assert all(set(entry) == {"IC", "MSEA"} for entry in summary["cases"].values())
+    assert summary["campaign"]["duration_s"] == dict.fromkeys(CASE_OF, 0.2)
+    assert "--spread hard_cases" in summary["campaign"]["command"]

@@ -386,8 +386,8 @@ def case_table_markdown(cases: dict) -> str:
     lines = [
         "| case | controller | runs with contact | peak force median / p95 / max [N] "
         "| contacts within the applicable limit | robot E_III / E_SAFE median / max "
-        "(runs > 1.05) | free RMSE / IC's median / p95 |",
-        "|---|---|---|---|---|---|---|",
+        "(runs > 1.05) | free RMSE / IC's median / p95 | samples with a peak above IC's |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for case, by_controller in cases.items():
         for name, entry in by_controller.items():
@@ -401,7 +401,8 @@ def case_table_markdown(cases: dict) -> str:
                 f"| {entry['contacts_within_limit']} / {entry['contacts']} "
                 f"| {_cell(energy['median'], '.2f')} / {_cell(energy['max'], '.2f')} "
                 f"({energy['above_bound']} of {energy['count']}) "
-                f"| {_cell(rmse['median'], '.2f')} / {_cell(rmse['p95'], '.2f')} |"
+                f"| {_cell(rmse['median'], '.2f')} / {_cell(rmse['p95'], '.2f')} "
+                f"| {entry['peak_force_above_ic']} |"
             )
     return "\n".join(lines) + "\n"
 

@@ -219,3 +219,72 @@ def test_tracking_damping_realises_the_planned_force(
     elif raw > 0.0:
         # Saturated: less damping than eq. (18) asks, so F >= F_Cp (v > 0).
         assert force >= desired - 1e-9
+
+
+# ------------------------------------------------ Stage II after its profile
+
+
+def test_residual_braking_is_off_away_from_the_obstacle_and_at_e_safe():
+    brake = laws.residual_braking_damping_N_s_per_m
+    assert brake(2.0, -0.5, 0.1, 0.05, 100.0) == 0.0  # moving away
+    assert brake(2.0, 0.0, 0.1, 0.05, 100.0) == 0.0
+    assert brake(2.0, math.nan, 0.1, 0.05, 100.0) == 0.0
+    # 1/2 2 kg (0.3 m/s)^2 = 0.09 J <= E_SAFE = 0.1 J: nothing to brake.
+    assert brake(2.0, 0.3, 0.1, 0.05, 100.0) == 0.0
+
+
+@pytest.mark.parametrize("distance_m", [0.0, -0.03, math.nan, -math.inf])
+def test_residual_braking_with_no_room_uses_the_whole_force(distance_m):
+    # F_m,u = 100 N at 0.5 m/s: b = F / v = 200 N s/m.
+    assert laws.residual_braking_damping_N_s_per_m(2.0, 0.5, 0.1, distance_m, 100.0) == 200.0
+
+
+def test_residual_braking_with_nothing_ahead_is_off():
+    assert laws.residual_braking_damping_N_s_per_m(2.0, 0.5, 0.1, math.inf, 100.0) == 0.0
+
+
+@given(
+    mass_kg=st.floats(0.2, 20.0),
+    speed_m_per_s=st.floats(0.01, 3.0),
+    safe_energy_J=st.floats(0.01, 2.0),
+    distance_m=st.floats(0.005, 0.5),
+)
+def test_residual_braking_reaches_the_safe_speed_within_the_distance(
+    mass_kg, speed_m_per_s, safe_energy_J, distance_m
+):
+    """With room and force to spare, b v / m is the deceleration that leaves
+    exactly E_SAFE after D: v^2 - 2 a D = 2 E_SAFE / m."""
+    b = laws.residual_braking_damping_N_s_per_m(
+        mass_kg, speed_m_per_s, safe_energy_J, distance_m, 1e9
+    )
+    kinetic_J = 0.5 * mass_kg * speed_m_per_s**2
+    if kinetic_J <= safe_energy_J:
+        assert b == 0.0
+        return
+    deceleration = b * speed_m_per_s / mass_kg
+    remaining_J = 0.5 * mass_kg * (speed_m_per_s**2 - 2.0 * deceleration * distance_m)
+    assert remaining_J == pytest.approx(safe_energy_J, rel=1e-9, abs=1e-12)
+
+
+@given(
+    mass_kg=st.floats(0.5, 10.0),
+    speed_m_per_s=st.floats(0.2, 2.0),
+    distance_m=st.floats(0.01, 0.3),
+)
+def test_a_point_mass_braked_tick_by_tick_arrives_with_at_most_e_safe(
+    mass_kg, speed_m_per_s, distance_m
+):
+    """The law re-evaluated every 1 ms tick (zero-order hold, semi-implicit
+    Euler, as the plant) on a point mass closing on a wall D away: the energy
+    left at the wall stays within E_SAFE (the hold lags one tick: +2 %)."""
+    safe_energy_J, period_s, max_force_N = 0.1, 1e-3, 1e4
+    position_m, velocity = 0.0, speed_m_per_s
+    while position_m < distance_m and velocity > 0.0:
+        b = laws.residual_braking_damping_N_s_per_m(
+            mass_kg, velocity, safe_energy_J, distance_m - position_m, max_force_N
+        )
+        b = min(b, mass_kg / period_s)  # the controller's stability cap
+        velocity += -b * velocity / mass_kg * period_s
+        position_m += velocity * period_s
+    arrival_J = 0.5 * mass_kg * max(velocity, 0.0) ** 2
+    assert arrival_J <= 1.02 * safe_energy_J

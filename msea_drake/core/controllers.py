@@ -699,6 +699,20 @@ class MseaController(_ControllerBase):
             )
         else:
             damping = critical
+        if plan is None or elapsed >= plan.duration_s:
+            # The profile is over (or none was made) and the robot may still
+            # close in too fast: keep braking to E_SAFE within D (an
+            # extension, ``laws.residual_braking_damping_N_s_per_m``).
+            damping = max(
+                damping,
+                laws.residual_braking_damping_N_s_per_m(
+                    mass,
+                    velocity,
+                    params.safe_energy_J,
+                    inputs.available_distance_m,
+                    inputs.max_force_N,
+                ),
+            )
         damping = min(damping, self._max_damping(inputs))
         return self._finish(state, inputs, stiffness, damping, error_m)
 

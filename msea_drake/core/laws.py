@@ -208,3 +208,52 @@ def tracking_damping_N_s_per_m(
     if raw == math.inf:
         return saturation_N_s_per_m
     return saturation_N_s_per_m * math.tanh(raw / saturation_N_s_per_m)
+
+
+def residual_braking_damping_N_s_per_m(
+    mass_kg: float,
+    velocity_m_per_s: float,
+    safe_energy_J: float,
+    available_distance_m: float,
+    max_force_N: float,
+) -> float:
+    """Stage II's damping once its braking profile is over (or was never made).
+
+    An extension (docs/interpretation.md, "Stage II after its profile"): the
+    eq. (14)-(16) profile is planned once, at the Stage II entry, from that
+    tick's D and E. When D was wrong (a stale estimate reads as "adjacent",
+    the critical obstacle changes) the profile can end with the robot still
+    closing in with more than E_SAFE of kinetic energy, and eq. (18) with
+    F_Cp = 0 and k = 0 (eq. 20 switches the spring off above E_SAFE) gives
+    b = 0: the robot coasts into the person. This keeps braking instead: the
+    constant deceleration a that brings the speed along u to the E_SAFE
+    speed v_s = sqrt(2 E_SAFE / m_u) within the available distance D,
+    a = (v^2 - v_s^2) / (2 D), at most F_m,u / m_u (and all of it when D <= 0),
+    as the damping b = m_u a / v of eq. (4).
+
+    Args:
+        mass_kg: m_u > 0 (kg).
+        velocity_m_per_s: v along u (m/s), positive toward the obstacle.
+        safe_energy_J: E_SAFE > 0 (J).
+        available_distance_m: D = dbar - d_O (m), the metric's; <= 0 or
+            NaN: brake at F_m,u; +inf: nothing ahead, no braking.
+        max_force_N: F_m,u > 0 (N).
+
+    Returns:
+        b >= 0 (N s/m); 0 when the robot moves away or carries at most
+        E_SAFE.
+    """
+    if not velocity_m_per_s > 0.0:
+        return 0.0
+    speed_sq = velocity_m_per_s * velocity_m_per_s
+    safe_speed_sq = 2.0 * safe_energy_J / mass_kg
+    if speed_sq <= safe_speed_sq:
+        return 0.0
+    max_deceleration = max_force_N / mass_kg
+    if available_distance_m > 0.0:
+        # +inf (nothing perceived ahead): no deceleration is needed.
+        needed = (speed_sq - safe_speed_sq) / (2.0 * available_distance_m)
+        deceleration = min(needed, max_deceleration)
+    else:
+        deceleration = max_deceleration  # no room, or NaN: the safe side
+    return mass_kg * deceleration / velocity_m_per_s

@@ -15,10 +15,14 @@ MSEA wall time / baseline wall time of the same round), ``realtime_factor``
 ``cpp_realtime_factor`` (the same for the baseline: how fast the host was),
 ``controller_ticks_per_step``, the medians, the same from CPU time
 (``msea_cpu_s``, ``cpu_realtime_factor``: less sensitive to the wait for a
-shared core), with ``--split`` the CPU time a tick of one more MSEA run
-spends in each Python system (``split_us_per_tick``: exclusive thread CPU
-time, nested calls counted in their own system; ``rest`` is the plant, the
-C++ systems, the simulator and the output-port callbacks), the scenario
+shared core), ``ratio_vs_python_floor`` against the Python floor (the same
+diagram with the ArmTaskController and the stack's systems replaced by
+do-nothing Python systems, ``msea_drake.diagrams.floor``), ``split``: where
+a tick's CPU time goes in one more instrumented run of the MSEA diagram and
+of the floor (``callback_split``: per Python system each callback's calls per
+tick and exclusive microseconds, its input ports' evaluation as
+``input:<port>``, and the rest: the plant, SceneGraph, the C++ systems, the
+Simulator; ``--no-split`` skips it), the scenario
 (``--scenario``, default ``arm.yaml``; e.g.
 ``arm_whole_body``), its obstacles and range-sensor pairs, the load average,
 the Python and drake versions and the goals.
@@ -33,7 +37,9 @@ import time
 
 from pydrake.systems.analysis import Simulator
 
+from callback_split import instrumented, split_per_tick, timed_advance
 from msea_drake.diagrams.floor import FloorSystem
+from msea_drake.diagrams.run import start_run
 from msea_drake.scenes.arm.diagram import (
     build_arm_cpp_reference_diagram,
     build_arm_diagram,
@@ -57,8 +63,8 @@ def _floor_run_s(scenario, duration_s: float) -> tuple[float, float]:
     ArmTaskController and the stack's systems replaced by do-nothing Python
     systems of the same ports, states, rates and feedthrough."""
     built = build_arm_diagram(scenario, "MSEA", wrap_system=FloorSystem)
-    simulator = Simulator(built.diagram)
-    built.scene.set_initial_state(simulator.get_mutable_context())
+    # Seeded like the MSEA run (simulate_arm): the same sensor noise.
+    simulator = start_run(built, scenario.seed, False)
     wall, cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration_s)
     return time.perf_counter() - wall, time.process_time() - cpu
@@ -72,67 +78,16 @@ def _msea_run(scenario, duration_s: float):
     return built, log, time.process_time() - start
 
 
-# The Python systems' per-tick callbacks: (module, class, method, label).
-_SPLIT = (
-    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_tracked", "sensor_rows"),
-    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_broadphase_search", "sensor_search"),
-    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_search", "sensor_search"),
-    ("msea_drake.systems.range_sensor", "RangeSensor", "_calc_measurement_value", "sensor_search"),
-    ("msea_drake.systems.perception", "PerceptionEstimator", "_sample", "perception"),
-    ("msea_drake.systems.stage_fsm", "StageFsm", "_update", "stage_fsm"),
-    ("msea_drake.systems.arm_task_controller", "ArmTaskController", "_calc_tick", "task_tick"),
-    (
-        "msea_drake.systems.arm_task_controller",
-        "ArmTaskController",
-        "_calc_command",
-        "task_command",
-    ),
-    ("msea_drake.systems.controller", "TankImpedanceController", "_calc_tick", "controller"),
-    ("msea_drake.systems.controller", "TankImpedanceController", "_update", "controller"),
-)
-
-
-def _split_us_per_tick(scenario, duration_s: float) -> dict:
-    """Exclusive thread CPU time (us) a tick spends in each Python system."""
-    import importlib
-
-    clock = time.thread_time
-    totals = {}
-    stack = []
-    originals = []
-
-    def wrapped(method, label):
-        def call(*args):
-            stack.append(0.0)
-            start = clock()
-            try:
-                return method(*args)
-            finally:
-                elapsed = clock() - start
-                children = stack.pop()
-                totals[label] = totals.get(label, 0.0) + elapsed - children
-                if stack:
-                    stack[-1] += elapsed
-
-        return call
-
-    for module_name, class_name, method_name, label in _SPLIT:
-        cls = getattr(importlib.import_module(module_name), class_name)
-        originals.append((cls, method_name, cls.__dict__[method_name]))
-        setattr(cls, method_name, wrapped(cls.__dict__[method_name], label))
-    try:
-        # Built after the patch: the systems bind their callbacks at construction.
-        built = build_arm_diagram(scenario, "MSEA")
-        start = clock()
-        log = simulate_arm(built, duration_s=duration_s)
-        total = clock() - start
-    finally:
-        for cls, method_name, method in originals:
-            setattr(cls, method_name, method)
-    split = {label: 1e6 * value / log.ticks for label, value in sorted(totals.items())}
-    split["rest"] = 1e6 * total / log.ticks - sum(split.values())
-    split["total"] = 1e6 * total / log.ticks
-    return split
+def _split(scenario, duration_s: float, wrap_system=None) -> dict:
+    """The per-system table (``callback_split``) of one instrumented run."""
+    with instrumented() as split:
+        built = build_arm_diagram(scenario, "MSEA", wrap_system=wrap_system)
+        simulator = start_run(built, scenario.seed, False)
+        simulator.Initialize()
+        split.reset()
+        cpu_s = timed_advance(simulator, duration_s)
+    ticks = round(duration_s / scenario.robot.control_period_s)
+    return split_per_tick(split, ticks, cpu_s)
 
 
 def main():
@@ -143,7 +98,7 @@ def main():
         "--scenario", default=None, help="arm scenario YAML or packaged name (default arm.yaml)"
     )
     parser.add_argument(
-        "--split", action="store_true", help="add the per-system CPU time of a tick (one more run)"
+        "--no-split", action="store_true", help="skip the per-system split (two more runs)"
     )
     args = parser.parse_args()
     scenario = load_arm_scenario(args.scenario)
@@ -164,7 +119,12 @@ def main():
         msea_cpu.append(cpu_s)
         ratios.append(log.wall_time_s / cpp_s)
     msea_wall_s = statistics.median(msea)
-    split = _split_us_per_tick(scenario, duration_s) if args.split else None
+    split = None
+    if not args.no_split:
+        split = {
+            "msea": _split(scenario, duration_s),
+            "floor": _split(scenario, duration_s, FloorSystem),
+        }
     sensor = built.stack.sensor
     obstacles = built.scene.obstacles
     print(
@@ -192,7 +152,7 @@ def main():
                 # project vary by +-20 % within minutes.
                 "cpp_realtime_factor": duration_s / statistics.median(cpp),
                 "controller_ticks_per_step": ticks_per_step,
-                "split_us_per_tick": split,
+                "split": split,
                 "load_average_1min": os.getloadavg()[0],
                 # Drake 1.58 (Python >= 3.12) runs the Python systems ~15 %
                 # faster than 1.51.1, the newest for Python 3.11 (docs/arm.md).

@@ -16,7 +16,12 @@ Prints one JSON line: ``ratio_vs_cpp`` and ``ratio_vs_python_floor`` (medians
 over ``--repeats`` of MSEA wall time / baseline wall time of the same round),
 ``realtime_factor`` (simulated / median MSEA wall time),
 ``controller_ticks_per_step`` (the law's evaluations per plant step in one
-MSEA run), the medians, and the goals. On a machine
+MSEA run), the medians, and the goals. ``split`` says where a control tick's
+CPU time goes, from one more instrumented run of each diagram
+(``callback_split``): per Python system, each callback's calls per tick and
+its exclusive microseconds, the time its input ports take to evaluate
+(``input:<port>``: upstream work, C++ systems included), and the rest (the
+plant, SceneGraph, the C++ systems, the Simulator); ``--no-split`` skips it. On a machine
 shared with other jobs the wall times mostly measure the wait for a core:
 ``cpu_ratio_vs_cpp`` and ``cpu_realtime_factor`` are the same figures from the
 process CPU time, and ``load_average_1min`` says how busy the machine was.
@@ -31,6 +36,7 @@ import time
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
+from callback_split import instrumented, split_per_tick, timed_advance
 from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.scenes.slider.diagram import build_cpp_reference_diagram, build_slider_diagram
 from msea_drake.scenes.slider.scenario import load_scenario
@@ -48,12 +54,31 @@ def _timed_run(diagram, scene, scenario, seed=None) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
+def _split(scenario, wrap_system=None) -> dict:
+    """The per-system table (``callback_split``) of one instrumented run."""
+    with instrumented() as split:
+        built = build_slider_diagram(scenario, "MSEA", wrap_system=wrap_system)
+        simulator = Simulator(built.diagram)
+        context = simulator.get_mutable_context()
+        built.diagram.SetRandomContext(context, RandomGenerator(int(scenario.seed)))
+        built.scene.set_initial_state(context)
+        simulator.Initialize()
+        split.reset()
+        cpu_s = timed_advance(simulator, scenario.duration_s)
+    steps = round(scenario.duration_s / scenario.robot.control_period_s)
+    return split_per_tick(split, steps, cpu_s)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="interleaved rounds (>= 5)")
+    parser.add_argument(
+        "--no-split", action="store_true", help="skip the per-system split (two more runs)"
+    )
     args = parser.parse_args()
     scenario = load_scenario()
     steps = round(scenario.duration_s / scenario.robot.control_period_s)
+    load_at_start = os.getloadavg()[0]
     rounds = []
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
@@ -71,6 +96,9 @@ def main():
     msea_wall, cpp_wall, msea_cpu, cpp_cpu, floor_wall, floor_cpu = (
         statistics.median(column) for column in zip(*rounds, strict=True)
     )
+    split = None
+    if not args.no_split:
+        split = {"msea": _split(scenario), "floor": _split(scenario, FloorSystem)}
     print(
         json.dumps(
             {
@@ -90,6 +118,8 @@ def main():
                 "cpu_realtime_factor": scenario.duration_s / msea_cpu,
                 "controller_ticks_per_step": ticks_per_step,
                 "load_average_1min": os.getloadavg()[0],
+                "load_average_1min_at_start": load_at_start,
+                "split": split,
                 "goals": {
                     "ratio_vs_python_floor": 1.15,
                     "ratio_vs_cpp": 1.4,

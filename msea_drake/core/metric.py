@@ -131,6 +131,8 @@ def safety_metric(
         The metric and its parts.
     """
     estimator = params.estimator
+    # Read once: this runs every tick for every obstacle.
+    range_m = estimator.perception_range_m
     if max_acceleration_m_per_s2 is None:
         a_max = params.braking.max_acceleration_m_per_s2
     elif 0.0 < max_acceleration_m_per_s2 < math.inf:
@@ -158,8 +160,8 @@ def safety_metric(
     )
     # A distance below -d_P carries no more information than "adjacent"; the
     # clip keeps d finite for any finite glitch.
-    distance = max(distance_estimate_m, -estimator.perception_range_m) if fresh else 0.0
-    perceived = fresh and distance < estimator.perception_range_m
+    distance = max(distance_estimate_m, -range_m) if fresh else 0.0
+    perceived = fresh and distance < range_m
     if perceived and num_samples >= 2 and math.isfinite(closing_speed_m_per_s):
         # Remark 2; an impossible closing speed is clipped like the robot's.
         speed = _clip(closing_speed_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S)
@@ -178,7 +180,7 @@ def safety_metric(
     else:
         bubble = params.bubble.nominal_bubble_m  # Remark 4.
     if cannot_brake:
-        braking = estimator.perception_range_m
+        braking = range_m
     else:
         braking = braking_distance_m(
             speed, robot_acceleration_m_per_s2, params.braking, max_acceleration_m_per_s2=a_max
@@ -186,8 +188,8 @@ def safety_metric(
         if braking >= MAX_BRAKING_DISTANCE_M:
             # A saturated d_R (a stop too long for the cap, e.g. a_m =
             # 5e-324) must leave d < 0 whatever d_P is, as "cannot brake".
-            braking = max(braking, estimator.perception_range_m)
-    perceived_distance = min(distance, estimator.perception_range_m)
+            braking = max(braking, range_m)
+    perceived_distance = min(distance, range_m)
     metric = perceived_distance - (braking + bubble)  # eq. (7)
     if metric < _MOST_NEGATIVE_M:
         metric = _MOST_NEGATIVE_M  # d_R + d_O overflowed: saturate, still d < 0

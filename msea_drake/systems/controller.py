@@ -200,10 +200,11 @@ class TankImpedanceController(LeafSystem):
                 # A new axis: no work is done "between" two coordinates (a
                 # jump of up to metres in x would drain or fill the tank).
                 state = state._replace(position_m=position)
+        now_s = context.get_time()
         new_state, out = self._controller.step(
             state,
             ControllerInput(
-                context.get_time(),
+                now_s,
                 position,
                 velocity,
                 reference,
@@ -216,15 +217,14 @@ class TankImpedanceController(LeafSystem):
                 row,
             ),
         )
-        value.set_value((new_state, out, float(row)))
+        # The tick's time goes with it: the update need not read it again.
+        value.set_value((new_state, out, float(row), now_s))
 
     def _update(self, context, discrete_state):
-        new_state, out, row = self._tick.Eval(context)
+        new_state, out, row, now_s = self._tick.Eval(context)
         discrete_state.set_value(self._state_index, np.array(new_state))
         if self._num_obstacles > 1:
             discrete_state.set_value(self._row_index, np.array((row,)))
-        discrete_state.set_value(
-            self._latched_index, np.array((context.get_time(), *out, new_state.stage))
-        )
+        discrete_state.set_value(self._latched_index, np.array((now_s, *out, new_state.stage)))
         discrete_state.set_value(self._applied_force_index, np.array((out.force_N,)))
         return _SUCCEEDED

@@ -12,6 +12,7 @@ from msea_drake.core.metric import (
     SafetyMetricParams,
     critical_metric_constants,
     critical_safety_metric,
+    safety_metric,
 )
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.perception import ESTIMATE_FIELDS, ESTIMATE_SIZE
@@ -26,6 +27,8 @@ _AXIS_MASS = AXIS_FIELDS.index("effective_mass_kg")
 _AXIS_FORCE = AXIS_FIELDS.index("max_force_N")
 _AXIS_VELOCITY = AXIS_FIELDS.index("velocity_m_per_s")
 _ESTIMATE_AGE_BASE = ESTIMATE_FIELDS.index("newest_sample_time_s")
+# Where num_switches is in the bookkeeping state (the FsmState's layout).
+_SWITCHES = FsmState._fields.index("num_switches")
 # Built once: constructing an EventStatus costs a pybind call per tick.
 _SUCCEEDED = EventStatus.Succeeded()
 
@@ -119,8 +122,11 @@ class StageFsm(LeafSystem):
         self._interaction_port = self.DeclareVectorInputPort("interaction_force_N", force_size)
         # State (all discrete, updated together once per tick): the decision
         # [stage, critical index, metric of the last tick] and the bookkeeping
-        # [stage entry time (s), number of switches, II -> I returns in this
-        # approach (Remark 8: at most one I -> II -> I cycle per approach)]. DEVIATION from an
+        # [stage, stage entry time (s), number of switches, II -> I returns in
+        # this approach (Remark 8: at most one I -> II -> I cycle per
+        # approach)], i.e. the FsmState. The stage is in both: a tick reads
+        # the FsmState from one group (each read is a pybind call) and
+        # writes the bookkeeping only when it changes. DEVIATION from an
         # "abstract state" stage: an abstract stage needs an unrestricted
         # update, which runs before the discrete updates and invalidates every
         # cache in the diagram, so the controller's force was computed twice
@@ -135,7 +141,9 @@ class StageFsm(LeafSystem):
         initial_metric = SafetyMetric(far, far, 0.0, 0.0, far, 0.0, False)
         decision = [float(initial_stage), 0.0, *(float(value) for value in initial_metric)]
         self._decision_index = self.DeclareDiscreteState(BasicVector(np.array(decision)))
-        self._bookkeeping_index = self.DeclareDiscreteState(BasicVector([0.0, 0.0, 0.0]))
+        self._bookkeeping_index = self.DeclareDiscreteState(
+            BasicVector([float(initial_stage), 0.0, 0.0, 0.0])
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
         self.DeclareStateOutputPort("decision", self._decision_index)
         decision_ticket = {self.discrete_state_ticket(self._decision_index)}
@@ -169,7 +177,7 @@ class StageFsm(LeafSystem):
             "num_switches",
             1,
             lambda context, output: output.SetAtIndex(
-                0, context.get_discrete_state(self._bookkeeping_index).GetAtIndex(1)
+                0, context.get_discrete_state(self._bookkeeping_index).GetAtIndex(_SWITCHES)
             ),
             prerequisites_of_calc={self.discrete_state_ticket(self._bookkeeping_index)},
         )
@@ -184,9 +192,9 @@ class StageFsm(LeafSystem):
 
     def _update(self, context, state):
         # Runs every tick: each context access and port read is a pybind
-        # call, so every input is read once, as a list.
-        previous_stage = context.get_discrete_state(self._decision_index).GetAtIndex(0)
-        entry_time_s, num_switches, returns = (
+        # call (2-3 us each inside the simulation), so every input is read
+        # once, as a list, and the FsmState in one read.
+        previous_stage, entry_time_s, num_switches, returns = (
             context.get_discrete_state(self._bookkeeping_index).get_value().tolist()
         )
         now_s = context.get_time()
@@ -214,16 +222,23 @@ class StageFsm(LeafSystem):
                     axes[a + _AXIS_FORCE] / mass_kg if mass_kg > 0.0 else math.nan,  # eq. (8)
                 )
             )
-        # The first obstacle of least d (eq. (7)); an obstacle seen beyond d_P
-        # is evaluated only when its lower bound does not already lose
-        # (critical_safety_metric: the same decision, bit for bit).
-        critical, metric = critical_safety_metric(
-            inputs,
-            self._metric_params,
-            shortcut=self._shortcut,
-            constants=self._metric_constants,
-            bubble_memos=self._bubble_memos,
-        )
+        if self._num_obstacles == 1:
+            # Eq. (7) itself: what critical_safety_metric returns for one.
+            critical = 0
+            metric = safety_metric(
+                *inputs[0][:6], self._metric_params[0], inputs[0][6], self._bubble_memos[0]
+            )
+        else:
+            # The first obstacle of least d (eq. (7)); an obstacle seen beyond
+            # d_P is evaluated only when its lower bound does not already lose
+            # (critical_safety_metric: the same decision, bit for bit).
+            critical, metric = critical_safety_metric(
+                inputs,
+                self._metric_params,
+                shortcut=self._shortcut,
+                constants=self._metric_constants,
+                bubble_memos=self._bubble_memos,
+            )
         # A stored stage that is not 1, 2 or 3 is handled by step_fsm (the
         # conservative stage); int() of it must not raise here.
         previous = FsmState(
@@ -243,17 +258,9 @@ class StageFsm(LeafSystem):
             # data reads as distance 0, never clear).
             obstacle_clear=metric.perceived_distance_m >= self._perception_range_m,
         )
-        if fsm_state is not previous:
-            state.set_value(
-                self._bookkeeping_index,
-                np.array(
-                    (
-                        fsm_state.entry_time_s,
-                        float(fsm_state.num_switches),
-                        float(fsm_state.returns_this_approach),
-                    )
-                ),
-            )
+        # (A stored stage that was not the one applied is rewritten too.)
+        if fsm_state is not previous or previous_stage != previous.stage:
+            state.set_value(self._bookkeeping_index, np.array(fsm_state, dtype=float))
         state.set_value(
             self._decision_index, np.array((float(fsm_state.stage), float(critical), *metric))
         )

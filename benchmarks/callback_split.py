@@ -1,0 +1,226 @@
+"""Where a diagram's time goes: every Python callback, its calls and CPU time a tick.
+
+``instrumented()`` is a context manager: the Python LeafSystems built inside
+it have every callback the Simulator can call wrapped with a counter and an
+exclusive thread-CPU timer (a callback's time excludes the callbacks it
+triggers, e.g. an output port that evaluates a cache entry). Wrapped are the
+calcs of vector and abstract output ports, of cache entries (``ValueProducer``)
+and the handlers of discrete-update and publish events. ``split_per_tick``
+turns the counts into a JSON-ready table per system: for each callback its
+calls per control tick (1.0 = once a tick; more means it runs again within a
+tick: a cache miss, a port read by several consumers, a publish event) and
+its CPU microseconds per tick, and ``rest_us_per_tick``: the time outside
+every Python callback (the plant, SceneGraph, the C++ systems, the Simulator
+and Drake's own port and cache bookkeeping).
+
+Only the benchmarks use it (no timed asserts anywhere): the wrappers cost
+about a microsecond a call, so the instrumented run is a little slower than
+the timed ones, and its figures are for the split, not for the ratios.
+"""
+
+import contextlib
+import functools
+import sys
+import time
+
+from pydrake.systems import framework
+
+_CLOCK = time.thread_time
+
+# LeafSystem methods that take a callback: (name, index of the callback among
+# the positional arguments, its keyword).
+_OUTPUT_PORTS = (
+    ("DeclareVectorOutputPort", 2, "calc"),
+    ("DeclareAbstractOutputPort", 2, "calc"),
+)
+_EVENTS = (
+    ("DeclarePeriodicDiscreteUpdateEvent", 2, "update"),
+    ("DeclareInitializationDiscreteUpdateEvent", 0, "update"),
+    ("DeclarePeriodicPublishEvent", 2, "publish"),
+    ("DeclareInitializationPublishEvent", 0, "publish"),
+    ("DeclareForcedPublishEvent", 0, "publish"),
+    ("DeclarePerStepPublishEvent", 0, "publish"),
+    ("DeclarePerStepDiscreteUpdateEvent", 0, "update"),
+)
+
+
+class CallbackSplit:
+    """Counts and exclusive CPU time of every wrapped callback.
+
+    Attributes:
+        records: per (system, callback label) [calls, exclusive CPU s].
+    """
+
+    def __init__(self):
+        self.records = {}
+        self._stack = []
+
+    def wrap(self, system, label: str, callback):
+        """``callback`` counted and timed under (system, label)."""
+        record = self.records.setdefault((id(system), label), [system, label, 0, 0.0])
+        stack = self._stack
+
+        @functools.wraps(callback)
+        def timed(*args):
+            stack.append(0.0)
+            start = _CLOCK()
+            try:
+                return callback(*args)
+            finally:
+                elapsed = _CLOCK() - start
+                children = stack.pop()
+                record[2] += 1
+                record[3] += elapsed - children
+                if stack:
+                    stack[-1] += elapsed
+
+        return timed
+
+    def reset(self) -> None:
+        """Zeroes the counts (e.g. after building and initialising)."""
+        for record in self.records.values():
+            record[2], record[3] = 0, 0.0
+
+
+def _label(callback, fallback: str) -> str:
+    name = getattr(callback, "__name__", "")
+    return fallback if not name or name == "<lambda>" else name
+
+
+def _patched_declare(split, method, index, keyword, kind):
+    def declare(self, *args, **kwargs):
+        args = list(args)
+        if keyword in kwargs:
+            callback = kwargs[keyword]
+        elif len(args) > index:
+            callback = args[index]
+        else:
+            return method(self, *args, **kwargs)
+        label = (
+            f"{kind}:{args[0] if args else kwargs.get('name')}"
+            if kind == "output"
+            else f"{kind}:{_label(callback, kind)}"
+        )
+        wrapped = split.wrap(self, label, callback)
+        if keyword in kwargs:
+            kwargs[keyword] = wrapped
+        else:
+            args[index] = wrapped
+        return method(self, *args, **kwargs)
+
+    return declare
+
+
+def _patched_value_producer(split, original):
+    # A ValueProducer does not know its system: the bound method's owner is
+    # the system (every calc in this project is a bound method).
+    def make(*args, **kwargs):
+        calc = kwargs.get("calc", args[1] if len(args) > 1 else None)
+        if calc is not None:
+            owner = getattr(calc, "__self__", None)
+            wrapped = split.wrap(owner, f"cache:{_label(calc, 'calc')}", calc)
+            if "calc" in kwargs:
+                kwargs["calc"] = wrapped
+            else:
+                args = (args[0], wrapped, *args[2:])
+        return original(*args, **kwargs)
+
+    return make
+
+
+@contextlib.contextmanager
+def instrumented():
+    """Yields a CallbackSplit that times the systems built inside the block."""
+    split = CallbackSplit()
+    leaf = framework.LeafSystem
+    saved = []
+    for table, kind in ((_OUTPUT_PORTS, "output"), (_EVENTS, "event")):
+        for name, index, keyword in table:
+            method = leaf.__dict__.get(name)
+            if method is None:
+                continue
+            saved.append((leaf, name, method))
+            setattr(leaf, name, _patched_declare(split, method, index, keyword, kind))
+    # The systems import ValueProducer by name; swap it where they did.
+    producer = framework.ValueProducer
+    patched = _patched_value_producer(split, producer)
+    for module in list(sys.modules.values()):
+        if getattr(module, "__name__", "").startswith("msea_drake") and (
+            getattr(module, "ValueProducer", None) is producer
+        ):
+            saved.append((module, "ValueProducer", producer))
+            setattr(module, "ValueProducer", patched)
+    # Input ports: the time a callback waits for its inputs (the upstream
+    # systems' calcs, C++ ones included, that Drake runs on a cache miss) is
+    # booked under "input:<port>" of the reading system, not as its own.
+    port_class = framework.InputPort
+    port_eval = port_class.Eval
+    port_labels = {}
+
+    def eval_input(port, context):
+        entry = port_labels.get(id(port))
+        if entry is None:
+            system = port.get_system()
+            timed = split.wrap(system, f"input:{port.get_name()}", port_eval)
+            entry = port_labels[id(port)] = (port, timed)
+        return entry[1](port, context)
+
+    saved.append((port_class, "Eval", port_eval))
+    port_class.Eval = eval_input
+    try:
+        yield split
+    finally:
+        for owner, name, value in reversed(saved):
+            setattr(owner, name, value)
+
+
+def split_per_tick(split: CallbackSplit, ticks: int, total_cpu_s: float) -> dict:
+    """The table of one instrumented run (JSON-ready).
+
+    Args:
+        split: the run's CallbackSplit.
+        ticks: control ticks in the run (duration / T_R).
+        total_cpu_s: thread CPU time of the whole AdvanceTo (s).
+
+    Returns:
+        {"systems": {name: {"us_per_tick", "callbacks": {label: {"calls_per_tick",
+        "us_per_tick"}}}}, "python_us_per_tick", "rest_us_per_tick",
+        "total_us_per_tick", "more_than_once_per_tick": [labels]}, systems
+        sorted by time.
+    """
+    systems = {}
+    for system, label, calls, seconds in split.records.values():
+        if calls == 0:
+            continue
+        name = system.get_name() if system is not None else "?"
+        entry = systems.setdefault(name, {"us_per_tick": 0.0, "callbacks": {}})
+        entry["callbacks"][label] = {
+            "calls_per_tick": round(calls / ticks, 4),
+            "us_per_tick": round(1e6 * seconds / ticks, 2),
+        }
+        entry["us_per_tick"] += 1e6 * seconds / ticks
+    python_us = sum(entry["us_per_tick"] for entry in systems.values())
+    total_us = 1e6 * total_cpu_s / ticks
+    for entry in systems.values():
+        entry["us_per_tick"] = round(entry["us_per_tick"], 2)
+    return {
+        "systems": dict(sorted(systems.items(), key=lambda item: -item[1]["us_per_tick"])),
+        "python_us_per_tick": round(python_us, 2),
+        "rest_us_per_tick": round(total_us - python_us, 2),
+        "total_us_per_tick": round(total_us, 2),
+        # Anything a control tick evaluates more than once (the logger's
+        # final publish adds one call per run, 1 / ticks).
+        "more_than_once_per_tick": sorted(
+            f"{name}.{label}"
+            for name, entry in systems.items()
+            for label, row in entry["callbacks"].items()
+            if row["calls_per_tick"] > 1.0 + 2.0 / ticks
+        ),
+    }
+
+
+def timed_advance(simulator, duration_s: float) -> float:
+    """Thread CPU seconds of ``simulator.AdvanceTo(duration_s)``."""
+    start = _CLOCK()
+    simulator.AdvanceTo(duration_s)
+    return _CLOCK() - start

@@ -35,9 +35,9 @@ import platform
 import statistics
 import time
 
+from callback_split import instrumented, split_per_tick, timed_advance
 from pydrake.systems.analysis import Simulator
 
-from callback_split import instrumented, split_per_tick, timed_advance
 from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.diagrams.run import start_run
 from msea_drake.scenes.arm.diagram import (
@@ -100,6 +100,8 @@ def main():
     parser.add_argument(
         "--no-split", action="store_true", help="skip the per-system split (two more runs)"
     )
+    # The split is on by default; the flag of the older docs still parses.
+    parser.add_argument("--split", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     scenario = load_arm_scenario(args.scenario)
     duration_s = scenario.duration_s if args.duration is None else args.duration

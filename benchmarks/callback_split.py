@@ -20,6 +20,7 @@ the timed ones, and its figures are for the split, not for the ratios.
 
 import contextlib
 import functools
+import importlib
 import sys
 import time
 
@@ -44,35 +45,105 @@ _EVENTS = (
 )
 
 
+# Pure-Python core functions as the systems' modules imported them.
+_CORE_FUNCTIONS = (
+    ("msea_drake.systems.stage_fsm", "safety_metric"),
+    ("msea_drake.systems.stage_fsm", "critical_safety_metric"),
+    ("msea_drake.systems.stage_fsm", "step_fsm"),
+    # Inside eq. (7): d_R (eqs. 8-9) and d_O (eq. 10).
+    ("msea_drake.core.metric", "braking_distance_m"),
+    ("msea_drake.core.metric", "obstacle_bubble_m"),
+    ("msea_drake.systems.perception", "push_to_window"),
+    ("msea_drake.systems.perception", "estimate_at_time"),
+    ("msea_drake.systems.arm_task_controller", "project_axes"),
+)
+# Modules whose controller classes' ``step`` is the law of a tick.
+_CORE_CONTROLLER_MODULES = (
+    "msea_drake.core.controllers",
+    "msea_drake.core.ssm",
+    "msea_drake.core.pfl",
+)
+# Drake methods the systems call per tick (C++ work behind one pybind call).
+_DRAKE_METHODS = (
+    (
+        "pydrake.multibody.plant",
+        "MultibodyPlant",
+        (
+            "SetPositionsAndVelocities",
+            "CalcMassMatrix",
+            "CalcGravityGeneralizedForces",
+            "CalcBiasTerm",
+            "CalcJacobianSpatialVelocity",
+            "CalcJacobianTranslationalVelocity",
+        ),
+    ),
+    ("pydrake.multibody.tree", "Frame", ("CalcPoseInWorld",)),
+    (
+        "pydrake.geometry",
+        "QueryObject",
+        (
+            "ComputeSignedDistancePairClosestPoints",
+            "ComputeSignedDistancePairwiseClosestPoints",
+            "GetPoseInWorld",
+        ),
+    ),
+)
+
+
 class CallbackSplit:
     """Counts and exclusive CPU time of every wrapped callback.
 
     Attributes:
-        records: per (system, callback label) [calls, exclusive CPU s].
+        records: per (system, label) [system, label, calls, exclusive CPU s].
     """
 
     def __init__(self):
         self.records = {}
+        # Per active frame: [CPU s of its nested frames, its system].
         self._stack = []
+
+    def _record(self, system, label: str) -> list:
+        key = (id(system), label)
+        record = self.records.get(key)
+        if record is None:
+            record = self.records[key] = [system, label, 0, 0.0]
+        return record
+
+    def _timed(self, record, system, callback, args, kwargs):
+        stack = self._stack
+        frame = [0.0, system]
+        stack.append(frame)
+        start = _CLOCK()
+        try:
+            return callback(*args, **kwargs)
+        finally:
+            elapsed = _CLOCK() - start
+            stack.pop()
+            record[2] += 1
+            record[3] += elapsed - frame[0]
+            if stack:
+                stack[-1][0] += elapsed
 
     def wrap(self, system, label: str, callback):
         """``callback`` counted and timed under (system, label)."""
-        record = self.records.setdefault((id(system), label), [system, label, 0, 0.0])
-        stack = self._stack
+        record = self._record(system, label)
 
         @functools.wraps(callback)
-        def timed(*args):
-            stack.append(0.0)
-            start = _CLOCK()
-            try:
-                return callback(*args)
-            finally:
-                elapsed = _CLOCK() - start
-                children = stack.pop()
-                record[2] += 1
-                record[3] += elapsed - children
-                if stack:
-                    stack[-1] += elapsed
+        def timed(*args, **kwargs):
+            return self._timed(record, system, callback, args, kwargs)
+
+        return timed
+
+    def wrap_nested(self, label: str, function):
+        """``function`` counted and timed under the system whose callback calls it."""
+
+        @functools.wraps(function)
+        def timed(*args, **kwargs):
+            stack = self._stack
+            if not stack:
+                return function(*args, **kwargs)
+            system = stack[-1][1]
+            return self._timed(self._record(system, label), system, function, args, kwargs)
 
         return timed
 
@@ -149,7 +220,30 @@ def instrumented():
             getattr(module, "ValueProducer", None) is producer
         ):
             saved.append((module, "ValueProducer", producer))
-            setattr(module, "ValueProducer", patched)
+            module.ValueProducer = patched
+    # The pure-Python laws (msea_drake.core) and the Drake calls the systems
+    # make, booked under the calling system as "core:<name>" and
+    # "drake:<name>", so that a callback's own time is its glue: port reads,
+    # state writes, the arithmetic around them.
+    for module_name, name in _CORE_FUNCTIONS:
+        module = sys.modules.get(module_name)
+        if module is not None and hasattr(module, name):
+            saved.append((module, name, getattr(module, name)))
+            setattr(module, name, split.wrap_nested(f"core:{name}", getattr(module, name)))
+    for module_name in _CORE_CONTROLLER_MODULES:
+        module = sys.modules.get(module_name)
+        for owner in vars(module).values() if module is not None else ():
+            if isinstance(owner, type) and "step" in owner.__dict__:
+                method = owner.__dict__["step"]
+                saved.append((owner, "step", method))
+                owner.step = split.wrap_nested(f"core:{owner.__name__}.step", method)
+    for module_name, class_name, names in _DRAKE_METHODS:
+        owner = getattr(importlib.import_module(module_name), class_name)
+        for name in names:
+            method = owner.__dict__.get(name)
+            if method is not None:
+                saved.append((owner, name, method))
+                setattr(owner, name, split.wrap_nested(f"drake:{name}", method))
     # Input ports: the time a callback waits for its inputs (the upstream
     # systems' calcs, C++ ones included, that Drake runs on a cache miss) is
     # booked under "input:<port>" of the reading system, not as its own.
@@ -183,38 +277,60 @@ def split_per_tick(split: CallbackSplit, ticks: int, total_cpu_s: float) -> dict
         total_cpu_s: thread CPU time of the whole AdvanceTo (s).
 
     Returns:
-        {"systems": {name: {"us_per_tick", "callbacks": {label: {"calls_per_tick",
-        "us_per_tick"}}}}, "python_us_per_tick", "rest_us_per_tick",
-        "total_us_per_tick", "more_than_once_per_tick": [labels]}, systems
-        sorted by time.
+        {"systems": {name: {"us_per_tick", "glue_us_per_tick",
+        "inputs_us_per_tick", "core_us_per_tick", "drake_us_per_tick",
+        "callbacks": {label: {"calls_per_tick", "us_per_tick"}}}},
+        "python_us_per_tick", "rest_us_per_tick", "total_us_per_tick",
+        "more_than_once_per_tick": [labels]}, systems sorted by time. A
+        system's ``us_per_tick`` is the sum of its parts: the glue (its
+        callbacks' own time: port reads, state writes, the arithmetic
+        outside the core), the evaluation of its inputs (upstream work), the
+        pure-Python core functions it calls and the Drake calls it makes.
     """
     systems = {}
+    kinds = {"input": "inputs", "core": "core", "drake": "drake"}
     for system, label, calls, seconds in split.records.values():
         if calls == 0:
             continue
         name = system.get_name() if system is not None else "?"
-        entry = systems.setdefault(name, {"us_per_tick": 0.0, "callbacks": {}})
+        entry = systems.setdefault(
+            name,
+            {
+                "us_per_tick": 0.0,
+                "glue_us_per_tick": 0.0,
+                "inputs_us_per_tick": 0.0,
+                "core_us_per_tick": 0.0,
+                "drake_us_per_tick": 0.0,
+                "callbacks": {},
+            },
+        )
+        us = 1e6 * seconds / ticks
         entry["callbacks"][label] = {
             "calls_per_tick": round(calls / ticks, 4),
-            "us_per_tick": round(1e6 * seconds / ticks, 2),
+            "us_per_tick": round(us, 2),
         }
-        entry["us_per_tick"] += 1e6 * seconds / ticks
+        entry["us_per_tick"] += us
+        entry[f"{kinds.get(label.split(':')[0], 'glue')}_us_per_tick"] += us
     python_us = sum(entry["us_per_tick"] for entry in systems.values())
     total_us = 1e6 * total_cpu_s / ticks
     for entry in systems.values():
-        entry["us_per_tick"] = round(entry["us_per_tick"], 2)
+        for key, value in entry.items():
+            if key != "callbacks":
+                entry[key] = round(value, 2)
     return {
         "systems": dict(sorted(systems.items(), key=lambda item: -item[1]["us_per_tick"])),
         "python_us_per_tick": round(python_us, 2),
         "rest_us_per_tick": round(total_us - python_us, 2),
         "total_us_per_tick": round(total_us, 2),
-        # Anything a control tick evaluates more than once (the logger's
-        # final publish adds one call per run, 1 / ticks).
+        # Callbacks the Simulator runs more than once a control tick (a
+        # cache miss, a port read by several consumers, a publish event; the
+        # loggers' final publish adds one call per run, 1 / ticks).
         "more_than_once_per_tick": sorted(
             f"{name}.{label}"
             for name, entry in systems.items()
             for label, row in entry["callbacks"].items()
-            if row["calls_per_tick"] > 1.0 + 2.0 / ticks
+            if label.split(":")[0] in ("output", "cache", "event")
+            and row["calls_per_tick"] > 1.0 + 2.0 / ticks
         ),
     }
 

@@ -33,10 +33,10 @@ import os
 import statistics
 import time
 
+from callback_split import instrumented, split_per_tick, timed_advance
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
-from callback_split import instrumented, split_per_tick, timed_advance
 from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.scenes.slider.diagram import build_cpp_reference_diagram, build_slider_diagram
 from msea_drake.scenes.slider.scenario import load_scenario

@@ -36,6 +36,7 @@ from msea_drake.core.estimator import EstimatorParams
 
 _MAX_SPEED_M_PER_S = 1000.0
 _MOST_NEGATIVE_M = -sys.float_info.max
+_new_tuple = tuple.__new__
 
 
 def _clip(value: float, limit: float, nan_value: float) -> float:
@@ -193,14 +194,19 @@ def safety_metric(
     metric = perceived_distance - (braking + bubble)  # eq. (7)
     if metric < _MOST_NEGATIVE_M:
         metric = _MOST_NEGATIVE_M  # d_R + d_O overflowed: saturate, still d < 0
-    return SafetyMetric(
-        metric,
-        perceived_distance,
-        braking,
-        bubble,
-        perceived_distance - bubble,
-        speed,
-        perceived,
+    # tuple.__new__ (C) instead of the NamedTuple's generated constructor
+    # (one more Python frame): this runs every tick for every obstacle.
+    return _new_tuple(
+        SafetyMetric,
+        (
+            metric,
+            perceived_distance,
+            braking,
+            bubble,
+            perceived_distance - bubble,
+            speed,
+            perceived,
+        ),
     )
 
 

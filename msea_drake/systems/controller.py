@@ -39,7 +39,10 @@ _SEPARATION = DECISION_FIELDS.index("perceived_distance_m") - 2
 _CLOSING = DECISION_FIELDS.index("approach_speed_m_per_s") - 2
 # Stage, row, D, dbar, closing speed for a controller without stages (N = 1).
 _NO_DECISION = (float(NO_STAGE), 0, math.inf, math.inf, 0.0)
-_make_state = ControllerState._make
+# The NamedTuples of every tick built by tuple.__new__ (C): their generated
+# constructors are one more Python frame each (a few us inside the
+# simulation). The lengths are fixed by the code below.
+_new_tuple = tuple.__new__
 # Built once: constructing an EventStatus costs a pybind call per tick.
 _SUCCEEDED = EventStatus.Succeeded()
 
@@ -181,7 +184,9 @@ class TankImpedanceController(LeafSystem):
         # Runs every tick: each context access and port read is a pybind
         # call, so every input is read once, as a list.
         self.num_ticks_computed += 1
-        state = _make_state(context.get_discrete_state(self._state_index).get_value().tolist())
+        state = _new_tuple(
+            ControllerState, context.get_discrete_state(self._state_index).get_value().tolist()
+        )
         axes = self._axes_port.Eval(context).tolist()
         if self._reads_decision:
             stage, critical, *metric = self._decision_port.Eval(context).tolist()
@@ -203,18 +208,21 @@ class TankImpedanceController(LeafSystem):
         now_s = context.get_time()
         new_state, out = self._controller.step(
             state,
-            ControllerInput(
-                now_s,
-                position,
-                velocity,
-                reference,
-                mass,
-                max_force,
-                stage,
-                distance,
-                separation,
-                closing,
-                row,
+            _new_tuple(
+                ControllerInput,
+                (
+                    now_s,
+                    position,
+                    velocity,
+                    reference,
+                    mass,
+                    max_force,
+                    stage,
+                    distance,
+                    separation,
+                    closing,
+                    row,
+                ),
             ),
         )
         # The tick's time goes with it: the update need not read it again.

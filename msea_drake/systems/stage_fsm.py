@@ -29,6 +29,10 @@ _AXIS_VELOCITY = AXIS_FIELDS.index("velocity_m_per_s")
 _ESTIMATE_AGE_BASE = ESTIMATE_FIELDS.index("newest_sample_time_s")
 # Where num_switches is in the bookkeeping state (the FsmState's layout).
 _SWITCHES = FsmState._fields.index("num_switches")
+# The FsmState of a tick built by tuple.__new__ (C): the NamedTuple's
+# generated constructor is one more Python frame.
+_new_tuple = tuple.__new__
+_AT_CONTACT = int(Stage.AT_CONTACT)
 # Built once: constructing an EventStatus costs a pybind call per tick.
 _SUCCEEDED = EventStatus.Succeeded()
 
@@ -241,11 +245,14 @@ class StageFsm(LeafSystem):
             )
         # A stored stage that is not 1, 2 or 3 is handled by step_fsm (the
         # conservative stage); int() of it must not raise here.
-        previous = FsmState(
-            int(previous_stage) if math.isfinite(previous_stage) else int(Stage.AT_CONTACT),
-            entry_time_s,
-            int(num_switches),
-            int(returns),
+        previous = _new_tuple(
+            FsmState,
+            (
+                int(previous_stage) if math.isfinite(previous_stage) else _AT_CONTACT,
+                entry_time_s,
+                int(num_switches),
+                int(returns),
+            ),
         )
         fsm_state = step_fsm(
             previous,

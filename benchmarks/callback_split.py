@@ -13,9 +13,12 @@ its CPU microseconds per tick, and ``rest_us_per_tick``: the time outside
 every Python callback (the plant, SceneGraph, the C++ systems, the Simulator
 and Drake's own port and cache bookkeeping).
 
-Only the benchmarks use it (no timed asserts anywhere): the wrappers cost
-about a microsecond a call, so the instrumented run is a little slower than
-the timed ones, and its figures are for the split, not for the ratios.
+Only the benchmarks use it (no timed asserts anywhere). A wrapper costs
+about a microsecond of CPU time a call (two clock reads, each a system call),
+measured per run by ``CallbackSplit.calibrate`` and taken out of the frame
+that paid it (``instrumentation_us_per_tick``); the instrumented run is still
+slower than the timed ones (the cold caches), so its figures are for the
+split, not for the ratios.
 """
 
 import contextlib
@@ -94,24 +97,29 @@ class CallbackSplit:
     """Counts and exclusive CPU time of every wrapped callback.
 
     Attributes:
-        records: per (system, label) [system, label, calls, exclusive CPU s].
+        records: per (system, label) [system, label, calls, exclusive CPU s,
+            wrapped calls made from it].
+        overhead_s: the CPU time a wrapped call adds to its caller's frame
+            (the wrapper and its clock reads, measured by :meth:`calibrate`).
     """
 
     def __init__(self):
         self.records = {}
-        # Per active frame: [CPU s of its nested frames, its system].
+        # Per active frame: [CPU s of its nested frames, its system, their count].
         self._stack = []
+        self.top_level_calls = 0
+        self.overhead_s = 0.0
 
     def _record(self, system, label: str) -> list:
         key = (id(system), label)
         record = self.records.get(key)
         if record is None:
-            record = self.records[key] = [system, label, 0, 0.0]
+            record = self.records[key] = [system, label, 0, 0.0, 0]
         return record
 
     def _timed(self, record, system, callback, args, kwargs):
         stack = self._stack
-        frame = [0.0, system]
+        frame = [0.0, system, 0]
         stack.append(frame)
         start = _CLOCK()
         try:
@@ -121,8 +129,12 @@ class CallbackSplit:
             stack.pop()
             record[2] += 1
             record[3] += elapsed - frame[0]
+            record[4] += frame[2]
             if stack:
                 stack[-1][0] += elapsed
+                stack[-1][2] += 1
+            else:
+                self.top_level_calls += 1
 
     def wrap(self, system, label: str, callback):
         """``callback`` counted and timed under (system, label)."""
@@ -147,10 +159,43 @@ class CallbackSplit:
 
         return timed
 
+    def calibrate(self, calls: int = 20_000) -> float:
+        """Measures ``overhead_s``: a frame's CPU time with ``calls`` wrapped
+        no-op calls minus the same with plain calls, per call (s). The
+        clock reads dominate it (a system call each), so a warm loop
+        measures what the run pays."""
+
+        def noop():
+            return None
+
+        probe = [None, "", 0, 0.0, 0]
+        child = [None, "", 0, 0.0, 0]
+
+        def wrapped_calls():
+            for _ in range(calls):
+                self._timed(child, None, noop, (), {})
+
+        def plain_calls():
+            for _ in range(calls):
+                noop()
+
+        samples = []
+        for _ in range(3):
+            before = probe[3]
+            self._timed(probe, None, wrapped_calls, (), {})
+            with_wrapper = probe[3] - before
+            before = probe[3]
+            self._timed(probe, None, plain_calls, (), {})
+            samples.append((with_wrapper - (probe[3] - before)) / calls)
+        self.top_level_calls -= 6
+        self.overhead_s = max(sorted(samples)[1], 0.0)
+        return self.overhead_s
+
     def reset(self) -> None:
         """Zeroes the counts (e.g. after building and initialising)."""
         for record in self.records.values():
-            record[2], record[3] = 0, 0.0
+            record[2], record[3], record[4] = 0, 0.0, 0
+        self.top_level_calls = 0
 
 
 def _label(callback, fallback: str) -> str:
@@ -203,6 +248,7 @@ def _patched_value_producer(split, original):
 def instrumented():
     """Yields a CallbackSplit that times the systems built inside the block."""
     split = CallbackSplit()
+    split.calibrate()
     leaf = framework.LeafSystem
     saved = []
     for table, kind in ((_OUTPUT_PORTS, "output"), (_EVENTS, "event")):
@@ -280,18 +326,27 @@ def split_per_tick(split: CallbackSplit, ticks: int, total_cpu_s: float) -> dict
         {"systems": {name: {"us_per_tick", "glue_us_per_tick",
         "inputs_us_per_tick", "core_us_per_tick", "drake_us_per_tick",
         "callbacks": {label: {"calls_per_tick", "us_per_tick"}}}},
-        "python_us_per_tick", "rest_us_per_tick", "total_us_per_tick",
-        "more_than_once_per_tick": [labels]}, systems sorted by time. A
-        system's ``us_per_tick`` is the sum of its parts: the glue (its
-        callbacks' own time: port reads, state writes, the arithmetic
-        outside the core), the evaluation of its inputs (upstream work), the
-        pure-Python core functions it calls and the Drake calls it makes.
+        "python_us_per_tick", "rest_us_per_tick",
+        "instrumentation_us_per_tick", "wrapper_overhead_us_per_call",
+        "total_us_per_tick", "more_than_once_per_tick": [labels]}, systems
+        sorted by time. A system's ``us_per_tick`` is the sum of its parts:
+        the glue (its callbacks' own time: port reads, state writes, the
+        arithmetic outside the core), the evaluation of its inputs (upstream
+        work), the pure-Python core functions it calls and the Drake calls
+        it makes. Each frame's time is net of the wrappers of the calls made
+        from it (``overhead_s`` each, booked as instrumentation), so python +
+        rest + instrumentation = total.
     """
     systems = {}
     kinds = {"input": "inputs", "core": "core", "drake": "drake"}
-    for system, label, calls, seconds in split.records.values():
+    overhead_s = split.overhead_s
+    instrumentation_s = overhead_s * split.top_level_calls
+    for system, label, calls, seconds, nested_calls in split.records.values():
         if calls == 0:
             continue
+        # What the wrappers of the calls made from this frame added to it.
+        seconds -= overhead_s * nested_calls
+        instrumentation_s += overhead_s * nested_calls
         name = system.get_name() if system is not None else "?"
         entry = systems.setdefault(
             name,
@@ -313,6 +368,7 @@ def split_per_tick(split: CallbackSplit, ticks: int, total_cpu_s: float) -> dict
         entry[f"{kinds.get(label.split(':')[0], 'glue')}_us_per_tick"] += us
     python_us = sum(entry["us_per_tick"] for entry in systems.values())
     total_us = 1e6 * total_cpu_s / ticks
+    instrumentation_us = 1e6 * instrumentation_s / ticks
     for entry in systems.values():
         for key, value in entry.items():
             if key != "callbacks":
@@ -320,7 +376,11 @@ def split_per_tick(split: CallbackSplit, ticks: int, total_cpu_s: float) -> dict
     return {
         "systems": dict(sorted(systems.items(), key=lambda item: -item[1]["us_per_tick"])),
         "python_us_per_tick": round(python_us, 2),
-        "rest_us_per_tick": round(total_us - python_us, 2),
+        "rest_us_per_tick": round(total_us - python_us - instrumentation_us, 2),
+        # The wrappers' own cost (calls x CallbackSplit.overhead_s), taken
+        # out of the frames that paid it.
+        "instrumentation_us_per_tick": round(instrumentation_us, 2),
+        "wrapper_overhead_us_per_call": round(1e6 * overhead_s, 3),
         "total_us_per_tick": round(total_us, 2),
         # Callbacks the Simulator runs more than once a control tick (a
         # cache miss, a port read by several consumers, a publish event; the

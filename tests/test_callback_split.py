@@ -65,11 +65,14 @@ def test_the_laws_are_booked_under_their_system(split):
         total = sum(entry[f"{part}_us_per_tick"] for part in parts)
         assert total == pytest.approx(entry["us_per_tick"], abs=0.05)
         assert entry["core_us_per_tick"] > 0.0
-    # The parts add up to the thread's CPU time of the run.
-    assert table["python_us_per_tick"] + table["rest_us_per_tick"] == pytest.approx(
+    # The parts add up to the thread's CPU time of the run; the wrappers'
+    # own cost is taken out of the frames that paid it.
+    parts = ("python", "rest", "instrumentation")
+    assert sum(table[f"{part}_us_per_tick"] for part in parts) == pytest.approx(
         table["total_us_per_tick"], abs=0.05
     )
     assert 0.0 < table["python_us_per_tick"] < table["total_us_per_tick"]
+    assert 0.0 < table["wrapper_overhead_us_per_call"] < 50.0
 
 
 def test_the_patches_are_undone_after_the_block():

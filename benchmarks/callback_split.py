@@ -11,7 +11,13 @@ calls per control tick (1.0 = once a tick; more means it runs again within a
 tick: a cache miss, a port read by several consumers, a publish event) and
 its CPU microseconds per tick, and ``rest_us_per_tick``: the time outside
 every Python callback (the plant, SceneGraph, the C++ systems, the Simulator
-and Drake's own port and cache bookkeeping).
+and Drake's own port and cache bookkeeping). Inside a callback three kinds of
+nested calls are booked apart, under the system that makes them: its input
+ports' evaluation (``input:<port>``: upstream work, C++ systems included),
+the pure-Python laws of ``msea_drake.core`` (``core:<name>``) and the Drake
+calls of the arm's model and the sensor's queries (``drake:<name>``); what
+is left is the callback's glue (port reads, state writes, the arithmetic
+around them). The modules of the systems must be imported before the block.
 
 Only the benchmarks use it (no timed asserts anywhere). A wrapper costs
 about a microsecond of CPU time a call (two clock reads, each a system call),

@@ -39,7 +39,10 @@ _SEPARATION = DECISION_FIELDS.index("perceived_distance_m") - 2
 _CLOSING = DECISION_FIELDS.index("approach_speed_m_per_s") - 2
 # Stage, row, D, dbar, closing speed for a controller without stages (N = 1).
 _NO_DECISION = (float(NO_STAGE), 0, math.inf, math.inf, 0.0)
-_make_state = ControllerState._make
+# The NamedTuples of every tick built by tuple.__new__ (C): their generated
+# constructors are one more Python frame each (a few us inside the
+# simulation). The lengths are fixed by the code below.
+_new_tuple = tuple.__new__
 # Built once: constructing an EventStatus costs a pybind call per tick.
 _SUCCEEDED = EventStatus.Succeeded()
 
@@ -181,7 +184,9 @@ class TankImpedanceController(LeafSystem):
         # Runs every tick: each context access and port read is a pybind
         # call, so every input is read once, as a list.
         self.num_ticks_computed += 1
-        state = _make_state(context.get_discrete_state(self._state_index).get_value().tolist())
+        state = _new_tuple(
+            ControllerState, context.get_discrete_state(self._state_index).get_value().tolist()
+        )
         axes = self._axes_port.Eval(context).tolist()
         if self._reads_decision:
             stage, critical, *metric = self._decision_port.Eval(context).tolist()
@@ -200,31 +205,34 @@ class TankImpedanceController(LeafSystem):
                 # A new axis: no work is done "between" two coordinates (a
                 # jump of up to metres in x would drain or fill the tank).
                 state = state._replace(position_m=position)
+        now_s = context.get_time()
         new_state, out = self._controller.step(
             state,
-            ControllerInput(
-                context.get_time(),
-                position,
-                velocity,
-                reference,
-                mass,
-                max_force,
-                stage,
-                distance,
-                separation,
-                closing,
-                row,
+            _new_tuple(
+                ControllerInput,
+                (
+                    now_s,
+                    position,
+                    velocity,
+                    reference,
+                    mass,
+                    max_force,
+                    stage,
+                    distance,
+                    separation,
+                    closing,
+                    row,
+                ),
             ),
         )
-        value.set_value((new_state, out, float(row)))
+        # The tick's time goes with it: the update need not read it again.
+        value.set_value((new_state, out, float(row), now_s))
 
     def _update(self, context, discrete_state):
-        new_state, out, row = self._tick.Eval(context)
+        new_state, out, row, now_s = self._tick.Eval(context)
         discrete_state.set_value(self._state_index, np.array(new_state))
         if self._num_obstacles > 1:
             discrete_state.set_value(self._row_index, np.array((row,)))
-        discrete_state.set_value(
-            self._latched_index, np.array((context.get_time(), *out, new_state.stage))
-        )
+        discrete_state.set_value(self._latched_index, np.array((now_s, *out, new_state.stage)))
         discrete_state.set_value(self._applied_force_index, np.array((out.force_N,)))
         return _SUCCEEDED

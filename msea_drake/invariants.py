@@ -12,9 +12,10 @@ violations of:
   (eq. 20 can then choose k; above it k = 0 and only the contact brakes);
 - ``dwell`` (MSEA): no two stage switches within the dwell time unless the
   second one enters a more conservative stage (Remark 8);
-- ``one_cycle_per_approach`` (MSEA): at most one I -> II -> I cycle per
-  approach, an approach ending at a contact (Stage III) or when the obstacle
-  is seen beyond the perception range with fresh data (Remark 8, see
+- ``repeat_hold`` (MSEA): within one approach, every II -> I return after
+  the first waited at least ``msea.switching.repeat_hold_s`` in Stage II, an
+  approach ending at a contact (Stage III) or when the obstacle is seen
+  beyond the perception range with fresh data (Remark 8, see
   ``msea_drake.core.fsm``).
 
 :func:`check_pair` compares two runs' summaries (``msea_drake.metrics.
@@ -169,6 +170,8 @@ def _check_msea(scenario, log) -> list[Violation]:
 
 def _check_cycles(scenario, log, stage: np.ndarray) -> list[Violation]:
     clear = log.metric["perceived_distance_m"] >= scenario.estimator.perception_range_m
+    hold_s = scenario.msea.switching.repeat_hold_s
+    period_s = float(log.time_s[1] - log.time_s[0]) if log.time_s.size > 1 else 0.0
     returns = 0
     for index in _switches(stage):
         # As the FSM's memory: a clear view since the last switch, or a
@@ -180,15 +183,17 @@ def _check_cycles(scenario, log, stage: np.ndarray) -> list[Violation]:
             returns = 0
         elif old == int(Stage.COLLISION_EXPECTED) and new == int(Stage.FREE_MOTION):
             returns += 1
-            if returns > 1:
+            held_s = log.time_s[index] - log.time_s[_previous_switch(stage, index)]
+            if returns > 1 and held_s < hold_s - 0.5 * period_s:
                 return [
                     Violation(
-                        "one_cycle_per_approach",
+                        "repeat_hold",
                         float(log.time_s[index]),
-                        float(returns),
-                        1.0,
-                        f"{returns} returns II -> I on one approach by t ="
-                        f" {log.time_s[index]:.3f} s (Remark 8 allows one)",
+                        float(held_s),
+                        hold_s,
+                        f"return {returns} II -> I on one approach at t ="
+                        f" {log.time_s[index]:.3f} s after {held_s * 1e3:.0f} ms in Stage II"
+                        f" (a later return waits {hold_s * 1e3:.0f} ms)",
                     )
                 ]
     return []

@@ -96,7 +96,7 @@ def test_small_tank_stays_above_its_floor_without_chatter(base):
     ],
     ids=["dropout_0.6", "random_9"],
 )
-def test_one_cycle_per_approach_in_closed_loop(changes, base):
+def test_repeat_hold_in_closed_loop(changes, base):
     scenario = base.with_values(changes)
     log, _ = _run(scenario, "MSEA")
     assert [v.name for v in check_run(scenario, log)] == []
@@ -176,13 +176,24 @@ def test_dwell_allows_only_safer_switches_within_it(base):
     assert _names(base, log) == []
 
 
-def test_second_cycle_on_one_approach_is_a_violation(base):
+def test_a_second_cycle_before_the_repeat_hold_is_a_violation(base):
     log = _log(600)
     log.telemetry["applied_stage"][100:200] = 2
-    log.telemetry["applied_stage"][300:400] = 2
-    assert _names(base, log) == ["one_cycle_per_approach"]
+    log.telemetry["applied_stage"][300:400] = 2  # back to I after 0.1 s of II
+    assert _names(base, log) == ["repeat_hold"]
     log.metric["perceived_distance_m"][250] = base.estimator.perception_range_m  # clear
     assert _names(base, log) == []
+
+
+def test_a_second_cycle_after_the_repeat_hold_is_allowed(base):
+    hold_ticks = round(base.msea.switching.repeat_hold_s / PERIOD_S)
+    log = _log(400 + hold_ticks)
+    log.telemetry["applied_stage"][100:200] = 2
+    log.telemetry["applied_stage"][300 : 300 + hold_ticks] = 2
+    assert _names(base, log) == []
+    log.telemetry["applied_stage"][300 + hold_ticks - 2] = 1  # two ticks short
+    log.telemetry["applied_stage"][300 + hold_ticks - 1] = 1
+    assert "repeat_hold" in _names(base, log)
 
 
 def test_check_pair():

@@ -461,6 +461,28 @@ UNSTATED_PARAMETERS = (
         "(ramp to k_0).",
     ),
     UnstatedParameter(
+        "Stage I proximity range",
+        "msea.proximity_energy_range_m",
+        "m",
+        "0: eq. (12) as printed. > 0: Remark 5's exteroception-adjusted E_max, falling "
+        "linearly to E_SAFE as dbar closes within this range while the spring pulls toward "
+        "the obstacle (the arm scenarios use 0.25-0.3 m; docs/interpretation.md).",
+    ),
+    UnstatedParameter(
+        "Stage III push response",
+        "msea.push_response",
+        "",
+        "`paper`: eqs. (19)-(21) as printed; `yield`: the robot yields to an obstacle that "
+        "pushes (ratchet, bounded push, routing; docs/interpretation.md).",
+    ),
+    UnstatedParameter(
+        "push memory",
+        "msea.push_memory_s",
+        "s",
+        "with `yield`, a Stage III stay that begins this soon after the last keeps its "
+        "yield offset (the contact force flickers during a push).",
+    ),
+    UnstatedParameter(
         "T_r (SSM)",
         "ssm.reaction_time_s",
         "s",

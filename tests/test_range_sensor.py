@@ -189,3 +189,23 @@ def test_sample_period_validation():
     scene = add_slider_scene(builder, SliderSceneConfig())
     with pytest.raises(ValueError, match="sample_period_s"):
         add_range_sensor(builder, scene, NOISE_STD_M, 0.0)
+
+
+class _FailingQuery:
+    """A QueryObject whose narrow phase fails as FCL's GJK did in a campaign."""
+
+    def ComputeSignedDistancePairClosestPoints(self, robot_id, obstacle_id):
+        raise RuntimeError("validateNearestFeatureOfPolytopeBeingEdge(): The origin is outside")
+
+
+def test_a_failing_distance_query_is_a_missing_reading_not_a_crash():
+    from msea_drake.systems import range_sensor
+
+    pairs = ((0, "robot_a", "obstacle"), (1, "robot_b", "obstacle"))
+    best, position = range_sensor._closest_of(_FailingQuery(), pairs)
+    assert best is None and position == 0
+    row = range_sensor._pair_row(_FailingQuery(), best, 0)
+    assert len(row) == range_sensor.CLOSEST_PAIR_SIZE
+    # A NaN gap is dropped by the measurement (valid = 0): the estimator's
+    # fail-safe; a NaN geometry index makes the arm's projection use the TCP.
+    assert all(math.isnan(value) for value in row)

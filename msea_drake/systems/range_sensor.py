@@ -77,13 +77,33 @@ CLOSEST_PAIR_SIZE = len(CLOSEST_PAIR_FIELDS)
 _SUCCEEDED = EventStatus.Succeeded()
 
 
+def _pair_closest_points(query_object, robot_id, obstacle_id):
+    """The pair's SignedDistancePair, or None where Drake's narrow phase fails.
+
+    FCL's GJK/EPA can throw for two capsules within ~1e-14 m of touching
+    (measured in a 200-sample arm campaign: "The origin is outside of the
+    polytope by 4.2e-15 ... This should already have been identified as
+    separating"). A sensor must not end the simulation: that pair then has
+    no reading, and an obstacle without any reads as a missing sample (the
+    estimator's fail-safe).
+    """
+    try:
+        return query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+    except RuntimeError:
+        return None
+
+
 def _closest_of(query_object, pairs: tuple):
-    """(SignedDistancePair, its position in ``pairs``): the first of least distance."""
+    """(SignedDistancePair, its position in ``pairs``): the first of least distance.
+
+    The pair is None when no pair of the obstacle could be queried
+    (:func:`_pair_closest_points`).
+    """
     best = None
     best_position = 0
     for position, (_, robot_id, obstacle_id) in enumerate(pairs):
-        pair = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-        if best is None or pair.distance < best.distance:
+        pair = _pair_closest_points(query_object, robot_id, obstacle_id)
+        if pair is not None and (best is None or pair.distance < best.distance):
             best, best_position = pair, position
     return best, best_position
 
@@ -98,6 +118,10 @@ def _pair_row(query_object, best, robot_index: int, robot_id=None, poses=None) -
     per tick that makes several rows on the same robot geometry reads its
     pose once (the same floats).
     """
+    if best is None:
+        # No reading (the narrow phase failed): NaN everywhere, a missing
+        # sample downstream; a NaN geometry index selects the TCP.
+        return [math.nan] * CLOSEST_PAIR_SIZE
     # The normal nhat_BA_W points from the obstacle to the robot. Plain
     # floats, unrolled: this runs once per obstacle and tick.
     distance = best.distance
@@ -460,9 +484,16 @@ class RangeSensor(LeafSystem):
         count = len(self._pairs)
         # The closest pair within D of each obstacle: (distance, position).
         nearest = [None] * count
-        for pair in query_object.ComputeSignedDistancePairwiseClosestPoints(
-            self._broadphase_distance_m
-        ):
+        try:
+            candidates = query_object.ComputeSignedDistancePairwiseClosestPoints(
+                self._broadphase_distance_m
+            )
+            searched = True
+        except RuntimeError:
+            # The narrow phase failed (see _pair_closest_points): every
+            # obstacle is searched pair by pair this time.
+            candidates, searched = (), False
+        for pair in candidates:
             found = self._pair_positions.get((pair.id_A, pair.id_B))
             if found is None:  # not robot x obstacle (the scene's filters keep them out)
                 continue
@@ -481,18 +512,23 @@ class RangeSensor(LeafSystem):
             position = -1
             if nearest[obstacle_index] is not None:
                 position = nearest[obstacle_index][1]
-            elif obstacle_index != turn and 0 <= association[obstacle_index] < len(pairs):
+            elif (
+                searched
+                and obstacle_index != turn
+                and 0 <= association[obstacle_index] < len(pairs)
+            ):
                 position = int(association[obstacle_index])
+            best = None
             if position >= 0:
                 # Robot first, the same call as the pair-by-pair search.
                 index, robot_id, obstacle_id = pairs[position]
-                best = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-            else:
+                best = _pair_closest_points(query_object, robot_id, obstacle_id)
+            if best is None:
                 best, position = _closest_of(query_object, pairs)
                 index, robot_id = pairs[position][:2]
             rows.extend(_pair_row(query_object, best, index, robot_id, poses))
             positions.append(position)
-        far = tuple(1.0 if found is None else 0.0 for found in nearest)
+        far = tuple(1.0 if found is None and searched else 0.0 for found in nearest)
         value.set_value((np.array(rows), tuple(positions), far))
 
     def _calc_tracked(self, context: Context, value) -> None:
@@ -516,7 +552,7 @@ class RangeSensor(LeafSystem):
             best = None
             if 0 <= position < len(pairs):
                 index, robot_id, obstacle_id = pairs[int(position)]
-                best = query_object.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+                best = _pair_closest_points(query_object, robot_id, obstacle_id)
             # In contact (or within exact_within_m) the axis is the contact
             # normal: no lag there, search every pair (also for a NaN gap).
             if best is None or not (best.distance >= self._exact_within_m):

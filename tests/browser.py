@@ -736,3 +736,26 @@ def control_label_layout(page) -> dict[str, tuple[float, float, float]]:
         })"""
     )
     return {text: (width, height, box) for text, width, height, box in rows}
+
+
+def legend_pixels(png: bytes, box) -> tuple[int, int]:
+    """(light neutral card pixels, dark text pixels) inside a screen box.
+
+    A legend card is light and neutral (R = G = B ~ 220 measured), Meshcat's
+    background gradient bluish (B leads R by ~11); the text is near black.
+
+    Args:
+        png: a screenshot.
+        box: (left, top, right, bottom) as fractions of the screenshot.
+    """
+    pixels = image_rgb(png).astype(int)
+    height, width = pixels.shape[:2]
+    left, top, right, bottom = box
+    region = pixels[
+        max(int(top * height), 0) : min(int(bottom * height), height),
+        max(int(left * width), 0) : min(int(right * width), width),
+    ]
+    neutral = np.abs(region[..., 2] - region[..., 0]) <= 4
+    light = np.all(region >= 205, axis=-1) & neutral
+    dark = np.all(region <= 60, axis=-1)
+    return int(np.count_nonzero(light)), int(np.count_nonzero(dark))

@@ -135,25 +135,10 @@ def _on_screen(box) -> bool:
     return left >= 0.0 and top >= 0.0 and right <= 1.0 and bottom <= 1.0
 
 
-def _legend_pixels(png: bytes, box) -> tuple[int, int]:
-    """(light neutral card pixels, dark text pixels) inside a screen box."""
-    pixels = browser.image_rgb(png).astype(int)
-    height, width = pixels.shape[:2]
-    left, top, right, bottom = box
-    region = pixels[
-        max(int(top * height), 0) : min(int(bottom * height), height),
-        max(int(left * width), 0) : min(int(right * width), width),
-    ]
-    neutral = np.abs(region[..., 2] - region[..., 0]) <= 4
-    light = np.all(region >= 205, axis=-1) & neutral
-    dark = np.all(region <= 60, axis=-1)
-    return int(np.count_nonzero(light)), int(np.count_nonzero(dark))
-
-
 def _assert_legend_shown(page) -> None:
     box = browser.screen_box(page, LEGEND)
     assert box is not None and _on_screen(box), box
-    light, dark = _legend_pixels(browser.screenshot(page), box)
+    light, dark = browser.legend_pixels(browser.screenshot(page), box)
     area = (box[2] - box[0]) * (box[3] - box[1]) * VIEWPORT_PX[0] * VIEWPORT_PX[1]
     # Measured: the card covers most of its box; the small antialiased text
     # has ~90 pixels darker than 60 (none without the legend).

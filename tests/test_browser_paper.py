@@ -112,30 +112,11 @@ def _on_screen(box, margin=0.0) -> bool:
     return left >= margin and top >= margin and right <= 1 - margin and bottom <= 1 - margin
 
 
-def _legend_pixels(png: bytes, box) -> tuple[int, int]:
-    """(light neutral card pixels, dark text pixels) inside a screen box.
-
-    The legend card is light and neutral (R = G = B ~ 220 measured), the
-    background gradient is bluish (B leads R by ~11); the text is near black.
-    """
-    pixels = browser.image_rgb(png).astype(int)
-    height, width = pixels.shape[:2]
-    left, top, right, bottom = box
-    region = pixels[
-        max(int(top * height), 0) : min(int(bottom * height), height),
-        max(int(left * width), 0) : min(int(right * width), width),
-    ]
-    neutral = np.abs(region[..., 2] - region[..., 0]) <= 4
-    light = np.all(region >= 205, axis=-1) & neutral
-    dark = np.all(region <= 60, axis=-1)
-    return int(np.count_nonzero(light)), int(np.count_nonzero(dark))
-
-
 def _assert_legend_shown(page) -> None:
     box = browser.screen_box(page, LEGEND_PATH)
     assert box is not None and _on_screen(box), box
     png = browser.screenshot(page)
-    light, dark = _legend_pixels(png, box)
+    light, dark = browser.legend_pixels(png, box)
     area = (box[2] - box[0]) * (box[3] - box[1]) * VIEWPORT_PX[0] * VIEWPORT_PX[1]
     # Measured: the card covers ~90 % of its box, the text ~2000 pixels.
     assert light >= 0.5 * area, (light, area)

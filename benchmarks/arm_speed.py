@@ -90,6 +90,43 @@ def _split(scenario, duration_s: float, wrap_system=None) -> dict:
     return split_per_tick(split, ticks, cpu_s)
 
 
+def _realtime_goal(camera, obstacles) -> float:
+    """The real-time factor the docs hold the scenario to.
+
+    With the depth camera 0.25 (docs/perception.md, 320x240 at 30 Hz); a
+    person of more than the hand and forearm (the whole body, 11 parts:
+    docs/people.md) 0.8; otherwise 1.0.
+    """
+    if camera is not None:
+        return 0.25
+    return 0.8 if len(obstacles) > 2 else 1.0
+
+
+def _camera_figures(sensor, msea_wall_s: float) -> dict | None:
+    """The depth camera's share of the last MSEA run, or None (geometry sensor).
+
+    ``render_ms_per_frame`` is the RgbdSensor's depth and label images (two
+    render passes), ``processing_ms_per_frame`` the rest of a frame (noise,
+    deprojection, ranges, shape fits); medians over the run's frames. The
+    shares are of the MSEA run's wall time.
+    """
+    render_s = getattr(sensor, "render_times_s", None)
+    if render_s is None:
+        return None
+    process_s = sensor.process_times_s
+    # The first frame of each render pass sets VTK up (~0.25 s).
+    steady_render = render_s[1:] or render_s
+    steady_process = process_s[1:] or process_s
+    return {
+        "frames": len(render_s),
+        "render_ms_per_frame": 1e3 * statistics.median(steady_render),
+        "processing_ms_per_frame": 1e3 * statistics.median(steady_process),
+        "render_share_of_wall": sum(render_s) / msea_wall_s,
+        "processing_share_of_wall": sum(process_s) / msea_wall_s,
+        "goal_realtime_factor": 0.25,
+    }
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="interleaved rounds (>= 3)")
@@ -129,13 +166,14 @@ def main():
         }
     sensor = built.stack.sensor
     obstacles = built.scene.obstacles
+    camera = _camera_figures(sensor, log.wall_time_s)
     print(
         json.dumps(
             {
                 "scenario": scenario.name,
                 "scenario_file": args.scenario or "arm.yaml",
                 "obstacles": len(obstacles),
-                "sensor_pairs": len(sensor.robot_geometry_ids)
+                "sensor_pairs": len(built.scene.arm.robot_geometry_ids)
                 * sum(len(obstacle.geometry_ids) for obstacle in obstacles),
                 "sensor_broadphase_distance_m": scenario.scene.sensor_broadphase_distance_m,
                 "sim_time_s": duration_s,
@@ -155,6 +193,7 @@ def main():
                 "cpp_realtime_factor": duration_s / statistics.median(cpp),
                 "controller_ticks_per_step": ticks_per_step,
                 "split": split,
+                "camera": camera,
                 "load_average_1min": os.getloadavg()[0],
                 # Drake 1.58 (Python >= 3.12) runs the Python systems ~15 %
                 # faster than 1.51.1, the newest for Python 3.11 (docs/arm.md).
@@ -163,7 +202,7 @@ def main():
                 "goals": {
                     "ratio_vs_python_floor": 1.25,
                     "ratio_vs_cpp": 2.0,
-                    "realtime_factor": 1.0,
+                    "realtime_factor": _realtime_goal(camera, obstacles),
                     "controller_ticks_per_step": 1.0,
                 },
             }

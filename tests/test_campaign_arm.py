@@ -52,6 +52,46 @@ def test_an_ic_strike_is_judged_against_the_region_it_hit():
     assert metrics["iso_within_limit"] is expected
 
 
+@pytest.mark.slow
+def test_a_clamp_is_judged_against_the_quasi_static_limit():
+    # IC presses the hand on the table with ~190 N (docs/arm.md): within the
+    # hand's 280 N transient limit, above its 140 N quasi-static one, which
+    # is the limit for a clamp (ISO/TS 15066).
+    metrics = run_sample(load_arm_scenario("arm_clamp"), "IC")
+    hand = body_region("hand")
+    assert metrics["iso_limit_kind"] == "quasi_static"
+    assert metrics["iso_force_limit_N"] == hand.quasi_static_force_limit_N
+    assert metrics["iso_transient_force_limit_N"] == hand.transient_force_limit_N
+    peak_N = max(item["peak_force_N"] for item in metrics["contacts"])
+    assert hand.quasi_static_force_limit_N < peak_N <= hand.transient_force_limit_N
+    assert metrics["iso_within_transient_limit"] is True
+    assert metrics["iso_within_limit"] is False
+
+
+def test_violations_name_the_limit_that_applied(tmp_path):
+    from msea_drake.campaign.summary import violation_rows
+
+    scenario = load_arm_scenario("arm_clamp")
+    sample = draw_samples(scenario, DEFAULT_SPREAD, 1, campaign_seed=0)[0]
+    row = {
+        "sample": 0,
+        "controller": "IC",
+        "error": None,
+        "violations": "[]",
+        "peak_interaction_force_N": 190.0,
+        "iso_within_limit": False,
+        "iso_body_region": "hand",
+        "iso_transient_force_limit_N": 280.0,
+        "iso_force_limit_N": 140.0,
+        "iso_limit_kind": "quasi_static",
+    }
+    found = violation_rows(pd.DataFrame([row]), [sample], tmp_path)
+    assert [(item["name"], item["limit"]) for item in found] == [
+        ("iso15066_quasi_static_force", 140.0)
+    ]
+    assert "hand quasi-static limit" in found[0]["message"]
+
+
 def test_arm_run_violations_name_what_failed():
     scenario = load_arm_scenario()
     good = {"all_finite": True, "controller_ticks_per_step": 1.0002, "min_tank_energy_J": 0.5}

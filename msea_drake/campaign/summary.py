@@ -13,14 +13,17 @@
   :func:`msea_drake.campaign.engine.flatten_metrics` (``stage_time_s_I``,
   ``contact_intervals_s_count``, ...);
 - ``iso_transient_force_limit_N`` (the body region's F_T, or None),
-  ``iso_within_limit`` (peak force <= F_T, None without contact or region);
+  ``iso_within_limit`` (peak force <= F_T, None without contact or region;
+  the arm judges each contact itself, a clamped part against its
+  quasi-static limit: ``iso_force_limit_N``, ``iso_limit_kind``);
 - ``violation_count`` and ``violations`` (a JSON list of {name, time_s,
   value, limit, message}).
 
 ``summary.json`` holds per controller the counts, the median and 5/25/75/95th
 percentiles of every numeric metric, the invariant violations by name and the
-fraction of contacts within the ISO/TS 15066 transient force limit of the
-body region; and, over samples where every controller needed ran, the
+fraction of runs with contact whose contacts kept within the ISO/TS 15066
+force limit that applies (the body region's transient limit; on the arm the
+quasi-static one for a clamped part); and, over samples where every controller needed ran, the
 fraction where MSEA Pareto-dominates IC, SEA and both on (peak interaction
 force, free-motion RMSE): no worse on both and better on one.
 ``violations.csv`` lists every invariant violation, ISO/TS 15066 exceedance
@@ -261,7 +264,10 @@ def controller_summary(frame, parameter_columns) -> dict:
             },
             "iso15066": {
                 "contacts": len(iso),
-                "within_transient_force_limit": int(np.sum(np.asarray(iso, dtype=bool))),
+                # The limit that applies to each run's contacts
+                # (iso_within_limit): the transient one, or for a clamp on
+                # the arm the quasi-static one.
+                "within_limit": int(np.sum(np.asarray(iso, dtype=bool))),
                 "fraction_within": float(np.mean(np.asarray(iso, dtype=bool)))
                 if len(iso)
                 else None,
@@ -513,14 +519,23 @@ def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> 
         found = list(json.loads(row["violations"])) if isinstance(row["violations"], str) else []
         within = row.get("iso_within_limit")
         if within is not None and within is not pd.NA and not bool(within):
+            # The arm's rows name the limit that applied (quasi-static for a
+            # clamp); the slider's are judged against the transient one.
+            kind = row.get("iso_limit_kind")
+            if not isinstance(kind, str):
+                kind = "transient"
+            limit = row.get("iso_force_limit_N")
+            if limit is None or pd.isna(limit):
+                limit = row["iso_transient_force_limit_N"]
             found.append(
                 {
-                    "name": "iso15066_transient_force",
+                    "name": f"iso15066_{kind}_force",
                     "time_s": None,
                     "value": row[PEAK_FORCE],
-                    "limit": row["iso_transient_force_limit_N"],
+                    "limit": limit,
                     "message": (
-                        f"peak force above the {row.get('iso_body_region')} transient limit"
+                        f"peak force above the {row.get('iso_body_region')} "
+                        f"{kind.replace('_', '-')} limit"
                     ),
                 }
             )

@@ -22,9 +22,11 @@ The reference draws reach the chest and the head of the whole-body person
 (``arm_whole_body.yaml``, docs/people.md; its x frequency makes the lunge
 move, on ``arm.yaml`` the lunge only narrows the sweep). Each contact is
 judged against the ISO/TS 15066 transient force limit of the body region it
-hit (a region without a permitted contact: any contact), so a run's
-``iso_within_limit`` is True when every contact respected its region's
-limit. The arm has IC, SEA, SSM, PFL and MSEA; a campaign runs IC, SEA and
+hit (a region without a permitted contact: any contact), or, for a part
+lying on the table (a clamp), its quasi-static limit, so a run's
+``iso_within_limit`` is True when every contact respected the limit that
+applies to it (``iso_within_transient_limit``: the transient limits
+only). The arm has IC, SEA, SSM, PFL and MSEA; a campaign runs IC, SEA and
 MSEA unless ``--controllers`` asks for more (``--controllers
 IC,SEA,SSM,PFL,MSEA``).
 
@@ -267,9 +269,14 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
     Returns:
         ``msea_drake.scenes.arm.job.arm_metrics`` of the run, plus
         ``iso_body_region`` and ``iso_transient_force_limit_N`` (the region
-        and limit of the contact with the largest peak-to-limit ratio, None
-        without contact), ``iso_within_limit`` (every contact within its
-        region's limit, None without contact) and ``violations``.
+        of the contact with the largest ratio of peak to the limit that
+        applies to it, and that region's transient limit; None without
+        contact), ``iso_force_limit_N`` and ``iso_limit_kind`` (that limit:
+        "quasi_static" for a clamped part, lying on the table, else
+        "transient"), ``iso_within_limit`` (every contact within the limit
+        that applies to it, None without contact),
+        ``iso_within_transient_limit`` (every contact within its region's
+        transient limit) and ``violations``.
     """
     # Imported here: the job module pulls in matplotlib, which a worker
     # needs only for this.
@@ -286,24 +293,32 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
         for item in metrics.get("contacts") or []
         if np.isfinite(
             np.nan
-            if item.get("transient_force_limit_N") is None
-            else item["transient_force_limit_N"]
+            if item.get("applicable_force_limit_N") is None
+            else item["applicable_force_limit_N"]
         )
     ]
-    # The contact closest to (or furthest past) its region's limit speaks for
-    # the run: its region and limit, and whether every contact kept within.
+    # The contact closest to (or furthest past) the limit that applies to it
+    # speaks for the run: the quasi-static one for a clamped part (ISO/TS
+    # 15066's clamping case), the transient one otherwise.
     worst = max(
         contacts,
         key=lambda item: (
-            item["peak_force_N"] / item["transient_force_limit_N"]
-            if item["transient_force_limit_N"] > 0.0
+            item["peak_force_N"] / item["applicable_force_limit_N"]
+            if item["applicable_force_limit_N"] > 0.0
             else math.inf
         ),
         default=None,
     )
     metrics["iso_body_region"] = worst["body_region"] if worst else None
     metrics["iso_transient_force_limit_N"] = worst["transient_force_limit_N"] if worst else None
+    metrics["iso_force_limit_N"] = worst["applicable_force_limit_N"] if worst else None
+    metrics["iso_limit_kind"] = (
+        ("quasi_static" if worst["clamped"] else "transient") if worst else None
+    )
     metrics["iso_within_limit"] = (
+        bool(all(item["respects_applicable_limit"] for item in contacts)) if contacts else None
+    )
+    metrics["iso_within_transient_limit"] = (
         bool(all(item["respects_transient_limit"] for item in contacts)) if contacts else None
     )
     metrics.update(case_figures(scenario, metrics))

@@ -766,6 +766,122 @@ class ContactPair:
     relative_velocity_W: np.ndarray
 
 
+@dataclasses.dataclass(frozen=True)
+class AnalyticPair:
+    """A SignedDistancePair's fields, computed without Drake's narrow phase.
+
+    Attributes:
+        id_A, id_B: the geometries.
+        distance: signed distance (m).
+        p_ACa, p_BCb: the witness points in each geometry's frame (m).
+        nhat_BA_W: unit normal from B toward A, world.
+    """
+
+    id_A: object
+    id_B: object
+    distance: float
+    p_ACa: np.ndarray
+    p_BCb: np.ndarray
+    nhat_BA_W: np.ndarray
+
+
+def _segment(shape) -> tuple[float, float] | None:
+    """(half length, radius) (m) of a capsule or a sphere (a capsule of length 0)."""
+    from pydrake.geometry import Capsule, Sphere
+
+    if isinstance(shape, Capsule):
+        return 0.5 * shape.length(), shape.radius()
+    if isinstance(shape, Sphere):
+        return 0.0, shape.radius()
+    return None
+
+
+def analytic_capsule_pair(query, id_A, id_B) -> AnalyticPair | None:
+    """The closest points of two capsules (or spheres) from their segments.
+
+    The fallback for a pair whose narrow-phase query throws (FCL's GJK/EPA
+    can, for two capsules within ~1e-14 m of touching: docs/reliability.md).
+    A capsule is the set of points within its radius of its segment (its
+    frame's z axis, length ``length()``), so the closest points of the two
+    segments (``perception.geometry.segments_closest``) give the exact
+    signed distance |P_B - P_A| - r_A - r_B and the normal along P_B - P_A.
+
+    Returns:
+        The pair, or None if either shape is neither a capsule nor a sphere.
+    """
+    from msea_drake.perception.geometry import segments_closest
+
+    inspector = query.inspector()
+    a = _segment(inspector.GetShape(id_A))
+    b = _segment(inspector.GetShape(id_B))
+    if a is None or b is None:
+        return None
+    X_WA = query.GetPoseInWorld(id_A)
+    X_WB = query.GetPoseInWorld(id_B)
+    axis_A = X_WA.rotation().col(2)
+    axis_B = X_WB.rotation().col(2)
+    on_A, on_B = segments_closest(
+        X_WA.translation()[np.newaxis],
+        axis_A[np.newaxis],
+        a[0],
+        X_WB.translation()[np.newaxis],
+        axis_B[np.newaxis],
+        b[0],
+    )
+    gap_W = on_B[0] - on_A[0]
+    length = float(np.linalg.norm(gap_W))
+    if length > 1e-12:
+        normal_AB = gap_W / length
+    else:
+        # The segments cross: any direction normal to both is a normal.
+        normal_AB = np.cross(axis_A, axis_B)
+        if np.linalg.norm(normal_AB) < 1e-12:
+            normal_AB = np.cross(axis_A, [1.0, 0.0, 0.0])
+            if np.linalg.norm(normal_AB) < 1e-12:
+                normal_AB = np.cross(axis_A, [0.0, 1.0, 0.0])
+        normal_AB = normal_AB / np.linalg.norm(normal_AB)
+    p_WCa = on_A[0] + a[1] * normal_AB
+    p_WCb = on_B[0] - b[1] * normal_AB
+    return AnalyticPair(
+        id_A=id_A,
+        id_B=id_B,
+        distance=length - a[1] - b[1],
+        p_ACa=X_WA.inverse() @ p_WCa,
+        p_BCb=X_WB.inverse() @ p_WCb,
+        nhat_BA_W=-normal_AB,
+    )
+
+
+def closest_geometry_pair(query, robot_ids, obstacle_ids):
+    """The closest (robot, obstacle) pair, robot = A, over every combination.
+
+    A pair whose narrow-phase query throws (``RuntimeError``) is computed
+    from its segments instead (:func:`analytic_capsule_pair`), so the
+    post-run analysis never ends on the same touching capsules the range
+    sensor already survives; a non-capsule pair that throws is skipped.
+
+    Returns:
+        A SignedDistancePair (or :class:`AnalyticPair`) of least distance.
+
+    Raises:
+        RuntimeError: if no pair could be computed at all.
+    """
+    best = None
+    for robot_id in robot_ids:
+        for obstacle_id in obstacle_ids:
+            try:
+                pair = query.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
+            except RuntimeError:
+                pair = analytic_capsule_pair(query, robot_id, obstacle_id)
+                if pair is None:
+                    continue
+            if best is None or pair.distance < best.distance:
+                best = pair
+    if best is None:
+        raise RuntimeError("no robot-obstacle geometry pair could be queried")
+    return best
+
+
 def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_index: int):
     """Re-poses the scene at a logged plant state and finds the closest capsule pair.
 
@@ -788,12 +904,7 @@ def closest_contact_pair(built: ArmDiagram, plant_state: np.ndarray, obstacle_in
     query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
     inspector = query.inspector()
     obstacle = arm.obstacles[obstacle_index]
-    best = None
-    for robot_id in arm.robot_geometry_ids:
-        for obstacle_id in obstacle.geometry_ids:
-            pair = query.ComputeSignedDistancePairClosestPoints(robot_id, obstacle_id)
-            if best is None or pair.distance < best.distance:
-                best = pair
+    best = closest_geometry_pair(query, arm.robot_geometry_ids, obstacle.geometry_ids)
 
     def capsule(geometry_id, point_G):
         """(radius, on a cap, axis) of a capsule; (None, False, None) for other shapes."""

@@ -13,6 +13,12 @@ needs them:
   self-filter and per-cluster association, would render);
 - ``label``: the label image alone.
 
+``deprojection`` times the two ways the person's pixels become world
+points (``sensor.camera.deprojection``) on the same frames of the shipped
+size: numpy on the person's pixels only, and Drake's C++
+``DepthImageToPointCloud`` on the whole image (of which the person's
+points are taken), interleaved.
+
 The kinds and the sizes run interleaved, round by round, so that the
 machine's load affects all alike. The baseline is the shipped setting,
 ``depth+label`` at 320x240: every other setting prints its median
@@ -36,6 +42,8 @@ import time
 import numpy as np
 
 from msea_drake.config import with_values
+from msea_drake.perception.depth_range_sensor import DrakeDeprojection, camera_info
+from msea_drake.perception.geometry import deproject
 from msea_drake.scenes.arm.diagram import build_arm_diagram
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.summary_json import drake_version
@@ -68,6 +76,19 @@ class _Camera:
         self._robot = built.scene.arm.robot_model
         self._home = plant.GetPositions(self._plant_context, self._robot).copy()
         self._frame = 0
+        sensor = built.stack.sensor
+        self.camera = scenario.sensor.camera
+        self.X_WC = sensor.X_WC
+        self.person_labels = [label for part in sensor.part_labels for label in part]
+
+    def person_pixels(self):
+        """(rows, cols, depths) of the person's pixels in a frame at a new pose."""
+        self.render_s("depth+label")
+        depth = self._rgbd.depth_image_32F_output_port().Eval(self._rgbd_context).data[:, :, 0]
+        labels = self._rgbd.label_image_output_port().Eval(self._rgbd_context).data[:, :, 0]
+        person = np.isin(labels, self.person_labels) & np.isfinite(depth)
+        rows, cols = np.nonzero(person)
+        return rows, cols, depth[rows, cols].astype(float)
 
     def render_s(self, kind: str) -> float:
         """Wall time (s) of one frame of ``kind``, after a new robot pose."""
@@ -83,6 +104,36 @@ class _Camera:
         if kind in ("depth+label", "label"):
             self._rgbd.label_image_output_port().Eval(self._rgbd_context)
         return time.perf_counter() - start
+
+
+def _deprojection(camera: _Camera, frames: int, rounds: int) -> dict:
+    """Milliseconds per frame of the numpy and the Drake deprojection, interleaved."""
+    info = camera_info(camera.camera)
+    focal = (info.focal_x(), info.focal_y())
+    center = (info.center_x(), info.center_y())
+    R_WC = camera.X_WC.rotation().matrix()
+    p_WC = camera.X_WC.translation()
+    drake = DrakeDeprojection(info, camera.X_WC)
+    recorded = [camera.person_pixels() for _ in range(frames)]
+    times = {"numpy": [], "drake": []}
+    for _ in range(rounds):
+        for name in times:
+            start = time.perf_counter()
+            for rows, cols, depth in recorded:
+                if name == "numpy":
+                    deproject(rows, cols, depth, focal, center) @ R_WC.T + p_WC
+                else:
+                    drake.points_W(rows, cols, depth)
+            times[name].append((time.perf_counter() - start) / len(recorded))
+    numpy_s = statistics.median(times["numpy"])
+    drake_s = statistics.median(times["drake"])
+    return {
+        "size": f"{info.width()}x{info.height()}",
+        "person_pixels_median": int(statistics.median(len(r[0]) for r in recorded)),
+        "numpy_ms_per_frame": 1e3 * numpy_s,
+        "drake_ms_per_frame": 1e3 * drake_s,
+        "drake_over_numpy": drake_s / numpy_s,
+    }
 
 
 def main():
@@ -107,6 +158,7 @@ def main():
             for kind in KINDS:
                 times = [camera.render_s(kind) for _ in range(args.frames)]
                 per_round[(kind, size)].append(statistics.median(times))
+    deprojection = _deprojection(cameras[BASELINE[1]], args.frames, max(args.rounds, 3))
     baseline = per_round[BASELINE]
     settings = []
     for (kind, size), medians in per_round.items():
@@ -130,6 +182,7 @@ def main():
                 "frames_per_round": args.frames,
                 "rounds": max(args.rounds, 3),
                 "settings": settings,
+                "deprojection": deprojection,
                 "load_average_1min": os.getloadavg()[0],
                 "python": platform.python_version(),
                 "drake": drake_version(),

@@ -328,3 +328,34 @@ def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
     # a pixel's footprint, 8 mm at 1.1 m for 120 rows, and the circle fit;
     # measured: at most 9 mm).
     assert np.all(np.abs(measured - truth) < 0.015), rows
+
+
+def test_drakes_depth_image_to_point_cloud_gives_the_numpy_points():
+    from msea_drake.perception.depth_range_sensor import (
+        DrakeDeprojection,
+        camera_info,
+        camera_pose,
+    )
+
+    camera = DepthCameraConfig(width_px=64, height_px=48, position_m=(1.3, 0.9, 0.9))
+    info = camera_info(camera)
+    X_WC = camera_pose(camera)
+    generator = np.random.default_rng(5)
+    # 300 distinct pixels (an image holds one depth per pixel).
+    pixels = generator.permutation(camera.width_px * camera.height_px)[:300]
+    rows, cols = np.divmod(pixels, camera.width_px)
+    depth = generator.uniform(0.3, 3.0, 300)
+    points_C = deproject(
+        rows, cols, depth, (info.focal_x(), info.focal_y()), (info.center_x(), info.center_y())
+    )
+    expected_W = points_C @ X_WC.rotation().matrix().T + X_WC.translation()
+    drake_W = DrakeDeprojection(info, X_WC).points_W(rows, cols, depth)
+    assert drake_W.shape == expected_W.shape
+    # Drake's PointCloud holds float32 (and the depth image too): ~1e-7
+    # relative, a few 1e-7 m at 3 m. A pixel's footprint there is ~40 mm.
+    np.testing.assert_allclose(drake_W, expected_W, atol=2e-6)
+
+
+def test_the_deprojection_key_is_validated():
+    with pytest.raises(ValueError, match=r"sensor\.camera\.deprojection"):
+        DepthCameraConfig(deprojection="opencv")

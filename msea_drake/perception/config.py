@@ -28,6 +28,8 @@ from msea_drake.core.validation import (
 
 #: ``sensor.camera.range_model``: to the nearest point, or also to the fitted capsule.
 RANGE_MODELS = ("points", "capsule")
+#: How the person's pixels become world points (``DepthCameraConfig.deprojection``).
+DEPROJECTIONS = ("numpy", "drake")
 #: ``sensor.camera.bubble_shape``: the bubble's shape inputs from the points or the scenario.
 BUBBLE_SHAPE_SOURCES = ("perceived", "scenario")
 
@@ -74,6 +76,13 @@ class DepthCameraConfig:
             two is the range (docs/perception.md).
         fit_min_points: fewest points of a part for a shape fit (its
             capsule, the bubble's shape and meeting angle), >= 3.
+        deprojection: "numpy": only the person's pixels (after the noise)
+            are deprojected, in numpy (the pinhole model of
+            ``geometry.deproject``). "drake": Drake's C++
+            ``DepthImageToPointCloud`` converts the whole noisy depth image
+            to a world point cloud, of which the person's pixels are taken.
+            The same points to float32 rounding (``tests/test_depth_camera.py``);
+            docs/perception.md has what each costs.
         bubble_shape: "perceived": the StageFsm's bubble (eq. 10) takes the
             curvature C_r = 1 / r and the meeting angle phi of each part from
             its fitted shape (the scenario's where the part is not seen or
@@ -99,6 +108,7 @@ class DepthCameraConfig:
     range_model: str = "points"
     fit_min_points: int = 30
     bubble_shape: str = "perceived"
+    deprojection: str = "numpy"
 
     def __post_init__(self) -> None:
         prefix = "sensor.camera."
@@ -162,6 +172,7 @@ class DepthCameraConfig:
             require_int_at_least(prefix + "fit_min_points", self.fit_min_points, 3),
         )
         require_choice(prefix + "bubble_shape", self.bubble_shape, BUBBLE_SHAPE_SOURCES)
+        require_choice(prefix + "deprojection", self.deprojection, DEPROJECTIONS)
 
     def depth_sigma_m(self, depth_m):
         """sigma_z(z) (m) of the module's noise model, for z (m, float or array)."""

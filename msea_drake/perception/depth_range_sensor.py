@@ -216,6 +216,9 @@ class DepthRangeSensor(LeafSystem):
         info = camera_info(camera)
         self._focal = (info.focal_x(), info.focal_y())
         self._center = (info.center_x(), info.center_y())
+        self._converter = None
+        if camera.deprojection == "drake":
+            self._converter = DrakeDeprojection(info, X_WC)
         self._robot_geometry_ids = tuple(robot_geometry_ids)
         self._half_lengths = np.asarray(robot_half_lengths_m, dtype=float)
         self._radii = np.asarray(robot_radii_m, dtype=float)
@@ -302,6 +305,11 @@ class DepthRangeSensor(LeafSystem):
         """The camera's pose in world."""
         return self._X_WC
 
+    @property
+    def part_labels(self) -> tuple[tuple[int, ...], ...]:
+        """Per person part its RenderLabels (ints), in the obstacles' order."""
+        return self._part_labels
+
     def _bubble_shape_of(self, frame: DepthFrame) -> np.ndarray:
         count = len(self._part_labels)
         if frame.bubble_shape is None or self._camera.bubble_shape != "perceived":
@@ -386,8 +394,11 @@ class DepthRangeSensor(LeafSystem):
         keep &= z > 0.0
         rows_px, cols_px, z = rows_px[keep], cols_px[keep], z[keep]
         point_parts = parts[rows_px, cols_px]
-        points_C = deproject(rows_px, cols_px, z, self._focal, self._center)
-        points_W = points_C @ self._R_WC.T + self._p_WC
+        if self._converter is not None:
+            points_W = self._converter.points_W(rows_px, cols_px, z)
+        else:
+            points_C = deproject(rows_px, cols_px, z, self._focal, self._center)
+            points_W = points_C @ self._R_WC.T + self._p_WC
         if camera.self_filter_margin_m is not None and points_W.shape[0]:
             clear = (
                 min_distance_to_capsules(
@@ -469,6 +480,40 @@ class DepthRangeSensor(LeafSystem):
         depth_m = float(np.mean((points - self._p_WC) @ self._R_WC[:, 2]))
         pixel_m = 2.0 * depth_m * math.tan(0.5 * self._camera.fov_y_rad) / self._camera.height_px
         return update_shape_memory(memory, fit, pixel_m)
+
+
+class DrakeDeprojection:
+    """The person's pixels to world points with Drake's ``DepthImageToPointCloud``.
+
+    The converter (C++) runs on its own Context: the frame's noisy depths at
+    the person's pixels (NaN elsewhere: no point) and X_WC are fixed on its
+    inputs, and the person's points are taken from the world cloud it
+    returns (row-major, one point per pixel; float32, as Drake's
+    PointCloud stores them).
+    """
+
+    def __init__(self, info, X_WC):
+        from pydrake.perception import DepthImageToPointCloud
+        from pydrake.systems.sensors import ImageDepth32F
+
+        self._converter = DepthImageToPointCloud(info)
+        self._context = self._converter.CreateDefaultContext()
+        self._converter.camera_pose_input_port().FixValue(self._context, X_WC)
+        self._image = ImageDepth32F(info.width(), info.height())
+        self._width = info.width()
+        self._depth = np.full((info.height(), info.width()), np.nan, dtype=np.float32)
+        self._port = self._converter.depth_image_input_port()
+        self._output = self._converter.point_cloud_output_port()
+
+    def points_W(self, rows_px, cols_px, depth_m) -> np.ndarray:
+        """World points (M, 3) (m) of pixels (rows, cols) at depths z_C (m)."""
+        depth = self._depth
+        depth.fill(np.nan)
+        depth[rows_px, cols_px] = depth_m
+        self._image.mutable_data[:, :, 0] = depth
+        self._port.FixValue(self._context, self._image)
+        cloud = self._output.Eval(self._context)
+        return cloud.xyzs()[:, rows_px * self._width + cols_px].T.astype(float)
 
 
 def _producer(empty, calc):

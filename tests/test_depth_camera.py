@@ -278,6 +278,26 @@ def test_closed_loop_run_with_the_camera_is_finite_and_reproducible(small_camera
     np.testing.assert_array_equal(logs[0].robot_position_rad, logs[1].robot_position_rad)
 
 
+def test_the_drake_deprojection_runs_the_same_closed_loop(small_camera_scenario):
+    require_egl()
+    from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
+
+    numpy_log, drake_log = (
+        simulate_arm(
+            build_arm_diagram(
+                small_camera_scenario.with_values({"sensor.camera.deprojection": name}), "MSEA"
+            ),
+            duration_s=0.3,
+        )
+        for name in ("numpy", "drake")
+    )
+    assert not drake_log.fault_latched
+    # float32 points (~1e-7 m) move the ranges by as much: the same run.
+    np.testing.assert_allclose(
+        drake_log.robot_position_rad, numpy_log.robot_position_rad, atol=1e-6
+    )
+
+
 @pytest.mark.slow
 def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
     """The occlusion case (camera over the table): in contact the visible

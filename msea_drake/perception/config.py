@@ -76,6 +76,12 @@ class DepthCameraConfig:
             two is the range (docs/perception.md).
         fit_min_points: fewest points of a part for a shape fit (its
             capsule, the bubble's shape and meeting angle), >= 3.
+        min_label_neighbors: drop a person pixel unless at least this many
+            of its 8 neighbours carry the same part (``perception.segmentation``:
+            a stray label is an isolated pixel, a part a region), in [0, 8];
+            0 (the default) keeps every labelled pixel. For a segmentation
+            that errs pixel by pixel (``mislabel_probability`` > 0); 3 keeps
+            a part's silhouette edges (docs/perception.md).
         deprojection: "numpy": only the person's pixels (after the noise)
             are deprojected, in numpy (the pinhole model of
             ``geometry.deproject``). "drake": Drake's C++
@@ -108,6 +114,7 @@ class DepthCameraConfig:
     range_model: str = "points"
     fit_min_points: int = 30
     bubble_shape: str = "perceived"
+    min_label_neighbors: int = 0
     deprojection: str = "numpy"
 
     def __post_init__(self) -> None:
@@ -173,6 +180,12 @@ class DepthCameraConfig:
         )
         require_choice(prefix + "bubble_shape", self.bubble_shape, BUBBLE_SHAPE_SOURCES)
         require_choice(prefix + "deprojection", self.deprojection, DEPROJECTIONS)
+        object.__setattr__(
+            self,
+            "min_label_neighbors",
+            require_int_at_least(prefix + "min_label_neighbors", self.min_label_neighbors, 0),
+        )
+        require_in_range(prefix + "min_label_neighbors", self.min_label_neighbors, 0, 8)
 
     def depth_sigma_m(self, depth_m):
         """sigma_z(z) (m) of the module's noise model, for z (m, float or array)."""

@@ -77,6 +77,7 @@ from msea_drake.perception.geometry import (
     place_remembered_capsule,
     update_shape_memory,
 )
+from msea_drake.perception.segmentation import drop_isolated_labels
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE
 
 #: The renderer ``add_depth_range_sensor`` adds to the SceneGraph.
@@ -384,6 +385,8 @@ class DepthRangeSensor(LeafSystem):
             parts = np.where(flip & (parts >= 0), -1, parts)
             wrong = flip & surface & (self._lookup[labels.astype(np.int64) & 0x7FFF] < 0)
             parts[wrong] = generator.integers(0, count, int(wrong.sum()))
+        if camera.min_label_neighbors > 0:
+            parts = drop_isolated_labels(parts, camera.min_label_neighbors)
         finite = np.isfinite(depth) & (depth >= camera.min_depth_m) & (depth <= camera.max_depth_m)
         rows_px, cols_px = np.nonzero((parts >= 0) & finite)
         z = depth[rows_px, cols_px].astype(float)

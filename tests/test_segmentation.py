@@ -32,7 +32,7 @@ def test_neighbour_counts_are_those_of_the_same_part():
 def test_isolated_labels_are_dropped_and_regions_kept():
     parts, strays = _blob_with_strays()
     cleaned = drop_isolated_labels(parts, 3)
-    for row, col in strays + [(8, 8)]:
+    for row, col in [*strays, (8, 8)]:
         assert cleaned[row, col] == -1
     # Every pixel of both regions, corners included (3 neighbours), is kept,
     # but the wrong label inside part 0, which is now a hole.

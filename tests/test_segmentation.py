@@ -53,3 +53,28 @@ def test_min_label_neighbors_is_validated():
         DepthCameraConfig(min_label_neighbors=9)
     with pytest.raises(ValueError, match=r"sensor\.camera\.min_label_neighbors"):
         DepthCameraConfig(min_label_neighbors=-1)
+    with pytest.raises(ValueError, match=r"sensor\.camera\.label_neighbor_depth_step_m"):
+        DepthCameraConfig(label_neighbor_depth_step_m=0.0)
+
+
+def test_a_stray_beside_a_part_at_another_depth_is_dropped():
+    # Part 0 on a surface at 1.0 m; beside its silhouette, two pixels of the
+    # robot (0.9 m, in front) wrongly given part 0: they have 3-5 part-0
+    # neighbours, so the count alone keeps them, the depth step drops them.
+    parts = np.full((12, 12), -1)
+    parts[3:9, 3:9] = 0
+    depth = np.full(parts.shape, 2.0)  # the table, far behind
+    depth[3:9, 3:9] = 1.0
+    strays = [(5, 9), (6, 9)]
+    for row, col in strays:
+        parts[row, col] = 0
+        depth[row, col] = 0.9
+    by_count = drop_isolated_labels(parts, 3)
+    assert all(by_count[row, col] == 0 for row, col in strays)
+    by_depth = drop_isolated_labels(parts, 3, depth, 0.03)
+    assert all(by_depth[row, col] == -1 for row, col in strays)
+    # The part itself, corners included, is kept.
+    assert (by_depth[3:9, 3:9] == 0).all()
+    # A neighbour without a return (NaN depth) is no neighbour.
+    depth[4, 4] = np.nan
+    assert same_label_neighbors(parts, depth, 0.03)[3, 3] == 2

@@ -82,6 +82,13 @@ class DepthCameraConfig:
             0 (the default) keeps every labelled pixel. For a segmentation
             that errs pixel by pixel (``mislabel_probability`` > 0); 3 keeps
             a part's silhouette edges (docs/perception.md).
+        label_neighbor_depth_step_m: with ``min_label_neighbors`` > 0, a
+            neighbour counts only if its depth is within this step (m) of
+            the pixel's, in (0, 1], or None: any depth. A limb's surface
+            changes by at most sqrt(2 r w) between neighbours (w one
+            pixel's footprint; 1.8 cm for r = 4 cm, w = 4 mm, at the
+            silhouette), so 0.03 keeps it and drops a label on the robot or
+            the table beside it.
         deprojection: "numpy": only the person's pixels (after the noise)
             are deprojected, in numpy (the pinhole model of
             ``geometry.deproject``). "drake": Drake's C++
@@ -115,6 +122,7 @@ class DepthCameraConfig:
     fit_min_points: int = 30
     bubble_shape: str = "perceived"
     min_label_neighbors: int = 0
+    label_neighbor_depth_step_m: float | None = None
     deprojection: str = "numpy"
 
     def __post_init__(self) -> None:
@@ -186,6 +194,14 @@ class DepthCameraConfig:
             require_int_at_least(prefix + "min_label_neighbors", self.min_label_neighbors, 0),
         )
         require_in_range(prefix + "min_label_neighbors", self.min_label_neighbors, 0, 8)
+        if self.label_neighbor_depth_step_m is not None:
+            require_in_range(
+                prefix + "label_neighbor_depth_step_m",
+                self.label_neighbor_depth_step_m,
+                0.0,
+                1.0,
+                low_inclusive=False,
+            )
 
     def depth_sigma_m(self, depth_m):
         """sigma_z(z) (m) of the module's noise model, for z (m, float or array)."""

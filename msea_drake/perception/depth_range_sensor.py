@@ -386,7 +386,15 @@ class DepthRangeSensor(LeafSystem):
             wrong = flip & surface & (self._lookup[labels.astype(np.int64) & 0x7FFF] < 0)
             parts[wrong] = generator.integers(0, count, int(wrong.sum()))
         if camera.min_label_neighbors > 0:
-            parts = drop_isolated_labels(parts, camera.min_label_neighbors)
+            # On the rendered depth: the noise (1-3 mm here) is far below the
+            # step, and it is drawn only for the pixels kept.
+            step_m = camera.label_neighbor_depth_step_m
+            parts = drop_isolated_labels(
+                parts,
+                camera.min_label_neighbors,
+                None if step_m is None else depth,
+                np.inf if step_m is None else step_m,
+            )
         finite = np.isfinite(depth) & (depth >= camera.min_depth_m) & (depth <= camera.max_depth_m)
         rows_px, cols_px = np.nonzero((parts >= 0) & finite)
         z = depth[rows_px, cols_px].astype(float)

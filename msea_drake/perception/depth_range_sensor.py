@@ -512,16 +512,15 @@ class DrakeDeprojection:
         self._converter.camera_pose_input_port().FixValue(self._context, X_WC)
         self._image = ImageDepth32F(info.width(), info.height())
         self._width = info.width()
-        self._depth = np.full((info.height(), info.width()), np.nan, dtype=np.float32)
+        # A view of the image's own pixels (H, W): written in place.
+        self._depth = self._image.mutable_data[:, :, 0]
         self._port = self._converter.depth_image_input_port()
         self._output = self._converter.point_cloud_output_port()
 
     def points_W(self, rows_px, cols_px, depth_m) -> np.ndarray:
         """World points (M, 3) (m) of pixels (rows, cols) at depths z_C (m)."""
-        depth = self._depth
-        depth.fill(np.nan)
-        depth[rows_px, cols_px] = depth_m
-        self._image.mutable_data[:, :, 0] = depth
+        self._depth.fill(np.nan)
+        self._depth[rows_px, cols_px] = depth_m
         self._port.FixValue(self._context, self._image)
         cloud = self._output.Eval(self._context)
         return cloud.xyzs()[:, rows_px * self._width + cols_px].T.astype(float)

@@ -5,19 +5,19 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 OUT ?= out/paper
 
-.PHONY: setup paper test test-latest lint format docs benchmark clean
+.PHONY: setup paper test test-latest lint format docs benchmark constraints clean
 
 setup: $(VENV)/.installed
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml constraints.txt
 	@echo "make: creating the virtual environment $(VENV) (first run only)"
 	$(PYTHON) -m venv $(VENV)
 	@echo "make: upgrading pip"
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	@echo "make: installing msea_drake with drake, numpy, matplotlib, the test tools and the"
-	@echo "make: robots extra (UR5, xArm7 models) from PyPI (a minute or two on the first run;"
-	@echo "make: pip prints nothing meanwhile)"
-	$(BIN)/python -m pip install --quiet -e '.[test,robots]'
+	@echo "make: robots extra (UR5, xArm7 models) from PyPI at the versions pinned in"
+	@echo "make: constraints.txt (a minute or two on the first run; pip prints nothing meanwhile)"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test,robots]'
 	@echo "make: $(VENV) is ready"
 	touch $@
 
@@ -59,5 +59,22 @@ test-latest:
 	$(VENV_LATEST)/bin/python -c "import sys, importlib.metadata as m; print('make: python', sys.version.split()[0], 'drake', m.version('drake'))"
 	$(VENV_LATEST)/bin/pytest -q -ra
 
+# Re-pin constraints.txt: a new environment from pyproject.toml's lower bounds
+# alone (the newest releases that satisfy them), frozen. Run `make test` and
+# `make docs` afterwards and read the diff of the docs' tables (README,
+# "Reproducible setup").
+VENV_PINS ?= .venv-pins
+
+constraints:
+	rm -rf $(VENV_PINS)
+	$(PYTHON) -m venv $(VENV_PINS)
+	$(VENV_PINS)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV_PINS)/bin/python -m pip install --quiet -e '.[test,robots]'
+	sed -n '/^#/p' constraints.txt > constraints.txt.new
+	$(VENV_PINS)/bin/python -m pip freeze --exclude-editable | grep -v -i '^msea' >> constraints.txt.new
+	mv constraints.txt.new constraints.txt
+	rm -rf $(VENV_PINS)
+	@echo "make: constraints.txt re-pinned; now run make test and make docs"
+
 clean:
-	rm -rf $(VENV) $(VENV_LATEST) out .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(VENV_LATEST) $(VENV_PINS) out .pytest_cache .ruff_cache

@@ -584,3 +584,69 @@ def test_example_robot_data_arms_parse(tmp_path, name, choice):
     kinds = (Convex, Box) if choice == "convex_hull" else (Capsule, Sphere, Box)
     assert all(isinstance(shape, kinds) for shape in shapes)
     assert prepare_model_file(folder / relative, packages, choice, tmp_path) == path
+
+
+def collision_geometry(path, packages):
+    """Every collision geometry of the model: [(body, kind, pose, vertices or size)]."""
+    plant, scene_graph = parse(path, packages)
+    inspector = scene_graph.model_inspector()
+    geometry = []
+    for body_index in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(body_index))
+        for geometry_id in plant.GetCollisionGeometriesForBody(body):
+            shape = inspector.GetShape(geometry_id)
+            pose = inspector.GetPoseInFrame(geometry_id).GetAsMatrix4()
+            if isinstance(shape, Convex):
+                size = hull_vertices(shape)
+            elif isinstance(shape, Capsule):
+                size = np.array([shape.radius(), shape.length()])
+            elif isinstance(shape, Sphere):
+                size = np.array([shape.radius()])
+            else:
+                size = np.array([shape.width(), shape.depth(), shape.height()])
+            geometry.append((body.name(), type(shape).__name__, pose, size))
+    return geometry
+
+
+@pytest.mark.parametrize("choice", ["convex_hull", "capsules"])
+@pytest.mark.parametrize("name", sorted(REAL_ROBOTS))
+def test_empty_and_warm_cache_give_identical_collision_geometry(
+    tmp_path, monkeypatch, name, choice
+):
+    """The shipped arms' collision geometry does not depend on what the cache holds.
+
+    A cold cache (a new machine), the same cache warm (the second run) and a
+    cache holding files from other library versions (a stale cache) must give
+    bit-identical shapes and poses: the key covers every input of the files.
+    """
+    folder = example_robot_data_folder()
+    relative, _ = REAL_ROBOTS[name]
+    packages = {EXAMPLE_ROBOT_DATA: folder}
+    model = folder / relative
+
+    cold_path = prepare_model_file(model, packages, choice, tmp_path / "cold")
+    cold = collision_geometry(cold_path, packages)
+    warm_path = prepare_model_file(model, packages, choice, tmp_path / "cold")
+    assert warm_path == cold_path
+    warm = collision_geometry(warm_path, packages)
+
+    # A stale cache: the same model prepared under other library versions, with
+    # its hull files then overwritten by garbage. A key without the versions
+    # would read them back.
+    stale_cache = tmp_path / "stale"
+    with monkeypatch.context() as patch:
+        patch.setattr(collision_module, "_version", lambda distribution: "0.0-other")
+        stale_path = prepare_model_file(model, packages, choice, stale_cache)
+    for mesh in (stale_cache / "meshes").glob("*.obj"):
+        mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    fresh_path = prepare_model_file(model, packages, choice, stale_cache)
+    assert fresh_path != stale_path
+    fresh = collision_geometry(fresh_path, packages)
+
+    assert len(cold) >= 6
+    for other in (warm, fresh):
+        assert len(other) == len(cold)
+        for (body, kind, pose, size), (body2, kind2, pose2, size2) in zip(cold, other, strict=True):
+            assert (body, kind) == (body2, kind2)
+            assert np.array_equal(pose, pose2)
+            assert np.array_equal(size, size2)

@@ -39,8 +39,10 @@ to other frames, and nested or included models would have to be followed).
 ``<include>``d SDFormat models are not followed.
 
 Cache: the file name is a hash of the model file's path and content, the
-choice, the path and content of every refused mesh, the trimesh and drake
-versions and :data:`CACHE_FORMAT_VERSION`, so a second call with the same
+choice, the path, content and scale of every refused mesh, the trimesh,
+numpy and drake versions, the content of this module's source (the code that
+writes the files) and :data:`CACHE_FORMAT_VERSION`, so a stale file (made by
+other code or other libraries) is never read back, and a second call with the same
 inputs only reads and hashes the files (no mesh is loaded). Files are written
 to a temporary file and moved into place with ``os.replace``, so processes
 (e.g. Dask workers) may prepare the same model at the same time. Hull files
@@ -77,6 +79,9 @@ CACHE_FORMAT_VERSION = 1
 _DRAKE_NAMESPACE = "http://drake.mit.edu"
 _DRAKE = "{" + _DRAKE_NAMESPACE + "}"
 _HASH_PREFIX_CHARS = 20
+#: The code that writes the cached files: part of every key, so an edited
+#: converter never reads back what an older one wrote.
+_CODE_DIGEST = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
 
 
 def default_cache_directory() -> Path:
@@ -395,6 +400,14 @@ def _digest(*parts: bytes | str) -> str:
     return sha.hexdigest()
 
 
+def _cache_versions() -> str:
+    """The libraries and code whose output the cached files are (part of every key)."""
+    return (
+        f"trimesh {_version('trimesh')}; numpy {_version('numpy')}; drake {_version('drake')};"
+        f" code {_CODE_DIGEST}"
+    )
+
+
 def _version(distribution: str) -> str:
     try:
         return importlib.metadata.version(distribution)
@@ -600,7 +613,7 @@ def prepare_model_file(
         return model
 
     cache = Path(cache_directory) if cache_directory is not None else default_cache_directory()
-    versions = f"trimesh {_version('trimesh')}; drake {_version('drake')}"
+    versions = _cache_versions()
     key = _digest(
         str(CACHE_FORMAT_VERSION),
         versions,

@@ -195,6 +195,64 @@ def test_known_sphere_and_box_give_the_right_range():
     assert np.all(np.abs(ranges - truth) <= 4 * sigma + 1.2 * PIXEL_M), ranges
 
 
+def test_the_depth_noise_on_a_flat_face_has_the_models_sigma():
+    """One rendered frame: the per-pixel depth noise is on, at sigma_z(z).
+
+    The box's top face (z = 0.05 m) faces the overhead camera, which looks
+    straight down from 0.8 m: every pixel on it has the rendered depth
+    0.75 m, and its deprojected point's world z is 0.8 m - z_C. So
+    0.05 m - z_W is the pixel's depth noise alone (the float32 image rounds
+    to ~1e-7 m). From the n >= 100 pixels inside the face (1 cm from its
+    edges), the sample standard deviation of n Gaussian draws has a relative
+    standard error of 1 / sqrt(2 (n - 1)), under 7.1 %: it must match
+    sigma_z(0.75 m) within 5 of those (a correct model fails that about once
+    in a million frames), and the mean must be within 4 sigma / sqrt(n) of
+    0. Without the noise the spread is ~1e-7 m; twice the noise is outside
+    the window too. The slow claims test (test_depth_camera_claims.py) was
+    the only one that noticed the noise turned off.
+    """
+    require_egl()
+    from pydrake.systems.analysis import Simulator
+
+    camera = DepthCameraConfig(**OVERHEAD)
+    # The model's sigma from its own coefficients, not from depth_sigma_m
+    # (which a change could zero as well): a + b (z - z_0)^2.
+    depth_m = 0.8 - 0.05
+    sigma_m = (
+        camera.noise_sigma_m
+        + camera.noise_quadratic_per_m * (depth_m - camera.noise_reference_depth_m) ** 2
+    )
+    assert camera.depth_sigma_m(depth_m) == pytest.approx(sigma_m)
+    # The shipped cameras use this model: Nguyen et al.'s 1.2 mm + 1.9 mm/m^2.
+    assert sigma_m == pytest.approx(0.0012 + 0.0019 * 0.35**2)
+    diagram, sensor, _ = _known_scene(camera)
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    frame = sensor.GetOutputPort("point_cloud").Eval(
+        sensor.GetMyContextFromRoot(simulator.get_context())
+    )
+    box = frame.points_W[frame.point_parts == 1]
+    # The top face is x in [-0.05, 0.05], y in [0.14, 0.24] m; its pixels'
+    # noise moves them along their near-vertical rays by under 0.2 sigma.
+    inside = (np.abs(box[:, 0]) < 0.04) & (np.abs(box[:, 1] - 0.19) < 0.04)
+    top = box[inside & (np.abs(box[:, 2] - 0.05) < 0.02)]
+    count = top.shape[0]
+    assert count >= 100, count
+    noise_m = 0.05 - top[:, 2]
+    assert abs(noise_m.mean()) <= 4.0 * sigma_m / math.sqrt(count), noise_m.mean()
+    spread_m = float(np.std(noise_m, ddof=1))
+    assert spread_m == pytest.approx(sigma_m, rel=5.0 / math.sqrt(2.0 * (count - 1))), (
+        spread_m,
+        sigma_m,
+        count,
+    )
+    for name in ("arm_depth_camera", "arm_depth_camera_tripod", "arm_whole_body_depth_camera"):
+        from msea_drake.scenes.arm.scenario import load_arm_scenario
+
+        shipped = load_arm_scenario(name).sensor.camera
+        assert shipped.depth_sigma_m(depth_m) == pytest.approx(sigma_m), name
+
+
 def test_the_self_filter_removes_the_robot():
     require_egl()
     # A segmentation that labels 30 % of the robot's pixels as the person.

@@ -1,5 +1,12 @@
-"""Spreads with cases: the arm's hard-case spread, its draws and its per-case summary."""
+"""Spreads with cases: the arm's hard-case spread, its draws and its per-case summary.
 
+And the hard-case campaign's sample 37 (docs/campaigns.md, seed 1), the clamp
+in which MSEA coasted into the hand at 198 N before Stage II's residual
+braking, as a closed-loop regression test (``residual`` and ``sample_37``
+in the names).
+"""
+
+import functools
 import json
 import math
 
@@ -18,6 +25,8 @@ from msea_drake.campaign.sampling import (
 from msea_drake.campaign.summary import case_summary, case_table_markdown, results_frame
 from msea_drake.cli import main
 from msea_drake.scenes.arm.campaign import HARD_CASES_SPREAD, case_figures
+from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
+from msea_drake.scenes.arm.job import arm_metrics
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.scenes.registry import get_scene, scene_spread
 
@@ -275,3 +284,113 @@ def test_one_short_sample_per_case_runs_end_to_end(tmp_path, capsys):
     assert all(set(entry) == {"IC", "MSEA"} for entry in summary["cases"].values())
     assert summary["campaign"]["duration_s"] == dict.fromkeys(CASE_OF, 0.2)
     assert "--spread hard_cases" in summary["campaign"]["command"]
+
+
+#: The hard-case campaign of docs/campaigns.md: ``--spread hard_cases --seed 1``.
+HARD_CASES_CAMPAIGN_SEED = 1
+
+
+@functools.cache
+def _residual_sample_37_msea():
+    """MSEA on the hard-case campaign's sample 37, as the campaign runs it (2.5 s, ~6 s)."""
+    bases = load_case_bases(HARD_CASES_SPREAD, load_arm_scenario)
+    sample = draw_sample(bases, HARD_CASES_SPREAD, HARD_CASES_CAMPAIGN_SEED, 37)
+    scenario = sample.scenario
+    model = scenario.scene.contact_model
+    built = build_arm_diagram(scenario, "MSEA", contact_model=model)
+    log = simulate_arm(built)
+    return sample, log, arm_metrics(built, log, model)
+
+
+@pytest.mark.slow
+def test_residual_braking_sample_37_touches_the_clamped_hand_at_e_safe():
+    """Sample 37: the clamp, the file's landing point, T_s = 24 ms, E_SAFE = 0.133 J.
+
+    Before Stage II's residual braking its profile ended with the robot at
+    2-4 E_SAFE, F = 0 along u, and the arm touched the hand at 0.46 m/s:
+    198.0 N, over the hand's 140 N quasi-static limit (and IC's 175 N).
+    Now every touch carries at most E_SAFE along u, the peak is 41.6 N and
+    Stage III holds E_SAFE.
+    """
+    sample, log, metrics = _residual_sample_37_msea()
+    assert sample.case == "clamp"
+    scenario = sample.scenario
+    safe_J = scenario.msea.safe_energy_J
+    assert safe_J == pytest.approx(0.1326, abs=1e-4)
+    assert scenario.estimator.sample_period_s == pytest.approx(0.0241, abs=1e-4)
+    assert not log.fault_latched and metrics["all_finite"]
+    contacts = metrics["contacts"]
+    assert contacts and all(item["clamped"] for item in contacts)
+    for item in contacts:
+        assert item["stage_at_touch"] in ("II", "III"), item
+        energy_J = 0.5 * item["effective_mass_at_contact_kg"] * item["closing_speed_m_per_s"] ** 2
+        assert energy_J <= safe_J, item
+        assert item["respects_applicable_limit"], item
+    assert metrics["peak_interaction_force_N"] <= 140.0
+    assert metrics["max_energy_stage3_J"] <= safe_J + 1e-9
+    assert metrics["stage_intervals"][1]["stage"] == "II"
+
+
+def _energy_above_safe_episodes(log, safe_energy_J):
+    """(first, end) ticks of each stretch of Stage II without contact in
+    which the energy along u toward the person rose above 1.05 E_SAFE from
+    at most that (end: the first tick after it)."""
+    mass = log.task["effective_mass_kg"]
+    speed = log.task["approach_speed_m_per_s"]
+    over = (0.5 * mass * speed**2 > 1.05 * safe_energy_J) & (speed > 0.0)
+    stage2 = (np.rint(log.telemetry["applied_stage"]) == 2) & (log.contact_force_N == 0.0)
+    episodes = []
+    tick = 1
+    while tick < over.size:
+        if over[tick] and stage2[tick] and stage2[tick - 1] and not over[tick - 1]:
+            end = tick
+            while end < over.size and over[end] and stage2[end]:
+                end += 1
+            episodes.append((tick, end))
+            tick = end
+        tick += 1
+    return episodes
+
+
+@pytest.mark.slow
+def test_residual_braking_sample_37_sheds_energy_above_e_safe_at_the_laws_rate():
+    """Within Stage II, each rise above E_SAFE is braked away as the law plans it.
+
+    On sample 37 the critical obstacle flips between the hand and the
+    forearm beside it (at 0.61-0.63 s and 0.69-0.70 s): back on the hand's
+    axis the robot closes in at 2.5-3.4 E_SAFE with D <= 0 (the metric's
+    room is gone). That is the moment the arm coasted into the hand before
+    the fix. The residual braking (``laws.residual_braking_damping_N_s_per_m``)
+    decelerates at a = (v^2 - v_s^2) / (2 D), at most F_m,u / m_u (all of
+    it for D <= 0), v_s = sqrt(2 E_SAFE / m_u): the excess is gone after
+    (v_0 - v_s) / a, from the first tick's m_u, v_0, D and F_m,u (7.2 and
+    4.9 ms here). Measured 9 and 6 ticks: a tick for the force of a tick to
+    act (zero-order hold), one for the logged state after it, and m_u and
+    F_m,u change while the closest point slides; 3 ticks are allowed. Half
+    that damping takes 15 and 10 ticks; without it the excess lasts until
+    the touch (198 N).
+    """
+    sample, log, _ = _residual_sample_37_msea()
+    safe_J = sample.scenario.msea.safe_energy_J
+    period_s = float(log.time_s[1] - log.time_s[0])
+    episodes = _energy_above_safe_episodes(log, safe_J)
+    assert len(episodes) >= 2, episodes  # the two flips back onto the hand
+    stage2 = (np.rint(log.telemetry["applied_stage"]) == 2) & (log.contact_force_N == 0.0)
+    for first, end in episodes:
+        mass = log.task["effective_mass_kg"][first]
+        speed = log.task["approach_speed_m_per_s"][first]
+        room_m = log.metric["available_distance_m"][first]
+        max_deceleration = log.task["max_force_N"][first] / mass
+        safe_speed = math.sqrt(2.0 * safe_J / mass)
+        deceleration = max_deceleration
+        if room_m > 0.0:
+            deceleration = min((speed**2 - safe_speed**2) / (2.0 * room_m), max_deceleration)
+        planned_s = (speed - safe_speed) / deceleration
+        at = f"{log.time_s[first]:.3f} s"
+        # Back at E_SAFE in Stage II, before any touch: no coasting in.
+        assert end < stage2.size and stage2[end], at
+        assert (end - first) * period_s <= planned_s + 3 * period_s + 1e-9, (
+            at,
+            end - first,
+            planned_s,
+        )

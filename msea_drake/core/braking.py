@@ -538,7 +538,14 @@ def _sampled_time_scale(t_b: float, control_period_s: float) -> float:
     if t_b > _MAX_EXACT_PERIOD_COUNT * control_period_s:
         # n_b T_R / t_b <= 1 + T_R / t_b, and both are 1 to within 2^-52.
         return 1.0 + control_period_s / t_b
-    n_b = _control_period_count(t_b, control_period_s)
+    # _control_period_count, inlined (this runs every tick); its range check
+    # cannot fail here (t_b <= 2^52 T_R).
+    ratio = t_b / control_period_s
+    nearest = round(ratio)
+    if nearest >= 1 and abs(ratio - nearest) <= _CEIL_RELATIVE_TOLERANCE * ratio:
+        n_b = nearest
+    else:
+        n_b = math.ceil(ratio)
     return max(n_b * control_period_s / t_b, 1.0)
 
 
@@ -716,12 +723,17 @@ def _sampled_travel_m(
     beyond ``_EXACT_RANGE`` the bound of the module doc. May return +inf or
     NaN only when an intermediate overflows (the caller saturates it).
     """
-    if _beyond_exact_range(v0, a0, a_m, j_m):
+    # _beyond_exact_range, inlined (this runs every tick).
+    if abs(a0) > _EXACT_RANGE * a_m or abs(v0) > _EXACT_RANGE * (a_m * (a_m / j_m)):
         return _travel_bound_m(v0, a0, a_m, j_m, control_period_s)
     if fault:
         _, travel = _continuous_stop_scalars(v0, a0, a_m, j_m)
         return travel + control_period_s * (v0 + a_m * a_m / (2.0 * j_m))
-    t_b, travel = _stop_scalars(v0, a0, a_m, j_m, clip)
+    if -a_m <= a0 <= a_m:
+        # _stop_scalars' first case, without its frame.
+        t_b, travel = _continuous_stop_scalars(v0, a0, a_m, j_m)
+    else:
+        t_b, travel = _stop_scalars(v0, a0, a_m, j_m, clip)
     if control_period_s > 0.0:
         if t_b <= _NEGLIGIBLE_STOP_TIME_S:
             # Eq. (9) stretches it to one period, travel T_R / t_b <= U T_R.

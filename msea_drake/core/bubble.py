@@ -38,7 +38,9 @@ The gains are methods of ``ObstacleBubbleParams``; to use other K functions,
 subclass it and override ``speed_gain``, ``sample_period_gain``,
 ``mass_gain``, ``curvature_gain``, ``stiffness_gain`` or
 ``meeting_angle_gain``. ``obstacle_bubble_m`` raises results below 1 to 1 (so
-d_O >= dbar_O always holds) and rejects non-finite ones.
+d_O >= dbar_O always holds) and rejects non-finite ones. The gains must be
+pure functions of the params and their argument: K_t and the gain of the
+default meeting angle are computed once per params object and T_s.
 
 Runtime faults degrade to the safe side with finite output: a NaN or infinite
 closing speed is replaced by ``unknown_closing_speed_m_per_s`` (default 3 m/s,
@@ -264,20 +266,50 @@ def obstacle_bubble_m(
             configuration, not a measurement), or a user-overridden gain
             returns a non-finite value.
     """
+    if not math.isfinite(closing_speed_m_per_s):
+        closing_speed_m_per_s = params.unknown_closing_speed_m_per_s
+    speed_gain = params.speed_gain(closing_speed_m_per_s)
+    if not (speed_gain >= 1.0 and speed_gain != math.inf):
+        speed_gain = _checked_gain("speed_gain", speed_gain)
+    if meeting_angle_rad is None:
+        # K_t and the default angle's gain are fixed for a params object and
+        # T_s: checked and computed once (the metric calls this every tick).
+        fixed = params.__dict__.get(_FIXED_GAINS)
+        if fixed is None or fixed[0] != sample_period_s:
+            fixed = _fixed_gains(params, sample_period_s)
+        return params._constant_gain * speed_gain * fixed[1] * fixed[2]
+    _check_sample_period(sample_period_s)
+    if not math.isfinite(meeting_angle_rad):
+        meeting_angle_rad = math.pi
+    return (
+        params._constant_gain
+        * speed_gain
+        * _checked_gain("sample_period_gain", params.sample_period_gain(sample_period_s))
+        * _checked_gain("meeting_angle_gain", params.meeting_angle_gain(meeting_angle_rad))
+    )
+
+
+#: Where :func:`obstacle_bubble_m` keeps (T_s, K_t, default angle gain) of
+#: the last T_s in a params object's ``__dict__`` (one tuple, replaced whole).
+_FIXED_GAINS = "_fixed_gains_of_last_period"
+
+
+def _check_sample_period(sample_period_s: float) -> None:
     if not 0.0 <= sample_period_s < math.inf:
         raise ValueError(
             f"sample_period_s = {sample_period_s!r} is out of range: it must be a"
             " finite number >= 0"
         )
-    if not math.isfinite(closing_speed_m_per_s):
-        closing_speed_m_per_s = params.unknown_closing_speed_m_per_s
-    if meeting_angle_rad is None:
-        meeting_angle_rad = params.default_meeting_angle_rad
-    elif not math.isfinite(meeting_angle_rad):
-        meeting_angle_rad = math.pi
-    return (
-        params._constant_gain
-        * _checked_gain("speed_gain", params.speed_gain(closing_speed_m_per_s))
-        * _checked_gain("sample_period_gain", params.sample_period_gain(sample_period_s))
-        * _checked_gain("meeting_angle_gain", params.meeting_angle_gain(meeting_angle_rad))
+
+
+def _fixed_gains(params: ObstacleBubbleParams, sample_period_s: float) -> tuple:
+    """(T_s, K_t, K_a of the default angle), checked, stored in ``params``."""
+    _check_sample_period(sample_period_s)
+    angle_rad = params.default_meeting_angle_rad
+    fixed = (
+        sample_period_s,
+        _checked_gain("sample_period_gain", params.sample_period_gain(sample_period_s)),
+        _checked_gain("meeting_angle_gain", params.meeting_angle_gain(angle_rad)),
     )
+    params.__dict__[_FIXED_GAINS] = fixed
+    return fixed

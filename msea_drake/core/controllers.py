@@ -83,6 +83,12 @@ CONTROLLER_NAMES = ("IC", "SEA", "SSM", "PFL", "MSEA")
 #: Stage value reported by controllers that have no stages (IC, SEA).
 NO_STAGE = 0
 
+# The stages as plain ints for the per-tick comparisons (an IntEnum member
+# look-up goes through the enum class every time; the values compare equal).
+_FREE_MOTION = int(Stage.FREE_MOTION)
+_COLLISION_EXPECTED = int(Stage.COLLISION_EXPECTED)
+_AT_CONTACT = int(Stage.AT_CONTACT)
+
 
 class ControllerState(NamedTuple):
     """Everything a controller carries from one tick to the next.
@@ -466,9 +472,36 @@ class MseaController(_ControllerBase):
 
     def __init__(self, robot: RobotLimits, params: MseaParams = MseaParams()):
         super().__init__(robot)
+        self.params = params
+
+    # The values every tick reads are copied into plain attributes when the
+    # parameters are set (validated once, by the frozen dataclasses), instead
+    # of two attribute look-ups and a property call per use and tick.
+    @property
+    def params(self) -> MseaParams:
+        """The MSEA parameters (assigning new ones refreshes the tick's copies)."""
+        return self._params
+
+    @params.setter
+    def params(self, params: MseaParams) -> None:
         if not isinstance(params, MseaParams):
             raise ValueError(f"params = {params!r} is not allowed: it must be an MseaParams")
-        self.params = params
+        self._params = params
+        self._free_motion_stiffness = params.free_motion_stiffness_N_per_m
+        self._max_energy_J = params.max_energy_J
+        self._proximity_range_m = params.proximity_energy_range_m
+        self._blend_s = params.stiffness_blend_time_s
+        self._tank_capacity_J = params.tank_capacity_J
+
+    @property
+    def robot(self) -> RobotLimits:
+        """The robot's limits (assigning new ones refreshes the tick's copies)."""
+        return self._robot
+
+    @robot.setter
+    def robot(self, robot: RobotLimits) -> None:
+        self._robot = robot
+        self._control_period_s = robot.control_period_s
 
     def initial_state(self) -> ControllerState:
         """Stage I, nominal stiffness, full tank (H(0) = s(0)^2 / 2)."""
@@ -501,7 +534,7 @@ class MseaController(_ControllerBase):
 
     def _blend_cap(self, state: ControllerState, time_s: float, nominal: float) -> float:
         """Upper bound on k after a switch: linear rise from the switch value."""
-        blend_s = self.params.stiffness_blend_time_s
+        blend_s = self._blend_s
         start = state.stiffness_at_switch_N_per_m
         if nominal <= start:
             return nominal
@@ -512,7 +545,7 @@ class MseaController(_ControllerBase):
 
     def _damping_floor(self, state: ControllerState, time_s: float) -> float:
         """Lower bound on b after a switch: linear decay from the switch value."""
-        blend_s = self.params.stiffness_blend_time_s
+        blend_s = self._blend_s
         elapsed = time_s - state.stage_entry_time_s
         if blend_s <= 0.0 or elapsed >= blend_s:
             return 0.0
@@ -528,7 +561,7 @@ class MseaController(_ControllerBase):
             damping_at_switch_N_s_per_m=state.damping_N_s_per_m,
             plan_active=0.0,
         )
-        if stage == Stage.COLLISION_EXPECTED:
+        if stage == _COLLISION_EXPECTED:
             changes.update(self._plan_stage2(state, inputs, error))
         return state._replace(**changes)
 
@@ -578,31 +611,34 @@ class MseaController(_ControllerBase):
         """One control tick; returns (new state, output)."""
         if not trusted_inputs(inputs):
             return self._safe_output(state)
-        params = self.params
+        position_m = inputs.position_m
         if state.initialized < 0.5:
-            state = state._replace(position_m=inputs.position_m, stage_entry_time_s=inputs.time_s)
-        error = self._error(inputs)
+            state = state._replace(position_m=position_m, stage_entry_time_s=inputs.time_s)
+        # _ControllerBase._error, inlined (this runs every tick).
+        reference_m = inputs.reference_position_m
+        error = reference_m - position_m if math.isfinite(reference_m) else 0.0
 
         # Eq. (22): charge the tank with the exact work of the held force over
         # the last period, while in Stage III.
-        if state.stage == Stage.AT_CONTACT and state.initialized > 0.5:
+        if state.stage == _AT_CONTACT and state.initialized > 0.5:
             state = state._replace(
                 tank_energy_J=tank.charge_tank_J(
                     state.tank_energy_J,
                     state.force_N,
-                    inputs.position_m - state.position_m,
-                    params.tank_capacity_J,
+                    position_m - state.position_m,
+                    self._tank_capacity_J,
                 )
             )
 
         # An unknown stage command (not exactly 1, 2 or 3, e.g. NaN) takes the
         # most conservative stage.
-        stage = int(inputs.stage) if inputs.stage in (1, 2, 3) else int(Stage.AT_CONTACT)
+        command = inputs.stage
+        stage = int(command) if command in (1, 2, 3) else _AT_CONTACT
         if stage != state.stage:
             state = self._enter_stage(state, inputs, stage, error)
-        if stage == Stage.FREE_MOTION:
+        if stage == _FREE_MOTION:
             return self.free_motion_step(state, inputs, error)
-        if stage == Stage.COLLISION_EXPECTED:
+        if stage == _COLLISION_EXPECTED:
             return self.collision_expected_step(state, inputs, error)
         return self.at_contact_step(state, inputs, error)
 
@@ -623,30 +659,41 @@ class MseaController(_ControllerBase):
         Returns:
             The energy limit (J), in [E_SAFE, E_max].
         """
-        params = self.params
-        range_m = params.proximity_energy_range_m
+        range_m = self._proximity_range_m
         if range_m <= 0.0 or error_m < 0.0:
-            return params.max_energy_J
+            return self._max_energy_J
+        params = self.params
         fraction = min(separation_m / range_m, 1.0) if separation_m > 0.0 else 0.0
         return params.safe_energy_J + (params.max_energy_J - params.safe_energy_J) * fraction
 
     def free_motion_step(self, state: ControllerState, inputs: ControllerInput, error_m: float):
         """Stage I: eqs. (12)-(13), after the switch blend."""
-        params = self.params
         mass = inputs.effective_mass_kg
-        nominal = params.free_motion_stiffness_N_per_m
+        nominal = self._free_motion_stiffness
+        if self._proximity_range_m <= 0.0 or error_m < 0.0:
+            energy_limit_J = self._max_energy_J  # free_motion_energy_limit_J's first case
+        else:
+            energy_limit_J = self.free_motion_energy_limit_J(inputs.separation_distance_m, error_m)
         stiffness = laws.energy_limited_stiffness_N_per_m(
-            nominal,
-            self.free_motion_energy_limit_J(inputs.separation_distance_m, error_m),
-            mass,
-            error_m,
-            inputs.velocity_m_per_s,
+            nominal, energy_limit_J, mass, error_m, inputs.velocity_m_per_s
         )  # eq. (12)
-        stiffness = min(stiffness, self._blend_cap(state, inputs.time_s, nominal))
+        # _blend_cap and _damping_floor, inlined (this runs every tick): the
+        # blend only acts within stiffness_blend_time_s of the switch.
+        blend_s = self._blend_s
+        elapsed = inputs.time_s - state.stage_entry_time_s
+        if blend_s <= 0.0 or elapsed >= blend_s:
+            stiffness = min(stiffness, nominal)
+            floor = 0.0
+        else:
+            start = state.stiffness_at_switch_N_per_m
+            if nominal > start:
+                stiffness = min(stiffness, start + (nominal - start) * (elapsed / blend_s))
+            else:
+                stiffness = min(stiffness, nominal)
+            floor = state.damping_at_switch_N_s_per_m * (1.0 - elapsed / blend_s)
         damping = laws.critical_damping_N_s_per_m(mass, stiffness)  # eq. (13)
-        damping = min(
-            max(damping, self._damping_floor(state, inputs.time_s)), self._max_damping(inputs)
-        )
+        # _max_damping: max_stable_damping_N_s_per_m(m_u, T_R).
+        damping = min(max(damping, floor), mass / self._control_period_s)
         return self._finish(state, inputs, stiffness, damping, error_m)
 
     def collision_expected_step(

@@ -72,6 +72,7 @@ fail-safe estimate, so the output is never NaN or infinite.
 """
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -92,6 +93,10 @@ SIGMA_MULTIPLIER = 3.0
 # d_S strictly above d_P despite float rounding (1 mm is far below any range
 # sensor's resolution and only matters beyond the perception range).
 _OUT_OF_RANGE_MARGIN_M = 1.0e-3
+
+# NamedTuples of every tick built by tuple.__new__ (C): the generated
+# constructor is one more Python frame.
+_new_tuple = tuple.__new__
 
 # Tolerance of the staleness and gap tests: sample times built as k * T_s in
 # floating point differ from exact multiples by far less than 1 ns.
@@ -190,12 +195,14 @@ class EstimatorParams:
                 )
         object.__setattr__(self, "max_sample_age_s", max_sample_age_s)
 
-    @property
+    @functools.cached_property
     def range_cap_m(self) -> float:
         """Value stored for readings beyond the perception range, in m.
 
         d_P + 3 sigma_floor + 1 mm, so that a window of capped readings gives
-        d_S > d_P ("not perceived", Remark 4).
+        d_S > d_P ("not perceived", Remark 4). Computed once per params
+        object (the estimator reads it every tick; cached_property writes the
+        instance ``__dict__``, which a frozen dataclass allows).
         """
         return (
             self.perception_range_m
@@ -255,14 +262,18 @@ def estimate_from_window(
     times = times_s[first:]
     # A window handed in from outside (e.g. a Drake state vector) gets the
     # push policy's clipping too: ranges in [0, range_cap_m] keep every sum
-    # below bounded and free of cancellation.
+    # below bounded and free of cancellation. min() and max() (C) test the
+    # whole window at once; a NaN they let through stays NaN either way.
     range_cap_m = params.range_cap_m
-    ranges = [
-        range_m if 0.0 <= range_m <= range_cap_m else _clip_range(range_m, range_cap_m)
-        for range_m in ranges_m[len(ranges_m) - n :]
-    ]
+    ranges = ranges_m[len(ranges_m) - n :]
+    if not (0.0 <= min(ranges) and max(ranges) <= range_cap_m):
+        ranges = [
+            range_m if 0.0 <= range_m <= range_cap_m else _clip_range(range_m, range_cap_m)
+            for range_m in ranges
+        ]
     newest_time_s = times[-1]
-    if n == 2 and params.mode == "line_fit":
+    line_fit = params.mode == "line_fit"
+    if n == 2 and line_fit:
         # The line through two points is exact at the newest one.
         dt_s = newest_time_s - times[0]
         slope_m_per_s = (ranges[1] - ranges[0]) / dt_s if dt_s > 0.0 else 0.0
@@ -272,8 +283,9 @@ def estimate_from_window(
     inverse_n = 1.0 / n
     # Times relative to the newest sample keep the fit well conditioned at
     # large absolute times (and cannot overflow); the line's value "now" is
-    # then its intercept.
-    mean_tau_s = sum(time_s - newest_time_s for time_s in times) * inverse_n
+    # then its intercept. (sum() itself, not a loop: the same rounding on
+    # every Python version.)
+    mean_tau_s = sum([time_s - newest_time_s for time_s in times]) * inverse_n
     mean_range_m = sum(ranges) * inverse_n
     mean_time_s = newest_time_s + mean_tau_s
     s_tt = 0.0
@@ -284,7 +296,7 @@ def estimate_from_window(
         s_tr += dt * (range_m - mean_range_m)
     slope_m_per_s = s_tr / s_tt if s_tt > 0.0 else 0.0
 
-    if params.mode == "line_fit":
+    if line_fit:
         center_m = mean_range_m - slope_m_per_s * mean_tau_s
         if n > 2:
             ssr = 0.0
@@ -304,7 +316,18 @@ def estimate_from_window(
 
     # DEVIATION: the rated sensor noise floors sigma (module docstring).
     sigma_m = sigma_window_m if sigma_window_m > sigma_floor_m else sigma_floor_m
-    return _checked_estimate(center_m - SIGMA_MULTIPLIER * sigma_m, -slope_m_per_s, sigma_m, n)
+    # _checked_estimate inlined (this runs every tick).
+    distance_m = center_m - SIGMA_MULTIPLIER * sigma_m
+    closing_speed_m_per_s = -slope_m_per_s
+    if not (
+        math.isfinite(distance_m)
+        and math.isfinite(closing_speed_m_per_s)
+        and math.isfinite(sigma_m)
+    ):
+        return FAIL_SAFE_ESTIMATE
+    return _new_tuple(
+        RangeEstimate, (float(distance_m), float(closing_speed_m_per_s), float(sigma_m), n)
+    )
 
 
 def _clip_range(range_m: float, range_cap_m: float) -> float:

@@ -147,10 +147,14 @@ def safety_metric(
     cannot_brake = a_max != a_max
     if cannot_brake:
         a_max = params.braking.max_acceleration_m_per_s2
-    robot_acceleration_m_per_s2 = _clip(robot_acceleration_m_per_s2, 1000.0 * a_max, a_max)
-    robot_velocity_m_per_s = _clip(
-        robot_velocity_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S
-    )
+    # _clip only where a value is out of range or NaN (the same result).
+    acceleration_limit = 1000.0 * a_max
+    if not -acceleration_limit <= robot_acceleration_m_per_s2 <= acceleration_limit:
+        robot_acceleration_m_per_s2 = _clip(robot_acceleration_m_per_s2, acceleration_limit, a_max)
+    if not -_MAX_SPEED_M_PER_S <= robot_velocity_m_per_s <= _MAX_SPEED_M_PER_S:
+        robot_velocity_m_per_s = _clip(
+            robot_velocity_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S
+        )
     # num_samples may arrive as a float from a state vector: NaN, inf or a
     # fraction below 1 count as "no estimate".
     fresh = (
@@ -165,7 +169,9 @@ def safety_metric(
     perceived = fresh and distance < range_m
     if perceived and num_samples >= 2 and math.isfinite(closing_speed_m_per_s):
         # Remark 2; an impossible closing speed is clipped like the robot's.
-        speed = _clip(closing_speed_m_per_s, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S)
+        speed = closing_speed_m_per_s
+        if not -_MAX_SPEED_M_PER_S <= speed <= _MAX_SPEED_M_PER_S:
+            speed = _clip(speed, _MAX_SPEED_M_PER_S, DEFAULT_NAN_SPEED_M_PER_S)
     else:
         speed = robot_velocity_m_per_s  # Remark 4.
     if perceived or not fresh:
@@ -183,8 +189,14 @@ def safety_metric(
     if cannot_brake:
         braking = range_m
     else:
-        braking = braking_distance_m(
-            speed, robot_acceleration_m_per_s2, params.braking, max_acceleration_m_per_s2=a_max
+        # Without an override a_max is the limits' own a_m: the call without
+        # the keyword (cheaper) computes the same d_R.
+        braking = (
+            braking_distance_m(speed, robot_acceleration_m_per_s2, params.braking)
+            if max_acceleration_m_per_s2 is None
+            else braking_distance_m(
+                speed, robot_acceleration_m_per_s2, params.braking, max_acceleration_m_per_s2=a_max
+            )
         )
         if braking >= MAX_BRAKING_DISTANCE_M:
             # A saturated d_R (a stop too long for the cap, e.g. a_m =

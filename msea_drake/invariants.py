@@ -14,8 +14,9 @@ violations of:
   second one enters a more conservative stage (Remark 8);
 - ``repeat_hold`` (MSEA): within one approach, every II -> I return after
   the first waited at least ``msea.switching.repeat_hold_s`` in Stage II, an
-  approach ending at a contact (Stage III) or when the obstacle is seen
-  beyond the perception range with fresh data (Remark 8, see
+  approach ending at a contact (Stage III), when the obstacle is seen
+  beyond the perception range with fresh data, or when it recedes (a fresh
+  perceived distance d_delta above the approach's least one) (Remark 8, see
   ``msea_drake.core.fsm``).
 
 :func:`check_pair` compares two runs' summaries (``msea_drake.metrics.
@@ -168,14 +169,44 @@ def _check_msea(scenario, log) -> list[Violation]:
     return violations
 
 
+def _approach_ends(scenario, log, stage: np.ndarray) -> np.ndarray:
+    """Per tick: True where an approach ends by what is perceived (clear or receding).
+
+    Replays the FSM's memory from the logged metric: an approach ends when
+    the obstacle is seen beyond d_P with fresh data, or a fresh perceived
+    distance is d_delta above the least fresh one since the approach began
+    (at a contact, at such an end, or at the start).
+    """
+    distance = log.metric["perceived_distance_m"]
+    # (A log without the flag, e.g. a hand-made one, has no fresh reading.)
+    fresh = np.asarray(log.metric.get("perceived", np.zeros(stage.size))) > 0.5
+    clear = distance >= scenario.estimator.perception_range_m
+    margin_m = scenario.msea.switching.distance_margin_m
+    ends = np.zeros(stage.size, dtype=bool)
+    closest_m = math.inf
+    for tick in range(stage.size):
+        if clear[tick]:
+            ends[tick] = True
+            closest_m = math.inf
+        elif fresh[tick] and math.isfinite(distance[tick]):
+            if distance[tick] >= closest_m + margin_m:
+                ends[tick] = True
+                closest_m = distance[tick]
+            else:
+                closest_m = min(closest_m, distance[tick])
+        if tick and stage[tick] == int(Stage.AT_CONTACT) and stage[tick - 1] != stage[tick]:
+            closest_m = math.inf
+    return ends
+
+
 def _check_cycles(scenario, log, stage: np.ndarray) -> list[Violation]:
-    clear = log.metric["perceived_distance_m"] >= scenario.estimator.perception_range_m
+    clear = _approach_ends(scenario, log, stage)
     hold_s = scenario.msea.switching.repeat_hold_s
     period_s = float(log.time_s[1] - log.time_s[0]) if log.time_s.size > 1 else 0.0
     returns = 0
     for index in _switches(stage):
-        # As the FSM's memory: a clear view since the last switch, or a
-        # contact, starts a new approach.
+        # As the FSM's memory: a clear view or a receding obstacle since the
+        # last switch, or a contact, starts a new approach.
         old, new = stage[index - 1], stage[index]
         if clear[_previous_switch(stage, index) : index + 1].any():
             returns = 0

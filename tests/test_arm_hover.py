@@ -57,11 +57,20 @@ def test_the_hover_claims_hold():
     assert metrics["MSEA"]["stage_switches"] >= 8
 
 
-def test_holding_stage_two_to_the_end_of_the_approach_costs_the_tracking():
-    """repeat_hold_s = 1e6 (hold until the hand leaves d_P), first 3 s:
-    measured 1.71 s in Stage II and a TCP RMSE of 0.076 m; with the 0.5 s
-    hold 1.28 s and 0.027 m."""
+def test_a_receding_hand_ends_the_approach_so_no_hold_costs_the_tracking():
+    """repeat_hold_s = 1e6 (no second return until the approach ends), first 3 s.
+
+    Before an approach ended when the hand receded, this reading held Stage
+    II until the hand left d_P: measured 1.71 s in Stage II and a TCP RMSE of
+    0.076 m, against 1.28 s and 0.027 m with the 0.5 s hold. The swaying hand
+    recedes by more than d_delta between passes, so now each pass is its own
+    approach and the two readings give the same run (0.89 s in Stage II
+    each).
+    """
     _, held = run("MSEA", repeat_hold_s=1e6, duration_s=3.0)
     _, hold = run("MSEA", duration_s=3.0)
-    assert held["stage_time_s"]["II"] > hold["stage_time_s"]["II"] + 0.3
-    assert held["tracking_rmse_no_contact_m"] > 2.0 * hold["tracking_rmse_no_contact_m"]
+    assert held["stage_time_s"]["II"] <= hold["stage_time_s"]["II"] + 0.1
+    assert held["tracking_rmse_no_contact_m"] <= 1.2 * hold["tracking_rmse_no_contact_m"]
+    # and both below what the hold to d_P cost (1.71 s, 0.076 m).
+    assert held["stage_time_s"]["II"] < 1.4
+    assert held["tracking_rmse_no_contact_m"] < 0.04

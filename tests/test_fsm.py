@@ -320,3 +320,63 @@ def test_step_fsm_reads_a_corrupted_stage_as_contact(bad_stage):
     state = FsmState(stage=bad_stage)
     new = step_fsm(state, 1.0, 1.0, 5.0, PARAMS, obstacle_clear=False)
     assert new.stage == STAGE_III
+
+
+def _run_with_distances(samples, params=HOLD_TO_THE_END, period_s=1e-3):
+    """step_fsm on (d, fresh dbar or inf) per tick, never clear, no force."""
+    state = FsmState()
+    stages = [state.stage]
+    for k, (distance_m, fresh_m) in enumerate(samples):
+        state = step_fsm(
+            state,
+            k * period_s,
+            distance_m,
+            0.0,
+            params,
+            obstacle_clear=False,
+            fresh_distance_m=fresh_m,
+        )
+        stages.append(state.stage)
+    return stages, state
+
+
+def _second_entry(fresh_after):
+    """One cycle (II 100 ms, I 100 ms), then a second Stage II entry (d < 0) and
+    400 ms of d = 1 with the fresh dbar ``fresh_after(k)``; the dbar was 0.05 m
+    until then."""
+    first = [(-1.0, 0.05)] * 100 + [(1.0, 0.05)] * 100 + [(-1.0, 0.05)] * 50
+    return first + [(1.0, fresh_after(k)) for k in range(400)]
+
+
+def test_a_receding_obstacle_ends_the_approach():
+    """A fresh dbar d_delta above the approach's least one: the hold is released."""
+    margin_m = HOLD_TO_THE_END.distance_margin_m
+    stages, state = _run_with_distances(_second_entry(lambda k: 0.05 + margin_m + 1e-3))
+    assert _cycles(stages) == 2
+    assert stages[-1] == STAGE_I
+    # Released once the dwell is over (50 ms after the entry at tick 200, and
+    # a tick of float rounding).
+    assert stages[252] == STAGE_I
+    assert state.closest_distance_m == pytest.approx(0.05 + margin_m + 1e-3)
+
+
+@pytest.mark.parametrize(
+    "fresh_after",
+    [
+        lambda k: 0.05 + 0.9 * HOLD_TO_THE_END.distance_margin_m,  # hovers within d_delta
+        lambda k: math.inf,  # stale or missing: no fresh reading
+        lambda k: math.nan,  # a corrupt reading
+        lambda k: -math.inf if k % 2 else 10.0,  # -inf never becomes the least distance
+    ],
+    ids=["hovering", "stale", "nan", "minus_inf"],
+)
+def test_hovering_or_stale_readings_keep_the_hold(fresh_after):
+    stages, state = _run_with_distances(_second_entry(fresh_after))
+    if fresh_after(0) == 10.0:
+        # 10 m is d_delta above the least distance 0.05 m: a real recession;
+        # -inf on the other ticks must not have lowered the least distance.
+        assert state.closest_distance_m == 10.0
+        return
+    assert _cycles(stages) == 1
+    assert stages[-1] == STAGE_II
+    assert state.returns_this_approach == 1

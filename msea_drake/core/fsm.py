@@ -35,6 +35,18 @@ cycle per ``repeat_hold_s``; holding to the end of the approach instead (the
 first reading of this rule, ``repeat_hold_s`` = 1e6) kept the robot in Stage
 II, at k_0, for as long as a hand hovered within d_P: seconds, at 2.2 times
 IC's tracking error (docs/interpretation.md, "A hand that hovers").
+
+An approach also ends when the obstacle recedes: a fresh perceived distance
+(dbar of eq. 11, the 3-sigma lower bound) at least d_delta above the least
+fresh one of this approach. Stale and missing data never end it (they read as
+distance 0, and only fresh readings count), and a hand hovering within d_P
+keeps its least distance within d_delta, so both are still held. Without this
+end a hand that moved away kept the robot held in Stage II, with k falling
+towards 0 against the growing lag (E_SAFE caps the spring energy along u),
+until the hand left d_P: on the xArm7 (seed 0) 0.46 s of standing still while
+d rose from 0.02 to 0.28 m, the arm 0.36 m behind its reference at the
+return, which made MSEA's free-motion RMSE 1.27 x IC's on that seed and
+0.6-0.96 x on others (docs/robots.md, "Why the tracking swung with the seed").
 :func:`step_fsm` keeps that memory in :class:`FsmState`; :func:`next_stage`
 is the memory-less table (its ``allow_return_to_free_motion`` argument is
 what the memory decides).
@@ -144,12 +156,15 @@ class FsmState(NamedTuple):
         num_switches: stage switches so far.
         returns_this_approach: II -> I returns since the approach began
             (0 or 1, see the module doc).
+        closest_distance_m: the least fresh perceived distance dbar of this
+            approach (m); inf before its first fresh reading.
     """
 
     stage: int = int(Stage.FREE_MOTION)
     entry_time_s: float = 0.0
     num_switches: int = 0
     returns_this_approach: int = 0
+    closest_distance_m: float = math.inf
 
 
 def step_fsm(
@@ -160,6 +175,7 @@ def step_fsm(
     params: StageSwitchingParams,
     *,
     obstacle_clear: bool,
+    fresh_distance_m: float = math.inf,
 ) -> FsmState:
     """One FSM tick with the one-cycle-per-approach memory (module doc).
 
@@ -172,11 +188,26 @@ def step_fsm(
         obstacle_clear: True when the obstacle is beyond the perception range
             with fresh data (``SafetyMetric.perceived_distance_m >= d_P``):
             the approach is over. A stale or missing estimate is not clear.
+        fresh_distance_m: dbar (m) when the obstacle is within the perception
+            range with fresh data (``SafetyMetric.perceived``), else inf (no
+            reading: nothing is learnt). A reading d_delta above the
+            approach's least one ends the approach (the obstacle recedes).
 
     Returns:
         The new state (``state`` itself when nothing changed).
     """
-    returns = 0 if obstacle_clear else int(state.returns_this_approach)
+    closest_m = state.closest_distance_m
+    if obstacle_clear:
+        returns = 0
+        closest_m = math.inf
+    else:
+        returns = int(state.returns_this_approach)
+        if math.isfinite(fresh_distance_m):  # NaN or inf: no reading.
+            if fresh_distance_m >= closest_m + params.distance_margin_m:
+                returns = 0  # the obstacle recedes: this approach is over.
+                closest_m = fresh_distance_m
+            elif fresh_distance_m < closest_m:
+                closest_m = fresh_distance_m
     try:
         stage = Stage(int(state.stage))
     except (ValueError, OverflowError):
@@ -190,11 +221,18 @@ def step_fsm(
         allow_return_to_free_motion=returns < 1,
     )
     if new_stage == stage:
-        if returns == state.returns_this_approach and stage == state.stage:
+        if (
+            returns == state.returns_this_approach
+            and stage == state.stage
+            and closest_m == state.closest_distance_m
+        ):
             return state
-        return state._replace(stage=int(stage), returns_this_approach=returns)
+        return state._replace(
+            stage=int(stage), returns_this_approach=returns, closest_distance_m=closest_m
+        )
     if new_stage == Stage.AT_CONTACT:
         returns = 0  # a contact ends the approach.
+        closest_m = math.inf
     elif stage == Stage.COLLISION_EXPECTED and new_stage == Stage.FREE_MOTION:
         returns += 1
-    return FsmState(int(new_stage), float(time_s), int(state.num_switches) + 1, returns)
+    return FsmState(int(new_stage), float(time_s), int(state.num_switches) + 1, returns, closest_m)

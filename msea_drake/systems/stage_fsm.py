@@ -142,7 +142,8 @@ class StageFsm(LeafSystem):
         # [stage, critical index, metric of the last tick] and the bookkeeping
         # [stage, stage entry time (s), number of switches, II -> I returns in
         # this approach (Remark 8: at most one I -> II -> I cycle per
-        # approach)], i.e. the FsmState. The stage is in both: a tick reads
+        # approach), the approach's least fresh distance (m)], i.e. the
+        # FsmState. The stage is in both: a tick reads
         # the FsmState from one group (each read is a pybind call) and
         # writes the bookkeeping only when it changes. DEVIATION from an
         # "abstract state" stage: an abstract stage needs an unrestricted
@@ -160,7 +161,7 @@ class StageFsm(LeafSystem):
         decision = [float(initial_stage), 0.0, *(float(value) for value in initial_metric)]
         self._decision_index = self.DeclareDiscreteState(BasicVector(np.array(decision)))
         self._bookkeeping_index = self.DeclareDiscreteState(
-            BasicVector([float(initial_stage), 0.0, 0.0, 0.0])
+            BasicVector([float(initial_stage), 0.0, 0.0, 0.0, math.inf])
         )
         self.DeclarePeriodicDiscreteUpdateEvent(control_period_s, 0.0, self._update)
         self.DeclareStateOutputPort("decision", self._decision_index)
@@ -234,7 +235,7 @@ class StageFsm(LeafSystem):
         # Runs every tick: each context access and port read is a pybind
         # call (2-3 us each inside the simulation), so every input is read
         # once, as a list, and the FsmState in one read.
-        previous_stage, entry_time_s, num_switches, returns = (
+        previous_stage, entry_time_s, num_switches, returns, closest_m = (
             context.get_discrete_state(self._bookkeeping_index).get_value().tolist()
         )
         now_s = context.get_time()
@@ -290,6 +291,7 @@ class StageFsm(LeafSystem):
                 entry_time_s,
                 int(num_switches),
                 int(returns),
+                closest_m,
             ),
         )
         fsm_state = step_fsm(
@@ -302,6 +304,8 @@ class StageFsm(LeafSystem):
             # beyond the perception range with fresh data (stale or missing
             # data reads as distance 0, never clear).
             obstacle_clear=metric.perceived_distance_m >= self._perception_range_m,
+            # A fresh reading within d_P: the FSM's memory sees the obstacle recede.
+            fresh_distance_m=metric.perceived_distance_m if metric.perceived else math.inf,
         )
         # (A stored stage that was not the one applied is rewritten too.)
         if fsm_state is not previous or previous_stage != previous.stage:

@@ -6,7 +6,9 @@ project's runtime rules: outputs are finite (d_R saturates at
 MAX_BRAKING_DISTANCE_M when the true stop is longer), forces stay bounded, and every fault
 takes the safe side (d_R never below a physical lower bound of the stop,
 the tank never below its floor, the FSM never relaxes within its dwell).
-Examples are deterministic (the "msea" profile of conftest.py).
+Examples are deterministic (the "msea" profile of conftest.py); the
+safe-side bounds (the tank within [0, capacity], the force within F_m,u) run
+the budgets of ``tests/hypothesis_profiles.py`` (many more examples in CI).
 """
 
 import dataclasses
@@ -17,6 +19,7 @@ from fractions import Fraction
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import safe_side
 
 from msea_drake.core import laws, tank
 from msea_drake.core.braking import (
@@ -28,6 +31,7 @@ from msea_drake.core.braking import (
 )
 from msea_drake.core.braking_plan import plan_braking
 from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
+from msea_drake.core.controllers import ControllerInput, MseaController
 from msea_drake.core.estimator import (
     FAIL_SAFE_ESTIMATE,
     EstimatorParams,
@@ -38,6 +42,7 @@ from msea_drake.core.estimator import (
 )
 from msea_drake.core.fsm import FsmState, Stage, StageSwitchingParams, next_stage, step_fsm
 from msea_drake.core.metric import SafetyMetricParams, safety_metric
+from msea_drake.core.params import MseaParams, RobotLimits
 
 A_M = 100.0  # m/s^2, Section V
 J_M = 1000.0  # m/s^3
@@ -322,6 +327,64 @@ def test_tank_floor_holds_for_any_motion_within_a_m(initial_J, steps):
 @given(level=any_float, force=any_float, displacement=any_float, capacity=any_float)
 def test_charge_is_always_finite(level, force, displacement, capacity):
     assert _finite(tank.charge_tank_J(level, force, displacement, capacity))
+
+
+@safe_side(1000)
+@given(level=any_float, force=any_float, displacement=any_float, capacity=any_float)
+def test_charge_keeps_the_tank_within_its_capacity(level, force, displacement, capacity):
+    """0 <= H <= H_max for any work, huge, NaN or infinite (issue 25: -1.78e308 J)."""
+    energy_J = tank.charge_tank_J(level, force, displacement, capacity)
+    assert _finite(energy_J) and energy_J >= 0.0
+    if 0.0 <= capacity < math.inf:
+        assert energy_J <= capacity
+
+
+def test_charge_books_in_range_work_exactly():
+    """Clipping only bites out of range: an in-range charge is H - F dx itself."""
+    assert tank.charge_tank_J(5.0, 2.0, 0.5, 12.5) == 4.0
+    assert tank.charge_tank_J(5.0, -2.0, 0.5, 12.5) == 6.0
+    assert tank.charge_tank_J(5.0, 1e300, 1e300, 12.5) == 0.0
+    assert tank.charge_tank_J(5.0, -1e300, 1e300, 12.5) == 12.5
+    assert tank.charge_tank_J(5.0, math.nan, 1.0, 12.5) == 0.0
+
+
+# A tick of the pure MSEA core with any input along u: finite garbage (to
+# 1e300), denormals, NaN and +-inf in every field, every stage command.
+core_tick = st.tuples(
+    any_float,  # position
+    any_float,  # velocity
+    any_float,  # reference
+    st.one_of(st.just(1.0), any_float),  # m_u
+    st.one_of(st.just(100.0), any_float),  # F_m,u
+    st.one_of(st.sampled_from([1, 2, 3, 1.0, 2.0, 3.0]), any_float),  # stage
+    any_float,  # D
+    any_float,  # dbar
+)
+MSEA_CORES = (
+    MseaController(RobotLimits(), MseaParams()),
+    MseaController(RobotLimits(), MseaParams(push_response="yield", max_tank_energy_J=20.0)),
+)
+
+
+@safe_side(150)
+@given(ticks=st.lists(core_tick, min_size=1, max_size=30), which=st.sampled_from([0, 1]))
+def test_msea_core_tank_and_force_stay_bounded_for_any_input(ticks, which):
+    """Every tick: 0 <= H <= H_max, |F| <= F_m,u for a usable F_m,u (else 0)."""
+    controller = MSEA_CORES[which]
+    capacity_J = controller.params.tank_capacity_J
+    state = controller.initial_state()
+    for k, (x, v, x_ref, mass, max_force, stage, distance, separation) in enumerate(ticks):
+        inputs = ControllerInput(
+            1e-3 * k, x, v, x_ref, mass, max_force, stage, distance, separation, 0.0, 0
+        )
+        state, output = controller.step(state, inputs)
+        assert 0.0 <= output.tank_energy_J <= capacity_J, (k, inputs, output)
+        assert 0.0 <= state.tank_energy_J <= capacity_J
+        assert _finite(output.force_N)
+        if 0.0 < max_force < math.inf:
+            assert abs(output.force_N) <= max_force, (k, inputs, output)
+        else:
+            assert output.force_N == 0.0
 
 
 # -------------------------------------------------------------------- fsm

@@ -25,7 +25,7 @@ def test_energy_state_round_trip():
 
 @settings(deadline=None, derandomize=True, max_examples=200)
 @given(
-    initial_J=st.floats(min_value=0.0, max_value=100.0),
+    initial_J=st.floats(min_value=200.0, max_value=300.0),
     steps=st.lists(
         st.tuples(forces, st.floats(min_value=-0.01, max_value=0.01)),
         min_size=1,
@@ -33,14 +33,15 @@ def test_energy_state_round_trip():
     ),
 )
 def test_energy_change_is_minus_controller_work(initial_J, steps):
-    # Unbounded capacity: never clipped, so eq. (22) must hold exactly:
-    # H_end - H_0 = -sum(F dx).
+    # Unbounded capacity, and H(0) >= 200 J above the 200 x 1 J of work the
+    # steps can draw: never clipped (the tank is held in [0, H_max]), so
+    # eq. (22) must hold exactly: H_end - H_0 = -sum(F dx).
     energy_J = initial_J
     for force_N, displacement_m in steps:
         energy_J = tank.charge_tank_J(energy_J, force_N, displacement_m, math.inf)
     work_J = math.fsum(f * dx for f, dx in steps)
-    # Each step rounds once at |H| <= 100 + 200 * 1 J: <= 200 * 300 * 2.2e-16
-    # = 1.3e-11 J of accumulated rounding.
+    # Each step rounds once at |H| <= 300 + 200 * 1 J: <= 200 * 500 * 2.2e-16
+    # = 2.2e-11 J of accumulated rounding.
     assert energy_J - initial_J == pytest.approx(-work_J, abs=1e-10)
 
 

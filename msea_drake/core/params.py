@@ -115,7 +115,10 @@ class MseaParams:
         damping_saturation_N_s_per_m: b_sat > 0 of Remark 7.
         initial_tank_state: s(0) > 0; H(0) = s(0)^2 / 2 (eq. 23).
         min_tank_energy_J: eps in (0, H(0)) (eq. 23).
-        max_tank_energy_J: H_max >= H(0); None means H(0).
+        max_tank_energy_J: H_max, the tank's capacity (J), finite and >= H(0);
+            None (default) means H(0) (12.5 J with the default s(0) = 5): the
+            tank never holds more than it started with. The tank level stays
+            in [0, H_max] for any input (``msea_drake.core.tank``).
         min_braking_time_s: >= 0; the eq. (17) stiffness ramp lasts at least
             this long even if the braking profile is shorter.
         stiffness_blend_time_s: >= 0; after a stage switch the stiffness may
@@ -216,7 +219,7 @@ class MseaParams:
 
     @property
     def tank_capacity_J(self) -> float:
-        """H_max, in J."""
+        """H_max, the tank's capacity in J (``max_tank_energy_J``, or H(0))."""
         if self.max_tank_energy_J is None:
             return self.initial_tank_energy_J
         return self.max_tank_energy_J

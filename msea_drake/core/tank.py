@@ -35,6 +35,11 @@ Deviations (both on the safe side, written down here on purpose):
   from F by the fraction of the budget one period could use (< 0.1 % on the
   Section V scenario). The tank is also bounded above by H_max (eq. 22 alone
   is unbounded).
+- Bounded for any input: :func:`charge_tank_J` keeps H in [0, H_max] whatever
+  the work it is charged with (a finite glitch of 1e300 m in the position once
+  took H to -1.8e308 J): the work that would take H below 0 or above H_max
+  is not booked, an empty tank gates every injecting force to zero, and a
+  NaN work (no trustworthy accounting) reads as an empty tank.
 - Non-finite inputs fall to the safe side: a NaN or infinite desired force,
   velocity or tank level gives no force (there is no trustworthy budget).
 """
@@ -93,19 +98,29 @@ def charge_tank_J(
         max_tank_energy_J: upper bound H_max.
 
     Returns:
-        H(t_k) = min(H_max, H(t_k-1) - F dx); the work done by the controller
-        on the robot leaves the tank (eq. 22). Always finite: a NaN or -inf
-        result (a non-finite or overflowing work, e.g. a NaN position) is
-        read as an empty tank, 0 J, so that the gate passes no injecting
-        force until the tank has been refilled by dissipation; +inf becomes
-        the largest finite H (or H_max).
+        H(t_k) = H(t_k-1) - F dx clipped into [0, H_max]; the work done by
+        the controller on the robot leaves the tank (eq. 22). For any input
+        0 <= H(t_k) <= H_max (for an H_max that is not a finite number >= 0,
+        <= the largest finite float): a result below 0 (a huge or -inf work)
+        or NaN (a non-finite work, e.g. a NaN position) is read as an empty
+        tank, 0 J, so that the gate passes no injecting force until the tank
+        has been refilled by dissipation; above H_max (+inf too) it is H_max.
     """
-    energy_J = min(tank_energy_before_J - applied_force_N * displacement_m, max_tank_energy_J)
-    if math.isfinite(energy_J):
+    energy_J = tank_energy_before_J - applied_force_N * displacement_m
+    if 0.0 <= energy_J <= max_tank_energy_J <= _LARGEST_FINITE_J:
+        return energy_J  # the in-range case: nothing to clip
+    return _bounded_tank_energy_J(energy_J, max_tank_energy_J)
+
+
+def _bounded_tank_energy_J(energy_J: float, max_tank_energy_J: float) -> float:
+    """``energy_J`` clipped into [0, H_max]; NaN -> 0 (module doc)."""
+    if not 0.0 <= max_tank_energy_J <= _LARGEST_FINITE_J:
+        max_tank_energy_J = _LARGEST_FINITE_J  # no usable H_max: the float range
+    if energy_J > max_tank_energy_J:
+        return max_tank_energy_J
+    if energy_J >= 0.0:
         return energy_J
-    if energy_J == math.inf:
-        return _LARGEST_FINITE_J
-    return 0.0
+    return 0.0  # below 0 (-inf too) or NaN: an empty tank
 
 
 def gate_force(

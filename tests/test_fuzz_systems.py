@@ -5,6 +5,13 @@ values, denormals, negative distances) and one periodic update is forced.
 It must not raise and must emit finite outputs; the controller's force must
 stay within F_m. Where a system still fails, the test is a strict xfail that
 names the file and the fix (these files are restructured separately).
+
+The safe-side tests (issue 25) use the budgets of
+``tests/hypothesis_profiles.py`` (many more examples in CI): whatever the
+input, |F_C| stays within the actuator's declared limit, the tank within
+[0, its capacity], and every measurement out of its physical range is
+flagged on the system's output port, counted, and answered by the safe
+action.
 """
 
 import math
@@ -13,6 +20,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from hypothesis_profiles import safe_side
 
 from msea_drake.core import tank
 from msea_drake.core.braking import BrakingLimits
@@ -157,6 +165,100 @@ def test_controller_force_is_finite_and_bounded(name, ticks):
 def test_controller_telemetry_is_finite(name, ticks):
     for system, context, _ in _controller_ticks(name, ticks):
         assert _all_finite(system, context)
+
+
+LIMIT_N = ROBOT.max_force_N  # the slider actuator's F_m, declared to the controller
+axis_row = st.tuples(
+    st.one_of(st.just(ROBOT.mass_kg), hostile),  # m_u
+    st.one_of(st.just(LIMIT_N), st.floats(0.0, 1e300), hostile),  # F_m,u
+    hostile,  # position
+    hostile,  # velocity
+    hostile,  # reference
+)
+declared_ticks = st.lists(
+    st.tuples(axis_row, st.sampled_from([1.0, 2.0, 3.0, math.nan]), hostile),
+    min_size=1,
+    max_size=8,
+)
+
+
+def _axis_fault(row) -> bool:
+    mass, max_force, position, velocity, reference = row
+    return not (
+        math.isfinite(position)
+        and math.isfinite(velocity)
+        and math.isfinite(reference)
+        and 0.0 < mass < math.inf
+        and 0.0 < max_force <= LIMIT_N
+    )
+
+
+@pytest.mark.parametrize("name", list(CORES))
+@safe_side(150)
+@given(ticks=declared_ticks)
+def test_controller_safe_side_for_any_axis_row(name, ticks):
+    """|F_C| <= the declared F_m, 0 <= H <= H_max, faults flagged and counted.
+
+    Issue 25: F_m,u up to 1e300 on the input gave |F_C| up to 1.8e308 N. The
+    safe action of a row that cannot be used (a non-finite state, a mass or
+    F_m,u that is not a positive number) is zero force, and the tank is not
+    charged on such a tick.
+    """
+    core = CORES[name]
+    capacity_J = core.params.tank_capacity_J if core.has_tank else 0.0
+    system = TankImpedanceController(core, max_force_N=LIMIT_N)
+    context = system.CreateDefaultContext()
+    faults = 0
+    for k, (row, stage, distance) in enumerate(ticks):
+        context.SetTime(1e-3 * k)
+        system.GetInputPort("contact_axes").FixValue(context, list(row))
+        decision = [0.0] * len(DECISION_FIELDS)
+        decision[0] = stage
+        decision[DECISION_FIELDS.index("available_distance_m")] = distance
+        system.GetInputPort("decision").FixValue(context, decision)
+        tank_before_J = system.GetOutputPort("tank_energy_J").Eval(context)[0]
+        force = system.GetOutputPort("force_N").Eval(context)[0]
+        assert math.isfinite(force) and abs(force) <= LIMIT_N, (k, row, force)
+        fault = _axis_fault(row)
+        assert system.GetOutputPort("input_fault").Eval(context)[0] == float(fault), (k, row)
+        mass, max_force, position, velocity, _ = row
+        usable = (
+            math.isfinite(position)
+            and math.isfinite(velocity)
+            and 0.0 < mass < math.inf
+            and max_force > 0.0
+        )
+        _update(system, context)
+        faults += fault
+        assert system.GetOutputPort("num_input_faults").Eval(context)[0] == faults
+        assert system.num_input_faults(context) == faults
+        tank_J = system.GetOutputPort("tank_energy_J").Eval(context)[0]
+        assert 0.0 <= tank_J <= capacity_J, (k, row, tank_J)
+        if not usable:
+            assert force == 0.0, (k, row, force)  # the safe action
+            assert tank_J == tank_before_J  # no charge on a faulted tick
+        assert _all_finite(system, context)
+
+
+def test_controller_refuses_a_bad_actuator_limit():
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match=r"max_force_N = .* (must be > 0|must be a finite)"):
+            TankImpedanceController(CORES["MSEA"], max_force_N=bad)
+    assert TankImpedanceController(CORES["MSEA"]).max_force_N is None
+
+
+def test_controller_clamps_a_huge_force_limit_input_to_the_declared_one():
+    """F_m,u = 1e300 with a 1 m error: F_C = F_m (the clamp), flagged."""
+    system = TankImpedanceController(CORES["IC"], max_force_N=LIMIT_N)
+    context = system.CreateDefaultContext()
+    system.GetInputPort("contact_axes").FixValue(context, [1.0, 1e300, 0.0, 0.0, 1e6])
+    system.GetInputPort("decision").FixValue(context, [1.0] + [0.0] * (len(DECISION_FIELDS) - 1))
+    assert system.GetOutputPort("force_N").Eval(context)[0] == LIMIT_N
+    assert system.GetOutputPort("input_fault").Eval(context)[0] == 1.0
+    # In range: no fault, the law's own force.
+    system.GetInputPort("contact_axes").FixValue(context, [1.0, LIMIT_N, 0.0, 0.0, 0.1])
+    assert system.GetOutputPort("input_fault").Eval(context)[0] == 0.0
+    assert system.GetOutputPort("force_N").Eval(context)[0] == pytest.approx(10.0)
 
 
 @pytest.mark.parametrize(

@@ -129,7 +129,12 @@ def add_msea_stack(
         f"{controller_name.lower()}_controller",
         wrap(
             TankImpedanceController(
-                stack.make_controller(controller_name), period_s, num_obstacles=count
+                stack.make_controller(controller_name),
+                period_s,
+                num_obstacles=count,
+                # The actuator's force limit along u, where the scene has one
+                # axis actuator (the slider's F_m); an arm clamps its torques.
+                max_force_N=getattr(scene, "actuator_force_limit_N", None),
             )
         ),
     )

@@ -36,6 +36,13 @@ class Scene(Protocol):
             the slider's is the scalar F_I, the arm's a world vector).
         robot_geometry_ids: the robot's collision GeometryIds (tuple).
         obstacles: the obstacles (tuple of SceneObstacle), N >= 1.
+
+    Optional: ``actuator_force_limit_N`` (N), the limit of the actuator that
+    applies the controller's force along u directly (the slider's F_m): the
+    stack's controller then clamps its ``force_N`` to it whatever the F_m,u
+    of its input (``TankImpedanceController``'s ``max_force_N``). A scene
+    that maps the force to several actuators (an arm) clamps their efforts
+    itself and leaves it out.
     """
 
     plant: MultibodyPlant

@@ -1,6 +1,7 @@
 """TankImpedanceController: IC, SEA or MSEA as one Drake LeafSystem family."""
 
 import math
+import sys
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -17,7 +18,7 @@ from msea_drake.core.controllers import (
     ControllerInput,
     ControllerState,
 )
-from msea_drake.core.validation import require_int_at_least
+from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.stage_fsm import DECISION_FIELDS
 
 #: Layout of the ``telemetry`` output port.
@@ -45,6 +46,7 @@ _NO_DECISION = (float(NO_STAGE), 0, math.inf, math.inf, 0.0)
 _new_tuple = tuple.__new__
 # Built once: constructing an EventStatus costs a pybind call per tick.
 _SUCCEEDED = EventStatus.Succeeded()
+_LARGEST_FINITE = sys.float_info.max
 
 
 class TankImpedanceController(LeafSystem):
@@ -62,6 +64,18 @@ class TankImpedanceController(LeafSystem):
 
     All controllers have the same ports, so they drop into identical
     diagrams; IC and SEA ignore the stage.
+
+    The safe side, for any input (finite garbage, NaN, +-inf): ``force_N``
+    never exceeds the actuator's limit ``max_force_N`` in magnitude, the
+    tank stays in [0, its capacity] (``msea_drake.core.tank``), and a tick
+    whose contact-axis row is outside its physical range is an input fault:
+    a non-finite position, velocity or reference, an effective mass or
+    F_m,u outside (0, inf), or F_m,u above ``max_force_N``. A fault is
+    flagged on ``input_fault`` and counted in ``num_input_faults``; its
+    action is the core controller's fault path (zero force for a
+    non-finite robot state or a mass or F_m,u that cannot be used, without
+    charging the tank: the drain stops; pure damping for a non-finite
+    reference), and an F_m,u above the actuator's limit is clamped to it.
 
     Input ports:
         contact_axes: N rows of ``AXIS_FIELDS`` (``msea_drake.core.axis``):
@@ -89,9 +103,33 @@ class TankImpedanceController(LeafSystem):
         applied_stage: the stage applied at the last tick (0 for IC and SEA).
         telemetry: ``TELEMETRY_FIELDS``: the last tick's time (s) and the
             values above, latched in the state (a state output port).
+        input_fault: 1.0 when the current tick's contact-axis row is an input
+            fault (see above), else 0.0 (direct feedthrough, like
+            ``force_N``).
+        num_input_faults: the ticks with an input fault so far (a state
+            output port).
+
+    Args:
+        controller: the core controller (``Controller`` protocol).
+        control_period_s: T_R (s); None: the controller's robot's.
+        num_obstacles: N, the contact axes on the input.
+        max_force_N: the actuator's force limit along the axis (N), finite
+            and > 0: ``force_N`` stays within +-max_force_N whatever the
+            input, and a larger F_m,u is clamped to it. The slider passes
+            its actuator's effort limit F_m (``robot.max_force_N``, the
+            plant's own clamp). None (default): no limit of its own; the
+            force stays within the input's F_m,u (an arm's, from its torque
+            limits, whose task controller clamps the joint torques).
     """
 
-    def __init__(self, controller, control_period_s: float | None = None, num_obstacles: int = 1):
+    def __init__(
+        self,
+        controller,
+        control_period_s: float | None = None,
+        num_obstacles: int = 1,
+        *,
+        max_force_N: float | None = None,
+    ):
         super().__init__()
         for attribute in ("initial_state", "step", "has_stages"):
             if not hasattr(controller, attribute):
@@ -107,6 +145,11 @@ class TankImpedanceController(LeafSystem):
         if not (math.isfinite(period_s) and period_s > 0.0):
             raise ValueError(f"control_period_s = {period_s!r} is out of range: it must be > 0")
         self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
+        if max_force_N is not None:
+            max_force_N = require_positive("max_force_N", max_force_N)
+        self._max_force_N = max_force_N
+        # The largest |F_C| and F_m,u let through (module doc).
+        self._force_cap_N = _LARGEST_FINITE if max_force_N is None else max_force_N
         # A controller may read the FSM's decision (separation, closing speed)
         # without having stages of its own (SSM): ``reads_decision``.
         self._reads_decision = (
@@ -165,6 +208,16 @@ class TankImpedanceController(LeafSystem):
                 prerequisites_of_calc=latched_ticket,
             )
         self.DeclareStateOutputPort("telemetry", self._latched_index)
+        self.DeclareVectorOutputPort(
+            "input_fault",
+            1,
+            lambda context, output: output.SetAtIndex(
+                0, 1.0 if self._tick.Eval(context)[4] else 0.0
+            ),
+            prerequisites_of_calc={self._tick.ticket()},
+        )
+        self._fault_count_index = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("num_input_faults", self._fault_count_index)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
         #: Diagnostics only (not state): how often the law ran. A test checks
         #: that it runs exactly once per plant step.
@@ -179,6 +232,20 @@ class TankImpedanceController(LeafSystem):
     def num_obstacles(self) -> int:
         """N, the number of contact axes on the input."""
         return self._num_obstacles
+
+    @property
+    def max_force_N(self) -> float | None:
+        """The actuator's force limit along the axis (N), or None."""
+        return self._max_force_N
+
+    def num_input_faults(self, root_context) -> int:
+        """Ticks with an input fault in a Context (as of its last update).
+
+        Args:
+            root_context: the diagram's Context (or this system's own).
+        """
+        context = self.GetMyContextFromRoot(root_context)
+        return round(context.get_discrete_state(self._fault_count_index).GetAtIndex(0))
 
     def _calc_tick(self, context, value):
         # Runs every tick: each context access and port read is a pybind
@@ -199,6 +266,17 @@ class TankImpedanceController(LeafSystem):
             stage, row, distance, separation, closing = _NO_DECISION
         start = AXIS_SIZE * row
         mass, max_force, position, velocity, reference = axes[start : start + AXIS_SIZE]
+        # The input fault of the class doc: plain float tests, one tick's row.
+        cap_N = self._force_cap_N
+        fault = not (
+            math.isfinite(position)
+            and math.isfinite(velocity)
+            and math.isfinite(reference)
+            and 0.0 < mass < math.inf
+            and 0.0 < max_force <= cap_N
+        )
+        if fault and max_force > cap_N and self._max_force_N is not None:
+            max_force = cap_N  # more than the actuator can: its limit (+inf too)
         if self._num_obstacles > 1:
             previous_row = context.get_discrete_state(self._row_index).GetAtIndex(0)
             if previous_row >= 0 and previous_row != row:
@@ -225,14 +303,24 @@ class TankImpedanceController(LeafSystem):
                 ),
             ),
         )
+        force_N = out.force_N
+        if not -cap_N <= force_N <= cap_N:
+            # Only a controller that breaks its own F_m,u bound gets here
+            # (NaN included): the actuator's limit, held as the force.
+            force_N = min(max(force_N, -cap_N), cap_N) if force_N == force_N else 0.0
+            out = out._replace(force_N=force_N)
+            new_state = new_state._replace(force_N=force_N)
         # The tick's time goes with it: the update need not read it again.
-        value.set_value((new_state, out, float(row), now_s))
+        value.set_value((new_state, out, float(row), now_s, fault))
 
     def _update(self, context, discrete_state):
-        new_state, out, row, now_s = self._tick.Eval(context)
+        new_state, out, row, now_s, fault = self._tick.Eval(context)
         discrete_state.set_value(self._state_index, np.array(new_state))
         if self._num_obstacles > 1:
             discrete_state.set_value(self._row_index, np.array((row,)))
         discrete_state.set_value(self._latched_index, np.array((now_s, *out, new_state.stage)))
         discrete_state.set_value(self._applied_force_index, np.array((out.force_N,)))
+        if fault:
+            count = context.get_discrete_state(self._fault_count_index).GetAtIndex(0)
+            discrete_state.set_value(self._fault_count_index, np.array((count + 1.0,)))
         return _SUCCEEDED

@@ -433,6 +433,18 @@ class SliderScene:
         builder.Connect(mux.get_output_port(), acceleration.get_input_port())
         return acceleration.get_output_port()
 
+    @property
+    def actuator_force_limit_N(self) -> float:
+        """F_m (N): the robot actuator's effort limit in the plant.
+
+        The URDF's ``effort``, written from ``config.max_force_N``; the
+        plant clamps the actuation to it, and ``add_msea_stack`` makes the
+        controller clamp its force to it too (``TankImpedanceController``'s
+        ``max_force_N``), whatever F_m,u reaches the controller.
+        """
+        (index,) = self.plant.GetJointActuatorIndices(self.robot_model)
+        return float(self.plant.get_joint_actuator(index).effort_limit())
+
     def connect_actuation(self, builder: DiagramBuilder, controller, fsm=None) -> None:
         """The force along u = +x is the actuation itself (``fsm`` unused)."""
         builder.Connect(controller.GetOutputPort("force_N"), self.robot_actuation_input_port)

@@ -7,9 +7,10 @@
   that floats above it, naming the key.
 - ``arm_clamp.yaml`` closed loop (slow): MSEA's peak force within the hand's
   quasi-static limit and its steady force within sqrt(2 k_eff E_SAFE) + 10 %
-  (k_eff with k_0), IC breaking the limit; at every step of the press the
-  robot-person force plus the table's support is the hand's total contact
-  force.
+  (k_eff with the applied k, and with k_0), IC breaking the limit; at rest
+  the force on the hand is the law's F_u along u (MSEA's and IC's); at every
+  step of the press the robot-person force plus the table's support is the
+  hand's total contact force.
 """
 
 import dataclasses
@@ -154,6 +155,9 @@ def test_clamp_claims_and_the_pair_attribution(clamp):
     claims, held, _ = case_claims(metrics, clamp)
     assert held["msea_peak_force_over_quasi_static_limit"] is True
     assert held["msea_steady_force_over_k0_bound"] is True
+    # Eq. (20) with the applied k at rest: 1.01 (1.15 while the task
+    # controller's decoupling pressed 0.99 N more at rest, docs/arm.md).
+    assert held["msea_steady_force_over_eq20_bound"] is True
     # IC strikes the clamped hand above its quasi-static limit: the case
     # separates the controllers.
     assert claims["ic_peak_force_over_quasi_static_limit"] > 1.0
@@ -166,3 +170,14 @@ def test_clamp_claims_and_the_pair_attribution(clamp):
     force_u = np.mean(log.telemetry["force_N"][steady])
     stiffness = np.mean(log.telemetry["stiffness_N_per_m"][steady])
     assert force_u == pytest.approx(np.sqrt(2.0 * stiffness * clamp.msea.safe_energy_J), rel=0.01)
+    # And that is the force on the hand: at rest the steady contact force
+    # |F| (along u, plus the ~0.5 N of friction that holds the orthogonal
+    # impedance's x error) is the law's F_u within 2 % (measured 6.77 N
+    # against 6.73 N). The task controller's decoupling fades out at rest
+    # in Stage III; when it did not, it added 0.99 N along u: 7.76 N, 15 %.
+    # IC's law (its spring along u) likewise: 56.26 N against 56.26 N.
+    for name in ("MSEA", "IC"):
+        run = logs[name]
+        window = run.time_s >= run.time_s[-1] - 0.5
+        law_N = np.mean(run.telemetry["force_N"][window])
+        assert metrics[name]["clamping"]["steady_force_N"] == pytest.approx(law_N, rel=0.02), name

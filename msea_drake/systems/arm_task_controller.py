@@ -32,7 +32,7 @@ FSM's choice) comes back and is turned into joint torques:
     F_o = (I - u u^T)(k_p e + b_p (xdot_ref - xdot))     (orthogonal, at the TCP)
     M_r = K_r e_R - B_r omega                           (orientation hold)
     tau_o = J_E^T [M_r; F_o] + N^T tau_0                (task and posture)
-    tau = tau_o + J_u^T (F_u - m_u J_u M^-1 tau_o) - tau_g + C(q, v) v
+    tau = tau_o + J_u^T (F_u - w m_u J_u M^-1 tau_o) - tau_g + C(q, v) v
 
 with the dynamically consistent null-space posture term N^T tau_0
 (tau_0 = k_q (q_0 - q) - b_q v), gravity and Coriolis compensation, clamped
@@ -45,6 +45,19 @@ braking was undone within 20 ms: the orthogonal impedance accelerated C
 along u again (0.30 -> 0.42 m/s) with F_u ~ 0. With ``orthogonal_law="sea"`` the orthogonal
 impedance of the SEA baseline obeys its energy and power limits on the task
 energy (see docs/arm.md).
+
+The decoupling is dynamic: it cancels an acceleration. In Stage III at rest
+(a part pressed against the table, the orthogonal error held by friction)
+nothing accelerates, and the term is a static force along u on the person
+on top of the law's F_u, outside eq. (20)'s bound and the tank: on the
+clamp the orthogonal impedance's 0.66 N along x gave -0.99 N, and the hand
+carried 1.15 x eq. (20)'s force. So in the FSM's Stage III its weight w
+falls linearly to 0 as the TCP's speed falls below ``_REST_SPEED_M_PER_S``
+(5 mm/s, the clamp's stop speed); elsewhere w = 1. At rest the force on the
+person along u is then the law's own, for every controller (docs/arm.md,
+"Clamping"). The shipped transient, whole-body, hover and push runs and the
+UR5's and xArm7's never rest in Stage III: their figures are unchanged to
+the last digit.
 
 Faults: the robot state, the reference, the held axis state and the stack's
 forces are checked before anything reaches Drake. Drake's
@@ -93,6 +106,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from msea_drake.core import laws
 from msea_drake.core.axis import AXIS_SIZE
+from msea_drake.core.fsm import Stage
 from msea_drake.core.projection import ContactAxisProjector, project_axes
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_FIELDS, CLOSEST_PAIR_SIZE
@@ -128,6 +142,11 @@ _GEOMETRY_INDEX = CLOSEST_PAIR_FIELDS.index("robot_geometry_index")
 _POINT_IN_GEOMETRY = CLOSEST_PAIR_FIELDS.index("robot_point_in_geometry_x_m")
 #: |gap| (m) below which the sensor's normal is not trusted (module doc).
 _TRUSTED_GAP_M = 2e-4
+#: The ``decision`` row's stage, and Stage III's value there.
+_STAGE = DECISION_FIELDS.index("stage")
+_AT_CONTACT = float(Stage.AT_CONTACT)
+#: TCP speed (m/s) below which, in Stage III, the decoupling fades out (module doc).
+_REST_SPEED_M_PER_S = 0.005
 
 
 _ORIGIN = np.zeros(3)
@@ -540,7 +559,8 @@ class ArmTaskController(LeafSystem):
             rows += (masses[i], max_forces[i], positions[i], velocities[i])
             rows.append(positions[i] + axis_errors[i])
         # Along the FSM's critical axis: everything but the law's new F_u.
-        index = self._decision_port.Eval(context)[_CRITICAL]
+        decision = self._decision_port.Eval(context)
+        index = decision[_CRITICAL]
         row = int(index) if 0 <= index < count else 0
         u = normal_rows[row]
         velocity = tcp_velocity[3:]
@@ -553,8 +573,14 @@ class ArmTaskController(LeafSystem):
         other = wrench @ task_jacobian + projection.null_space_torque_N_m
         axis_jacobian = projection.axis_jacobians[row]
         # Decouple: no acceleration of C along u but the law's (module doc):
-        # tau = other + (F_u - m_u J_u M^-1 other) J_u^T + bias - gravity.
+        # tau = other + (F_u - w m_u J_u M^-1 other) J_u^T + bias - gravity.
         along_N = masses[row] * float(projection.mobilities[row] @ other)
+        if decision[_STAGE] == _AT_CONTACT:
+            # At rest in contact there is no acceleration to cancel: the
+            # term would only add a static force on the person (module doc).
+            speed = math.sqrt(velocity[0] ** 2 + velocity[1] ** 2 + velocity[2] ** 2)
+            if speed < _REST_SPEED_M_PER_S:
+                along_N *= speed / _REST_SPEED_M_PER_S
         tick.fault = False
         tick.gravity_torque = gravity
         tick.safe_torque = None

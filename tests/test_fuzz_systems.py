@@ -65,6 +65,53 @@ def test_perception_estimator_with_hostile_ranges(samples):
         assert _all_finite(system, context)
 
 
+@safe_side(200)
+@given(
+    samples=st.lists(
+        st.tuples(
+            st.one_of(st.floats(-2.0, 2.0), hostile),
+            st.one_of(st.sampled_from([0.0, 1.0]), hostile),
+        ),
+        min_size=1,
+        max_size=12,
+    )
+)
+def test_perception_estimator_flags_and_answers_out_of_range_readings(samples):
+    """A valid NaN, or a reading below -d_P (issue 25): flagged, counted, fail-safe.
+
+    The estimate of that sensor period is the fail-safe one (distance 0, no
+    samples: eq. (7) then expects a collision), and the reading never enters
+    the window. Readings in [-d_P, 0), +-inf and dropped samples are not
+    faults (the estimator's sample policy).
+    """
+    params = EstimatorParams()
+    system = PerceptionEstimator(params)
+    assert system.min_range_m == -params.perception_range_m
+    context = system.CreateDefaultContext()
+    count = 0
+    for k, (range_m, valid) in enumerate(samples):
+        context.SetTime(0.02 * k)
+        system.GetInputPort("range_m").FixValue(context, [range_m])
+        system.GetInputPort("range_valid").FixValue(context, [valid])
+        window_before = context.get_discrete_state(0).get_value().copy()
+        _update(system, context)
+        bad = valid > 0.5 and (math.isnan(range_m) or -math.inf < range_m < system.min_range_m)
+        assert system.GetOutputPort("measurement_out_of_range").Eval(context)[0] == float(bad)
+        count += bad
+        assert system.GetOutputPort("num_measurements_out_of_range").Eval(context)[0] == count
+        assert system.num_measurements_out_of_range(context) == count
+        if bad:
+            distance, _, _, num_samples, _ = system.GetOutputPort("estimate").Eval(context)
+            assert distance == 0.0 and num_samples == 0.0  # the fail-safe estimate
+            assert np.array_equal(context.get_discrete_state(0).get_value(), window_before)
+        assert _all_finite(system, context)
+
+
+def test_perception_estimator_refuses_a_positive_minimum_range():
+    with pytest.raises(ValueError, match=r"min_range_m = 0.1 is out of range"):
+        PerceptionEstimator(EstimatorParams(), min_range_m=0.1)
+
+
 def _fix_fsm_inputs(system, context, perception, state, force, contact, mass=1.0):
     """The slider's identity axis with a hostile state; a = (F_C + F_I) / m."""
     system.GetInputPort("perception").FixValue(context, perception)

@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from msea_drake.core.estimator import (
+    FAIL_SAFE_ESTIMATE,
     EstimatorParams,
     empty_window,
     estimate_at_time,
@@ -13,7 +14,7 @@ from msea_drake.core.estimator import (
     window_from_vector,
     window_to_vector,
 )
-from msea_drake.core.validation import require_int_at_least
+from msea_drake.core.validation import require_in_range, require_int_at_least
 
 #: Reported sample age (s) before any sample was received: finite, and far
 #: beyond any staleness limit.
@@ -41,6 +42,22 @@ class PerceptionEstimator(LeafSystem):
     (sample-and-hold: the outputs change only at multiples of T_s, except
     ``sample_age_s``).
 
+    Measurements out of range (the safe side, issue 25): a reading marked
+    valid that is NaN, or below ``min_range_m`` (finite), is not a distance
+    the sensor can measure. It is not pushed into the window (a glitch must
+    not bend the line fit), the obstacle's held estimate for that sensor
+    period is the fail-safe one (distance 0, no samples: the obstacle may be
+    adjacent, so eq. (7) gives d < 0 and the FSM brakes in Stage II), and it
+    is flagged on ``measurement_out_of_range`` and counted in
+    ``num_measurements_out_of_range``. The next valid reading resumes the
+    estimate from the window. A reading between ``min_range_m`` and 0 is a
+    signed gap in contact (the simulated sensor reads minus the penetration:
+    down to -0.26 m for IC on the paper's 100 N/m obstacle), stored as 0.0
+    (adjacent) by the estimator's sample policy; +inf and -inf are the
+    "no return" and "too close" codes of ROS REP 117 (capped, 0.0); a
+    dropped sample (``range_valid`` 0) is a missing reading. None of these
+    is flagged.
+
     Input ports:
         range_m: raw range reading per obstacle (m, size N); NaN or +-inf are
             handled by the estimator's sample policy.
@@ -58,13 +75,35 @@ class PerceptionEstimator(LeafSystem):
         estimate: the held state, N rows of ``ESTIMATE_FIELDS`` [d_S, closing
             speed, sigma, num_samples, newest sample time (s)] (size 5 N),
             for loggers and the StageFsm; a state output port.
+        measurement_out_of_range: per obstacle 1.0 when the last sample's
+            reading was out of range (see above), else 0.0 (size N; a state
+            output port, held like the estimate).
+        num_measurements_out_of_range: readings out of range so far, over
+            all obstacles (a state output port).
+
+    Args:
+        params: the estimator's parameters.
+        num_obstacles: N, the range channels.
+        min_range_m: the lowest reading the sensor can report (m), finite and
+            <= 0; None (default): -d_P (``params.perception_range_m``), the
+            depth below which eq. (7) already reads a distance as no closer
+            than "adjacent" (``msea_drake.core.metric``).
     """
 
-    def __init__(self, params: EstimatorParams = EstimatorParams(), num_obstacles: int = 1):
+    def __init__(
+        self,
+        params: EstimatorParams = EstimatorParams(),
+        num_obstacles: int = 1,
+        *,
+        min_range_m: float | None = None,
+    ):
         super().__init__()
         if not isinstance(params, EstimatorParams):
             raise ValueError(f"params = {params!r} is not allowed: it must be an EstimatorParams")
         self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
+        if min_range_m is None:
+            min_range_m = -params.perception_range_m
+        self._min_range_m = require_in_range("min_range_m", min_range_m, -math.inf, 0.0)
         self._params = params
         count = self._num_obstacles
         self._range_port = self.DeclareVectorInputPort("range_m", count)
@@ -75,7 +114,11 @@ class PerceptionEstimator(LeafSystem):
         self._window_index = self.DeclareDiscreteState(BasicVector(np.array(empty * count)))
         held = [0.0, 0.0, 0.0, 0.0, -NO_SAMPLE_AGE_S] * count
         self._held_index = self.DeclareDiscreteState(BasicVector(np.array(held)))
-        self.DeclareInitializationDiscreteUpdateEvent(self._sample)
+        # The initialization sample is taken again by the periodic event at
+        # t = 0: only the periodic one counts a reading out of range.
+        self.DeclareInitializationDiscreteUpdateEvent(
+            lambda context, discrete_state: self._sample(context, discrete_state, False)
+        )
         self.DeclarePeriodicDiscreteUpdateEvent(params.sample_period_s, 0.0, self._sample)
         held_ticket = {self.discrete_state_ticket(self._held_index)}
         for offset, name in enumerate(ESTIMATE_FIELDS[:4]):
@@ -94,6 +137,10 @@ class PerceptionEstimator(LeafSystem):
             prerequisites_of_calc=held_ticket | {self.time_ticket()},
         )
         self.DeclareStateOutputPort("estimate", self._held_index)
+        self._out_of_range_index = self.DeclareDiscreteState(count)
+        self.DeclareStateOutputPort("measurement_out_of_range", self._out_of_range_index)
+        self._out_of_range_count_index = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("num_measurements_out_of_range", self._out_of_range_count_index)
 
     @property
     def params(self) -> EstimatorParams:
@@ -105,6 +152,20 @@ class PerceptionEstimator(LeafSystem):
         """N, the number of range channels."""
         return self._num_obstacles
 
+    @property
+    def min_range_m(self) -> float:
+        """The lowest reading the sensor can report (m)."""
+        return self._min_range_m
+
+    def num_measurements_out_of_range(self, root_context) -> int:
+        """Readings out of range in a Context (as of its last sample).
+
+        Args:
+            root_context: the diagram's Context (or this system's own).
+        """
+        context = self.GetMyContextFromRoot(root_context)
+        return round(context.get_discrete_state(self._out_of_range_count_index).GetAtIndex(0))
+
     def _held(self, context) -> np.ndarray:
         return context.get_discrete_state(self._held_index).get_value()
 
@@ -114,23 +175,34 @@ class PerceptionEstimator(LeafSystem):
         ages[held[3::ESTIMATE_SIZE] < 0.5] = NO_SAMPLE_AGE_S
         return ages
 
-    def _sample(self, context, discrete_state):
+    def _sample(self, context, discrete_state, count_faults: bool = True):
         params = self._params
         now_s = context.get_time()
         ranges_m = self._range_port.Eval(context).tolist()
         valid = self._valid_port.Eval(context).tolist()
         windows = context.get_discrete_state(self._window_index).get_value().tolist()
         size = self._window_size
+        min_range_m = self._min_range_m
         new_windows = []
         held = []
+        flags = []
         for i in range(self._num_obstacles):
             times, ranges, count = window_from_vector(
                 windows[i * size : (i + 1) * size], params.window_size
             )
-            times, ranges, count = push_to_window(
-                times, ranges, count, now_s, ranges_m[i], params, valid=valid[i] > 0.5
-            )
-            estimate = estimate_at_time(times, ranges, count, now_s, params)
+            range_m = ranges_m[i]
+            is_valid = valid[i] > 0.5
+            # Out of range (class doc): NaN, or below min_range_m but not
+            # the -inf code.
+            out_of_range = is_valid and (range_m != range_m or -math.inf < range_m < min_range_m)
+            flags.append(1.0 if out_of_range else 0.0)
+            if out_of_range:
+                estimate = FAIL_SAFE_ESTIMATE  # the window keeps its samples
+            else:
+                times, ranges, count = push_to_window(
+                    times, ranges, count, now_s, range_m, params, valid=is_valid
+                )
+                estimate = estimate_at_time(times, ranges, count, now_s, params)
             newest_s = times[-1] if count > 0 else -NO_SAMPLE_AGE_S
             new_windows.extend(window_to_vector(times, ranges, count))
             held.extend(
@@ -144,4 +216,9 @@ class PerceptionEstimator(LeafSystem):
             )
         discrete_state.set_value(self._window_index, np.array(new_windows))
         discrete_state.set_value(self._held_index, np.array(held))
+        discrete_state.set_value(self._out_of_range_index, np.array(flags))
+        faults = sum(flags)
+        if faults and count_faults:
+            count = context.get_discrete_state(self._out_of_range_count_index).GetAtIndex(0)
+            discrete_state.set_value(self._out_of_range_count_index, np.array((count + faults,)))
         return EventStatus.Succeeded()

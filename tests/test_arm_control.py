@@ -9,6 +9,7 @@ forces add up to the hand's generalized contact force.
 import numpy as np
 import pytest
 
+from msea_drake.scenes.arm.cases import CASE_CLAIM_BOUNDS, claims_hold, transient_claims
 from msea_drake.scenes.arm.diagram import build_arm_diagram, contact_force_on_body_N, simulate_arm
 from msea_drake.scenes.arm.job import MAX_SLIDING_RATIO, MIN_IMPACT_SPEED_M_PER_S, arm_metrics
 from msea_drake.scenes.arm.scenario import load_arm_scenario
@@ -103,6 +104,33 @@ def test_msea_free_motion_tracking_beats_ic_and_sea(runs):
     assert rmse["MSEA"] < rmse["SEA"]
     # The sweep's lag is centimetres, not decimetres.
     assert rmse["MSEA"] < 0.05
+
+
+def test_msea_carries_no_more_toward_the_hand_in_stage_i_than_ic(runs, scenario):
+    """The catch-up after Stage II (docs/arm.md): the stage1_near_* claims.
+
+    Within dbar < 10 cm in Stage I, MSEA's largest energy along u on ticks
+    that close in on the hand is at most the largest energy IC's spring
+    holds in its run, and its largest true closing speed there at most IC's
+    within 10 cm (``CASE_CLAIM_BOUNDS["transient"]``: <= 1 each). With
+    eq. (12)'s constant E_max in Stage I (``proximity_energy_range_m: 0``)
+    the energy claim is 2.0 (docs/arm.md's table; 2.00 measured with that
+    limit forced in the core); the shipped 0.25 m range gives 0.73.
+    """
+    controllers = {name: metrics_of(runs, name) for name in CONTROLLERS}
+    msea = controllers["MSEA"]
+    # Not vacuous: MSEA is in Stage I within 10 cm of the hand, closing in
+    # (the claim reads a missing figure as 0).
+    assert msea["stage1_near_energy_toward_J"] is not None
+    assert msea["stage1_near_closing_speed_m_per_s"] is not None
+    claims, _ = transient_claims(controllers, scenario)
+    held = claims_hold("transient", claims)
+    bounds = CASE_CLAIM_BOUNDS["transient"]
+    for name in ("msea_stage1_near_energy_over_ic", "msea_stage1_near_closing_speed_over_ic"):
+        assert bounds[name] == 1.0, name  # docs/arm.md's bound
+        assert claims[name] is not None, name
+        assert held[name] is True, (name, claims[name])
+        assert claims[name] <= bounds[name], (name, claims[name])
 
 
 def test_head_on_impacts_follow_the_iso_transient_model(runs):

@@ -158,6 +158,48 @@ def test_stage_fsm_with_hostile_inputs_but_a_finite_sample_count(perception, sta
     assert _all_finite(system, context)
 
 
+@safe_side(100)
+@given(
+    ticks=st.lists(
+        st.tuples(
+            st.lists(hostile, min_size=5, max_size=5),  # perception
+            st.lists(hostile, min_size=2, max_size=2),  # x, v along u
+            st.one_of(st.floats(-2e4, 2e4), hostile),  # F_I
+        ),
+        min_size=1,
+        max_size=10,
+    )
+)
+def test_stage_fsm_flags_a_force_out_of_the_sensor_range(ticks):
+    """|F_I| above the force sensor's range, or not finite (issue 25).
+
+    Flagged on measurement_out_of_range (from the input), counted per tick,
+    and answered by the conservative stage, contact (Stage III), which such
+    a reading never releases.
+    """
+    system = StageFsm(METRIC, StageSwitchingParams(), 1e-3)
+    limit_N = system.max_interaction_force_N
+    context = system.CreateDefaultContext()
+    count = 0
+    for k, (perception, state, contact) in enumerate(ticks):
+        context.SetTime(0.5 + 1e-3 * k)
+        _fix_fsm_inputs(system, context, perception, state, 0.0, contact)
+        bad = not abs(contact) <= limit_N
+        assert system.GetOutputPort("measurement_out_of_range").Eval(context)[0] == float(bad)
+        _update(system, context)
+        count += bad
+        assert system.GetOutputPort("num_measurements_out_of_range").Eval(context)[0] == count
+        assert system.num_measurements_out_of_range(context) == count
+        if bad:
+            assert system.GetOutputPort("stage").Eval(context)[0] == 3.0, (k, contact)
+        assert _all_finite(system, context)
+
+
+def test_stage_fsm_refuses_a_bad_force_sensor_range():
+    with pytest.raises(ValueError, match=r"max_interaction_force_N = -1.0 is out of range"):
+        StageFsm(METRIC, StageSwitchingParams(), 1e-3, max_interaction_force_N=-1.0)
+
+
 CORES = {
     "IC": ImpedanceController(ROBOT),
     "SEA": SeaController(ROBOT),

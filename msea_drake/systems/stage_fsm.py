@@ -37,6 +37,14 @@ _AT_CONTACT = int(Stage.AT_CONTACT)
 # Built once: constructing an EventStatus costs a pybind call per tick.
 _SUCCEEDED = EventStatus.Succeeded()
 
+#: The force sensor's range (N) a StageFsm assumes unless told otherwise: a
+#: |F_I| above it (or a non-finite one) is a measurement out of range. 10 kN
+#: is far above any contact force of the shipped scenes (the paper's IC peak
+#: is 25 N; the largest transient limit of msea_drake.core.iso15066 is 420 N,
+#: on the back and shoulders) and within the range of common 6-axis
+#: force-torque sensors.
+DEFAULT_MAX_INTERACTION_FORCE_N = 1.0e4
+
 
 class StageFsm(LeafSystem):
     """Evaluates eq. (7) per obstacle every control period and switches stages.
@@ -68,6 +76,15 @@ class StageFsm(LeafSystem):
             for its eq. (10) (``msea_drake.perception``); a NaN entry keeps
             the obstacle's ``metric_params`` value.
 
+    A measured force out of the sensor's range (|F_I| above
+    ``max_interaction_force_N``, or not finite: issue 25) is flagged on
+    ``measurement_out_of_range`` and counted in
+    ``num_measurements_out_of_range``; its action is the conservative one of
+    the transition table, contact (Stage III: E_SAFE, P_SAFE and the tank's
+    gate bound what the robot may inject; a non-finite |F_I| never releases
+    it). The tank's accounting never reads F_I (it books the controller's
+    own work), so a glitch of the force cannot drain it.
+
     Output ports:
         decision: ``DECISION_FIELDS``: stage, critical obstacle index and its
             metric, as one vector (what the controller reads).
@@ -78,6 +95,15 @@ class StageFsm(LeafSystem):
         safety_metric_m: d of eq. (7) (m) of the critical obstacle.
         available_distance_m: dbar - d_O (m), the room for Stage II braking.
         num_switches: stage switches so far.
+        measurement_out_of_range: 1.0 while the ``interaction_force_N`` input
+            is out of the sensor's range (see above), else 0.0 (evaluated
+            from the input).
+        num_measurements_out_of_range: ticks with the force out of range so
+            far (a state output port).
+
+    Args (besides the ports' data):
+        max_interaction_force_N: the force sensor's range (N), finite and
+            > 0 (default ``DEFAULT_MAX_INTERACTION_FORCE_N``).
     """
 
     def __init__(
@@ -89,8 +115,13 @@ class StageFsm(LeafSystem):
         initial_stage: Stage = Stage.FREE_MOTION,
         interaction_force_size: int = 1,
         bubble_shape_input: bool = False,
+        *,
+        max_interaction_force_N: float = DEFAULT_MAX_INTERACTION_FORCE_N,
     ):
         super().__init__()
+        self._max_interaction_force_N = require_positive(
+            "max_interaction_force_N", max_interaction_force_N
+        )
         self._num_obstacles = require_int_at_least("num_obstacles", num_obstacles, 1)
         force_size = require_int_at_least("interaction_force_size", interaction_force_size, 1)
         count = self._num_obstacles
@@ -192,6 +223,21 @@ class StageFsm(LeafSystem):
                 lambda context, output, i=index: output.SetAtIndex(0, self._decision(context)[i]),
                 prerequisites_of_calc=decision_ticket,
             )
+        interaction_ticket = {self._interaction_port.ticket()}
+        self.DeclareVectorOutputPort(
+            "measurement_out_of_range",
+            1,
+            lambda context, output: output.SetAtIndex(
+                0,
+                0.0
+                if math.hypot(*self._interaction_port.Eval(context).tolist())
+                <= self._max_interaction_force_N
+                else 1.0,
+            ),
+            prerequisites_of_calc=interaction_ticket,
+        )
+        self._out_of_range_count_index = self.DeclareDiscreteState(1)
+        self.DeclareStateOutputPort("num_measurements_out_of_range", self._out_of_range_count_index)
         self.DeclareVectorOutputPort(
             "num_switches",
             1,
@@ -205,6 +251,20 @@ class StageFsm(LeafSystem):
     def num_obstacles(self) -> int:
         """N, the number of obstacles whose metric is evaluated."""
         return self._num_obstacles
+
+    @property
+    def max_interaction_force_N(self) -> float:
+        """The force sensor's range (N)."""
+        return self._max_interaction_force_N
+
+    def num_measurements_out_of_range(self, root_context) -> int:
+        """Ticks with |F_I| out of the sensor's range in a Context (as of its last update).
+
+        Args:
+            root_context: the diagram's Context (or this system's own).
+        """
+        context = self.GetMyContextFromRoot(root_context)
+        return round(context.get_discrete_state(self._out_of_range_count_index).GetAtIndex(0))
 
     def _apply_bubble_shape(self, shape: list) -> None:
         """Per obstacle C_r and phi into its bubble params (NaN: the given ones)."""
@@ -313,4 +373,7 @@ class StageFsm(LeafSystem):
         state.set_value(
             self._decision_index, np.array((float(fsm_state.stage), float(critical), *metric))
         )
+        if not interaction_N <= self._max_interaction_force_N:  # NaN too
+            count = context.get_discrete_state(self._out_of_range_count_index).GetAtIndex(0)
+            state.set_value(self._out_of_range_count_index, np.array((count + 1.0,)))
         return _SUCCEEDED

@@ -91,6 +91,9 @@ def run_metrics(log, period_s: float) -> dict:
             and np.all(np.isfinite(log.robot_position_m))
             and np.all(np.isfinite(force))
         ),
+        # Measurements and inputs out of their physical range, counted by the
+        # stack (msea_drake.diagrams.msea_stack.input_fault_counts).
+        "input_faults": dict(log.input_faults),
         "wall_time_s": float(log.wall_time_s),
         "sim_time_s": float(time_s[-1] - time_s[0]) if time_s.size else 0.0,
     }

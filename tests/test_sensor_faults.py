@@ -91,3 +91,26 @@ def test_dead_sensor_with_a_real_contact_and_a_slow_reference(paper_scenario):
     assert 1.0 < metrics["peak_interaction_force_N"] <= np.sqrt(2.0 * safe_energy_J * k_m)
     energy = stage3_energy_J(log, scenario.robot.mass_kg)
     assert energy.max() <= safe_energy_J + ENERGY_ROUNDING_J
+
+
+def test_readings_out_of_range_are_counted_in_the_summary(paper_scenario):
+    """A sensor with 100 m of noise (issue 25): about half its readings lie
+    below -d_P, out of any physical range. Each is counted in the run's
+    ``input_faults`` (measured: 83 of the 151 samples of 3 s), none enters
+    the estimate (its period holds the fail-safe one), so the robot spends
+    most of the run in Stage II and never touches the obstacle.
+    """
+    scenario = paper_scenario.with_values({"sensor.noise_sigma_m": 100.0})
+    log = simulate(build_slider_diagram(scenario, "MSEA"), duration_s=3.0)
+    metrics = run_metrics(log, PERIOD_S)
+    floor_m = -scenario.estimator.perception_range_m
+    expected = int(np.count_nonzero(log.range_m < floor_m))
+    assert expected > 50
+    assert metrics["input_faults"] == {
+        "range_samples": expected,
+        "force_ticks": 0,
+        "controller_ticks": 0,
+    }
+    assert metrics["all_finite"]
+    assert metrics["stage_time_s"]["II"] > 0.5 * metrics["sim_time_s"]
+    assert metrics["contact_intervals_s"] == []

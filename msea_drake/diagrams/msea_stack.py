@@ -48,6 +48,37 @@ class MseaStack:
     approach_acceleration_output_port: OutputPort
 
 
+#: The keys of :func:`input_fault_counts`, each a count over the run.
+INPUT_FAULT_FIELDS = ("range_samples", "force_ticks", "controller_ticks")
+
+
+def input_fault_counts(stack: MseaStack, root_context) -> dict:
+    """A run's measurements and inputs out of their physical range (issue 25).
+
+    Read from the counters the stack's systems keep in the Context (the
+    summary's ``input_faults``; docs/reliability.md, "The safe side under
+    garbage"):
+
+    - ``range_samples``: range readings out of the sensor's range
+      (PerceptionEstimator ``num_measurements_out_of_range``, all obstacles);
+    - ``force_ticks``: ticks whose |F_I| was out of the force sensor's range
+      (StageFsm ``num_measurements_out_of_range``);
+    - ``controller_ticks``: ticks whose contact-axis row the controller could
+      not use as it came (TankImpedanceController ``num_input_faults``).
+
+    A system without its counter (e.g. a ``FloorSystem`` stand-in) counts 0.
+    """
+    counters = (
+        (stack.estimator, "num_measurements_out_of_range"),
+        (stack.fsm, "num_measurements_out_of_range"),
+        (stack.controller, "num_input_faults"),
+    )
+    return {
+        key: (getattr(system, name)(root_context) if hasattr(system, name) else 0)
+        for key, (system, name) in zip(INPUT_FAULT_FIELDS, counters, strict=True)
+    }
+
+
 def association_period_s(stack: StackConfig) -> float | None:
     """The RangeSensor's closest-pair association period of a stack (s).
 

@@ -27,7 +27,12 @@ from pydrake.systems.primitives import (
     VectorLogSink,
 )
 
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
+from msea_drake.diagrams.msea_stack import (
+    MseaStack,
+    add_msea_stack,
+    add_scenario_range_sensor,
+    input_fault_counts,
+)
 from msea_drake.diagrams.run import align_latched, finish_recording, start_run
 from msea_drake.scenes.slider.scenario import Scenario
 from msea_drake.scenes.slider.world import (
@@ -78,6 +83,8 @@ class RunLog:
 
     Arrays have one entry per control-period log time ``time_s``, except
     ``range_m`` and ``estimate``, logged at the sensor times ``sensor_time_s``.
+    ``input_faults`` holds the run's counts of measurements and inputs out of
+    range (``msea_drake.diagrams.msea_stack.input_fault_counts``).
     """
 
     controller_name: str
@@ -94,6 +101,7 @@ class RunLog:
     estimate: dict[str, np.ndarray]
     fsm_stage: np.ndarray
     wall_time_s: float
+    input_faults: dict = dataclasses.field(default_factory=dict)
 
 
 #: Where the metric starts in the FSM's ``decision`` vector.
@@ -333,4 +341,5 @@ def read_logs(built: SliderDiagram, context, wall_time_s: float) -> RunLog:
         estimate={name: estimate[i] for i, name in enumerate(ESTIMATE_FIELDS)},
         fsm_stage=stage[0],
         wall_time_s=wall_time_s,
+        input_faults=input_fault_counts(built.stack, context),
     )

@@ -20,6 +20,7 @@ PAPER_FIELDS = (
     "contact_intervals_s",
     "stage_intervals",
     "all_finite",
+    "input_faults",
     "wall_time_s",
     "sim_time_s",
 )

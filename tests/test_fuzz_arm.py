@@ -18,14 +18,22 @@ end the process (Drake's failed input assertions arrive in Python as
   dropout NaN with validity 0 (2000 poses: each is a SceneGraph query);
 - ``ArmBubbleVisualizer``: publishing hostile telemetry, witness points,
   decisions and stages never raises (10^4 publishes).
+
+The same bounds on the ArmTaskController as a Hypothesis property (issue 25:
+every input port hostile, finite garbage to 1e300 included; the budgets of
+``tests/hypothesis_profiles.py``), and a short closed-loop run whose
+summary counts no input fault.
 """
 
 import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis_profiles import safe_side
 
-from msea_drake.scenes.arm.diagram import build_arm_diagram
+from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.systems.arm_bubble_visualizer import ArmBubbleVisualizer
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
@@ -188,3 +196,59 @@ def test_arm_bubble_visualizer_with_hostile_inputs():
         for name, size in sizes.items():
             system.GetInputPort(name).FixValue(context, _hostile(rng, np.zeros(size), 1.0))
         _call("publish", tick, lambda: system.ForcedPublish(context))
+
+
+# Port values of the property test: the nominal one, or hostile entries.
+_hostile_float = st.one_of(
+    st.floats(),
+    st.sampled_from([1e300, -1e300, 1e308, 5e-324, math.nan, math.inf, -math.inf]),
+)
+_CHECKED_PORTS = ("robot_state", "reference", "axis_state", "axis_force_N", "applied_axis_force_N")
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@safe_side(40)
+@given(data=st.data())
+def test_arm_task_controller_bounds_hold_for_any_input(built, data):
+    """|tau| within the torque limits, finite outputs, and the fault flag
+    raised on every tick with a non-finite robot state, reference, axis
+    state or axis force (its safe action: gravity compensation or zero)."""
+    built, root_context = built
+    task = built.scene.task
+    task_context = task.GetMyContextFromRoot(root_context)
+    context = task.CreateDefaultContext()
+    limits = np.asarray(built.scene.control.torque_limits_N_m)
+    for tick in range(data.draw(st.integers(1, 3), label="ticks")):
+        context.SetTime(1e-3 * tick)
+        values = {}
+        for i in range(task.num_input_ports()):
+            port = task.get_input_port(i)
+            value = port.Eval(task_context).copy()
+            mask = data.draw(st.lists(st.booleans(), min_size=value.size, max_size=value.size))
+            for j, hostile in enumerate(mask):
+                if hostile:
+                    value[j] = data.draw(_hostile_float)
+            values[port.get_name()] = value
+            port.FixValue(context, value)
+        for index in range(task.num_output_ports()):
+            port = task.get_output_port(index)
+            value = _call(port.get_name(), tick, lambda port=port: port.Eval(context))
+            assert np.isfinite(value).all(), (tick, port.get_name(), values)
+        torque = task.GetOutputPort("actuation").Eval(context)
+        assert (np.abs(torque) <= limits).all(), (tick, torque, values)
+        fault = task.GetOutputPort("fault").Eval(context)[0]
+        if not all(np.isfinite(values[name]).all() for name in _CHECKED_PORTS):
+            assert fault == 1.0, (tick, values)
+        _call(
+            "the fault latch",
+            tick,
+            lambda: context.SetDiscreteState(task.EvalUniquePeriodicDiscreteUpdate(context)),
+        )
+
+
+def test_arm_run_counts_no_input_fault(built):
+    """A short MSEA run of the shipped arm: the summary's counts are all 0."""
+    built, _ = built
+    log = simulate_arm(built, duration_s=0.05)
+    assert log.input_faults == {"range_samples": 0, "force_ticks": 0, "controller_ticks": 0}
+    assert not log.fault_latched

@@ -41,7 +41,12 @@ from pydrake.systems.primitives import (
 )
 
 from msea_drake.core.ssm import PathTimeScaling
-from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack, add_scenario_range_sensor
+from msea_drake.diagrams.msea_stack import (
+    MseaStack,
+    add_msea_stack,
+    add_scenario_range_sensor,
+    input_fault_counts,
+)
 from msea_drake.diagrams.run import align_latched, finish_recording, start_run
 from msea_drake.diagrams.sources import add_sinusoid_state
 from msea_drake.scenes.arm.scenario import ArmScenario, CartesianReference
@@ -572,6 +577,8 @@ class ArmRunLog:
         axes: every obstacle's u (N, 3, T).
         fault_latched: the ArmTaskController's fault flag at the end of the
             run: a non-finite input made it command its safe action.
+        input_faults: the stack's counts of measurements and inputs out of
+            range (``msea_drake.diagrams.msea_stack.input_fault_counts``).
         obstacle_names: the obstacles' names.
         wall_time_s: the simulation's wall time (s).
         ticks: controller ticks computed in the run.
@@ -604,6 +611,7 @@ class ArmRunLog:
     steps: int
     nominal_reference_m: np.ndarray | None = None
     time_scaling: dict | None = None
+    input_faults: dict = dataclasses.field(default_factory=dict)
 
     @property
     def tcp_error_m(self) -> np.ndarray:
@@ -722,6 +730,7 @@ def read_arm_logs(built: ArmDiagram, context, wall_time_s: float, ticks: int, st
         contact_axes=axes_rows.reshape(count, 5, -1),
         axes=axis_state[count:].reshape(count, 3, -1),
         fault_latched=built.scene.task.fault_latched(context),
+        input_faults=input_fault_counts(built.stack, context),
         obstacle_names=tuple(obstacle.name for obstacle in built.scene.obstacles),
         wall_time_s=wall_time_s,
         ticks=ticks,

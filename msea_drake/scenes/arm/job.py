@@ -510,6 +510,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             and np.isfinite(force).all()
         ),
         "fault_latched": log.fault_latched,
+        "input_faults": dict(log.input_faults),
         "wall_time_s": float(log.wall_time_s),
         "sim_time_s": float(time_s[-1] - time_s[0]),
         "controller_ticks_per_step": log.ticks / log.steps if log.steps else None,

@@ -11,7 +11,14 @@ import pytest
 
 from msea_drake.scenes.arm.cases import CASE_CLAIM_BOUNDS, claims_hold, transient_claims
 from msea_drake.scenes.arm.diagram import build_arm_diagram, contact_force_on_body_N, simulate_arm
-from msea_drake.scenes.arm.job import MAX_SLIDING_RATIO, MIN_IMPACT_SPEED_M_PER_S, arm_metrics
+from msea_drake.scenes.arm.job import (
+    MAX_SLIDING_RATIO,
+    MIN_IMPACT_SPEED_M_PER_S,
+    arm_metrics,
+    catch_up_ticks,
+    free_motion_ticks,
+    paired_free_rmse_ratio,
+)
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 pytestmark = pytest.mark.slow
@@ -99,11 +106,35 @@ def test_msea_stage3_energy_along_u_stays_at_e_safe(runs, scenario):
 
 
 def test_msea_free_motion_tracking_beats_ic_and_sea(runs):
+    """On the ticks free in both runs (the claims' paired comparison)."""
+    logs = {name: runs[name][1] for name in CONTROLLERS}
+    assert paired_free_rmse_ratio(logs["MSEA"], logs["IC"]) <= 1.0
+    assert paired_free_rmse_ratio(logs["MSEA"], logs["SEA"]) < 1.0
     rmse = {name: metrics_of(runs, name)["tracking_rmse_free_m"] for name in CONTROLLERS}
+    # Each on its own free ticks, too, on this seed; the sweep's lag is
+    # centimetres, not decimetres.
     assert rmse["MSEA"] <= rmse["IC"]
     assert rmse["MSEA"] < rmse["SEA"]
-    # The sweep's lag is centimetres, not decimetres.
     assert rmse["MSEA"] < 0.05
+
+
+def test_the_paired_ratio_compares_the_same_ticks(runs, scenario):
+    """paired_free_rmse_ratio by hand: the masks' intersection, tick for tick."""
+    msea, ic = runs["MSEA"][1], runs["IC"][1]
+    both = free_motion_ticks(msea) & free_motion_ticks(ic)
+    # MSEA's Stage II and IC's contacts leave out different ticks.
+    assert both.sum() < min(free_motion_ticks(msea).sum(), free_motion_ticks(ic).sum())
+    expected = np.sqrt(np.mean(msea.tcp_error_m[both] ** 2)) / np.sqrt(
+        np.mean(ic.tcp_error_m[both] ** 2)
+    )
+    assert paired_free_rmse_ratio(msea, ic) == pytest.approx(expected, rel=1e-12)
+    assert paired_free_rmse_ratio(ic, ic) == pytest.approx(1.0, rel=1e-12)
+    # The catch-up's Stage I ticks come after a Stage II or III only.
+    catch_up = catch_up_ticks(msea, scenario.estimator.perception_range_m)
+    stage = np.rint(msea.stage).astype(int)
+    first_non_free = np.flatnonzero(stage != 1)[0]
+    assert not catch_up[:first_non_free].any()
+    assert np.all(stage[catch_up] == 1) and catch_up.any()
 
 
 def test_msea_carries_no_more_toward_the_hand_in_stage_i_than_ic(runs, scenario):

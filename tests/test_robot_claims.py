@@ -1,15 +1,25 @@
-"""The arm claims on every shipped third-party robot (IC, SEA and MSEA, 6 s each).
+"""The arm claims on every shipped robot, on the default seed and the worst known one.
 
-The same four claims as on our Panda (tests/test_arm_control.py), with the
-bounds of ``msea_drake.robots.table.CLAIM_BOUNDS``:
+Every transient claim of ``msea_drake.scenes.arm.cases.CASE_CLAIM_BOUNDS``
+(the bounds of ``msea_drake.robots.table.CLAIM_BOUNDS``), IC, SEA and MSEA
+6 s each:
 
 - MSEA's peak contact force <= 0.5 x IC's;
 - MSEA's closing speed at contact <= 0.5 x IC's;
 - MSEA's largest energy along u in Stage III <= 1.05 E_SAFE;
-- MSEA's free-motion TCP RMSE <= IC's and < SEA's.
+- MSEA's free-motion TCP RMSE <= IC's and < SEA's (on the ticks free in
+  both runs);
+- the catch-up after Stage II: MSEA's Stage I energy toward the person
+  within 10 cm <= the largest IC's spring holds, its catch-up closing speed
+  within 10 cm <= IC's there.
 
-Each run is the packaged scenario as it is (``msea-drake arm --scenario
-arm_<robot>.yaml`` gives the same numbers); docs/robots.md tabulates them.
+Claims are judged over seeds (docs/robots.md, "The claims over seeds":
+seeds 0-7 of every robot). Each robot runs here on its default seed 0 and on
+the seed that was worst before the fix of the repeat hold or is the worst
+now (``SEEDS``), so a claim that hangs on the sensor noise fails on every
+machine, not only on some. Our Panda's seed 0 is tests/test_arm_control.py's.
+Each run is the packaged scenario with that seed (``msea-drake arm
+--scenario arm_<robot>.yaml --seed S`` gives the same numbers).
 """
 
 import functools
@@ -21,24 +31,38 @@ import pytest
 from test_robots import THIRD_PARTY_SCENARIOS, require_robot_data
 
 from msea_drake.robots.table import CLAIM_BOUNDS
+from msea_drake.scenes.arm.cases import claims_hold
 from msea_drake.scenes.arm.job import run_arm
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 pytestmark = pytest.mark.slow
 
+#: (scenario, seed) runs. UR5 seed 4: free RMSE 1.38 x IC's before the fix
+#: (the issue's table); xArm7 seed 0: the flip (1.27), seed 3: the largest
+#: peak-force ratio of seeds 0-7 now (0.41); Panda seed 1: the largest
+#: catch-up closing-speed ratio (0.88) and 1.16 on its first approach.
+SEEDS = (
+    *((name, 0) for name in THIRD_PARTY_SCENARIOS),
+    ("arm_ur5.yaml", 4),
+    ("arm_xarm7.yaml", 3),
+    ("arm.yaml", 1),
+)
+
 
 @functools.cache
-def summary_of(name: str) -> dict:
-    scenario = load_arm_scenario(name)
+def summary_of(name: str, seed: int) -> dict:
+    scenario = load_arm_scenario(name).with_values({"seed": seed})
     with tempfile.TemporaryDirectory() as out:
         result = run_arm(scenario, Path(out), replay=False, figures=False, printer=lambda *_: None)
     return result.summary
 
 
-@pytest.fixture(params=THIRD_PARTY_SCENARIOS)
+@pytest.fixture(params=SEEDS, ids=[f"{Path(name).stem}-seed{seed}" for name, seed in SEEDS])
 def summary(request):
-    require_robot_data()
-    return summary_of(request.param)
+    name, _ = request.param
+    if name in THIRD_PARTY_SCENARIOS:
+        require_robot_data()
+    return summary_of(*request.param)
 
 
 def test_every_run_is_finite_and_touches_the_person(summary):
@@ -70,6 +94,20 @@ def test_msea_tracks_at_least_as_well_as_ic_and_better_than_sea(summary):
     claims = summary["claims"]
     assert claims["msea_free_rmse_over_ic"] <= CLAIM_BOUNDS["msea_free_rmse_over_ic"]
     assert claims["msea_free_rmse_over_sea"] < 1.0
+
+
+def test_the_catch_up_carries_no_more_toward_the_person_than_ic(summary):
+    claims = summary["claims"]
+    for name in ("msea_stage1_near_energy_over_ic", "msea_stage1_near_closing_speed_over_ic"):
+        assert claims[name] is not None, name
+        assert claims[name] <= CLAIM_BOUNDS[name], (name, claims[name])
+
+
+def test_every_transient_claim_holds(summary):
+    held = claims_hold("transient", summary["claims"])
+    assert set(held) == set(CLAIM_BOUNDS)
+    assert all(held.values()), {name: summary["claims"][name] for name in held}
+    assert summary["claims_note"] is None
 
 
 def test_every_contact_is_judged_against_its_regions_limit(summary):

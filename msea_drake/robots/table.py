@@ -8,7 +8,9 @@ peak forces and closing speeds of the three controllers, the free-motion
 TCP RMSE and the claims. ``--check`` only reports whether the block is
 current; ``--summaries DIR`` reads ``DIR/<scenario>/summary.json`` files
 (written by ``msea-drake arm --out DIR/<scenario>``) instead of running.
-About a minute per robot.
+About a minute per robot. ``--seeds`` writes the second block instead: every
+transient claim over the sensor seeds :data:`CLAIM_SEEDS`, its median and its
+worst (eight runs per robot).
 """
 
 import argparse
@@ -87,6 +89,71 @@ def table(rows: list[str]) -> str:
     return "\n".join([TABLE_HEADER, *rows])
 
 
+SEEDS_BLOCK_NAME = "robot-claims-over-seeds"
+
+#: Sensor-noise seeds the claims are judged over (docs/robots.md).
+CLAIM_SEEDS = tuple(range(8))
+
+
+def seed_rows(name: str, claims_by_seed: dict) -> list[str]:
+    """Markdown rows (one per claim) of a scenario's claims over seeds.
+
+    Args:
+        name: the scenario's name.
+        claims_by_seed: seed -> its ``summary.json`` ``claims``.
+
+    Returns:
+        ``| scenario | claim | bound | median | worst (seed) | holds on all |``
+        rows, the worst being the largest figure (every bound is an upper
+        one).
+    """
+    import statistics
+
+    rows = []
+    for claim, bound in CLAIM_BOUNDS.items():
+        figures = {
+            seed: claims[claim]
+            for seed, claims in claims_by_seed.items()
+            if claims.get(claim) is not None
+        }
+        if not figures:
+            rows.append(f"| `{name}` | {claim} | {bound:g} | - | - | not evaluated |")
+            continue
+        worst_seed = max(figures, key=figures.get)
+        held = claims_hold("transient", {claim: figures[worst_seed]})[claim]
+        rows.append(
+            f"| `{name}` | {claim} | {bound:g} | {statistics.median(figures.values()):.3f} |"
+            f" {figures[worst_seed]:.3f} ({worst_seed}) | {'yes' if held else '**no**'} |"
+        )
+    return rows
+
+
+SEEDS_TABLE_HEADER = (
+    "| scenario | claim | bound | median | worst (seed) | holds on all |\n|---|---|---|---|---|---|"
+)
+
+
+def _seed_claims(name: str, seeds, folder: Path | None) -> dict:
+    """seed -> claims of ``name`` run with that sensor seed (or read from ``folder``)."""
+    from msea_drake.scenes.arm.job import run_arm
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
+
+    claims = {}
+    for seed in seeds:
+        if folder is not None:
+            path = folder / f"{Path(name).stem}_seed{seed}" / "summary.json"
+            claims[seed] = json.loads(path.read_text())["claims"]
+            continue
+        import tempfile
+
+        scenario = load_arm_scenario(name).with_values({"seed": seed})
+        with tempfile.TemporaryDirectory() as out:
+            claims[seed] = run_arm(
+                scenario, Path(out), replay=False, figures=False, printer=lambda *_: None
+            ).summary["claims"]
+    return claims
+
+
 def _summaries(names, folder: Path | None):
     from msea_drake.scenes.arm.job import run_arm
     from msea_drake.scenes.arm.scenario import load_arm_scenario
@@ -127,25 +194,40 @@ def robot_scenarios() -> tuple[str, ...]:
 
 def main(argv: list[str] | None = None) -> int:
     """Regenerates (or checks) the robot table of docs/robots.md."""
-    from msea_drake.doc_tables import marked_block, replace_marked_block
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
     parser = argparse.ArgumentParser(prog="python -m msea_drake.robots.table")
     parser.add_argument("--check", action="store_true", help="only report a stale table")
     parser.add_argument("--summaries", type=Path, default=None, help="read DIR/<name>/summary.json")
     parser.add_argument("--docs", type=Path, default=Path("docs/robots.md"))
+    parser.add_argument(
+        "--seeds",
+        action="store_true",
+        help=f"the claims over seeds {CLAIM_SEEDS[0]}-{CLAIM_SEEDS[-1]} instead (median and"
+        " worst; --summaries then reads DIR/<name>_seed<S>/summary.json); 8 runs per robot",
+    )
     args = parser.parse_args(argv)
+    if args.seeds:
+        rows = []
+        for name in robot_scenarios():
+            rows += seed_rows(Path(name).stem, _seed_claims(name, CLAIM_SEEDS, args.summaries))
+        return _write_block(args, SEEDS_BLOCK_NAME, "\n".join([SEEDS_TABLE_HEADER, *rows]))
     rows = []
     for name, scenario, summary in _summaries(robot_scenarios(), args.summaries):
         joints = make_arm_control_plant(scenario.robot.model_config()).info.num_joints
         rows.append(robot_row(Path(name).stem, summary, joints, robot_mass_kg(scenario)))
-    block = table(rows)
+    return _write_block(args, BLOCK_NAME, table(rows))
+
+
+def _write_block(args, block_name: str, block: str) -> int:
+    from msea_drake.doc_tables import marked_block, replace_marked_block
+
     text = args.docs.read_text()
     if args.check:
-        stale = marked_block(text, BLOCK_NAME).strip() != block.strip()
+        stale = marked_block(text, block_name).strip() != block.strip()
         print(f"{args.docs}: {'stale' if stale else 'current'}")
         return 1 if stale else 0
-    args.docs.write_text(replace_marked_block(text, BLOCK_NAME, block))
+    args.docs.write_text(replace_marked_block(text, block_name, block))
     print(f"wrote {args.docs}")
     return 0
 

@@ -94,19 +94,29 @@ def claims_hold(case: str, claims: dict) -> dict:
     return held
 
 
-def transient_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
+def transient_claims(
+    controllers: dict, scenario, *, paired_free_rmse: dict | None = None
+) -> tuple[dict, str | None]:
     """The transient case's claims (docs/arm.md), each None where it cannot be evaluated.
 
     Args:
         controllers: name -> the arm's per-controller metrics
             (``msea_drake.scenes.arm.job.arm_metrics``).
         scenario: the ArmScenario run.
+        paired_free_rmse: {"IC": MSEA/IC, "SEA": MSEA/SEA}, the free-motion
+            RMSE ratios on the ticks free in both runs
+            (``msea_drake.scenes.arm.job.paired_free_rmse_ratios``): the
+            figures of ``msea_free_rmse_over_ic`` and ``..._over_sea``. They
+            need both runs' logs; without them those two claims are not
+            evaluated. The ratio of each run's own free ticks is reported
+            beside them as ``msea_free_rmse_own_ticks_over_ic`` (no bound).
 
     Returns:
         (claim -> figure, a note or None).
     """
     ic, sea, msea = (controllers.get(name) for name in ("IC", "SEA", "MSEA"))
     claims = dict.fromkeys(CASE_CLAIM_BOUNDS["transient"])
+    paired = paired_free_rmse or {}
     notes = []
     if ic and msea:
         if ic["contacts"]:
@@ -119,13 +129,12 @@ def transient_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
             )
         else:
             notes.append("IC made no contact: the contact claims are not defined")
-        claims["msea_free_rmse_over_ic"] = _ratio(
+        claims["msea_free_rmse_over_ic"] = paired.get("IC")
+        claims["msea_free_rmse_own_ticks_over_ic"] = _ratio(
             msea["tracking_rmse_free_m"], ic["tracking_rmse_free_m"]
         )
     if sea and msea:
-        claims["msea_free_rmse_over_sea"] = _ratio(
-            msea["tracking_rmse_free_m"], sea["tracking_rmse_free_m"]
-        )
+        claims["msea_free_rmse_over_sea"] = paired.get("SEA")
     if msea and msea["max_energy_stage3_J"] is not None:
         claims["msea_stage3_energy_over_safe"] = (
             msea["max_energy_stage3_J"] / scenario.msea.safe_energy_J
@@ -136,14 +145,28 @@ def transient_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
         # The catch-up (issue 19): MSEA's energy toward the person in Stage I
         # within 10 cm against the largest energy along u IC's spring holds
         # anywhere in its run (the issue's comparator), and MSEA's closing
-        # speed there against IC's at every tick within 10 cm (IC has no
-        # stages: its FSM's Stage I would leave out its closest ticks).
+        # speed within 10 cm in the Stage I of a catch-up (after a Stage II
+        # or III of the approach) against IC's at every tick within 10 cm (IC
+        # has no stages: its FSM's Stage I would leave out its closest
+        # ticks). On a first approach both track the same sweep in free
+        # motion and MSEA, tracking it more tightly, closes up to 1.16 x
+        # faster before its Stage II brakes it: that figure is reported
+        # without a bound (docs/arm.md, "The catch-up after Stage II").
         claims["msea_stage1_near_energy_over_ic"] = _ratio(
             msea["stage1_near_energy_toward_J"] or 0.0, ic["max_energy_J"]
         )
         claims["msea_stage1_near_closing_speed_over_ic"] = _ratio(
+            max(msea.get("catch_up_near_closing_speed_m_per_s") or 0.0, 0.0),
+            ic["near_closing_speed_m_per_s"],
+        )
+        claims["msea_stage1_near_closing_speed_all_ticks_over_ic"] = _ratio(
             max(msea["stage1_near_closing_speed_m_per_s"] or 0.0, 0.0),
             ic["near_closing_speed_m_per_s"],
+        )
+    if paired_free_rmse is None and msea and (ic or sea):
+        notes.append(
+            "the free-motion RMSE claims compare the runs tick for tick: pass"
+            " paired_free_rmse (msea_drake.scenes.arm.job.paired_free_rmse_ratios)"
         )
     missing = [name for name, value in claims.items() if value is None]
     if missing and not notes:
@@ -293,12 +316,19 @@ CASE_CLAIMS: dict[str, Callable] = {
 }
 
 
-def case_claims(controllers: dict, scenario) -> tuple[dict, dict, str | None]:
+def case_claims(
+    controllers: dict, scenario, *, paired_free_rmse: dict | None = None
+) -> tuple[dict, dict, str | None]:
     """The scenario's case's claims: (figures, holds, note).
 
     Args:
         controllers: name -> the arm's per-controller metrics.
         scenario: the ArmScenario run (its ``case`` picks the claims).
+        paired_free_rmse: the transient case's paired free-motion ratios
+            (:func:`transient_claims`); ignored by the other cases.
     """
-    claims, note = CASE_CLAIMS[scenario.case](controllers, scenario)
+    if scenario.case == "transient":
+        claims, note = transient_claims(controllers, scenario, paired_free_rmse=paired_free_rmse)
+    else:
+        claims, note = CASE_CLAIMS[scenario.case](controllers, scenario)
     return claims, claims_hold(scenario.case, claims), note

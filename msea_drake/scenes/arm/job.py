@@ -33,7 +33,9 @@ table and writes into the output folder:
 Free motion (``tracking_rmse_free_m``): the ticks at which the FSM (which
 runs in every controller's diagram) reports Stage I and there is no
 contact: the tracking the controllers are meant to compete on. The RMSE
-over every contact-free tick is ``tracking_rmse_no_contact_m``.
+over every contact-free tick is ``tracking_rmse_no_contact_m``. The free-motion
+claims compare MSEA with IC and SEA on the ticks free in both runs
+(:func:`paired_free_rmse_ratio`).
 """
 
 import logging
@@ -252,7 +254,34 @@ def analyse_contact(built: ArmDiagram, log: ArmRunLog, start: int, end: int, con
     }
 
 
-def near_person_figures(log: ArmRunLog, contact: np.ndarray) -> dict:
+def catch_up_ticks(log: ArmRunLog, perception_range_m: float) -> np.ndarray:
+    """Per tick: the FSM reports Stage I after a Stage II or III of the same approach.
+
+    The catch-up after Stage II (docs/arm.md): from a tick in Stage II or III
+    until the critical obstacle is next seen beyond the perception range d_P
+    (dbar >= d_P), the Stage I ticks. A first approach, in Stage I since
+    the person was last out of range, is free tracking, not a catch-up.
+
+    Args:
+        log: the run.
+        perception_range_m: d_P (m).
+    """
+    stage = np.rint(log.stage).astype(int)
+    clear = log.metric["perceived_distance_m"] >= perception_range_m
+    after = np.zeros(stage.size, dtype=bool)
+    visited = False
+    for tick in range(stage.size):
+        if clear[tick]:
+            visited = False
+        elif stage[tick] != int(Stage.FREE_MOTION):
+            visited = True
+        after[tick] = visited
+    return after & (stage == int(Stage.FREE_MOTION))
+
+
+def near_person_figures(
+    log: ArmRunLog, contact: np.ndarray, perception_range_m: float = math.inf
+) -> dict:
     """What a controller carries toward the person while near, not touching.
 
     Near: the critical obstacle's perceived distance dbar < ``NEAR_PERSON_M``
@@ -267,12 +296,16 @@ def near_person_figures(log: ArmRunLog, contact: np.ndarray) -> dict:
     Args:
         log: the run.
         contact: per tick, True where a contact force acts.
+        perception_range_m: d_P (m), where an approach ends
+            (:func:`catch_up_ticks`); inf: the run is one approach.
 
     Returns:
         ``near_energy_toward_J`` (closing ticks), ``near_energy_J`` (every
         near tick, either direction) and ``near_closing_speed_m_per_s`` over
-        every near tick, ``stage1_*`` over those the FSM called Stage I (None
-        where there are no such ticks), and ``max_energy_J`` over the run.
+        every near tick, ``stage1_*`` over those the FSM called Stage I,
+        ``catch_up_*`` over the Stage I ticks of a catch-up
+        (:func:`catch_up_ticks`) (None where there are no such ticks), and
+        ``max_energy_J`` over the run.
     """
     critical = np.rint(log.task["critical_obstacle"]).astype(int)
     ticks = np.arange(critical.size)
@@ -283,8 +316,9 @@ def near_person_figures(log: ArmRunLog, contact: np.ndarray) -> dict:
     energy = log.telemetry["total_energy_J"]
     near = (log.metric["perceived_distance_m"] < NEAR_PERSON_M) & ~contact
     stage1 = near & (np.rint(log.stage).astype(int) == int(Stage.FREE_MOTION))
+    catch_up = near & catch_up_ticks(log, perception_range_m)
     figures = {"max_energy_J": float(energy.max())}
-    for prefix, mask in (("near", near), ("stage1_near", stage1)):
+    for prefix, mask in (("near", near), ("stage1_near", stage1), ("catch_up_near", catch_up)):
         toward = mask & (closing > 0.0)
         figures[f"{prefix}_energy_toward_J"] = float(energy[toward].max()) if toward.any() else None
         figures[f"{prefix}_energy_J"] = float(energy[mask].max()) if mask.any() else None
@@ -465,6 +499,54 @@ def push_books(log: ArmRunLog, stage3) -> dict:
     }
 
 
+def free_motion_ticks(log: ArmRunLog) -> np.ndarray:
+    """The run's free-motion ticks (T,) bool: its FSM reports Stage I, no contact."""
+    contact = log.contact_force_N > CONTACT_FORCE_THRESHOLD_N
+    return (np.rint(log.stage).astype(int) == int(Stage.FREE_MOTION)) & ~contact
+
+
+def paired_free_rmse_ratio(log: ArmRunLog, baseline: ArmRunLog) -> float | None:
+    """RMSE of |p_ref - p_TCP| of ``log`` over ``baseline``'s, on the ticks free in both.
+
+    The paired comparison of the free-motion tracking claims (docs/arm.md,
+    "The free-motion tracking claim"): each run's own free ticks differ
+    (IC spends longer pressed into the hand, MSEA longer in Stage II), so
+    their own-tick RMSEs weigh different moments of the same sweep. On the
+    ticks at which both runs are in free motion the two errors are compared
+    tick for tick.
+
+    Args:
+        log: the run judged (MSEA).
+        baseline: the run it is compared with (IC or SEA), same scenario and
+            control period.
+
+    Returns:
+        The ratio, or None when no tick is free in both or the baseline's
+        RMSE there is 0.
+    """
+    if log.time_s.shape != baseline.time_s.shape:
+        raise ValueError(
+            "paired_free_rmse_ratio: the two runs must have the same ticks,"
+            f" got {log.time_s.size} and {baseline.time_s.size}"
+        )
+    both = free_motion_ticks(log) & free_motion_ticks(baseline)
+    if not both.any():
+        return None
+    ours = float(np.sqrt(np.mean(log.tcp_error_m[both] ** 2)))
+    theirs = float(np.sqrt(np.mean(baseline.tcp_error_m[both] ** 2)))
+    return ours / theirs if theirs > 0.0 else None
+
+
+def paired_free_rmse_ratios(logs: dict) -> dict:
+    """{"IC": MSEA/IC, "SEA": MSEA/SEA} of :func:`paired_free_rmse_ratio` for the runs present."""
+    msea = logs.get("MSEA")
+    if msea is None:
+        return {}
+    return {
+        name: paired_free_rmse_ratio(msea, logs[name]) for name in ("IC", "SEA") if name in logs
+    }
+
+
 def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     """The per-controller metrics of the arm's ``summary.json`` (module doc)."""
     time_s = log.time_s
@@ -475,7 +557,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     energy = log.telemetry["total_energy_J"]
     applied_stage = np.rint(log.telemetry["applied_stage"]).astype(int)
     fsm_stage = np.rint(log.stage).astype(int)
-    free = (fsm_stage == int(Stage.FREE_MOTION)) & ~contact
+    free = free_motion_ticks(log)
     no_contact = ~contact
     edges = np.flatnonzero(np.diff(np.concatenate(([0], contact.astype(int), [0]))))
     contacts = [
@@ -523,7 +605,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             item["respects_transient_limit"] for item in contacts
         ),
         **books,
-        **near_person_figures(log, contact),
+        **near_person_figures(log, contact, built.scenario.estimator.perception_range_m),
         "all_contacts_respect_applicable_limit": all(
             item["respects_applicable_limit"] for item in contacts
         ),
@@ -782,7 +864,9 @@ def run_arm(
         return log, arm_metrics(built, log, model)
 
     logs, metrics = run_controllers(controllers, run_one, scenario.duration_s, printer)
-    claims, held, note = case_claims(metrics, scenario)
+    claims, held, note = case_claims(
+        metrics, scenario, paired_free_rmse=paired_free_rmse_ratios(logs)
+    )
     summary = job_summary(
         scenario_to_dict(scenario), metrics, (claims, note), contact_model=model, case=scenario.case
     )

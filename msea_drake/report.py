@@ -280,7 +280,10 @@ UNSTATED_PARAMETERS = (
         "robot.max_force_N",
         "N",
         "a_m = F_m / m_R (eq. 8); 100 m/s^2 lets the braking distance d_R stay small next "
-        "to d_P at the reference's 2 m/s.",
+        "to d_P at the reference's 2 m/s. It is the slider actuator's declared limit: the "
+        "URDF's effort limit, which the plant clamps to, and the controller's own clamp "
+        "(`TankImpedanceController(max_force_N=...)`): its force stays within +-F_m whatever "
+        'F_m,u reaches it (docs/reliability.md, "The safe side under garbage").',
     ),
     UnstatedParameter(
         "j_m",
@@ -404,7 +407,8 @@ UNSTATED_PARAMETERS = (
         "H_max",
         "msea.max_tank_energy_J",
         "J",
-        "tank ceiling; none means H(0), so the tank never stores more than it started with.",
+        "tank capacity (finite, >= H(0)); none means H(0) = 12.5 J, so the tank never stores "
+        "more than it started with. The level stays within [0, H_max] for any input.",
     ),
     UnstatedParameter(
         "d_delta",

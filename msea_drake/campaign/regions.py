@@ -50,8 +50,3 @@ def body_region_values(
     if safe_energy:
         values["msea.safe_energy_J"] = region.safe_energy_J
     return values
-
-
-def apply_body_region(scenario, name: str, **options):
-    """``scenario`` with the values of ``body_region_values(name, **options)``."""
-    return scenario.with_values(body_region_values(name, **options))

@@ -62,11 +62,6 @@ REPLAY_CLOUD_POINTS = 250_000
 POINT_SIZE_M = 0.01
 
 
-def part_color_rgb(index: int) -> tuple[float, float, float]:
-    """Part ``index``'s point colour (0-1), :data:`PART_COLORS_RGB` cycled."""
-    return PART_COLORS_RGB[index % len(PART_COLORS_RGB)]
-
-
 def frustum_segments_m(camera: DepthCameraConfig, X_WC, depth_m: float):
     """The frustum's 8 line segments (world, m): 4 edges and the far rectangle.
 

@@ -139,20 +139,6 @@ def principal_axes(points_W):
     return centroid, vectors[:, order], np.sqrt(np.maximum(values[order], 0.0))
 
 
-def axis_extent(points_W, centroid_m, axes):
-    """The cluster's extent (max - min) along each principal axis (3,) (m).
-
-    Args:
-        points_W: (M, 3) points (m).
-        centroid_m: (3,) their centroid (m).
-        axes: (3, 3) principal axes as columns (:func:`principal_axes`).
-    """
-    coordinates = (np.asarray(points_W, dtype=float).reshape(-1, 3) - centroid_m) @ axes
-    if coordinates.shape[0] == 0:
-        return np.zeros(3)
-    return coordinates.max(axis=0) - coordinates.min(axis=0)
-
-
 @dataclasses.dataclass(frozen=True)
 class CapsuleFit:
     """A capsule fitted to one side of a part's visible points.

@@ -1,6 +1,6 @@
 """``add_msea_stack``: sensor -> estimator -> FSM -> controller, for any scene.
 
-The stack is the same on every scene (``msea_drake.diagrams.scene.Scene``)::
+The stack is the same on every scene (a scene: see "What a scene offers" below)::
 
     SceneGraph -> RangeSensor (N obstacles, seeded noise and dropout)
                -> PerceptionEstimator (one eq. (11) window per obstacle)
@@ -8,10 +8,49 @@ The stack is the same on every scene (``msea_drake.diagrams.scene.Scene``)::
                -> StageFsm (eq. (7) per obstacle, the critical one, Remark 8)
     contact axes, FSM decision -> TankImpedanceController -> scene actuation
 
-Only the scene's projection (``Scene.add_contact_axes``,
+Only the scene's projection (``add_contact_axes``,
 ``add_approach_acceleration``, ``connect_actuation``) differs between the
 slider and an arm. IC, SEA and MSEA use the identical stack: only the
 controller's law differs (IC and SEA ignore the stage).
+
+What a scene offers
+-------------------
+A scene is the physical world and the task: a MultibodyPlant with the robot
+and N obstacles, their driven paths, the robot's reference, and the
+projection of the robot's state on each obstacle's contact axis (an arm is
+"another scene plus a projection"). The paper's slider
+(``msea_drake.scenes.slider.world.SliderScene``) and the arm
+(``msea_drake.scenes.arm.diagram.ArmMseaScene``) offer:
+
+- ``plant``: the finalized MultibodyPlant (discrete, one step per control
+  period); ``scene_graph``: its SceneGraph (the range sensor queries it);
+  ``robot_model``: the robot's model instance;
+- ``robot_actuation_input_port`` (left unconnected by the scene:
+  ``connect_actuation`` wires it), ``robot_state_output_port``,
+  ``contact_results_output_port``;
+- ``interaction_force_output_port``: the contact force on the robot whose
+  magnitude decides Stage III (N, any size: the FSM takes its norm; the
+  slider's is the scalar F_I, the arm's a world vector);
+- ``robot_geometry_ids``: the robot's collision GeometryIds (tuple);
+  ``obstacles``: N >= 1 ``msea_drake.diagrams.scene_types.SceneObstacle``;
+- optional ``actuator_force_limit_N`` (N): the limit of an actuator that
+  applies the controller's force along u directly (the slider's F_m); the
+  controller then clamps its ``force_N`` to it whatever the F_m,u of its
+  input (``TankImpedanceController``'s ``max_force_N``). A scene that maps
+  the force to several actuators (an arm) clamps their efforts itself;
+- ``set_initial_state(root_context)``: writes its initial state;
+- ``add_contact_axes(builder, range_sensor) -> OutputPort``: N rows of
+  ``msea_drake.core.axis.AXIS_FIELDS``; it must not depend on the actuation
+  input (no algebraic loop with the controller): use the plant state, the
+  reference and the sensor's held geometry;
+- ``add_approach_acceleration(builder, controller) -> OutputPort``: the
+  robot's acceleration along each axis (N, m/s^2); the
+  TankImpedanceController's ``applied_force_N`` (held since the last tick, a
+  state output) allows a model-based estimate (eq. 1);
+- ``connect_actuation(builder, controller, fsm)``: maps the controller's
+  ``force_N`` along the critical axis (and its latched ``telemetry``, k and
+  b) to actuation; the StageFsm's ``decision`` port names the critical
+  obstacle (a scene with several axes needs it to know which axis).
 """
 
 import dataclasses
@@ -122,7 +161,7 @@ def add_msea_stack(
 
     Args:
         builder: the builder that already holds ``scene``.
-        scene: any ``msea_drake.diagrams.scene.Scene``.
+        scene: a scene (module doc, "What a scene offers").
         stack: what the stack reads (a scene scenario's ``stack_config()``):
             sensor, estimator, bubbles, switching and controller parameters.
         controller_name: one of ``msea_drake.core.controllers.CONTROLLER_NAMES``.

@@ -174,7 +174,7 @@ def add_stack_bubble_visualizer(
 
     Args:
         builder: the DiagramBuilder holding ``scene`` and ``stack``.
-        scene: any ``msea_drake.diagrams.scene.Scene`` (its
+        scene: a scene of ``msea_drake.diagrams.msea_stack`` (its
             ``interaction_force_output_port`` feeds the arrow).
         stack: the ``MseaStack`` (sensor, FSM and controller ports).
         meshcat: the Meshcat to draw in.

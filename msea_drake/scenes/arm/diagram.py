@@ -204,7 +204,7 @@ def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReferen
 
 
 class ArmMseaScene:
-    """The arm scene as a ``msea_drake.diagrams.scene.Scene``.
+    """The arm scene as a scene of the MSEA stack (``msea_drake.diagrams.msea_stack``).
 
     Construction adds the TCP reference, the robot-only control plant's
     :class:`ArmTaskController` and its ZeroOrderHold (the axis positions s_i)

@@ -17,7 +17,7 @@ after the config's mass, effort and PD numbers are written into them; the
 collision geometry and its contact properties are registered in code with
 ``ProximityProperties``), each obstacle's path source, the reference x_V(t),
 finalizes the plant and returns a ``SliderScene``: the slider implementation
-of ``msea_drake.diagrams.scene.Scene``. Extra obstacles (``extra_obstacles``)
+of a scene (``msea_drake.diagrams.msea_stack``). Extra obstacles (``extra_obstacles``)
 approach from the right too, so every contact axis is u = +x and the
 projection is the identity (m_u = m_R, F_m,u = F_m); obstacles do not
 collide with one another. Ports:

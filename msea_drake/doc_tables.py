@@ -7,10 +7,11 @@ generated blocks of README.md and docs/*.md, the text between
 stale blocks (exit status 1). ``tests/test_docs.py`` fails when a block
 differs from the current output.
 
-This module runs jobs; :mod:`msea_drake.report` only renders tables and
-figures from results and :mod:`msea_drake.scenes.slider.job` is the paper job, so
-neither imports the other's caller (the paper job imports the report, this
-module imports both).
+Layers: this module sits at the top, with ``msea_drake.cli``. It runs the
+paper job (:mod:`msea_drake.scenes.slider.job`, which imports the report) and
+renders with :mod:`msea_drake.report`, which only turns results into tables
+and figures; neither of them imports this module
+(``tests/test_import_layers.py`` checks the package has no import circle).
 """
 
 import argparse

@@ -112,13 +112,12 @@ def test_report_renders_results_without_importing_the_jobs():
     assert result.stdout.strip() == "[]"
 
 
-@pytest.mark.parametrize("module", ["msea_drake.doc_tables", "msea_drake.report"])
-def test_doc_tables_command_line_and_the_old_forwarding_one(module):
+def test_doc_tables_command_line():
     import subprocess
     import sys
 
     result = subprocess.run(
-        [sys.executable, "-m", module, "--help"],
+        [sys.executable, "-m", "msea_drake.doc_tables", "--help"],
         capture_output=True,
         text=True,
         timeout=120,
@@ -126,3 +125,20 @@ def test_doc_tables_command_line_and_the_old_forwarding_one(module):
     )
     assert "python -m msea_drake.doc_tables" in result.stdout
     assert "--update-readme" in result.stdout and "--check" in result.stdout
+
+
+def test_the_old_report_command_names_the_doc_tables_one():
+    """``python -m msea_drake.report`` no longer forwards (that import was a circle)."""
+    import subprocess
+    import sys
+
+    result = subprocess.run(
+        [sys.executable, "-m", "msea_drake.report", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 1
+    assert "python -m msea_drake.doc_tables" in result.stderr
+    assert "--update-readme" in result.stderr and "--check" in result.stderr

@@ -29,6 +29,7 @@ from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.fsm import StageSwitchingParams
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import RobotLimits
+from msea_drake.scenes.slider.scenario import load_scenario
 from msea_drake.systems.controller import TankImpedanceController
 from msea_drake.systems.perception import PerceptionEstimator
 from msea_drake.systems.stage_fsm import DECISION_FIELDS, StageFsm
@@ -282,7 +283,17 @@ def _axis_fault(row) -> bool:
     )
 
 
-@pytest.mark.parametrize("name", list(CORES))
+# Every controller of the package, the baselines SSM and PFL with the paper
+# scenario's parameters (PFL runs on the arm; its law is the same along u).
+_PAPER_STACK = load_scenario().stack_config()
+SAFE_SIDE_CORES = {
+    **CORES,
+    "SSM": _PAPER_STACK.make_controller("SSM"),
+    "PFL": _PAPER_STACK.make_controller("PFL"),
+}
+
+
+@pytest.mark.parametrize("name", list(SAFE_SIDE_CORES))
 @safe_side(150)
 @given(ticks=declared_ticks)
 def test_controller_safe_side_for_any_axis_row(name, ticks):
@@ -293,7 +304,7 @@ def test_controller_safe_side_for_any_axis_row(name, ticks):
     F_m,u that is not a positive number) is zero force, and the tank is not
     charged on such a tick.
     """
-    core = CORES[name]
+    core = SAFE_SIDE_CORES[name]
     capacity_J = core.params.tank_capacity_J if core.has_tank else 0.0
     system = TankImpedanceController(core, max_force_N=LIMIT_N)
     context = system.CreateDefaultContext()

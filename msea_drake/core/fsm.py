@@ -68,6 +68,13 @@ class Stage(enum.IntEnum):
     AT_CONTACT = 3
 
 
+# The members, bound once: an IntEnum member look-up goes through the enum
+# class on every use, and next_stage runs every tick.
+_FREE_MOTION = Stage.FREE_MOTION
+_COLLISION_EXPECTED = Stage.COLLISION_EXPECTED
+_AT_CONTACT = Stage.AT_CONTACT
+
+
 @dataclasses.dataclass(frozen=True)
 class StageSwitchingParams:
     """Thresholds of Remark 8.
@@ -126,24 +133,24 @@ def next_stage(
     force_N = abs(interaction_force_N) if math.isfinite(interaction_force_N) else math.inf
     in_contact = force_N >= params.force_margin_N
     dwell_done = time_in_stage_s >= params.min_dwell_s
-    if stage == Stage.FREE_MOTION:
+    if stage == _FREE_MOTION:
         if in_contact:
-            return Stage.AT_CONTACT
+            return _AT_CONTACT
         if safety_metric_m <= 0.0:
-            return Stage.COLLISION_EXPECTED
+            return _COLLISION_EXPECTED
         return stage
-    if stage == Stage.COLLISION_EXPECTED:
+    if stage == _COLLISION_EXPECTED:
         if in_contact:
-            return Stage.AT_CONTACT
+            return _AT_CONTACT
         held_s = params.min_dwell_s if allow_return_to_free_motion else params.repeat_hold_s
         if safety_metric_m >= params.distance_margin_m and time_in_stage_s >= held_s:
-            return Stage.FREE_MOTION
+            return _FREE_MOTION
         return stage
     # Stage.AT_CONTACT
     if force_N < 0.5 * params.force_margin_N and dwell_done:
         if safety_metric_m < params.distance_margin_m:
-            return Stage.COLLISION_EXPECTED
-        return Stage.FREE_MOTION
+            return _COLLISION_EXPECTED
+        return _FREE_MOTION
     return stage
 
 

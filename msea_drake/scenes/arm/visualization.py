@@ -406,7 +406,7 @@ def scenario_framing(scenario, contact_model: str | None = None) -> SceneFraming
     """
     from pydrake.systems.framework import DiagramBuilder
 
-    from msea_drake.scenes.arm.diagram import scene_config
+    from msea_drake.scenes.arm.scene_config import scene_config
     from msea_drake.scenes.arm.world import add_arm_scene
 
     config = scene_config(scenario, contact_model)

@@ -25,8 +25,12 @@ paper: setup
 	@echo "make: running IC, SEA and MSEA on the paper scenario into $(OUT)"
 	$(BIN)/msea-drake paper --out $(OUT)
 
+# pytest-xdist: two workers (the CI machine's cores), one test file per worker
+# at a time, so a file's module-level simulations are computed once.
+PYTEST_WORKERS ?= 2
+
 test: setup lint
-	$(BIN)/pytest -q -ra
+	$(BIN)/pytest -q -ra -n $(PYTEST_WORKERS) --dist loadfile
 
 lint: setup
 	$(BIN)/ruff check .
@@ -57,7 +61,7 @@ test-latest:
 	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade pip
 	$(VENV_LATEST)/bin/python -m pip install --quiet --upgrade drake -e '.[test,robots]'
 	$(VENV_LATEST)/bin/python -c "import sys, importlib.metadata as m; print('make: python', sys.version.split()[0], 'drake', m.version('drake'))"
-	$(VENV_LATEST)/bin/pytest -q -ra
+	$(VENV_LATEST)/bin/pytest -q -ra -n $(PYTEST_WORKERS) --dist loadfile
 
 # Re-pin constraints.txt: a new environment from pyproject.toml's lower bounds
 # alone (the newest releases that satisfy them), frozen. Run `make test` and

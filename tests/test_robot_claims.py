@@ -37,13 +37,14 @@ from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 pytestmark = pytest.mark.slow
 
-#: (scenario, seed) runs. UR5 seed 4: free RMSE 1.38 x IC's before the fix
-#: (the issue's table); xArm7 seed 0: the flip (1.27), seed 3: the largest
-#: peak-force ratio of seeds 0-7 now (0.41); Panda seed 1: the largest
-#: catch-up closing-speed ratio (0.88) and 1.16 on its first approach.
+#: (scenario, seed) runs: the worst seed of docs/robots.md's claims over
+#: seeds 0-7 for the claim nearest its bound. UR5 seed 5: closing speed 0.47 x
+#: IC's (bound 0.5); xArm7 seed 0: the flip (free RMSE 1.27 x IC's before the
+#: fix), seed 3: peak force 0.41 x IC's; Panda seed 1: catch-up closing speed
+#: 0.88 x IC's (1.16 on its first approach).
 SEEDS = (
     *((name, 0) for name in THIRD_PARTY_SCENARIOS),
-    ("arm_ur5.yaml", 4),
+    ("arm_ur5.yaml", 5),
     ("arm_xarm7.yaml", 3),
     ("arm.yaml", 1),
 )

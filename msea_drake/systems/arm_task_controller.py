@@ -56,7 +56,7 @@ falls linearly to 0 as the TCP's speed falls below ``_REST_SPEED_M_PER_S``
 (5 mm/s, the clamp's stop speed); elsewhere w = 1. At rest the force on the
 person along u is then the law's own, for every controller (docs/arm.md,
 "Clamping"). The shipped transient, whole-body, hover and push runs and the
-UR5's and xArm7's never rest in Stage III: their figures are unchanged to
+third-party arms' runs never rest in Stage III: their figures are unchanged to
 the last digit.
 
 Faults: the robot state, the reference, the held axis state and the stack's

@@ -14,6 +14,7 @@ import traceback
 from pathlib import Path
 
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
+from msea_drake.controllers.registry import MSEA
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ARM_DEFAULT_CONTROLLERS
 from msea_drake.scenes.registry import SCENE_NAMES
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
@@ -212,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--rate", type=_non_negative, default=1.0, help="real-time rate (0: as fast as possible)"
     )
     view.add_argument(
-        "--controller", choices=_CONTROLLER_NAMES, default="MSEA", help="controller to start with"
+        "--controller", choices=_CONTROLLER_NAMES, default=MSEA, help="controller to start with"
     )
     view.add_argument(
         "--max-wall", type=_positive, default=None, help="stop after this many wall seconds"

@@ -29,18 +29,16 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from msea_drake.controllers import registry
+
 # Okabe-Ito colour-blind-safe palette: the three controllers are blue,
 # orange and bluish green, the SSM baseline sky blue and dashed; limits are
 # near-black dashed lines labelled at the right edge, the tank is reddish
 # purple, so no limit shares a controller's colour.
-CONTROLLER_COLORS = {
-    "IC": "#0072B2",
-    "SEA": "#E69F00",
-    "MSEA": "#009E73",
-    "SSM": "#56B4E9",
-    "PFL": "#D55E00",
-}
-CONTROLLER_STYLES = {"IC": "-", "SEA": "-", "MSEA": "-", "SSM": "--", "PFL": "-."}
+# The colours and line styles are the controller table's
+# (``msea_drake.controllers.registry``, ``PlotStyle.color`` / ``linestyle``).
+CONTROLLER_COLORS = registry.colors()
+CONTROLLER_STYLES = registry.linestyles()
 LIMIT_COLOR = "#1a1a1a"
 TANK_COLOR = "#CC79A7"
 REFERENCE_COLOR = "#000000"

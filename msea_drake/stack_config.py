@@ -4,47 +4,29 @@
 PerceptionEstimator, StageFsm and TankImpedanceController from exactly these
 values: the robot's timing and limits (T_R, j_m, F_m for eq. 8), the range
 sensor, the estimator (eq. 11), each obstacle's bubble model (eq. 10) and the
-controllers' parameters (IC, SEA, MSEA, SSM, PFL) and, for PFL, the body
-region each obstacle stands for. Each scene's scenario holds them among its
-own sections and hands them over with ``stack_config()``.
+controllers' parameters (one per row of ``msea_drake.controllers.registry``)
+and, for PFL, the body region each obstacle stands for. Each scene's scenario
+holds them among its own sections and hands them over with ``stack_config()``.
 """
 
 import dataclasses
 import functools
 
+from msea_drake.controllers.registry import CONTROLLERS, controller_spec
 from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.bubble import ObstacleBubbleParams
-from msea_drake.core.controllers import (
-    CONTROLLER_NAMES,
-    ImpedanceController,
-    MseaController,
-    SeaController,
-)
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.iso15066 import BodyRegion
 from msea_drake.core.metric import SafetyMetricParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
-from msea_drake.core.pfl import PflController, PflParams
-from msea_drake.core.ssm import SsmController, SsmParams, SsmPathParams
+from msea_drake.core.pfl import PflParams
+from msea_drake.core.ssm import SsmParams, SsmPathParams
 from msea_drake.core.validation import require_choice, require_in_range, require_non_negative
 from msea_drake.perception.config import DepthCameraConfig
 
-#: How each controller of ``CONTROLLER_NAMES`` (the canonical list of
-#: ``msea_drake.core.controllers``) is built from a :class:`StackConfig`.
-CONTROLLER_FACTORIES = {
-    "IC": lambda stack: ImpedanceController(stack.robot, stack.ic),
-    "SEA": lambda stack: SeaController(stack.robot, stack.sea),
-    "SSM": lambda stack: SsmController(
-        stack.robot,
-        stack.ssm,
-        govern_reference=stack.ssm_path is None,
-        human_speed_margin_m_per_s=0.0
-        if stack.ssm_path is None
-        else stack.ssm_path.human_speed_margin_m_per_s,
-    ),
-    "PFL": lambda stack: PflController(stack.robot, stack.ic, stack.pfl, stack.body_regions),
-    "MSEA": lambda stack: MseaController(stack.robot, stack.msea),
-}
+#: How each controller is built from a :class:`StackConfig`: the factories of
+#: the controller table (``msea_drake.controllers.registry.CONTROLLERS``).
+CONTROLLER_FACTORIES = {spec.name: spec.factory for spec in CONTROLLERS}
 
 
 #: ``SensorConfig.closest_pair_search`` choices.
@@ -184,6 +166,5 @@ class StackConfig:
         )
 
     def make_controller(self, name: str):
-        """The core controller named ``name`` (``CONTROLLER_NAMES``)."""
-        require_choice("controller", name, CONTROLLER_NAMES)
-        return CONTROLLER_FACTORIES[name](self)
+        """The core controller named ``name`` (a row of the controller table)."""
+        return controller_spec(name).factory(self)

@@ -457,7 +457,7 @@ def test_non_finite_velocity_or_command_gives_gravity_compensation_only(fault_re
 
 
 def test_controller_lists_derive_from_the_one_canonical_tuple():
-    from msea_drake.core.controllers import CONTROLLER_NAMES
+    from msea_drake.controllers.registry import CONTROLLER_NAMES
     from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ARM_DEFAULT_CONTROLLERS
     from msea_drake.scenes.slider.scenario import CONTROLLER_FACTORIES
     from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES as SCENARIO_NAMES

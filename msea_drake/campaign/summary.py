@@ -47,6 +47,7 @@ import numpy as np
 
 from msea_drake.campaign.engine import error_message
 from msea_drake.campaign.store import write_atomically
+from msea_drake.controllers.registry import tab_colors
 from msea_drake.core.iso15066 import BODY_REGIONS
 from msea_drake.summary_json import write_summary_json
 
@@ -420,13 +421,7 @@ def write_pareto(frame, path: Path, controllers) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colors = {
-        "IC": "tab:blue",
-        "SEA": "tab:orange",
-        "MSEA": "tab:green",
-        "SSM": "tab:purple",
-        "PFL": "tab:red",
-    }
+    colors = tab_colors()
     figure, axes = plt.subplots(figsize=(7.0, 5.0))
     ok = frame[frame["error"].isna()]
     for name in controllers:

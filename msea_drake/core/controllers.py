@@ -71,14 +71,8 @@ from msea_drake.core.braking_plan import BrakingPlan, plan_braking
 from msea_drake.core.fsm import Stage
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 
-#: Every controller name, the one list the scenes derive theirs from (the
-#: slider runs a subset, ``msea_drake.scenes.slider.scenario.CONTROLLER_NAMES``,
-#: without PFL; the arm all, ``msea_drake.scenes.arm.scenario``): the
-#: baselines first (IC, SEA, the ISO/TS 15066 speed and separation
-#: monitoring baseline SSM of ``ssm.py`` and its power and force limiting
-#: speed cap PFL of ``pfl.py``), the paper's MSEA last. This order is the
-#: column order of the jobs' tables.
-CONTROLLER_NAMES = ("IC", "SEA", "SSM", "PFL", "MSEA")
+# The list of controller names, their factories and plot styles are the
+# controller table, ``msea_drake.controllers.registry`` (docs/controllers.md).
 
 #: Stage value reported by controllers that have no stages (IC, SEA).
 NO_STAGE = 0

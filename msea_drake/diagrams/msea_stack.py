@@ -164,7 +164,8 @@ def add_msea_stack(
         scene: a scene (module doc, "What a scene offers").
         stack: what the stack reads (a scene scenario's ``stack_config()``):
             sensor, estimator, bubbles, switching and controller parameters.
-        controller_name: one of ``msea_drake.core.controllers.CONTROLLER_NAMES``.
+        controller_name: a row of the controller table
+            (``msea_drake.controllers.registry``).
         wrap_system: None, or ``wrap_system(system) -> system`` applied to
             the estimator, the FSM and the controller before they are added
             (``msea_drake.diagrams.floor.FloorSystem`` builds the speed

@@ -21,7 +21,7 @@ import importlib
 import importlib.util
 from collections.abc import Callable
 
-from msea_drake.core.controllers import CONTROLLER_NAMES
+from msea_drake.controllers.registry import CONTROLLER_NAMES
 
 #: Every controller name a campaign knows (a scene supports a subset).
 KNOWN_CONTROLLERS = CONTROLLER_NAMES

@@ -38,6 +38,7 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from msea_drake.controllers.registry import controller_spec
 from msea_drake.core.ssm import PathTimeScaling
 from msea_drake.diagrams.msea_stack import (
     MseaStack,
@@ -383,6 +384,7 @@ def build_arm_diagram(
     Returns:
         The diagram and its handles.
     """
+    spec = controller_spec(controller_name)
     period_s = scenario.robot.control_period_s
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, scene_config(scenario, contact_model))
@@ -390,9 +392,9 @@ def build_arm_diagram(
         builder,
         arm,
         scenario,
-        sea=controller_name == "SEA",
+        sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
-        time_scaled=controller_name == "SSM",
+        time_scaled="path_time_scaling" in spec.uses,
     )
     # PFL's cap reads the body region of the obstacle in reach: the built
     # scene's regions, in its obstacle order (the stack's).

@@ -45,6 +45,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from msea_drake.controllers.registry import linestyles, tab_colors
 from msea_drake.core import push
 from msea_drake.core.contact import (
     clamping_force_bound_N,
@@ -676,15 +677,11 @@ def comparison_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-COLORS = {
-    "IC": "tab:blue",
-    "SEA": "tab:orange",
-    "MSEA": "tab:green",
-    "SSM": "tab:purple",
-    "PFL": "tab:red",
-}
-#: The baselines of ISO/TS 15066's modes are dashed (SSM) and dash-dotted (PFL).
-STYLES = {"SSM": "--", "PFL": "-."}
+#: The controllers' colours and line styles: the controller table's
+#: (``msea_drake.controllers.registry``; the baselines of ISO/TS 15066's
+#: modes are dashed, SSM, and dash-dotted, PFL).
+COLORS = tab_colors()
+STYLES = linestyles()
 STAGE_COLORS = {"I": "white", "II": "#fff2b3", "III": "#f7c6c6"}
 
 

@@ -26,9 +26,9 @@ from msea_drake.config import (
     packaged_scenarios,
     with_values,
 )
+from msea_drake.controllers.registry import CONTROLLER_NAMES, CONTROLLERS
 from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
-from msea_drake.core.controllers import CONTROLLER_NAMES
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.pfl import PflParams
@@ -50,14 +50,18 @@ from msea_drake.stack_config import SensorConfig, StackConfig
 ORTHOGONAL_LAWS = ("nominal", "sea")
 
 
-#: The controllers the arm scene runs, in table order: the canonical list
-#: (IC, SEA, SSM, PFL, MSEA).
+#: The controllers the arm scene runs, in table order: every row of the
+#: controller table (``msea_drake.controllers.registry``; the arm offers
+#: everything a row may need, ``ARM_OFFERS``).
 ARM_CONTROLLER_NAMES = CONTROLLER_NAMES
 
 #: What ``msea-drake arm`` and the arm campaign run without ``--controllers``:
-#: the paper's comparison (IC, SEA, MSEA). SSM and PFL add ~5-15 s each per
-#: 6 s run; ask for them with ``--controllers IC,SEA,SSM,PFL,MSEA``.
-ARM_DEFAULT_CONTROLLERS = ("IC", "SEA", "MSEA")
+#: the rows with ``default_on_arm``, the paper's comparison (IC, SEA, MSEA).
+#: SSM and PFL add ~5-15 s each per 6 s run; ask for them with
+#: ``--controllers IC,SEA,SSM,PFL,MSEA``.
+ARM_DEFAULT_CONTROLLERS = tuple(
+    spec.name for spec in CONTROLLERS if spec.default_on_arm and spec.name in ARM_CONTROLLER_NAMES
+)
 
 
 @dataclasses.dataclass(frozen=True)

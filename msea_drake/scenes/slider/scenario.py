@@ -26,9 +26,9 @@ from msea_drake.config import (
     scenario_to_yaml,
     with_values,
 )
+from msea_drake.controllers.registry import SLIDER_OFFERS, names_for
 from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
-from msea_drake.core.controllers import CONTROLLER_NAMES as ALL_CONTROLLER_NAMES
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.iso15066 import BODY_REGIONS, BodyRegion, body_region
 from msea_drake.core.metric import SafetyMetricParams
@@ -62,12 +62,13 @@ __all__ = [
 ]
 
 
-#: The controllers the slider runs, in table order: the canonical list
-#: (``msea_drake.core.controllers.CONTROLLER_NAMES``) without PFL. PFL caps
-#: the speed at the transient speed of the body region in reach, and the
-#: paper's obstacle stands for no body region (``obstacle.body_region`` is
-#: null in Section V): there PFL would be IC run twice.
-CONTROLLER_NAMES = tuple(name for name in ALL_CONTROLLER_NAMES if name != "PFL")
+#: The controllers the slider runs, in table order: those of the controller
+#: table (``msea_drake.controllers.registry``) whose needs the slider offers,
+#: every one but PFL. PFL caps the speed at the transient speed of the body
+#: region in reach, and the paper's obstacle stands for no body region
+#: (``obstacle.body_region`` is null in Section V): there PFL would be IC run
+#: twice.
+CONTROLLER_NAMES = names_for(SLIDER_OFFERS)
 
 #: Range of ``obstacle.mass_kg`` (kg): every ISO/TS 15066 body region
 #: (0.6-40 kg) and heavier objects, where the obstacle's PD still follows

@@ -1,0 +1,1 @@
+"""The controller table (``registry.py``): one ``ControllerSpec`` per controller."""

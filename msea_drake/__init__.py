@@ -9,9 +9,10 @@ limited impedance control with an energy tank, as pure-Python core math
 The main entry points are available from the package itself::
 
     import msea_drake
+    from msea_drake.controllers.registry import MSEA
 
     scenario = msea_drake.load_scenario().with_values({"duration_s": 2.0})
-    built = msea_drake.build_slider_diagram(scenario, "MSEA")
+    built = msea_drake.build_slider_diagram(scenario, MSEA)
     log = msea_drake.simulate(built)
     metrics = msea_drake.run_metrics(log, scenario.robot.control_period_s)
 

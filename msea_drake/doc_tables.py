@@ -20,6 +20,7 @@ import re
 import sys
 from pathlib import Path
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.metrics import run_metrics
 from msea_drake.report import (
     INTERPRETATION_OPTIONS,
@@ -66,7 +67,7 @@ def replace_marked_block(text: str, name: str, block: str) -> str:
 
 def run_msea(scenario) -> dict:
     """Runs MSEA on a scenario and returns its metrics (as in ``summary.json``)."""
-    log = simulate(build_slider_diagram(scenario, "MSEA"))
+    log = simulate(build_slider_diagram(scenario, MSEA))
     return run_metrics(log, scenario.robot.control_period_s)
 
 
@@ -104,7 +105,7 @@ def generated_blocks(summary: dict, scenario, *, same_stiffness_metrics=None, op
     if same_stiffness_metrics is None:
         same_stiffness_metrics = run_msea(scenario.with_values(same_stiffness_changes(scenario)))
     if options is None:
-        options = option_rows(scenario, summary["controllers"]["MSEA"])
+        options = option_rows(scenario, summary["controllers"][MSEA])
     return {
         "README.md": {"paper-table": results_table_markdown(summary)},
         "docs/parameters.md": {

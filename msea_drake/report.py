@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from msea_drake.controllers import registry
+from msea_drake.controllers.registry import IC, MSEA, SEA, colors, linestyles
 
 # Okabe-Ito colour-blind-safe palette: the three controllers are blue,
 # orange and bluish green, the SSM baseline sky blue and dashed; limits are
@@ -37,8 +37,8 @@ from msea_drake.controllers import registry
 # purple, so no limit shares a controller's colour.
 # The colours and line styles are the controller table's
 # (``msea_drake.controllers.registry``, ``PlotStyle.color`` / ``linestyle``).
-CONTROLLER_COLORS = registry.colors()
-CONTROLLER_STYLES = registry.linestyles()
+CONTROLLER_COLORS = colors()
+CONTROLLER_STYLES = linestyles()
 LIMIT_COLOR = "#1a1a1a"
 TANK_COLOR = "#CC79A7"
 REFERENCE_COLOR = "#000000"
@@ -619,10 +619,10 @@ def stiffness_table_markdown(summary: dict, same_stiffness_metrics: dict, scenar
     k_0 = scenario.msea.contact_stiffness_N_per_m
     return metrics_table_markdown(
         [
-            ("IC", controllers["IC"]),
-            ("SEA", controllers["SEA"]),
-            (f"MSEA, k_M = {k_M:g} N/m", controllers["MSEA"]),
-            (f"MSEA, k_M = k_0 = {k_0:g} N/m", same_stiffness_metrics),
+            (IC, controllers[IC]),
+            (SEA, controllers[SEA]),
+            (f"{MSEA}, k_M = {k_M:g} N/m", controllers[MSEA]),
+            (f"{MSEA}, k_M = k_0 = {k_0:g} N/m", same_stiffness_metrics),
         ]
     )
 
@@ -724,10 +724,10 @@ def _panel_force(axis, logs, scenario) -> None:
 
 def _panel_energy(axis, logs, scenario) -> None:
     _plot_each(axis, logs, lambda log: log.telemetry["total_energy_J"], " $E_{tot}$")
-    if "MSEA" in logs:
+    if MSEA in logs:
         axis.plot(
-            logs["MSEA"].time_s,
-            logs["MSEA"].telemetry["tank_energy_J"],
+            logs[MSEA].time_s,
+            logs[MSEA].telemetry["tank_energy_J"],
             color=TANK_COLOR,
             lw=1.5,
             ls="-.",
@@ -736,7 +736,7 @@ def _panel_energy(axis, logs, scenario) -> None:
         )
         _limit_line(axis, scenario.msea.max_energy_J, "$E_{max}$", "--")
         _limit_line(axis, scenario.msea.safe_energy_J, "$E_{SAFE}$", "--")
-    if "SEA" in logs:
+    if SEA in logs:
         _limit_line(axis, scenario.sea.energy_limit_J, "SEA limit", (0, (1, 1.5)), on_top=True)
     axis.set_ylabel("energy [J]")
 
@@ -748,13 +748,13 @@ def _panel_stiffness(axis, logs, scenario) -> None:
 
 def _panel_damping(axis, logs, scenario) -> None:
     _plot_each(axis, logs, lambda log: log.telemetry["damping_N_s_per_m"])
-    if "MSEA" in logs:
+    if MSEA in logs:
         _limit_line(axis, scenario.msea.damping_saturation_N_s_per_m, "$b_{sat}$ (Rem. 7)", "--")
     axis.set_ylabel("damping $b$ [N s/m]")
 
 
 def _panel_metric(axis, logs, scenario) -> None:
-    log = logs["MSEA"]
+    log = logs[MSEA]
     for key, color, label in (
         ("safety_metric_m", "#000000", "$d$ (eq. 7)"),
         ("perceived_distance_m", "#56B4E9", "$\\bar d = \\min(d_S, d_P)$"),
@@ -823,8 +823,8 @@ def _multi_panel_figure(logs, msea, scenario):
             axis.legend(
                 handles=own, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False
             )
-        if stem == "energy" and "MSEA" in logs:
-            tank_J = logs["MSEA"].telemetry["tank_energy_J"]
+        if stem == "energy" and MSEA in logs:
+            tank_J = logs[MSEA].telemetry["tank_energy_J"]
             _right_label(axis, float(tank_J[-1]), "MSEA tank $H(s)$", TANK_COLOR)
     axes[-1].set_xlabel("time $t$ [s]")
     axes[-1].set_xlim(0.0, max(log.time_s[-1] for log in logs.values()))
@@ -860,9 +860,9 @@ def write_figures(logs: dict, summary: dict, out_dir, scenario, formats=FIGURE_F
         The written paths.
     """
     out_dir = Path(out_dir)
-    msea = summary["controllers"].get("MSEA")
+    msea = summary["controllers"].get(MSEA)
     paths = []
-    figures = list(FIGURES) + ([METRIC_FIGURE] if "MSEA" in logs else [])
+    figures = list(FIGURES) + ([METRIC_FIGURE] if MSEA in logs else [])
     for stem, title, panel in figures:
         paths += _save(_single_figure(logs, msea, scenario, title, panel), out_dir, stem, formats)
     paths += _save(_multi_panel_figure(logs, msea, scenario), out_dir, "paper_figures", formats)

@@ -47,6 +47,7 @@ import time
 import traceback
 
 from msea_drake.campaign.checks import check_pair_violations
+from msea_drake.controllers.registry import IC, MSEA
 
 
 def flatten_metrics(metrics: dict) -> dict:
@@ -173,8 +174,8 @@ def run_runs_task(run_sample, runs) -> tuple[list[dict], float]:
 def add_pair_violations(records: list[dict]) -> list[dict]:
     """Adds the MSEA-against-IC checks to the MSEA record of one sample's records."""
     by_name = {record["controller"]: record for record in records if record["error"] is None}
-    if "MSEA" in by_name and "IC" in by_name:
-        by_name["MSEA"]["violations"].extend(check_pair_violations(by_name["MSEA"], by_name["IC"]))
+    if MSEA in by_name and IC in by_name:
+        by_name[MSEA]["violations"].extend(check_pair_violations(by_name[MSEA], by_name[IC]))
     return records
 
 

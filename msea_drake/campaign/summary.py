@@ -47,7 +47,7 @@ import numpy as np
 
 from msea_drake.campaign.engine import error_message
 from msea_drake.campaign.store import write_atomically
-from msea_drake.controllers.registry import tab_colors
+from msea_drake.controllers.registry import IC, MSEA, PFL, SEA, tab_colors
 from msea_drake.core.iso15066 import BODY_REGIONS
 from msea_drake.summary_json import write_summary_json
 
@@ -215,15 +215,15 @@ def dominance(frame) -> dict:
             continue
         table.setdefault(row["sample"], {})[row["controller"]] = (force, rmse)
     result = {}
-    comparisons = [("IC",), ("SEA",), ("IC", "SEA")]
+    comparisons = [(IC,), (SEA,), (IC, SEA)]
     # PFL (the arm's power and force limiting baseline) joins where it ran.
-    if any("PFL" in entry for entry in table.values()):
-        comparisons.append(("PFL",))
+    if any(PFL in entry for entry in table.values()):
+        comparisons.append((PFL,))
     for others in comparisons:
         label = "msea_dominates_" + "_and_".join(name.lower() for name in others)
-        compared = [entry for entry in table.values() if all(n in entry for n in ("MSEA", *others))]
+        compared = [entry for entry in table.values() if all(n in entry for n in (MSEA, *others))]
         wins = sum(
-            all(_dominates(*entry["MSEA"], *entry[name]) for name in others) for entry in compared
+            all(_dominates(*entry[MSEA], *entry[name]) for name in others) for entry in compared
         )
         result[label] = {
             "samples": len(compared),
@@ -340,7 +340,7 @@ def case_summary(frame, controllers=None) -> dict:
     if "case" not in frame or not len(frame):
         return {}
     ok_all = frame[frame["error"].isna()]
-    ic = ok_all[ok_all["controller"] == "IC"]
+    ic = ok_all[ok_all["controller"] == IC]
     ic_rmse = dict(zip(ic["sample"], _column(ic, FREE_RMSE), strict=True))
     ic_peak = dict(zip(ic["sample"], _column(ic, PEAK_FORCE), strict=True))
     names = list(controllers) if controllers else list(frame["controller"].dropna().unique())

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.scenes.arm.diagram import build_arm_diagram, read_arm_logs
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 
@@ -37,7 +38,7 @@ def ground_truth_gaps_m(scene, root_context) -> np.ndarray:
     return np.array(gaps)
 
 
-def run_with_ground_truth(scenario, controller_name: str = "MSEA", duration_s=None):
+def run_with_ground_truth(scenario, controller_name: str = MSEA, duration_s=None):
     """Runs one controller, reading the camera's ranges and the truth every frame.
 
     Returns:
@@ -158,7 +159,7 @@ def job_figures(scenario, log, sensor) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m msea_drake.perception.evidence")
     parser.add_argument("--scenario", default="arm_depth_camera")
-    parser.add_argument("--controller", default="MSEA")
+    parser.add_argument("--controller", default=MSEA)
     parser.add_argument("--duration", type=float, default=None)
     parser.add_argument("--set", action="append", default=[], help="key=value (YAML value)")
     args = parser.parse_args(argv)

@@ -89,6 +89,7 @@ import numpy as np
 
 from msea_drake.campaign.sampling import spread_from_data
 from msea_drake.campaign.summary import job_reproduce_command
+from msea_drake.controllers.registry import MSEA
 from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
 from msea_drake.scenes.arm.scenario import (
     ARM_CONTROLLER_NAMES,
@@ -232,7 +233,8 @@ def arm_run_violations(scenario: ArmScenario, controller_name: str, metrics: dic
 
     Args:
         scenario: the sample's arm scenario.
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: one of ``ARM_CONTROLLER_NAMES`` (the controller
+            table, ``msea_drake.controllers.registry``).
         metrics: ``arm_metrics`` of the run.
 
     Returns:
@@ -251,7 +253,7 @@ def arm_run_violations(scenario: ArmScenario, controller_name: str, metrics: dic
         )
     tank_J = metrics.get("min_tank_energy_J")
     floor_J = scenario.msea.min_tank_energy_J
-    if controller_name == "MSEA" and tank_J is not None and tank_J < floor_J * (1.0 - 1e-9):
+    if controller_name == MSEA and tank_J is not None and tank_J < floor_J * (1.0 - 1e-9):
         violations.append(
             {"name": "tank_floor", "message": f"tank {tank_J:.4g} J below eps = {floor_J:.4g} J"}
         )

@@ -24,6 +24,8 @@ when its figure is <= the bound, or < it for the names in ``STRICT_CLAIMS``.
 
 from collections.abc import Callable
 
+from msea_drake.controllers.registry import IC, MSEA, SEA
+
 #: The cases a scenario can name, in the order docs list them.
 CASE_NAMES = ("transient", "hover", "clamp", "push")
 
@@ -103,7 +105,7 @@ def transient_claims(
         controllers: name -> the arm's per-controller metrics
             (``msea_drake.scenes.arm.job.arm_metrics``).
         scenario: the ArmScenario run.
-        paired_free_rmse: {"IC": MSEA/IC, "SEA": MSEA/SEA}, the free-motion
+        paired_free_rmse: {IC: MSEA/IC, SEA: MSEA/SEA}, the free-motion
             RMSE ratios on the ticks free in both runs
             (``msea_drake.scenes.arm.job.paired_free_rmse_ratios``): the
             figures of ``msea_free_rmse_over_ic`` and ``..._over_sea``. They
@@ -114,7 +116,7 @@ def transient_claims(
     Returns:
         (claim -> figure, a note or None).
     """
-    ic, sea, msea = (controllers.get(name) for name in ("IC", "SEA", "MSEA"))
+    ic, sea, msea = (controllers.get(name) for name in (IC, SEA, MSEA))
     claims = dict.fromkeys(CASE_CLAIM_BOUNDS["transient"])
     paired = paired_free_rmse or {}
     notes = []
@@ -129,12 +131,12 @@ def transient_claims(
             )
         else:
             notes.append("IC made no contact: the contact claims are not defined")
-        claims["msea_free_rmse_over_ic"] = paired.get("IC")
+        claims["msea_free_rmse_over_ic"] = paired.get(IC)
         claims["msea_free_rmse_own_ticks_over_ic"] = _ratio(
             msea["tracking_rmse_free_m"], ic["tracking_rmse_free_m"]
         )
     if sea and msea:
-        claims["msea_free_rmse_over_sea"] = paired.get("SEA")
+        claims["msea_free_rmse_over_sea"] = paired.get(SEA)
     if msea and msea["max_energy_stage3_J"] is not None:
         claims["msea_stage3_energy_over_safe"] = (
             msea["max_energy_stage3_J"] / scenario.msea.safe_energy_J
@@ -198,7 +200,7 @@ def hover_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
     - no contact above IC's peak (IC, in this case, touches nothing);
     - no more than one MSEA stage switch within any 0.2 s.
     """
-    ic, msea = controllers.get("IC"), controllers.get("MSEA")
+    ic, msea = controllers.get(IC), controllers.get(MSEA)
     claims = dict.fromkeys(CASE_CLAIM_BOUNDS["hover"])
     if not (ic and msea):
         return claims, "not evaluated: the hover claims compare MSEA with IC"
@@ -233,7 +235,7 @@ def clamp_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
     del scenario  # the figures carry their bounds (clamping_metrics)
     claims = dict.fromkeys(CASE_CLAIM_BOUNDS["clamp"])
     notes = []
-    for name in ("MSEA", "IC", "SEA"):
+    for name in (MSEA, IC, SEA):
         clamping = (controllers.get(name) or {}).get("clamping")
         prefix = name.lower()
         if not clamping:
@@ -275,7 +277,7 @@ def push_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
     Returns:
         (claim -> figure, a note or None).
     """
-    ic, msea = controllers.get("IC"), controllers.get("MSEA")
+    ic, msea = controllers.get(IC), controllers.get(MSEA)
     safe_J = scenario.msea.safe_energy_J
     claims = dict.fromkeys(CASE_CLAIM_BOUNDS["push"])
     notes = []
@@ -288,7 +290,7 @@ def push_claims(controllers: dict, scenario) -> tuple[dict, str | None]:
         claims["msea_peak_force_over_ic"] = _ratio(
             msea["peak_interaction_force_N"], ic["peak_interaction_force_N"]
         )
-    for name in ("IC", "SEA", "MSEA"):
+    for name in (IC, SEA, MSEA):
         metrics = controllers.get(name)
         if not metrics:
             continue

@@ -1,6 +1,6 @@
 """Builds the 7-DOF arm diagram: Panda, human hand and forearm, MSEA along u.
 
-``build_arm_diagram(scenario, "MSEA")`` adds the arm scene
+``build_arm_diagram(scenario, MSEA)`` adds the arm scene
 (``msea_drake.scenes.arm.world``), the TCP's Cartesian reference (C++
 ``Sine``), the arm's side of the ``Scene`` protocol (:class:`ArmMseaScene`,
 around one :class:`~msea_drake.systems.arm_task_controller.ArmTaskController`)
@@ -343,7 +343,8 @@ class ArmDiagram:
     Attributes:
         diagram: the Diagram.
         scenario: the ArmScenario.
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: one of ``ARM_CONTROLLER_NAMES`` (the controller
+            table, ``msea_drake.controllers.registry``).
         scene: the ArmMseaScene.
         stack: the MSEA stack's handles.
         loggers: VectorLogSinks by name.
@@ -458,7 +459,8 @@ class ArmRunLog:
     """Logged signals of one arm run, one column per control tick.
 
     Attributes:
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: one of ``ARM_CONTROLLER_NAMES`` (the controller
+            table, ``msea_drake.controllers.registry``).
         time_s: tick times (s).
         robot_position_rad: q (n, T).
         task: ``TASK_TELEMETRY_FIELDS`` -> (T,), along the critical axis of

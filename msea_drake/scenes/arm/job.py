@@ -45,7 +45,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from msea_drake.controllers.registry import linestyles, tab_colors
+from msea_drake.controllers.registry import IC, MSEA, SEA, linestyles, tab_colors
 from msea_drake.core import push
 from msea_drake.core.contact import (
     clamping_force_bound_N,
@@ -539,13 +539,11 @@ def paired_free_rmse_ratio(log: ArmRunLog, baseline: ArmRunLog) -> float | None:
 
 
 def paired_free_rmse_ratios(logs: dict) -> dict:
-    """{"IC": MSEA/IC, "SEA": MSEA/SEA} of :func:`paired_free_rmse_ratio` for the runs present."""
-    msea = logs.get("MSEA")
+    """{IC: MSEA/IC, SEA: MSEA/SEA} of :func:`paired_free_rmse_ratio` for the runs present."""
+    msea = logs.get(MSEA)
     if msea is None:
         return {}
-    return {
-        name: paired_free_rmse_ratio(msea, logs[name]) for name in ("IC", "SEA") if name in logs
-    }
+    return {name: paired_free_rmse_ratio(msea, logs[name]) for name in (IC, SEA) if name in logs}
 
 
 def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
@@ -689,7 +687,7 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
     """The arm figures (PNG), MSEA's stages shaded (module doc)."""
     from matplotlib.figure import Figure
 
-    msea = summary["controllers"].get("MSEA")
+    msea = summary["controllers"].get(MSEA)
 
     def shade(axis):
         for interval in (msea or {}).get("stage_intervals") or ():
@@ -759,8 +757,8 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
         path = out_dir / f"{stem}.png"
         figure.savefig(path, dpi=120)
         paths.append(path)
-    if "MSEA" in logs:
-        log = logs["MSEA"]
+    if MSEA in logs:
+        log = logs[MSEA]
         figure = Figure(figsize=(8, 3.2), layout="constrained")
         axis = figure.add_subplot()
         for key, label in (
@@ -781,7 +779,7 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
 
 
 def write_replay(
-    scenario: ArmScenario, path: Path, *, contact_model=None, controller="MSEA", meshcat=None
+    scenario: ArmScenario, path: Path, *, contact_model=None, controller=MSEA, meshcat=None
 ):
     """Records one run and saves it as a self-contained Meshcat HTML file.
 
@@ -878,7 +876,7 @@ def run_arm(
         else None,
         write_replay=(
             (lambda path: write_replay(scenario, path, contact_model=model))
-            if replay and "MSEA" in controllers
+            if replay and MSEA in controllers
             else None
         ),
     )

@@ -15,6 +15,7 @@ import time
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.core.validation import require_choice
 from msea_drake.scenes.arm.diagram import build_arm_diagram
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
@@ -42,7 +43,7 @@ class ArmLiveViewer:
     def __init__(
         self,
         scenario: ArmScenario,
-        controller: str = "MSEA",
+        controller: str = MSEA,
         *,
         host: str = "localhost",
         port: int | None = None,

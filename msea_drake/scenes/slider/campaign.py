@@ -79,8 +79,8 @@ def run_sample(scenario, controller_name: str) -> dict:
 
     Args:
         scenario: a validated Scenario.
-        controller_name: "IC", "SEA", "SSM" or "MSEA" (the same diagram;
-            only the controller differs).
+        controller_name: one of ``CONTROLLER_NAMES`` (IC, SEA, SSM, MSEA:
+            the same diagram; only the controller differs).
 
     Returns:
         ``msea_drake.metrics.run_metrics`` of the run, plus ``"violations"``

@@ -1,6 +1,6 @@
 """Builds the Section V diagram: 1-DOF arm, moving obstacle, sensor, controller.
 
-``build_slider_diagram(scenario, "MSEA")`` adds the slider scene
+``build_slider_diagram(scenario, MSEA)`` adds the slider scene
 (``msea_drake.scenes.slider.world``: plant, obstacles and their paths,
 x_V(t), point or hydroelastic contact) and the MSEA stack
 (``msea_drake.diagrams.msea_stack.add_msea_stack``)::
@@ -53,7 +53,8 @@ class SliderDiagram:
     Attributes:
         diagram: the Diagram.
         scenario: the scenario it was built from.
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: one of ``CONTROLLER_NAMES`` (the controller table's
+            rows the slider runs, ``msea_drake.controllers.registry``).
         scene: plant, scene graph and their ports.
         controller: the TankImpedanceController.
         fsm: the StageFsm.
@@ -157,7 +158,8 @@ def build_slider_diagram(
 
     Args:
         scenario: the experiment.
-        controller_name: "IC", "SEA" or "MSEA".
+        controller_name: one of ``CONTROLLER_NAMES`` (the controller table's
+            rows the slider runs, ``msea_drake.controllers.registry``).
         meshcat: optional Meshcat to visualise in (robot, obstacle, contact
             force, safety bubbles, stage colours).
         log_period_s: logger period (s); default the control period.

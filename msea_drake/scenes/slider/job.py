@@ -3,9 +3,9 @@
 ``run_paper(...)`` is what ``msea-drake paper`` calls. It writes into the
 output folder:
 
-- ``summary.json``: ``{"scenario": ..., "controllers": {"IC": M, "SEA": M,
-  "SSM": M, "MSEA": M}, "claims": ..., "versions": ...}`` with M from
-  :func:`msea_drake.metrics.run_metrics`;
+- ``summary.json``: ``{"scenario": ..., "controllers": {name: M, ...},
+  "claims": ..., "versions": ...}``, one M per controller run (IC, SEA, SSM,
+  MSEA, the table's order) from :func:`msea_drake.metrics.run_metrics`;
 - the figure PNGs equivalent to the paper's Figs. 8-12 (and the MSEA
   safety metric);
 - ``replay.html``: a self-contained Meshcat replay of the MSEA run.
@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
+from msea_drake.controllers.registry import IC, MSEA, SEA
 from msea_drake.metrics import run_metrics
 from msea_drake.report import comparison_table, write_figures
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
@@ -57,7 +58,7 @@ def paper_claims(controllers: dict, safe_energy_J: float) -> tuple[dict, str | N
     """
     # The claims are the paper's: about IC, SEA and MSEA only (SSM, when
     # run, is an extra column of the table).
-    ic, sea, msea = (controllers.get(name) for name in ("IC", "SEA", "MSEA"))
+    ic, sea, msea = (controllers.get(name) for name in (IC, SEA, MSEA))
     notes = []
     claims = dict.fromkeys(CLAIM_NAMES)
     contact = any(metrics["contact_intervals_s"] for metrics in controllers.values())
@@ -124,9 +125,9 @@ def run_paper(
     Args:
         scenario: the experiment (seed and duration included).
         out_dir: output folder (created).
-        controllers: subset of ``CONTROLLER_NAMES`` ("IC", "SEA", "SSM",
-            "MSEA"); the claims compare IC, SEA and MSEA.
-        replay: write replay.html (needs "MSEA" in controllers).
+        controllers: subset of ``CONTROLLER_NAMES`` (IC, SEA, SSM, MSEA);
+            the claims compare IC, SEA and MSEA.
+        replay: write replay.html (needs MSEA in controllers).
         figures: write the PNG figures.
         meshcat: an existing Meshcat to show the MSEA run in (the replay is
             recorded there); None creates a private one on localhost.
@@ -157,14 +158,14 @@ def run_paper(
         else None,
         write_replay=(
             (lambda path: write_replay(scenario, path, meshcat=meshcat))
-            if replay and "MSEA" in controllers
+            if replay and MSEA in controllers
             else None
         ),
     )
     return PaperResult(summary, logs, paths)
 
 
-def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: str = "MSEA"):
+def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: str = MSEA):
     """Records one run in Meshcat and saves it as a self-contained HTML file.
 
     Without ``meshcat`` the recording uses a private Meshcat whose server

@@ -34,6 +34,7 @@ from pydrake.geometry import Meshcat, MeshcatParams, Rgba
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.core.validation import require_choice, require_non_negative, require_positive
 from msea_drake.scenes.slider.diagram import build_slider_diagram
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, Scenario
@@ -86,7 +87,7 @@ class LiveViewer:
 
     Args:
         scenario: the scenario to run (the sliders start at its values).
-        controller: "IC", "SEA" or "MSEA" to start with.
+        controller: the one of ``CONTROLLER_NAMES`` to start with.
         meshcat: an existing Meshcat, or None to create one on host/port.
         host: Meshcat host when creating one (e.g. "localhost", or "*" for
             all interfaces).
@@ -101,7 +102,7 @@ class LiveViewer:
     def __init__(
         self,
         scenario: Scenario,
-        controller: str = "MSEA",
+        controller: str = MSEA,
         *,
         meshcat: Meshcat | None = None,
         host: str = "localhost",

@@ -38,6 +38,7 @@ import time
 from callback_split import instrumented, split_per_tick, timed_advance
 from pydrake.systems.analysis import Simulator
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.diagrams.run import start_run
 from msea_drake.scenes.arm.diagram import (
@@ -62,7 +63,7 @@ def _floor_run_s(scenario, duration_s: float) -> tuple[float, float]:
     """(wall, CPU) seconds of the Python floor: the same diagram with the
     ArmTaskController and the stack's systems replaced by do-nothing Python
     systems of the same ports, states, rates and feedthrough."""
-    built = build_arm_diagram(scenario, "MSEA", wrap_system=FloorSystem)
+    built = build_arm_diagram(scenario, MSEA, wrap_system=FloorSystem)
     # Seeded like the MSEA run (simulate_arm): the same sensor noise.
     simulator = start_run(built, scenario.seed, False)
     wall, cpu = time.perf_counter(), time.process_time()
@@ -72,7 +73,7 @@ def _floor_run_s(scenario, duration_s: float) -> tuple[float, float]:
 
 def _msea_run(scenario, duration_s: float):
     """(log, CPU seconds) of one MSEA run; the diagram is built outside the timing."""
-    built = build_arm_diagram(scenario, "MSEA")
+    built = build_arm_diagram(scenario, MSEA)
     start = time.process_time()
     log = simulate_arm(built, duration_s=duration_s)
     return built, log, time.process_time() - start
@@ -81,7 +82,7 @@ def _msea_run(scenario, duration_s: float):
 def _split(scenario, duration_s: float, wrap_system=None) -> dict:
     """The per-system table (``callback_split``) of one instrumented run."""
     with instrumented() as split:
-        built = build_arm_diagram(scenario, "MSEA", wrap_system=wrap_system)
+        built = build_arm_diagram(scenario, MSEA, wrap_system=wrap_system)
         simulator = start_run(built, scenario.seed, False)
         simulator.Initialize()
         split.reset()

@@ -42,6 +42,7 @@ import time
 import numpy as np
 
 from msea_drake.config import with_values
+from msea_drake.controllers.registry import MSEA
 from msea_drake.perception.depth_range_sensor import DrakeDeprojection, camera_info
 from msea_drake.perception.geometry import deproject
 from msea_drake.scenes.arm.diagram import build_arm_diagram
@@ -65,7 +66,7 @@ class _Camera:
         scenario = with_values(
             scenario, {"sensor.camera.width_px": width, "sensor.camera.height_px": height}
         )
-        built = build_arm_diagram(scenario, "MSEA")
+        built = build_arm_diagram(scenario, MSEA)
         self._diagram = built.diagram
         self._context = built.diagram.CreateDefaultContext()
         self._rgbd = built.diagram.GetSubsystemByName("depth_camera")

@@ -50,10 +50,11 @@ from pathlib import Path
 
 from msea_drake.campaign.engine import records_equal, run_samples, start_local_cluster
 from msea_drake.campaign.sampling import draw_samples
+from msea_drake.controllers.registry import IC, MSEA, SEA, SSM
 from msea_drake.scenes.slider.campaign import DEFAULT_SPREAD, run_sample
 from msea_drake.scenes.slider.scenario import Scenario
 
-CONTROLLERS = ("IC", "SEA", "MSEA", "SSM")
+CONTROLLERS = (IC, SEA, MSEA, SSM)
 
 
 def _spin(loops: int) -> float:

@@ -37,6 +37,7 @@ from callback_split import instrumented, split_per_tick, timed_advance
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.floor import FloorSystem
 from msea_drake.scenes.slider.diagram import build_cpp_reference_diagram, build_slider_diagram
 from msea_drake.scenes.slider.scenario import load_scenario
@@ -57,7 +58,7 @@ def _timed_run(diagram, scene, scenario, seed=None) -> tuple[float, float]:
 def _split(scenario, wrap_system=None) -> dict:
     """The per-system table (``callback_split``) of one instrumented run."""
     with instrumented() as split:
-        built = build_slider_diagram(scenario, "MSEA", wrap_system=wrap_system)
+        built = build_slider_diagram(scenario, MSEA, wrap_system=wrap_system)
         simulator = Simulator(built.diagram)
         context = simulator.get_mutable_context()
         built.diagram.SetRandomContext(context, RandomGenerator(int(scenario.seed)))
@@ -82,8 +83,8 @@ def main():
     rounds = []
     ticks_per_step = None
     for _ in range(max(args.repeats, 1)):
-        built = build_slider_diagram(scenario, "MSEA")
-        floor = build_slider_diagram(scenario, "MSEA", wrap_system=FloorSystem)
+        built = build_slider_diagram(scenario, MSEA)
+        floor = build_slider_diagram(scenario, MSEA, wrap_system=FloorSystem)
         cpp_wall_s, cpp_cpu_s = _timed_run(*build_cpp_reference_diagram(scenario), scenario)
         floor_wall_s, floor_cpu_s = _timed_run(
             floor.diagram, floor.scene, scenario, seed=scenario.seed

@@ -25,6 +25,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
+from msea_drake.controllers.registry import MSEA, controller_spec
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.arm.diagram import ArmMseaScene, scene_config
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, load_arm_scenario
@@ -36,7 +37,7 @@ from msea_drake.systems.controller import TELEMETRY_FIELDS
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=None, help="arm scenario YAML (default: arm.yaml)")
-    parser.add_argument("--controller", default="MSEA", choices=ARM_CONTROLLER_NAMES)
+    parser.add_argument("--controller", default=MSEA, choices=ARM_CONTROLLER_NAMES)
     parser.add_argument("--duration", type=float, default=None, help="simulated time (s)")
     parser.add_argument("--seed", type=int, default=None, help="sensor-noise seed")
     parser.add_argument("--contact", default=None, choices=("hydroelastic_with_fallback", "point"))
@@ -60,13 +61,16 @@ def main():
     #    ArmTaskController that projects the robot on each obstacle's axis u
     #    (m_u, F_m,u, v_u at the closest point) and turns the axis force into
     #    joint torques (task impedance orthogonal to u, posture, gravity).
-    #    For SSM the TCP reference is replayed at the S_p-allowed path rate.
+    #    What the controller uses from the scene is in its row of the
+    #    controller table (docs/controllers.md): SEA's damping across u, and
+    #    for SSM the TCP reference replayed at the S_p-allowed path rate.
+    spec = controller_spec(args.controller)
     scene = ArmMseaScene(
         builder,
         arm,
         scenario,
-        sea=args.controller == "SEA",
-        time_scaled=args.controller == "SSM",
+        sea="orthogonal_damping" in spec.uses,
+        time_scaled="path_time_scaling" in spec.uses,
     )
     # 4. The unchanged stack: noisy range sensor -> eq. (11) estimator ->
     #    eq. (7) metric per obstacle and the FSM -> the law along u. PFL's

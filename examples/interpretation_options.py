@@ -10,6 +10,7 @@ Section V scenario with each option and prints a comparison table, e.g.:
 
 import argparse
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.metrics import run_metrics
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 from msea_drake.scenes.slider.scenario import load_scenario
@@ -38,7 +39,7 @@ def main():
     )
     for label, changes in VARIANTS:
         scenario = base.with_values(changes)
-        metrics = run_metrics(simulate(build_slider_diagram(scenario, "MSEA")), period_s)
+        metrics = run_metrics(simulate(build_slider_diagram(scenario, MSEA)), period_s)
         print(
             f"{label:28s} {metrics['peak_interaction_force_N']:15.2f} "
             f"{metrics['tracking_rmse_free_m']:14.3f} {metrics['stage_time_s']['II']:13.2f} "

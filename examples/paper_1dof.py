@@ -21,6 +21,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.slider.diagram import scene_config
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
@@ -31,7 +32,7 @@ from msea_drake.systems.controller import TELEMETRY_FIELDS
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=None, help="scenario YAML (default: the paper's)")
-    parser.add_argument("--controller", default="MSEA", choices=CONTROLLER_NAMES)
+    parser.add_argument("--controller", default=MSEA, choices=CONTROLLER_NAMES)
     parser.add_argument("--duration", type=float, default=None, help="simulated time (s)")
     parser.add_argument("--seed", type=int, default=None, help="sensor-noise seed")
     parser.add_argument(

@@ -18,13 +18,14 @@ import argparse
 
 import numpy as np
 
+from msea_drake.controllers.registry import IC, MSEA, SEA
 from msea_drake.core import push
 from msea_drake.metrics import run_metrics
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 from msea_drake.scenes.slider.scenario import load_scenario
 
-RUNS = (("IC", "IC", {}), ("SEA", "SEA", {}), ("MSEA", "MSEA", {}))
-RUNS += (("MSEA yield", "MSEA", {"msea.push_response": "yield"}),)
+RUNS = ((IC, IC, {}), (SEA, SEA, {}), (MSEA, MSEA, {}))
+RUNS += ((f"{MSEA} yield", MSEA, {"msea.push_response": "yield"}),)
 
 
 def books(log, mass_kg: float, stage3) -> dict:
@@ -78,7 +79,7 @@ def main() -> None:
         scenario = base.with_values(changes) if changes else base
         log = simulate(build_slider_diagram(scenario, name))
         metrics = run_metrics(log, scenario.robot.control_period_s)
-        stage = log.telemetry["applied_stage"] if name == "MSEA" else log.fsm_stage
+        stage = log.telemetry["applied_stage"] if name == MSEA else log.fsm_stage
         figures = books(log, scenario.robot.mass_kg, np.rint(stage) == 3)
         print(
             f"{label:12}{metrics['peak_interaction_force_N']:16.2f}"

@@ -32,6 +32,7 @@ from msea_drake.campaign.engine import (
 from msea_drake.campaign.sampling import draw_samples, load_case_bases, load_spread
 from msea_drake.campaign.store import ResultStore, StoreError, manifest_for
 from msea_drake.campaign.summary import write_outputs
+from msea_drake.controllers.registry import CONTROLLER_NAMES
 from msea_drake.scenes.registry import SCENE_MODULES, check_controllers, get_scene, scene_spread
 
 
@@ -77,7 +78,10 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument(
         "--controllers",
         default=None,
-        help="comma-separated subset of IC,SEA,MSEA,SSM (default: every controller of the scene)",
+        help=(
+            f"comma-separated subset of {','.join(CONTROLLER_NAMES)} (the scene's; default: "
+            "every controller of the scene)"
+        ),
     )
     parser.add_argument(
         "--runs-per-task",

@@ -18,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+from msea_drake.controllers.registry import IC, MSEA, SEA
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.cases import CASE_CLAIM_BOUNDS, claims_hold
 
@@ -49,7 +50,7 @@ def _cell(value, fmt: str) -> str:
 def robot_row(name: str, summary: dict, joints: int, mass_kg: float) -> str:
     """One markdown row of the table."""
     controllers = summary["controllers"]
-    ic, sea, msea = (controllers.get(key, {}) for key in ("IC", "SEA", "MSEA"))
+    ic, sea, msea = (controllers.get(key, {}) for key in (IC, SEA, MSEA))
     claims = summary.get("claims") or {}
     held = claims_hold("transient", claims)
     failed = [key for key, value in held.items() if value is False]

@@ -22,12 +22,9 @@ from msea_drake.core.contact import (
     surface_curvature_tensor_per_m,
 )
 from msea_drake.metrics import STAGE_NAMES
-from msea_drake.scenes.arm.diagram import (
-    ArmDiagram,
-    ArmRunLog,
-    closest_contact_pair,
-    robot_contact_surfaces,
-)
+from msea_drake.scenes.arm.contact_pairs import closest_contact_pair, robot_contact_surfaces
+from msea_drake.scenes.arm.handles import ArmDiagram
+from msea_drake.scenes.arm.run_log import ArmRunLog
 
 #: |F| above which a tick counts as contact (N).
 CONTACT_FORCE_THRESHOLD_N = 1e-6

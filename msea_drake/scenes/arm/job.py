@@ -61,7 +61,7 @@ from msea_drake.scenes.arm.contact_analysis import (
     clamping_metrics,
     contact_pressure,
 )
-from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
+from msea_drake.scenes.arm.diagram import build_arm_diagram
 from msea_drake.scenes.arm.figures import (
     COLORS,
     STAGE_COLORS,
@@ -71,6 +71,7 @@ from msea_drake.scenes.arm.figures import (
 )
 from msea_drake.scenes.arm.push_books import REBOUND_WINDOW_S, push_books
 from msea_drake.scenes.arm.replay import MAX_REPLAY_BYTES, write_replay
+from msea_drake.scenes.arm.run_log import simulate_arm
 from msea_drake.scenes.arm.run_metrics import (
     NEAR_PERSON_M,
     arm_metrics,

@@ -10,7 +10,7 @@ import numpy as np
 
 from msea_drake.core import push
 from msea_drake.scenes.arm.contact_analysis import CONTACT_FORCE_THRESHOLD_N
-from msea_drake.scenes.arm.diagram import ArmRunLog
+from msea_drake.scenes.arm.run_log import ArmRunLog
 
 #: A push's rebound is looked for this long after it ends (s).
 REBOUND_WINDOW_S = 0.5

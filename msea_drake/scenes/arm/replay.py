@@ -8,7 +8,8 @@ import math
 from pathlib import Path
 
 from msea_drake.controllers.registry import MSEA
-from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
+from msea_drake.scenes.arm.diagram import build_arm_diagram
+from msea_drake.scenes.arm.run_log import simulate_arm
 from msea_drake.scenes.arm.scenario import ArmScenario
 
 #: Largest tolerated replay size (bytes).

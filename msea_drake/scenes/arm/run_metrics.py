@@ -21,8 +21,9 @@ from msea_drake.scenes.arm.contact_analysis import (
     analyse_contact,
     clamping_metrics,
 )
-from msea_drake.scenes.arm.diagram import ArmDiagram, ArmRunLog
+from msea_drake.scenes.arm.handles import ArmDiagram
 from msea_drake.scenes.arm.push_books import push_books
+from msea_drake.scenes.arm.run_log import ArmRunLog
 
 #: "Near the person" for the catch-up figures: the critical obstacle's
 #: perceived distance dbar below this (m), as issue 19's measurement reads it.

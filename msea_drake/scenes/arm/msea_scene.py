@@ -1,0 +1,177 @@
+"""The arm's side of the ``Scene`` protocol of the MSEA stack: :class:`ArmMseaScene`.
+
+It adds the TCP reference, the robot-only control plant's
+``ArmTaskController`` and its ZeroOrderHold and wires the plant to them; its
+hooks wire them to the stack (``msea_drake.diagrams.msea_stack``). Moved
+from ``msea_drake.scenes.arm.diagram``, which re-exports it.
+"""
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, ZeroOrderHold
+
+from msea_drake.core.ssm import PathTimeScaling
+from msea_drake.diagrams.msea_stack import MseaStack
+from msea_drake.scenes.arm.blocks import (
+    add_cartesian_reference,
+    add_human_contact_forces,
+    add_joint_damping_compensation,
+)
+from msea_drake.scenes.arm.scenario import ArmScenario
+from msea_drake.scenes.arm.world import ArmScene, make_arm_control_plant
+from msea_drake.systems.arm_task_controller import ArmTaskController
+from msea_drake.systems.time_scaled_reference import TimeScaledReference
+
+
+class ArmMseaScene:
+    """The arm scene as a scene of the MSEA stack (``msea_drake.diagrams.msea_stack``).
+
+    Construction adds the TCP reference, the robot-only control plant's
+    :class:`ArmTaskController` and its ZeroOrderHold (the axis positions s_i)
+    and wires the plant to it; the hooks then wire it to the stack.
+
+    Attributes:
+        arm: the ArmScene (plant, obstacles, ...).
+        task: the ArmTaskController.
+        reference_output_port: [p_ref, dp_ref/dt] (6).
+        human_contact_forces_output_port: the contact force on each obstacle
+            (3 N), unsampled (it depends on the actuation: log it through a
+            ZeroOrderHold).
+        plus the ``Scene`` attributes.
+    """
+
+    def __init__(
+        self,
+        builder: DiagramBuilder,
+        arm: ArmScene,
+        scenario: ArmScenario,
+        sea: bool,
+        wrap_system=None,
+        time_scaled: bool = False,
+    ):
+        self.arm = arm
+        self.plant = arm.plant
+        self.scene_graph = arm.scene_graph
+        self.robot_model = arm.robot_model
+        self.robot_actuation_input_port = arm.robot_actuation_input_port
+        self.robot_state_output_port = arm.robot_state_output_port
+        self.contact_results_output_port = arm.contact_results_output_port
+        self.robot_geometry_ids = arm.robot_geometry_ids
+        self.obstacles = arm.obstacles
+        # Read by add_range_sensor (None: every pair queried one by one).
+        self.sensor_broadphase_distance_m = arm.sensor_broadphase_distance_m
+        period_s = scenario.robot.control_period_s
+        count = len(arm.obstacles)
+        self.control = make_arm_control_plant(scenario.robot.model_config())
+        inspector = arm.scene_graph.model_inspector()
+        # In the order the range sensor counts them (it is built from
+        # ``robot_geometry_ids``; add_contact_axes checks it).
+        geometries = [
+            (
+                arm.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name(),
+                inspector.GetPoseInFrame(geometry_id),
+            )
+            for geometry_id in arm.robot_geometry_ids
+        ]
+        task = scenario.task
+        # SSM replays the reference at the S_p-allowed path rate (its inputs
+        # are wired to the stack by ``connect_time_scaling``); the other
+        # controllers track the C++ sinusoid.
+        self.time_scaled_reference = None
+        if time_scaled:
+            self.time_scaled_reference = builder.AddNamedSystem(
+                "time_scaled_reference",
+                TimeScaledReference(
+                    scenario.reference,
+                    PathTimeScaling(scenario.ssm.params(), scenario.ssm.path()),
+                    scenario.estimator,
+                    count,
+                ),
+            )
+            self.reference_output_port = self.time_scaled_reference.GetOutputPort("reference")
+        else:
+            self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
+        task_controller = ArmTaskController(
+            self.control,
+            geometries,
+            count,
+            control_period_s=period_s,
+            stiffness_N_per_m=task.stiffness_N_per_m,
+            damping_N_s_per_m=task.damping_N_s_per_m,
+            rotational_stiffness_N_m_per_rad=task.rotational_stiffness_N_m_per_rad,
+            rotational_damping_N_m_s_per_rad=task.rotational_damping_N_m_s_per_rad,
+            posture_position_rad=arm.plant.GetDefaultPositions(arm.robot_model),
+            posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
+            posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
+            reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
+            sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
+        )
+        wrap = wrap_system or (lambda system: system)
+        self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))
+        builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
+        builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
+        self.human_contact_forces_output_port = add_human_contact_forces(builder, arm)
+        # The force on the robot from all obstacles, in world (C++: no Python
+        # call per tick; the FSM takes its norm). The sign flip of the
+        # reaction does not change the norm.
+        total = builder.AddNamedSystem(
+            "human_contact_force_sum", MatrixGain(np.hstack([np.eye(3)] * count))
+        )
+        builder.Connect(self.human_contact_forces_output_port, total.get_input_port())
+        hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
+        builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
+        builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
+        self._axis_state_hold = hold
+        self.interaction_force_output_port = total.get_output_port()
+
+    def connect_time_scaling(self, builder: DiagramBuilder, stack: MseaStack) -> None:
+        """Wires the time-scaled reference (SSM) to the estimates and the axes."""
+        if self.time_scaled_reference is None:
+            return
+        reference = self.time_scaled_reference
+        builder.Connect(
+            stack.estimator.GetOutputPort("estimate"), reference.GetInputPort("perception")
+        )
+        builder.Connect(
+            self._axis_state_hold.get_output_port(), reference.GetInputPort("axis_state")
+        )
+        builder.Connect(stack.contact_axes_output_port, reference.GetInputPort("contact_axes"))
+
+    def set_initial_state(self, root_context) -> None:
+        """The arm scene's initial state (robot at rest on its reference)."""
+        self.arm.set_initial_state(root_context)
+
+    def add_contact_axes(self, builder: DiagramBuilder, range_sensor):
+        """The sensor's closest pairs (normals, witness points) into the projection."""
+        if tuple(range_sensor.robot_geometry_ids) != tuple(self.robot_geometry_ids):
+            raise ValueError(
+                "range_sensor.robot_geometry_ids is not allowed: it must be the scene's "
+                "robot_geometry_ids in the same order (the projection maps the sensor's "
+                "geometry index to a body)"
+            )
+        builder.Connect(
+            range_sensor.GetOutputPort("closest_pairs"), self.task.GetInputPort("closest_pairs")
+        )
+        return self.task.GetOutputPort("contact_axes")
+
+    def add_approach_acceleration(self, builder: DiagramBuilder, controller):
+        """(u_i . u_c) F_u / m_u,i from the held axis force."""
+        builder.Connect(
+            controller.GetOutputPort("applied_force_N"),
+            self.task.GetInputPort("applied_axis_force_N"),
+        )
+        return self.task.GetOutputPort("approach_acceleration_m_per_s2")
+
+    def connect_actuation(self, builder: DiagramBuilder, controller, fsm) -> None:
+        """F_u and the FSM's critical obstacle -> joint torques -> the plant."""
+        builder.Connect(controller.GetOutputPort("force_N"), self.task.GetInputPort("axis_force_N"))
+        builder.Connect(fsm.GetOutputPort("decision"), self.task.GetInputPort("decision"))
+        builder.Connect(
+            add_joint_damping_compensation(
+                builder,
+                self.control,
+                self.robot_state_output_port,
+                self.task.GetOutputPort("actuation"),
+            ),
+            self.robot_actuation_input_port,
+        )

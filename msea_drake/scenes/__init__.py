@@ -7,7 +7,9 @@
 Each folder holds ``scenario.py`` (its YAML sections), ``world.py`` (plant,
 models, contact), ``diagram.py`` (the stack wired to it, loggers, the run),
 ``job.py`` (what ``msea-drake paper`` / ``msea-drake arm`` write, with the
-scene's metrics), ``viewer.py`` (``msea-drake view``) and ``campaign.py``
-(its registration for ``msea-drake campaign``). ``registry.py`` lists them;
-the command line and the campaign engine read it.
+scene's metrics), ``commands.py`` (that job run on the parsed options),
+``viewer.py`` (``msea-drake view``) and ``campaign.py`` (its registration for
+``msea-drake campaign``). ``registry.py`` has one ``SceneSpec`` row per scene
+(``SCENES``); the command line generates its subcommands from the rows, and
+the campaign engine finds each scene's hooks through them.
 """

@@ -1,0 +1,43 @@
+"""``msea-drake arm`` and ``describe arm``: the arm scene's command-line hooks.
+
+The scene's row (``msea_drake.scenes.registry.ARM``) declares the job
+subcommand's options; the command line loads the scenario and calls
+``run_arm_command``, and ``describe`` adds ``describe_lines``.
+"""
+
+
+def run_arm_command(args, scenario) -> int:
+    """Runs the arm job (``run_arm``) with the parsed options; returns the exit code.
+
+    Args:
+        args: the parsed options (``out``, ``contact``, ``controllers``,
+            ``no_replay``, ``no_figures``); ``--contact hydroelastic`` means
+            hydroelastic with point fallback.
+        scenario: the loaded ArmScenario (``--scenario``, ``--seed``,
+            ``--duration`` applied).
+    """
+    from msea_drake.scenes.arm.job import run_arm
+
+    contact = args.contact
+    if contact == "hydroelastic":
+        contact = "hydroelastic_with_fallback"
+    run_arm(
+        scenario,
+        args.out,
+        controllers=args.controllers,
+        contact_model=contact,
+        replay=not args.no_replay,
+        figures=not args.no_figures,
+    )
+    return 0
+
+
+def describe_lines(scenario) -> list:
+    """What the arm's model says, for ``describe``: its joints and torque limits."""
+    from msea_drake.scenes.arm.world import make_arm_control_plant
+
+    info = make_arm_control_plant(scenario.robot.model_config()).info
+    return [
+        f"joints = {', '.join(info.joint_names)}",
+        f"torque limits = {[float(v) for v in info.torque_limits_N_m]} N m",
+    ]

@@ -1,4 +1,10 @@
-"""Command line: ``msea-drake [paper|describe|view] ...``.
+"""Command line: ``msea-drake COMMAND ...``.
+
+The commands come from the scene table (``msea_drake.scenes.registry``): each
+scene's job (its row's ``job``, the default scene's is the default command),
+``view [SCENE]``, ``describe [SCENE]`` and ``campaign``. This module names no
+scene: the subcommands, their options and their help are generated from the
+rows.
 
 Every bad input (an option value, a scenario file, a scenario value) ends the
 command with exit code 2 and one line on stderr,
@@ -8,6 +14,7 @@ with code 1 and one ``error:`` line.
 """
 
 import argparse
+import functools
 import math
 import sys
 import traceback
@@ -15,17 +22,15 @@ from pathlib import Path
 
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.controllers.registry import MSEA
-from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ARM_DEFAULT_CONTROLLERS
-from msea_drake.scenes.registry import SCENE_NAMES
-from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
+from msea_drake.scenes.registry import CliOption, SceneSpec, default_scene, scene_specs
 
 #: Exit code of a refused input (argparse's own convention).
 EXIT_BAD_INPUT = 2
 #: Exit code of a run that failed for another reason.
 EXIT_FAILURE = 1
 
-_CONTROLLER_NAMES = CONTROLLER_NAMES
-_COMMANDS = ("paper", "view", "describe", "campaign", "arm")
+#: The commands every scene shares (besides each scene's own job).
+_VIEW, _DESCRIBE, _CAMPAIGN = "view", "describe", "campaign"
 
 # Meshcat refuses privileged ports; 0 is not offered (use the default).
 _MIN_PORT, _MAX_PORT = 1024, 65535
@@ -94,7 +99,7 @@ def _port(text: str) -> int:
     return value
 
 
-def _controllers(text: str, allowed: tuple[str, ...] = _CONTROLLER_NAMES) -> tuple[str, ...]:
+def _controllers(text: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
     names = tuple(name.strip().upper() for name in text.split(",") if name.strip())
     for name in names:
         if name not in allowed:
@@ -106,24 +111,56 @@ def _controllers(text: str, allowed: tuple[str, ...] = _CONTROLLER_NAMES) -> tup
     return names
 
 
-_ARM_CONTROLLER_NAMES = ARM_CONTROLLER_NAMES
+def _and(names) -> str:
+    """``"IC, SEA and MSEA"``."""
+    names = list(names)
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} and {names[-1]}"
 
 
-def _arm_controllers(text: str) -> tuple[str, ...]:
-    return _controllers(text, _ARM_CONTROLLER_NAMES)
+def _format(text: str, spec: SceneSpec) -> str:
+    """``text`` with ``{controllers}`` replaced by the scene's default controllers."""
+    return text.format(controllers=_and(spec.get("default_controllers")))
+
+
+def _option(spec: SceneSpec, flag: str) -> CliOption:
+    """The scene's job option ``flag``."""
+    return next(option for option in spec.job.options if option.flag == flag)
+
+
+def _add_option(parser: argparse.ArgumentParser, spec: SceneSpec, option: CliOption) -> None:
+    """Adds one option of a scene's job (``CliOption.kind`` says which type)."""
+    if option.kind == "flag":
+        parser.add_argument(option.flag, action="store_true", help=option.help)
+        return
+    if option.kind == "choice":
+        parser.add_argument(
+            option.flag, choices=option.choices, default=option.default, help=option.help
+        )
+        return
+    if option.kind == "controllers":
+        allowed = spec.get("controllers")
+        default = spec.get("default_controllers")
+        help_ = option.help or f"comma-separated subset of {','.join(allowed)}" + (
+            "" if tuple(default) == tuple(allowed) else f" (default {','.join(default)})"
+        )
+        parser.add_argument(
+            option.flag,
+            type=functools.partial(_controllers, allowed=tuple(allowed)),
+            default=default,
+            help=help_,
+        )
+        return
+    types = {"path": Path, "seed": _seed, "positive": _positive}
+    parser.add_argument(
+        option.flag, type=types[option.kind], default=option.default, help=option.help
+    )
 
 
 def _add_scenario_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--scenario", type=Path, default=None, help="scenario YAML (default: the paper's)"
-    )
-    parser.add_argument("--seed", type=_seed, default=None, help="sensor-noise seed (>= 0)")
-    parser.add_argument(
-        "--duration",
-        type=_positive,
-        default=None,
-        help="simulated time in s (> 0; default: 4 pi)",
-    )
+    """--scenario, --seed and --duration of ``view`` and ``describe`` (the default scene's help)."""
+    spec = default_scene()
+    for flag in ("--scenario", "--seed", "--duration"):
+        _add_option(parser, spec, _option(spec, flag))
 
 
 def _add_debug_option(parser: argparse.ArgumentParser) -> None:
@@ -132,7 +169,7 @@ def _add_debug_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _scenario(args, load=load_scenario):
+def _scenario(args, load):
     """``load(args.scenario)`` with --seed and --duration applied."""
     scenario = load(args.scenario)
     changes = {}
@@ -147,46 +184,38 @@ def _scenario(args, load=load_scenario):
         raise InputError(option, str(changes), str(error)) from error
 
 
+def _scene_choice_help(default_note: bool) -> str:
+    """``"a (default), b or c"``: the scenes, with their view notes when ``default_note``."""
+    phrases = []
+    for spec in scene_specs():
+        notes = [spec.view_note] if default_note and spec.view_note else []
+        notes += ["default"] if spec.default else []
+        phrases.append(f"{spec.name} ({', '.join(notes)})" if notes else spec.name)
+    return phrases[0] if len(phrases) == 1 else f"{', '.join(phrases[:-1])} or {phrases[-1]}"
+
+
+def _command_names() -> tuple:
+    """The subcommands, in the order ``--help`` lists them."""
+    default = default_scene()
+    others = tuple(spec.job.command for spec in scene_specs() if spec is not default)
+    return (default.job.command, _VIEW, _DESCRIBE, _CAMPAIGN, *others)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (also used for --help in the docs)."""
+    default = default_scene()
     parser = _Parser(
         prog="msea-drake",
         description=(
-            "Multi-stage energy-aware impedance control (MSEA) on Drake: run the paper's "
-            "Section V comparison of IC, SEA and MSEA."
+            "Multi-stage energy-aware impedance control (MSEA) on Drake: "
+            + _format(default.tagline, default)
         ),
     )
     commands = parser.add_subparsers(dest="command", parser_class=_Parser)
-    paper = commands.add_parser(
-        "paper",
-        help="run IC, SEA and MSEA; write summary.json, figures and replay.html (default)",
-        description=(
-            "Simulate the scenario (default: the paper's Section V) with IC, SEA and MSEA, "
-            "print the comparison table and the paper's claims, and write into --out: "
-            "summary.json (metrics and claims), the figures of Figs. 8-12 and the safety "
-            "metric, and replay.html, a self-contained Meshcat replay of the MSEA run that "
-            "opens from disk. The replay is recorded without a server; use --meshcat for a "
-            "live viewer."
-        ),
-    )
-    paper.add_argument("--out", type=Path, default=Path("out/paper"), help="output folder")
-    paper.add_argument(
-        "--controllers",
-        type=_controllers,
-        default=_CONTROLLER_NAMES,
-        help=f"comma-separated subset of {','.join(_CONTROLLER_NAMES)}",
-    )
-    paper.add_argument("--no-replay", action="store_true", help="skip replay.html")
-    paper.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    paper.add_argument(
-        "--meshcat",
-        action="store_true",
-        help="show the MSEA run in a live Meshcat, print its URL and keep it open until Ctrl-C",
-    )
-    _add_scenario_options(paper)
-    _add_debug_option(paper)
+    _add_job_parser(commands, default)
+    names = tuple(spec.name for spec in scene_specs())
     view = commands.add_parser(
-        "view",
+        _VIEW,
         help="run a scenario live in Meshcat with sliders and buttons, until Ctrl-C",
         description=(
             "Start Meshcat, print its URL and run the scenario in real time, restarting at "
@@ -197,10 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "which",
         nargs="?",
-        default="slider",
-        choices=SCENE_NAMES,
-        help="the scene to view: slider (the paper's, default) or arm (--scenario then "
-        "names an arm scenario)",
+        default=default.name,
+        choices=names,
+        help=f"the scene to view: {_scene_choice_help(True)}",
     )
     view.add_argument("--host", default="localhost", help="Meshcat host ('*': all interfaces)")
     view.add_argument(
@@ -213,7 +241,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--rate", type=_non_negative, default=1.0, help="real-time rate (0: as fast as possible)"
     )
     view.add_argument(
-        "--controller", choices=_CONTROLLER_NAMES, default=MSEA, help="controller to start with"
+        "--controller",
+        choices=default.get("controllers"),
+        default=MSEA,
+        help="controller to start with",
     )
     view.add_argument(
         "--max-wall", type=_positive, default=None, help="stop after this many wall seconds"
@@ -221,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_options(view)
     _add_debug_option(view)
     describe = commands.add_parser(
-        "describe",
+        _DESCRIBE,
         help="print the validated scenario as YAML (paste it into a scenario file)",
         description=(
             "Print every value of the validated scenario as YAML that can be pasted into a "
@@ -231,63 +262,30 @@ def build_parser() -> argparse.ArgumentParser:
     describe.add_argument(
         "which",
         nargs="?",
-        default="slider",
-        choices=SCENE_NAMES,
-        help="the scene whose scenario to describe: slider (default) or arm",
+        default=default.name,
+        choices=names,
+        help=f"the scene whose scenario to describe: {_scene_choice_help(False)}",
     )
     _add_scenario_options(describe)
     _add_debug_option(describe)
     add_campaign_parser(commands)
-    _add_arm_parser(commands)
+    for spec in scene_specs():
+        if spec is not default:
+            _add_job_parser(commands, spec)
     return parser
 
 
-def _add_arm_parser(commands) -> None:
-    """``msea-drake arm``: IC, SEA and MSEA on the 7-DOF arm."""
-    arm = commands.add_parser(
-        "arm",
-        help="run IC, SEA and MSEA on the 7-DOF Panda with a human hand; write the results",
-        description=(
-            "Simulate the arm scenario (default: msea_drake/scenarios/arm.yaml): a Panda "
-            "sweeping its TCP through where a human hand reaches in, with IC, SEA and MSEA "
-            "along the predicted contact direction u. Print a table and write into --out: "
-            "summary.json (the paper job's metrics, the closing speed and effective mass at "
-            "contact, per contact the ISO/TS 15066 body region, its transient force limit "
-            "and the impact model), the figures, and replay.html (MSEA run, opens offline)."
-        ),
+def _add_job_parser(commands, spec: SceneSpec) -> None:
+    """The scene's own subcommand (its row's ``job``)."""
+    job = spec.job
+    parser = commands.add_parser(
+        job.command,
+        help=_format(job.help, spec) + (" (default)" if spec.default else ""),
+        description=_format(job.description, spec),
     )
-    arm.add_argument("--out", type=Path, default=Path("out/arm"), help="output folder")
-    arm.add_argument(
-        "--contact",
-        choices=("hydroelastic", "point"),
-        default=None,
-        help="contact model (default: the scenario's, hydroelastic with point fallback)",
-    )
-    arm.add_argument(
-        "--controllers",
-        type=_arm_controllers,
-        default=ARM_DEFAULT_CONTROLLERS,
-        help=(
-            f"comma-separated subset of {','.join(_ARM_CONTROLLER_NAMES)} "
-            f"(default {','.join(ARM_DEFAULT_CONTROLLERS)})"
-        ),
-    )
-    arm.add_argument(
-        "--scenario", type=Path, default=None, help="arm scenario YAML (default: arm.yaml)"
-    )
-    arm.add_argument("--seed", type=_seed, default=None, help="sensor-noise seed (>= 0)")
-    arm.add_argument(
-        "--duration", type=_positive, default=None, help="simulated time in s (default: 6)"
-    )
-    arm.add_argument("--no-replay", action="store_true", help="skip replay.html")
-    arm.add_argument("--no-figures", action="store_true", help="skip the figures")
-    _add_debug_option(arm)
-
-
-def _arm_scenario(args):
-    from msea_drake.scenes.arm.scenario import load_arm_scenario
-
-    return _scenario(args, load=load_arm_scenario)
+    for option in job.options:
+        _add_option(parser, spec, option)
+    _add_debug_option(parser)
 
 
 def _guarded(args, label: str, load_scenario, run) -> int:
@@ -322,39 +320,25 @@ def _guarded(args, label: str, load_scenario, run) -> int:
         return EXIT_FAILURE
 
 
-def _run_arm_view(args, scenario) -> int:
-    """``msea-drake view arm``."""
-    from msea_drake.scenes.arm.viewer import ArmLiveViewer
-
-    viewer = ArmLiveViewer(
-        scenario, args.controller, host=args.host, port=args.port, realtime_rate=args.rate
-    )
-    viewer.run(max_wall_s=args.max_wall)
-    return 0
+def _scene_of(scenario) -> SceneSpec:
+    """The row whose scenario type ``scenario`` is (the default scene's if none)."""
+    for spec in scene_specs():
+        if isinstance(scenario, spec.get("scenario_type")):
+            return spec
+    return default_scene()
 
 
-def _run_arm(args, scenario) -> int:
-    """``msea-drake arm``."""
-    from msea_drake.scenes.arm.job import run_arm
+def describe_text(scenario, spec: SceneSpec | None = None) -> str:
+    """The ``describe`` output: the scenario's YAML and derived values as comments.
 
-    contact = args.contact
-    if contact == "hydroelastic":
-        contact = "hydroelastic_with_fallback"
-    run_arm(
-        scenario,
-        args.out,
-        controllers=args.controllers,
-        contact_model=contact,
-        replay=not args.no_replay,
-        figures=not args.no_figures,
-    )
-    return 0
-
-
-def describe_text(scenario) -> str:
-    """The ``describe`` output: the scenario's YAML and derived values as comments."""
+    Args:
+        scenario: a validated scenario of any scene.
+        spec: its scene's row (None: found by the scenario's type); the
+            row's ``describe_lines`` adds that scene's derived values.
+    """
     from msea_drake.config import scenario_to_yaml
 
+    spec = _scene_of(scenario) if spec is None else spec
     robot = scenario.stack_config().robot
     msea = scenario.msea
     derived = [
@@ -364,14 +348,8 @@ def describe_text(scenario) -> str:
         f"range cap (readings beyond d_P) = {scenario.estimator.range_cap_m!r} m",
         f"estimator max_sample_age_s = {scenario.estimator.max_sample_age_s!r} s",
     ]
-    if hasattr(scenario.robot, "model_config"):  # an arm: what its model says
-        from msea_drake.scenes.arm.world import make_arm_control_plant
-
-        info = make_arm_control_plant(scenario.robot.model_config()).info
-        derived += [
-            f"joints = {', '.join(info.joint_names)}",
-            f"torque limits = {[float(v) for v in info.torque_limits_N_m]} N m",
-        ]
+    if spec.describe_lines is not None:
+        derived += spec.get("describe_lines")(scenario)
     header = f"# msea-drake scenario {scenario.name!r}: every validated value\n"
     return (
         header
@@ -381,68 +359,61 @@ def describe_text(scenario) -> str:
     )
 
 
-def _run(args, scenario) -> int:
-    if args.command == "describe":
-        print(describe_text(scenario), end="")
-        return 0
-    if args.command == "view":
-        from msea_drake.scenes.slider.viewer import LiveViewer
+def _loader(spec: SceneSpec):
+    """``args -> scenario``: the scene's loader with --seed and --duration applied."""
+    return lambda args: _scenario(args, load=spec.get("load_scenario"))
 
-        viewer = LiveViewer(
-            scenario,
-            args.controller,
-            host=args.host,
-            port=args.port,
-            realtime_rate=args.rate,
+
+def _view(spec: SceneSpec):
+    """``(args, scenario) -> 0``: the scene's live viewer, until Ctrl-C or --max-wall."""
+
+    def run(args, scenario) -> int:
+        viewer = spec.get("viewer")(
+            scenario, args.controller, host=args.host, port=args.port, realtime_rate=args.rate
         )
         viewer.run(max_wall_s=args.max_wall)
         return 0
-    from msea_drake.scenes.slider.job import run_paper
 
-    meshcat = None
-    if args.meshcat:
-        from pydrake.geometry import Meshcat
+    return run
 
-        meshcat = Meshcat()
-        print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
-    run_paper(
-        scenario,
-        args.out,
-        controllers=args.controllers,
-        replay=not args.no_replay,
-        figures=not args.no_figures,
-        meshcat=meshcat,
-    )
-    if meshcat is not None:
-        import time
 
-        print(f"Meshcat still serving at {meshcat.web_url()} (Ctrl-C to quit)", flush=True)
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
-    return 0
+def _describe(spec: SceneSpec):
+    """``(args, scenario) -> 0``: prints ``describe_text``."""
+
+    def run(args, scenario) -> int:
+        print(describe_text(scenario, spec), end="")
+        return 0
+
+    return run
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msea-drake`` console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or (argv[0] not in _COMMANDS and argv[0] not in ("-h", "--help")):
-        argv = ["paper", *argv]  # paper is the default command.
+    names = _command_names()
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+        argv = [names[0], *argv]  # the default scene's job is the default command.
+    if argv[0] not in names and argv[0] not in ("-h", "--help"):
+        print(
+            f"error: command: {argv[0]}: unknown, it must be one of {', '.join(names)} "
+            "(msea-drake --help)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exit_:  # --help, or a refused option (one line printed).
         return int(exit_.code or 0)
-    if args.command == "campaign":
+    if args.command == _CAMPAIGN:
         return run_campaign(args)
-    if args.command == "arm":
-        return _guarded(args, "arm", _arm_scenario, _run_arm)
-    if args.command == "view" and args.which == "arm":
-        return _guarded(args, "view arm", _arm_scenario, _run_arm_view)
-    if args.command == "describe" and args.which == "arm":
-        return _guarded(args, "describe arm", _arm_scenario, _run)
-    return _guarded(args, args.command, _scenario, _run)
+    jobs = {spec.job.command: spec for spec in scene_specs()}
+    if args.command in jobs:
+        spec = jobs[args.command]
+        return _guarded(args, args.command, _loader(spec), spec.resolve(spec.job.run))
+    spec = next(spec for spec in scene_specs() if spec.name == args.which)
+    label = args.command if spec.default else f"{args.command} {spec.name}"
+    run = _view(spec) if args.command == _VIEW else _describe(spec)
+    return _guarded(args, label, _loader(spec), run)
 
 
 if __name__ == "__main__":

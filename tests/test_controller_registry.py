@@ -31,7 +31,7 @@ def test_the_table_is_the_one_list_of_controllers():
     from msea_drake.campaign.summary import tab_colors
     from msea_drake.scenes.arm import job as arm_job
     from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ARM_DEFAULT_CONTROLLERS
-    from msea_drake.scenes.registry import KNOWN_CONTROLLERS
+    from msea_drake.scenes.registry import KNOWN_CONTROLLERS, scene_spec
     from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES as SLIDER_NAMES
     from msea_drake.stack_config import CONTROLLER_FACTORIES
 
@@ -42,8 +42,14 @@ def test_the_table_is_the_one_list_of_controllers():
     assert SLIDER_NAMES == (IC, SEA, SSM, MSEA)
     assert "body_regions" in controller_spec(PFL).needs
     assert ARM_DEFAULT_CONTROLLERS == (IC, SEA, MSEA)
-    assert cli._CONTROLLER_NAMES == SLIDER_NAMES
-    assert cli._ARM_CONTROLLER_NAMES == ARM_CONTROLLER_NAMES
+    # The command line's lists come from the scene rows (msea_drake.scenes.registry).
+    parser = cli.build_parser()
+    assert parser.parse_args(["paper"]).controllers == SLIDER_NAMES
+    every = ",".join(ARM_CONTROLLER_NAMES)
+    assert parser.parse_args(["arm", "--controllers", every]).controllers == ARM_CONTROLLER_NAMES
+    assert parser.parse_args(["arm"]).controllers == ARM_DEFAULT_CONTROLLERS
+    assert scene_spec("slider").get("controllers") == SLIDER_NAMES
+    assert scene_spec("arm").get("controllers") == ARM_CONTROLLER_NAMES
     # One colour table: every figure reads the specs' styles.
     for spec in CONTROLLERS:
         assert report.CONTROLLER_COLORS[spec.name] == spec.style.color

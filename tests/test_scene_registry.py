@@ -115,6 +115,8 @@ def test_every_row_resolves_and_owns_its_yamls():
         scenario_type = spec.get("scenario_type")
         scenario = spec.get("load_scenario")(None)
         assert isinstance(scenario, scenario_type)
+        # Its first packaged YAML is its default scenario.
+        assert spec.get("load_scenario")(PACKAGE / "scenarios" / spec.scenarios[0]) == scenario
         assert set(spec.get("default_controllers")) <= set(spec.get("controllers"))
         for field in ("build", "simulate", "viewer"):
             assert callable(spec.get(field)), (spec.name, field)

@@ -33,7 +33,13 @@ from msea_drake.campaign.sampling import draw_samples, load_case_bases, load_spr
 from msea_drake.campaign.store import ResultStore, StoreError, manifest_for
 from msea_drake.campaign.summary import write_outputs
 from msea_drake.controllers.registry import CONTROLLER_NAMES
-from msea_drake.scenes.registry import SCENE_MODULES, check_controllers, get_scene, scene_spread
+from msea_drake.scenes.registry import (
+    check_controllers,
+    default_scene,
+    get_scene,
+    scene_specs,
+    scene_spread,
+)
 
 
 def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
@@ -49,10 +55,11 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
             "not on the number of workers."
         ),
     )
+    default = default_scene().name
     parser.add_argument(
         "--scene",
-        default="slider",
-        help=f"scene to simulate: {' or '.join(SCENE_MODULES)} (default slider)",
+        default=default,
+        help=f"scene to simulate: {' or '.join(s.name for s in scene_specs())} (default {default})",
     )
     parser.add_argument("--samples", type=int, default=None, help="number of scenarios N")
     parser.add_argument("--seed", type=int, default=0, help="campaign seed S (default 0)")
@@ -73,7 +80,8 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         "--scenario",
         type=Path,
         default=None,
-        help="base scenario YAML (default: the scene's: paper.yaml, arm.yaml)",
+        help="base scenario YAML (default: the scene's: "
+        f"{', '.join(spec.scenarios[0] for spec in scene_specs())})",
     )
     parser.add_argument(
         "--controllers",

@@ -118,7 +118,8 @@ class SceneSpec:
         viewer: the live viewer class, ``Viewer(scenario, controller, host=,
             port=, realtime_rate=)`` with ``run(max_wall_s=)``.
         job: the scene's own subcommand.
-        scenarios: the scene's packaged YAMLs in ``msea_drake/scenarios/``.
+        scenarios: the scene's packaged YAMLs in ``msea_drake/scenarios/``, its
+            default scenario (``load_scenario(None)``) first.
         view_note: a note after the scene's name in ``view``'s help.
         tagline: what ``msea-drake`` does, for its ``--help`` (the default
             scene's; ``{controllers}`` as in JobCommand.help).

@@ -30,7 +30,7 @@ paper: setup
 PYTEST_WORKERS ?= 2
 
 test: setup lint
-	$(BIN)/pytest -q -ra -n $(PYTEST_WORKERS) --dist loadfile
+	$(BIN)/pytest -q -ra -n $(PYTEST_WORKERS) --dist loadfile --durations=15
 
 lint: setup
 	$(BIN)/ruff check .

@@ -33,6 +33,7 @@ import importlib.util
 from collections.abc import Callable
 from pathlib import Path
 
+from msea_drake.config import packaged_scenarios
 from msea_drake.controllers.registry import CONTROLLER_NAMES
 
 #: Every controller name a campaign knows (a scene supports a subset).
@@ -248,18 +249,9 @@ ARM = SceneSpec(
         ),
         run=".commands:run_arm_command",
     ),
-    scenarios=(
-        "arm.yaml",
-        "arm_clamp.yaml",
-        "arm_depth_camera.yaml",
-        "arm_depth_camera_tripod.yaml",
-        "arm_hover.yaml",
-        "arm_push.yaml",
-        "arm_ur5.yaml",
-        "arm_whole_body.yaml",
-        "arm_whole_body_depth_camera.yaml",
-        "arm_xarm7.yaml",
-    ),
+    # Every shipped arm*.yaml, the default arm.yaml first (sorted: "." < "_");
+    # robots are data, so no robot's file is named here.
+    scenarios=packaged_scenarios("arm"),
     view_note="--scenario then names an arm scenario",
     describe_lines=".commands:describe_lines",
 )

@@ -16,11 +16,14 @@ and figures; neither of them imports this module
 
 import argparse
 import json
-import re
 import sys
 from pathlib import Path
 
 from msea_drake.controllers.registry import MSEA
+
+# Re-exported: the docs tests and older scripts read them from here.
+from msea_drake.marked_blocks import marked_block as marked_block
+from msea_drake.marked_blocks import replace_marked_block
 from msea_drake.metrics import run_metrics
 from msea_drake.report import (
     INTERPRETATION_OPTIONS,
@@ -34,35 +37,6 @@ from msea_drake.report import (
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 from msea_drake.scenes.slider.job import run_paper
 from msea_drake.scenes.slider.scenario import load_scenario
-
-
-def _markers(name: str) -> tuple[str, str]:
-    return f"<!-- {name}:start -->", f"<!-- {name}:end -->"
-
-
-def marked_block(text: str, name: str) -> str:
-    """The text between ``<!-- name:start -->`` and ``<!-- name:end -->`` (stripped).
-
-    Raises:
-        ValueError: if the markers are missing.
-    """
-    start, end = _markers(name)
-    match = re.search(re.escape(start) + r"\n(.*?)\n?" + re.escape(end), text, re.DOTALL)
-    if match is None:
-        raise ValueError(f"no block {name!r}: the markers {start} ... {end} are missing")
-    return match.group(1).strip("\n")
-
-
-def replace_marked_block(text: str, name: str, block: str) -> str:
-    """``text`` with the named block replaced by ``block``.
-
-    Raises:
-        ValueError: if the markers are missing.
-    """
-    marked_block(text, name)  # raises without markers
-    start, end = _markers(name)
-    pattern = re.escape(start) + r".*?" + re.escape(end)
-    return re.sub(pattern, lambda _: f"{start}\n{block}\n{end}", text, count=1, flags=re.DOTALL)
 
 
 def run_msea(scenario) -> dict:

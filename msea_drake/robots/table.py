@@ -221,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _write_block(args, block_name: str, block: str) -> int:
-    from msea_drake.doc_tables import marked_block, replace_marked_block
+    from msea_drake.marked_blocks import marked_block, replace_marked_block
 
     text = args.docs.read_text()
     if args.check:

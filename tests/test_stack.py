@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 from test_paper_scenario import ENERGY_ROUNDING_J, stage3_energy_J
 
@@ -72,6 +73,7 @@ def test_two_obstacles_the_critical_one_drives_the_stages(paper_scenario):
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     built.scene.set_initial_state(context)
+    built.diagram.SetRandomContext(context, RandomGenerator(int(scenario.seed)))
     simulator.AdvanceTo(1.0)
     critical = built.fsm.GetOutputPort("critical_obstacle").Eval(
         built.fsm.GetMyContextFromRoot(context)
@@ -140,6 +142,10 @@ def test_stack_bubble_visualizer_draws_the_critical_obstacle(paper_scenario):
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     scene.set_initial_state(context)
+    # Seeded as every run is (diagrams/run.py): a default Context takes each
+    # RandomSource's seed from a process-wide counter, so the sensor noise,
+    # and with it d_R, would depend on what the process built before.
+    diagram.SetRandomContext(context, RandomGenerator(int(scenario.seed)))
     simulator.AdvanceTo(0.05)
     diagram.ForcedPublish(context)
 

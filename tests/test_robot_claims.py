@@ -23,16 +23,14 @@ Each run is the packaged scenario with that seed (``msea-drake arm
 """
 
 import functools
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 from test_robots import THIRD_PARTY_SCENARIOS, require_robot_data
 
-from msea_drake.robots.table import CLAIM_BOUNDS
+from msea_drake.robots.table import CLAIM_BOUNDS, run_summary
 from msea_drake.scenes.arm.cases import claims_hold
-from msea_drake.scenes.arm.job import run_arm
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 pytestmark = pytest.mark.slow
@@ -52,10 +50,7 @@ SEEDS = (
 
 @functools.cache
 def summary_of(name: str, seed: int) -> dict:
-    scenario = load_arm_scenario(name).with_values({"seed": seed})
-    with tempfile.TemporaryDirectory() as out:
-        result = run_arm(scenario, Path(out), replay=False, figures=False, printer=lambda *_: None)
-    return result.summary
+    return run_summary(load_arm_scenario(name).with_values({"seed": seed}))
 
 
 @pytest.fixture(params=SEEDS, ids=[f"{Path(name).stem}-seed{seed}" for name, seed in SEEDS])

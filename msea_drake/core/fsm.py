@@ -42,11 +42,12 @@ fresh one of this approach. Stale and missing data never end it (they read as
 distance 0, and only fresh readings count), and a hand hovering within d_P
 keeps its least distance within d_delta, so both are still held. Without this
 end a hand that moved away kept the robot held in Stage II, with k falling
-towards 0 against the growing lag (E_SAFE caps the spring energy along u),
-until the hand left d_P: on one shipped third-party arm (seed 0) 0.46 s of
-standing still while d rose from 0.02 to 0.28 m, the arm 0.36 m behind its
-reference at the return, which made MSEA's free-motion RMSE 1.27 x IC's on that seed and
-0.6-0.96 x on others (docs/robots.md, "Why the tracking swung with the seed").
+towards 0 against the growing lag (eq. (20)'s stiffness, the eq. (17) ramp's
+target, caps the spring energy along u at E_SAFE), until the hand left d_P:
+on one shipped third-party arm (seed 0) 0.46 s of standing still while d rose
+from 0.02 to 0.28 m, the arm 0.36 m behind its reference at the return, which
+made MSEA's free-motion RMSE 1.27 x IC's on that seed and 0.6-0.96 x on
+others (docs/robots.md, "Why the tracking swung with the seed").
 :func:`step_fsm` keeps that memory in :class:`FsmState`; :func:`next_stage`
 is the memory-less table (its ``allow_return_to_free_motion`` argument is
 what the memory decides).

@@ -134,9 +134,20 @@ SEEDS_TABLE_HEADER = (
 )
 
 
+def run_summary(scenario) -> dict:
+    """The ``summary.json`` of ``msea-drake arm`` on ``scenario``, written nowhere."""
+    import tempfile
+
+    from msea_drake.scenes.arm.job import run_arm
+
+    with tempfile.TemporaryDirectory() as out:
+        return run_arm(
+            scenario, Path(out), replay=False, figures=False, printer=lambda *_: None
+        ).summary
+
+
 def _seed_claims(name: str, seeds, folder: Path | None) -> dict:
     """seed -> claims of ``name`` run with that sensor seed (or read from ``folder``)."""
-    from msea_drake.scenes.arm.job import run_arm
     from msea_drake.scenes.arm.scenario import load_arm_scenario
 
     claims = {}
@@ -144,19 +155,13 @@ def _seed_claims(name: str, seeds, folder: Path | None) -> dict:
         if folder is not None:
             path = folder / f"{Path(name).stem}_seed{seed}" / "summary.json"
             claims[seed] = json.loads(path.read_text())["claims"]
-            continue
-        import tempfile
-
-        scenario = load_arm_scenario(name).with_values({"seed": seed})
-        with tempfile.TemporaryDirectory() as out:
-            claims[seed] = run_arm(
-                scenario, Path(out), replay=False, figures=False, printer=lambda *_: None
-            ).summary["claims"]
+        else:
+            scenario = load_arm_scenario(name).with_values({"seed": seed})
+            claims[seed] = run_summary(scenario)["claims"]
     return claims
 
 
 def _summaries(names, folder: Path | None):
-    from msea_drake.scenes.arm.job import run_arm
     from msea_drake.scenes.arm.scenario import load_arm_scenario
 
     for name in names:
@@ -164,12 +169,7 @@ def _summaries(names, folder: Path | None):
         if folder is not None:
             summary = json.loads((folder / Path(name).stem / "summary.json").read_text())
         else:
-            import tempfile
-
-            with tempfile.TemporaryDirectory() as out:
-                summary = run_arm(
-                    scenario, Path(out), replay=False, figures=False, printer=lambda *_: None
-                ).summary
+            summary = run_summary(scenario)
         yield name, scenario, summary
 
 

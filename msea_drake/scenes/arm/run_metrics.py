@@ -9,8 +9,6 @@ near the person (the catch-up after Stage II). Moved from
 ``msea_drake.scenes.arm.job``, which re-exports them.
 """
 
-import math
-
 import numpy as np
 
 from msea_drake.controllers.registry import IC, MSEA, SEA
@@ -55,9 +53,7 @@ def catch_up_ticks(log: ArmRunLog, perception_range_m: float) -> np.ndarray:
     return after & (stage == int(Stage.FREE_MOTION))
 
 
-def near_person_figures(
-    log: ArmRunLog, contact: np.ndarray, perception_range_m: float = math.inf
-) -> dict:
+def near_person_figures(log: ArmRunLog, contact: np.ndarray, perception_range_m: float) -> dict:
     """What a controller carries toward the person while near, not touching.
 
     Near: the critical obstacle's perceived distance dbar < ``NEAR_PERSON_M``
@@ -73,7 +69,7 @@ def near_person_figures(
         log: the run.
         contact: per tick, True where a contact force acts.
         perception_range_m: d_P (m), where an approach ends
-            (:func:`catch_up_ticks`); inf: the run is one approach.
+            (:func:`catch_up_ticks`).
 
     Returns:
         ``near_energy_toward_J`` (closing ticks), ``near_energy_J`` (every

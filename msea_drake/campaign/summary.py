@@ -455,7 +455,7 @@ def write_scenario_yaml(scenario, path: Path) -> Path:
     """The sample's full scenario as YAML that ``load_scenario`` reads back exactly."""
     import yaml
 
-    from msea_drake.scenes.slider.scenario import scenario_to_dict
+    from msea_drake.config import scenario_to_dict
 
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))

@@ -46,6 +46,7 @@ table and figures (``figures``) and the replay (``replay``).
 from pathlib import Path
 from typing import NamedTuple
 
+from msea_drake.config import scenario_to_dict
 from msea_drake.controllers.registry import MSEA
 from msea_drake.scenes.arm.cases import case_claims
 from msea_drake.scenes.arm.contact_analysis import (
@@ -158,8 +159,6 @@ def run_arm(
     Returns:
         The summary, the logs and the written paths.
     """
-    from msea_drake.scenes.slider.scenario import scenario_to_dict
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     model = contact_model or scenario.scene.contact_model

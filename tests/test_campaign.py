@@ -10,9 +10,10 @@ import pandas as pd
 import pytest
 
 from msea_drake.campaign.engine import flatten_metrics, records_equal, run_samples
-from msea_drake.campaign.sampling import Choice, Spread, Uniform, draw_samples
+from msea_drake.campaign.sampling import draw_samples
 from msea_drake.campaign.summary import write_outputs
 from msea_drake.cli import build_parser, main
+from msea_drake.core.spread import Choice, Spread, Uniform
 from msea_drake.scenes.slider.campaign import DEFAULT_SPREAD, run_sample
 from msea_drake.scenes.slider.scenario import Scenario, load_scenario
 

@@ -15,15 +15,14 @@ import pandas as pd
 import pytest
 
 from msea_drake.campaign.sampling import (
-    Spread,
     draw_sample,
     draw_samples,
     load_case_bases,
     load_spread,
-    spread_from_data,
 )
 from msea_drake.campaign.summary import case_summary, case_table_markdown, results_frame
 from msea_drake.cli import main
+from msea_drake.core.spread import Spread, spread_from_data
 from msea_drake.scenes.arm.campaign import HARD_CASES_SPREAD, case_figures
 from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
 from msea_drake.scenes.arm.job import arm_metrics

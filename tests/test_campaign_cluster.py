@@ -16,7 +16,8 @@ import pandas as pd
 import pytest
 
 from msea_drake.campaign.engine import records_equal, run_samples
-from msea_drake.campaign.sampling import Spread, Uniform, draw_samples
+from msea_drake.campaign.sampling import draw_samples
+from msea_drake.core.spread import Spread, Uniform
 from msea_drake.scenes.slider.scenario import Scenario
 
 TESTS = Path(__file__).resolve().parent

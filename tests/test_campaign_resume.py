@@ -12,8 +12,8 @@ import pandas as pd
 import pytest
 
 from msea_drake.campaign.engine import error_message
-from msea_drake.campaign.sampling import Choice, Spread, Uniform
 from msea_drake.cli import main
+from msea_drake.core.spread import Choice, Spread, Uniform
 from msea_drake.scenes import registry
 from msea_drake.scenes.slider.scenario import Scenario
 

@@ -5,20 +5,22 @@ import pytest
 
 from msea_drake.campaign.regions import body_region_values
 from msea_drake.campaign.sampling import (
+    draw_sample,
+    draw_samples,
+    draw_values,
+    sample_seed_sequences,
+)
+from msea_drake.campaign.summary import write_scenario_yaml
+from msea_drake.core.iso15066 import BODY_REGIONS, transferred_energy_J
+from msea_drake.core.spread import (
     Choice,
     LogUniform,
     Normal,
     Spread,
     Uniform,
     distribution_from_data,
-    draw_sample,
-    draw_samples,
-    draw_values,
-    sample_seed_sequences,
     spread_from_data,
 )
-from msea_drake.campaign.summary import write_scenario_yaml
-from msea_drake.core.iso15066 import BODY_REGIONS, transferred_energy_J
 from msea_drake.scenes.slider.campaign import DEFAULT_SPREAD
 from msea_drake.scenes.slider.scenario import Scenario, load_scenario
 

@@ -268,7 +268,7 @@ def _run_campaign(args) -> int:
     finally:
         store.flush()
     result = _with_stored(result, stored, controllers)
-    from msea_drake.campaign.checks import invariants_available
+    from msea_drake.run_records import invariants_available
 
     campaign = {
         "scene": scene.name,

@@ -46,8 +46,8 @@ import threading
 import time
 import traceback
 
-from msea_drake.campaign.checks import check_pair_violations
 from msea_drake.controllers.registry import IC, MSEA
+from msea_drake.run_records import check_pair_violations
 
 
 def flatten_metrics(metrics: dict) -> dict:

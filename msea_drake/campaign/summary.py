@@ -40,7 +40,6 @@ over IC's on the same sample.
 
 import json
 import math
-import shlex
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +48,7 @@ from msea_drake.campaign.engine import error_message
 from msea_drake.campaign.store import write_atomically
 from msea_drake.controllers.registry import IC, MSEA, PFL, SEA, tab_colors
 from msea_drake.core.iso15066 import BODY_REGIONS
+from msea_drake.run_records import job_reproduce_command
 from msea_drake.summary_json import write_summary_json
 
 #: Metrics of the Pareto plot and the dominance fractions.
@@ -465,38 +465,6 @@ def write_scenario_yaml(scenario, path: Path) -> Path:
 def reproduce_command(scenario_path: Path, scenario, controller: str, out_dir: Path) -> str:
     """The ``msea-drake paper`` line that re-runs one sample's controller."""
     return job_reproduce_command("paper", scenario_path, scenario, controller, out_dir)
-
-
-def job_reproduce_command(
-    job: str, scenario_path: Path, scenario, controller: str, out_dir: Path
-) -> str:
-    """The ``msea-drake JOB`` line that re-runs one sample's controller.
-
-    Args:
-        job: the msea-drake subcommand ("paper", "arm"), which must take
-            --scenario, --seed, --duration, --controllers, --no-replay, --out.
-        scenario_path: the sample's scenario YAML.
-        scenario: the sample's scenario (its seed and duration).
-        controller: the controller to re-run.
-        out_dir: where the re-run writes.
-    """
-    return shlex.join(
-        [
-            "msea-drake",
-            job,
-            "--scenario",
-            str(scenario_path),
-            "--seed",
-            str(scenario.seed),
-            "--duration",
-            repr(scenario.duration_s),
-            "--controllers",
-            controller,
-            "--no-replay",
-            "--out",
-            str(out_dir),
-        ]
-    )
 
 
 def violation_rows(frame, samples, out_dir: Path, command=reproduce_command) -> list[dict]:

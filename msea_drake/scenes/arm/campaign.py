@@ -87,9 +87,9 @@ from pathlib import Path
 
 import numpy as np
 
-from msea_drake.campaign.sampling import spread_from_data
-from msea_drake.campaign.summary import job_reproduce_command
 from msea_drake.controllers.registry import MSEA
+from msea_drake.core.spread import spread_from_data
+from msea_drake.run_records import job_reproduce_command
 from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
 from msea_drake.scenes.arm.scenario import (
     ARM_CONTROLLER_NAMES,

@@ -30,9 +30,9 @@ Section V values. The estimator's sigma floor stays at 5 mm whatever noise is
 drawn: a sensor noisier than its rating is part of what is tested.
 """
 
-from msea_drake.campaign.checks import check_run_violations
-from msea_drake.campaign.sampling import spread_from_data
+from msea_drake.core.spread import spread_from_data
 from msea_drake.metrics import run_metrics
+from msea_drake.run_records import check_run_violations
 from msea_drake.scenes.registry import register_scene
 from msea_drake.scenes.slider.diagram import build_slider_diagram, simulate
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario

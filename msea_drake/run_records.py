@@ -1,15 +1,23 @@
-"""Invariant checks of campaign runs, if ``msea_drake.invariants`` is installed.
+"""What a campaign records of one run besides its metrics (no job is run here).
 
-``msea_drake.invariants`` (``check_run(scenario, log)`` and
-``check_pair(msea_summary, ic_summary)``, each returning Violations with
-``name``, ``time_s``, ``value``, ``limit`` and ``message``) may be absent; the
-campaign then records no violations and says so in ``summary.json``
-(``"invariants_checked": false``). A check that raises is recorded as a
-violation named ``"invariant_check_error"`` rather than failing the sample.
+Below the scenes, so each scene's campaign hooks and the campaign engine
+share it (docs/layout.md):
+
+- the invariant checks, if ``msea_drake.invariants`` is installed:
+  ``msea_drake.invariants`` (``check_run(scenario, log)`` and
+  ``check_pair(msea_summary, ic_summary)``, each returning Violations with
+  ``name``, ``time_s``, ``value``, ``limit`` and ``message``) may be absent;
+  the campaign then records no violations and says so in ``summary.json``
+  (``"invariants_checked": false``). A check that raises is recorded as a
+  violation named ``"invariant_check_error"`` rather than failing the sample;
+- :func:`job_reproduce_command`: the ``msea-drake`` line that re-runs one
+  sample's controller (the ``reproduce`` column of ``violations.csv``).
 """
 
 import importlib
+import shlex
 import traceback
+from pathlib import Path
 
 _MODULE = "msea_drake.invariants"
 
@@ -75,3 +83,35 @@ def check_pair_violations(msea_metrics: dict, ic_metrics: dict) -> list[dict]:
         return [violation_to_dict(item) for item in module.check_pair(msea_metrics, ic_metrics)]
     except Exception:
         return [_error_violation("check_pair")]
+
+
+def job_reproduce_command(
+    job: str, scenario_path: Path, scenario, controller: str, out_dir: Path
+) -> str:
+    """The ``msea-drake JOB`` line that re-runs one sample's controller.
+
+    Args:
+        job: the msea-drake subcommand ("paper", "arm"), which must take
+            --scenario, --seed, --duration, --controllers, --no-replay, --out.
+        scenario_path: the sample's scenario YAML.
+        scenario: the sample's scenario (its seed and duration).
+        controller: the controller to re-run.
+        out_dir: where the re-run writes.
+    """
+    return shlex.join(
+        [
+            "msea-drake",
+            job,
+            "--scenario",
+            str(scenario_path),
+            "--seed",
+            str(scenario.seed),
+            "--duration",
+            repr(scenario.duration_s),
+            "--controllers",
+            controller,
+            "--no-replay",
+            "--out",
+            str(out_dir),
+        ]
+    )

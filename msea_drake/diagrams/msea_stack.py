@@ -156,6 +156,7 @@ def add_msea_stack(
     controller_name: str,
     *,
     wrap_system=None,
+    sensor=None,
 ) -> MseaStack:
     """Adds and wires the perception, FSM and controller for one controller.
 
@@ -170,6 +171,11 @@ def add_msea_stack(
             the estimator, the FSM and the controller before they are added
             (``msea_drake.diagrams.floor.FloorSystem`` builds the speed
             benchmarks' Python floor this way).
+        sensor: None (the stack adds the scenario's range sensor to the
+            scene, ``add_scenario_range_sensor``), or a sensor system the
+            scene already has (the arm station's: its ``range_m``,
+            ``valid``, ``closest_pairs`` and optional ``bubble_shape``
+            outputs).
 
     Returns:
         The stack's handles. The robot's actuation is connected; the
@@ -177,7 +183,8 @@ def add_msea_stack(
     """
     count = len(scene.obstacles)
     period_s = stack.robot.control_period_s
-    sensor = add_scenario_range_sensor(builder, scene, stack)
+    if sensor is None:
+        sensor = add_scenario_range_sensor(builder, scene, stack)
     wrap = wrap_system or (lambda system: system)
     estimator = builder.AddNamedSystem(
         "perception_estimator", wrap(PerceptionEstimator(stack.estimator, count))

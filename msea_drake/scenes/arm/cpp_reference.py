@@ -11,15 +11,11 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
-from msea_drake.diagrams.msea_stack import add_scenario_range_sensor
-from msea_drake.scenes.arm.blocks import (
-    add_cartesian_reference,
-    add_human_contact_forces,
-    add_joint_damping_compensation,
-)
+from msea_drake.scenes.arm.blocks import add_cartesian_reference, add_joint_damping_compensation
 from msea_drake.scenes.arm.scenario import ArmScenario
-from msea_drake.scenes.arm.scene_config import scene_config, tcp_inverse_kinematics
-from msea_drake.scenes.arm.world import add_arm_scene, make_arm_control_plant
+from msea_drake.scenes.arm.scene_config import tcp_inverse_kinematics
+from msea_drake.scenes.arm.station import add_arm_station
+from msea_drake.scenes.arm.world import make_arm_control_plant
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 from msea_drake.systems.stage_fsm import METRIC_FIELDS
@@ -88,9 +84,12 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
 
     period_s = scenario.robot.control_period_s
     builder = DiagramBuilder()
-    arm = add_arm_scene(builder, scene_config(scenario, contact_model))
+    # The same station as the MSEA diagrams (msea_drake.scenes.arm.station):
+    # the baseline differs in the controller side only.
+    station = add_arm_station(builder, scenario, contact_model=contact_model)
+    arm = station.arm
+    sensor = station.sensor
     count = len(arm.obstacles)
-    sensor = add_scenario_range_sensor(builder, arm, scenario.stack_config())
     add_cartesian_reference(builder, scenario.reference)
     control = make_arm_control_plant(scenario.robot.model_config())
     joints = control.info.num_joints
@@ -119,7 +118,7 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
     force_hold = builder.AddNamedSystem(
         "human_contact_force_hold", ZeroOrderHold(period_s, 3 * count)
     )
-    builder.Connect(add_human_contact_forces(builder, arm), force_hold.get_input_port())
+    builder.Connect(station.human_contact_forces_output_port, force_hold.get_input_port())
 
     def constant(name, size):
         return builder.AddNamedSystem(name, ConstantVectorSource(np.zeros(size))).get_output_port()

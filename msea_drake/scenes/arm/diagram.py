@@ -1,10 +1,13 @@
 """Builds the 7-DOF arm diagram: Panda, human hand and forearm, MSEA along u.
 
-``build_arm_diagram(scenario, MSEA)`` adds the arm scene
-(``msea_drake.scenes.arm.world``), the TCP's Cartesian reference (C++
-``Sine``), the arm's side of the ``Scene`` protocol (:class:`ArmMseaScene`,
-around one :class:`~msea_drake.systems.arm_task_controller.ArmTaskController`)
-and the unchanged MSEA stack (``add_msea_stack``)::
+``build_arm_diagram(scenario, MSEA)`` adds the arm station
+(``msea_drake.scenes.arm.station``: the plant with the arm, table and
+person, the range sensor and the contact force on the person), then the
+controller side, which reads only the station's ports and writes only its
+joint torque: the TCP's Cartesian reference (C++ ``Sine``), the arm's side
+of the ``Scene`` protocol (:class:`ArmMseaScene`, around one
+:class:`~msea_drake.systems.arm_task_controller.ArmTaskController`) and the
+unchanged MSEA stack (``add_msea_stack``)::
 
     human paths -> plant (Panda + hand + forearm + table) -> SceneGraph
     SceneGraph -> RangeSensor (per obstacle: d, u, witness points)
@@ -59,7 +62,7 @@ from msea_drake.scenes.arm.msea_scene import ArmMseaScene
 from msea_drake.scenes.arm.run_log import ArmRunLog, read_arm_logs, simulate_arm
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.scene_config import scene_config, tcp_inverse_kinematics
-from msea_drake.scenes.arm.world import add_arm_scene
+from msea_drake.scenes.arm.station import add_arm_station
 
 __all__ = [
     "HELD_REFERENCE_KNOT_S",
@@ -112,10 +115,13 @@ def build_arm_diagram(
     spec = controller_spec(controller_name)
     period_s = scenario.robot.control_period_s
     builder = DiagramBuilder()
-    arm = add_arm_scene(builder, scene_config(scenario, contact_model))
+    # The world (plant, person, sensing) and the controller side meet at the
+    # station's ports (msea_drake.scenes.arm.station).
+    station = add_arm_station(builder, scenario, contact_model=contact_model)
+    arm = station.arm
     scene = ArmMseaScene(
         builder,
-        arm,
+        station,
         scenario,
         sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
@@ -123,10 +129,15 @@ def build_arm_diagram(
     )
     # PFL's cap reads the body region of the obstacle in reach: the built
     # scene's regions, in its obstacle order (the stack's).
-    stack_config = scenario.stack_config(
-        body_regions=tuple(obstacle.body_region for obstacle in arm.obstacles)
+    stack_config = scenario.stack_config(body_regions=station.ports.body_regions)
+    stack = add_msea_stack(
+        builder,
+        scene,
+        stack_config,
+        controller_name,
+        wrap_system=wrap_system,
+        sensor=station.sensor,
     )
-    stack = add_msea_stack(builder, scene, stack_config, controller_name, wrap_system=wrap_system)
     scene.connect_time_scaling(builder, stack)
     count = len(arm.obstacles)
     # The contact forces depend on the actuation: a hold keeps their logger

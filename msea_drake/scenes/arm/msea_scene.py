@@ -6,19 +6,15 @@ hooks wire them to the stack (``msea_drake.diagrams.msea_stack``). Moved
 from ``msea_drake.scenes.arm.diagram``, which re-exports it.
 """
 
-import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import MatrixGain, ZeroOrderHold
+from pydrake.systems.primitives import ZeroOrderHold
 
 from msea_drake.core.ssm import PathTimeScaling
 from msea_drake.diagrams.msea_stack import MseaStack
-from msea_drake.scenes.arm.blocks import (
-    add_cartesian_reference,
-    add_human_contact_forces,
-    add_joint_damping_compensation,
-)
+from msea_drake.scenes.arm.blocks import add_cartesian_reference, add_joint_damping_compensation
 from msea_drake.scenes.arm.scenario import ArmScenario
-from msea_drake.scenes.arm.world import ArmScene, make_arm_control_plant
+from msea_drake.scenes.arm.station import ArmStation
+from msea_drake.scenes.arm.world import make_arm_control_plant
 from msea_drake.systems.arm_task_controller import ArmTaskController
 from msea_drake.systems.time_scaled_reference import TimeScaledReference
 
@@ -43,36 +39,30 @@ class ArmMseaScene:
     def __init__(
         self,
         builder: DiagramBuilder,
-        arm: ArmScene,
+        station: ArmStation,
         scenario: ArmScenario,
         sea: bool,
         wrap_system=None,
         time_scaled: bool = False,
     ):
+        ports = station.ports
+        self.station = station
+        self.ports = ports
+        arm = station.arm
         self.arm = arm
         self.plant = arm.plant
         self.scene_graph = arm.scene_graph
         self.robot_model = arm.robot_model
-        self.robot_actuation_input_port = arm.robot_actuation_input_port
-        self.robot_state_output_port = arm.robot_state_output_port
+        self.robot_actuation_input_port = ports.joint_torque
+        self.robot_state_output_port = ports.robot_state
         self.contact_results_output_port = arm.contact_results_output_port
         self.robot_geometry_ids = arm.robot_geometry_ids
         self.obstacles = arm.obstacles
         # Read by add_range_sensor (None: every pair queried one by one).
         self.sensor_broadphase_distance_m = arm.sensor_broadphase_distance_m
         period_s = scenario.robot.control_period_s
-        count = len(arm.obstacles)
+        count = ports.num_obstacles
         self.control = make_arm_control_plant(scenario.robot.model_config())
-        inspector = arm.scene_graph.model_inspector()
-        # In the order the range sensor counts them (it is built from
-        # ``robot_geometry_ids``; add_contact_axes checks it).
-        geometries = [
-            (
-                arm.plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).name(),
-                inspector.GetPoseInFrame(geometry_id),
-            )
-            for geometry_id in arm.robot_geometry_ids
-        ]
         task = scenario.task
         # SSM replays the reference at the S_p-allowed path rate (its inputs
         # are wired to the stack by ``connect_time_scaling``); the other
@@ -93,7 +83,9 @@ class ArmMseaScene:
             self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
         task_controller = ArmTaskController(
             self.control,
-            geometries,
+            # In the order the range sensor counts them (add_contact_axes
+            # checks it).
+            ports.robot_geometries,
             count,
             control_period_s=period_s,
             stiffness_N_per_m=task.stiffness_N_per_m,
@@ -108,21 +100,14 @@ class ArmMseaScene:
         )
         wrap = wrap_system or (lambda system: system)
         self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))
-        builder.Connect(arm.robot_state_output_port, self.task.GetInputPort("robot_state"))
+        builder.Connect(ports.robot_state, self.task.GetInputPort("robot_state"))
         builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
-        self.human_contact_forces_output_port = add_human_contact_forces(builder, arm)
-        # The force on the robot from all obstacles, in world (C++: no Python
-        # call per tick; the FSM takes its norm). The sign flip of the
-        # reaction does not change the norm.
-        total = builder.AddNamedSystem(
-            "human_contact_force_sum", MatrixGain(np.hstack([np.eye(3)] * count))
-        )
-        builder.Connect(self.human_contact_forces_output_port, total.get_input_port())
+        self.human_contact_forces_output_port = station.human_contact_forces_output_port
+        self.interaction_force_output_port = ports.interaction_force_N
         hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
         builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
         builder.Connect(hold.get_output_port(), self.task.GetInputPort("axis_state"))
         self._axis_state_hold = hold
-        self.interaction_force_output_port = total.get_output_port()
 
     def connect_time_scaling(self, builder: DiagramBuilder, stack: MseaStack) -> None:
         """Wires the time-scaled reference (SSM) to the estimates and the axes."""
@@ -139,7 +124,7 @@ class ArmMseaScene:
 
     def set_initial_state(self, root_context) -> None:
         """The arm scene's initial state (robot at rest on its reference)."""
-        self.arm.set_initial_state(root_context)
+        self.station.set_initial_state(root_context)
 
     def add_contact_axes(self, builder: DiagramBuilder, range_sensor):
         """The sensor's closest pairs (normals, witness points) into the projection."""
@@ -149,9 +134,7 @@ class ArmMseaScene:
                 "robot_geometry_ids in the same order (the projection maps the sensor's "
                 "geometry index to a body)"
             )
-        builder.Connect(
-            range_sensor.GetOutputPort("closest_pairs"), self.task.GetInputPort("closest_pairs")
-        )
+        builder.Connect(self.ports.closest_pairs, self.task.GetInputPort("closest_pairs"))
         return self.task.GetOutputPort("contact_axes")
 
     def add_approach_acceleration(self, builder: DiagramBuilder, controller):

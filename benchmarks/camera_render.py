@@ -43,11 +43,11 @@ import numpy as np
 
 from msea_drake.config import with_values
 from msea_drake.controllers.registry import MSEA
-from msea_drake.perception.depth_range_sensor import DrakeDeprojection, camera_info
-from msea_drake.perception.geometry import deproject
+from msea_drake.core.depth_geometry import deproject
 from msea_drake.scenes.arm.diagram import build_arm_diagram
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.summary_json import drake_version
+from msea_drake.systems.depth_range_sensor import DrakeDeprojection, camera_info
 
 KINDS = ("depth+label", "depth", "label")
 BASELINE = ("depth+label", "320x240")

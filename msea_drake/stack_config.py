@@ -15,6 +15,7 @@ import functools
 from msea_drake.controllers.registry import CONTROLLERS, controller_spec
 from msea_drake.core.braking import BrakingLimits
 from msea_drake.core.bubble import ObstacleBubbleParams
+from msea_drake.core.depth_camera import DepthCameraConfig
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.iso15066 import BodyRegion
 from msea_drake.core.metric import SafetyMetricParams
@@ -22,7 +23,6 @@ from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaL
 from msea_drake.core.pfl import PflParams
 from msea_drake.core.ssm import SsmParams, SsmPathParams
 from msea_drake.core.validation import require_choice, require_in_range, require_non_negative
-from msea_drake.perception.config import DepthCameraConfig
 
 #: How each controller is built from a :class:`StackConfig`: the factories of
 #: the controller table (``msea_drake.controllers.registry.CONTROLLERS``).
@@ -33,7 +33,7 @@ CONTROLLER_FACTORIES = {spec.name: spec.factory for spec in CONTROLLERS}
 CLOSEST_PAIR_SEARCHES = ("sensor_period", "every_tick")
 #: ``SensorConfig.kind`` choices: SceneGraph's signed distances plus noise
 #: (``msea_drake.systems.range_sensor``), or a rendered depth camera
-#: (``msea_drake.perception.depth_range_sensor``, docs/perception.md).
+#: (``msea_drake.systems.depth_range_sensor``, docs/perception.md).
 SENSOR_KINDS = ("geometry", "depth_camera")
 
 
@@ -64,7 +64,7 @@ class SensorConfig:
     dropout_probability: float = 0.0
     closest_pair_search: str = "sensor_period"
     kind: str = "geometry"
-    camera: DepthCameraConfig = DepthCameraConfig()
+    camera: DepthCameraConfig = DepthCameraConfig()  # noqa: RUF009 (a frozen dataclass)
 
     def __post_init__(self):
         require_choice("sensor.kind", self.kind, SENSOR_KINDS)

@@ -18,8 +18,8 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
-from msea_drake.perception.config import DepthCameraConfig
-from msea_drake.perception.geometry import (
+from msea_drake.core.depth_camera import DepthCameraConfig
+from msea_drake.core.depth_geometry import (
     closest_to_capsules,
     deproject,
     look_at_rotation,
@@ -109,7 +109,7 @@ def _known_scene(camera: DepthCameraConfig):
     centred at (0.2, 0, 0): gap 0.1 m; the box (0.1 m cube) centred at
     (0, 0.19, 0): gap 0.1 m. Returns (diagram, sensor, true gaps).
     """
-    from msea_drake.perception.depth_range_sensor import (
+    from msea_drake.systems.depth_range_sensor import (
         DepthRangeSensor,
         add_depth_camera,
         camera_pose,
@@ -362,9 +362,9 @@ def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
     points lie on the top of the hand, 4-7 cm from the robot; the remembered
     capsule puts the hidden side back (docs/perception.md)."""
     require_egl()
+    from msea_drake.core.depth_geometry import min_distance_to_capsules
     from msea_drake.diagrams.run import start_run
     from msea_drake.perception.evidence import ground_truth_gaps_m
-    from msea_drake.perception.geometry import min_distance_to_capsules
     from msea_drake.scenes.arm.diagram import build_arm_diagram
     from msea_drake.scenes.arm.scenario import load_arm_scenario
 
@@ -409,7 +409,7 @@ def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
 
 
 def test_drakes_depth_image_to_point_cloud_gives_the_numpy_points():
-    from msea_drake.perception.depth_range_sensor import (
+    from msea_drake.systems.depth_range_sensor import (
         DrakeDeprojection,
         camera_info,
         camera_pose,

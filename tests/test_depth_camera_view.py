@@ -12,6 +12,7 @@ import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.math import RigidTransform
 
+from msea_drake.core.depth_camera import DepthCameraConfig
 from msea_drake.perception.cloud_visualizer import (
     PART_COLORS_RGB,
     PointCloudVisualizer,
@@ -19,8 +20,7 @@ from msea_drake.perception.cloud_visualizer import (
     make_cloud,
     subsample_indices,
 )
-from msea_drake.perception.config import DepthCameraConfig
-from msea_drake.perception.depth_range_sensor import DepthFrame, camera_pose
+from msea_drake.systems.depth_range_sensor import DepthFrame, camera_pose
 
 
 @pytest.fixture(scope="module")

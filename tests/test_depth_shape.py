@@ -1,4 +1,4 @@
-"""A part's shape from its visible points (msea_drake/perception/geometry.py):
+"""A part's shape from its visible points (msea_drake/core/depth_geometry.py):
 the capsule fit, the remembered shape, the range to it and eq. (10)'s inputs.
 
 The points are those a pinhole camera sees of a known capsule: each pixel's
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
-from msea_drake.perception.config import DepthCameraConfig
-from msea_drake.perception.geometry import (
+from msea_drake.core.depth_camera import DepthCameraConfig
+from msea_drake.core.depth_geometry import (
     deproject,
     empty_shape_memory,
     fit_capsule,
@@ -211,7 +211,7 @@ def test_stage_fsm_takes_the_perceived_shape_for_its_bubble():
 
 
 def test_the_memory_averages_full_views_jumps_to_longer_and_holds_shorter():
-    from msea_drake.perception.geometry import MEMORY_GAIN, CapsuleFit
+    from msea_drake.core.depth_geometry import MEMORY_GAIN, CapsuleFit
 
     pixel = 0.004
 

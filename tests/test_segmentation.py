@@ -1,10 +1,10 @@
-"""The label clean-up before deprojection (msea_drake/perception/segmentation.py)."""
+"""The label clean-up before deprojection (msea_drake/core/depth_segmentation.py)."""
 
 import numpy as np
 import pytest
 
-from msea_drake.perception.config import DepthCameraConfig
-from msea_drake.perception.segmentation import drop_isolated_labels, same_label_neighbors
+from msea_drake.core.depth_camera import DepthCameraConfig
+from msea_drake.core.depth_segmentation import drop_isolated_labels, same_label_neighbors
 
 
 def _blob_with_strays():

@@ -2,7 +2,7 @@
 
 :class:`PointCloudVisualizer` reads the ``point_cloud`` output of
 ``depth_range_sensor.DepthRangeSensor`` (the published
-:class:`~msea_drake.perception.depth_range_sensor.DepthFrame`: the person's
+:class:`~msea_drake.systems.depth_range_sensor.DepthFrame`: the person's
 points after the segmentation and the self-filter, each with its part) and
 draws, under its prefix (default ``/msea/camera``):
 
@@ -35,9 +35,9 @@ from pydrake.geometry import Meshcat, Rgba
 from pydrake.perception import BaseField, Fields, PointCloud
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from msea_drake.core.depth_camera import DepthCameraConfig
 from msea_drake.core.validation import require_int_at_least, require_positive
-from msea_drake.perception.config import DepthCameraConfig
-from msea_drake.perception.depth_range_sensor import DepthFrame
+from msea_drake.systems.depth_range_sensor import DepthFrame
 
 #: The points' colours per part, cycled (0-1): orange, blue, green, purple,
 #: teal, red (distinct from the skin colour and the stage colours' greens).

@@ -1,6 +1,6 @@
 """The ``sensor.camera`` section: a simulated depth camera (no Drake import).
 
-Read by ``msea_drake.perception.depth_range_sensor`` when ``sensor.kind`` is
+Read by ``msea_drake.systems.depth_range_sensor`` when ``sensor.kind`` is
 ``depth_camera`` (``msea_drake.stack_config.SensorConfig``). The camera's
 frame period is the estimator's T_s (``estimator.sample_period_s``), as for
 the geometry sensor: T_s follows the camera.
@@ -71,13 +71,13 @@ class DepthCameraConfig:
             (a regular subsample beyond), >= 1.
         range_model: "points": the range is to the nearest visible point.
             "capsule": also to the part's capsule fitted to its points and
-            remembered across frames (``geometry.place_remembered_capsule``),
+            remembered across frames (``depth_geometry.place_remembered_capsule``),
             so the side or the end the robot hides counts; the lesser of the
             two is the range (docs/perception.md).
         fit_min_points: fewest points of a part for a shape fit (its
             capsule, the bubble's shape and meeting angle), >= 3.
         min_label_neighbors: drop a person pixel unless at least this many
-            of its 8 neighbours carry the same part (``perception.segmentation``:
+            of its 8 neighbours carry the same part (``depth_segmentation``:
             a stray label is an isolated pixel, a part a region), in [0, 8];
             0 (the default) keeps every labelled pixel. For a segmentation
             that errs pixel by pixel (``mislabel_probability`` > 0); 3 keeps
@@ -91,7 +91,7 @@ class DepthCameraConfig:
             the table beside it.
         deprojection: "numpy": only the person's pixels (after the noise)
             are deprojected, in numpy (the pinhole model of
-            ``geometry.deproject``). "drake": Drake's C++
+            ``depth_geometry.deproject``). "drake": Drake's C++
             ``DepthImageToPointCloud`` converts the whole noisy depth image
             to a world point cloud, of which the person's pixels are taken.
             The same points to float32 rounding (``tests/test_depth_camera.py``);

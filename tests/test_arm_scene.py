@@ -13,12 +13,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from msea_drake.core.iso15066 import body_region
+from msea_drake.humans.parts import HumanPart
 from msea_drake.scenes.arm.diagram import contact_force_on_body_N
 from msea_drake.scenes.arm.world import (
     PANDA_HOME_POSITION_RAD,
     ArmScene,
     ArmSceneConfig,
-    HumanPartConfig,
     HumanPathConfig,
     add_arm_scene,
     energy_equivalent_contact_coefficient_N_per_m2,
@@ -26,6 +26,7 @@ from msea_drake.scenes.arm.world import (
     make_arm_control_plant,
     quadratic_contact_peak_force_N,
 )
+from msea_drake.scenes.arm.world_config import ArmSceneSection
 
 CONTACT_MODELS = ("hydroelastic_with_fallback", "point")
 #: The hand reaches along -x at the height of the Panda's palm (home pose),
@@ -53,7 +54,8 @@ def build_held_arm(contact_model: str, path: HumanPathConfig = PUSH_PATH, add_ex
     """
     builder = DiagramBuilder()
     scene = add_arm_scene(
-        builder, ArmSceneConfig(plant=plant_config(contact_model), human_path=path)
+        builder,
+        ArmSceneConfig(plant=plant_config(contact_model), scene=ArmSceneSection(human_path=path)),
     )
     if add_extra is not None:
         add_extra(builder, scene)
@@ -149,14 +151,17 @@ def test_scene_builds(contact_model):
         ({"robot_initial_position_rad": (0.0,) * 7}, "robot_initial_position_rad[3]"),
         ({"robot_initial_position_rad": (0.0,) * 6}, "robot_initial_position_rad"),
         ({"mesh_visuals": "dae"}, "mesh_visuals"),
-        ({"human_hold_stiffness_N_per_m": 0.0}, "human_hold_stiffness_N_per_m"),
-        ({"friction_coefficient": -0.1}, "friction_coefficient"),
+        ({"scene": {"human_hold_stiffness_N_per_m": 0.0}}, "human_hold_stiffness_N_per_m"),
+        ({"scene": {"friction_coefficient": -0.1}}, "friction_coefficient"),
         ({"robot_point_stiffness_N_per_m": 5e4}, "robot_point_stiffness_N_per_m"),
-        ({"table_size_m": (1.0, 1.0)}, "table_size_m"),
+        ({"scene": {"table_size_m": (1.0, 1.0)}}, "table_size_m"),
     ],
 )
 def test_bad_scene_config_raises(kwargs, name):
+    """A bad value raises naming it; the YAML ``scene`` values are ArmSceneSection's."""
     with pytest.raises(ValueError, match=name.replace("[", r"\[").replace("]", r"\]")):
+        if "scene" in kwargs:
+            kwargs = {"scene": ArmSceneSection(**kwargs["scene"])}
         ArmSceneConfig(**kwargs)
 
 
@@ -166,8 +171,8 @@ def test_bad_scene_config_raises(kwargs, name):
         (lambda: HumanPathConfig(period_s=0.1), "period_s"),
         (lambda: HumanPathConfig(hand_extended_position_m=(0.95, 0.0, 0.25)), "hand_extended"),
         (lambda: HumanPathConfig(hand_retracted_position_m=(1.0, math.nan, 0.0)), "retracted"),
-        (lambda: HumanPartConfig("elbow", 0.03, 0.1), "body_region"),
-        (lambda: HumanPartConfig("hand", 0.0, 0.1), "radius_m"),
+        (lambda: HumanPart("a", "elbow", radius_m=0.03, length_m=0.1), "region"),
+        (lambda: HumanPart("a", "hand", radius_m=0.0, length_m=0.1), "radius_m"),
     ],
 )
 def test_bad_human_config_raises(build, name):

@@ -128,8 +128,12 @@ def test_hydroelastic_finger_on_hand_follows_the_quadratic_law(hints, tolerance)
     import dataclasses
 
     config = dataclasses.replace(
-        config, robot_resolution_hint_m=hints[0], human_resolution_hint_m=hints[1]
+        config,
+        scene=dataclasses.replace(
+            config.scene, robot_resolution_hint_m=hints[0], human_resolution_hint_m=hints[1]
+        ),
     )
+    hand_part = config.scene.parts[0]
     builder = DiagramBuilder()
     arm = add_arm_scene(builder, config)
     diagram = builder.Build()
@@ -144,7 +148,7 @@ def test_hydroelastic_finger_on_hand_follows_the_quadratic_law(hints, tolerance)
     finger = plant.GetBodyByName("panda_hand").EvalPoseInWorld(plant_context)
     finger_cap_W = finger.translation() + finger.rotation().col(2) * 0.085
     reach = np.array([0.0, -1.0, 0.0])
-    hand_offset = 0.5 * config.hand.length_m + config.hand.radius_m
+    hand_offset = 0.5 * hand_part.length_m + hand_part.radius_m
     reference = plant.GetPositions(plant_context, hand.model_instance)
     centre_now = plant.EvalBodyPoseInWorld(plant_context, hand.body).translation()
     ratios = []
@@ -154,10 +158,10 @@ def test_hydroelastic_finger_on_hand_follows_the_quadratic_law(hints, tolerance)
         query = query_port.Eval(scene_graph_context)
         pair = closest_contact_pair_of(arm, query)
         tensor = surface_curvature_tensor_per_m(pair[1], 0.02) + surface_curvature_tensor_per_m(
-            pair[1], config.hand.radius_m
+            pair[1], hand_part.radius_m
         )
         modulus = _modulus(arm, hand)
-        c = hydroelastic_contact_coefficient_N_per_m2(modulus, config.hand.radius_m, tensor)
+        c = hydroelastic_contact_coefficient_N_per_m2(modulus, hand_part.radius_m, tensor)
         ratios.append(_surface_force_N(query) / (c * (-pair[0]) ** 2))
     if tolerance is None:
         assert max(ratios) < 0.6

@@ -90,7 +90,7 @@ def _save(png: bytes, name: str, tmp_path: pathlib.Path) -> None:
 
 
 def _person_paths(scenario) -> list[str]:
-    return [f"/drake/visualizer/human_{part.name}" for part in scene_config(scenario).parts]
+    return [f"/drake/visualizer/human_{part.name}" for part in scene_config(scenario).scene.parts]
 
 
 def _three(point_m) -> np.ndarray:

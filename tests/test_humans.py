@@ -155,6 +155,7 @@ def test_whole_body_collision_candidates_are_robot_times_person(whole_body):
 
 
 def test_default_person_is_the_hand_and_forearm_as_before():
+    from msea_drake.core.iso15066 import body_region
     from msea_drake.humans.scene import (
         HumanPathGeometry,
         human_part_urdf_text,
@@ -165,8 +166,8 @@ def test_default_person_is_the_hand_and_forearm_as_before():
     from msea_drake.scenes.arm.world import ArmSceneConfig, human_hydroelastic_modulus_Pa
 
     config = ArmSceneConfig()
-    hand, forearm = config.parts
-    path = HumanPathGeometry.of(config.human_path)
+    hand, forearm = config.scene.parts
+    path = HumanPathGeometry.of(config.scene.human_path)
     assert (hand.name, hand.region, forearm.name, forearm.region) == (
         "hand",
         "hand",
@@ -176,13 +177,15 @@ def test_default_person_is_the_hand_and_forearm_as_before():
     # Bit for bit the references of the scene before parts were data.
     np.testing.assert_array_equal(part_reference_m(hand, path), path.midpoint_m)
     np.testing.assert_array_equal(
-        part_reference_m(forearm, path), path.midpoint_m + config.forearm_offset_m
+        part_reference_m(forearm, path), path.midpoint_m + config.scene.forearm_offset_m
     )
-    for part, legacy in ((hand, config.hand), (forearm, config.forearm)):
+    # The hand and forearm capsules of the scene before parts were data.
+    for part, (region, radius_m) in ((hand, ("hand", 0.03)), (forearm, ("forearm", 0.04))):
+        legacy = body_region(region)
         assert part_hydroelastic_modulus_Pa(part, 0.04) == human_hydroelastic_modulus_Pa(
-            legacy.body_region, legacy.radius_m, 0.04
+            legacy, radius_m, 0.04
         )
-        assert part.effective_mass_kg == legacy.body_region.effective_mass_kg
+        assert part.effective_mass_kg == legacy.effective_mass_kg
     text = human_part_urdf_text(
         "human_hand", hand, part_axis(hand, path), path.midpoint_m, 1e3, 49.0
     )

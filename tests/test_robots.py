@@ -110,7 +110,7 @@ def test_scene_and_control_plant_agree_on_a_moved_base():
     table = scene.plant.GetBodyByName("table")
     (geometry,) = scene.plant.GetCollisionGeometriesForBody(table)
     inspector = scene.scene_graph.model_inspector()
-    top_z = inspector.GetPoseInFrame(geometry).translation()[2] + 0.5 * config.table_size_m[2]
+    top_z = inspector.GetPoseInFrame(geometry).translation()[2] + 0.5 * config.scene.table_size_m[2]
     assert top_z == pytest.approx(0.02, abs=1e-12)
 
 

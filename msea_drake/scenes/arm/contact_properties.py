@@ -46,9 +46,9 @@ def robot_resolution_hint_for_m(config: "ArmSceneConfig", shape) -> float:
     """
     radius_m = getattr(shape, "radius", None)
     if radius_m is None:
-        return config.robot_resolution_hint_m
-    scaled = config.robot_resolution_hint_m * radius_m() / RESOLUTION_REFERENCE_RADIUS_M
-    return min(max(scaled, config.robot_resolution_hint_m), 0.1)
+        return config.scene.robot_resolution_hint_m
+    scaled = config.scene.robot_resolution_hint_m * radius_m() / RESOLUTION_REFERENCE_RADIUS_M
+    return min(max(scaled, config.scene.robot_resolution_hint_m), 0.1)
 
 
 def energy_equivalent_contact_coefficient_N_per_m2(region: BodyRegion) -> float:
@@ -116,9 +116,9 @@ def _set_proximity(
 
 def _contact_material(config: ArmSceneConfig, point_stiffness_N_per_m: float):
     properties = ProximityProperties()
-    mu = config.friction_coefficient
+    mu = config.scene.friction_coefficient
     AddContactMaterial(
-        dissipation=config.hunt_crossley_dissipation_s_per_m,
+        dissipation=config.scene.hunt_crossley_dissipation_s_per_m,
         point_stiffness=point_stiffness_N_per_m,
         friction=CoulombFriction(mu, mu),
         properties=properties,
@@ -158,7 +158,7 @@ def _set_contact_properties(
             human_contact_properties(
                 properties,
                 model.part,
-                config.human_resolution_hint_m,
+                config.scene.human_resolution_hint_m,
                 config.hydroelastic_reference_robot_radius_m,
             )
             _set_proximity(scene_graph, plant, geometry_id, properties)
@@ -169,7 +169,7 @@ def _set_contact_properties(
     for geometry_id in table_ids:
         properties = _contact_material(config, config.table_point_stiffness_N_per_m)
         AddCompliantHydroelasticProperties(
-            max(config.table_size_m), config.table_hydroelastic_modulus_Pa, properties
+            max(config.scene.table_size_m), config.table_hydroelastic_modulus_Pa, properties
         )
         _set_proximity(scene_graph, plant, geometry_id, properties)
 
@@ -186,7 +186,7 @@ def _set_contact_properties(
     # part starts out of it, tests/test_humans.py): the table pairs would
     # only cost the plant's and the range sensor's broadphase. A person that
     # lays a hand on the table (the clamp) keeps them.
-    if not config.human_table_contact:
+    if not config.scene.human_table_contact:
         manager.Apply(
             CollisionFilterDeclaration().ExcludeBetween(
                 GeometrySet(human_ids), GeometrySet(table_ids)

@@ -4,7 +4,8 @@ An :class:`ArmScenario` holds what the arm job needs: the generic MSEA stack's
 sections (the same classes as the slider's :class:`msea_drake.scenes.slider.scenario.Scenario`:
 robot timing and jerk, sensor, estimator, the obstacle's bubble model, IC,
 SEA and MSEA parameters) plus three arm sections: the scene (contact model,
-the human's path), the TCP's Cartesian reference and the task-space
+the person; :class:`msea_drake.scenes.arm.world_config.ArmSceneSection`,
+re-exported here), the TCP's Cartesian reference and the task-space
 impedance. ``msea_drake/scenarios/arm.yaml`` holds the defaults; docs/arm.md
 explains every value.
 
@@ -28,7 +29,6 @@ from msea_drake.config import (
 )
 from msea_drake.controllers.registry import CONTROLLER_NAMES, CONTROLLERS
 from msea_drake.core.bubble import ObstacleBubbleParams
-from msea_drake.core.contact import CONTACT_MODELS, DISCRETE_CONTACT_APPROXIMATIONS
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.pfl import PflParams
@@ -40,10 +40,10 @@ from msea_drake.core.validation import (
     require_positive,
     require_vector,
 )
-from msea_drake.humans.parts import HumanPart, validate_parts, validate_table_contact
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.cases import CASE_NAMES
-from msea_drake.scenes.arm.world import HumanPathConfig, make_arm_control_plant
+from msea_drake.scenes.arm.world import make_arm_control_plant
+from msea_drake.scenes.arm.world_config import ArmSceneSection
 from msea_drake.stack_config import SensorConfig, StackConfig
 
 #: The orthogonal-direction laws :class:`TaskImpedanceConfig` offers.
@@ -270,83 +270,6 @@ class TaskImpedanceConfig:
 
 
 @dataclasses.dataclass(frozen=True)
-class ArmSceneSection:
-    """The arm scene's YAML-settable values (``ArmSceneConfig``).
-
-    Attributes:
-        contact_model: Drake's contact model (``CONTACT_MODELS``).
-        discrete_contact_approximation: "lagged", "similar" or "sap".
-        human_path: the hand's path.
-        human_hold_stiffness_N_per_m: the soft PD holding each body region
-            on its path (N/m), in [1, 1e5].
-        hunt_crossley_dissipation_s_per_m: d (s/m), >= 0.
-        friction_coefficient: Coulomb friction, in [0, 2].
-        robot_resolution_hint_m: edge length (m) of the robot capsules'
-            rigid hydroelastic meshes, in [0.002, 0.1].
-        human_resolution_hint_m: edge length (m) of the human capsules'
-            compliant hydroelastic meshes, in [0.002, 0.1].
-        table_size_m: the table top box (m), each in (0, 5]; its top is at
-            the robot base's height.
-        table_center_xy_m: the table top's centre (m), world x, y.
-        human_parts: the person as a list of parts
-            (:class:`msea_drake.humans.parts.HumanPart`, docs/people.md);
-            empty: the hand and the forearm.
-        sensor_broadphase_distance_m: null: the range sensor queries every
-            robot x human pair itself; D (m) in [0.05, 5]: its full search
-            is one SceneGraph broadphase query of the pairs within D.
-        human_table_contact: false (default): the person does not collide
-            with the table. true: it does (a part may lie on it,
-            ``rests_on_table``; the clamp case); no part may start inside
-            the table, and only robot-person contacts count as the contact
-            force on the human and as F_I.
-    """
-
-    contact_model: str = "hydroelastic_with_fallback"
-    discrete_contact_approximation: str = "lagged"
-    human_path: HumanPathConfig = HumanPathConfig()
-    human_hold_stiffness_N_per_m: float = 1000.0
-    hunt_crossley_dissipation_s_per_m: float = 0.2
-    friction_coefficient: float = 0.2
-    robot_resolution_hint_m: float = 0.005
-    human_resolution_hint_m: float = 0.01
-    table_size_m: tuple[float, float, float] = (1.2, 1.2, 0.04)
-    table_center_xy_m: tuple[float, float] = (0.3, 0.0)
-    human_parts: tuple[HumanPart, ...] = ()
-    sensor_broadphase_distance_m: float | None = None
-    human_table_contact: bool = False
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "human_parts", validate_parts(self.human_parts))
-        validate_table_contact(self.human_parts, self.human_table_contact)
-        if self.sensor_broadphase_distance_m is not None:
-            require_in_range(
-                "sensor_broadphase_distance_m", self.sensor_broadphase_distance_m, 0.05, 5.0
-            )
-        size = require_vector("table_size_m", self.table_size_m, 3)
-        for index, value in enumerate(size):
-            require_in_range(f"table_size_m[{index}]", value, 0.0, 5.0, low_inclusive=False)
-        object.__setattr__(self, "table_size_m", size)
-        object.__setattr__(
-            self,
-            "table_center_xy_m",
-            require_vector("table_center_xy_m", self.table_center_xy_m, 2),
-        )
-        require_in_range("robot_resolution_hint_m", self.robot_resolution_hint_m, 0.002, 0.1)
-        require_in_range("human_resolution_hint_m", self.human_resolution_hint_m, 0.002, 0.1)
-        require_choice("contact_model", self.contact_model, CONTACT_MODELS)
-        require_choice(
-            "discrete_contact_approximation",
-            self.discrete_contact_approximation,
-            DISCRETE_CONTACT_APPROXIMATIONS,
-        )
-        require_in_range("human_hold_stiffness_N_per_m", self.human_hold_stiffness_N_per_m, 1, 1e5)
-        require_non_negative(
-            "hunt_crossley_dissipation_s_per_m", self.hunt_crossley_dissipation_s_per_m
-        )
-        require_in_range("friction_coefficient", self.friction_coefficient, 0.0, 2.0)
-
-
-@dataclasses.dataclass(frozen=True)
 class ArmScenario:
     """One arm experiment (defaults: ``msea_drake/scenarios/arm.yaml``).
 
@@ -365,7 +288,10 @@ class ArmScenario:
         ssm: SSM's S_p, its impedance along u and the time scaling of the
             TCP's reference (:class:`ArmSsmSection`, docs/arm.md).
         pfl: PFL's speed cap (its impedance is ``ic``'s).
-        scene: contact model and the human's path.
+        scene: the scene's YAML values, the person among them
+            (:class:`msea_drake.scenes.arm.world_config.ArmSceneSection`, a
+            :class:`msea_drake.humans.person.PersonConfig`); the built scene
+            embeds it (``ArmSceneConfig.scene``).
         reference: the TCP's Cartesian reference.
         task: the task-space impedance and posture terms.
         case: which situation the scenario builds, and so which claims its
@@ -382,7 +308,7 @@ class ArmScenario:
     ic: ImpedanceGains = ImpedanceGains(1000.0, 100.0)
     sea: SeaLimits = SeaLimits(1000.0, 1.0, 2.0)
     msea: MseaParams = MseaParams()
-    scene: ArmSceneSection = ArmSceneSection()
+    scene: ArmSceneSection = dataclasses.field(default_factory=ArmSceneSection)
     reference: CartesianReference = CartesianReference()
     task: TaskImpedanceConfig = TaskImpedanceConfig()
     ssm: ArmSsmSection = ArmSsmSection()

@@ -2,22 +2,25 @@
 
 ``scene_config(scenario)`` is the ``ArmSceneConfig`` that
 ``msea_drake.scenes.arm.world.add_arm_scene`` builds the plant, table and
-person from: the scenario's robot, plant and person sections, and the joint
-angles q(0) that put the TCP on its reference at t = 0
-(:func:`tcp_inverse_kinematics` on the robot-only control plant).
+person from: the scenario's ``scene`` section (embedded, not copied), the
+robot's model keys and period, and the joint angles q(0) that put the TCP on
+its reference at t = 0 (:func:`tcp_inverse_kinematics` on the robot-only
+control plant).
 
 It sits below both the diagram builder (``msea_drake.scenes.arm.diagram``,
 which re-exports both names) and the Meshcat framing
 (``msea_drake.scenes.arm.visualization``), which both need it.
 """
 
+import dataclasses
+
 import numpy as np
 from pydrake.math import RollPitchYaw
-from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.world import ArmSceneConfig, make_arm_control_plant
+from msea_drake.scenes.arm.world_config import plant_config
 
 
 def tcp_inverse_kinematics(
@@ -92,30 +95,25 @@ def tcp_inverse_kinematics(
 
 
 def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> ArmSceneConfig:
-    """The ArmSceneConfig of a scenario; q(0) puts the TCP on its reference."""
+    """The ArmSceneConfig of a scenario; q(0) puts the TCP on its reference.
+
+    Args:
+        scenario: the arm scenario; its ``scene`` section is embedded as is
+            (``ArmSceneConfig.scene``), its robot's model keys and period
+            make the robot and the plant's step.
+        contact_model: overrides ``scenario.scene.contact_model`` (in the
+            plant and the embedded section).
+    """
     section = scenario.scene
+    if contact_model:
+        section = dataclasses.replace(section, contact_model=contact_model)
     reference = scenario.reference
     robot = scenario.robot.model_config()
     control = make_arm_control_plant(robot)
     q0 = tcp_inverse_kinematics(control, reference.position_m(0.0), reference.orientation_rpy_rad)
     return ArmSceneConfig(
+        plant=plant_config(section, scenario.robot.control_period_s),
         robot=robot,
-        plant=MultibodyPlantConfig(
-            time_step=scenario.robot.control_period_s,
-            contact_model=contact_model or section.contact_model,
-            discrete_contact_approximation=section.discrete_contact_approximation,
-            use_sampled_output_ports=False,
-        ),
         robot_initial_position_rad=tuple(q0),
-        human_path=section.human_path,
-        human_hold_stiffness_N_per_m=section.human_hold_stiffness_N_per_m,
-        hunt_crossley_dissipation_s_per_m=section.hunt_crossley_dissipation_s_per_m,
-        friction_coefficient=section.friction_coefficient,
-        robot_resolution_hint_m=section.robot_resolution_hint_m,
-        human_resolution_hint_m=section.human_resolution_hint_m,
-        table_size_m=section.table_size_m,
-        table_center_xy_m=section.table_center_xy_m,
-        human_parts=section.human_parts,
-        sensor_broadphase_distance_m=section.sensor_broadphase_distance_m,
-        human_table_contact=section.human_table_contact,
+        scene=section,
     )

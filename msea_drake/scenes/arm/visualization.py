@@ -125,10 +125,10 @@ def person_points_m(config) -> np.ndarray:
     Args:
         config: the ``ArmSceneConfig`` (its ``parts`` and ``human_path``).
     """
-    path = config.human_path
+    path = config.scene.human_path
     extended = path.hand_extended_position_m
     corners = []
-    for part in config.parts:
+    for part in config.scene.parts:
         pad = part.bounding_radius_m()
         for hand in (path.hand_retracted_position_m, extended):
             centre = np.array(part_centre_m(part, hand, extended))
@@ -146,14 +146,14 @@ def person_samples_m(config) -> tuple[np.ndarray, np.ndarray]:
     Returns:
         (points (K, 3) in m, radii (K,) in m).
     """
-    path = config.human_path
+    path = config.scene.human_path
     geometry = HumanPathGeometry.of(path)
     retracted = np.array(path.hand_retracted_position_m)
     extended = np.array(path.hand_extended_position_m)
     points, radii = [], []
     for phase in PERSON_PHASES:
         hand = retracted + phase * (extended - retracted)
-        for part in config.parts:
+        for part in config.scene.parts:
             centre = np.array(part_centre_m(part, hand, extended))
             half = 0.5 * part.length_m if part.shape == "capsule" else 0.0
             radius = 0.5 * min(part.box_size_m) if part.shape == "box" else part.radius_m

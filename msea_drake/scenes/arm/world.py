@@ -174,9 +174,9 @@ def _panda_text_with_meshes(config: "ArmSceneConfig", urdf_directory: Path) -> s
 
 
 def _table_urdf_text(config: ArmSceneConfig) -> str:
-    size = " ".join(repr(value) for value in config.table_size_m)
-    x_m, y_m = config.table_center_xy_m
-    z_m = config.robot.base_position_m[2] - 0.5 * config.table_size_m[2]
+    size = " ".join(repr(value) for value in config.scene.table_size_m)
+    x_m, y_m = config.scene.table_center_xy_m
+    z_m = config.robot.base_position_m[2] - 0.5 * config.scene.table_size_m[2]
     origin = f'<origin xyz="{x_m!r} {y_m!r} {z_m!r}"/>'
     return (
         f'<robot name="table" xmlns:drake="{_DRAKE_NAMESPACE}"><link name="table">'
@@ -275,20 +275,20 @@ def add_arm_scene(
     (table_model,) = parser.AddModelsFromString(_table_urdf_text(config), "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table", table_model))
 
-    path = HumanPathGeometry.of(config.human_path)
+    path = HumanPathGeometry.of(config.scene.human_path)
     human = add_human_models(
         plant,
         parser,
-        config.parts,
+        config.scene.parts,
         path,
-        config.human_hold_stiffness_N_per_m,
+        config.scene.human_hold_stiffness_N_per_m,
         config.human_hold_damping_ratio,
     )
 
     robot_geometry_ids = _set_contact_properties(config, plant, scene_graph, robot_model, human)
     plant.Finalize()
     table_geometry_ids = tuple(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("table")))
-    if config.human_table_contact:
+    if config.scene.human_table_contact:
         check_human_table_start(config, plant, scene_graph, human, table_geometry_ids)
     robot_model_info(plant, robot_model, config.robot)
     plant.SetDefaultPositions(robot_model, np.asarray(config.robot_initial_position_rad))
@@ -320,8 +320,8 @@ def add_arm_scene(
         contact_results_output_port=plant.get_contact_results_output_port(),
         robot_geometry_ids=robot_geometry_ids,
         obstacles=tuple(obstacles),
-        sensor_broadphase_distance_m=config.sensor_broadphase_distance_m,
-        human_table_contact=config.human_table_contact,
+        sensor_broadphase_distance_m=config.scene.sensor_broadphase_distance_m,
+        human_table_contact=config.scene.human_table_contact,
         table_geometry_ids=table_geometry_ids,
         initial_velocities=tuple(initial_velocities),
     )

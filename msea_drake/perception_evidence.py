@@ -1,6 +1,6 @@
 """Evidence for docs/perception.md: the depth camera against the ground truth.
 
-``python -m msea_drake.perception.evidence [--scenario arm_depth_camera]
+``python -m msea_drake.perception_evidence [--scenario arm_depth_camera]
 [--controller MSEA] [--duration S]`` runs one controller with the depth
 camera and prints one JSON object: the run's peak force, closing speed,
 time in Stage II and free RMSE, and the range error against SceneGraph's
@@ -157,7 +157,7 @@ def job_figures(scenario, log, sensor) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m msea_drake.perception.evidence")
+    parser = argparse.ArgumentParser(prog="python -m msea_drake.perception_evidence")
     parser.add_argument("--scenario", default="arm_depth_camera")
     parser.add_argument("--controller", default=MSEA)
     parser.add_argument("--duration", type=float, default=None)

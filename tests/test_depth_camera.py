@@ -364,7 +364,7 @@ def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
     require_egl()
     from msea_drake.core.depth_geometry import min_distance_to_capsules
     from msea_drake.diagrams.run import start_run
-    from msea_drake.perception.evidence import ground_truth_gaps_m
+    from msea_drake.perception_evidence import ground_truth_gaps_m
     from msea_drake.scenes.arm.diagram import build_arm_diagram
     from msea_drake.scenes.arm.scenario import load_arm_scenario
 

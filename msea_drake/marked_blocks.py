@@ -1,7 +1,7 @@
 """Marked blocks of the docs: the text between ``<!-- name:start -->`` and ``<!-- name:end -->``.
 
 The generated tables of README.md and docs/ live in such blocks. The table
-generators (``msea_drake.doc_tables``, ``msea_drake.robots.table``) read and
+generators (``msea_drake.doc_tables``, ``msea_drake.robot_tables``) read and
 rewrite them with these two functions; plain text, no import of the package.
 """
 

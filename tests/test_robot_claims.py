@@ -1,7 +1,7 @@
 """The arm claims on every shipped robot, on the default seed and the worst known one.
 
 Every transient claim of ``msea_drake.scenes.arm.cases.CASE_CLAIM_BOUNDS``
-(the bounds of ``msea_drake.robots.table.CLAIM_BOUNDS``), IC, SEA and MSEA
+(the bounds of ``msea_drake.robot_tables.CLAIM_BOUNDS``), IC, SEA and MSEA
 6 s each:
 
 - MSEA's peak contact force <= 0.5 x IC's;
@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 from test_robots import THIRD_PARTY_SCENARIOS, require_robot_data
 
-from msea_drake.robots.table import CLAIM_BOUNDS, run_summary
+from msea_drake.robot_tables import CLAIM_BOUNDS, run_summary
 from msea_drake.scenes.arm.cases import claims_hold
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 

@@ -1,6 +1,6 @@
-"""The robot tables' rows (msea_drake.robots.table), from hand-made claims."""
+"""The robot tables' rows (msea_drake.robot_tables), from hand-made claims."""
 
-from msea_drake.robots.table import CLAIM_BOUNDS, seed_rows
+from msea_drake.robot_tables import CLAIM_BOUNDS, seed_rows
 
 
 def test_seed_rows_give_the_median_and_the_worst_seed():

@@ -1,6 +1,6 @@
 """The table of shipped robots in docs/robots.md, generated from their runs.
 
-``python -m msea_drake.robots.table`` runs IC, SEA and MSEA on every packaged
+``python -m msea_drake.robot_tables`` runs IC, SEA and MSEA on every packaged
 arm scenario (``msea_drake/scenarios/arm*.yaml``; the third-party arms need
 the ``robots`` extra) and rewrites the marked block of docs/robots.md: one
 row per robot with its joint count, mass, m_u at the fastest contact, the
@@ -197,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     """Regenerates (or checks) the robot table of docs/robots.md."""
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
-    parser = argparse.ArgumentParser(prog="python -m msea_drake.robots.table")
+    parser = argparse.ArgumentParser(prog="python -m msea_drake.robot_tables")
     parser.add_argument("--check", action="store_true", help="only report a stale table")
     parser.add_argument("--summaries", type=Path, default=None, help="read DIR/<name>/summary.json")
     parser.add_argument("--docs", type=Path, default=Path("docs/robots.md"))

@@ -1,4 +1,4 @@
-"""No import circle among the modules of msea_drake.
+"""No import circle among the modules of msea_drake, and every import points down its layers.
 
 Every module of the package is parsed with ``ast`` (nothing is imported), and
 every import statement counts, wherever it stands: at the top of the module,
@@ -18,14 +18,54 @@ instead. Relative imports are resolved against A's package. Not counted:
   the optional invariant checks. They are looked up, not imported by a
   statement, and a plug-in that registers itself with the registry that
   looks it up is the intended shape.
+
+The layers are docs/layout.md's table (``LAYERS`` below, top to bottom): each
+module belongs to one row by its path in the package, and may import from its
+own row and the rows below, never from a row above.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import msea_drake
 
 PACKAGE_FOLDER = Path(msea_drake.__file__).resolve().parent
+LAYOUT_DOC = PACKAGE_FOLDER.parent / "docs" / "layout.md"
+
+#: docs/layout.md's layers table, top to bottom: row name -> path prefixes in
+#: the package. A prefix ending in "/" holds every module under that folder,
+#: any other names one file; the longest prefix that matches a module wins
+#: (``campaign/cli.py`` is an entry point, the rest of ``campaign/`` a campaign).
+LAYERS = (
+    (
+        "entry points",
+        ("cli.py", "doc_tables.py", "robot_tables.py", "perception_evidence.py", "campaign/cli.py"),
+    ),
+    ("campaigns", ("campaign/",)),
+    ("scenes", ("scenes/",)),
+    (
+        "results",
+        (
+            "report.py",
+            "results_tables.py",
+            "parameter_tables.py",
+            "paper_figures.py",
+            "summary_json.py",
+            "metrics.py",
+            "invariants.py",
+            "run_records.py",
+        ),
+    ),
+    ("scene parts", ("robots/", "humans/", "perception/")),
+    ("wiring", ("diagrams/", "stack_config.py")),
+    ("Drake systems", ("systems/",)),
+    ("controllers", ("controllers/",)),
+    (
+        "core",
+        ("core/", "config.py", "models.py", "marked_blocks.py", "scenarios/", "__init__.py"),
+    ),
+)
 
 
 def module_files(folder: Path = PACKAGE_FOLDER, package: str = "msea_drake") -> dict:
@@ -139,3 +179,99 @@ def test_a_circle_through_a_function_level_or_relative_import_is_found(tmp_path)
     assert graph["pkg.sub.low"] == {"pkg.top": 2}
     assert import_cycles(graph) == [["pkg.sub.low", "pkg.top"]]
     assert "pkg.sub.low:2 imports pkg.top" in describe(graph, ["pkg.sub.low", "pkg.top"])
+
+
+#: Imports up the table on their way out, (importer, imported), each with its
+#: re-export of the moved module: the owner of the importer switches it to the
+#: new path, then the pair and the re-export go (the test fails on a pair no
+#: longer imported). diagrams/msea_stack.py -> systems/depth_range_sensor.py.
+MOVING = frozenset({("msea_drake.diagrams.msea_stack", "msea_drake.perception.depth_range_sensor")})
+
+
+def layer_rows(modules: dict, layers=LAYERS, folder: Path = PACKAGE_FOLDER) -> dict:
+    """Module -> index of its row in ``layers`` (0 the top), or None if no prefix matches."""
+    rows = {}
+    for name, (path, _) in modules.items():
+        relative = path.relative_to(folder).as_posix()
+        best, best_length = None, -1
+        for index, (_, prefixes) in enumerate(layers):
+            for prefix in prefixes:
+                matches = (
+                    relative.startswith(prefix) if prefix.endswith("/") else relative == prefix
+                )
+                if matches and len(prefix) > best_length:
+                    best, best_length = index, len(prefix)
+        rows[name] = best
+    return rows
+
+
+def upward_imports(graph: dict, rows: dict, layers=LAYERS, moving=frozenset()) -> list:
+    """Every import of a module in a row above its importer's: "A -> B (line N): row -> row".
+
+    ``moving``: (A, B) pairs left out (see ``MOVING``).
+    """
+    names = [name for name, _ in layers]
+    return [
+        f"{source} -> {target} (line {line}): {names[rows[source]]} -> {names[rows[target]]}"
+        for source in sorted(graph)
+        for target, line in sorted(graph[source].items())
+        if rows[source] is not None and rows[target] is not None and rows[target] < rows[source]
+        if (source, target) not in moving
+    ]
+
+
+def test_every_module_is_in_a_row_of_the_layers_table():
+    rows = layer_rows(module_files())
+    unassigned = sorted(name for name, row in rows.items() if row is None)
+    assert unassigned == [], (
+        "modules in no row of docs/layout.md's layers table (add them to the table and to "
+        "LAYERS in tests/test_import_layers.py): " + ", ".join(unassigned)
+    )
+
+
+def test_every_import_points_down_the_layers_table():
+    modules = module_files()
+    graph = import_graph(modules)
+    upward = upward_imports(graph, layer_rows(modules), moving=MOVING)
+    assert upward == [], "imports up docs/layout.md's layers table:\n  " + "\n  ".join(upward)
+    gone = sorted(pair for pair in MOVING if pair[1] not in graph.get(pair[0], {}))
+    assert gone == [], f"no longer imported: delete {gone} from MOVING (and the re-export)"
+
+
+def test_layers_match_the_table_of_docs_layout_md():
+    """The rows of LAYERS are docs/layout.md's, in its order, each prefix named in its row."""
+    table = {}
+    for line in LAYOUT_DOC.read_text().splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if line.startswith("|") and len(cells) == 3 and not set(cells[0]) <= {"-"}:
+            table[cells[0]] = set(re.findall(r"`([^`]+)`", cells[1]))
+    table.pop("layer (top to bottom)", None)
+    assert list(table) == [name for name, _ in LAYERS]
+    for name, prefixes in LAYERS:
+        missing = [prefix for prefix in prefixes if prefix not in table[name]]
+        assert missing == [], f"docs/layout.md's row {name!r} does not name {missing}"
+
+
+def test_an_import_up_the_layers_and_a_module_in_no_row_are_found(tmp_path):
+    package = tmp_path / "pkg"
+    (package / "low").mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "low" / "__init__.py").write_text("")
+    (package / "top.py").write_text("from pkg.low import base\n")
+    (package / "side.py").write_text("import pkg.top\n")
+    (package / "low" / "base.py").write_text("import math\n\n\ndef f():\n    from pkg import top\n")
+    (package / "stray.py").write_text("")
+    layers = (("top", ("top.py", "side.py")), ("low", ("low/", "__init__.py")))
+    modules = module_files(package, "pkg")
+    rows = layer_rows(modules, layers, package)
+    assert rows == {
+        "pkg": 1,
+        "pkg.low": 1,
+        "pkg.low.base": 1,
+        "pkg.side": 0,
+        "pkg.stray": None,
+        "pkg.top": 0,
+    }
+    graph = import_graph(modules, "pkg")
+    # Same row (side -> top) and down (top -> low.base) pass; low.base -> top is up.
+    assert upward_imports(graph, rows, layers) == ["pkg.low.base -> pkg.top (line 5): low -> top"]

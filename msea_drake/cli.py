@@ -22,6 +22,7 @@ from pathlib import Path
 
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.controllers.registry import MSEA
+from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
 from msea_drake.scenes.registry import CliOption, SceneSpec, default_scene, scene_specs
 
 #: Exit code of a refused input (argparse's own convention).
@@ -150,7 +151,7 @@ def _add_option(parser: argparse.ArgumentParser, spec: SceneSpec, option: CliOpt
             help=help_,
         )
         return
-    types = {"path": Path, "seed": _seed, "positive": _positive}
+    types = {"path": Path, "seed": _seed, "positive": _positive, "text": str}
     parser.add_argument(
         option.flag, type=types[option.kind], default=option.default, help=option.help
     )
@@ -230,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=names,
         help=f"the scene to view: {_scene_choice_help(True)}",
     )
-    view.add_argument("--host", default="localhost", help="Meshcat host ('*': all interfaces)")
+    view.add_argument("--host", default=LOCALHOST, help=HOST_HELP)
     view.add_argument(
         "--port",
         type=_port,

@@ -35,12 +35,13 @@ from pathlib import Path
 
 from msea_drake.config import packaged_scenarios
 from msea_drake.controllers.registry import CONTROLLER_NAMES
+from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
 
 #: Every controller name a campaign knows (a scene supports a subset).
 KNOWN_CONTROLLERS = CONTROLLER_NAMES
 
 #: The kinds of a job option (``CliOption.kind``) the command line knows.
-OPTION_KINDS = ("path", "seed", "positive", "controllers", "flag", "choice")
+OPTION_KINDS = ("path", "seed", "positive", "controllers", "flag", "choice", "text")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,7 +55,8 @@ class CliOption:
             ``controllers`` (a comma-separated subset of the scene's
             controllers, default its default controllers; the help is
             generated when ``help`` is empty), ``flag`` (store_true),
-            ``choice`` (one of ``choices``).
+            ``choice`` (one of ``choices``), ``text`` (a string, e.g. a
+            host name).
         help: the ``--help`` line.
         default: the value without the option.
         choices: the values of a ``choice``.
@@ -195,6 +197,7 @@ SLIDER = SceneSpec(
                 "flag",
                 "show the MSEA run in a live Meshcat, print its URL and keep it open until Ctrl-C",
             ),
+            CliOption("--host", "text", f"with --meshcat: {HOST_HELP}", LOCALHOST),
             CliOption("--scenario", "path", _SCENARIO_OPTION),
             CliOption("--seed", "seed", "sensor-noise seed (>= 0)"),
             CliOption("--duration", "positive", "simulated time in s (> 0; default: 4 pi)"),

@@ -3,7 +3,6 @@
 Moved from ``msea_drake.scenes.arm.job``, which re-exports it.
 """
 
-import logging
 import math
 from pathlib import Path
 
@@ -24,16 +23,10 @@ def write_replay(
     Raises:
         RuntimeError: if the file would exceed 20 MB.
     """
-    from pydrake.geometry import Meshcat, MeshcatParams
+    from msea_drake.diagrams.meshcat_server import start_meshcat
 
     if meshcat is None:
-        drake_logger = logging.getLogger("drake")
-        previous = drake_logger.level
-        drake_logger.setLevel(logging.WARNING)
-        try:
-            meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
-        finally:
-            drake_logger.setLevel(previous)
+        meshcat = start_meshcat(port=0, quiet=True)
     built = build_arm_diagram(scenario, controller, contact_model=contact_model, meshcat=meshcat)
     from msea_drake.perception.cloud_visualizer import REPLAY_CLOUD_POINTS
     from msea_drake.scenes.arm.visualization import CLOUD_SYSTEM_NAME

@@ -12,11 +12,12 @@ next start); a slider sets the real-time rate.
 
 import time
 
-from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from msea_drake.controllers.registry import MSEA
 from msea_drake.core.validation import require_choice
+from msea_drake.diagrams.meshcat_server import start_meshcat
 from msea_drake.scenes.arm.diagram import build_arm_diagram
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, ArmScenario
 
@@ -52,8 +53,7 @@ class ArmLiveViewer:
     ):
         self._scenario = scenario
         self._controller = require_choice("controller", controller, ARM_CONTROLLER_NAMES)
-        params = MeshcatParams(host=host) if port is None else MeshcatParams(host=host, port=port)
-        self.meshcat = meshcat if meshcat is not None else Meshcat(params)
+        self.meshcat = meshcat if meshcat is not None else start_meshcat(host, port)
         self._rate = realtime_rate
         self.runs = 0
 

@@ -11,7 +11,8 @@ def run_paper_command(args, scenario) -> int:
 
     Args:
         args: the parsed options (``out``, ``controllers``, ``no_replay``,
-            ``no_figures``, ``meshcat``).
+            ``no_figures``, ``meshcat``, ``host``: the host the live
+            Meshcat listens on, localhost unless asked otherwise).
         scenario: the loaded Scenario (``--scenario``, ``--seed``,
             ``--duration`` applied).
 
@@ -22,9 +23,9 @@ def run_paper_command(args, scenario) -> int:
 
     meshcat = None
     if args.meshcat:
-        from pydrake.geometry import Meshcat
+        from msea_drake.diagrams.meshcat_server import start_meshcat
 
-        meshcat = Meshcat()
+        meshcat = start_meshcat(args.host)
         print(f"Meshcat (live): {meshcat.web_url()}", flush=True)
     run_paper(
         scenario,

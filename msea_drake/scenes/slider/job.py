@@ -11,7 +11,6 @@ output folder:
 - ``replay.html``: a self-contained Meshcat replay of the MSEA run.
 """
 
-import logging
 import math
 from pathlib import Path
 from typing import NamedTuple
@@ -173,18 +172,10 @@ def write_replay(scenario: Scenario, path: Path, *, meshcat=None, controller: st
     line is silenced for it, since nobody can connect to it in time (the
     replay file is the result).
     """
-    from pydrake.geometry import Meshcat, MeshcatParams
+    from msea_drake.diagrams.meshcat_server import start_meshcat
 
     if meshcat is None:
-        # pydrake forwards Drake's C++ log to the Python logger "drake" and
-        # keeps the C++ level in sync with it.
-        drake_logger = logging.getLogger("drake")
-        previous_level = drake_logger.level
-        drake_logger.setLevel(logging.WARNING)
-        try:
-            meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
-        finally:
-            drake_logger.setLevel(previous_level)
+        meshcat = start_meshcat(port=0, quiet=True)
     built = build_slider_diagram(scenario, controller, meshcat=meshcat)
     simulate(built, record=True)
     Path(path).write_text(meshcat.StaticHtml())

@@ -30,12 +30,13 @@ import dataclasses
 import time
 
 from pydrake.common import RandomGenerator
-from pydrake.geometry import Meshcat, MeshcatParams, Rgba
+from pydrake.geometry import Meshcat, Rgba
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from msea_drake.controllers.registry import MSEA
 from msea_drake.core.validation import require_choice, require_non_negative, require_positive
+from msea_drake.diagrams.meshcat_server import start_meshcat
 from msea_drake.scenes.slider.diagram import build_slider_diagram
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, Scenario
 from msea_drake.systems.meshcat_text import image_plane, notice_png
@@ -89,8 +90,9 @@ class LiveViewer:
         scenario: the scenario to run (the sliders start at its values).
         controller: the one of ``CONTROLLER_NAMES`` to start with.
         meshcat: an existing Meshcat, or None to create one on host/port.
-        host: Meshcat host when creating one (e.g. "localhost", or "*" for
-            all interfaces).
+        host: Meshcat host when creating one ("localhost": this machine
+            only; "*" or "0.0.0.0": every interface, so anyone who can reach
+            the machine can open the scene and use its controls).
         port: Meshcat port when creating one (None: Drake's default search
             from 7000; 0: any free port).
         realtime_rate: simulated seconds per wall second (> 0), or 0 to run as
@@ -120,7 +122,7 @@ class LiveViewer:
         self.chunk_s = chunk_s
         self._printer = printer
         if meshcat is None:
-            meshcat = Meshcat(MeshcatParams(host=host, port=port))
+            meshcat = start_meshcat(host, port)
         self.meshcat = meshcat
         for spec in SLIDERS:
             meshcat.AddSlider(

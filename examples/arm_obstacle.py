@@ -26,6 +26,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
 from msea_drake.controllers.registry import MSEA, controller_spec
+from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST, start_meshcat
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.arm.diagram import ArmMseaScene, scene_config
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, load_arm_scenario
@@ -44,6 +45,7 @@ def main():
     parser.add_argument(
         "--meshcat", action="store_true", help="show the run in Meshcat; keep it until Ctrl-C"
     )
+    parser.add_argument("--host", default=LOCALHOST, help=f"with --meshcat: {HOST_HELP}")
     args = parser.parse_args()
 
     # 1. Parameters: a validated arm scenario.
@@ -92,10 +94,10 @@ def main():
 
     meshcat = None
     if args.meshcat:
-        from pydrake.geometry import Meshcat, MeshcatVisualizer
+        from pydrake.geometry import MeshcatVisualizer
         from pydrake.multibody.meshcat import ContactVisualizer
 
-        meshcat = Meshcat()
+        meshcat = start_meshcat(args.host)  # localhost unless --host says otherwise
         MeshcatVisualizer.AddToBuilder(builder, arm.scene_graph, meshcat)
         ContactVisualizer.AddToBuilder(builder, arm.plant, meshcat)
         print(f"Meshcat: {meshcat.web_url()}")

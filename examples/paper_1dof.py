@@ -22,6 +22,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from msea_drake.controllers.registry import MSEA
+from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST, start_meshcat
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.slider.diagram import scene_config
 from msea_drake.scenes.slider.scenario import CONTROLLER_NAMES, load_scenario
@@ -40,6 +41,7 @@ def main():
         action="store_true",
         help="show the run in Meshcat in real time; keep the page open until Ctrl-C",
     )
+    parser.add_argument("--host", default=LOCALHOST, help=f"with --meshcat: {HOST_HELP}")
     args = parser.parse_args()
 
     # 1. Parameters: a validated scenario (the Section V values by default).
@@ -63,11 +65,9 @@ def main():
     # 4. Optional: Meshcat with the safety bubbles coloured by stage.
     meshcat = visualizer = None
     if args.meshcat:
-        from pydrake.geometry import Meshcat
-
         from msea_drake.diagrams.visualization import add_visualization
 
-        meshcat = Meshcat()
+        meshcat = start_meshcat(args.host)  # localhost unless --host says otherwise
         visualizer = add_visualization(
             builder, scene, stack.fsm, stack.controller, scenario, meshcat
         )

@@ -28,9 +28,9 @@ from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 from msea_drake.controllers.registry import MSEA, controller_spec
 from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST, start_meshcat
 from msea_drake.diagrams.msea_stack import add_msea_stack
-from msea_drake.scenes.arm.diagram import ArmMseaScene, scene_config
+from msea_drake.scenes.arm.diagram import ArmMseaScene
 from msea_drake.scenes.arm.scenario import ARM_CONTROLLER_NAMES, load_arm_scenario
-from msea_drake.scenes.arm.world import add_arm_scene
+from msea_drake.scenes.arm.station import add_arm_station
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 
@@ -55,11 +55,15 @@ def main():
     period_s = scenario.robot.control_period_s
 
     builder = DiagramBuilder()
-    # 2. The physical scene: the Panda at q(0) (the TCP on its reference, by
-    #    inverse kinematics), the table, the hand and forearm (ISO/TS 15066
-    #    masses, compliant hydroelastic capsules) driven along their path.
-    arm = add_arm_scene(builder, scene_config(scenario, args.contact))
-    # 3. The arm's side of the Scene protocol: the TCP reference, and one
+    # 2. The world as a station with ports: the Panda at q(0) (the TCP on its
+    #    reference, by inverse kinematics), the table, the hand and forearm
+    #    (ISO/TS 15066 masses, compliant hydroelastic capsules) driven along
+    #    their path, the noisy range sensor and the force on the person. Its
+    #    ports (joint torque in; state, readings, closest pairs, F_I out) are
+    #    all the controller side sees (docs/hardware.md).
+    station = add_arm_station(builder, scenario, contact_model=args.contact)
+    arm = station.arm
+    # 3. The controller side on those ports: the TCP reference, and one
     #    ArmTaskController that projects the robot on each obstacle's axis u
     #    (m_u, F_m,u, v_u at the closest point) and turns the axis force into
     #    joint torques (task impedance orthogonal to u, posture, gravity).
@@ -69,17 +73,20 @@ def main():
     spec = controller_spec(args.controller)
     scene = ArmMseaScene(
         builder,
-        arm,
+        station,
         scenario,
         sea="orthogonal_damping" in spec.uses,
         time_scaled="path_time_scaling" in spec.uses,
     )
-    # 4. The unchanged stack: noisy range sensor -> eq. (11) estimator ->
+    # 4. The unchanged stack on the station's sensor: eq. (11) estimator ->
     #    eq. (7) metric per obstacle and the FSM -> the law along u. PFL's
     #    speed cap reads each obstacle's ISO/TS 15066 body region.
-    regions = tuple(obstacle.body_region for obstacle in arm.obstacles)
     stack = add_msea_stack(
-        builder, scene, scenario.stack_config(body_regions=regions), args.controller
+        builder,
+        scene,
+        scenario.stack_config(body_regions=station.ports.body_regions),
+        args.controller,
+        sensor=station.sensor,
     )
     scene.connect_time_scaling(builder, stack)
 

@@ -23,6 +23,7 @@ from pathlib import Path
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
+from msea_drake.hardware.cli import CONTROL, ROBOT_SIM, add_hardware_parsers, run_hardware
 from msea_drake.scenes.registry import CliOption, SceneSpec, default_scene, scene_specs
 
 #: Exit code of a refused input (argparse's own convention).
@@ -199,7 +200,7 @@ def _command_names() -> tuple:
     """The subcommands, in the order ``--help`` lists them."""
     default = default_scene()
     others = tuple(spec.job.command for spec in scene_specs() if spec is not default)
-    return (default.job.command, _VIEW, _DESCRIBE, _CAMPAIGN, *others)
+    return (default.job.command, _VIEW, _DESCRIBE, _CAMPAIGN, *others, ROBOT_SIM, CONTROL)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -273,6 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     for spec in scene_specs():
         if spec is not default:
             _add_job_parser(commands, spec)
+    add_hardware_parsers(commands)
     return parser
 
 
@@ -407,6 +409,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(exit_.code or 0)
     if args.command == _CAMPAIGN:
         return run_campaign(args)
+    if args.command in (ROBOT_SIM, CONTROL):
+        return run_hardware(args)
     jobs = {spec.job.command: spec for spec in scene_specs()}
     if args.command in jobs:
         spec = jobs[args.command]

@@ -40,7 +40,14 @@ LAYOUT_DOC = PACKAGE_FOLDER.parent / "docs" / "layout.md"
 LAYERS = (
     (
         "entry points",
-        ("cli.py", "doc_tables.py", "robot_tables.py", "perception_evidence.py", "campaign/cli.py"),
+        (
+            "cli.py",
+            "doc_tables.py",
+            "robot_tables.py",
+            "perception_evidence.py",
+            "campaign/cli.py",
+            "hardware/",
+        ),
     ),
     ("campaigns", ("campaign/",)),
     ("scenes", ("scenes/",)),

@@ -12,9 +12,10 @@ from pydrake.systems.primitives import ZeroOrderHold
 from msea_drake.core.ssm import PathTimeScaling
 from msea_drake.diagrams.msea_stack import MseaStack
 from msea_drake.scenes.arm.blocks import add_cartesian_reference, add_joint_damping_compensation
+from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.scenario import ArmScenario
+from msea_drake.scenes.arm.scene_config import tcp_inverse_kinematics
 from msea_drake.scenes.arm.station import ArmStation
-from msea_drake.scenes.arm.world import make_arm_control_plant
 from msea_drake.systems.arm_task_controller import ArmTaskController
 from msea_drake.systems.time_scaled_reference import TimeScaledReference
 
@@ -26,13 +27,22 @@ class ArmMseaScene:
     :class:`ArmTaskController` and its ZeroOrderHold (the axis positions s_i)
     and wires the plant to it; the hooks then wire it to the stack.
 
+    Args (besides the builder and the scenario):
+        station: the in-process :class:`~msea_drake.scenes.arm.station.ArmStation`,
+            or only its port contract (a
+            :class:`~msea_drake.scenes.arm.station.StationPorts`) when the
+            world runs elsewhere; the controller reads and writes nothing
+            else.
+
     Attributes:
-        arm: the ArmScene (plant, obstacles, ...).
+        arm: the ArmScene (plant, obstacles, ...), or None for a remote
+            station.
+        ports: the station's port contract.
         task: the ArmTaskController.
         reference_output_port: [p_ref, dp_ref/dt] (6).
         human_contact_forces_output_port: the contact force on each obstacle
             (3 N), unsampled (it depends on the actuation: log it through a
-            ZeroOrderHold).
+            ZeroOrderHold); None for a remote station.
         plus the ``Scene`` attributes.
     """
 
@@ -45,24 +55,40 @@ class ArmMseaScene:
         wrap_system=None,
         time_scaled: bool = False,
     ):
-        ports = station.ports
+        # In process the station's handles come along (logging, replays,
+        # contact analysis); a remote station is its port contract only
+        # (msea_drake.scenes.arm.controller_diagram).
+        in_process = isinstance(station, ArmStation)
+        ports = station.ports if in_process else station
+        arm = station.arm if in_process else None
         self.station = station
         self.ports = ports
-        arm = station.arm
         self.arm = arm
-        self.plant = arm.plant
-        self.scene_graph = arm.scene_graph
-        self.robot_model = arm.robot_model
         self.robot_actuation_input_port = ports.joint_torque
         self.robot_state_output_port = ports.robot_state
-        self.contact_results_output_port = arm.contact_results_output_port
-        self.robot_geometry_ids = arm.robot_geometry_ids
-        self.obstacles = arm.obstacles
-        # Read by add_range_sensor (None: every pair queried one by one).
-        self.sensor_broadphase_distance_m = arm.sensor_broadphase_distance_m
+        if arm is not None:
+            self.plant = arm.plant
+            self.scene_graph = arm.scene_graph
+            self.robot_model = arm.robot_model
+            self.contact_results_output_port = arm.contact_results_output_port
+            self.robot_geometry_ids = arm.robot_geometry_ids
+            self.obstacles = arm.obstacles
+            # Read by add_range_sensor (None: every pair queried one by one).
+            self.sensor_broadphase_distance_m = arm.sensor_broadphase_distance_m
+        else:
+            # Only their count is read (add_msea_stack) when the sensor is given.
+            self.obstacles = ports.body_regions
         period_s = scenario.robot.control_period_s
         count = ports.num_obstacles
         self.control = make_arm_control_plant(scenario.robot.model_config())
+        if arm is not None:
+            home_rad = arm.plant.GetDefaultPositions(arm.robot_model)
+        else:
+            # The station's q(0): the same inverse kinematics on the same model.
+            reference = scenario.reference
+            home_rad = tcp_inverse_kinematics(
+                self.control, reference.position_m(0.0), reference.orientation_rpy_rad
+            )
         task = scenario.task
         # SSM replays the reference at the S_p-allowed path rate (its inputs
         # are wired to the stack by ``connect_time_scaling``); the other
@@ -81,6 +107,8 @@ class ArmMseaScene:
             self.reference_output_port = self.time_scaled_reference.GetOutputPort("reference")
         else:
             self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
+        #: q(0), the posture the null-space term holds (rad).
+        self.task_home_rad = home_rad
         task_controller = ArmTaskController(
             self.control,
             # In the order the range sensor counts them (add_contact_axes
@@ -92,7 +120,7 @@ class ArmMseaScene:
             damping_N_s_per_m=task.damping_N_s_per_m,
             rotational_stiffness_N_m_per_rad=task.rotational_stiffness_N_m_per_rad,
             rotational_damping_N_m_s_per_rad=task.rotational_damping_N_m_s_per_rad,
-            posture_position_rad=arm.plant.GetDefaultPositions(arm.robot_model),
+            posture_position_rad=home_rad,
             posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
             posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
             reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
@@ -102,7 +130,9 @@ class ArmMseaScene:
         self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))
         builder.Connect(ports.robot_state, self.task.GetInputPort("robot_state"))
         builder.Connect(self.reference_output_port, self.task.GetInputPort("reference"))
-        self.human_contact_forces_output_port = station.human_contact_forces_output_port
+        self.human_contact_forces_output_port = (
+            station.human_contact_forces_output_port if arm is not None else None
+        )
         self.interaction_force_output_port = ports.interaction_force_N
         hold = builder.AddNamedSystem("axis_state_hold", ZeroOrderHold(period_s, 4 * count))
         builder.Connect(self.task.GetOutputPort("next_axis_state"), hold.get_input_port())
@@ -123,12 +153,18 @@ class ArmMseaScene:
         builder.Connect(stack.contact_axes_output_port, reference.GetInputPort("contact_axes"))
 
     def set_initial_state(self, root_context) -> None:
-        """The arm scene's initial state (robot at rest on its reference)."""
-        self.station.set_initial_state(root_context)
+        """The arm scene's initial state (robot at rest on its reference).
+
+        Nothing to set for a remote station: its own process sets it.
+        """
+        if self.arm is not None:
+            self.station.set_initial_state(root_context)
 
     def add_contact_axes(self, builder: DiagramBuilder, range_sensor):
         """The sensor's closest pairs (normals, witness points) into the projection."""
-        if tuple(range_sensor.robot_geometry_ids) != tuple(self.robot_geometry_ids):
+        if self.arm is not None and tuple(range_sensor.robot_geometry_ids) != tuple(
+            self.robot_geometry_ids
+        ):
             raise ValueError(
                 "range_sensor.robot_geometry_ids is not allowed: it must be the scene's "
                 "robot_geometry_ids in the same order (the projection maps the sensor's "

@@ -80,6 +80,7 @@ def build_arm_controller_diagram(
     robot_geometries: tuple,
     body_regions: tuple,
     bubble_shape: bool = False,
+    wrap_system=None,
 ) -> ArmControllerDiagram:
     """Builds the controller side of the arm on the station's port contract.
 
@@ -92,6 +93,9 @@ def build_arm_controller_diagram(
         body_regions: per obstacle its body region (N of them).
         bubble_shape: whether the station sends a perceived bubble shape
             (a depth camera with ``bubble_shape: perceived``).
+        wrap_system: None, or ``wrap_system(system) -> system`` applied to
+            the ArmTaskController and the stack's systems (the Python floor
+            of ``benchmarks/lcm_loop.py``, ``msea_drake.diagrams.floor``).
 
     Returns:
         The Diagram and its handles.
@@ -136,11 +140,17 @@ def build_arm_controller_diagram(
         ports,
         scenario,
         sea="orthogonal_damping" in spec.uses,
+        wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,
     )
     stack_config = scenario.stack_config(body_regions=ports.body_regions)
     stack = add_msea_stack(
-        builder, scene, stack_config, controller_name, sensor=_RemoteSensor(sensor_ports)
+        builder,
+        scene,
+        stack_config,
+        controller_name,
+        wrap_system=wrap_system,
+        sensor=_RemoteSensor(sensor_ports),
     )
     scene.connect_time_scaling(builder, stack)
     builder.ExportOutput(scene.task.GetOutputPort("fault"), "fault")

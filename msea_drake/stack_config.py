@@ -64,7 +64,7 @@ class SensorConfig:
     dropout_probability: float = 0.0
     closest_pair_search: str = "sensor_period"
     kind: str = "geometry"
-    camera: DepthCameraConfig = DepthCameraConfig()  # noqa: RUF009 (a frozen dataclass)
+    camera: DepthCameraConfig = DepthCameraConfig()
 
     def __post_init__(self):
         require_choice("sensor.kind", self.kind, SENSOR_KINDS)

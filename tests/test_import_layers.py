@@ -188,13 +188,6 @@ def test_a_circle_through_a_function_level_or_relative_import_is_found(tmp_path)
     assert "pkg.sub.low:2 imports pkg.top" in describe(graph, ["pkg.sub.low", "pkg.top"])
 
 
-#: Imports up the table on their way out, (importer, imported), each with its
-#: re-export of the moved module: the owner of the importer switches it to the
-#: new path, then the pair and the re-export go (the test fails on a pair no
-#: longer imported). diagrams/msea_stack.py -> systems/depth_range_sensor.py.
-MOVING = frozenset({("msea_drake.diagrams.msea_stack", "msea_drake.perception.depth_range_sensor")})
-
-
 def layer_rows(modules: dict, layers=LAYERS, folder: Path = PACKAGE_FOLDER) -> dict:
     """Module -> index of its row in ``layers`` (0 the top), or None if no prefix matches."""
     rows = {}
@@ -212,18 +205,14 @@ def layer_rows(modules: dict, layers=LAYERS, folder: Path = PACKAGE_FOLDER) -> d
     return rows
 
 
-def upward_imports(graph: dict, rows: dict, layers=LAYERS, moving=frozenset()) -> list:
-    """Every import of a module in a row above its importer's: "A -> B (line N): row -> row".
-
-    ``moving``: (A, B) pairs left out (see ``MOVING``).
-    """
+def upward_imports(graph: dict, rows: dict, layers=LAYERS) -> list:
+    """Every import of a module in a row above its importer's: "A -> B (line N): row -> row"."""
     names = [name for name, _ in layers]
     return [
         f"{source} -> {target} (line {line}): {names[rows[source]]} -> {names[rows[target]]}"
         for source in sorted(graph)
         for target, line in sorted(graph[source].items())
         if rows[source] is not None and rows[target] is not None and rows[target] < rows[source]
-        if (source, target) not in moving
     ]
 
 
@@ -239,10 +228,8 @@ def test_every_module_is_in_a_row_of_the_layers_table():
 def test_every_import_points_down_the_layers_table():
     modules = module_files()
     graph = import_graph(modules)
-    upward = upward_imports(graph, layer_rows(modules), moving=MOVING)
+    upward = upward_imports(graph, layer_rows(modules))
     assert upward == [], "imports up docs/layout.md's layers table:\n  " + "\n  ".join(upward)
-    gone = sorted(pair for pair in MOVING if pair[1] not in graph.get(pair[0], {}))
-    assert gone == [], f"no longer imported: delete {gone} from MOVING (and the re-export)"
 
 
 def test_layers_match_the_table_of_docs_layout_md():

@@ -133,10 +133,10 @@ def add_scenario_range_sensor(builder: DiagramBuilder, scene, stack: StackConfig
 
     The stack and the matched C++ baselines use it, so their sensors agree.
     With ``sensor.kind`` "depth_camera" it is the rendered depth camera of
-    ``msea_drake.perception.depth_range_sensor`` instead (same ports).
+    ``msea_drake.systems.depth_range_sensor`` instead (same ports).
     """
     if stack.sensor.kind == "depth_camera":
-        from msea_drake.perception.depth_range_sensor import add_depth_range_sensor
+        from msea_drake.systems.depth_range_sensor import add_depth_range_sensor
 
         return add_depth_range_sensor(builder, scene, stack)
     return add_range_sensor(

@@ -88,13 +88,13 @@ def analytic_capsule_pair(query, id_A, id_B) -> AnalyticPair | None:
     can, for two capsules within ~1e-14 m of touching: docs/reliability.md).
     A capsule is the set of points within its radius of its segment (its
     frame's z axis, length ``length()``), so the closest points of the two
-    segments (``perception.geometry.segments_closest``) give the exact
+    segments (``core.depth_geometry.segments_closest``) give the exact
     signed distance |P_B - P_A| - r_A - r_B and the normal along P_B - P_A.
 
     Returns:
         The pair, or None if either shape is neither a capsule nor a sphere.
     """
-    from msea_drake.perception.geometry import segments_closest
+    from msea_drake.core.depth_geometry import segments_closest
 
     inspector = query.inspector()
     a = _segment(inspector.GetShape(id_A))

@@ -121,7 +121,6 @@ from msea_drake.scenes.arm.panda import (
 )
 from msea_drake.scenes.arm.world_config import (
     ArmSceneConfig,
-    HumanPartConfig,
     HumanPathConfig,
     default_plant_config,
 )
@@ -140,7 +139,6 @@ __all__ = [
     "ArmControlPlant",
     "ArmScene",
     "ArmSceneConfig",
-    "HumanPartConfig",
     "HumanPathConfig",
     "add_arm_scene",
     "check_human_table_start",

@@ -24,7 +24,6 @@ from msea_drake.core.validation import (
     require_positive,
     require_vector,
 )
-from msea_drake.humans.parts import HumanPart
 from msea_drake.humans.person import HumanPathConfig, PersonConfig
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
@@ -33,7 +32,6 @@ from msea_drake.scenes.arm.panda import MESH_VISUAL_CHOICES
 __all__ = [
     "ArmSceneConfig",
     "ArmSceneSection",
-    "HumanPartConfig",
     "HumanPathConfig",
     "default_plant_config",
     "plant_config",
@@ -128,20 +126,6 @@ def plant_config(scene: ArmSceneSection, time_step_s: float) -> MultibodyPlantCo
 def default_plant_config() -> MultibodyPlantConfig:
     """The default arm scene's plant settings (see :class:`ArmSceneConfig`): a 1 ms step."""
     return plant_config(ArmSceneSection(), 1e-3)
-
-
-def HumanPartConfig(region: str, radius_m: float, length_m: float) -> HumanPart:
-    """Deprecated: a capsule :class:`~msea_drake.humans.parts.HumanPart` on the hand path.
-
-    The person is :class:`msea_drake.humans.person.PersonConfig`; this name
-    is kept only because ``msea_drake.scenes.arm.world`` re-exports it.
-
-    Args:
-        region: the ISO/TS 15066 region, also the part's name.
-        radius_m: capsule radius (m), in [0.005, 0.3].
-        length_m: capsule cylinder length (m, without the caps), in [0, 1].
-    """
-    return HumanPart(region, region, radius_m=radius_m, length_m=length_m, motion="path")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -13,7 +13,9 @@ ports, states, rates and feedthrough (``msea_drake.diagrams.floor``, through
 process is this script (``--child``), which calls ``run_control`` with that
 builder; nothing else differs. The robot-sim is the same in both, but the
 floor's torque is not a control law (the arm drifts, the brake may engage),
-so its side of the run is not the same motion.
+so its side of the run is not the same motion. A run whose last status
+never gets answered ends by the loop's ``idle_exit_s`` (2 s): ``finished``
+false and about 1950 ``status_lost_periods``, all after the run.
 
 Prints one JSON object. Per variant (``controller``, ``floor``) each round's
 loop record (``loop.json``'s ``rate_hz``, ``ticks``, ``deadline_misses``,
@@ -28,14 +30,19 @@ loop record (``loop.json``'s ``rate_hz``, ``ticks``, ``deadline_misses``,
 
 and the medians over rounds. ``ratio_tick_p50_vs_floor`` is the median of
 the rounds' controller / floor p50 tick time. ``sustainable_rate_hz``
-is 1 / p99 tick time (the rate at which 99 % of ticks would fit). After
-the timed rounds one more run per variant is profiled (``--no-profile``
-skips it): wall-clock sections of a tick (``perf_counter`` around the
-status decode, the perception callback, every ``FixValue``, the output
-``Eval``\\s, the command's ``ForcedPublish`` and ``AdvanceTo``; the LCM wait
-is ``lcm_handle_all`` minus the callbacks), in microseconds per tick, and
-one run per variant under ``callback_split`` (CPU microseconds per tick of
-each Python system's callbacks; ``--no-split`` skips it). The load average
+is 1 / p99 tick time (the rate at which 99 % of ticks would fit);
+``control_cpu_s_per_status`` the control process's CPU time from "ready"
+to its end per status due (the wall-clock figures include the waits for
+a shared core, this does not). After the timed rounds one more run per
+variant is profiled (``--no-profile`` skips it): sections of a tick
+(``perf_counter`` and ``thread_time`` around the status decode, the
+perception callback, every ``FixValue``, the output ``Eval``\\s, the
+command's ``ForcedPublish`` and ``AdvanceTo``; the LCM wait is
+``lcm_handle_all`` minus the callbacks), wall and CPU microseconds per
+answered tick (``AdvanceTo`` also steps over the missed statuses: its
+``p50_us`` is one period's), and one run per variant under
+``callback_split`` (CPU microseconds per control period of each Python
+system's callbacks; ``--no-split`` skips it). The load average
 goes with the numbers: on a shared 2-core host the robot-sim, the
 controller and other jobs compete for the cores.
 """
@@ -56,9 +63,10 @@ from pathlib import Path
 
 URL = "udpm://239.255.76.67:7667?ttl=0"
 _SETUP = "ip link set lo up && ip route add 239.0.0.0/8 dev lo"
+#: bash: wait_ready FILE PID: until FILE has a "ready" line, PID exits or 120 s pass.
 _WAIT_READY = (
     'wait_ready() { for _ in $(seq 1200); do grep -q ready "$1" 2>/dev/null && return 0; '
-    "sleep 0.1; done; return 1; }"
+    'kill -0 "$2" 2>/dev/null || return 1; sleep 0.1; done; return 1; }'
 )
 VARIANTS = ("controller", "floor")
 
@@ -72,19 +80,21 @@ class _Sections:
 
     def __init__(self):
         self.seconds = defaultdict(float)
+        self.cpu_seconds = defaultdict(float)
         self.calls = defaultdict(int)
         self.samples = defaultdict(list)
 
     def timed(self, label, function, keep=False):
-        clock = time.perf_counter
+        clock, cpu_clock = time.perf_counter, time.thread_time
 
         def wrapper(*args, **kwargs):
-            start = clock()
+            start, cpu_start = clock(), cpu_clock()
             try:
                 return function(*args, **kwargs)
             finally:
                 elapsed = clock() - start
                 self.seconds[label] += elapsed
+                self.cpu_seconds[label] += cpu_clock() - cpu_start
                 self.calls[label] += 1
                 if keep:
                     self.samples[label].append(elapsed)
@@ -106,9 +116,9 @@ def _instrument_control(control, sections: _Sections) -> None:
     """Wraps the calls of ``run_control``'s loop in timed sections (module doc)."""
     from pydrake.systems.analysis import Simulator
 
-    control.decode_status = sections.timed("decode_status", control.decode_status)
+    control.decode_status = sections.timed("decode_status", control.decode_status, keep=True)
     control._Inbox.on_perception = sections.timed(
-        "perception_callback", control._Inbox.on_perception
+        "perception_callback", control._Inbox.on_perception, keep=True
     )
     control._Inbox.on_status = sections.timed("status_callback", control._Inbox.on_status)
     control.handle_all = sections.timed("lcm_handle_all", control.handle_all)
@@ -116,7 +126,8 @@ def _instrument_control(control, sections: _Sections) -> None:
 
     def port_proxy(port, eval_label):
         proxy = _Proxy(port)
-        proxy.FixValue = sections.timed("fix_value", port.FixValue)
+        if hasattr(port, "FixValue"):
+            proxy.FixValue = sections.timed("fix_value", port.FixValue)
         proxy.Eval = sections.timed(eval_label, port.Eval, keep=True)
         return proxy
 
@@ -141,7 +152,7 @@ def _instrument_control(control, sections: _Sections) -> None:
     def publisher_proxy(*args, **kwargs):
         publisher = add_publisher(*args, **kwargs)
         proxy = _Proxy(publisher)
-        proxy.ForcedPublish = sections.timed("publish", publisher.ForcedPublish)
+        proxy.ForcedPublish = sections.timed("publish", publisher.ForcedPublish, keep=True)
         return proxy
 
     control.build_arm_controller_diagram = build_proxy
@@ -155,6 +166,7 @@ def _section_table(sections: _Sections, ticks: int) -> dict:
     for label, seconds in sorted(sections.seconds.items()):
         row = {
             "us_per_tick": 1e6 * seconds / max(ticks, 1),
+            "cpu_us_per_tick": 1e6 * sections.cpu_seconds[label] / max(ticks, 1),
             "calls_per_tick": sections.calls[label] / max(ticks, 1),
         }
         samples = sorted(sections.samples.get(label, ()))
@@ -215,10 +227,19 @@ def _child(args) -> int:
         with instrumented() as split:
             record = run()
             cpu_s = time.process_time() - cpu_start[0]
-        table = split_per_tick(split, record["ticks"], cpu_s)
+        # Per control period (answered or stepped over): each one runs the
+        # Diagram's discrete updates, a behind loop answers fewer of them.
+        periods = record["ticks"] + record["faults"]["statuses_stepped_over"]
+        table = split_per_tick(split, periods, cpu_s)
         (out / "profile.json").write_text(json.dumps(table) + "\n")
     else:
         record = run()
+    statuses = record["ticks"] + record["faults"]["statuses_stepped_over"]
+    cpu = {
+        "loop_cpu_s": time.process_time() - cpu_start[0],
+        "cpu_s_per_status": (time.process_time() - cpu_start[0]) / max(statuses, 1),
+    }
+    (out / "cpu.json").write_text(json.dumps(cpu) + "\n")
     if sections is not None:
         (out / "profile.json").write_text(
             json.dumps(_section_table(sections, record["ticks"])) + "\n"
@@ -244,7 +265,7 @@ timeout {limit} {python} {script} --child --variant {variant} --mode {mode} \\
   --controller {args.controller} --scenario {args.scenario} --duration {args.duration} \\
   --out ctl > ctl.log 2>&1 &
 ctl=$!
-wait_ready ctl.log || echo "control not ready"
+wait_ready ctl.log $ctl || echo "control not ready"
 timeout {limit} {python} -m msea_drake.cli robot-sim --scenario {args.scenario} \\
   --lcm-url '{URL}' --duration {args.duration} --out sim > sim.log 2>&1
 echo "robot-sim exit $?"
@@ -275,6 +296,7 @@ echo "control exit $?"
     station = json.loads((folder / "sim" / "summary.json").read_text())["station"]
     profile = folder / "ctl" / "profile.json"
     return {
+        "cpu": json.loads((folder / "ctl" / "cpu.json").read_text()),
         "loop": loop,
         "station": station,
         "profile": json.loads(profile.read_text()) if profile.exists() else None,
@@ -291,6 +313,11 @@ def _round_record(run: dict) -> dict:
         record[key] = loop[key]
     p99 = loop["tick_time_s"]["p99"]
     record["sustainable_rate_hz"] = 1.0 / p99 if p99 else None
+    # The control process's CPU from "ready" to its end (loop.json's
+    # wall-clock figures include the waits for a shared core), per status
+    # due (answered or stepped over); the end's wait for a lost last status
+    # costs little CPU.
+    record["control_cpu_s_per_status"] = run["cpu"]["cpu_s_per_status"]
     record["robot_sim"] = {
         key: station[key]
         for key in ("realtime_factor", "late_steps", "braked_s", "commands_received")
@@ -313,6 +340,7 @@ def _medians(rounds: list) -> dict:
         "status_age_p50_s": _median([r["status_age_s"]["p50"] for r in rounds]),
         "status_age_p99_s": _median([r["status_age_s"]["p99"] for r in rounds]),
         "sustainable_rate_hz": _median([r["sustainable_rate_hz"] for r in rounds]),
+        "control_cpu_s_per_status": _median([r["control_cpu_s_per_status"] for r in rounds]),
         "robot_sim_realtime_factor": _median([r["robot_sim"]["realtime_factor"] for r in rounds]),
         "robot_sim_late_steps": _median([r["robot_sim"]["late_steps"] for r in rounds]),
     }
@@ -368,6 +396,8 @@ def main() -> int:
                 profiles[mode][variant] = {
                     "tick_time_s": run["loop"]["tick_time_s"],
                     "ticks": run["loop"]["ticks"],
+                    "statuses_stepped_over": run["loop"]["faults"]["statuses_stepped_over"],
+                    "cpu_s_per_status": run["cpu"]["cpu_s_per_status"],
                     "table": run["profile"],
                 }
     from msea_drake.summary_json import drake_version

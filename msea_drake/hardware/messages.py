@@ -3,8 +3,9 @@
 Three channels carry the seam of ``msea_drake.scenes.arm.station`` between
 processes:
 
-- ``PANDA_STATUS`` (``lcmt_panda_status``, from the robot): q, v and the
-  commanded torque, encoded by Drake's ``PandaStatusSender`` with
+- ``PANDA_STATUS`` (``lcmt_panda_status``, from the robot): q, v, the
+  commanded torque and the external torque (the contact forces' joint
+  torques; a real Panda reports its estimate), encoded by Drake's ``PandaStatusSender`` with
   ``num_joints`` set to the arm's joints (a 6-joint arm uses the same
   messages) and published by Drake's ``LcmPublisherSystem`` (its C++
   serializer). ``utime`` is the robot's (the simulation's) time.
@@ -134,7 +135,9 @@ class PerceptionCodec:
         return ports, None
 
 
-def add_status_publisher(builder, lcm, num_joints: int, state_port, torque_port):
+def add_status_publisher(
+    builder, lcm, num_joints: int, state_port, torque_port, external_torque_port=None
+):
     """Drake's ``PandaStatusSender`` and an LCM publisher of ``PANDA_STATUS``.
 
     The publisher publishes only when forced (``ForcedPublish``), once per
@@ -146,6 +149,8 @@ def add_status_publisher(builder, lcm, num_joints: int, state_port, torque_port)
         num_joints: n.
         state_port: [q, v] (2 n).
         torque_port: the commanded joint torque applied (n).
+        external_torque_port: the joint torques of the contact forces on the
+            robot (n), or None (zeros).
 
     Returns:
         The LcmPublisherSystem.
@@ -163,13 +168,12 @@ def add_status_publisher(builder, lcm, num_joints: int, state_port, torque_port)
     builder.Connect(split.get_output_port(1), sender.GetInputPort("velocity_measured"))
     builder.Connect(torque_port, sender.GetInputPort("torque_commanded"))
     builder.Connect(torque_port, sender.GetInputPort("torque_measured"))
-    for name in (
-        "position_commanded",
-        "velocity_commanded",
-        "acceleration_commanded",
-        "torque_external",
-    ):
+    for name in ("position_commanded", "velocity_commanded", "acceleration_commanded"):
         builder.Connect(zero, sender.GetInputPort(name))
+    builder.Connect(
+        external_torque_port if external_torque_port is not None else zero,
+        sender.GetInputPort("torque_external"),
+    )
     publisher = builder.AddNamedSystem(
         "panda_status_publisher",
         LcmPublisherSystem.Make(

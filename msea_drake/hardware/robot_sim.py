@@ -96,8 +96,14 @@ def _world(scenario: ArmScenario, lcm):
     torque = builder.AddNamedSystem("joint_torque_in", PassThrough(joints))
     builder.ExportInput(torque.get_input_port(), "joint_torque")
     builder.Connect(torque.get_output_port(), ports.joint_torque)
+    arm = station.arm
     publisher = add_status_publisher(
-        builder, lcm, joints, ports.robot_state, torque.get_output_port()
+        builder,
+        lcm,
+        joints,
+        ports.robot_state,
+        torque.get_output_port(),
+        arm.plant.get_generalized_contact_forces_output_port(arm.robot_model),
     )
     for name in _STATION_OUTPUTS:
         builder.ExportOutput(getattr(ports, name), name)

@@ -17,6 +17,10 @@ so its side of the run is not the same motion. A run whose last status
 never gets answered ends by the loop's ``idle_exit_s`` (2 s): ``finished``
 false and about 1950 ``status_lost_periods``, all after the run.
 
+``--control-period S`` runs both processes at T_R = S (a scenario that
+extends ``--scenario`` with ``robot.control_period_s`` and
+``ssm.control_period_s``; T_R is also the plant step): a lower rate.
+
 Prints one JSON object. Per variant (``controller``, ``floor``) each round's
 loop record (``loop.json``'s ``rate_hz``, ``ticks``, ``deadline_misses``,
 ``tick_time_s``, ``status_age_s``, ``faults``) plus
@@ -325,6 +329,24 @@ def _round_record(run: dict) -> dict:
     return record
 
 
+def _with_period(scenario: str, period_s: float, folder: Path) -> Path:
+    """A scenario YAML that extends ``scenario`` with T_R = ``period_s``."""
+    import msea_drake
+
+    base = Path(scenario)
+    if not base.is_file():
+        name = scenario if scenario.endswith(".yaml") else f"{scenario}.yaml"
+        base = Path(msea_drake.__file__).parent / "scenarios" / name
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"scenario_T{period_s:g}.yaml"
+    path.write_text(
+        f"extends: {base.resolve()}\n"
+        f"robot:\n  control_period_s: {period_s!r}\n"
+        f"ssm:\n  control_period_s: {period_s!r}\n"
+    )
+    return path
+
+
 def _median(values):
     values = [value for value in values if value is not None]
     return statistics.median(values) if values else None
@@ -352,6 +374,13 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=None, help="interleaved rounds (default 3)")
     parser.add_argument("--controller", default="MSEA", help="controller of the table (MSEA)")
     parser.add_argument("--scenario", default="arm", help="arm scenario (default arm)")
+    parser.add_argument(
+        "--control-period",
+        type=float,
+        default=None,
+        help="T_R in s for both processes (robot and ssm control_period_s; default the "
+        "scenario's 0.001): a lower rate, e.g. 0.005 for 200 Hz",
+    )
     parser.add_argument("--quick", action="store_true", help="2 s, 1 round, no profile, no split")
     parser.add_argument("--no-profile", action="store_true", help="skip the sectioned runs")
     parser.add_argument("--no-split", action="store_true", help="skip the callback_split runs")
@@ -374,6 +403,8 @@ def main() -> int:
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="lcm_loop_") as temporary:
         root = args.keep or Path(temporary)
+        if args.control_period is not None:
+            args.scenario = str(_with_period(args.scenario, args.control_period, root))
         rounds = {variant: [] for variant in VARIANTS}
         ratios = []
         for index in range(max(repeats, 1)):
@@ -406,6 +437,7 @@ def main() -> int:
         json.dumps(
             {
                 "scenario": args.scenario,
+                "control_period_s": args.control_period,
                 "controller": args.controller,
                 "duration_s": args.duration,
                 "repeats": max(repeats, 1),

@@ -147,3 +147,23 @@ def test_the_station_alone_holds_the_robot_and_senses_the_person():
     assert valid.mean() > 0.5
     error = np.abs(data["range"] - gaps)[valid]
     assert np.max(error) < 6.0 * sigma_m + 2e-3
+
+
+def test_the_remote_controller_side_does_not_import_the_worlds_builder():
+    """The controller process builds no plant of the world (docs/hardware.md)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import msea_drake.hardware.control, msea_drake.scenes.arm.controller_diagram\n"
+        "print(sorted(m for m in sys.modules if m.startswith('msea_drake.')))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    loaded = result.stdout
+    assert "msea_drake.scenes.arm.controller_diagram" in loaded
+    for builder in ("msea_drake.scenes.arm.world'", "msea_drake.scenes.arm.station'"):
+        assert builder not in loaded, f"{builder} imported by the controller side"
+    assert "msea_drake.humans.scene'" not in loaded

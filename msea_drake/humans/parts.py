@@ -47,6 +47,10 @@ PART_SHAPES = ("capsule", "sphere", "box")
 PART_MOTIONS = ("path", "fixed")
 
 
+#: Prefix of every part's model instance and body name.
+BODY_PREFIX = "human_"
+
+
 @dataclasses.dataclass(frozen=True)
 class HumanPart:
     """One part of a person (see the module docstring).

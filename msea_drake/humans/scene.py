@@ -32,12 +32,10 @@ from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
 from msea_drake.diagrams.sources import add_sinusoid_state, add_vector_offset
-from msea_drake.humans.parts import HumanPart, path_part_reference_m
+from msea_drake.humans.parts import BODY_PREFIX, HumanPart, path_part_reference_m
 from msea_drake.humans.regions import calibration_force_N
 
 _DRAKE_NAMESPACE = "http://drake.mit.edu"
-#: Prefix of every part's model instance and body name.
-BODY_PREFIX = "human_"
 
 
 @dataclasses.dataclass(frozen=True)

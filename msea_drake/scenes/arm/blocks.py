@@ -1,20 +1,18 @@
-"""The arm diagram's shared blocks: the TCP reference, the contact forces on the person, and
-the joint damping compensation.
+"""The arm controller side's shared blocks: the TCP reference and the joint damping compensation.
 
-:func:`add_cartesian_reference`, :func:`add_human_contact_forces` and
-:func:`add_joint_damping_compensation` are used by the MSEA diagram
-(``msea_drake.scenes.arm.diagram``) and by its C++ reference diagram
-(``msea_drake.scenes.arm.cpp_reference``). Moved from
-``msea_drake.scenes.arm.diagram``, which re-exports them.
+:func:`add_cartesian_reference` and :func:`add_joint_damping_compensation`
+are used by the MSEA diagram (``msea_drake.scenes.arm.diagram``), by the
+remote controller Diagram (``controller_diagram``) and by the C++ reference
+diagram (``cpp_reference``). Neither needs the world: the contact forces on
+the person are the station's (``msea_drake.scenes.arm.station``).
 """
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer
+from pydrake.systems.primitives import Adder, MatrixGain
 
 from msea_drake.diagrams.sources import add_sinusoid_state
 from msea_drake.scenes.arm.scenario import CartesianReference
-from msea_drake.scenes.arm.world import ArmScene
 
 #: Knot spacing (s) of a held reference's cubic Hermite trajectory: exact
 #: value and slope at every knot, a 0.15 m, 3.5 rad/s sinusoid within
@@ -54,51 +52,6 @@ def add_cartesian_reference(builder: DiagramBuilder, reference: CartesianReferen
         reference.phase_rad,
         offset=reference.center_m,
     ).get_output_port()
-
-
-def add_human_contact_forces(builder: DiagramBuilder, arm: ArmScene):
-    """The robot's contact force on each part (3 N each, world): the output port.
-
-    Without person-table contact (the default) a part touches only the
-    robot (the person's parts do not collide with each other), so the
-    plant's generalized contact force on the part's world x/y/z joints is
-    the robot's force on it: C++ systems, no Python call per tick. With
-    ``human_table_contact`` the table's support of a resting part would be
-    counted too, so the ContactResults are attributed per robot-part pair
-    (:class:`msea_drake.systems.contact_forces.RobotContactForces`): this
-    force is the logged "contact force on the human" and, summed, the
-    StageFsm's F_I.
-
-    Args:
-        builder: the builder holding the scene.
-        arm: the ArmScene.
-
-    Returns:
-        The (3 x parts) output port (unsampled: it depends on the actuation).
-    """
-    count = len(arm.obstacles)
-    if arm.human_table_contact:
-        from msea_drake.systems.contact_forces import RobotContactForces
-
-        forces = builder.AddNamedSystem(
-            "human_contact_forces",
-            RobotContactForces(
-                arm.plant,
-                arm.scene_graph.model_inspector(),
-                arm.robot_geometry_ids,
-                [obstacle.body.index() for obstacle in arm.obstacles],
-                [geometry for obstacle in arm.obstacles for geometry in obstacle.geometry_ids],
-            ),
-        )
-        builder.Connect(arm.contact_results_output_port, forces.get_input_port())
-        return forces.get_output_port()
-    forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
-    for index, obstacle in enumerate(arm.obstacles):
-        builder.Connect(
-            arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
-            forces.get_input_port(index),
-        )
-    return forces.get_output_port()
 
 
 def add_joint_damping_compensation(builder: DiagramBuilder, control, state_port, torque_port):

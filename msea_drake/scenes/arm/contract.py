@@ -15,7 +15,7 @@ import dataclasses
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from msea_drake.humans.scene import BODY_PREFIX
+from msea_drake.humans.parts import BODY_PREFIX
 from msea_drake.robots.model import add_robot_model
 from msea_drake.scenes.arm.scenario import ArmScenario
 

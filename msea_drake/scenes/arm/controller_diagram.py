@@ -33,7 +33,7 @@ from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.msea_scene import ArmMseaScene
 from msea_drake.scenes.arm.scenario import ArmScenario
-from msea_drake.scenes.arm.station import StationPorts
+from msea_drake.scenes.arm.station_ports import StationPorts
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE
 
 

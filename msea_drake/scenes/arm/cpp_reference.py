@@ -12,10 +12,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
 from msea_drake.scenes.arm.blocks import add_cartesian_reference, add_joint_damping_compensation
+from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.scene_config import tcp_inverse_kinematics
 from msea_drake.scenes.arm.station import add_arm_station
-from msea_drake.scenes.arm.world import make_arm_control_plant
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS
 from msea_drake.systems.stage_fsm import METRIC_FIELDS

@@ -41,7 +41,6 @@ from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.arm.blocks import (
     HELD_REFERENCE_KNOT_S,
     add_cartesian_reference,
-    add_human_contact_forces,
     add_joint_damping_compensation,
 )
 from msea_drake.scenes.arm.contact_pairs import (
@@ -62,7 +61,7 @@ from msea_drake.scenes.arm.msea_scene import ArmMseaScene
 from msea_drake.scenes.arm.run_log import ArmRunLog, read_arm_logs, simulate_arm
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.scene_config import scene_config, tcp_inverse_kinematics
-from msea_drake.scenes.arm.station import add_arm_station
+from msea_drake.scenes.arm.station import add_arm_station, add_human_contact_forces
 
 __all__ = [
     "HELD_REFERENCE_KNOT_S",

@@ -15,7 +15,7 @@ from msea_drake.scenes.arm.blocks import add_cartesian_reference, add_joint_damp
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.scene_config import tcp_inverse_kinematics
-from msea_drake.scenes.arm.station import ArmStation
+from msea_drake.scenes.arm.station_ports import StationPorts
 from msea_drake.systems.arm_task_controller import ArmTaskController
 from msea_drake.systems.time_scaled_reference import TimeScaledReference
 
@@ -49,7 +49,7 @@ class ArmMseaScene:
     def __init__(
         self,
         builder: DiagramBuilder,
-        station: ArmStation,
+        station,
         scenario: ArmScenario,
         sea: bool,
         wrap_system=None,
@@ -58,7 +58,7 @@ class ArmMseaScene:
         # In process the station's handles come along (logging, replays,
         # contact analysis); a remote station is its port contract only
         # (msea_drake.scenes.arm.controller_diagram).
-        in_process = isinstance(station, ArmStation)
+        in_process = not isinstance(station, StationPorts)
         ports = station.ports if in_process else station
         arm = station.arm if in_process else None
         self.station = station

@@ -42,7 +42,7 @@ from msea_drake.core.validation import (
 )
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.cases import CASE_NAMES
-from msea_drake.scenes.arm.world import make_arm_control_plant
+from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.world_config import ArmSceneSection
 from msea_drake.stack_config import SensorConfig, StackConfig
 

@@ -18,9 +18,9 @@ import numpy as np
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.scenario import ArmScenario
-from msea_drake.scenes.arm.world import ArmSceneConfig, make_arm_control_plant
-from msea_drake.scenes.arm.world_config import plant_config
+from msea_drake.scenes.arm.world_config import ArmSceneConfig, plant_config
 
 
 def tcp_inverse_kinematics(

@@ -49,50 +49,14 @@ run draws the same noise as before the split.
 import dataclasses
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPort, OutputPort
-from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import MatrixGain, Multiplexer
 
 from msea_drake.diagrams.msea_stack import add_scenario_range_sensor
-from msea_drake.scenes.arm.blocks import add_human_contact_forces
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.scene_config import scene_config
+from msea_drake.scenes.arm.station_ports import StationPorts
 from msea_drake.scenes.arm.world import ArmScene, add_arm_scene
-
-
-@dataclasses.dataclass(frozen=True)
-class StationPorts:
-    """The arm station's port contract (module doc), as Drake ports and data.
-
-    Whatever offers these, a simulated station or a bridge to another
-    process, can be driven by the arm's controller side.
-
-    Attributes:
-        joint_torque: input, n joint torques (N m).
-        robot_state: [q, v] (2 n).
-        range_m: N range readings (m).
-        range_valid: N validity flags.
-        closest_pairs: N rows of ``CLOSEST_PAIR_FIELDS``.
-        bubble_shape: 2 N perceived [C_r, phi] per obstacle, or None.
-        interaction_force_N: F_I (3), world.
-        robot_geometries: per sensor robot geometry, in its index order:
-            (robot body name, X_BG its pose in that body's frame).
-        body_regions: per obstacle its ISO/TS 15066 body region.
-    """
-
-    joint_torque: InputPort
-    robot_state: OutputPort
-    range_m: OutputPort
-    range_valid: OutputPort
-    closest_pairs: OutputPort
-    bubble_shape: OutputPort | None
-    interaction_force_N: OutputPort
-    robot_geometries: tuple
-    body_regions: tuple
-
-    @property
-    def num_obstacles(self) -> int:
-        """N, the obstacles the sensor reports."""
-        return len(self.body_regions)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,6 +85,51 @@ class ArmStation:
             root_context: a Context of the diagram that contains the station.
         """
         self.arm.set_initial_state(root_context)
+
+
+def add_human_contact_forces(builder: DiagramBuilder, arm: ArmScene):
+    """The robot's contact force on each part (3 N each, world): the output port.
+
+    Without person-table contact (the default) a part touches only the
+    robot (the person's parts do not collide with each other), so the
+    plant's generalized contact force on the part's world x/y/z joints is
+    the robot's force on it: C++ systems, no Python call per tick. With
+    ``human_table_contact`` the table's support of a resting part would be
+    counted too, so the ContactResults are attributed per robot-part pair
+    (:class:`msea_drake.systems.contact_forces.RobotContactForces`): this
+    force is the logged "contact force on the human" and, summed, the
+    StageFsm's F_I.
+
+    Args:
+        builder: the builder holding the scene.
+        arm: the ArmScene.
+
+    Returns:
+        The (3 x parts) output port (unsampled: it depends on the actuation).
+    """
+    count = len(arm.obstacles)
+    if arm.human_table_contact:
+        from msea_drake.systems.contact_forces import RobotContactForces
+
+        forces = builder.AddNamedSystem(
+            "human_contact_forces",
+            RobotContactForces(
+                arm.plant,
+                arm.scene_graph.model_inspector(),
+                arm.robot_geometry_ids,
+                [obstacle.body.index() for obstacle in arm.obstacles],
+                [geometry for obstacle in arm.obstacles for geometry in obstacle.geometry_ids],
+            ),
+        )
+        builder.Connect(arm.contact_results_output_port, forces.get_input_port())
+        return forces.get_output_port()
+    forces = builder.AddNamedSystem("human_contact_forces", Multiplexer([3] * count))
+    for index, obstacle in enumerate(arm.obstacles):
+        builder.Connect(
+            arm.plant.get_generalized_contact_forces_output_port(obstacle.model_instance),
+            forces.get_input_port(index),
+        )
+    return forces.get_output_port()
 
 
 def robot_geometries(arm: ArmScene) -> tuple:

@@ -168,6 +168,7 @@ def test_perception_round_trips_and_refuses_another_layout():
     data = codec.encode(7, [0.1, np.nan], [1.0, 0.0], pairs, [0.5, 0.2, 1.0, 0.4], [0.0, 1.0, 2.0])
     ports, reason = codec.decode(data.encode())
     assert reason is None
+    assert ports["timestamp"] == 7
     np.testing.assert_array_equal(ports["closest_pairs"], pairs)
     np.testing.assert_array_equal(ports["range_m"], [0.1, np.nan])  # a missing reading stays
     np.testing.assert_array_equal(ports["bubble_shape"], [0.5, 0.2, 1.0, 0.4])

@@ -301,3 +301,85 @@ def test_garbage_on_every_channel_is_refused_counted_and_survived(namespace, tmp
         assert station_refused.get(reason, 0) > 0, station_refused
     assert summary["controllers"]["remote"]["all_finite"]
     assert summary["station"]["final_state_finite"]
+
+
+_WALL_CLOCK_ROBOT = """
+import json, sys, time
+import numpy as np
+from drake import lcmt_panda_command, lcmt_panda_status
+from pydrake.lcm import DrakeLcm
+from msea_drake.hardware.messages import PerceptionCodec
+from msea_drake.scenes.arm.contract import station_contract
+from msea_drake.scenes.arm.scenario import load_arm_scenario
+from msea_drake.systems.range_sensor import CLOSEST_PAIR_SIZE
+
+# A robot whose status utime is the wall clock (us since the epoch), as
+# drake-franka-driver stamps it, at rest at the scenario's home, with the
+# person far away; once, its clock jumps an hour ahead.
+lcm = DrakeLcm(sys.argv[1])
+scenario = load_arm_scenario("arm")
+contract = station_contract(scenario)
+codec = PerceptionCodec(contract.obstacle_names, contract.bubble_shape)
+count = len(contract.obstacle_names)
+answers = {}
+lcm.Subscribe("PANDA_COMMAND", lambda data: answers.setdefault(
+    lcmt_panda_command.decode(data).utime, lcmt_panda_command.decode(data)))
+home = json.loads(sys.argv[2])
+epoch_us = 1_767_000_000_000_000
+pairs = np.zeros(CLOSEST_PAIR_SIZE * count)
+answered = 0
+for k in range(400):
+    utime = epoch_us + 1000 * k + (3_600_000_000 if k >= 200 else 0)
+    lcm.Publish("MSEA_PERCEPTION", codec.encode(
+        utime, [0.5] * count, [1.0] * count, pairs, None, [0.0, 0.0, 0.0]).encode())
+    status = lcmt_panda_status()
+    status.utime = utime
+    status.num_joints = 7
+    for name in ("joint_position_desired", "joint_velocity", "joint_velocity_desired",
+                 "joint_acceleration_desired", "joint_torque", "joint_torque_desired",
+                 "joint_torque_external"):
+        setattr(status, name, [0.0] * 7)
+    status.joint_position = home
+    deadline = time.time() + 10.0
+    lcm.Publish("PANDA_STATUS", status.encode())
+    while utime not in answers and time.time() < deadline:
+        lcm.HandleSubscriptions(5)
+    if utime in answers:
+        answered += 1
+        torque = answers[utime].joint_torque
+        assert all(abs(t) < 1e3 for t in torque), torque
+print(json.dumps({"answered": answered}))
+"""
+
+
+def test_a_robot_on_the_wall_clock_is_answered_and_a_clock_jump_is_not_stepped_through(
+    namespace, tmp_path
+):
+    """drake-franka-driver stamps statuses with the wall clock, not from 0."""
+    scenario = load_arm_scenario("arm")
+    from msea_drake.scenes.arm.scene_config import scene_config
+
+    home = list(scene_config(scenario).robot_initial_position_rad)
+    (tmp_path / "robot.py").write_text(_WALL_CLOCK_ROBOT)
+    output = namespace(
+        f"""
+        timeout 240 {_PYTHON} control --lcm-url '{URL}' --duration 0.4 --out ctl \\
+          --max-wall 200 > ctl.log 2>&1 &
+        ctl=$!
+        wait_ready ctl.log
+        timeout 240 {sys.executable} robot.py '{URL}' '{json.dumps(home)}' > robot.log 2>&1
+        echo "robot exit $?"
+        wait $ctl
+        echo "control exit $?"
+        cat robot.log
+        """,
+        timeout_s=300,
+    )
+    assert "robot exit 0" in output and "control exit 0" in output, output
+    answered = json.loads(output.strip().splitlines()[-1])["answered"]
+    loop = _json(tmp_path / "ctl" / "loop.json")
+    # Every status answered with its own utime; the hour's jump taken as the
+    # next tick, not stepped through (3.6e6 ticks).
+    assert answered == 400, output
+    assert loop["faults"]["status_time_jumps"] == 1
+    assert loop["finished"] and loop["ticks"] == 400

@@ -66,6 +66,11 @@ from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.controller_diagram import build_arm_controller_diagram
 from msea_drake.scenes.arm.scenario import ArmScenario
 
+#: A status more than this (s) ahead of the Diagram's time is a jump: it is
+#: not stepped through (a hostile or restarted clock must not make the loop
+#: compute for hours).
+MAX_STEP_OVER_S = 1.0
+
 
 class _Inbox:
     """The newest valid status and perception, and the refusals (LCM callbacks)."""
@@ -78,6 +83,7 @@ class _Inbox:
         self.perception = None  # (utime, ports)
         self.refused = {}
         self.repeated = 0
+        self.repeat_pending = False
 
     def _refuse(self, reason: str) -> None:
         self.refused[reason] = self.refused.get(reason, 0) + 1
@@ -86,7 +92,10 @@ class _Inbox:
         last = self.status[0] if self.status is not None else None
         utime, state, reason = decode_status(data, self.num_joints, last)
         if reason == "status repeated":
+            # The robot sent it again (it waits for an answer that was lost):
+            # answered again with the same command, not a fault.
             self.repeated += 1
+            self.repeat_pending = True
             return
         if reason is not None:
             self._refuse(reason)
@@ -100,13 +109,7 @@ class _Inbox:
         if reason is not None:
             self._refuse(reason)
             return
-        self.perception = (int(self._utime_of(data)), ports)
-
-    @staticmethod
-    def _utime_of(data: bytes) -> int:
-        from drake import lcmt_drake_signal
-
-        return lcmt_drake_signal.decode(data).timestamp
+        self.perception = (ports.pop("timestamp"), ports)
 
     refused_since_tick = False
 
@@ -234,6 +237,9 @@ def run_control(
     ticks = misses = skipped = lost = lost_in_episode = stale = safe = 0
     tick_times, ages = [], []
     last_valid = None  # (utime, state, wall s)
+    last_command = None  # (utime, torque) of the last answer
+    origin_utime = None
+    jumps = 0
     controller_fault = False
     start = time.perf_counter()
     last_arrival = None
@@ -245,6 +251,10 @@ def run_control(
         if last_arrival is not None and now - last_arrival > idle_exit_s:
             break
         handle_all(lcm, 1)
+        if inbox.repeat_pending:
+            inbox.repeat_pending = False
+            if last_command is not None:
+                publish(*last_command)
         if inbox.refused_since_tick and last_valid is not None:
             # A refused status: answered with the safe action (module doc).
             inbox.refused_since_tick = False
@@ -273,11 +283,22 @@ def run_control(
         utime, state, arrival = inbox.status
         last_arrival = arrival
         last_valid = (utime, state, arrival)
+        if origin_utime is None:
+            # The robot's clock starts where it likes (robot-sim at 0,
+            # drake-franka-driver at the wall clock's microseconds since the
+            # epoch): the Diagram's time counts from the first status.
+            origin_utime = utime
         # The robot's time on the control grid: a status stamp is whole
         # microseconds (Drake's sender truncates t * 1e6: 0.008 s -> 7999).
-        now_s = round(utime * 1e-6 / period_s) * period_s
+        now_s = round((utime - origin_utime) * 1e-6 / period_s) * period_s
         if now_s + 1e-9 < context.get_time():
             continue  # not after the Diagram's time: cannot be answered
+        if now_s > context.get_time() + MAX_STEP_OVER_S:
+            # A jump (a restarted robot, a clock step): the Diagram does not
+            # step through it; the status is taken as the next tick.
+            jumps += 1
+            origin_utime = utime - round((context.get_time()) * 1e6)
+            now_s = context.get_time()
         if now_s > context.get_time() + 0.5 * period_s:
             # Statuses the loop missed: step over them with the inputs held.
             skipped += round((now_s - context.get_time()) / period_s)
@@ -285,7 +306,8 @@ def run_control(
         compute_start = time.perf_counter()
         inputs["robot_state"].FixValue(context, state)
         perception = inbox.perception
-        fresh = perception is not None and now_s - perception[0] * 1e-6 <= stale_after_s
+        # Both stamps are the robot side's clock.
+        fresh = perception is not None and (utime - perception[0]) * 1e-6 <= stale_after_s
         if perception is not None:
             ports = perception[1]
             inputs["closest_pairs"].FixValue(context, ports["closest_pairs"])
@@ -303,9 +325,10 @@ def run_control(
             simulator.AdvanceTo(now_s + period_s)
             done = round(now_s / period_s) >= last_tick
             continue
-        torque = torque_port.Eval(context)
+        torque = torque_port.Eval(context).copy()
         controller_fault = controller_fault or fault_port.Eval(context)[0] > 0.5
         publish(utime, torque)
+        last_command = (utime, torque)
         published = time.perf_counter()
         simulator.AdvanceTo(now_s + period_s)
         tick_times.append(time.perf_counter() - compute_start)
@@ -325,6 +348,7 @@ def run_control(
             "refused": dict(inbox.refused),
             "statuses_stepped_over": skipped,
             "statuses_repeated": inbox.repeated,
+            "status_time_jumps": jumps,
             "status_lost_periods": lost,
             "perception_stale_ticks": stale,
             "safe_action_commands": safe,

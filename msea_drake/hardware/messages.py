@@ -105,8 +105,9 @@ class PerceptionCodec:
 
         The values are the station's port values (``range_m``,
         ``range_valid``, ``closest_pairs``, ``bubble_shape`` when carried,
-        ``interaction_force_N``). Non-finite readings are kept: the
-        estimator and the task controller have their own safe handling
+        ``interaction_force_N``) and the message's ``timestamp`` (us).
+        Non-finite readings are kept: the estimator and the task controller
+        have their own safe handling
         of them (a NaN range is a missing sample). Refused: another layout,
         a size that does not match, or a non-finite force (the FSM would
         read it as contact; the loop keeps the last good sample instead).
@@ -125,6 +126,7 @@ class PerceptionCodec:
         if not np.isfinite(force).all():
             return None, "perception force not finite"
         ports = {
+            "timestamp": int(message.timestamp),
             "range_m": table[:, 0].copy(),
             "range_valid": table[:, 1].copy(),
             "closest_pairs": table[:, 2 : 2 + pair].reshape(-1).copy(),

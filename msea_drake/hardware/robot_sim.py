@@ -277,6 +277,8 @@ def run_robot_sim(
             # station behind real time still reads its commands).
             deadline = start_wall + (step + 1) * period_s
             handle_all(lcm, 0)
+            if time.perf_counter() > deadline:
+                overruns += 1  # this step's work did not fit in its period
             while (remaining_ms := (deadline - time.perf_counter()) * 1e3) > 0.0:
                 handle_all(lcm, max(0, min(int(remaining_ms), 1)))
             fresh = time.perf_counter() - inbox.received_wall_s <= expire_s
@@ -294,8 +296,6 @@ def run_robot_sim(
             braking = True
         torque_port.FixValue(context, torque)
         simulator.AdvanceTo((step + 1) * period_s)
-        if not lockstep and time.perf_counter() > start_wall + (step + 1) * period_s:
-            overruns += 1
     wall_s = time.perf_counter() - start_wall
     final_state = outputs["robot_state"].Eval(context).copy()
     data = {key: logger.FindLog(context) for key, logger in loggers.items()}
@@ -335,6 +335,8 @@ def run_robot_sim(
 #: Lockstep: until the first command, the status is sent again this often (s)
 #: (a controller that subscribes later must see one).
 _HANDSHAKE_REPEAT_S = 0.02
+#: Lockstep: an unanswered status is sent again this often (s).
+_REPEAT_S = 0.05
 
 
 def _answers(command_utime: int | None, utime: int) -> bool:
@@ -367,7 +369,14 @@ def _lockstep_wait(lcm, inbox, utime, publish, silent, timeout_s, first_timeout_
     if silent and inbox.received == received:
         return _answers(inbox.utime, utime), True
     deadline = now + timeout_s
+    repeat = now + _REPEAT_S
     while not _answers(inbox.utime, utime) and time.perf_counter() < deadline:
         handle_all(lcm, 1)
+        if time.perf_counter() >= repeat:
+            # A status or its answer may have been dropped (UDP): send the
+            # status again; the controller answers a repeat with the same
+            # command.
+            publish()
+            repeat += _REPEAT_S
     answered = _answers(inbox.utime, utime)
     return answered, not answered

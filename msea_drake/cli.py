@@ -23,7 +23,13 @@ from pathlib import Path
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
-from msea_drake.hardware.cli import CONTROL, ROBOT_SIM, add_hardware_parsers, run_hardware
+from msea_drake.hardware.cli import (
+    CONTROL,
+    ROBOT_SIM,
+    add_hardware_parsers,
+    load_hardware_scenario,
+    run_hardware,
+)
 from msea_drake.scenes.registry import CliOption, SceneSpec, default_scene, scene_specs
 
 #: Exit code of a refused input (argparse's own convention).
@@ -410,7 +416,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == _CAMPAIGN:
         return run_campaign(args)
     if args.command in (ROBOT_SIM, CONTROL):
-        return run_hardware(args)
+        return _guarded(args, args.command, load_hardware_scenario, run_hardware)
     jobs = {spec.job.command: spec for spec in scene_specs()}
     if args.command in jobs:
         spec = jobs[args.command]

@@ -229,3 +229,14 @@ def test_the_brake_stops_a_moving_arm_and_holds_it_within_the_limits():
     assert max(speeds[300:]) < BRAKE_HOLD_SPEED_RAD_PER_S
     drift = np.max(np.abs(np.asarray(positions[599]) - np.asarray(positions[300])))
     assert drift < 1e-3
+
+
+@pytest.mark.parametrize("command", ["robot-sim", "control"])
+def test_a_bad_scenario_is_one_line_and_exit_2(command, tmp_path, capsys):
+    from msea_drake.cli import EXIT_BAD_INPUT, main
+
+    code = main([command, "--scenario", str(tmp_path / "nope.yaml"), "--out", str(tmp_path)])
+    assert code == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nope.yaml" in err
+    assert not (tmp_path / "summary.json").exists() and not (tmp_path / "loop.json").exists()

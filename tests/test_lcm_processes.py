@@ -192,7 +192,10 @@ def test_a_killed_controller_leaves_the_station_braked_to_rest(namespace, tmp_pa
     assert last_end == pytest.approx(8.0)
     assert last_end - last_start > 0.3
     assert station["final_state_finite"]
-    assert station["final_speed_rad_per_s"] < 0.01
+    # At rest and held within 0.5 s of the kill (10 time constants); the
+    # person may push the held arm later, so its final speed is not asserted.
+    hold_after_s = station["brake_hold_after_s"][-1]
+    assert hold_after_s is not None and hold_after_s < 0.5
     assert summary["controllers"]["remote"]["all_finite"]
 
 

@@ -33,6 +33,11 @@ class Brake:
         self._limits = np.asarray(control.torque_limits_N_m, dtype=float)
         self._hold_rad = None
 
+    @property
+    def holding(self) -> bool:
+        """Whether the arm came to rest and is held (since the last release)."""
+        return self._hold_rad is not None
+
     def release(self) -> None:
         """A valid command arrived: the next brake starts by damping again."""
         self._hold_rad = None

@@ -9,8 +9,6 @@ arm scenarios only: the seam is the arm station's.
 
 import argparse
 import math
-import sys
-import traceback
 from pathlib import Path
 
 from msea_drake.controllers.registry import CONTROLLER_NAMES, MSEA
@@ -21,8 +19,6 @@ CONTROL = "control"
 #: LCM's default multicast group and port, with ttl=0: the traffic never
 #: leaves this host (docs/hardware.md for a robot network).
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
-_EXIT_BAD_INPUT = 2
-_EXIT_FAILURE = 1
 
 
 def _positive(text: str) -> float:
@@ -104,68 +100,62 @@ def add_hardware_parsers(commands) -> None:
     )
 
 
-def run_hardware(args) -> int:
-    """Runs ``robot-sim`` or ``control``; every failure is one line and an exit code."""
+def load_hardware_scenario(args):
+    """The arm scenario of ``--scenario`` with ``--seed`` and ``--duration`` applied.
+
+    Raises:
+        ValueError: a bad scenario (a ScenarioError names the file or the key).
+    """
     from msea_drake.scenes.arm.scenario import load_arm_scenario
 
-    try:
-        scenario = load_arm_scenario(args.scenario)
-        changes = {}
-        if args.seed is not None:
-            changes["seed"] = args.seed
-        if args.duration is not None:
-            changes["duration_s"] = args.duration
-        scenario = scenario.with_values(changes)
-    except (ValueError, OSError) as error:
-        if args.debug:
-            traceback.print_exc()
-        print(f"error: {args.command}: {' '.join(str(error).split())}", file=sys.stderr)
-        return _EXIT_BAD_INPUT
-    try:
-        if args.command == ROBOT_SIM:
-            from msea_drake.hardware.robot_sim import run_robot_sim
+    scenario = load_arm_scenario(args.scenario)
+    changes = {}
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.duration is not None:
+        changes["duration_s"] = args.duration
+    return scenario.with_values(changes)
 
-            mode = "lockstep" if args.lockstep else "real time"
 
-            summary = run_robot_sim(
-                scenario,
-                lcm_url=args.lcm_url,
-                duration_s=scenario.duration_s,
-                out_dir=args.out,
-                lockstep=args.lockstep,
-                expire_s=args.expire_sec,
-                name=args.name,
-                on_ready=lambda: print(f"robot-sim: ready on {args.lcm_url} ({mode})", flush=True),
-            )
-            station = summary["station"]
-            print(
-                f"robot-sim: {station['commands_received']} commands, braked "
-                f"{station['braked_s']:.3f} s; wrote {args.out / 'summary.json'}"
-            )
-        else:
-            from msea_drake.hardware.control import run_control
+def run_hardware(args, scenario) -> int:
+    """Runs ``robot-sim`` or ``control`` on a loaded scenario; returns 0.
 
-            record = run_control(
-                scenario,
-                args.controller,
-                lcm_url=args.lcm_url,
-                duration_s=scenario.duration_s,
-                out_dir=args.out,
-                max_wall_s=args.max_wall,
-                on_ready=lambda: print(
-                    f"control: {args.controller} ready on {args.lcm_url}", flush=True
-                ),
-            )
-            print(
-                f"control: {record['ticks']} ticks, {record['deadline_misses']} deadline "
-                f"misses; wrote {args.out / 'loop.json'}"
-            )
+    The command line's guard (``msea_drake.cli``) turns any failure into one
+    line and an exit code.
+    """
+    if args.command == ROBOT_SIM:
+        from msea_drake.hardware.robot_sim import run_robot_sim
+
+        mode = "lockstep" if args.lockstep else "real time"
+        summary = run_robot_sim(
+            scenario,
+            lcm_url=args.lcm_url,
+            duration_s=scenario.duration_s,
+            out_dir=args.out,
+            lockstep=args.lockstep,
+            expire_s=args.expire_sec,
+            name=args.name,
+            on_ready=lambda: print(f"robot-sim: ready on {args.lcm_url} ({mode})", flush=True),
+        )
+        station = summary["station"]
+        print(
+            f"robot-sim: {station['commands_received']} commands, braked "
+            f"{station['braked_s']:.3f} s; wrote {args.out / 'summary.json'}"
+        )
         return 0
-    except KeyboardInterrupt:
-        return 130
-    except Exception as error:
-        if args.debug:
-            traceback.print_exc()
-        message = " ".join(str(error).split()) or "no message"
-        print(f"error: {args.command}: {type(error).__name__}: {message}", file=sys.stderr)
-        return _EXIT_FAILURE
+    from msea_drake.hardware.control import run_control
+
+    record = run_control(
+        scenario,
+        args.controller,
+        lcm_url=args.lcm_url,
+        duration_s=scenario.duration_s,
+        out_dir=args.out,
+        max_wall_s=args.max_wall,
+        on_ready=lambda: print(f"control: {args.controller} ready on {args.lcm_url}", flush=True),
+    )
+    print(
+        f"control: {record['ticks']} ticks, {record['deadline_misses']} deadline "
+        f"misses; wrote {args.out / 'loop.json'}"
+    )
+    return 0

@@ -65,6 +65,7 @@ from msea_drake.scenes.arm.contract import station_contract
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.controller_diagram import build_arm_controller_diagram
 from msea_drake.scenes.arm.scenario import ArmScenario
+from msea_drake.scenes.arm.station_ports import OUTPUT_NAMES
 
 #: A status more than this (s) ahead of the Diagram's time is a jump: it is
 #: not stepped through (a hostile or restarted clock must not make the loop
@@ -201,16 +202,7 @@ def run_control(
     context = simulator.get_mutable_context()
     controller.SetRandomContext(context, RandomGenerator(int(scenario.seed)))
     simulator.Initialize()
-    inputs = {
-        name: controller.GetInputPort(name)
-        for name in (
-            "robot_state",
-            "range_m",
-            "range_valid",
-            "closest_pairs",
-            "interaction_force_N",
-        )
-    }
+    inputs = {name: controller.GetInputPort(name) for name in OUTPUT_NAMES}
     bubble_port = controller.GetInputPort("bubble_shape") if contract.bubble_shape else None
     torque_port = controller.GetOutputPort("joint_torque")
     fault_port = controller.GetOutputPort("fault")

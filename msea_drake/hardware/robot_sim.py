@@ -58,11 +58,10 @@ from msea_drake.metrics import CONTACT_FORCE_THRESHOLD_N
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.station import add_arm_station
+from msea_drake.scenes.arm.station_ports import OUTPUT_NAMES
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_FIELDS, CLOSEST_PAIR_SIZE
 
 _GAP = CLOSEST_PAIR_FIELDS.index("gap_m")
-#: The contract's outputs that every station has (bubble_shape: a camera's).
-_STATION_OUTPUTS = ("robot_state", "range_m", "range_valid", "closest_pairs", "interaction_force_N")
 
 
 @dataclasses.dataclass
@@ -105,7 +104,7 @@ def _world(scenario: ArmScenario, lcm):
         torque.get_output_port(),
         arm.plant.get_generalized_contact_forces_output_port(arm.robot_model),
     )
-    for name in _STATION_OUTPUTS:
+    for name in OUTPUT_NAMES:
         builder.ExportOutput(getattr(ports, name), name)
     if ports.bubble_shape is not None:
         builder.ExportOutput(ports.bubble_shape, "bubble_shape")
@@ -228,20 +227,12 @@ def run_robot_sim(
     simulator.Initialize()
     publisher_context = publisher.GetMyContextFromRoot(context)
     torque_port = diagram.GetInputPort("joint_torque")
-    outputs = {
-        name: diagram.GetOutputPort(name)
-        for name in (
-            "robot_state",
-            "range_m",
-            "range_valid",
-            "closest_pairs",
-            "interaction_force_N",
-        )
-    }
+    outputs = {name: diagram.GetOutputPort(name) for name in OUTPUT_NAMES}
     bubble_port = diagram.GetOutputPort("bubble_shape") if ports.bubble_shape is not None else None
     steps = round(duration_s / period_s)
     braked_steps = brake_episodes = overruns = 0
     brake_intervals = []
+    hold_after = []  # per brake interval: s until the arm was at rest and held
     braking = silent = False
     if on_ready is not None:
         on_ready()
@@ -292,7 +283,10 @@ def run_robot_sim(
             if not braking:
                 brake_episodes += 1
                 brake_intervals.append([step * period_s, step * period_s])
+                hold_after.append(None)
             brake_intervals[-1][1] = (step + 1) * period_s
+            if brake.holding and hold_after[-1] is None:
+                hold_after[-1] = (step + 1) * period_s - brake_intervals[-1][0]
             braking = True
         torque_port.FixValue(context, torque)
         simulator.AdvanceTo((step + 1) * period_s)
@@ -321,6 +315,7 @@ def run_robot_sim(
             "braked_s": braked_steps * period_s,
             "brake_episodes": brake_episodes,
             "brake_intervals_s": brake_intervals,
+            "brake_hold_after_s": hold_after,
             "expire_s": expire_s,
             "realtime_factor": (steps * period_s) / wall_s if wall_s > 0.0 else None,
             "late_steps": overruns,

@@ -10,6 +10,10 @@ import dataclasses
 
 from pydrake.systems.framework import InputPort, OutputPort
 
+#: The contract's outputs that every station has, as named in
+#: :class:`StationPorts` (``bubble_shape``: a depth camera's only).
+OUTPUT_NAMES = ("robot_state", "range_m", "range_valid", "closest_pairs", "interaction_force_N")
+
 
 @dataclasses.dataclass(frozen=True)
 class StationPorts:

@@ -21,6 +21,7 @@ import traceback
 from pathlib import Path
 
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
+from msea_drake.campaign.falsify_cli import FALSIFY, add_falsify_parser, run_falsify_command
 from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
 from msea_drake.hardware.cli import (
@@ -206,7 +207,7 @@ def _command_names() -> tuple:
     """The subcommands, in the order ``--help`` lists them."""
     default = default_scene()
     others = tuple(spec.job.command for spec in scene_specs() if spec is not default)
-    return (default.job.command, _VIEW, _DESCRIBE, _CAMPAIGN, *others, ROBOT_SIM, CONTROL)
+    return (default.job.command, _VIEW, _DESCRIBE, _CAMPAIGN, FALSIFY, *others, ROBOT_SIM, CONTROL)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -277,6 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_options(describe)
     _add_debug_option(describe)
     add_campaign_parser(commands)
+    add_falsify_parser(commands)
     for spec in scene_specs():
         if spec is not default:
             _add_job_parser(commands, spec)
@@ -415,6 +417,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(exit_.code or 0)
     if args.command == _CAMPAIGN:
         return run_campaign(args)
+    if args.command == FALSIFY:
+        return run_falsify_command(args)
     if args.command in (ROBOT_SIM, CONTROL):
         return _guarded(args, args.command, load_hardware_scenario, run_hardware)
     jobs = {spec.job.command: spec for spec in scene_specs()}

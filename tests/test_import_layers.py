@@ -46,6 +46,7 @@ LAYERS = (
             "robot_tables.py",
             "perception_evidence.py",
             "campaign/cli.py",
+            "campaign/falsify_cli.py",
             "hardware/",
         ),
     ),

@@ -41,7 +41,7 @@ def test_a_registered_row_gets_its_subcommands_and_help(dummy_scene, capsys, tmp
     assert main(["--help"]) == 0
     out = capsys.readouterr().out
     # The scene jobs, then the two LCM processes (not scenes: docs/hardware.md).
-    assert "{paper,view,describe,campaign,arm,dummy-job,robot-sim,control}" in out
+    assert "{paper,view,describe,campaign,falsify,arm,dummy-job,robot-sim,control}" in out
     assert re.search(r"dummy-job\s+run IC, SEA, SSM and MSEA\n", out)
     assert main(["dummy-job", "--help"]) == 0
     out = capsys.readouterr().out
@@ -157,5 +157,5 @@ def test_an_unknown_command_says_so(argv, capsys):
     assert captured.out == ""
     assert captured.err == (
         f"error: command: {argv[0]}: unknown, it must be one of paper, view, describe, "
-        "campaign, arm, robot-sim, control (msea-drake --help)\n"
+        "campaign, falsify, arm, robot-sim, control (msea-drake --help)\n"
     )

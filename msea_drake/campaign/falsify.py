@@ -1,0 +1,492 @@
+"""``msea-drake falsify``: the worst case found by a search, not by luck.
+
+A campaign draws scenarios at random and reports the worst draw it met. A
+falsification search (S-TaLiRo and Breach do this for cyber-physical
+systems) looks for the scenario that comes closest to breaking a claim, and
+writes it out so that it can be rerun. Here the search space is the
+campaign's: the spread's ranges (the scene's default, ``--spread NAME`` or
+``--vary FILE``) are the bounds, so one file describes both. optuna proposes
+scenarios with ask/tell (TPE by default; CMA-ES through ``cmaes``; random as
+the baseline), each trial runs IC and MSEA on the proposed scenario (in this
+process or as Dask tasks on the campaign's workers), and the objective is
+maximised. The study lives in ``DIR/study.journal`` (optuna's
+``JournalStorage`` with a file backend: no database server, safe for several
+processes), so ``--resume`` continues it to a larger budget and recomputes
+nothing already evaluated.
+
+Objectives (maximised), from the two runs' metrics (the campaign's
+``run_sample``):
+
+- ``peak_over_ic``: F_MSEA / F_IC, the peak contact forces. A ratio of tiny
+  forces misleads (a graze of 0.17 N against 0.25 N reads 1.5), so it counts
+  only where IC's peak is at least ``PEAK_FLOOR_N`` (2 N; else 0), and the
+  excess F_MSEA - F_IC in newtons is reported beside it;
+- ``peak_over_limit``: MSEA's peak over the ISO/TS 15066 transient limit of
+  the body region it hit (the slider's obstacle region; on the arm the
+  largest peak / limit over its contacts); 0 without a region;
+- ``stage3_energy_over_safe``: MSEA's largest energy along u in Stage III
+  over the scenario's E_SAFE;
+- ``rmse_over_ic``: MSEA's free-motion tracking RMSE over IC's.
+
+Output ``DIR/falsify.json``: the objective and its formula, the evaluations,
+the sampler, the seed, ``worst`` (worst first: value, parameters, the
+scenario file ``worst_K.yaml`` that ``msea-drake paper|arm --scenario``
+reruns to the same value, and the case) and ``random_baseline`` (the worst
+value plain random draws from the same space found at the same budget, run
+by the command in its own study, seeded S + 1: TPE's first draws are random
+draws of seed S), plus ``convergence.png`` (the best value
+against evaluations, search and random).
+
+Scope of this first version: one objective per study (several would make
+it multi-objective, with a Pareto set), spreads without cases.
+"""
+
+import dataclasses
+import hashlib
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from msea_drake.campaign.regions import BODY_REGION_KEY, body_region_values
+from msea_drake.campaign.sampling import sample_seed_sequences
+from msea_drake.core.spread import Choice, LogUniform, Normal, Spread, Uniform
+
+#: IC's peak (N) below which ``peak_over_ic`` counts 0 (module doc).
+PEAK_FLOOR_N = 2.0
+#: How many of the worst trials are written out.
+WORST_COUNT = 5
+SAMPLERS = ("tpe", "cmaes", "random")
+_STUDY = "falsify"
+_RANDOM_STUDY = "random_baseline"
+
+
+@dataclasses.dataclass(frozen=True)
+class Objective:
+    """One objective: its formula (docs) and how it is computed from two runs."""
+
+    name: str
+    formula: str
+    value: object  # (metrics by controller, scenario) -> (value, extras)
+
+
+def _peak_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
+    msea = float(metrics["MSEA"]["peak_interaction_force_N"] or 0.0)
+    ic = float(metrics["IC"]["peak_interaction_force_N"] or 0.0)
+    value = msea / ic if ic >= PEAK_FLOOR_N else 0.0
+    return value, {"excess_N": msea - ic, "msea_peak_N": msea, "ic_peak_N": ic}
+
+
+def _peak_over_limit(metrics: dict, scenario) -> tuple[float, dict]:
+    msea = metrics["MSEA"]
+    contacts = msea.get("contacts")
+    if contacts:
+        ratios = [
+            contact["peak_force_N"] / contact["applicable_force_limit_N"]
+            for contact in contacts
+            if contact.get("applicable_force_limit_N")
+        ]
+        return (max(ratios) if ratios else 0.0), {"contacts": len(contacts)}
+    limit = getattr(scenario, "transient_force_limit_N", None)
+    peak = float(msea["peak_interaction_force_N"] or 0.0)
+    if not limit:
+        return 0.0, {"msea_peak_N": peak, "limit_N": None}
+    return peak / limit, {"msea_peak_N": peak, "limit_N": limit}
+
+
+def _stage3_energy_over_safe(metrics: dict, scenario) -> tuple[float, dict]:
+    energy = metrics["MSEA"].get("max_energy_stage3_J")
+    safe = scenario.msea.safe_energy_J
+    return (0.0 if energy is None else float(energy) / safe), {"safe_energy_J": safe}
+
+
+def _rmse_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
+    msea = metrics["MSEA"].get("tracking_rmse_free_m")
+    ic = metrics["IC"].get("tracking_rmse_free_m")
+    if not msea or not ic:
+        return 0.0, {}
+    return float(msea) / float(ic), {"msea_rmse_m": msea, "ic_rmse_m": ic}
+
+
+OBJECTIVES = {
+    objective.name: objective
+    for objective in (
+        Objective(
+            "peak_over_ic",
+            f"F_MSEA / F_IC where F_IC >= {PEAK_FLOOR_N} N, else 0 (excess_N = F_MSEA - F_IC)",
+            _peak_over_ic,
+        ),
+        Objective(
+            "peak_over_limit",
+            "MSEA's peak / the ISO/TS 15066 transient limit of the region hit",
+            _peak_over_limit,
+        ),
+        Objective(
+            "stage3_energy_over_safe",
+            "MSEA's max energy along u in Stage III / E_SAFE",
+            _stage3_energy_over_safe,
+        ),
+        Objective("rmse_over_ic", "MSEA's free-motion TCP RMSE / IC's", _rmse_over_ic),
+    )
+}
+
+
+def optuna_distributions(spread: Spread) -> dict:
+    """The spread's parameters as optuna distributions (the search bounds).
+
+    Uniform and log-uniform keep their bounds; a normal its truncation, or
+    mean +- 4 std where it has none; a choice is categorical.
+
+    Raises:
+        ValueError: for a spread with cases (not searched in this version).
+    """
+    import optuna
+
+    if spread.cases:
+        raise ValueError(
+            "a spread with cases is not allowed for falsify yet: search one case at a time "
+            "(--vary a spread without cases, --scenario that case's base)"
+        )
+    distributions = {}
+    for key, distribution in sorted(spread.parameters_for(None).items()):
+        if isinstance(distribution, Uniform):
+            distributions[key] = optuna.distributions.FloatDistribution(
+                distribution.low, distribution.high
+            )
+        elif isinstance(distribution, LogUniform):
+            distributions[key] = optuna.distributions.FloatDistribution(
+                distribution.low, distribution.high, log=True
+            )
+        elif isinstance(distribution, Normal):
+            low = max(distribution.low, distribution.mean - 4.0 * distribution.std)
+            high = min(distribution.high, distribution.mean + 4.0 * distribution.std)
+            distributions[key] = optuna.distributions.FloatDistribution(low, high)
+        elif isinstance(distribution, Choice):
+            distributions[key] = optuna.distributions.CategoricalDistribution(
+                list(distribution.values)
+            )
+        else:
+            raise ValueError(f"{key}: {distribution!r} has no search bounds")
+    return distributions
+
+
+def trial_scenario(base, spread: Spread, params: dict, seed: int, number: int):
+    """The scenario of a trial: its parameters (body region expanded) on ``base``.
+
+    The sensor seed is the campaign's for sample ``number`` of seed ``seed``,
+    so trial k and campaign sample k share it.
+    """
+    values = dict(params)
+    region = values.get(BODY_REGION_KEY)
+    if region is not None:
+        values.update(
+            body_region_values(
+                region,
+                contact_stiffness=spread.region_contact_stiffness,
+                safe_energy=spread.region_safe_energy,
+            )
+        )
+    _, simulation = sample_seed_sequences(seed, number)
+    scenario_seed = int(simulation.generate_state(1, dtype=np.uint32)[0])
+    return base.with_values({**values, "seed": scenario_seed})
+
+
+def evaluate(run_sample, scenario, objective: str) -> dict:
+    """IC's and MSEA's runs of ``scenario`` and the objective: a record."""
+    start = time.perf_counter()
+    metrics = {name: run_sample(scenario, name) for name in ("IC", "MSEA")}
+    value, extras = OBJECTIVES[objective].value(metrics, scenario)
+    finite = all(record.get("all_finite", True) for record in metrics.values())
+    return {
+        "value": float(value) if math.isfinite(value) and finite else 0.0,
+        "extras": {key: _plain(item) for key, item in extras.items()},
+        "all_finite": finite,
+        "wall_time_s": time.perf_counter() - start,
+    }
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _sampler(name: str, seed: int):
+    import optuna
+
+    if name == "tpe":
+        return optuna.samplers.TPESampler(seed=seed)
+    if name == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
+    return optuna.samplers.RandomSampler(seed=seed)
+
+
+def _fingerprint(scene: str, objective: str, spread: Spread, base) -> str:
+    from msea_drake.config import scenario_to_yaml
+
+    text = json.dumps(
+        {"scene": scene, "objective": objective, "spread": spread.to_data()}, sort_keys=True
+    ) + scenario_to_yaml(base)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def open_study(out_dir: Path, name: str, sampler, fingerprint: str, resume: bool):
+    """The study ``name`` in ``out_dir/study.journal`` (module doc).
+
+    Raises:
+        ValueError: a study already there without ``resume``, or one of
+            another scene, objective, spread or base (left as it was).
+    """
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    path = out_dir / "study.journal"
+    storage = JournalStorage(JournalFileBackend(str(path)))
+    names = [summary.study_name for summary in optuna.get_all_study_summaries(storage)]
+    if name in names:
+        if not resume:
+            raise ValueError(
+                f"{path} already holds a study: pass --resume to continue it, or another --out"
+            )
+        study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+        theirs = study.user_attrs.get("fingerprint")
+        if theirs != fingerprint:
+            raise ValueError(
+                f"--resume: {path} holds a study of another scene, objective, spread or "
+                "scenario; it is left as it was (use another --out)"
+            )
+        return study
+    study = optuna.create_study(
+        study_name=name, storage=storage, sampler=sampler, direction="maximize"
+    )
+    study.set_user_attr("fingerprint", fingerprint)
+    return study
+
+
+def _completed(study) -> list:
+    import optuna
+
+    return [trial for trial in study.trials if trial.state == optuna.trial.TrialState.COMPLETE]
+
+
+def search(
+    study,
+    *,
+    base,
+    spread: Spread,
+    objective: str,
+    budget: int,
+    seed: int,
+    run_sample,
+    client=None,
+    progress=None,
+    label: str = "search",
+) -> None:
+    """Asks and tells until ``budget`` trials of ``study`` are complete.
+
+    A trial whose scenario the validation refuses fails (optuna's FAIL) and
+    does not count; one that raises in the simulation counts as value 0 with
+    its error.
+    """
+    import optuna
+
+    distributions = optuna_distributions(spread)
+    batch = 1 if client is None else max(1, len(client.scheduler_info()["workers"]))
+    while (done := len(_completed(study))) < budget:
+        trials, runs = [], []
+        for _ in range(min(batch, budget - done)):
+            trial = study.ask(distributions)
+            try:
+                scenario = trial_scenario(base, spread, trial.params, seed, trial.number)
+            except ValueError as error:
+                trial.set_user_attr("refusal", str(error))
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                continue
+            trials.append(trial)
+            runs.append(scenario)
+        if client is None:
+            records = [_safe_evaluate(run_sample, scenario, objective) for scenario in runs]
+        else:
+            futures = client.map(
+                _safe_evaluate, [run_sample] * len(runs), runs, [objective] * len(runs), pure=False
+            )
+            records = client.gather(futures)
+        for trial, record in zip(trials, records, strict=True):
+            for key, value in record.items():
+                if key != "value":
+                    trial.set_user_attr(key, value)
+            study.tell(trial, record["value"])
+        if progress is not None:
+            best = max((trial.value for trial in _completed(study)), default=float("nan"))
+            progress.write(
+                f"\r{label}: {len(_completed(study))}/{budget} evaluations, best {best:.4g}"
+            )
+            progress.flush()
+    if progress is not None:
+        progress.write("\n")
+
+
+def _safe_evaluate(run_sample, scenario, objective: str) -> dict:
+    try:
+        return evaluate(run_sample, scenario, objective)
+    except Exception as error:  # a run that fails is a finding, not the end
+        return {"value": 0.0, "error": f"{type(error).__name__}: {error}", "all_finite": False}
+
+
+def best_curve(study) -> list:
+    """The best value after each complete trial, in trial order."""
+    best, curve = -math.inf, []
+    for trial in sorted(_completed(study), key=lambda item: item.number):
+        best = max(best, trial.value)
+        curve.append(best)
+    return curve
+
+
+def write_results(
+    out_dir: Path, study, random_study, *, base, spread, objective, sampler, seed, scene
+) -> dict:
+    """``falsify.json``, ``worst_K.yaml`` and ``convergence.png`` (module doc)."""
+    from msea_drake.config import scenario_to_yaml
+
+    worst = []
+    ranked = sorted(_completed(study), key=lambda trial: (-trial.value, trial.number))
+    for rank, trial in enumerate(ranked[:WORST_COUNT], start=1):
+        scenario = trial_scenario(base, spread, trial.params, seed, trial.number)
+        path = out_dir / f"worst_{rank}.yaml"
+        path.write_text(scenario_to_yaml(scenario))
+        worst.append(
+            {
+                "value": trial.value,
+                "params": {key: _plain(value) for key, value in trial.params.items()},
+                "scenario_file": path.name,
+                "case": None,
+                "trial": trial.number,
+                **{
+                    key: trial.user_attrs[key]
+                    for key in ("extras", "error")
+                    if key in trial.user_attrs
+                },
+            }
+        )
+    random_values = [trial.value for trial in _completed(random_study)] if random_study else []
+    result = {
+        "scene": scene,
+        "objective": objective,
+        "formula": OBJECTIVES[objective].formula,
+        "evaluations": len(_completed(study)),
+        "refused": len(study.trials) - len(_completed(study)),
+        "sampler": sampler,
+        "seed": seed,
+        "worst": worst,
+        "random_baseline": {
+            "worst_value": max(random_values) if random_values else None,
+            "evaluations": len(random_values),
+            "how": "RandomSampler, seed S + 1, same space (study.journal: random_baseline)",
+        },
+    }
+    (out_dir / "falsify.json").write_text(json.dumps(result, indent=2) + "\n")
+    _convergence_figure(out_dir / "convergence.png", study, random_study, objective, sampler)
+    return result
+
+
+def _convergence_figure(path: Path, study, random_study, objective: str, sampler: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(6.0, 3.6))
+    curve = best_curve(study)
+    axes.plot(range(1, len(curve) + 1), curve, label=f"search ({sampler})", color="#009E73")
+    if random_study is not None:
+        random_curve = best_curve(random_study)
+        axes.plot(
+            range(1, len(random_curve) + 1),
+            random_curve,
+            label="random draws",
+            color="#999999",
+            linestyle="--",
+        )
+    axes.set_xlabel("evaluations")
+    axes.set_ylabel(f"best {objective}")
+    axes.set_title("Falsification: the worst value found so far")
+    axes.legend()
+    axes.grid(alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def run_falsify(
+    *,
+    scene_spec,
+    base,
+    spread: Spread,
+    objective: str,
+    budget: int,
+    seed: int,
+    out_dir: Path,
+    sampler: str = "tpe",
+    resume: bool = False,
+    random_baseline: bool = True,
+    client=None,
+    progress=sys.stderr,
+) -> dict:
+    """Runs the search and its random baseline, writes the results (module doc).
+
+    Raises:
+        ValueError: bad input (objective, budget, sampler, a study to resume
+            that is not this one), before anything runs.
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(
+            f"--objective {objective!r} is not allowed: it must be one of {', '.join(OBJECTIVES)}"
+        )
+    if not isinstance(budget, int) or budget < 1:
+        raise ValueError(f"--budget = {budget!r} is out of range: it must be >= 1")
+    if sampler not in SAMPLERS:
+        raise ValueError(f"--sampler {sampler!r} is not allowed: it must be one of {SAMPLERS}")
+    optuna_distributions(spread)  # refuses a spread it cannot search
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fingerprint = _fingerprint(scene_spec.name, objective, spread, base)
+    study = open_study(out_dir, _STUDY, _sampler(sampler, seed), fingerprint, resume)
+    common = dict(
+        base=base,
+        spread=spread,
+        objective=objective,
+        budget=budget,
+        seed=seed,
+        run_sample=scene_spec.run_sample,
+        client=client,
+        progress=progress,
+    )
+    search(study, label=f"search ({sampler})", **common)
+    random_study = None
+    if random_baseline:
+        random_study = open_study(
+            # Its own seed: TPE starts with random draws of seed S, which
+            # would otherwise be this baseline's, draw for draw.
+            out_dir,
+            _RANDOM_STUDY,
+            _sampler("random", seed + 1),
+            fingerprint,
+            resume=True,
+        )
+        search(random_study, label="random baseline", **common)
+    return write_results(
+        out_dir,
+        study,
+        random_study,
+        base=base,
+        spread=spread,
+        objective=objective,
+        sampler=sampler,
+        seed=seed,
+        scene=scene_spec.name,
+    )

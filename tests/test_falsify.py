@@ -1,0 +1,144 @@
+"""``msea-drake falsify`` (msea_drake.campaign.falsify): output, reproduction, resume, bad input.
+
+On the slider, whose runs take about a second: a small budget is enough to
+check that the search writes what it promises, that its worst scenario
+reruns to the same value through ``msea-drake paper``, that ``--resume``
+continues without recomputing and that bad input leaves the study alone.
+"""
+
+import json
+import types
+
+import pytest
+
+from msea_drake.campaign.falsify import OBJECTIVES, PEAK_FLOOR_N, run_falsify
+from msea_drake.cli import EXIT_BAD_INPUT, main
+from msea_drake.scenes.registry import get_scene
+
+DURATION_S = "2.0"
+
+
+def _falsify(out, *extra) -> int:
+    return main(
+        [
+            "falsify",
+            "--scene",
+            "slider",
+            "--objective",
+            "peak_over_ic",
+            "--budget",
+            "6",
+            "--seed",
+            "3",
+            "--duration",
+            DURATION_S,
+            "--serial",
+            "--no-progress",
+            "--out",
+            str(out),
+            *extra,
+        ]
+    )
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("falsify")
+    assert _falsify(out) == 0
+    return out, json.loads((out / "falsify.json").read_text())
+
+
+def test_the_search_writes_its_results_worst_first(study):
+    out, result = study
+    assert result["objective"] == "peak_over_ic"
+    assert result["formula"] == OBJECTIVES["peak_over_ic"].formula
+    assert result["evaluations"] == 6 and result["sampler"] == "tpe" and result["seed"] == 3
+    worst = result["worst"]
+    assert len(worst) == 5
+    values = [entry["value"] for entry in worst]
+    assert values == sorted(values, reverse=True)
+    for entry in worst:
+        assert (out / entry["scenario_file"]).exists()
+        extras = entry["extras"]
+        # The floor: a ratio only where IC's peak is at least PEAK_FLOOR_N.
+        if extras["ic_peak_N"] < PEAK_FLOOR_N:
+            assert entry["value"] == 0.0
+        else:
+            assert entry["value"] == pytest.approx(extras["msea_peak_N"] / extras["ic_peak_N"])
+    baseline = result["random_baseline"]
+    assert baseline["evaluations"] == 6 and baseline["worst_value"] is not None
+    assert (out / "convergence.png").stat().st_size > 0
+
+
+def test_the_worst_scenario_reruns_to_the_same_value(study, tmp_path):
+    out, result = study
+    worst = result["worst"][0]
+    assert worst["value"] > 0.0, "the budget must find a contact on the slider"
+    rerun = tmp_path / "rerun"
+    code = main(
+        [
+            "paper",
+            "--scenario",
+            str(out / worst["scenario_file"]),
+            "--controllers",
+            "IC,MSEA",
+            "--no-replay",
+            "--no-figures",
+            "--out",
+            str(rerun),
+        ]
+    )
+    assert code == 0
+    controllers = json.loads((rerun / "summary.json").read_text())["controllers"]
+    ratio = (
+        controllers["MSEA"]["peak_interaction_force_N"]
+        / controllers["IC"]["peak_interaction_force_N"]
+    )
+    assert ratio == pytest.approx(worst["value"], rel=1e-6)
+
+
+def test_resume_continues_the_study_and_recomputes_nothing(tmp_path):
+    scene = get_scene("slider")
+    calls = []
+
+    def counted(scenario, controller):
+        calls.append(controller)
+        return scene.run_sample(scenario, controller)
+
+    spec = types.SimpleNamespace(name=scene.name, run_sample=counted)
+    base = scene.load_scenario(None).with_values({"duration_s": float(DURATION_S)})
+    arguments = dict(
+        scene_spec=spec,
+        base=base,
+        spread=scene.default_spread,
+        objective="stage3_energy_over_safe",
+        seed=5,
+        out_dir=tmp_path,
+        random_baseline=False,
+        progress=None,
+    )
+    first = run_falsify(budget=2, **arguments)
+    assert len(calls) == 4  # IC and MSEA per evaluation
+    second = run_falsify(budget=4, resume=True, **arguments)
+    assert len(calls) == 8  # only the two new evaluations ran
+    assert second["evaluations"] == 4
+    first_values = sorted(entry["value"] for entry in first["worst"])
+    second_values = [entry["value"] for entry in second["worst"]]
+    for value in first_values:
+        assert value in second_values
+
+
+def test_bad_input_is_one_line_with_exit_2_and_leaves_the_study(study, capsys):
+    out, _ = study
+    journal = (out / "study.journal").read_bytes()
+    for extra, expected in (
+        (["--objective", "nope"], "--objective 'nope' is not allowed"),
+        (["--budget", "0"], "--budget = 0 is out of range"),
+        (["--resume", "--objective", "rmse_over_ic"], "holds a study of another"),
+        ([], "already holds a study"),
+    ):
+        capsys.readouterr()
+        assert _falsify(out, *extra) == EXIT_BAD_INPUT
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and expected in err, err
+    assert (out / "study.journal").read_bytes() == journal

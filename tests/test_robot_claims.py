@@ -69,6 +69,16 @@ def test_every_run_is_finite_and_touches_the_person(summary):
         assert metrics["controller_ticks_per_step"] == pytest.approx(1.0, abs=1e-3)
     # The claims compare contacts: IC must reach the person.
     assert summary["controllers"]["IC"]["contacts"]
+    # And IC's and MSEA's runs did what an arm on the task must
+    # (scenes/arm/health.py). SEA's energy limit holds its stiffness down on
+    # the xArm7: it does not track there (docs/robots.md, "The health
+    # verdict"), and that is its only finding.
+    health = summary["health"]
+    assert health["IC"] == "healthy" and health["MSEA"] == "healthy", health
+    if health["SEA"] != "healthy":
+        assert summary["scenario"]["name"] == "arm_xarm7", health
+        (reason,) = health["SEA"]["reasons"]
+        assert reason.startswith("the task was not tracked"), reason
 
 
 def test_msea_halves_the_peak_force_and_the_closing_speed(summary):

@@ -5,6 +5,11 @@ subcommand's options; the command line loads the scenario and calls
 ``run_arm_command``, and ``describe`` adds ``describe_lines``.
 """
 
+#: The exit code of an arm run that finished but is unhealthy (summary.json's
+#: ``health``, msea_drake.scenes.arm.health): its results are written, and a
+#: script must not take them as a success.
+EXIT_UNHEALTHY = 3
+
 
 def run_arm_command(args, scenario) -> int:
     """Runs the arm job (``run_arm``) with the parsed options; returns the exit code.
@@ -15,13 +20,17 @@ def run_arm_command(args, scenario) -> int:
             hydroelastic with point fallback.
         scenario: the loaded ArmScenario (``--scenario``, ``--seed``,
             ``--duration`` applied).
+
+    Returns:
+        0, or ``EXIT_UNHEALTHY`` when a controller's run is unhealthy (its
+        reasons printed, one line each).
     """
     from msea_drake.scenes.arm.job import run_arm
 
     contact = args.contact
     if contact == "hydroelastic":
         contact = "hydroelastic_with_fallback"
-    run_arm(
+    result = run_arm(
         scenario,
         args.out,
         controllers=args.controllers,
@@ -29,7 +38,15 @@ def run_arm_command(args, scenario) -> int:
         replay=not args.no_replay,
         figures=not args.no_figures,
     )
-    return 0
+    unhealthy = {
+        name: verdict["reasons"]
+        for name, verdict in result.summary["health"].items()
+        if verdict != "healthy"
+    }
+    for name, reasons in unhealthy.items():
+        for reason in reasons:
+            print(f"unhealthy: {name}: {reason}")
+    return EXIT_UNHEALTHY if unhealthy else 0
 
 
 def describe_lines(scenario) -> list:

@@ -70,6 +70,7 @@ from msea_drake.scenes.arm.figures import (
     comparison_table,
     write_figures,
 )
+from msea_drake.scenes.arm.health import run_health
 from msea_drake.scenes.arm.push_books import REBOUND_WINDOW_S, push_books
 from msea_drake.scenes.arm.replay import MAX_REPLAY_BYTES, write_replay
 from msea_drake.scenes.arm.run_log import simulate_arm
@@ -163,10 +164,14 @@ def run_arm(
     out_dir.mkdir(parents=True, exist_ok=True)
     model = contact_model or scenario.scene.contact_model
 
+    health = {}
+
     def run_one(name):
         built = build_arm_diagram(scenario, name, contact_model=model)
         log = simulate_arm(built)
-        return log, arm_metrics(built, log, model)
+        metrics = arm_metrics(built, log, model)
+        health[name] = run_health(built, log, metrics)
+        return log, metrics
 
     logs, metrics = run_controllers(controllers, run_one, scenario.duration_s, printer)
     claims, held, note = case_claims(
@@ -176,6 +181,8 @@ def run_arm(
         scenario_to_dict(scenario), metrics, (claims, note), contact_model=model, case=scenario.case
     )
     summary["claims_hold"] = held
+    # Whether each run did what an arm on a task must (scenes/arm/health.py).
+    summary["health"] = {name: health[name] for name in metrics}
     paths = write_job_outputs(
         summary,
         comparison_table(summary),

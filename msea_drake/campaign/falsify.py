@@ -51,8 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from msea_drake.campaign.regions import BODY_REGION_KEY, body_region_values
-from msea_drake.campaign.sampling import sample_seed_sequences
+from msea_drake.campaign.sampling import sample_seed_sequences, with_body_region
 from msea_drake.core.spread import Choice, LogUniform, Normal, Spread, Uniform
 
 #: IC's peak (N) below which ``peak_over_ic`` counts 0 (module doc).
@@ -179,16 +178,7 @@ def trial_scenario(base, spread: Spread, params: dict, seed: int, number: int):
     The sensor seed is the campaign's for sample ``number`` of seed ``seed``,
     so trial k and campaign sample k share it.
     """
-    values = dict(params)
-    region = values.get(BODY_REGION_KEY)
-    if region is not None:
-        values.update(
-            body_region_values(
-                region,
-                contact_stiffness=spread.region_contact_stiffness,
-                safe_energy=spread.region_safe_energy,
-            )
-        )
+    values = with_body_region(spread, params)
     _, simulation = sample_seed_sequences(seed, number)
     scenario_seed = int(simulation.generate_state(1, dtype=np.uint32)[0])
     return base.with_values({**values, "seed": scenario_seed})

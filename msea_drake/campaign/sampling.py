@@ -128,7 +128,12 @@ def sample_seed_sequences(campaign_seed: int, index: int):
 def draw_values(spread: Spread, rng: np.random.Generator, case: str | None = None) -> dict:
     """One draw of every key of ``case`` (in sorted key order), body region expanded."""
     parameters = spread.parameters_for(case)
-    values = {key: parameters[key].draw(rng) for key in sorted(parameters)}
+    return with_body_region(spread, {key: parameters[key].draw(rng) for key in sorted(parameters)})
+
+
+def with_body_region(spread: Spread, values: dict) -> dict:
+    """``values`` with what a drawn body region implies (``body_region_values``)."""
+    values = dict(values)
     region = values.get(BODY_REGION_KEY)
     if region is not None:
         values.update(

@@ -116,6 +116,8 @@ def test_lockstep_over_lcm_matches_in_process_and_msea_halves_ic(namespace, tmp_
         assert loop["faults"]["safe_action_commands"] == 0
         metrics = summary["controllers"][controller]
         remote[controller] = metrics
+        # The arm job's verdict, from the station's own logs.
+        assert summary["health"] == {controller: "healthy"}
         local = simulate_arm(build_arm_diagram(scenario, controller), duration_s=duration_s)
         # The one difference from the in-process diagram: the station sends
         # F_I before it has the tick's torque (the in-process plant's contact
@@ -389,3 +391,49 @@ def test_a_robot_on_the_wall_clock_is_answered_and_a_clock_jump_is_not_stepped_t
     assert answered == 400, output
     assert loop["faults"]["status_time_jumps"] == 1
     assert loop["finished"] and loop["ticks"] == 400
+
+
+_LATE_COMMANDER = """
+import sys, time
+from drake import lcmt_panda_command, lcmt_panda_status
+from pydrake.lcm import DrakeLcm
+
+# Answers every status at once, but as if 10 ms late: the utime it answers is
+# 10 ms old, and its torque is zero (applied, it would let the arm fall).
+lcm = DrakeLcm(sys.argv[1])
+def answer(data):
+    status = lcmt_panda_status.decode(data)
+    command = lcmt_panda_command()
+    command.utime = status.utime - 10_000
+    command.num_joint_torque = status.num_joints
+    command.joint_torque = [0.0] * status.num_joints
+    command.control_mode_expected = 4
+    lcm.Publish("PANDA_COMMAND", command.encode())
+lcm.Subscribe("PANDA_STATUS", answer)
+end = time.time() + float(sys.argv[2])
+while time.time() < end:
+    lcm.HandleSubscriptions(10)
+"""
+
+
+def test_commands_that_answer_old_statuses_are_not_applied(namespace, tmp_path):
+    (tmp_path / "late.py").write_text(_LATE_COMMANDER)
+    output = namespace(
+        f"""
+        timeout 120 {sys.executable} late.py '{URL}' 60 > late.log 2>&1 &
+        late=$!
+        timeout 240 {_PYTHON} robot-sim --lcm-url '{URL}' --duration 2 --out sim \\
+          > sim.log 2>&1
+        echo "robot-sim exit $?"
+        kill $late
+        """,
+        timeout_s=300,
+    )
+    assert "robot-sim exit 0" in output, output
+    station = _json(tmp_path / "sim" / "summary.json")["station"]
+    assert station["commands_received"] > 100
+    # Every command was 10 ms behind its status (> max_command_age_s = 5 ms):
+    # none was applied, the station braked throughout and held the arm.
+    assert station["steps_braked_for_old_commands"] >= station["commands_received"] - 5
+    assert station["braked_s"] == pytest.approx(2.0)
+    assert station["final_speed_rad_per_s"] < 0.01

@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 from msea_drake.controllers.registry import CONTROLLER_NAMES, MSEA
-from msea_drake.hardware.messages import DEFAULT_EXPIRE_S
+from msea_drake.hardware.messages import DEFAULT_EXPIRE_S, DEFAULT_MAX_COMMAND_AGE_S
 
 ROBOT_SIM = "robot-sim"
 CONTROL = "control"
@@ -72,6 +72,13 @@ def add_hardware_parsers(commands) -> None:
         default=DEFAULT_EXPIRE_S,
         help=f"brake when the newest command is older than this (default {DEFAULT_EXPIRE_S} s, "
         "as drake-franka-driver)",
+    )
+    sim.add_argument(
+        "--max-command-age",
+        type=_positive,
+        default=DEFAULT_MAX_COMMAND_AGE_S,
+        help="real time: brake when the newest command answers a status older than this "
+        f"(robot s, default {DEFAULT_MAX_COMMAND_AGE_S})",
     )
     sim.add_argument(
         "--name", default="remote", help="the controller's name in the summary (default remote)"
@@ -134,6 +141,7 @@ def run_hardware(args, scenario) -> int:
             out_dir=args.out,
             lockstep=args.lockstep,
             expire_s=args.expire_sec,
+            max_command_age_s=args.max_command_age,
             name=args.name,
             on_ready=lambda: print(f"robot-sim: ready on {args.lcm_url} ({mode})", flush=True),
         )

@@ -43,6 +43,10 @@ COMMAND_CHANNEL = "PANDA_COMMAND"
 PERCEPTION_CHANNEL = "MSEA_PERCEPTION"
 #: drake-franka-driver drops a command older than this (its --expire_sec).
 DEFAULT_EXPIRE_S = 0.1
+#: robot-sim in real time: a command answering a status older than this (s,
+#: robot time) is not applied (5 control periods at 1 kHz; a torque from a
+#: state that old is open loop: msea_drake.hardware.robot_sim).
+DEFAULT_MAX_COMMAND_AGE_S = 0.005
 _TORQUE_MODE = int(PandaControlMode.kTorque)
 
 

@@ -20,14 +20,20 @@ Real time (default): the station's time follows the wall clock, one step
 per T_R, and the newest command at each step is applied (a command answers
 the status of the step before: one period of latency, as on a real robot).
 If a step takes longer than T_R the station runs slower than real time; the
-summary reports the factor. Lockstep (``lockstep=True``): after each status
+summary reports the factor. A command is applied only while the status it
+answers is at most ``max_command_age_s`` (5 ms) old in robot time: a torque
+computed from a state that much older is open loop, and under load it made
+the arm hit the person at 2.4 m/s (2600 N) when commands trailed by 9 ms.
+Older, the station brakes, and counts the steps. Lockstep (``lockstep=True``): after each status
 the station waits for the command that answers it (its ``utime``) and only
 then steps, so a run is reproducible and matches the in-process arm run.
 
 The summary (``DIR/summary.json``) has the arm command's per-controller
 keys that the world alone can measure (peak and impulse of the force on the
 person, contact intervals, the closing speed at contact, TCP tracking) under
-``controllers.<name>`` (``remote`` unless given), and the station's own
+``controllers.<name>`` (``remote`` unless given), the arm command's health
+verdict from the world's logs (``health.<name>``: tracking over all ticks,
+table and self contact, joint limits, finiteness), and the station's own
 record under ``station`` (commands, refusals, brake time).
 """
 
@@ -36,6 +42,7 @@ import json
 import math
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from pydrake.common import RandomGenerator
@@ -48,6 +55,7 @@ from msea_drake.hardware.brake import Brake
 from msea_drake.hardware.messages import (
     COMMAND_CHANNEL,
     DEFAULT_EXPIRE_S,
+    DEFAULT_MAX_COMMAND_AGE_S,
     PERCEPTION_CHANNEL,
     PerceptionCodec,
     add_status_publisher,
@@ -56,6 +64,7 @@ from msea_drake.hardware.messages import (
 )
 from msea_drake.metrics import CONTACT_FORCE_THRESHOLD_N
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
+from msea_drake.scenes.arm.health import run_health
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.station import add_arm_station
 from msea_drake.scenes.arm.station_ports import OUTPUT_NAMES
@@ -112,6 +121,8 @@ def _world(scenario: ArmScenario, lcm):
         "state": LogVectorOutput(ports.robot_state, builder, period_s),
         "forces": LogVectorOutput(station.human_contact_forces_output_port, builder, period_s),
         "pairs": LogVectorOutput(ports.closest_pairs, builder, period_s),
+        # Every model's state: the health verdict re-poses the scene with it.
+        "plant": LogVectorOutput(station.arm.plant.get_state_output_port(), builder, period_s),
     }
     diagram = builder.Build()
     return diagram, station, publisher, loggers
@@ -179,6 +190,7 @@ def run_robot_sim(
     out_dir: Path,
     lockstep: bool = False,
     expire_s: float = DEFAULT_EXPIRE_S,
+    max_command_age_s: float = DEFAULT_MAX_COMMAND_AGE_S,
     name: str = "remote",
     first_command_timeout_s: float = 30.0,
     lockstep_timeout_s: float = 5.0,
@@ -192,7 +204,10 @@ def run_robot_sim(
         duration_s: simulated time (s).
         out_dir: where ``summary.json`` goes.
         lockstep: wait for each status's command before stepping.
-        expire_s: command age (s) beyond which the station brakes.
+        expire_s: command age (wall s) beyond which the station brakes.
+        max_command_age_s: real time only: a command that answers a status
+            older than this (robot s) is not applied; the station brakes
+            (module doc).
         name: the controller's name in the summary.
         first_command_timeout_s: lockstep only: how long (wall s) to wait
             for a controller to answer the first status.
@@ -230,7 +245,8 @@ def run_robot_sim(
     outputs = {name: diagram.GetOutputPort(name) for name in OUTPUT_NAMES}
     bubble_port = diagram.GetOutputPort("bubble_shape") if ports.bubble_shape is not None else None
     steps = round(duration_s / period_s)
-    braked_steps = brake_episodes = overruns = 0
+    braked_steps = brake_episodes = overruns = too_old = 0
+    max_age_us = round(max_command_age_s * 1e6)
     brake_intervals = []
     hold_after = []  # per brake interval: s until the arm was at rest and held
     braking = silent = False
@@ -273,6 +289,13 @@ def run_robot_sim(
             while (remaining_ms := (deadline - time.perf_counter()) * 1e3) > 0.0:
                 handle_all(lcm, max(0, min(int(remaining_ms), 1)))
             fresh = time.perf_counter() - inbox.received_wall_s <= expire_s
+            # A command answers the status of its utime: applied to a state
+            # that much older, a torque law is open loop (measured under
+            # load: commands 9 ms behind made the arm hit the person at
+            # 2.4 m/s and 2600 N). Older than max_command_age_s: brake.
+            if fresh and inbox.utime is not None and utime - inbox.utime > max_age_us:
+                fresh = False
+                too_old += 1
         if fresh and inbox.torque is not None:
             brake.release()
             torque = inbox.torque
@@ -302,6 +325,19 @@ def run_robot_sim(
         data["pairs"].data(),
     )
     metrics["wall_time_s"] = wall_s
+    verdict = run_health(
+        SimpleNamespace(
+            scene=SimpleNamespace(arm=station.arm, control=control),
+            diagram=diagram,
+            scenario=scenario,
+        ),
+        SimpleNamespace(
+            plant_state=data["plant"].data(),
+            robot_position_rad=data["state"].data()[:joints],
+            time_s=data["state"].sample_times(),
+        ),
+        metrics,
+    )
     summary = {
         "scenario": scenario.name,
         "seed": int(scenario.seed),
@@ -309,6 +345,8 @@ def run_robot_sim(
         "lockstep": bool(lockstep),
         "controllers": {name: metrics},
         "claims": {},
+        # The arm job's verdict (scenes/arm/health.py), from the world's logs.
+        "health": {name: verdict},
         "station": {
             "commands_received": inbox.received,
             "commands_refused": dict(inbox.refused),
@@ -317,6 +355,8 @@ def run_robot_sim(
             "brake_intervals_s": brake_intervals,
             "brake_hold_after_s": hold_after,
             "expire_s": expire_s,
+            "max_command_age_s": max_command_age_s,
+            "steps_braked_for_old_commands": too_old,
             "realtime_factor": (steps * period_s) / wall_s if wall_s > 0.0 else None,
             "late_steps": overruns,
             "final_state_finite": bool(np.isfinite(final_state).all()),

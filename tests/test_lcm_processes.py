@@ -350,8 +350,12 @@ for k in range(400):
     status.joint_position = home
     deadline = time.time() + 10.0
     lcm.Publish("PANDA_STATUS", status.encode())
+    repeat = time.time() + 0.05
     while utime not in answers and time.time() < deadline:
         lcm.HandleSubscriptions(5)
+        if time.time() >= repeat:  # a dropped datagram: send it again
+            lcm.Publish("PANDA_STATUS", status.encode())
+            repeat += 0.05
     if utime in answers:
         answered += 1
         torque = answers[utime].joint_torque

@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 from msea_drake.controllers.registry import CONTROLLER_NAMES, MSEA
-from msea_drake.hardware.messages import DEFAULT_EXPIRE_S, DEFAULT_MAX_COMMAND_AGE_S
+from msea_drake.hardware.channels import DEFAULT_EXPIRE_S, DEFAULT_MAX_COMMAND_AGE_S
 
 ROBOT_SIM = "robot-sim"
 CONTROL = "control"

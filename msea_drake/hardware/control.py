@@ -85,6 +85,7 @@ class _Inbox:
         self.refused = {}
         self.repeated = 0
         self.repeat_pending = False
+        self.refused_since_tick = False  # a status refused since the last answer
 
     def _refuse(self, reason: str) -> None:
         self.refused[reason] = self.refused.get(reason, 0) + 1
@@ -111,8 +112,6 @@ class _Inbox:
             self._refuse(reason)
             return
         self.perception = (ports.pop("timestamp"), ports)
-
-    refused_since_tick = False
 
 
 def _quantiles(values) -> dict:

@@ -34,19 +34,15 @@ from drake import lcmt_drake_signal, lcmt_panda_command, lcmt_panda_status
 from pydrake.manipulation import PandaCommandSender, PandaControlMode, PandaStatusSender
 from pydrake.systems.framework import TriggerType
 
+from msea_drake.hardware.channels import (  # noqa: F401 (re-exported)
+    COMMAND_CHANNEL,
+    DEFAULT_EXPIRE_S,
+    DEFAULT_MAX_COMMAND_AGE_S,
+    PERCEPTION_CHANNEL,
+    STATUS_CHANNEL,
+)
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_FIELDS
 
-#: drake-franka-driver's channels.
-STATUS_CHANNEL = "PANDA_STATUS"
-COMMAND_CHANNEL = "PANDA_COMMAND"
-#: The perception channel of this project.
-PERCEPTION_CHANNEL = "MSEA_PERCEPTION"
-#: drake-franka-driver drops a command older than this (its --expire_sec).
-DEFAULT_EXPIRE_S = 0.1
-#: robot-sim in real time: a command answering a status older than this (s,
-#: robot time) is not applied (5 control periods at 1 kHz; a torque from a
-#: state that old is open loop: msea_drake.hardware.robot_sim).
-DEFAULT_MAX_COMMAND_AGE_S = 0.005
 _TORQUE_MODE = int(PandaControlMode.kTorque)
 
 

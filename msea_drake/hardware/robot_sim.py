@@ -388,30 +388,27 @@ def _lockstep_wait(lcm, inbox, utime, publish, silent, timeout_s, first_timeout_
     on, braking, without waiting, until a command arrives again (a controller
     that comes back), then waits again.
     """
-    now = time.perf_counter()
     if inbox.received == 0:
-        deadline = now + first_timeout_s
-        repeat = now + _HANDSHAKE_REPEAT_S
-        while not _answers(inbox.utime, utime) and time.perf_counter() < deadline:
-            handle_all(lcm, 1)
-            if time.perf_counter() >= repeat:
-                publish()
-                repeat += _HANDSHAKE_REPEAT_S
-        answered = _answers(inbox.utime, utime)
-        return answered, not answered
+        # Handshake: a controller that subscribes later must see a status.
+        return _wait_answer(lcm, inbox, utime, publish, first_timeout_s, _HANDSHAKE_REPEAT_S)
     received = inbox.received
     handle_all(lcm, 0)
     if silent and inbox.received == received:
         return _answers(inbox.utime, utime), True
+    # A status or its answer may have been dropped (UDP): the status is sent
+    # again; the controller answers a repeat with the same command.
+    return _wait_answer(lcm, inbox, utime, publish, timeout_s, _REPEAT_S)
+
+
+def _wait_answer(lcm, inbox, utime, publish, timeout_s, repeat_s):
+    """Waits up to ``timeout_s`` for the answer, sending the status every ``repeat_s``."""
+    now = time.perf_counter()
     deadline = now + timeout_s
-    repeat = now + _REPEAT_S
+    repeat = now + repeat_s
     while not _answers(inbox.utime, utime) and time.perf_counter() < deadline:
         handle_all(lcm, 1)
         if time.perf_counter() >= repeat:
-            # A status or its answer may have been dropped (UDP): send the
-            # status again; the controller answers a repeat with the same
-            # command.
             publish()
-            repeat += _REPEAT_S
+            repeat += repeat_s
     answered = _answers(inbox.utime, utime)
     return answered, not answered

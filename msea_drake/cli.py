@@ -9,8 +9,10 @@ rows.
 Every bad input (an option value, a scenario file, a scenario value) ends the
 command with exit code 2 and one line on stderr,
 ``error: <key path or file>: <value>: <what is allowed>``, and never with a
-traceback; ``--debug`` shows the traceback as well. Any other failure exits
-with code 1 and one ``error:`` line.
+traceback; ``--debug`` shows the traceback as well. A scenario that a job
+refuses before it simulates (a ScenarioError of the arm's checks against its
+model, docs/robot_checks.md) is bad input too. Any other failure exits with
+code 1 and one ``error:`` line.
 """
 
 import argparse
@@ -22,6 +24,7 @@ from pathlib import Path
 
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.campaign.falsify_cli import FALSIFY, add_falsify_parser, run_falsify_command
+from msea_drake.config import ScenarioError
 from msea_drake.controllers.registry import MSEA
 from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
 from msea_drake.hardware.cli import (
@@ -310,7 +313,9 @@ def _guarded(args, label: str, load_scenario, run) -> int:
         run: ``(args, scenario) -> exit code``.
 
     Returns:
-        run's code, EXIT_BAD_INPUT, 130 on Ctrl-C, or EXIT_FAILURE.
+        run's code, EXIT_BAD_INPUT (also for a ScenarioError the run raises
+        before it simulates: a check of the scenario against its model),
+        130 on Ctrl-C, or EXIT_FAILURE.
     """
     try:
         scenario = load_scenario(args)
@@ -323,6 +328,11 @@ def _guarded(args, label: str, load_scenario, run) -> int:
         return run(args, scenario)
     except KeyboardInterrupt:
         return 130
+    except ScenarioError as error:
+        if args.debug:
+            traceback.print_exc()
+        print(f"error: {' '.join(str(error).split())}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except Exception as error:
         if args.debug:
             traceback.print_exc()

@@ -22,12 +22,23 @@ Loading a third-party model:
 - A URDF that welds itself to a ``world`` link (many published ones do)
   is unwelded, so that ``base_position_m`` and ``base_rpy_rad`` place it;
   the file's own world joint pose is kept as the base's offset.
-- Every movable joint gets an actuator: the model's own transmissions where
+- Every movable joint is accounted for (:func:`joint_plan`). The joints on
+  the chain from the root link to ``tcp_frame`` are the arm's: they make q.
+  Every other movable joint (a gripper's, a finger's: the task does not use
+  them) is locked, welded where it stands: at the value that
+  ``locked_joints_rad`` gives it, else at ``LOCKED_JOINT_DEFAULT`` (0, the
+  posture the model is drawn in) clipped to its limits. ``locked_joints_rad``
+  may lock a joint of the chain too. A ``<mimic>`` joint is kept only when it
+  and the joint it follows are both locked (then the coupling goes with
+  them); otherwise the model is refused, naming both joints: the
+  controller's model would not couple them.
+- Every joint of q gets an actuator: the model's own transmissions where
   it has them, otherwise one added here with the joint's URDF ``effort``
   limit (or ``torque_limits_N_m``).
 """
 
 import dataclasses
+import functools
 import importlib.metadata
 import math
 import os
@@ -36,8 +47,10 @@ from pathlib import Path
 
 import numpy as np
 
+from msea_drake.config import ScenarioError
 from msea_drake.core.validation import (
     require_choice,
+    require_finite,
     require_in_range,
     require_vector,
 )
@@ -53,6 +66,11 @@ ROBOT_DATA_DISTRIBUTION = "example-robot-data"
 _ROBOT_DATA_FOLDER = "cmeel.prefix/share/example-robot-data"
 #: The TCP frame added when ``tcp_offset_m`` is not zero.
 TCP_FRAME_NAME = "msea_tcp"
+
+#: Where a joint the task does not use is locked when ``locked_joints_rad``
+#: does not name it (rad or m), clipped to its limits: 0 is the posture the
+#: model's author drew the link in (a gripper closed or open, per model).
+LOCKED_JOINT_DEFAULT = 0.0
 
 #: Franka's "ready" posture (rad), the default robot's home.
 DEFAULT_HOME_POSITION_RAD = (
@@ -80,9 +98,16 @@ class RobotModelConfig:
         base_position_m: where the model's root link is welded (m), world.
             The table's top is at its z.
         base_rpy_rad: the root link's orientation (roll, pitch, yaw, rad).
-        home_position_rad: q_home (rad), one value per joint, within the
+        home_position_rad: q_home (rad), one value per joint of q (the
+            chain to ``tcp_frame``, without the locked joints), within the
             model's position limits: the IK seed and the posture term's
             preferred posture.
+        locked_joints_rad: joint name -> the value (rad, or m for a
+            prismatic joint) it is locked (welded) at; YAML a mapping,
+            ``{jointGripper: -0.5}``. A joint off the chain to ``tcp_frame``
+            that is not named is locked at ``LOCKED_JOINT_DEFAULT``
+            clipped to its limits (:func:`joint_plan`). Stored as sorted
+            (name, value) pairs.
         torque_limits_N_m: tau_max (N m) per joint, each in (0, the model's
             effort limit]; None: the model's limits.
         velocity_limits_rad_per_s: qdot_max (rad/s) per joint, each in
@@ -100,6 +125,7 @@ class RobotModelConfig:
     torque_limits_N_m: tuple[float, ...] | None = None
     velocity_limits_rad_per_s: tuple[float, ...] | None = None
     collision: str = "convex_hull"
+    locked_joints_rad: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, str) or not self.model.strip():
@@ -135,6 +161,7 @@ class RobotModelConfig:
                 require_in_range(f"robot.{name}[{index}]", limit, 0.0, 1e6, low_inclusive=False)
             object.__setattr__(self, name, limits)
         require_choice("robot.collision", self.collision, COLLISION_CHOICES)
+        object.__setattr__(self, "locked_joints_rad", _locked_pairs(self.locked_joints_rad))
 
     @property
     def base_pose(self):
@@ -142,6 +169,36 @@ class RobotModelConfig:
         from pydrake.math import RigidTransform, RollPitchYaw
 
         return RigidTransform(RollPitchYaw(self.base_rpy_rad), self.base_position_m)
+
+
+def _locked_pairs(value) -> tuple[tuple[str, float], ...]:
+    """``robot.locked_joints_rad`` as sorted (name, value) pairs.
+
+    Accepts a mapping (the YAML form) or (name, value) pairs (what
+    ``describe`` writes back and the frozen section stores, hashable).
+    """
+    key = "robot.locked_joints_rad"
+    if isinstance(value, dict):
+        pairs = list(value.items())
+    else:
+        try:
+            pairs = [tuple(pair) for pair in value]
+        except TypeError:
+            pairs = None
+        if pairs is None or any(len(pair) != 2 for pair in pairs):
+            raise ScenarioError(
+                key, repr(value), "must be a mapping of joint names to values, {name: value}"
+            )
+    names = [name for name, _ in pairs]
+    for name, item in pairs:
+        if not isinstance(name, str) or not name:
+            raise ScenarioError(key, repr(name), "its keys must be joint names")
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ScenarioError(f"{key}.{name}", repr(item), "must be a number (rad, or m)")
+        require_finite(f"{key}.{name}", item)
+    if len(set(names)) != len(names):
+        raise ScenarioError(key, repr(names), "must name each joint once")
+    return tuple(sorted((name, float(item)) for name, item in pairs))
 
 
 def _strip_url(model: str) -> str:
@@ -310,22 +367,13 @@ def model_file_for_drake(config: RobotModelConfig) -> Path:
         ) from error
 
 
-def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None = None):
-    """Adds the arm to a plant (before ``Finalize``) and welds its root link.
-
-    Args:
-        plant: a MultibodyPlant, not finalized.
-        config: the ``robot`` section.
-        model_text: URDF text to parse instead of the model file (e.g. the
-            default Panda with its real meshes as visuals); its collision
-            geometry must be Drake-loadable as it is.
+def _parse_model(plant, config: RobotModelConfig, model_text: str | None):
+    """Parses the arm into a plant as the file has it (nothing locked, nothing welded).
 
     Returns:
-        The model instance (ModelInstanceIndex).
-
-    Raises:
-        ValueError: naming the ``robot.*`` key for a missing model, package,
-            frame or a model Drake refuses.
+        (the model instance, X_W_root of the file's removed world joint or
+        None, the ids of the constraints the parse added: its ``<mimic>``
+        couplers).
     """
     from pydrake.multibody.parsing import Parser
 
@@ -333,7 +381,6 @@ def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None =
     for name, folder in all_package_paths().items():
         if not parser.package_map().Contains(name):
             parser.package_map().Add(name, str(folder))
-    source = resolve_model_path(config.model)
     if model_text is not None:
         text, offset, file_type = model_text, None, "urdf"
     else:
@@ -341,6 +388,7 @@ def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None =
         file_type = prepared.suffix.lower().lstrip(".")
         unwelded = _unwelded_urdf(prepared, config.model) if file_type == "urdf" else None
         text, offset = unwelded if unwelded is not None else (None, None)
+    constraints_before = set(plant.GetConstraintIds())
     try:
         if text is None:
             models = parser.AddModels(str(prepared))
@@ -356,7 +404,33 @@ def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None =
             f"robot.model = {config.model!r} is not allowed: it holds {len(models)} models, "
             "it must hold exactly one arm"
         )
-    (model,) = models
+    added = [item for item in plant.GetConstraintIds() if item not in constraints_before]
+    return models[0], offset, added
+
+
+def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None = None):
+    """Adds the arm to a plant (before ``Finalize``) and welds its root link.
+
+    The joints the task does not use are locked (:func:`joint_plan`).
+
+    Args:
+        plant: a MultibodyPlant, not finalized.
+        config: the ``robot`` section.
+        model_text: URDF text to parse instead of the model file (e.g. the
+            default Panda with its real meshes as visuals); its collision
+            geometry must be Drake-loadable as it is.
+
+    Returns:
+        The model instance (ModelInstanceIndex).
+
+    Raises:
+        ValueError: naming the ``robot.*`` key for a missing model, package,
+            frame, a joint that cannot be locked or a model Drake refuses.
+    """
+    model, offset, constraints = _parse_model(plant, config, model_text)
+    source = resolve_model_path(config.model)
+    plan = _joint_plan(plant, model, config, source)
+    _lock_joints(plant, model, config, plan, constraints)
     root = _root_body(plant, model, config.model)
     pose = config.base_pose if offset is None else config.base_pose @ offset
     try:
@@ -367,12 +441,6 @@ def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None =
             f"cannot be welded to the world ({error})"
         ) from error
     _add_missing_actuators(plant, model, config, _urdf_effort_limits(source))
-    if not plant.HasFrameNamed(config.tcp_frame, model):
-        frames = sorted(plant.get_frame(index).name() for index in plant.GetFrameIndices(model))
-        raise ValueError(
-            f"robot.tcp_frame = {config.tcp_frame!r} is not allowed: the model has no such "
-            f"frame; it has {', '.join(frames)}"
-        )
     if any(config.tcp_offset_m):
         from pydrake.math import RigidTransform
         from pydrake.multibody.tree import FixedOffsetFrame
@@ -385,6 +453,233 @@ def add_robot_model(plant, config: RobotModelConfig, *, model_text: str | None =
             )
         )
     return model
+
+
+@dataclasses.dataclass(frozen=True)
+class JointPlan:
+    """What becomes of each movable joint of a model (the module doc's joints).
+
+    Attributes:
+        task_joints: the joints of q, in the model's order: the chain from
+            the root link to ``tcp_frame``, less those ``locked_joints_rad``
+            names.
+        locked_joints_rad: (name, value) of every locked joint, in the
+            model's order; the value in rad (m for a prismatic joint).
+        defaulted: the locked joints that ``locked_joints_rad`` does not
+            name (locked at :data:`LOCKED_JOINT_DEFAULT`, clipped, or where
+            the joint they mimic puts them).
+    """
+
+    task_joints: tuple[str, ...]
+    locked_joints_rad: tuple[tuple[str, float], ...]
+    defaulted: tuple[str, ...]
+
+
+@functools.lru_cache(maxsize=32)
+def joint_plan(config: RobotModelConfig) -> JointPlan:
+    """Which joints of the section's model make q and which are locked, at what.
+
+    The same plan :func:`add_robot_model` applies, read from the model as
+    the file has it (parsed once more, without geometry; cached).
+
+    Args:
+        config: the ``robot`` section.
+
+    Raises:
+        ValueError: as :func:`add_robot_model` does, for the joints.
+    """
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(time_step=0.0)
+    as_is = dataclasses.replace(config, collision="as_is")
+    model, _, _ = _parse_model(plant, as_is, None)
+    return _joint_plan(plant, model, config, resolve_model_path(config.model))
+
+
+def _local_tag(tag: str) -> str:
+    """An XML tag without its namespace (``{uri}mimic`` -> ``mimic``)."""
+    return tag.rsplit("}", 1)[-1]
+
+
+def _mimic_tags(path: Path) -> dict[str, tuple[str, float, float]]:
+    """follower joint -> (leader joint, multiplier, offset) of the file's ``<mimic>`` tags.
+
+    URDF's ``<mimic joint= multiplier= offset=/>``, Drake's ``<drake:mimic>``
+    and SDFormat's ``<mimic joint=...>`` (under ``<axis>``, with child
+    elements): any ``mimic`` element inside a ``<joint>``.
+    """
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError:
+        return {}
+    found = {}
+    for joint in root.iter():
+        if _local_tag(joint.tag) != "joint" or not joint.get("name"):
+            continue
+        for element in joint.iter():
+            if _local_tag(element.tag) == "mimic" and element.get("joint"):
+                found[joint.get("name")] = (
+                    element.get("joint"),
+                    _mimic_number(element, "multiplier", 1.0),
+                    _mimic_number(element, "offset", 0.0),
+                )
+    return found
+
+
+def _mimic_number(element, name: str, default: float) -> float:
+    """A ``<mimic>`` value: an attribute (URDF) or a child element (SDFormat)."""
+    text = element.get(name)
+    if text is None:
+        child = next((item for item in element if _local_tag(item.tag) == name), None)
+        text = None if child is None else child.text
+    return default if text is None or not text.strip() else float(text)
+
+
+def _chain_to(plant, model, frame_name: str) -> set:
+    """The indices of the joints from the model's root link to a frame's body."""
+    parent_joint = {}
+    for index in plant.GetJointIndices(model):
+        joint = plant.get_joint(index)
+        parent_joint[joint.child_body().index()] = joint
+    body = plant.GetFrameByName(frame_name, model).body()
+    chain = set()
+    while body.index() in parent_joint and len(chain) < len(parent_joint):
+        joint = parent_joint[body.index()]
+        chain.add(joint.index())
+        body = joint.parent_body()
+    return chain
+
+
+def _joint_plan(plant, model, config: RobotModelConfig, source: Path) -> JointPlan:
+    """The plan of a parsed, not finalized model (:class:`JointPlan`; module doc)."""
+    movable = _movable_joints(plant, model)
+    for joint in movable:
+        if joint.num_velocities() != 1:
+            raise ValueError(
+                f"robot.model = {config.model!r} is not allowed: joint {joint.name()!r} has "
+                f"{joint.num_velocities()} degrees of freedom; an arm's joints have one each"
+            )
+    if not plant.HasFrameNamed(config.tcp_frame, model):
+        links = sorted(plant.get_body(index).name() for index in plant.GetBodyIndices(model))
+        raise ScenarioError(
+            "robot.tcp_frame",
+            repr(config.tcp_frame),
+            f"must be a frame of robot.model, which has no such frame; its links are "
+            f"{', '.join(links)} (a TCP is usually a tool or flange link)",
+        )
+    by_name = {joint.name(): joint for joint in movable}
+    given = dict(config.locked_joints_rad)
+    for name, value in given.items():
+        if name not in by_name:
+            raise ScenarioError(
+                f"robot.locked_joints_rad.{name}",
+                repr(value),
+                f"must name a movable joint of robot.model; its movable joints are "
+                f"{', '.join(by_name)}",
+            )
+    chain = _chain_to(plant, model, config.tcp_frame)
+    mimics = {
+        follower: tag
+        for follower, tag in _mimic_tags(source).items()
+        if follower in by_name and tag[0] in by_name
+    }
+    locked = dict(given)
+    off_chain = [joint for joint in movable if joint.index() not in chain]
+    # Leaders first, so that a follower can sit where its leader puts it.
+    for joint in sorted(off_chain, key=lambda joint: joint.name() in mimics):
+        if joint.name() in locked:
+            continue
+        low = float(joint.position_lower_limits()[0])
+        high = float(joint.position_upper_limits()[0])
+        value = LOCKED_JOINT_DEFAULT
+        leader = mimics.get(joint.name())
+        if leader is not None and leader[0] in locked:
+            value = leader[1] * locked[leader[0]] + leader[2]
+        locked[joint.name()] = min(max(value, low), high)
+    for name, value in given.items():
+        joint = by_name[name]
+        low = float(joint.position_lower_limits()[0])
+        high = float(joint.position_upper_limits()[0])
+        if not low <= value <= high:
+            raise ScenarioError(
+                f"robot.locked_joints_rad.{name}",
+                repr(value),
+                f"must lie in the joint's limits [{low!r}, {high!r}] (the model's)",
+            )
+    for follower, (leader, _, _) in mimics.items():
+        if follower in locked and leader in locked:
+            continue  # welded both: the coupling goes with them
+        if follower in locked or leader in locked:
+            free = leader if follower in locked else follower
+            problem = f"{free!r} is not locked while the other one is"
+        else:
+            problem = (
+                "the task moves both, and the controller's model cannot couple them "
+                "(Drake's coupler constraint acts in the simulated plant only)"
+            )
+        raise ScenarioError(
+            "robot.model",
+            repr(config.model),
+            f"its joint {follower!r} mimics joint {leader!r} (a <mimic> tag) and {problem}; "
+            f"lock both with robot.locked_joints_rad ({{{follower}: value, {leader}: value}}), "
+            f"or choose a robot.tcp_frame before them",
+        )
+    order = [joint.name() for joint in movable]
+    return JointPlan(
+        task_joints=tuple(name for name in order if name not in locked),
+        locked_joints_rad=tuple((name, locked[name]) for name in order if name in locked),
+        defaulted=tuple(name for name in order if name in locked and name not in given),
+    )
+
+
+def _locked_pose(joint, value: float):
+    """X_FM of a one-degree-of-freedom joint at ``value`` (a RigidTransform)."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint
+
+    if isinstance(joint, RevoluteJoint):
+        return RigidTransform(RotationMatrix(AngleAxis(value, joint.revolute_axis())), [0, 0, 0])
+    if isinstance(joint, PrismaticJoint):
+        return RigidTransform(np.asarray(joint.translation_axis()) * value)
+    return None
+
+
+def _lock_joints(plant, model, config: RobotModelConfig, plan: JointPlan, constraints) -> None:
+    """Welds each locked joint of the plan at its value (same name, same frames)."""
+    from pydrake.multibody.tree import WeldJoint
+
+    if not plan.locked_joints_rad:
+        return
+    # The parse's constraints are its <mimic> couplers, whose joints are all
+    # locked here (the plan refuses the rest): they go with the joints.
+    # Drake removes a joint only from a plant without constraints.
+    for constraint in constraints:
+        plant.RemoveConstraint(constraint)
+    if plant.num_constraints():
+        raise ScenarioError(
+            "robot.model",
+            repr(config.model),
+            f"its joints {', '.join(name for name, _ in plan.locked_joints_rad)} must be "
+            "locked, and the plant holds constraints that are not the model's <mimic> tags "
+            "(Drake cannot remove a joint then); add the arm to a plant before any constraint",
+        )
+    for name, value in plan.locked_joints_rad:
+        joint = plant.GetJointByName(name, model)
+        pose = _locked_pose(joint, value)
+        if pose is None:
+            raise ScenarioError(
+                f"robot.locked_joints_rad.{name}",
+                repr(value),
+                f"must name a revolute or prismatic joint; {name!r} is a "
+                f"{type(joint).__name__}, which cannot be locked",
+            )
+        for index in plant.GetJointActuatorIndices():
+            if plant.get_joint_actuator(index).joint().index() == joint.index():
+                plant.RemoveJointActuator(plant.get_joint_actuator(index))
+        parent, child = joint.frame_on_parent(), joint.frame_on_child()
+        plant.RemoveJoint(joint)
+        plant.AddJoint(WeldJoint(name, parent, child, pose))
 
 
 def _root_body(plant, model, model_name: str):
@@ -415,20 +710,14 @@ def _movable_joints(plant, model):
 
 
 def _add_missing_actuators(plant, model, config: RobotModelConfig, efforts: dict) -> None:
-    from pydrake.multibody.tree import JointActuatorIndex
-
-    # GetJointActuatorIndices(model) is empty before Finalize: scan them all.
+    # GetJointActuatorIndices(model) is empty before Finalize: scan them all
+    # (by index list: a locked joint's actuator left a gap).
     actuated = set()
-    for index in range(plant.num_actuators()):
-        actuator = plant.get_joint_actuator(JointActuatorIndex(index))
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
         if actuator.model_instance() == model:
             actuated.add(actuator.joint().index())
     for joint in _movable_joints(plant, model):
-        if joint.num_velocities() != 1:
-            raise ValueError(
-                f"robot.model = {config.model!r} is not allowed: joint {joint.name()!r} has "
-                f"{joint.num_velocities()} degrees of freedom; an arm's joints have one each"
-            )
         if joint.index() in actuated:
             continue
         effort = efforts.get(joint.name(), math.inf)
@@ -514,12 +803,27 @@ def robot_model_info(plant, model, config: RobotModelConfig) -> RobotModel:
     effort = np.array([actuator.effort_limit() for actuator in actuators])
     home = np.asarray(config.home_position_rad, dtype=float)
     if home.size != n:
-        raise ValueError(
-            f"robot.home_position_rad = {config.home_position_rad!r} is not allowed: the "
-            f"model has {n} joints ({', '.join(names)}), it must have {n} values"
+        locked = joint_plan(config).locked_joints_rad
+        note = (
+            f"; locked, not in q: {', '.join(f'{name} = {value!r}' for name, value in locked)} "
+            "(robot.locked_joints_rad sets them)"
+            if locked
+            else ""
+        )
+        raise ScenarioError(
+            "robot.home_position_rad",
+            _shown(config.home_position_rad),
+            f"must have {n} values, one per joint of q ({', '.join(names)}){note}",
         )
     for index in range(n):
-        require_in_range(f"robot.home_position_rad[{index}]", home[index], low[index], high[index])
+        if not low[index] <= home[index] <= high[index]:
+            raise ScenarioError(
+                f"robot.home_position_rad[{index}]",
+                _shown(home[index]),
+                f"must lie in the limits of joint {names[index]}, "
+                f"[{_shown(low[index])}, {_shown(high[index])}] (the model's); "
+                "choose a home inside them",
+            )
     torque = _limits(config, "torque_limits_N_m", config.torque_limits_N_m, effort)
     velocity = _limits(config, "velocity_limits_rad_per_s", config.velocity_limits_rad_per_s, speed)
     plant.SetDefaultPositions(model, home)
@@ -547,13 +851,22 @@ def robot_model_info(plant, model, config: RobotModelConfig) -> RobotModel:
     )
 
 
+def _shown(value) -> str:
+    """A number or a vector as a user writes it (no numpy reprs): 0.5, [0.0, 1.2]."""
+    if np.ndim(value):
+        return "[" + ", ".join(_shown(item) for item in np.ravel(value)) + "]"
+    return repr(float(value))
+
+
 def _limits(config, name: str, given, model_limits: np.ndarray) -> np.ndarray:
     if given is None:
         if not np.isfinite(model_limits).all() or (model_limits <= 0.0).any():
-            raise ValueError(
-                f"robot.{name} is not allowed to be left out for robot.model = "
-                f"{config.model!r}: the model gives no finite positive limit for every joint "
-                f"({list(model_limits)}); set robot.{name}"
+            raise ScenarioError(
+                f"robot.{name}",
+                "null",
+                f"must be set for robot.model = {config.model!r}: the model gives no finite "
+                f"positive limit for every joint ({_shown(model_limits)}); set one value per "
+                "joint of q",
             )
         return np.asarray(model_limits, dtype=float)
     given = np.asarray(given, dtype=float)

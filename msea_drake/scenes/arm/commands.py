@@ -50,11 +50,19 @@ def run_arm_command(args, scenario) -> int:
 
 
 def describe_lines(scenario) -> list:
-    """What the arm's model says, for ``describe``: its joints and torque limits."""
+    """What the arm's model says, for ``describe``: its joints, the locked ones, torque limits."""
+    from msea_drake.robots.model import joint_plan
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
-    info = make_arm_control_plant(scenario.robot.model_config()).info
+    config = scenario.robot.model_config()
+    info = make_arm_control_plant(config).info
+    plan = joint_plan(config)
+    locked = ", ".join(
+        f"{name} = {value!r}" + (" (by default)" if name in plan.defaulted else "")
+        for name, value in plan.locked_joints_rad
+    )
     return [
         f"joints = {', '.join(info.joint_names)}",
+        f"locked joints = {locked or 'none'} (robot.locked_joints_rad; docs/robot_checks.md)",
         f"torque limits = {[float(v) for v in info.torque_limits_N_m]} N m",
     ]

@@ -37,6 +37,10 @@ over every contact-free tick is ``tracking_rmse_no_contact_m``. The free-motion
 claims compare MSEA with IC and SEA on the ticks free in both runs
 (:func:`paired_free_rmse_ratio`).
 
+Before the first run, the scenario is checked against its model
+(``msea_drake.scenes.arm.checks``, docs/robot_checks.md): a failed check
+raises a one-line ScenarioError and nothing is simulated.
+
 The job's parts are modules of their own, and this module re-exports their
 names: the contact analysis (``msea_drake.scenes.arm.contact_analysis``), the
 push books (``push_books``), the metrics of a run (``run_metrics``), the
@@ -49,6 +53,7 @@ from typing import NamedTuple
 from msea_drake.config import scenario_to_dict
 from msea_drake.controllers.registry import MSEA
 from msea_drake.scenes.arm.cases import case_claims
+from msea_drake.scenes.arm.checks import check_arm_scenario
 from msea_drake.scenes.arm.contact_analysis import (
     CONTACT_FORCE_THRESHOLD_N,
     IMPACT_WINDOW_S,
@@ -159,7 +164,13 @@ def run_arm(
 
     Returns:
         The summary, the logs and the written paths.
+
+    Raises:
+        ScenarioError: before anything is simulated, when the scenario
+            fails a check against its model (``check_arm_scenario``:
+            reach, collisions, gravity, sensing; docs/robot_checks.md).
     """
+    check_arm_scenario(scenario)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     model = contact_model or scenario.scene.contact_model

@@ -8,7 +8,7 @@ from ``msea_drake.scenes.arm.job``, which re-exports them.
 
 from pathlib import Path
 
-from msea_drake.controllers.registry import MSEA, linestyles, tab_colors
+from msea_drake.controllers.registry import MSEA, SEA, linestyles, tab_colors
 from msea_drake.scenes.arm.scenario import ArmScenario
 
 
@@ -64,10 +64,159 @@ def comparison_table(summary: dict) -> str:
 COLORS = tab_colors()
 STYLES = linestyles()
 STAGE_COLORS = {"I": "white", "II": "#fff2b3", "III": "#f7c6c6"}
+#: Limit lines (near-black, ``msea_drake.paper_figures.LIMIT_COLOR``): one
+#: style per kind.
+LIMIT_STYLES = {
+    "transient": ":",
+    "quasi_static": "-.",
+    "energy": "--",
+    "sea": (0, (1, 1.5)),
+    "damping": "--",
+}
+#: (file stem, title, y label) of each figure, in the order they are written.
+PANELS = (
+    ("tcp_tracking_error", "TCP tracking error", "|p_ref - p_TCP| (m)"),
+    (
+        "contact_force",
+        "Contact force on the person and its ISO/TS 15066 limits",
+        "contact force on the person (N)",
+    ),
+    (
+        "energy_along_u",
+        "Energy along u (eq. 5) and MSEA's limits $E_{max}$, $E_{SAFE}$",
+        "energy along u (J)",
+    ),
+    ("stiffness_along_u", "Stiffness k along u", "k along u (N/m)"),
+    ("damping_along_u", "Damping b along u", "b along u (N s/m)"),
+)
+METRIC_PANEL = (
+    "safety_metric",
+    "MSEA safety metric d (eq. 7) and its parts",
+    "MSEA safety metric and its parts (m)",
+)
+_SIGNALS = {
+    "tcp_tracking_error": lambda log: log.tcp_error_m,
+    "contact_force": lambda log: log.contact_force_N,
+    "energy_along_u": lambda log: log.telemetry["total_energy_J"],
+    "stiffness_along_u": lambda log: log.telemetry["stiffness_N_per_m"],
+    "damping_along_u": lambda log: log.telemetry["damping_N_s_per_m"],
+}
+_METRIC_LINES = (
+    ("safety_metric_m", "d, eq. (7)"),
+    ("perceived_distance_m", "dbar = min(d_S, d_P)"),
+    ("braking_distance_m", "d_R, braking distance (eqs. 8-9)"),
+    ("obstacle_bubble_m", "d_O, obstacle bubble (eq. 10)"),
+)
 
 
-def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenario) -> list:
-    """The arm figures (PNG), MSEA's stages shaded (module doc)."""
+def iso_limits(summary: dict, scenario: ArmScenario) -> list[tuple[float, str, str]]:
+    """The ISO/TS 15066 force limits the contact force figure draws.
+
+    For each body region touched in the run (every controller's contacts,
+    in order of appearance): its transient limit, and its quasi-static
+    limit where a contact on it is a clamp or lasted into the quasi-static
+    phase (``held_peak_force_N``). Without any contact: the transient
+    limit of every part of the person, the limits that would apply.
+
+    Args:
+        summary: the arm job's summary (its contacts).
+        scenario: the ArmScenario (its person, when nothing was touched).
+
+    Returns:
+        (force in N, label, LIMIT_STYLES key), e.g.
+        ``(280.0, "ISO/TS 15066 hand, transient 280 N", "transient")``.
+    """
+    limits = {}
+    contacts = [
+        contact
+        for metrics in summary["controllers"].values()
+        for contact in metrics.get("contacts") or ()
+    ]
+    for contact in contacts:
+        region = contact["body_region"]
+        limits.setdefault((region, "transient"), contact["transient_force_limit_N"])
+        if contact.get("clamped") or contact.get("held_peak_force_N") is not None:
+            limits.setdefault((region, "quasi_static"), contact["quasi_static_force_limit_N"])
+    if not contacts:
+        from msea_drake.scenes.arm.scene_config import scene_config
+
+        for part in scene_config(scenario).scene.parts:
+            region = part.body_region
+            limits.setdefault((region.name, "transient"), region.transient_force_limit_N)
+    words = {"transient": "transient", "quasi_static": "quasi-static"}
+    return [
+        (value, f"ISO/TS 15066 {region}, {words[kind]} {value:g} N", kind)
+        for (region, kind), value in limits.items()
+    ]
+
+
+def _limit_lines(axis, limits) -> None:
+    """Labelled horizontal limits: a legend entry each and its label at the line.
+
+    Each label sits at the right end of the axes, just above its line (just
+    below it for a line in the top tenth of the axes, where a label above
+    would leave them), on a light box so that a curve under it stays
+    readable. The lines are drawn behind the curves (a curve held at its
+    limit stays visible).
+
+    Args:
+        axis: the Axes, its curves drawn.
+        limits: (value, label, line style) per limit.
+    """
+    # Imported here, as matplotlib is: the paper's limit colour.
+    from msea_drake.paper_figures import LIMIT_COLOR
+
+    for value, label, style in limits:
+        axis.axhline(value, color=LIMIT_COLOR, lw=1.1, ls=style, zorder=2, label=label)
+    low, high = axis.get_ylim()
+    for value, label, _ in limits:
+        below = value > low + 0.9 * (high - low)
+        axis.annotate(
+            label,
+            xy=(0.995, value),
+            xycoords=("axes fraction", "data"),
+            xytext=(0, -2 if below else 2),
+            textcoords="offset points",
+            ha="right",
+            va="top" if below else "bottom",
+            fontsize=7,
+            color=LIMIT_COLOR,
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7},
+            zorder=5,
+        )
+
+
+def _stage_handles(msea: dict | None) -> list:
+    """Legend entries for MSEA's shaded stages (those that occur in the run)."""
+    from matplotlib.patches import Patch
+
+    stages = {item["stage"] for item in (msea or {}).get("stage_intervals") or ()}
+    return [
+        Patch(color=STAGE_COLORS[stage], label=f"MSEA Stage {stage}")
+        for stage in ("II", "III")
+        if stage in stages
+    ]
+
+
+def arm_figures(logs: dict, summary: dict, scenario: ArmScenario) -> dict:
+    """The arm figures as matplotlib Figures (module doc), by file stem.
+
+    Each has a title (the scenario's name after it), a legend entry for
+    every line (the controllers, the limits, MSEA's shaded stages) outside
+    the axes on the right, and each limit labelled at its line: the
+    ISO/TS 15066 force limits of the touched body regions
+    (:func:`iso_limits`) on the contact force, MSEA's E_max and E_SAFE (and
+    SEA's energy limit, when SEA ran) on the energy, MSEA's b_sat on the
+    damping.
+
+    Args:
+        logs: ArmRunLog by controller name.
+        summary: the arm job's summary (stage intervals, contacts).
+        scenario: the ArmScenario (the limits' values, its name).
+
+    Returns:
+        file stem -> Figure, in the order :func:`write_figures` writes them.
+    """
     from matplotlib.figure import Figure
 
     msea = summary["controllers"].get(MSEA)
@@ -83,79 +232,84 @@ def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenari
                     zorder=0,
                 )
 
-    def each(axis, signal, ylabel):
+    def finish(figure, axis, title, ylabel):
+        axis.set_title(f"{title} ({scenario.name})", fontsize=10)
+        axis.set_ylabel(ylabel)
+        axis.set_xlabel("time (s)")
+        shade(axis)
+        handles, _ = axis.get_legend_handles_labels()
+        # Outside the axes: never on the data.
+        axis.legend(
+            handles=handles + _stage_handles(msea),
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            fontsize="small",
+            frameon=False,
+        )
+        return figure
+
+    figures = {}
+    for stem, title, ylabel in PANELS:
+        figure = Figure(figsize=(8, 3.2), layout="constrained")
+        axis = figure.add_subplot()
         for name, log in logs.items():
             axis.plot(
                 log.time_s,
-                signal(log),
+                _SIGNALS[stem](log),
                 color=COLORS.get(name),
                 ls=STYLES.get(name, "-"),
                 lw=1.0,
                 label=name,
+                zorder=3,
             )
-        axis.set_ylabel(ylabel)
-        axis.set_xlabel("time (s)")
-        shade(axis)
-
-    def place_legend(axis):
-        # Outside the axes, past the limit labels: never on the data.
-        axis.legend(
-            loc="upper left",
-            bbox_to_anchor=(1.09 if axis.texts else 1.01, 1.0),
-            fontsize="small",
-            frameon=False,
-        )
-
-    panels = {
-        "tcp_tracking_error": (
-            "TCP tracking error |p_ref - p_TCP| (m)",
-            lambda log: log.tcp_error_m,
-        ),
-        "contact_force": ("contact force on the human (N)", lambda log: log.contact_force_N),
-        "energy_along_u": (
-            "energy along u (J)",
-            lambda log: log.telemetry["total_energy_J"],
-        ),
-        "stiffness_along_u": ("k along u (N/m)", lambda log: log.telemetry["stiffness_N_per_m"]),
-        "damping_along_u": ("b along u (N s/m)", lambda log: log.telemetry["damping_N_s_per_m"]),
-    }
-    out_dir = Path(out_dir)
-    paths = []
-    for stem, (ylabel, signal) in panels.items():
-        figure = Figure(figsize=(8, 3.2), layout="constrained")
-        axis = figure.add_subplot()
-        each(axis, signal, ylabel)
-        if stem == "energy_along_u":
-            for value, label in (
-                (scenario.msea.max_energy_J, "E_max"),
-                (scenario.msea.safe_energy_J, "E_SAFE"),
-            ):
-                axis.axhline(value, color="0.3", ls="--", lw=0.8)
-                axis.annotate(label, (1.0, value), xycoords=("axes fraction", "data"), fontsize=8)
+        limits = []
         if stem == "contact_force":
-            for metrics in summary["controllers"].values():
-                for contact in metrics["contacts"]:
-                    axis.axhline(contact["transient_force_limit_N"], color="0.5", ls=":", lw=0.8)
-        place_legend(axis)
-        path = out_dir / f"{stem}.png"
-        figure.savefig(path, dpi=120)
-        paths.append(path)
+            limits += [
+                (value, label, LIMIT_STYLES[kind])
+                for value, label, kind in iso_limits(summary, scenario)
+            ]
+        if stem == "energy_along_u" and MSEA in logs:
+            for value, name in (
+                (scenario.msea.max_energy_J, "$E_{max}$"),
+                (scenario.msea.safe_energy_J, "$E_{SAFE}$"),
+            ):
+                limits.append((value, f"MSEA {name} = {value:g} J", LIMIT_STYLES["energy"]))
+        if stem == "energy_along_u" and SEA in logs:
+            value = scenario.sea.energy_limit_J
+            limits.append((value, f"SEA energy limit {value:g} J", LIMIT_STYLES["sea"]))
+        if stem == "damping_along_u" and MSEA in logs:
+            value = scenario.msea.damping_saturation_N_s_per_m
+            label = f"MSEA $b_{{sat}}$ (Rem. 7) = {value:g} N s/m"
+            limits.append((value, label, LIMIT_STYLES["damping"]))
+        _limit_lines(axis, limits)
+        figures[stem] = finish(figure, axis, title, ylabel)
     if MSEA in logs:
         log = logs[MSEA]
+        stem, title, ylabel = METRIC_PANEL
         figure = Figure(figsize=(8, 3.2), layout="constrained")
         axis = figure.add_subplot()
-        for key, label in (
-            ("safety_metric_m", "d, eq. (7)"),
-            ("perceived_distance_m", "dbar = min(d_S, d_P)"),
-            ("braking_distance_m", "d_R"),
-            ("obstacle_bubble_m", "d_O"),
-        ):
-            axis.plot(log.time_s, log.metric[key], lw=1.0, label=label)
-        axis.set_ylabel("MSEA safety metric and its parts (m)")
-        axis.set_xlabel("time (s)")
-        shade(axis)
-        place_legend(axis)
-        path = out_dir / "safety_metric.png"
+        for key, label in _METRIC_LINES:
+            axis.plot(log.time_s, log.metric[key], lw=1.0, label=label, zorder=3)
+        figures[stem] = finish(figure, axis, title, ylabel)
+    return figures
+
+
+def write_figures(logs: dict, summary: dict, out_dir: Path, scenario: ArmScenario) -> list:
+    """Writes the arm figures (:func:`arm_figures`) as PNG files into ``out_dir``.
+
+    Args:
+        logs: ArmRunLog by controller name.
+        summary: the arm job's summary.
+        out_dir: the folder.
+        scenario: the ArmScenario.
+
+    Returns:
+        The written paths: ``<stem>.png`` per figure.
+    """
+    out_dir = Path(out_dir)
+    paths = []
+    for stem, figure in arm_figures(logs, summary, scenario).items():
+        path = out_dir / f"{stem}.png"
         figure.savefig(path, dpi=120)
         paths.append(path)
     return paths

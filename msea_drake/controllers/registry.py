@@ -40,6 +40,9 @@ from msea_drake.core.validation import require_choice
 #:   (SSM on the arm, ``msea_drake.core.ssm.PathTimeScaling``); the arm only.
 #: - "orthogonal_damping": the task controller's damping across u, for a
 #:   baseline that limits the power of the whole motion (SEA on the arm).
+#: - "neighbour_guard": the task controller's damper on the approach towards
+#:   the obstacles other than the critical one (``msea_drake.core.neighbour_guard``;
+#:   MSEA on the arm, where several parts of a person are in reach).
 SCENE_OFFERS = (
     "axis",
     "perception",
@@ -47,6 +50,7 @@ SCENE_OFFERS = (
     "body_regions",
     "path_time_scaling",
     "orthogonal_damping",
+    "neighbour_guard",
 )
 
 
@@ -165,6 +169,7 @@ CONTROLLERS: tuple[ControllerSpec, ...] = (
         params_key="msea",
         factory=lambda stack: MseaController(stack.robot, stack.msea),
         needs=_BASE_NEEDS,
+        uses=("neighbour_guard",),
         style=PlotStyle("#009E73", "tab:green"),
         summary="the paper's multi-stage energy-aware controller",
     ),

@@ -86,6 +86,12 @@ task:
   posture_stiffness_N_m_per_rad: 5.0
   posture_damping_N_m_s_per_rad: 2.0
   orthogonal_law: sea
+  neighbour_guard:              # MSEA only: a damper on the approach towards the other parts in reach (docs/interpretation.md)
+    enabled: true
+    range_m: 0.1                # parts whose sensed gap is below it
+    touch_speed_m_per_s: 0.05   # v_touch: the approach speed allowed at contact
+    approach_time_s: 0.1        # allowed speed = v_touch + gap / t_approach
+    response_time_s: 0.005      # the excess is removed in about this time (>= the control period)
 ssm:                          # ISO/TS 15066 speed and separation monitoring (docs/arm.md, "SSM on the arm")
   reaction_time_s: 0.1        # T_r: sensor period, estimator window, controller and stop latency
   deceleration_m_per_s2: 10.0 # a, the braking S_p assumes and the protective stop applies (< a_m = F_m,u / m_u)

@@ -46,6 +46,13 @@ along u again (0.30 -> 0.42 m/s) with F_u ~ 0. With ``orthogonal_law="sea"`` the
 impedance of the SEA baseline obeys its energy and power limits on the task
 energy (see docs/arm.md).
 
+MSEA's neighbour guard (``neighbour_guard``; ``msea_drake.core.neighbour_guard``)
+adds, in Stages II and III, - F_i J_u,i^T for every obstacle i other than
+the critical one: a damper on C_i's approach along u_i above the allowed
+speed. It is added after the decoupling, which would cancel it along u where
+u_i and u are nearly parallel (the measured case); its sum is the
+``neighbour_guard_force_N`` of ``task_telemetry``.
+
 The decoupling is dynamic: it cancels an acceleration. In Stage III at rest
 (a part pressed against the table, the orthogonal error held by friction)
 nothing accelerates, and the term is a static force along u on the person
@@ -107,6 +114,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from msea_drake.core import laws
 from msea_drake.core.axis import AXIS_SIZE
 from msea_drake.core.fsm import Stage
+from msea_drake.core.neighbour_guard import NeighbourGuardParams, neighbour_guard_force_N
 from msea_drake.core.projection import ContactAxisProjector, project_axes
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_FIELDS, CLOSEST_PAIR_SIZE
@@ -131,6 +139,7 @@ TASK_TELEMETRY_FIELDS = (
     "approach_speed_m_per_s",
     "axis_error_m",
     "critical_obstacle",
+    "neighbour_guard_force_N",
 )
 #: The ``decision`` row's critical-obstacle index.
 _CRITICAL = DECISION_FIELDS.index("critical_obstacle")
@@ -145,6 +154,8 @@ _TRUSTED_GAP_M = 2e-4
 #: The ``decision`` row's stage, and Stage III's value there.
 _STAGE = DECISION_FIELDS.index("stage")
 _AT_CONTACT = float(Stage.AT_CONTACT)
+#: The stages in which the neighbour guard acts (II and III; module doc).
+_GUARDED_FROM = float(Stage.COLLISION_EXPECTED)
 #: TCP speed (m/s) below which, in Stage III, the decoupling fades out (module doc).
 _REST_SPEED_M_PER_S = 0.005
 
@@ -229,6 +240,7 @@ class ArmTaskController(LeafSystem):
         posture_damping_N_m_s_per_rad: float,
         reference_orientation_rpy_rad=(math.pi, 0.0, 0.0),
         sea_limits=None,
+        neighbour_guard: NeighbourGuardParams | None = None,
     ):
         """Builds the system.
 
@@ -250,6 +262,13 @@ class ArmTaskController(LeafSystem):
             reference_orientation_rpy_rad: the TCP's reference orientation.
             sea_limits: None, or the SEA ``SeaLimits`` applied to the
                 orthogonal impedance (``orthogonal_law="sea"``).
+            neighbour_guard: None, or the guard's parameters
+                (``msea_drake.core.neighbour_guard``; MSEA's, module doc);
+                its response time must be at least ``control_period_s``.
+
+        Raises:
+            ValueError: a neighbour guard whose response time is shorter
+                than the control period.
         """
         super().__init__()
         count = require_int_at_least("num_obstacles", num_obstacles, 1)
@@ -291,6 +310,15 @@ class ArmTaskController(LeafSystem):
         self._b_q = float(posture_damping_N_m_s_per_rad)
         self._R_ref = RollPitchYaw(reference_orientation_rpy_rad).ToRotationMatrix().matrix()
         self._sea = sea_limits
+        if neighbour_guard is not None and not neighbour_guard.enabled:
+            neighbour_guard = None
+        if neighbour_guard is not None and neighbour_guard.response_time_s < self._period_s:
+            raise ValueError(
+                f"neighbour_guard.response_time_s = {neighbour_guard.response_time_s!r} is not "
+                f"allowed: it must be at least control_period_s = {self._period_s!r} (the "
+                "one-tick damper is unstable below half a period)"
+            )
+        self._guard = neighbour_guard
         n = self._num_joints
 
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
@@ -441,7 +469,7 @@ class ArmTaskController(LeafSystem):
             + reference_list
             + normals[row]
             + [0.0, 0.0, 0.0]
-            + [cap_kg, max_force_N, 0.0, 0.0, float(row)]
+            + [cap_kg, max_force_N, 0.0, 0.0, float(row), 0.0]
         )
 
     def _calc_law_tick(self, context, x, reference, held, applied_N, tick):
@@ -575,6 +603,23 @@ class ArmTaskController(LeafSystem):
         # Decouple: no acceleration of C along u but the law's (module doc):
         # tau = other + (F_u - w m_u J_u M^-1 other) J_u^T + bias - gravity.
         along_N = masses[row] * float(projection.mobilities[row] @ other)
+        # The neighbour guard (MSEA; msea_drake.core.neighbour_guard): a
+        # damper on the approach towards every other obstacle in reach,
+        # applied after the decoupling so that it is not cancelled along u.
+        guard_torque = None
+        guard_force_N = 0.0
+        guard = self._guard
+        if guard is not None and decision[_STAGE] >= _GUARDED_FROM:
+            for i in range(count):
+                if i == row:
+                    continue
+                force_i = neighbour_guard_force_N(
+                    gaps[i], velocities[i], masses[i], max_forces[i], guard
+                )
+                if force_i > 0.0:
+                    term = force_i * projection.axis_jacobians[i]
+                    guard_torque = term if guard_torque is None else guard_torque + term
+                    guard_force_N += force_i
         if decision[_STAGE] == _AT_CONTACT:
             # At rest in contact there is no acceleration to cancel: the
             # term would only add a static force on the person (module doc).
@@ -588,6 +633,8 @@ class ArmTaskController(LeafSystem):
         tick.next_state = np.array(positions + [c for n in normal_rows for c in n])
         tick.axis_jacobian = axis_jacobian
         tick.torque_without_axis_force = other - along_N * axis_jacobian + base_torque
+        if guard_torque is not None:
+            tick.torque_without_axis_force -= guard_torque
         # m_u is 0 only if J_u M^-1 J_u^T overflowed: a float division must
         # not raise there (numpy's gave inf).
         tick.acceleration = np.array(
@@ -606,6 +653,7 @@ class ArmTaskController(LeafSystem):
                 for c in pair_rows[row][_ROBOT_POINT : _ROBOT_POINT + 3]
             ]
             + [masses[row], max_forces[row], velocities[row], axis_errors[row], float(row)]
+            + [guard_force_N]
         )
 
     def _orthogonal_gains(self, error, velocity, u, mass_kg) -> tuple[float, float]:

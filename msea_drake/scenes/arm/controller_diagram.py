@@ -142,6 +142,7 @@ def build_arm_controller_diagram(
         sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,
+        neighbour_guard="neighbour_guard" in spec.uses,
     )
     stack_config = scenario.stack_config(body_regions=ports.body_regions)
     stack = add_msea_stack(

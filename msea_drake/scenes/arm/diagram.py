@@ -125,6 +125,7 @@ def build_arm_diagram(
         sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,
+        neighbour_guard="neighbour_guard" in spec.uses,
     )
     # PFL's cap reads the body region of the obstacle in reach: the built
     # scene's regions, in its obstacle order (the stack's).

@@ -28,6 +28,11 @@ class ArmMseaScene:
     and wires the plant to it; the hooks then wire it to the stack.
 
     Args (besides the builder and the scenario):
+        sea: the orthogonal impedance obeys the SEA limits (the SEA
+            baseline, ``task.orthogonal_law: sea``).
+        time_scaled: SSM's time-scaled reference.
+        neighbour_guard: the task controller's neighbour guard
+            (``task.neighbour_guard``; MSEA).
         station: the in-process :class:`~msea_drake.scenes.arm.station.ArmStation`,
             or only its port contract (a
             :class:`~msea_drake.scenes.arm.station.StationPorts`) when the
@@ -54,6 +59,7 @@ class ArmMseaScene:
         sea: bool,
         wrap_system=None,
         time_scaled: bool = False,
+        neighbour_guard: bool = False,
     ):
         # In process the station's handles come along (logging, replays,
         # contact analysis); a remote station is its port contract only
@@ -125,6 +131,9 @@ class ArmMseaScene:
             posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
             reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
             sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
+            # MSEA's speed limit towards the other obstacles in reach
+            # (msea_drake.core.neighbour_guard).
+            neighbour_guard=task.neighbour_guard if neighbour_guard else None,
         )
         wrap = wrap_system or (lambda system: system)
         self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))

@@ -158,6 +158,7 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
     fsm_stage = np.rint(log.stage).astype(int)
     free = free_motion_ticks(log)
     no_contact = ~contact
+    guard_force = log.task["neighbour_guard_force_N"]
     edges = np.flatnonzero(np.diff(np.concatenate(([0], contact.astype(int), [0]))))
     contacts = [
         analyse_contact(built, log, int(a), int(b), contact_model)
@@ -209,6 +210,10 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
             item["respects_applicable_limit"] for item in contacts
         ),
         "clamping": clamping_metrics(built, log, contacts),
+        # MSEA's neighbour guard (msea_drake.core.neighbour_guard): how long
+        # and how hard it held back an approach to a non-critical obstacle.
+        "neighbour_guard_time_s": float(np.count_nonzero(guard_force > 0.0) * period_s),
+        "neighbour_guard_peak_force_N": float(guard_force.max()) if guard_force.size else 0.0,
     }
     if log.time_scaling is not None:
         # SSM: how much of the path it gave up (sigma behind t at the end),

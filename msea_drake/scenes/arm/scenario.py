@@ -30,6 +30,7 @@ from msea_drake.config import (
 from msea_drake.controllers.registry import CONTROLLER_NAMES, CONTROLLERS
 from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.neighbour_guard import NeighbourGuardParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.pfl import PflParams
 from msea_drake.core.ssm import SsmParams, SsmPathParams
@@ -245,6 +246,11 @@ class TaskImpedanceConfig:
             controller. "sea": for the SEA baseline, the orthogonal
             impedance obeys the SEA energy and power limits too (the task-
             space energy, see docs/arm.md); IC and MSEA keep the nominal.
+        neighbour_guard: MSEA's speed limit towards the obstacles other than
+            the critical one, in Stages II and III
+            (:class:`msea_drake.core.neighbour_guard.NeighbourGuardParams`;
+            docs/interpretation.md, "Several parts in reach"). The other controllers
+            never get it: they are the baselines.
     """
 
     stiffness_N_per_m: float = 1000.0
@@ -254,6 +260,7 @@ class TaskImpedanceConfig:
     posture_stiffness_N_m_per_rad: float = 5.0
     posture_damping_N_m_s_per_rad: float = 2.0
     orthogonal_law: str = "sea"
+    neighbour_guard: NeighbourGuardParams = NeighbourGuardParams()
 
     def __post_init__(self) -> None:
         require_in_range("stiffness_N_per_m", self.stiffness_N_per_m, 0.0, 1e5, low_inclusive=False)

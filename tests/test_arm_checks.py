@@ -373,3 +373,20 @@ def test_the_checked_loader_refuses_a_scenario_the_checks_refuse(tmp_path):
     assert checks.load_checked_arm_scenario("arm").name == "arm"
     error = refusal(lambda: checks.load_checked_arm_scenario(file))
     assert error.key == "estimator.perception_range_m"
+
+
+def test_the_campaign_and_the_hardware_commands_check_the_scenario(tmp_path):
+    """Every entry point that loads one arm scenario checks it: the campaign's
+    base (the scene table's loader) and robot-sim / control's."""
+    from types import SimpleNamespace
+
+    from msea_drake.hardware.cli import load_hardware_scenario
+    from msea_drake.scenes.arm.campaign import SCENE
+
+    file = tmp_path / "far.yaml"
+    file.write_text("extends: arm.yaml\nestimator:\n  perception_range_m: 0.05\n")
+    assert refusal(lambda: SCENE.load_scenario(file)).key == "estimator.perception_range_m"
+    args = SimpleNamespace(scenario=str(file), seed=None, duration=None)
+    assert refusal(lambda: load_hardware_scenario(args)).key == "estimator.perception_range_m"
+    args.scenario = None
+    assert load_hardware_scenario(args).name == "arm"

@@ -111,8 +111,10 @@ def load_hardware_scenario(args):
     """The arm scenario of ``--scenario`` with ``--seed`` and ``--duration`` applied.
 
     Raises:
-        ValueError: a bad scenario (a ScenarioError names the file or the key).
+        ValueError: a bad scenario (a ScenarioError names the file or the key),
+            or one that fails a check against its model (docs/robot_checks.md).
     """
+    from msea_drake.scenes.arm.checks import check_arm_scenario
     from msea_drake.scenes.arm.scenario import load_arm_scenario
 
     scenario = load_arm_scenario(args.scenario)
@@ -121,7 +123,10 @@ def load_hardware_scenario(args):
         changes["seed"] = args.seed
     if args.duration is not None:
         changes["duration_s"] = args.duration
-    return scenario.with_values(changes)
+    scenario = scenario.with_values(changes)
+    # Both processes check the scenario before either opens a channel.
+    check_arm_scenario(scenario)
+    return scenario
 
 
 def run_hardware(args, scenario) -> int:

@@ -90,12 +90,12 @@ import numpy as np
 from msea_drake.controllers.registry import MSEA
 from msea_drake.core.spread import spread_from_data
 from msea_drake.run_records import job_reproduce_command
+from msea_drake.scenes.arm.checks import load_checked_arm_scenario
 from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
 from msea_drake.scenes.arm.scenario import (
     ARM_CONTROLLER_NAMES,
     ARM_DEFAULT_CONTROLLERS,
     ArmScenario,
-    load_arm_scenario,
 )
 from msea_drake.scenes.registry import register_scene
 
@@ -388,8 +388,11 @@ SCENE = register_scene(
     default_spread=DEFAULT_SPREAD,
     controllers=ARM_CONTROLLER_NAMES,
     default_controllers=ARM_DEFAULT_CONTROLLERS,
-    load_scenario=load_arm_scenario,
-    description="7-DOF Panda, human hand and forearm on a soft hold, hydroelastic contact",
+    # The base scenario is checked against its model at load (bad input,
+    # exit 2), before any sample is drawn around it.
+    load_scenario=load_checked_arm_scenario,
+    description="an arm from its model file (default: the 7-DOF Panda), a person's hand and"
+    " forearm or whole body, hydroelastic contact",
     reproduce_command=reproduce_command,
     spreads={"hard_cases": HARD_CASES_SPREAD},
 )

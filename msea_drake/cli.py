@@ -4,13 +4,17 @@ The commands come from the scene table (``msea_drake.scenes.registry``): each
 scene's job (its row's ``job``, the default scene's is the default command),
 ``view [SCENE]``, ``describe [SCENE]`` and ``campaign``. This module names no
 scene: the subcommands, their options and their help are generated from the
-rows.
+rows, and the help's lists of controllers from the rows and the controller
+table (what a job runs, what ``--controllers`` adds, and which of the
+table's controllers a scene does not offer). Options before any command go
+to the default command (``msea-drake --out X``); an unknown command is one
+line naming it and the commands, exit code 2.
 
 Every bad input (an option value, a scenario file, a scenario value) ends the
 command with exit code 2 and one line on stderr,
 ``error: <key path or file>: <value>: <what is allowed>``, and never with a
 traceback; ``--debug`` shows the traceback as well. A scenario that a job
-refuses before it simulates (a ScenarioError of the arm's checks against its
+refuses before it simulates (a ScenarioError of a scene's checks against its
 model, docs/robot_checks.md) is bad input too. Any other failure exits with
 code 1 and one ``error:`` line.
 """
@@ -25,7 +29,7 @@ from pathlib import Path
 from msea_drake.campaign.cli import add_campaign_parser, run_campaign
 from msea_drake.campaign.falsify_cli import FALSIFY, add_falsify_parser, run_falsify_command
 from msea_drake.config import ScenarioError
-from msea_drake.controllers.registry import MSEA
+from msea_drake.controllers.registry import MSEA, controller_specs
 from msea_drake.diagrams.meshcat_server import HOST_HELP, LOCALHOST
 from msea_drake.hardware.cli import (
     CONTROL,
@@ -130,8 +134,36 @@ def _and(names) -> str:
 
 
 def _format(text: str, spec: SceneSpec) -> str:
-    """``text`` with ``{controllers}`` replaced by the scene's default controllers."""
-    return text.format(controllers=_and(spec.get("default_controllers")))
+    """``text`` with ``{controllers}`` replaced by what the scene's job runs.
+
+    The default controllers ("IC, SEA and MSEA"), followed by the ones
+    ``--controllers`` adds where the scene offers more ("(--controllers
+    adds SSM and PFL)"): the help says what a command runs, and what else
+    it can.
+    """
+    default = tuple(spec.get("default_controllers"))
+    extra = [name for name in spec.get("controllers") if name not in default]
+    runs = _and(default) + (f" (--controllers adds {_and(extra)})" if extra else "")
+    return text.format(controllers=runs)
+
+
+def _not_offered(allowed) -> str:
+    """The table's controllers a scene does not offer, and what each needs.
+
+    ``"; not on this scene: PFL (needs body_regions)"``, or "" when the scene
+    offers every controller of the table (``controllers.registry``). The
+    needs named are those no offered controller has (so the scene cannot be
+    known to offer them).
+    """
+    offered_needs = {
+        need for spec in controller_specs() if spec.name in allowed for need in spec.needs
+    }
+    missing = [
+        f"{spec.name} (needs {', '.join(n for n in spec.needs if n not in offered_needs)})"
+        for spec in controller_specs()
+        if spec.name not in allowed
+    ]
+    return f"; not on this scene: {', '.join(missing)}" if missing else ""
 
 
 def _option(spec: SceneSpec, flag: str) -> CliOption:
@@ -152,8 +184,10 @@ def _add_option(parser: argparse.ArgumentParser, spec: SceneSpec, option: CliOpt
     if option.kind == "controllers":
         allowed = spec.get("controllers")
         default = spec.get("default_controllers")
-        help_ = option.help or f"comma-separated subset of {','.join(allowed)}" + (
-            "" if tuple(default) == tuple(allowed) else f" (default {','.join(default)})"
+        help_ = option.help or (
+            f"comma-separated subset of {','.join(allowed)} "
+            f"(default {'all' if tuple(default) == tuple(allowed) else ','.join(default)})"
+            + _not_offered(allowed)
         )
         parser.add_argument(
             option.flag,

@@ -42,6 +42,25 @@ from msea_drake.scenes.registry import (
 )
 
 
+def _controllers_help() -> str:
+    """``--controllers``' help: the table's controllers, each scene's and its defaults.
+
+    Derived from the controller table (``msea_drake.controllers.registry``)
+    and the scene rows (``msea_drake.scenes.registry``), whose defaults are
+    the campaigns' (``CampaignSpec.campaign_controllers``; a test holds them
+    equal).
+    """
+    scenes = []
+    for spec in scene_specs():
+        offered, default = tuple(spec.get("controllers")), tuple(spec.get("default_controllers"))
+        shown = "all" if default == offered else ",".join(default)
+        scenes.append(f"{spec.name} {','.join(offered)} (default {shown})")
+    return (
+        f"comma-separated subset of the controllers {','.join(CONTROLLER_NAMES)} that the "
+        f"scene offers: {'; '.join(scenes)}"
+    )
+
+
 def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
     """Adds ``campaign`` to the main CLI's sub-parsers; returns its parser."""
     parser = subparsers.add_parser(
@@ -83,14 +102,7 @@ def add_campaign_parser(subparsers) -> argparse.ArgumentParser:
         help="base scenario YAML (default: the scene's: "
         f"{', '.join(spec.scenarios[0] for spec in scene_specs())})",
     )
-    parser.add_argument(
-        "--controllers",
-        default=None,
-        help=(
-            f"comma-separated subset of {','.join(CONTROLLER_NAMES)} (the scene's; default: "
-            "every controller of the scene)"
-        ),
-    )
+    parser.add_argument("--controllers", default=None, help=_controllers_help())
     parser.add_argument(
         "--runs-per-task",
         type=int,

@@ -18,6 +18,7 @@ from pathlib import Path
 from msea_drake.campaign.engine import default_workers, start_local_cluster
 from msea_drake.campaign.falsify import OBJECTIVES, SAMPLERS, run_falsify
 from msea_drake.campaign.sampling import load_spread
+from msea_drake.controllers.registry import IC, MSEA
 from msea_drake.scenes.registry import default_scene, get_scene, scene_specs, scene_spread
 
 FALSIFY = "falsify"
@@ -27,12 +28,14 @@ def add_falsify_parser(subparsers) -> argparse.ArgumentParser:
     """Adds ``falsify`` to the main CLI's sub-parsers; returns its parser."""
     parser = subparsers.add_parser(
         FALSIFY,
-        help="search the campaign's space for the worst scenario (optuna) and write it out",
+        help=f"search the campaign's space for the worst scenario for {MSEA} against {IC} "
+        "(optuna) and write it out",
         description=(
             "Search the spread's ranges with optuna (TPE, CMA-ES or random) for the scenario "
-            "that maximises an objective of IC's and MSEA's runs; write falsify.json, the worst "
-            "scenarios as YAML files that rerun to the same value, and convergence.png, with a "
-            "random-draw baseline at the same budget."
+            f"that maximises an objective; each evaluation runs {IC} and {MSEA} on one "
+            "proposed scenario. Write falsify.json, the worst scenarios as YAML files that "
+            "rerun to the same value, and convergence.png, with a random-draw baseline at the "
+            "same budget."
         ),
     )
     default = default_scene().name

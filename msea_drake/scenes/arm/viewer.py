@@ -1,13 +1,18 @@
 """``msea-drake view arm``: the arm scenario live in Meshcat, restarting at the end.
 
-Shows the Panda, the table and the human, the contact forces and hydroelastic
+Shows the scenario's arm (any arm from its model file; our Panda by
+default), the table and the person, the contact forces and hydroelastic
 patches (Drake's ContactVisualizer), and the critical obstacle's bubbles along
 u in stage colours (``ArmBubbleVisualizer``); with ``sensor.kind:
 depth_camera`` also the camera's person points, coloured by part, and its
 frustum (``msea_drake.perception.cloud_visualizer``, under ``/msea/camera``;
 each new frame replaces the last). Buttons: "Restart", "Pause /
-resume" and "Switch controller" (IC -> SEA -> MSEA -> IC, rebuilt on the
-next start); a slider sets the real-time rate.
+resume" and "Switch controller" (through the arm's controllers in the
+controller table's order, IC -> SEA -> SSM -> PFL -> MSEA -> IC, rebuilt on
+the next start); a slider sets the real-time rate. The camera is the scene's
+framing (``msea_drake.scenes.arm.visualization.frame_scene``): a live run's
+first contact is not known when it starts, and the camera is the user's to
+move once it runs; the recorded replay opens on its first contact instead.
 """
 
 import time
@@ -32,7 +37,8 @@ _CHUNK_S = 0.05
 def next_controller(name: str) -> str:
     """The controller after ``name`` in ``ARM_CONTROLLER_NAMES``, cyclically.
 
-    The arm's list, not the slider's: the arm does not run SSM.
+    The arm's list (every controller of the table), not the slider's, which
+    has no PFL.
     """
     index = ARM_CONTROLLER_NAMES.index(name)
     return ARM_CONTROLLER_NAMES[(index + 1) % len(ARM_CONTROLLER_NAMES)]

@@ -27,6 +27,7 @@ import pytest
 from msea_drake.config import ScenarioError
 from msea_drake.scenes.arm.diagram import scene_config
 from msea_drake.scenes.arm.job import MAX_REPLAY_BYTES, write_replay
+from msea_drake.scenes.arm.replay import replay_framing
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 from msea_drake.scenes.arm.visualization import scenario_framing
 from msea_drake.systems.bubble_visualizer import STAGE_COLORS_RGB
@@ -155,9 +156,10 @@ def test_replay_frames_the_robot_and_the_person(page, replay, tmp_path):
     assert browser.wait_for_animation(page) == pytest.approx(DURATION_S, abs=0.1)
     browser.seek_replay(page, STAGE_II_S)
 
-    # The camera is the framing computed from the scene (a recording's
-    # static scene holds it): position, orbit target and field of view.
-    view = scenario_framing(scenario).view
+    # The camera is the replay's framing: the first contact's view, computed
+    # from the run's geometry (a recording's static scene holds it):
+    # position, orbit target and field of view.
+    view = replay_framing(scenario).view
     camera = page.evaluate(
         """() => {
           viewer.camera.updateMatrixWorld(true);

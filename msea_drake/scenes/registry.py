@@ -214,7 +214,9 @@ ARM = SceneSpec(
     name="arm",
     package="msea_drake.scenes.arm",
     scenario_type=".scenario:ArmScenario",
-    load_scenario=".scenario:load_arm_scenario",
+    # Loaded and checked against its model (docs/robot_checks.md): a failed
+    # check is bad input at load, for every command that loads it.
+    load_scenario=".checks:load_checked_arm_scenario",
     controllers=".scenario:ARM_CONTROLLER_NAMES",
     default_controllers=".scenario:ARM_DEFAULT_CONTROLLERS",
     build=".diagram:build_arm_diagram",
@@ -224,12 +226,13 @@ ARM = SceneSpec(
     job=JobCommand(
         command="arm",
         help=(
-            "run {controllers} on an arm next to a person (default: the 7-DOF Panda and a "
-            "human hand); write the results"
+            "run {controllers} on an arm next to a person (default: our 7-DOF Panda and a "
+            "human hand; any arm from its model file, robot.model); write the results"
         ),
         description=(
-            "Simulate the arm scenario (default: msea_drake/scenarios/arm.yaml): a Panda "
-            "sweeping its TCP through where a human hand reaches in, with {controllers} "
+            "Simulate the arm scenario (default: msea_drake/scenarios/arm.yaml): an arm "
+            "(default: a Panda; any arm from its model file) sweeping its TCP through where a "
+            "human hand reaches in, with {controllers} "
             "along the predicted contact direction u. Print a table and write into --out: "
             "summary.json (the paper job's metrics, the closing speed and effective mass at "
             "contact, per contact the ISO/TS 15066 body region, its transient force limit "

@@ -1,4 +1,4 @@
-"""The 7-DOF arm scene for campaigns: ``run_sample`` and its default spread.
+"""The arm scene for campaigns: ``run_sample`` and its default spread.
 
 The default spread varies the human's motion and the sensing around the arm
 scenario (``msea_drake/scenarios/arm.yaml``, docs/arm.md):

@@ -1,4 +1,4 @@
-"""The 7-DOF arm scene: a Panda on a table, a human hand and forearm, contact.
+"""The arm scene: an arm (default: the 7-DOF Panda) on a table, a person, contact.
 
 ``add_arm_scene(builder, config)`` adds a MultibodyPlant + SceneGraph (from
 the config's ``MultibodyPlantConfig``), the Panda of ``urdf/panda.urdf``

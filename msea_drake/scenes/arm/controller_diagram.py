@@ -138,7 +138,7 @@ def build_arm_controller_diagram(
     scene = ArmMseaScene(
         builder,
         ports,
-        scenario,
+        scenario.controller_config(),
         sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,

@@ -1,4 +1,4 @@
-"""Builds the 7-DOF arm diagram: Panda, human hand and forearm, MSEA along u.
+"""Builds the arm diagram: the arm (default: the Panda), the person, MSEA along u.
 
 ``build_arm_diagram(scenario, MSEA)`` adds the arm station
 (``msea_drake.scenes.arm.station``: the plant with the arm, table and
@@ -121,7 +121,7 @@ def build_arm_diagram(
     scene = ArmMseaScene(
         builder,
         station,
-        scenario,
+        scenario.controller_config(),
         sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,

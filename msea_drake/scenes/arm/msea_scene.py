@@ -13,7 +13,7 @@ from msea_drake.core.ssm import PathTimeScaling
 from msea_drake.diagrams.msea_stack import MseaStack
 from msea_drake.scenes.arm.blocks import add_cartesian_reference, add_joint_damping_compensation
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
-from msea_drake.scenes.arm.scenario import ArmScenario
+from msea_drake.scenes.arm.scenario import ArmControllerConfig
 from msea_drake.scenes.arm.scene_config import tcp_inverse_kinematics
 from msea_drake.scenes.arm.station_ports import StationPorts
 from msea_drake.systems.arm_task_controller import ArmTaskController
@@ -27,7 +27,9 @@ class ArmMseaScene:
     :class:`ArmTaskController` and its ZeroOrderHold (the axis positions s_i)
     and wires the plant to it; the hooks then wire it to the stack.
 
-    Args (besides the builder and the scenario):
+    Args (besides the builder):
+        config: what the controller side reads
+            (:meth:`~msea_drake.scenes.arm.scenario.ArmScenario.controller_config`).
         sea: the orthogonal impedance obeys the SEA limits (the SEA
             baseline, ``task.orthogonal_law: sea``).
         time_scaled: SSM's time-scaled reference.
@@ -55,7 +57,7 @@ class ArmMseaScene:
         self,
         builder: DiagramBuilder,
         station,
-        scenario: ArmScenario,
+        config: ArmControllerConfig,
         sea: bool,
         wrap_system=None,
         time_scaled: bool = False,
@@ -84,18 +86,18 @@ class ArmMseaScene:
         else:
             # Only their count is read (add_msea_stack) when the sensor is given.
             self.obstacles = ports.body_regions
-        period_s = scenario.robot.control_period_s
+        period_s = config.control_period_s
         count = ports.num_obstacles
-        self.control = make_arm_control_plant(scenario.robot.model_config())
+        self.control = make_arm_control_plant(config.robot)
         if arm is not None:
             home_rad = arm.plant.GetDefaultPositions(arm.robot_model)
         else:
             # The station's q(0): the same inverse kinematics on the same model.
-            reference = scenario.reference
+            reference = config.reference
             home_rad = tcp_inverse_kinematics(
                 self.control, reference.position_m(0.0), reference.orientation_rpy_rad
             )
-        task = scenario.task
+        task = config.task
         # SSM replays the reference at the S_p-allowed path rate (its inputs
         # are wired to the stack by ``connect_time_scaling``); the other
         # controllers track the C++ sinusoid.
@@ -104,15 +106,15 @@ class ArmMseaScene:
             self.time_scaled_reference = builder.AddNamedSystem(
                 "time_scaled_reference",
                 TimeScaledReference(
-                    scenario.reference,
-                    PathTimeScaling(scenario.ssm.params(), scenario.ssm.path()),
-                    scenario.estimator,
+                    config.reference,
+                    PathTimeScaling(config.ssm, config.ssm_path),
+                    config.estimator,
                     count,
                 ),
             )
             self.reference_output_port = self.time_scaled_reference.GetOutputPort("reference")
         else:
-            self.reference_output_port = add_cartesian_reference(builder, scenario.reference)
+            self.reference_output_port = add_cartesian_reference(builder, config.reference)
         #: q(0), the posture the null-space term holds (rad).
         self.task_home_rad = home_rad
         task_controller = ArmTaskController(
@@ -129,8 +131,8 @@ class ArmMseaScene:
             posture_position_rad=home_rad,
             posture_stiffness_N_m_per_rad=task.posture_stiffness_N_m_per_rad,
             posture_damping_N_m_s_per_rad=task.posture_damping_N_m_s_per_rad,
-            reference_orientation_rpy_rad=scenario.reference.orientation_rpy_rad,
-            sea_limits=scenario.sea if sea and task.orthogonal_law == "sea" else None,
+            reference_orientation_rpy_rad=config.reference.orientation_rpy_rad,
+            sea_limits=config.sea if sea and task.orthogonal_law == "sea" else None,
             # MSEA's speed limit towards the other obstacles in reach
             # (msea_drake.core.neighbour_guard).
             neighbour_guard=task.neighbour_guard if neighbour_guard else None,

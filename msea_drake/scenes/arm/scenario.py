@@ -1,4 +1,4 @@
-"""Typed configuration of the 7-DOF arm experiment, loadable from YAML.
+"""Typed configuration of the arm experiment, loadable from YAML.
 
 An :class:`ArmScenario` holds what the arm job needs: the generic MSEA stack's
 sections (the same classes as the slider's :class:`msea_drake.scenes.slider.scenario.Scenario`:
@@ -277,6 +277,34 @@ class TaskImpedanceConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class ArmControllerConfig:
+    """What the arm's controller side reads: the task controller, the reference
+    and SSM's time scaling (:meth:`ArmScenario.controller_config`).
+
+    Attributes:
+        control_period_s: T_R (s).
+        robot: the arm's model keys (the controller's own robot-only plant).
+        reference: the TCP's Cartesian reference.
+        task: the task-space impedance, posture terms and MSEA's neighbour
+            guard.
+        estimator: eq. (11)'s estimator (SSM's time scaling reads its
+            window and range).
+        sea: the SEA limits (the SEA baseline's orthogonal impedance).
+        ssm: SSM's S_p parameters.
+        ssm_path: SSM's time scaling of the reference.
+    """
+
+    control_period_s: float
+    robot: RobotModelConfig
+    reference: CartesianReference
+    task: TaskImpedanceConfig
+    estimator: EstimatorParams
+    sea: SeaLimits
+    ssm: SsmParams
+    ssm_path: SsmPathParams
+
+
+@dataclasses.dataclass(frozen=True)
 class ArmScenario:
     """One arm experiment (defaults: ``msea_drake/scenarios/arm.yaml``).
 
@@ -360,6 +388,24 @@ class ArmScenario:
             # The arm time-scales the TCP's reference (PathTimeScaling).
             ssm_path=self.ssm.path(),
             body_regions=tuple(body_regions),
+        )
+
+    def controller_config(self) -> "ArmControllerConfig":
+        """What the arm's controller side reads (``ArmMseaScene``): derived once.
+
+        The builder hands this, not the scenario, to the controller side, so
+        the controller can be built from these values alone (e.g. for a
+        station in another process).
+        """
+        return ArmControllerConfig(
+            control_period_s=self.robot.control_period_s,
+            robot=self.robot.model_config(),
+            reference=self.reference,
+            task=self.task,
+            estimator=self.estimator,
+            sea=self.sea,
+            ssm=self.ssm.params(),
+            ssm_path=self.ssm.path(),
         )
 
     def with_values(self, values: dict) -> "ArmScenario":

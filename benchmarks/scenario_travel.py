@@ -16,6 +16,13 @@ entered.
 and their totals (a structure measure, not a speed one; issue 26 counted
 57 places in 26 files at cac2c68 by hand, with another definition: by this
 one cac2c68 had 134 places in 8 files).
+
+By this definition: 134 places in 8 files at cac2c68, 132 in 13 after the
+station split (the reads spread over more modules), 63 in 7 once the builder
+derives the controller side's config once (``ArmScenario.controller_config``)
+and hands that down instead of the scenario. What is left is mostly the
+derivations themselves (``stack_config``, ``controller_config``,
+``scene_config``: one read per field they take) and the viewer.
 """
 
 import ast

@@ -112,7 +112,9 @@ def build_arm_diagram(
         The diagram and its handles.
     """
     spec = controller_spec(controller_name)
-    period_s = scenario.robot.control_period_s
+    # What the controller side reads, derived once (ArmScenario.controller_config).
+    controller_config = scenario.controller_config()
+    period_s = controller_config.control_period_s
     builder = DiagramBuilder()
     # The world (plant, person, sensing) and the controller side meet at the
     # station's ports (msea_drake.scenes.arm.station).
@@ -121,7 +123,7 @@ def build_arm_diagram(
     scene = ArmMseaScene(
         builder,
         station,
-        scenario.controller_config(),
+        controller_config,
         sea="orthogonal_damping" in spec.uses,
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,

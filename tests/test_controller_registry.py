@@ -59,6 +59,21 @@ def test_the_table_is_the_one_list_of_controllers():
         assert spec.params_key in {"ic", "sea", "ssm", "pfl", "msea"}
 
 
+def test_controller_names_are_spelt_only_in_the_table():
+    """No Python string of the package but the table's is a controller's name:
+    every other file takes the names from ``msea_drake.controllers.registry``."""
+    import ast
+    from pathlib import Path
+
+    package = Path(registry.__file__).resolve().parents[1]
+    spelt = set()
+    for path in package.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and node.value in CONTROLLER_NAMES:
+                spelt.add(path.relative_to(package).as_posix())
+    assert spelt == {"controllers/registry.py"}
+
+
 def test_the_styles_are_the_figures_colours():
     """The colours the figures had before the table (issue 26: unchanged)."""
     assert registry.colors() == {

@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from msea_drake.campaign.sampling import sample_seed_sequences, with_body_region
+from msea_drake.controllers.registry import IC, MSEA
 from msea_drake.core.spread import Choice, LogUniform, Normal, Spread, Uniform
 
 #: IC's peak (N) below which ``peak_over_ic`` counts 0 (module doc).
@@ -73,14 +74,14 @@ class Objective:
 
 
 def _peak_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
-    msea = float(metrics["MSEA"]["peak_interaction_force_N"] or 0.0)
-    ic = float(metrics["IC"]["peak_interaction_force_N"] or 0.0)
+    msea = float(metrics[MSEA]["peak_interaction_force_N"] or 0.0)
+    ic = float(metrics[IC]["peak_interaction_force_N"] or 0.0)
     value = msea / ic if ic >= PEAK_FLOOR_N else 0.0
     return value, {"excess_N": msea - ic, "msea_peak_N": msea, "ic_peak_N": ic}
 
 
 def _peak_over_limit(metrics: dict, scenario) -> tuple[float, dict]:
-    msea = metrics["MSEA"]
+    msea = metrics[MSEA]
     contacts = msea.get("contacts")
     if contacts:
         ratios = [
@@ -97,14 +98,14 @@ def _peak_over_limit(metrics: dict, scenario) -> tuple[float, dict]:
 
 
 def _stage3_energy_over_safe(metrics: dict, scenario) -> tuple[float, dict]:
-    energy = metrics["MSEA"].get("max_energy_stage3_J")
+    energy = metrics[MSEA].get("max_energy_stage3_J")
     safe = scenario.msea.safe_energy_J
     return (0.0 if energy is None else float(energy) / safe), {"safe_energy_J": safe}
 
 
 def _rmse_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
-    msea = metrics["MSEA"].get("tracking_rmse_free_m")
-    ic = metrics["IC"].get("tracking_rmse_free_m")
+    msea = metrics[MSEA].get("tracking_rmse_free_m")
+    ic = metrics[IC].get("tracking_rmse_free_m")
     if not msea or not ic:
         return 0.0, {}
     return float(msea) / float(ic), {"msea_rmse_m": msea, "ic_rmse_m": ic}
@@ -187,7 +188,7 @@ def trial_scenario(base, spread: Spread, params: dict, seed: int, number: int):
 def evaluate(run_sample, scenario, objective: str) -> dict:
     """IC's and MSEA's runs of ``scenario`` and the objective: a record."""
     start = time.perf_counter()
-    metrics = {name: run_sample(scenario, name) for name in ("IC", "MSEA")}
+    metrics = {name: run_sample(scenario, name) for name in (IC, MSEA)}
     value, extras = OBJECTIVES[objective].value(metrics, scenario)
     finite = all(record.get("all_finite", True) for record in metrics.values())
     return {

@@ -1,6 +1,6 @@
 """The arm replay's camera frames the first contact (issue 27, section 5).
 
-``msea_drake.scenes.arm.visualization``: after the recorded run the camera
+``msea_drake.scenes.arm.contact_framing``: after the recorded run the camera
 looks at the first contact from the side (perpendicular to the contact
 normal, and as far as that allows to the arm's reach and the touched part),
 with the contact point and the TCP inside the view and not behind the
@@ -14,9 +14,10 @@ import math
 import numpy as np
 import pytest
 
-from msea_drake.scenes.arm import visualization
-from msea_drake.scenes.arm.scenario import load_arm_scenario
-from msea_drake.scenes.arm.visualization import (
+# The module as contact_camera: contact_framing is also the function it tests.
+from msea_drake.scenes.arm import contact_framing as contact_camera
+from msea_drake.scenes.arm import scene_framing, visualization
+from msea_drake.scenes.arm.contact_framing import (
     CONTACT_MAX_ELEVATION_DEG,
     CONTACT_MIN_ELEVATION_DEG,
     OrientedBoxes,
@@ -25,6 +26,7 @@ from msea_drake.scenes.arm.visualization import (
     contact_framing,
     in_view,
 )
+from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 #: A contact where the gripper presses down on a hand, the arm reaching
 #: along +x from its base: n = -z, a = +x.
@@ -33,7 +35,7 @@ NORMAL = np.array([0.0, 0.0, -1.0])
 TCP_M = np.array([0.5, 0.0, 0.32])
 BASE_M = np.array([0.0, 0.0, 0.32])
 #: The rest of a scene that must stay in view: a 1 m box about the contact.
-SCENE_M = visualization._box_corners(CONTACT_M - 0.5, CONTACT_M + 0.5)
+SCENE_M = scene_framing.box_corners(CONTACT_M - 0.5, CONTACT_M + 0.5)
 
 
 def _box(centre_m, half_m) -> OrientedBoxes:
@@ -122,7 +124,7 @@ def recorded(tmp_path_factory):
 
     scenario = load_arm_scenario().with_values({"duration_s": 1.4})
     found, views = {}, []
-    find, frame = visualization.frame_first_contact, visualization.frame_view
+    find, frame = contact_camera.frame_first_contact, scene_framing.frame_view
 
     def spy_find(built, log, config, meshcat):
         found.update(built=built, log=log, config=config)
@@ -135,8 +137,11 @@ def recorded(tmp_path_factory):
 
     path = tmp_path_factory.mktemp("replay") / "replay.html"
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(visualization, "frame_first_contact", spy_find)
+        patch.setattr(contact_camera, "frame_first_contact", spy_find)
+        # Each module that sets a camera holds its own name for frame_view:
+        # the scene's (when the diagram is built) and the contact's.
         patch.setattr(visualization, "frame_view", spy_frame)
+        patch.setattr(contact_camera, "frame_view", spy_frame)
         write_replay(scenario, path)
     return scenario, path, found, views
 
@@ -161,11 +166,11 @@ def test_the_replay_opens_on_the_first_contact(recorded):
     assert len(views) == 2 and views[-1] is framing.view
     view = framing.view
     assert in_view(view, [contact.point_m, contact.tcp_m]).all()
-    boxes = visualization.scene_boxes(built, log.plant_state[:, contact.tick])
+    boxes = contact_camera.scene_boxes(built, log.plant_state[:, contact.tick])
     assert len(boxes.centres_m) >= 14 + 2  # the Panda's capsules and the person's
     assert not blocked(view.position_m, [contact.point_m, contact.tcp_m], boxes).any()
     # The robot and the person stay in view, and the legend.
-    points, _ = visualization.scene_basis(
+    points, _ = scene_framing.scene_basis(
         scenario, found["config"], built.scene.arm.plant, built.scene.arm.robot_model
     )
     assert in_view(view, points).all()
@@ -180,8 +185,8 @@ def test_a_run_without_contact_keeps_the_scenes_camera(recorded):
     _, _, found, _ = recorded
     log = found["log"]
     untouched = dataclasses.replace(log, human_forces_N=np.zeros_like(log.human_forces_N))
-    assert visualization.first_contact(found["built"], untouched) is None
-    assert visualization.first_contact_framing(found["built"], untouched, found["config"]) is None
+    assert contact_camera.first_contact(found["built"], untouched) is None
+    assert contact_camera.first_contact_framing(found["built"], untouched, found["config"]) is None
 
 
 @pytest.mark.slow

@@ -6,7 +6,7 @@ without a browser; under ``CI=true`` a missing browser fails.
 For the Panda (``arm.yaml``) and the whole-body person
 (``arm_whole_body.yaml``): the robot links, every part of the person
 (skin-coloured), the bubbles and the legend are in the scene; the camera is
-the one ``msea_drake.scenes.arm.visualization`` computes from the scene; in
+the one ``msea_drake.scenes.arm.scene_framing`` computes from the scene; in
 a screenshot the robot and the person fill a good part of the frame, the
 person is not hidden, and the legend is legible. The whole-body case is
 skipped while its scenario file is missing or does not load (under

@@ -172,6 +172,7 @@ def test_the_graph_sees_top_level_and_function_level_imports():
     # Inside functions.
     assert "msea_drake.scenes.arm.visualization" in graph["msea_drake.scenes.arm.diagram"]
     assert "msea_drake.scenes.arm.scene_config" in graph["msea_drake.scenes.arm.visualization"]
+    assert "msea_drake.scenes.arm.contact_framing" in graph["msea_drake.scenes.arm.replay"]
 
 
 def test_a_circle_through_a_function_level_or_relative_import_is_found(tmp_path):

@@ -1,7 +1,7 @@
 """The arm job's replay: one run recorded as a self-contained Meshcat HTML file.
 
 The camera opens on the run's first contact, once the run is recorded
-(``msea_drake.scenes.arm.visualization.frame_first_contact``: the contact
+(``msea_drake.scenes.arm.contact_framing.frame_first_contact``: the contact
 point and the TCP in view and not hidden by the robot, the person or the
 table); a run without contact keeps the scene's framing. Moved from
 ``msea_drake.scenes.arm.job``, which re-exports it.
@@ -44,7 +44,8 @@ def write_replay(
         meshcat = start_meshcat(port=0, quiet=True)
     built = build_arm_diagram(scenario, controller, contact_model=contact_model, meshcat=meshcat)
     from msea_drake.perception.cloud_visualizer import REPLAY_CLOUD_POINTS
-    from msea_drake.scenes.arm.visualization import CLOUD_SYSTEM_NAME, frame_first_contact
+    from msea_drake.scenes.arm.contact_framing import frame_first_contact
+    from msea_drake.scenes.arm.visualization import CLOUD_SYSTEM_NAME
 
     if built.diagram.HasSubsystemNamed(CLOUD_SYSTEM_NAME):
         # The depth camera's points: one object per frame (a recording
@@ -75,13 +76,10 @@ def replay_framing(scenario: ArmScenario, *, contact_model=None, controller=MSEA
         controller: the controller of the run (default MSEA).
 
     Returns:
-        The ``SceneFraming`` (``msea_drake.scenes.arm.visualization``).
+        The ``SceneFraming`` (``msea_drake.scenes.arm.scene_framing``).
     """
-    from msea_drake.scenes.arm.visualization import (
-        first_contact_framing,
-        legend_aspect,
-        scenario_framing,
-    )
+    from msea_drake.scenes.arm.contact_framing import first_contact_framing
+    from msea_drake.scenes.arm.visualization import legend_aspect, scenario_framing
 
     built = build_arm_diagram(scenario, controller, contact_model=contact_model)
     log = simulate_arm(built)

@@ -10,7 +10,7 @@ each new frame replaces the last). Buttons: "Restart", "Pause /
 resume" and "Switch controller" (through the arm's controllers in the
 controller table's order, IC -> SEA -> SSM -> PFL -> MSEA -> IC, rebuilt on
 the next start); a slider sets the real-time rate. The camera is the scene's
-framing (``msea_drake.scenes.arm.visualization.frame_scene``): a live run's
+framing (``msea_drake.scenes.arm.scene_framing.frame_scene``): a live run's
 first contact is not known when it starts, and the camera is the user's to
 move once it runs; the recorded replay opens on its first contact instead.
 """

@@ -3,7 +3,9 @@
 And the hard-case campaign's sample 37 (docs/campaigns.md, seed 1), the clamp
 in which MSEA coasted into the hand at 198 N before Stage II's residual
 braking, as a closed-loop regression test (``residual`` and ``sample_37``
-in the names).
+in the names); and the whole-body samples 51 and 11 of issue 29's
+150-sample campaign (seed 10), where MSEA hit the chest beside the critical
+part harder than IC before the neighbour guard.
 """
 
 import functools
@@ -393,3 +395,46 @@ def test_residual_braking_sample_37_sheds_energy_above_e_safe_at_the_laws_rate()
             end - first,
             planned_s,
         )
+
+
+#: The 150-sample hard-case campaign of issue 29: ``--spread hard_cases
+#: --samples 150 --seed 10``, whose whole-body samples 51 and 11 had MSEA
+#: hitting harder than IC (123.0 N against 45.0 N, 94.2 against 42.4).
+WHOLE_BODY_CAMPAIGN_SEED = 10
+
+
+@functools.cache
+def _whole_body_sample(index: int, controller: str):
+    """One controller on a whole-body sample of that campaign, as it runs it (~20 s)."""
+    bases = load_case_bases(HARD_CASES_SPREAD, load_arm_scenario)
+    sample = draw_sample(bases, HARD_CASES_SPREAD, WHOLE_BODY_CAMPAIGN_SEED, index)
+    scenario = sample.scenario
+    model = scenario.scene.contact_model
+    built = build_arm_diagram(scenario, controller, contact_model=model)
+    log = simulate_arm(built)
+    return sample, arm_metrics(built, log, model)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [51, 11])
+def test_whole_body_samples_51_and_11_msea_below_ic_with_the_neighbour_guard(index):
+    """The mechanism: another part than the critical one was hit.
+
+    Without the neighbour guard (docs/interpretation.md, "Several parts in
+    reach"), at this commit, MSEA peaked at 74.3 N against IC's 45.0 N on
+    sample 51 and at 59.7 against 42.4 on sample 11: the law along the
+    critical part's u drove the arm into the chest beside it. With it,
+    25.9 N and 24.1 N (0.58 and 0.57 x IC's): asserted with room, MSEA at
+    most 3/4 of IC's peak, the guard seen acting, and Stage III within
+    eq. (20)'s E_SAFE.
+    """
+    sample, ic = _whole_body_sample(index, "IC")
+    _, msea = _whole_body_sample(index, "MSEA")
+    assert sample.case == "whole_body"
+    assert ic["peak_interaction_force_N"] > 40.0  # the case still hits under IC
+    assert msea["peak_interaction_force_N"] <= 0.75 * ic["peak_interaction_force_N"]
+    assert msea["neighbour_guard_time_s"] > 0.0
+    assert ic["neighbour_guard_time_s"] == 0.0  # the baseline runs without it
+    safe_J = sample.scenario.msea.safe_energy_J
+    assert msea["max_energy_stage3_J"] <= 1.05 * safe_J
+    assert msea["all_finite"] and not msea["fault_latched"]

@@ -81,7 +81,7 @@ def test_non_finite_parameter_is_refused(cls, name, bad):
 
 def test_every_float_field_is_covered():
     # Guards the enumeration above: a new float field is picked up.
-    assert len(_float_fields(MseaParams)) == 13
+    assert len(_float_fields(MseaParams)) == 14
     assert len(_float_fields(RobotLimits)) == 4
 
 

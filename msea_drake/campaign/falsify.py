@@ -27,6 +27,8 @@ Objectives (maximised), from the two runs' metrics (the campaign's
 - ``stage3_energy_over_safe``: MSEA's largest energy along u in Stage III
   over the scenario's E_SAFE;
 - ``rmse_over_ic``: MSEA's free-motion tracking RMSE over IC's.
+- ``keep_out_peak_N``: MSEA's largest contact force (N) on a keep-out body
+  region (``msea.keep_out_regions``; the claim is 0 N).
 
 Output ``DIR/falsify.json``: the objective and its formula, the evaluations,
 the sampler, the seed, ``worst`` (worst first: value, parameters, the
@@ -111,6 +113,17 @@ def _rmse_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
     return float(msea) / float(ic), {"msea_rmse_m": msea, "ic_rmse_m": ic}
 
 
+def _keep_out_peak_N(metrics: dict, scenario) -> tuple[float, dict]:
+    keep_out = set(scenario.msea.keep_out_regions)
+    peaks = [
+        float(contact["peak_force_N"])
+        for contact in metrics[MSEA].get("contacts") or ()
+        if contact.get("body_region") in keep_out
+    ]
+    # The slider has no body regions: its contacts never reach a keep-out part.
+    return (max(peaks) if peaks else 0.0), {"keep_out_contacts": len(peaks)}
+
+
 OBJECTIVES = {
     objective.name: objective
     for objective in (
@@ -130,6 +143,11 @@ OBJECTIVES = {
             _stage3_energy_over_safe,
         ),
         Objective("rmse_over_ic", "MSEA's free-motion TCP RMSE / IC's", _rmse_over_ic),
+        Objective(
+            "keep_out_peak_N",
+            "MSEA's largest contact force (N) on a keep-out body region (msea.keep_out_regions)",
+            _keep_out_peak_N,
+        ),
     )
 }
 

@@ -122,6 +122,18 @@ def _ssm(stack):
 
 _BASE_NEEDS = ("axis", "perception", "force_sensor")
 
+
+def keep_out_flags(stack) -> tuple[bool, ...]:
+    """Per obstacle: whether its body region is one of MSEA's keep-out regions.
+
+    Args:
+        stack: a ``StackConfig`` (its ``body_regions``, in obstacle order,
+            and ``msea.keep_out_regions``); no regions (the slider): none.
+    """
+    keep_out = set(stack.msea.keep_out_regions)
+    return tuple(region is not None and region.name in keep_out for region in stack.body_regions)
+
+
 #: The controllers, in table order: the baselines first (IC, SEA, the
 #: ISO/TS 15066 speed and separation monitoring baseline SSM of
 #: ``msea_drake.core.ssm`` and its power and force limiting speed cap PFL of
@@ -167,7 +179,7 @@ CONTROLLERS: tuple[ControllerSpec, ...] = (
     ControllerSpec(
         name="MSEA",
         params_key="msea",
-        factory=lambda stack: MseaController(stack.robot, stack.msea),
+        factory=lambda stack: MseaController(stack.robot, stack.msea, keep_out_flags(stack)),
         needs=_BASE_NEEDS,
         uses=("neighbour_guard",),
         style=PlotStyle("#009E73", "tab:green"),

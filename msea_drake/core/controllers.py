@@ -63,6 +63,7 @@ MSEA details (see docs/interpretation.md):
   unknown stage command is applied as Stage III.
 """
 
+import dataclasses
 import math
 from typing import NamedTuple, Protocol
 
@@ -464,8 +465,19 @@ class MseaController(_ControllerBase):
     has_stages = True
     has_tank = True
 
-    def __init__(self, robot: RobotLimits, params: MseaParams = MseaParams()):
+    def __init__(self, robot: RobotLimits, params: MseaParams = MseaParams(), keep_out: tuple = ()):
+        """Builds the controller.
+
+        Args:
+            robot: the robot's limits.
+            params: the MSEA parameters.
+            keep_out: per obstacle (in ``ControllerInput.obstacle_index``
+                order), whether it stands for a keep-out body region
+                (``MseaParams.keep_out_regions``); toward those the tick uses
+                ``keep_out_energy_J`` in place of E_SAFE. Empty: none.
+        """
         super().__init__(robot)
+        self._keep_out = tuple(bool(flag) for flag in keep_out)
         self.params = params
 
     # The values every tick reads are copied into plain attributes when the
@@ -473,7 +485,11 @@ class MseaController(_ControllerBase):
     # of two attribute look-ups and a property call per use and tick.
     @property
     def params(self) -> MseaParams:
-        """The MSEA parameters (assigning new ones refreshes the tick's copies)."""
+        """The MSEA parameters of this tick (assigning new ones refreshes the tick's copies).
+
+        Toward a keep-out obstacle (``keep_out``) they are the assigned ones
+        with ``safe_energy_J = keep_out_energy_J``.
+        """
         return self._params
 
     @params.setter
@@ -481,6 +497,8 @@ class MseaController(_ControllerBase):
         if not isinstance(params, MseaParams):
             raise ValueError(f"params = {params!r} is not allowed: it must be an MseaParams")
         self._params = params
+        self._base_params = params
+        self._keep_out_params = dataclasses.replace(params, safe_energy_J=params.keep_out_energy_J)
         self._free_motion_stiffness = params.free_motion_stiffness_N_per_m
         self._max_energy_J = params.max_energy_J
         self._proximity_range_m = params.proximity_energy_range_m
@@ -605,6 +623,12 @@ class MseaController(_ControllerBase):
         """One control tick; returns (new state, output)."""
         if not trusted_inputs(inputs):
             return self._safe_output(state)
+        if self._keep_out:
+            # A keep-out part (module doc of MseaParams.keep_out_regions):
+            # E_SAFE -> keep_out_energy_J for this tick's every law.
+            index = inputs.obstacle_index
+            keep_out = 0 <= index < len(self._keep_out) and self._keep_out[index]
+            self._params = self._keep_out_params if keep_out else self._base_params
         position_m = inputs.position_m
         if state.initialized < 0.5:
             state = state._replace(position_m=position_m, stage_entry_time_s=inputs.time_s)

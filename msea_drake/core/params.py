@@ -12,6 +12,7 @@ import math
 
 from msea_drake.core.braking_plan import BRAKING_PLAN_MODES
 from msea_drake.core.fsm import StageSwitchingParams
+from msea_drake.core.iso15066 import BODY_REGION_TABLE
 from msea_drake.core.validation import (
     require_choice,
     require_finite,
@@ -149,6 +150,19 @@ class MseaParams:
             begins within this time (s) of the last one (with no Stage II
             braking plan in between) keeps its yield offset: a flickering
             contact goes on yielding.
+        keep_out_regions: the ISO/TS 15066 body regions no contact may reach
+            (names of ``msea_drake.core.iso15066.BODY_REGION_TABLE``); default
+            the skull, the face and the neck, for which ISO/TS 15066 permits
+            no transient contact. Where the critical obstacle stands for one
+            of them, MSEA uses ``keep_out_energy_J`` in place of E_SAFE: the
+            Stage II plan (eqs. 14-16) brakes to rest over D = dbar - d_O,
+            so the robot stops at the obstacle's bubble; eq. (17) ramps to
+            eq. (20)'s hand-over stiffness at that energy, so it does not
+            push on (docs/interpretation.md, "Keep-out parts"). Empty: every
+            part is budgeted E_SAFE, as in the paper.
+        keep_out_energy_J: the energy (J) in (0, E_SAFE] MSEA allows along u
+            toward a keep-out part; 1 mJ (0.03 m/s at 2 kg; an eq. (20)
+            force of sqrt(2 k_0 E) = 1.4 N at k_0 = 1000 N/m).
         switching: Remark 8 thresholds for the FSM.
     """
 
@@ -168,6 +182,8 @@ class MseaParams:
     proximity_energy_range_m: float = 0.0
     push_response: str = "paper"
     push_memory_s: float = 0.2
+    keep_out_regions: tuple[str, ...] = ("skull", "face", "neck")
+    keep_out_energy_J: float = 0.001
     switching: StageSwitchingParams = dataclasses.field(default_factory=StageSwitchingParams)
 
     def __post_init__(self):
@@ -207,6 +223,18 @@ class MseaParams:
         require_in_range("proximity_energy_range_m", self.proximity_energy_range_m, 0.0, 100.0)
         require_choice("push_response", self.push_response, PUSH_RESPONSES)
         require_in_range("push_memory_s", self.push_memory_s, 0.0, 10.0)
+        regions = tuple(row.name for row in BODY_REGION_TABLE)
+        if isinstance(self.keep_out_regions, str) or not all(
+            name in regions for name in self.keep_out_regions
+        ):
+            raise ValueError(
+                f"keep_out_regions = {self.keep_out_regions!r} is not allowed: it must be a "
+                f"list of body regions among {regions}"
+            )
+        object.__setattr__(self, "keep_out_regions", tuple(self.keep_out_regions))
+        require_in_range(
+            "keep_out_energy_J", self.keep_out_energy_J, 0.0, E_safe, low_inclusive=False
+        )
         if not isinstance(self.switching, StageSwitchingParams):
             raise ValueError(
                 f"switching = {self.switching!r} is not allowed: it must be a StageSwitchingParams"

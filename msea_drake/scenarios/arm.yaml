@@ -52,6 +52,8 @@ msea:
   braking_plan_mode: exact
   stiffness_ramp_target: handover
   proximity_energy_range_m: 0.25         # Stage I's E_max falls to E_SAFE within 25 cm (Remark 5)
+  keep_out_regions: [skull, face, neck]  # no contact permitted: stop at the bubble (docs/interpretation.md)
+  keep_out_energy_J: 0.001               # E_SAFE's stand-in toward a keep-out part
   switching:
     distance_margin_m: 0.03               # d_delta
     force_margin_N: 0.5

@@ -46,3 +46,6 @@ def test_msea_with_the_camera_halves_ics_peak_and_keeps_e_safe(name):
     assert msea["max_energy_stage3_J"] <= scenario.msea.safe_energy_J + 1e-9
     # Every contact within its own region's transient limit.
     assert msea["all_contacts_respect_transient_limit"]
+    # No contact on a keep-out part (msea.keep_out_regions: skull, face, neck).
+    keep_out = set(scenario.msea.keep_out_regions)
+    assert keep_out and not any(c["body_region"] in keep_out for c in msea["contacts"])

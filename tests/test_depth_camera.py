@@ -168,8 +168,16 @@ def _measure(camera):
 
 
 #: Looking down from 0.8 m above: the sphere's equator and the box's top edge
-#: facing the robot are in view.
-OVERHEAD = dict(width_px=160, height_px=120, position_m=(0.1, 0.1, 0.8), target_m=(0.1, 0.1, 0.0))
+#: facing the robot are in view. The range to the visible points (not the
+#: default remembered capsule, which reads a box's range short by design):
+#: these tests measure the points' geometry.
+OVERHEAD = dict(
+    width_px=160,
+    height_px=120,
+    position_m=(0.1, 0.1, 0.8),
+    target_m=(0.1, 0.1, 0.0),
+    range_model="points",
+)
 #: One pixel's footprint at 0.8 m (m): 2 z tan(fov_y / 2) / height = 6.4 mm,
 #: the resolution limit of a range (the nearest pixel's ray hits the surface
 #: up to a pixel inside the silhouette; VTK's tessellated sphere adds ~0.5 mm).

@@ -69,11 +69,14 @@ class DepthCameraConfig:
             occluded or out of view, ``valid`` = 0), >= 1.
         max_points_per_part: at most this many points per part and frame
             (a regular subsample beyond), >= 1.
-        range_model: "points": the range is to the nearest visible point.
-            "capsule": also to the part's capsule fitted to its points and
-            remembered across frames (``depth_geometry.place_remembered_capsule``),
-            so the side or the end the robot hides counts; the lesser of the
-            two is the range (docs/perception.md).
+        range_model: "capsule" (default): the range is the lesser of the
+            nearest visible point's and the part's capsule's, fitted to its
+            points and remembered across frames
+            (``depth_geometry.place_remembered_capsule``), so the side or the
+            end the robot hides counts as occupied (unseen is not free;
+            docs/perception.md). "points": to the nearest visible point only
+            (the hidden side reads as free: on arm.yaml with the overhead
+            default camera MSEA then peaked at 2.0 x IC's).
         fit_min_points: fewest points of a part for a shape fit (its
             capsule, the bubble's shape and meeting angle), >= 3.
         min_label_neighbors: drop a person pixel unless at least this many
@@ -118,7 +121,7 @@ class DepthCameraConfig:
     self_filter_margin_m: float | None = None
     min_points: int = 5
     max_points_per_part: int = 4000
-    range_model: str = "points"
+    range_model: str = "capsule"
     fit_min_points: int = 30
     bubble_shape: str = "perceived"
     min_label_neighbors: int = 0

@@ -12,6 +12,10 @@ person is not hidden, and the legend is legible. The whole-body case is
 skipped while its scenario file is missing or does not load (under
 ``CI=true`` a file that exists but fails to load fails).
 
+For the xArm7 (``arm_xarm7.yaml``, STL visuals, which the page cannot draw
+as they are: the loader converts them to OBJ, msea_drake.robots.visual_meshes):
+every link with a visual is drawn in its replay, and the page raises no error.
+
 Set ``MSEA_SCREENSHOT_DIR`` to keep the screenshots (the README's picture is
 ``docs/arm_replay.png``: ``MSEA_SCREENSHOT_DIR=docs pytest
 tests/test_browser_arm.py -k 'frames and not whole'``).
@@ -275,4 +279,41 @@ def test_camera_replay_shows_one_point_cloud_at_a_time(page, tmp_path):
     ]
     assert shown == [frames[1]], shown
     assert browser.object_color_and_visibility(page, "/msea/camera/frustum")["effective_visible"]
+    assert not browser.page_errors(page)
+
+
+def test_the_xarm7s_links_are_drawn_in_its_replay(page, tmp_path):
+    """Its STL visuals made the page fail ("First argument to DataView
+    constructor must be an ArrayBuffer") and the robot invisible."""
+    import xml.etree.ElementTree as ElementTree
+
+    from pydrake.multibody.plant import MultibodyPlant
+    from test_robots import require_robot_data
+
+    from msea_drake.robots.model import add_robot_model, resolve_model_path
+
+    require_robot_data()
+    scenario = load_arm_scenario("arm_xarm7").with_values({"duration_s": 0.3})
+    plant = MultibodyPlant(0.0)
+    robot = plant.GetModelInstanceName(add_robot_model(plant, scenario.robot.model_config()))
+    model = ElementTree.parse(resolve_model_path(scenario.robot.model)).getroot()
+    links = [
+        f"/drake/visualizer/{robot}/{link.get('name')}"
+        for link in model.iter("link")
+        if link.find("visual/geometry/mesh") is not None
+    ]
+    assert len(links) == 8  # the base and the seven links
+    path = write_replay(scenario, tmp_path / "replay.html")
+    browser.open_meshcat(page, path)
+    browser.wait_for_paths(page, links)
+    browser.wait_for_animation(page)
+    # Each link's geometry is drawn (a mesh that failed to load has none) and
+    # lies in view.
+    for link in links:
+        box = browser.screen_box(page, link)
+        assert box is not None and _on_screen(box), (link, box)
+    png = browser.screenshot(page)
+    _save(png, "arm_xarm7_replay.png", tmp_path)
+    # The links' white (the model's material "White") is on screen.
+    assert browser.count_pixels_near(png, (235, 235, 235), tolerance=25) > 2000
     assert not browser.page_errors(page)

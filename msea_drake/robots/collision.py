@@ -78,7 +78,7 @@ CACHE_FORMAT_VERSION = 1
 
 _DRAKE_NAMESPACE = "http://drake.mit.edu"
 _DRAKE = "{" + _DRAKE_NAMESPACE + "}"
-_HASH_PREFIX_CHARS = 20
+HASH_PREFIX_CHARS = 20
 #: The code that writes the cached files: part of every key, so an edited
 #: converter never reads back what an older one wrote.
 _CODE_DIGEST = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
@@ -290,7 +290,9 @@ def _is_refused(uri: str) -> bool:
     return Path(path).suffix.lower() not in DRAKE_MESH_EXTENSIONS
 
 
-def _resolve(uri: str, model_dir: Path, package_paths: Mapping[str, Path], what: str) -> Path:
+def resolve_mesh_reference(
+    uri: str, model_dir: Path, package_paths: Mapping[str, Path], what: str
+) -> Path:
     """The file a mesh reference names (package://, model://, file://, paths)."""
     uri = uri.strip()
     if "://" in uri:
@@ -378,7 +380,7 @@ def _obj_text(vertices: np.ndarray, faces) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write_atomic(path: Path, text: str) -> None:
+def write_atomic(path: Path, text: str) -> None:
     """Writes ``text`` to a temporary file next to ``path`` and renames it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -391,7 +393,7 @@ def _write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def _digest(*parts: bytes | str) -> str:
+def digest(*parts: bytes | str) -> str:
     sha = hashlib.sha256()
     for part in parts:
         data = part.encode("utf-8") if isinstance(part, str) else part
@@ -402,10 +404,8 @@ def _digest(*parts: bytes | str) -> str:
 
 def _cache_versions() -> str:
     """The libraries and code whose output the cached files are (part of every key)."""
-    return (
-        f"trimesh {_version('trimesh')}; numpy {_version('numpy')}; drake {_version('drake')};"
-        f" code {_CODE_DIGEST}"
-    )
+    libraries = "; ".join(f"{name} {_version(name)}" for name in ("trimesh", "numpy", "drake"))
+    return f"{libraries}; code {_CODE_DIGEST}"
 
 
 def _version(distribution: str) -> str:
@@ -433,9 +433,7 @@ class _RefusedMesh:
         self.content_digest = content_digest
 
     def hull_key(self, versions: str) -> str:
-        return _digest(
-            str(CACHE_FORMAT_VERSION), versions, self.content_digest, _format(self.scale)
-        )
+        return digest(str(CACHE_FORMAT_VERSION), versions, self.content_digest, _format(self.scale))
 
 
 def _link_name(link) -> str:
@@ -464,15 +462,15 @@ def _find_refused_meshes(root, is_sdf: bool, model_dir: Path, package_paths) -> 
             if not _is_refused(uri):
                 continue
             scale = _floats(scale_text, 3, 1.0, f"{where}: collision mesh scale")
-            path = _resolve(uri, model_dir, package_paths, f"{where}: collision mesh")
+            path = resolve_mesh_reference(uri, model_dir, package_paths, f"{where}: collision mesh")
             if not path.is_file():
                 raise ValueError(f"{where}: the collision mesh {uri!r} names {path}: no such file")
-            digest = _digest(str(path.resolve()), path.read_bytes())
-            refused.append(_RefusedMesh(link, collision, mesh, uri, path, scale, digest))
+            content_digest = digest(str(path.resolve()), path.read_bytes())
+            refused.append(_RefusedMesh(link, collision, mesh, uri, path, scale, content_digest))
     return refused
 
 
-def _register_namespaces(model_path: Path) -> None:
+def register_namespaces(model_path: Path) -> None:
     """Keeps the file's namespace prefixes (drake:, ...) when it is written back."""
     ElementTree.register_namespace("drake", _DRAKE_NAMESPACE)
     for _, (prefix, uri) in ElementTree.iterparse(str(model_path), events=("start-ns",)):
@@ -483,7 +481,7 @@ def _register_namespaces(model_path: Path) -> None:
                 pass  # reserved prefixes (ns0, ...) are renumbered by ElementTree
 
 
-def _make_references_absolute(root, is_sdf: bool, model_dir: Path) -> None:
+def make_references_absolute(root, is_sdf: bool, model_dir: Path) -> None:
     if is_sdf:
         for uri_element in root.iter("uri"):
             if uri_element.text:
@@ -614,7 +612,7 @@ def prepare_model_file(
 
     cache = Path(cache_directory) if cache_directory is not None else default_cache_directory()
     versions = _cache_versions()
-    key = _digest(
+    key = digest(
         str(CACHE_FORMAT_VERSION),
         versions,
         collision,
@@ -622,9 +620,9 @@ def prepare_model_file(
         content,
         *(item.content_digest + _format(item.scale) for item in refused),
     )
-    output = cache / "models" / f"{model.stem}-{collision}-{key[:_HASH_PREFIX_CHARS]}{suffix}"
+    output = cache / "models" / f"{model.stem}-{collision}-{key[:HASH_PREFIX_CHARS]}{suffix}"
     hull_paths = [
-        cache / "meshes" / f"{item.path.stem}-{item.hull_key(versions)[:_HASH_PREFIX_CHARS]}.obj"
+        cache / "meshes" / f"{item.path.stem}-{item.hull_key(versions)[:HASH_PREFIX_CHARS]}.obj"
         for item in refused
     ]
     needed = hull_paths if collision == "convex_hull" else []
@@ -635,7 +633,7 @@ def prepare_model_file(
         for item, hull_path in zip(refused, hull_paths, strict=True):
             if not hull_path.is_file():
                 where = f"link {_link_name(item.link)!r}"
-                _write_atomic(hull_path, _obj_text(*_load_hull(item.path, item.scale, where)))
+                write_atomic(hull_path, _obj_text(*_load_hull(item.path, item.scale, where)))
         _apply_convex_hulls(refused, hull_paths, is_sdf)
     else:
         hulls = [
@@ -643,8 +641,8 @@ def prepare_model_file(
             for item in refused
         ]
         _apply_capsules(refused, hulls)
-    _make_references_absolute(root, is_sdf, model_dir)
-    _register_namespaces(model)
+    make_references_absolute(root, is_sdf, model_dir)
+    register_namespaces(model)
     text = ElementTree.tostring(root, encoding="unicode", xml_declaration=False)
-    _write_atomic(output, '<?xml version="1.0"?>\n' + text + "\n")
+    write_atomic(output, '<?xml version="1.0"?>\n' + text + "\n")
     return output

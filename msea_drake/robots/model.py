@@ -19,6 +19,12 @@ Loading a third-party model:
   their convex hulls or to one fitted capsule per link
   (``robot.collision``, :mod:`msea_drake.robots.collision`), and cached
   outside the repository.
+- Visual meshes that a Meshcat replay cannot draw (STL) or hold (DAE and
+  OBJ over ``VISUAL_TRIANGLE_BUDGET`` triangles) are converted to OBJ and
+  simplified once, and cached likewise (:mod:`msea_drake.robots.visual_meshes`).
+- Drake's parser warnings and errors name the copy it parses; they are said
+  again naming the model file and the element, the expected harmless ones
+  once, in plain words (:mod:`msea_drake.robots.parser_messages`).
 - A URDF that welds itself to a ``world`` link (many published ones do)
   is unwelded, so that ``base_position_m`` and ``base_rpy_rad`` place it;
   the file's own world joint pose is kept as the base's offset.
@@ -55,6 +61,7 @@ from msea_drake.core.validation import (
     require_vector,
 )
 from msea_drake.models import urdf_directory
+from msea_drake.robots.parser_messages import ParserMessages
 
 #: ``robot.collision`` choices (see :mod:`msea_drake.robots.collision`).
 COLLISION_CHOICES = ("convex_hull", "capsules", "as_is")
@@ -351,18 +358,28 @@ def _urdf_effort_limits(path: Path) -> dict[str, float]:
     return limits
 
 
-def model_file_for_drake(config: RobotModelConfig) -> Path:
-    """The model file with its collision meshes prepared (converted and cached)."""
+def model_file_for_drake(config: RobotModelConfig, *, visuals: bool = True) -> Path:
+    """The model file with its meshes prepared (converted and cached).
+
+    Args:
+        config: the ``robot`` section.
+        visuals: also rewrite its STL and heavy visual meshes
+            (:mod:`msea_drake.robots.visual_meshes`); False for a plant
+            without a SceneGraph, which registers no geometry.
+    """
     from msea_drake.robots.collision import prepare_model_file
+    from msea_drake.robots.visual_meshes import prepare_visual_meshes
 
     path = resolve_model_path(config.model)
+    packages = all_package_paths()
     try:
-        return Path(prepare_model_file(path, all_package_paths(), config.collision))
+        prepared = Path(prepare_model_file(path, packages, config.collision))
+        return Path(prepare_visual_meshes(prepared, packages)) if visuals else prepared
     except ValueError:
         raise
     except Exception as error:  # trimesh's and the XML parser's own errors
         raise ValueError(
-            f"robot.model = {config.model!r} is not allowed: its collision geometry could "
+            f"robot.model = {config.model!r} is not allowed: its meshes could "
             f"not be prepared ({type(error).__name__}: {error})"
         ) from error
 
@@ -384,20 +401,28 @@ def _parse_model(plant, config: RobotModelConfig, model_text: str | None):
     if model_text is not None:
         text, offset, file_type = model_text, None, "urdf"
     else:
-        prepared = model_file_for_drake(config)
+        # Visual geometry is registered only with a SceneGraph.
+        prepared = model_file_for_drake(config, visuals=plant.geometry_source_is_registered())
         file_type = prepared.suffix.lower().lstrip(".")
         unwelded = _unwelded_urdf(prepared, config.model) if file_type == "urdf" else None
         text, offset = unwelded if unwelded is not None else (None, None)
     constraints_before = set(plant.GetConstraintIds())
+    # Drake names the copy it parses; its messages are said again naming
+    # the user's file (msea_drake.robots.parser_messages).
+    messages = ParserMessages(
+        resolve_model_path(config.model), text if text is not None else prepared.read_text()
+    )
     try:
-        if text is None:
-            models = parser.AddModels(str(prepared))
-        else:
-            models = parser.AddModelsFromString(text, file_type)
+        with messages:
+            if text is None:
+                models = parser.AddModels(str(prepared))
+            else:
+                models = parser.AddModelsFromString(text, file_type)
     except RuntimeError as error:
         raise ValueError(
-            f"robot.model = {config.model!r} is not allowed: Drake refuses it ({error}); "
-            f"robot.collision = 'convex_hull' or 'capsules' converts meshes Drake cannot read"
+            f"robot.model = {config.model!r} is not allowed: Drake refuses it "
+            f"({messages.located(str(error))}); robot.collision = 'convex_hull' or "
+            "'capsules' converts meshes Drake cannot read"
         ) from error
     if len(models) != 1:
         raise ValueError(

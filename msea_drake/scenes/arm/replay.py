@@ -16,7 +16,7 @@ from msea_drake.scenes.arm.run_log import simulate_arm
 from msea_drake.scenes.arm.scenario import ArmScenario
 from msea_drake.scenes.arm.scene_config import scene_config
 
-#: Largest tolerated replay size (bytes).
+#: Largest tolerated replay size (bytes): 20 MiB.
 MAX_REPLAY_BYTES = 20 * 1024 * 1024
 
 
@@ -36,7 +36,8 @@ def write_replay(
         ``path``.
 
     Raises:
-        RuntimeError: if the file would exceed 20 MB.
+        RuntimeError: if the file would exceed MAX_REPLAY_BYTES (20 MiB), with
+            what to do (:func:`replay_too_large_message`).
     """
     from msea_drake.diagrams.meshcat_server import start_meshcat
 
@@ -58,10 +59,49 @@ def write_replay(
     # viewer's (the run is recorded already).
     frame_first_contact(built, log, scene_config(scenario, contact_model), meshcat)
     html = meshcat.StaticHtml()
-    if len(html.encode()) > MAX_REPLAY_BYTES:
-        raise RuntimeError(f"replay.html would be {len(html) / 1e6:.1f} MB (more than 20 MB)")
+    size_bytes = len(html.encode())
+    if size_bytes > MAX_REPLAY_BYTES:
+        raise RuntimeError(replay_too_large_message(size_bytes))
     Path(path).write_text(html)
     return Path(path)
+
+
+def replay_too_large_message(size_bytes: int) -> str:
+    """Why a replay of ``size_bytes`` bytes is refused, and what to do (one line).
+
+    Nearly all of a large replay is the robot's visual meshes, which the
+    file embeds: the loader simplifies those over the triangle budget
+    (``msea_drake.robots.visual_meshes``) when ``fast_simplification`` is
+    installed, and leaves glTF meshes and OBJ meshes with their own
+    materials as they are.
+    """
+    from msea_drake.robots.visual_meshes import VISUAL_TRIANGLE_BUDGET
+
+    try:
+        import fast_simplification  # noqa: F401  (what simplifies the meshes)
+
+        missing = False
+    except ImportError:
+        missing = True
+    mib = 1024 * 1024
+    if missing:
+        what = (
+            "install the python package fast_simplification (pip install "
+            f"'msea_drake[robots]': visual meshes over {VISUAL_TRIANGLE_BUDGET} triangles are "
+            "then simplified), give robot.model lighter visual meshes"
+        )
+    else:
+        what = (
+            f"give robot.model lighter visual meshes (those over {VISUAL_TRIANGLE_BUDGET} "
+            "triangles are simplified already; glTF meshes and OBJ meshes with their own .mtl "
+            "are not)"
+        )
+    return (
+        f"replay.html would be {size_bytes / mib:.1f} MiB, over the replay's limit of "
+        f"{MAX_REPLAY_BYTES / mib:.0f} MiB (MAX_REPLAY_BYTES); the run's results (summary.json, "
+        f"figures) are written. To get a replay, {what}, or shorten the run (--duration); "
+        "to skip it, run with --no-replay"
+    )
 
 
 def replay_framing(scenario: ArmScenario, *, contact_model=None, controller=MSEA):

@@ -289,8 +289,13 @@ def test_no_python_file_names_a_third_party_robot():
 
 
 def test_the_robot_extra_is_declared():
-    text = (REPOSITORY / "pyproject.toml").read_text()
-    assert 'robots = ["example-robot-data"]' in text
+    import tomllib
+
+    extras = tomllib.loads((REPOSITORY / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"
+    ]
+    # The models' package, whatever else the extra brings (mesh tools).
+    assert "example-robot-data" in extras["robots"]
     assert len(THIRD_PARTY_SCENARIOS) >= 2
 
 

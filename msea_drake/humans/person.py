@@ -5,7 +5,7 @@ of the person: the arm scenario's YAML ``scene:`` section
 (``msea_drake.scenes.arm.world_config.ArmSceneSection``) is a PersonConfig
 with the scene's other keys added, so its ``human_*`` keys are these fields;
 the world builder (``msea_drake.scenes.arm.world``) and the Meshcat framing
-(``msea_drake.scenes.arm.visualization``) read the person from it.
+(``msea_drake.scenes.arm.scene_framing``) read the person from it.
 
 :class:`HumanPathConfig` is the hand's periodic path; the parts are
 :class:`msea_drake.humans.parts.HumanPart` entries (docs/people.md); with no

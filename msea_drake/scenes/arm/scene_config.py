@@ -9,7 +9,7 @@ control plant).
 
 It sits below both the diagram builder (``msea_drake.scenes.arm.diagram``,
 which re-exports both names) and the Meshcat framing
-(``msea_drake.scenes.arm.scene_framing``), which both need it.
+(``msea_drake.scenes.arm.visualization``'s ``scenario_framing``), which both need it.
 """
 
 import dataclasses

@@ -136,9 +136,32 @@ def test_bad_input_is_one_line_with_exit_2_and_leaves_the_study(study, capsys):
         (["--budget", "0"], "--budget = 0 is out of range"),
         (["--resume", "--objective", "rmse_over_ic"], "holds a study of another"),
         ([], "already holds a study"),
+        (
+            ["--objective", "near_energy_over_ic"],
+            "--objective 'near_energy_over_ic' is not allowed on --scene slider",
+        ),
     ):
         capsys.readouterr()
         assert _falsify(out, *extra) == EXIT_BAD_INPUT
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and expected in err, err
     assert (out / "study.journal").read_bytes() == journal
+
+
+def test_the_stage2_time_and_near_energy_objectives_read_their_figures():
+    stage2 = OBJECTIVES["stage2_time_s"].value
+    metrics = {
+        "IC": {"max_energy_J": 4.0},
+        "MSEA": {
+            "stage_time_s": {"I": 4.0, "II": 1.25, "III": 0.5},
+            "stage_switches": 6,
+            "stage1_near_energy_toward_J": 1.0,
+        },
+    }
+    assert stage2(metrics, None) == (1.25, {"stage_switches": 6})
+    near = OBJECTIVES["near_energy_over_ic"].value
+    assert near(metrics, None)[0] == pytest.approx(0.25)
+    # Against a spring that holds almost nothing the ratio is not counted.
+    metrics["IC"]["max_energy_J"] = 0.001
+    assert near(metrics, None)[0] == 0.0
+    assert OBJECTIVES["near_energy_over_ic"].scenes == ("arm",)

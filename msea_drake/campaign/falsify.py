@@ -29,6 +29,11 @@ Objectives (maximised), from the two runs' metrics (the campaign's
 - ``rmse_over_ic``: MSEA's free-motion tracking RMSE over IC's.
 - ``keep_out_peak_N``: MSEA's largest contact force (N) on a keep-out body
   region (``msea.keep_out_regions``; the claim is 0 N).
+- ``stage2_time_s``: MSEA's total time in Stage II (s).
+- ``near_energy_over_ic`` (arm): MSEA's Stage I energy toward the person
+  within 10 cm over the largest energy IC's spring holds (the catch-up
+  claim's pairing), 0 where IC's is below ``NEAR_ENERGY_FLOOR_J``. On a
+  scene whose runs do not carry it, the objective is refused (exit 2).
 
 Output ``DIR/falsify.json``: the objective and its formula, the evaluations,
 the sampler, the seed, ``worst`` (worst first: value, parameters, the
@@ -59,6 +64,9 @@ from msea_drake.core.spread import Choice, LogUniform, Normal, Spread, Uniform
 
 #: IC's peak (N) below which ``peak_over_ic`` counts 0 (module doc).
 PEAK_FLOOR_N = 2.0
+#: The least IC energy (J) a near-energy ratio counts against (a spring that
+#: holds less reads a ratio of noise, as a grazing force does).
+NEAR_ENERGY_FLOOR_J = 0.01
 #: How many of the worst trials are written out.
 WORST_COUNT = 5
 SAMPLERS = ("tpe", "cmaes", "random")
@@ -73,6 +81,8 @@ class Objective:
     name: str
     formula: str
     value: object  # (metrics by controller, scenario) -> (value, extras)
+    #: The scenes whose runs carry what it reads (None: every scene).
+    scenes: tuple[str, ...] | None = None
 
 
 def _peak_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
@@ -124,6 +134,23 @@ def _keep_out_peak_N(metrics: dict, scenario) -> tuple[float, dict]:
     return (max(peaks) if peaks else 0.0), {"keep_out_contacts": len(peaks)}
 
 
+def _stage2_time_s(metrics: dict, scenario) -> tuple[float, dict]:
+    stage_time = metrics[MSEA].get("stage_time_s") or {}
+    return float(stage_time.get("II") or 0.0), {
+        "stage_switches": metrics[MSEA].get("stage_switches")
+    }
+
+
+def _near_energy_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
+    # The arm claim's pairing (msea_drake.scenes.arm.cases): MSEA's energy
+    # toward the person in Stage I within 10 cm against the largest energy
+    # along u IC's spring holds in its run.
+    msea = float(metrics[MSEA].get("stage1_near_energy_toward_J") or 0.0)
+    ic = float(metrics[IC].get("max_energy_J") or 0.0)
+    value = msea / ic if ic >= NEAR_ENERGY_FLOOR_J else 0.0
+    return value, {"msea_near_energy_toward_J": msea, "ic_max_energy_J": ic}
+
+
 OBJECTIVES = {
     objective.name: objective
     for objective in (
@@ -143,6 +170,18 @@ OBJECTIVES = {
             _stage3_energy_over_safe,
         ),
         Objective("rmse_over_ic", "MSEA's free-motion TCP RMSE / IC's", _rmse_over_ic),
+        Objective(
+            "stage2_time_s",
+            "MSEA's total time in Stage II (s) over the run",
+            _stage2_time_s,
+        ),
+        Objective(
+            "near_energy_over_ic",
+            "MSEA's Stage I energy toward the person within 10 cm / the largest energy IC's"
+            f" spring holds, where that is >= {NEAR_ENERGY_FLOOR_J} J, else 0 (arm)",
+            _near_energy_over_ic,
+            scenes=("arm",),
+        ),
         Objective(
             "keep_out_peak_N",
             "MSEA's largest contact force (N) on a keep-out body region (msea.keep_out_regions)",
@@ -455,6 +494,12 @@ def run_falsify(
     if objective not in OBJECTIVES:
         raise ValueError(
             f"--objective {objective!r} is not allowed: it must be one of {', '.join(OBJECTIVES)}"
+        )
+    scenes = OBJECTIVES[objective].scenes
+    if scenes is not None and scene_spec.name not in scenes:
+        raise ValueError(
+            f"--objective {objective!r} is not allowed on --scene {scene_spec.name}: its runs do"
+            f" not carry what it reads (it is for {', '.join(scenes)})"
         )
     if not isinstance(budget, int) or budget < 1:
         raise ValueError(f"--budget = {budget!r} is out of range: it must be >= 1")

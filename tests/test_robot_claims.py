@@ -1,8 +1,16 @@
-"""The arm claims on every shipped robot, on the default seed and the worst known one.
+"""The arm claims on the shipped robots, and every shipped robot checked and run healthy.
 
-Every transient claim of ``msea_drake.scenes.arm.cases.CASE_CLAIM_BOUNDS``
-(the bounds of ``msea_drake.robot_tables.CLAIM_BOUNDS``), IC, SEA and MSEA
-6 s each:
+Every shipped robot (``msea_drake.robot_tables.robot_scenarios``: arm.yaml and
+each scenario that sets ``robot.model``) passes the pre-run checks
+(``msea_drake.scenes.arm.checks``) and runs healthy and finite for 1.5 s
+with IC and MSEA (``test_every_shipped_robot_is_checked_and_runs_healthy``,
+fast). The arms that are judged over seeds (docs/arms_judged.md) and fail a
+claim there are held to the claims that hold on their worst seed
+(``test_the_arms_hold_their_claims_on_their_worst_seed``, slow).
+
+The robots whose claims all hold get every transient claim of
+``msea_drake.scenes.arm.cases.CASE_CLAIM_BOUNDS`` (the bounds of
+``msea_drake.robot_tables.CLAIM_BOUNDS``), IC, SEA and MSEA 6 s each:
 
 - MSEA's peak contact force <= 0.5 x IC's;
 - MSEA's closing speed at contact <= 0.5 x IC's;
@@ -23,17 +31,20 @@ Each run is the packaged scenario with that seed (``msea-drake arm
 """
 
 import functools
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 from test_robots import THIRD_PARTY_SCENARIOS, require_robot_data
 
-from msea_drake.robot_tables import CLAIM_BOUNDS, run_summary
+from msea_drake.robot_tables import ARM_CONTROLLERS, CLAIM_BOUNDS, robot_scenarios, run_summary
 from msea_drake.scenes.arm.cases import claims_hold
+from msea_drake.scenes.arm.checks import WAYPOINT_COUNT, check_arm_scenario
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 
-pytestmark = pytest.mark.slow
+#: The robots whose every transient claim holds over seeds 0-7 (docs/robots.md).
+CLAIMED_ROBOTS = ("arm_ur5.yaml", "arm_xarm7.yaml")
 
 #: (scenario, seed) runs: the worst seed of docs/robots.md's claims over
 #: seeds 0-7 for the claim nearest its bound. UR5 seed 5: closing speed 0.47 x
@@ -41,11 +52,101 @@ pytestmark = pytest.mark.slow
 #: fix), seed 3: peak force 0.41 x IC's; Panda seed 1: catch-up closing speed
 #: 0.88 x IC's (1.16 on its first approach).
 SEEDS = (
-    *((name, 0) for name in THIRD_PARTY_SCENARIOS),
+    *((name, 0) for name in CLAIMED_ROBOTS),
     ("arm_ur5.yaml", 5),
     ("arm_xarm7.yaml", 3),
     ("arm.yaml", 1),
 )
+
+#: The shipped robots judged in docs/arms_judged.md that fail an arm claim:
+#: (scenario, its worst seed among the claims that hold, the claims that
+#: hold on every seed 0-7). The failing ones, and why, are in that file.
+JUDGED_ARMS = (
+    (
+        "arm_ur3.yaml",
+        5,  # peak force 0.478 x IC's
+        (
+            "msea_peak_force_over_ic",
+            "msea_stage3_energy_over_safe",
+            "msea_free_rmse_over_ic",
+            "msea_stage1_near_energy_over_ic",
+        ),
+    ),
+    (
+        "arm_ur10.yaml",
+        5,  # peak force 0.319 and free RMSE 0.662 x IC's
+        (
+            "msea_peak_force_over_ic",
+            "msea_stage3_energy_over_safe",
+            "msea_free_rmse_over_ic",
+            "msea_stage1_near_energy_over_ic",
+        ),
+    ),
+    (
+        "arm_z1.yaml",
+        2,  # peak force 0.461 x IC's
+        (
+            "msea_peak_force_over_ic",
+            "msea_stage3_energy_over_safe",
+            "msea_free_rmse_over_ic",
+            "msea_stage1_near_energy_over_ic",
+        ),
+    ),
+    (
+        "arm_so100.yaml",
+        3,  # catch-up closing speed 0.640 x IC's
+        (
+            "msea_stage3_energy_over_safe",
+            "msea_free_rmse_over_ic",
+            "msea_stage1_near_energy_over_ic",
+            "msea_stage1_near_closing_speed_over_ic",
+        ),
+    ),
+)
+
+#: The health run's length (s): the first approach to the hand and its
+#: contact (about 0.8-1.3 s on the default sweep) are inside it.
+HEALTH_RUN_S = 1.5
+
+
+def _ids(name: str, seed: int) -> str:
+    return f"{Path(name).stem}-seed{seed}"
+
+
+@pytest.mark.parametrize("name", robot_scenarios(), ids=lambda name: Path(name).stem)
+def test_every_shipped_robot_is_checked_and_runs_healthy(name):
+    """The pre-run checks pass, and 1.5 s of IC and MSEA are healthy and finite."""
+    if name in THIRD_PARTY_SCENARIOS:
+        require_robot_data()
+    scenario = load_arm_scenario(name)
+    report = check_arm_scenario(scenario)
+    assert report["waypoints"] == WAYPOINT_COUNT
+    assert 0.0 < report["gravity_share"] <= 0.8
+    summary = run_summary(scenario.with_values({"duration_s": HEALTH_RUN_S}), ARM_CONTROLLERS)
+    assert set(summary["health"]) == set(ARM_CONTROLLERS)
+    for controller in ARM_CONTROLLERS:
+        metrics = summary["controllers"][controller]
+        assert metrics["all_finite"], controller
+        assert math.isfinite(metrics["tracking_rmse_m"]), controller
+        assert summary["health"][controller] == "healthy", (controller, summary["health"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "seed", "holding"),
+    JUDGED_ARMS,
+    ids=[_ids(name, seed) for name, seed, _ in JUDGED_ARMS],
+)
+def test_the_arms_hold_their_claims_on_their_worst_seed(name, seed, holding):
+    """docs/arms_judged.md's claims that hold, on the seed nearest a bound (IC and MSEA, 6 s)."""
+    require_robot_data()
+    summary = run_summary(load_arm_scenario(name).with_values({"seed": seed}), ARM_CONTROLLERS)
+    assert all(summary["health"][controller] == "healthy" for controller in ARM_CONTROLLERS)
+    claims = summary["claims"]
+    held = claims_hold("transient", claims)
+    assert {claim: claims[claim] for claim in holding if not held[claim]} == {}
+    # Each run touched the person: the ratios compare contacts.
+    assert summary["controllers"]["IC"]["contacts"] and summary["controllers"]["MSEA"]["contacts"]
 
 
 @functools.cache
@@ -53,7 +154,7 @@ def summary_of(name: str, seed: int) -> dict:
     return run_summary(load_arm_scenario(name).with_values({"seed": seed}))
 
 
-@pytest.fixture(params=SEEDS, ids=[f"{Path(name).stem}-seed{seed}" for name, seed in SEEDS])
+@pytest.fixture(params=SEEDS, ids=[_ids(name, seed) for name, seed in SEEDS])
 def summary(request):
     name, _ = request.param
     if name in THIRD_PARTY_SCENARIOS:
@@ -61,6 +162,7 @@ def summary(request):
     return summary_of(*request.param)
 
 
+@pytest.mark.slow
 def test_every_run_is_finite_and_touches_the_person(summary):
     for name in ("IC", "SEA", "MSEA"):
         metrics = summary["controllers"][name]
@@ -81,6 +183,7 @@ def test_every_run_is_finite_and_touches_the_person(summary):
         assert reason.startswith("the task was not tracked"), reason
 
 
+@pytest.mark.slow
 def test_msea_halves_the_peak_force_and_the_closing_speed(summary):
     claims = summary["claims"]
     assert claims["msea_peak_force_over_ic"] <= CLAIM_BOUNDS["msea_peak_force_over_ic"]
@@ -96,12 +199,14 @@ def test_msea_stage3_energy_stays_at_e_safe(summary):
     )
 
 
+@pytest.mark.slow
 def test_msea_tracks_at_least_as_well_as_ic_and_better_than_sea(summary):
     claims = summary["claims"]
     assert claims["msea_free_rmse_over_ic"] <= CLAIM_BOUNDS["msea_free_rmse_over_ic"]
     assert claims["msea_free_rmse_over_sea"] < 1.0
 
 
+@pytest.mark.slow
 def test_the_catch_up_carries_no_more_toward_the_person_than_ic(summary):
     claims = summary["claims"]
     for name in ("msea_stage1_near_energy_over_ic", "msea_stage1_near_closing_speed_over_ic"):
@@ -109,6 +214,7 @@ def test_the_catch_up_carries_no_more_toward_the_person_than_ic(summary):
         assert claims[name] <= CLAIM_BOUNDS[name], (name, claims[name])
 
 
+@pytest.mark.slow
 def test_every_transient_claim_holds(summary):
     held = claims_hold("transient", summary["claims"])
     assert set(held) == set(CLAIM_BOUNDS)
@@ -116,9 +222,17 @@ def test_every_transient_claim_holds(summary):
     assert summary["claims_note"] is None
 
 
+@pytest.mark.slow
 def test_every_contact_is_judged_against_its_regions_limit(summary):
     for name in ("IC", "SEA", "MSEA"):
         for contact in summary["controllers"][name]["contacts"]:
             limit = contact["transient_force_limit_N"]
             assert np.isfinite(limit) and limit > 0.0
             assert contact["respects_transient_limit"] == (contact["peak_force_N"] <= limit)
+
+
+def test_every_shipped_robot_is_claimed_or_judged():
+    """A robot shipped without a row here would have no claims asserted."""
+    judged = {name for name, _, _ in JUDGED_ARMS}
+    assert {"arm.yaml", *CLAIMED_ROBOTS, *judged} == set(robot_scenarios())
+    assert not judged & set(CLAIMED_ROBOTS)

@@ -70,13 +70,17 @@ def main():
     #    What the controller uses from the scene is in its row of the
     #    controller table (docs/controllers.md): SEA's damping across u, and
     #    for SSM the TCP reference replayed at the S_p-allowed path rate.
+    #    MSEA's neighbour guard damps the approach toward the parts that are
+    #    not the critical one. The controller side reads only what
+    #    ``scenario.controller_config()`` derives from the scenario.
     spec = controller_spec(args.controller)
     scene = ArmMseaScene(
         builder,
         station,
-        scenario,
+        scenario.controller_config(),
         sea="orthogonal_damping" in spec.uses,
         time_scaled="path_time_scaling" in spec.uses,
+        neighbour_guard="neighbour_guard" in spec.uses,
     )
     # 4. The unchanged stack on the station's sensor: eq. (11) estimator ->
     #    eq. (7) metric per obstacle and the FSM -> the law along u. PFL's

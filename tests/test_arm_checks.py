@@ -105,8 +105,9 @@ def test_every_shipped_scenario_passes_every_check(name):
         require_robot_data()
     scenario = load_arm_scenario(name)
     report = checks.check_arm_scenario(scenario)
-    # No shipped arm has a joint off its chain to the TCP: nothing is locked.
-    assert report["locked_joints_rad"] == {}
+    # Only the joints the file locks are off the arm's q (the z1's and the
+    # SO-ARM100's grippers), at the value it gives.
+    assert report["locked_joints_rad"] == dict(scenario.robot.locked_joints_rad or {})
     assert report["waypoints"] in (1, checks.WAYPOINT_COUNT)
     assert 0.0 < report["gravity_share"] <= checks.GRAVITY_SHARE
     assert report["stopping_distance_m"] <= scenario.estimator.perception_range_m

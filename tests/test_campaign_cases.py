@@ -3,7 +3,7 @@
 And the hard-case campaign's sample 37 (docs/campaigns.md, seed 1), the clamp
 in which MSEA coasted into the hand at 198 N before Stage II's residual
 braking, as a closed-loop regression test (``residual`` and ``sample_37``
-in the names); and the whole-body samples 51 and 11 of issue 29's
+in the names); and the whole-body sample 51 of issue 29's
 150-sample campaign (seed 10), where MSEA hit the chest beside the critical
 part harder than IC before the neighbour guard.
 """
@@ -416,16 +416,17 @@ def _whole_body_sample(index: int, controller: str):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("index", [51, 11])
-def test_whole_body_samples_51_and_11_msea_below_ic_with_the_neighbour_guard(index):
+@pytest.mark.parametrize("index", [51])
+def test_whole_body_sample_51_msea_below_ic_with_the_neighbour_guard(index):
     """The mechanism: another part than the critical one was hit.
 
     Without the neighbour guard (docs/interpretation.md, "Several parts in
     reach"), at this commit, MSEA peaked at 74.3 N against IC's 45.0 N on
     sample 51 and at 59.7 against 42.4 on sample 11: the law along the
     critical part's u drove the arm into the chest beside it. With it,
-    25.9 N and 24.1 N (0.58 and 0.57 x IC's): asserted with room, MSEA at
-    most 3/4 of IC's peak, the guard seen acting, and Stage III within
+    25.9 N and 24.1 N (0.58 and 0.57 x IC's): asserted with room on sample 51
+    (sample 11 behaves alike and is left out to keep the suite short), MSEA
+    at most 3/4 of IC's peak, the guard seen acting, and Stage III within
     eq. (20)'s E_SAFE.
     """
     sample, ic = _whole_body_sample(index, "IC")

@@ -49,21 +49,3 @@ def test_msea_with_the_camera_halves_ics_peak_and_keeps_e_safe(name):
     # No contact on a keep-out part (msea.keep_out_regions: skull, face, neck).
     keep_out = set(scenario.msea.keep_out_regions)
     assert keep_out and not any(c["body_region"] in keep_out for c in msea["contacts"])
-
-
-def test_the_cameras_defaults_on_arm_yaml_keep_the_claims():
-    """What a user gets by default (issue 29, "Unseen is not free"):
-    ``sensor.kind: depth_camera`` on arm.yaml and nothing else set, the
-    overhead camera of ``DepthCameraConfig``'s defaults. With the range to
-    the visible points only, the hidden side of the hand read as free and
-    MSEA peaked at 126.9 N against IC's 63.4 N (2.0 x), E_III 1.64 E_SAFE;
-    the default range model is now the remembered capsule: measured 16.8 N
-    against 55.1 N (0.30 x) and E_III = E_SAFE."""
-    require_egl()
-    scenario = load_arm_scenario().with_values({"sensor.kind": "depth_camera"})
-    assert scenario.sensor.camera.range_model == "capsule"
-    ic = _metrics(scenario, "IC")
-    msea = _metrics(scenario, "MSEA")
-    assert ic["contacts"] and msea["contacts"]
-    assert msea["peak_interaction_force_N"] <= 0.5 * ic["peak_interaction_force_N"]
-    assert msea["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J

@@ -47,13 +47,15 @@ from msea_drake.scenes.arm.scenario import load_arm_scenario
 CLAIMED_ROBOTS = ("arm_ur5.yaml", "arm_xarm7.yaml")
 
 #: (scenario, seed) runs: the worst seed of docs/robots.md's claims over
-#: seeds 0-7 for the claim nearest its bound. UR5 seed 5: closing speed 0.47 x
-#: IC's (bound 0.5); xArm7 seed 0: the flip (free RMSE 1.27 x IC's before the
-#: fix), seed 3: peak force 0.41 x IC's; Panda seed 1: catch-up closing speed
-#: 0.88 x IC's (1.16 on its first approach).
+#: seeds 0-7 for the claim nearest its bound. UR5 seed 1: closing speed 0.281
+#: x IC's (bound 0.5; its seed 5, 0.472 before MSEA's neighbour guard and
+#: 0.273 with it, is tests/test_neighbour_guard.py's mechanism); xArm7 seed 0:
+#: the flip (free RMSE 1.27 x IC's before the fix), seed 3: closing speed
+#: 0.336 (peak 0.41 x IC's before the guard); Panda seed 1: catch-up closing
+#: speed 0.88 x IC's (1.16 on its first approach).
 SEEDS = (
     *((name, 0) for name in CLAIMED_ROBOTS),
-    ("arm_ur5.yaml", 5),
+    ("arm_ur5.yaml", 1),
     ("arm_xarm7.yaml", 3),
     ("arm.yaml", 1),
 )

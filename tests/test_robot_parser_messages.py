@@ -114,14 +114,18 @@ def test_the_xarm7s_gear_ratios_are_said_once_with_their_transmissions(tmp_path,
 
 
 def test_an_error_names_the_model_file_and_the_element(tmp_path):
-    """A material given two colours: Drake refuses the model (as the Kinova's)."""
-    path = tmp_path / "twice.urdf"
-    links = "\n".join(  # one line each: Drake's messages give a line
-        f'<link name="{name}">{INERTIAL}<visual><geometry><box size="1 1 1"/></geometry>'
-        f'<material name="paint"><color rgba="{rgba}"/></material></visual></link>'
-        f'<joint name="{name}_fix" type="fixed"><parent link="{parent}"/>'
-        f'<child link="{name}"/></joint>'
-        for name, parent, rgba in (("red", "tool", "1 0 0 1"), ("green", "red", "0 1 0 1"))
+    """A joint of a type Drake does not know: Drake refuses the model, and the
+    message names the user's file and the element, not Drake's copy.
+
+    (A material given two colours, the Kinova's case, was the example here;
+    the loader now renames the second definition: tests/test_robot_materials.py.)
+    """
+    path = tmp_path / "bad_joint.urdf"
+    links = (  # one line each: Drake's messages give a line
+        f'<link name="green">{INERTIAL}<visual><geometry><box size="1 1 1"/></geometry>'
+        "</visual></link>"
+        '<joint name="green_fix" type="wobbly"><parent link="tool"/>'
+        '<child link="green"/></joint>'
     )
     path.write_text(ARM.format(extra=links))
     # Visuals are parsed only into a plant with a SceneGraph.
@@ -131,7 +135,9 @@ def test_an_error_names_the_model_file_and_the_element(tmp_path):
         add_robot_model(plant, config)
     message = str(refused.value)
     assert "<literal-string>" not in message
-    assert f"{path} (link 'green'): error: Material 'paint' was previously defined" in message
+    # Located at the element that holds Drake's line (the link and its joint
+    # share one line here).
+    assert f"{path} (link 'green'): error: Joint 'green_fix' has unrecognized type" in message
 
 
 def test_the_z1s_seven_friction_warnings_are_one_sentence(caplog):

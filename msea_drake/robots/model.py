@@ -320,14 +320,56 @@ def _pose_from_origin(origin):
     return RigidTransform(RollPitchYaw(rpy), xyz)
 
 
+def _distinct_materials(root) -> bool:
+    """Renames a visual's material that redefines an earlier one differently.
+
+    URDF materials are global by name, and Drake refuses a name defined twice
+    with different colours or textures (one of example-robot-data's arms defines
+    ``carbon_fiber`` in two colours). A definition inside a ``<visual>`` is
+    used by that visual only, so it is renamed (``carbon_fiber__2``, ...);
+    the colours stay as the file gives them. A reference (a material with no
+    colour or texture) is left alone.
+
+    Returns:
+        Whether anything was renamed.
+    """
+    definitions = {}
+    renamed = False
+    for visual in root.iter("visual"):
+        for material in visual.findall("material"):
+            name = material.get("name")
+            body = tuple((child.tag, tuple(sorted(child.attrib.items()))) for child in material)
+            if not name or not body:
+                continue
+            if definitions.setdefault(name, body) == body:
+                continue
+            count = 2
+            while f"{name}__{count}" in definitions:
+                count += 1
+            material.set("name", f"{name}__{count}")
+            definitions[f"{name}__{count}"] = body
+            renamed = True
+    return renamed
+
+
 def _unwelded_urdf(path: Path, model: str):
-    """(URDF text without its ``world`` link, X_W_root of the removed joint) or None."""
+    """(URDF text Drake accepts, X_W_root of the removed world joint or None), or None.
+
+    The text is the file's without its ``world`` link and joint, with
+    redefined materials renamed (:func:`_distinct_materials`); None when
+    neither applies (the file is parsed as it is).
+    """
     from pydrake.math import RigidTransform
 
     root = ElementTree.parse(path).getroot()
+    renamed = _distinct_materials(root)
     world_links = [link for link in root.findall("link") if link.get("name") == "world"]
     if not world_links:
-        return None
+        if not renamed:
+            return None
+        _absolute_mesh_references(root, path.parent)
+        ElementTree.register_namespace("drake", "http://drake.mit.edu")
+        return ElementTree.tostring(root, encoding="unicode"), None
     world_joints = [
         joint
         for joint in root.findall("joint")

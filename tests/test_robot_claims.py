@@ -95,6 +95,15 @@ JUDGED_ARMS = (
         ),
     ),
     (
+        "arm_kinova.yaml",
+        1,  # free RMSE 0.209 x IC's (and E_III 19 E_SAFE, a claim it fails)
+        (
+            "msea_free_rmse_over_ic",
+            "msea_stage1_near_energy_over_ic",
+            "msea_stage1_near_closing_speed_over_ic",
+        ),
+    ),
+    (
         "arm_so100.yaml",
         3,  # catch-up closing speed 0.640 x IC's
         (

@@ -165,3 +165,75 @@ def test_the_stage2_time_and_near_energy_objectives_read_their_figures():
     metrics["IC"]["max_energy_J"] = 0.001
     assert near(metrics, None)[0] == 0.0
     assert OBJECTIVES["near_energy_over_ic"].scenes == ("arm",)
+
+
+def test_several_objectives_give_the_pareto_set(tmp_path, capsys):
+    out = tmp_path / "pareto"
+    code = main(
+        [
+            "falsify",
+            "--scene",
+            "slider",
+            "--objective",
+            "peak_over_ic,rmse_over_ic",
+            "--objective",
+            "stage2_time_s",
+            "--budget",
+            "4",
+            "--seed",
+            "3",
+            "--duration",
+            DURATION_S,
+            "--serial",
+            "--no-progress",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 0, capsys.readouterr().err
+    result = json.loads((out / "falsify.json").read_text())
+    names = ["peak_over_ic", "rmse_over_ic", "stage2_time_s"]
+    assert result["objectives"] == names
+    assert set(result["formulas"]) == set(names)
+    assert result["evaluations"] == 4
+    pareto = result["pareto"]
+    assert pareto and all((out / entry["scenario_file"]).is_file() for entry in pareto)
+    # The set is non-dominated: no entry is at least as bad everywhere and
+    # worse somewhere than another.
+    for a in pareto:
+        for b in pareto:
+            if a is b:
+                continue
+            worse_or_equal = all(a["values"][n] <= b["values"][n] for n in names)
+            assert not (worse_or_equal and any(a["values"][n] < b["values"][n] for n in names))
+    # Each objective's worst is at least every Pareto member's value for it.
+    for name in names:
+        worst = result["worst_by_objective"][name]
+        assert (out / worst["scenario_file"]).is_file()
+        assert all(worst["values"][name] >= entry["values"][name] for entry in pareto)
+    assert set(result["random_baseline"]["worst_values"]) == set(names)
+    assert result["random_baseline"]["evaluations"] == 4
+    assert "Pareto set of" in capsys.readouterr().out
+
+
+def test_cmaes_with_several_objectives_is_refused(tmp_path, capsys):
+    code = main(
+        [
+            "falsify",
+            "--scene",
+            "slider",
+            "--objective",
+            "peak_over_ic,rmse_over_ic",
+            "--budget",
+            "2",
+            "--sampler",
+            "cmaes",
+            "--serial",
+            "--no-progress",
+            "--out",
+            str(tmp_path / "cma"),
+        ]
+    )
+    assert code == EXIT_BAD_INPUT
+    assert "--sampler cmaes is not allowed with several objectives" in capsys.readouterr().err
+    assert not (tmp_path / "cma" / "study.journal").exists()

@@ -44,8 +44,15 @@ by the command in its own study, seeded S + 1: TPE's first draws are random
 draws of seed S), plus ``convergence.png`` (the best value
 against evaluations, search and random).
 
-Scope of this first version: one objective per study (several would make
-it multi-objective, with a Pareto set), spreads without cases.
+Several objectives (``--objective a,b`` or the flag repeated) make the study
+multi-objective (TPE or random; CMA-ES searches one objective and is
+refused): ``falsify.json`` then holds ``objectives`` and their ``formulas``,
+``pareto`` (the Pareto set of the completed trials, each with its values per
+objective and its ``pareto_K.yaml``), ``worst_by_objective`` (each
+objective's worst trial, ``worst_<name>.yaml``) and the random baseline's
+worst value per objective; ``convergence.png`` has one panel per objective.
+
+Scope: spreads without cases.
 """
 
 import dataclasses
@@ -242,18 +249,31 @@ def trial_scenario(base, spread: Spread, params: dict, seed: int, number: int):
     return base.with_values({**values, "seed": scenario_seed})
 
 
-def evaluate(run_sample, scenario, objective: str) -> dict:
-    """IC's and MSEA's runs of ``scenario`` and the objective: a record."""
+def objective_names(objective) -> tuple[str, ...]:
+    """The objectives of ``--objective``: a name, names joined by commas, or a list of those."""
+    items = [objective] if isinstance(objective, str) else list(objective)
+    return tuple(name.strip() for item in items for name in str(item).split(",") if name.strip())
+
+
+def evaluate(run_sample, scenario, objective) -> dict:
+    """IC's and MSEA's runs of ``scenario`` and the objective(s): a record.
+
+    One objective: ``value`` and its ``extras``; several (a tuple): ``values``
+    in their order and ``extras`` per objective, from the same two runs.
+    """
     start = time.perf_counter()
     metrics = {name: run_sample(scenario, name) for name in (IC, MSEA)}
-    value, extras = OBJECTIVES[objective].value(metrics, scenario)
     finite = all(record.get("all_finite", True) for record in metrics.values())
-    return {
-        "value": float(value) if math.isfinite(value) and finite else 0.0,
-        "extras": {key: _plain(item) for key, item in extras.items()},
-        "all_finite": finite,
-        "wall_time_s": time.perf_counter() - start,
-    }
+    names = objective_names(objective)
+    values, extras = [], {}
+    for name in names:
+        value, extra = OBJECTIVES[name].value(metrics, scenario)
+        values.append(float(value) if math.isfinite(value) and finite else 0.0)
+        extras[name] = {key: _plain(item) for key, item in extra.items()}
+    record = {"all_finite": finite, "wall_time_s": time.perf_counter() - start}
+    if len(names) == 1:
+        return {"value": values[0], "extras": extras[names[0]], **record}
+    return {"values": values, "extras": extras, **record}
 
 
 def _plain(value):
@@ -272,16 +292,21 @@ def _sampler(name: str, seed: int):
     return optuna.samplers.RandomSampler(seed=seed)
 
 
-def _fingerprint(scene: str, objective: str, spread: Spread, base) -> str:
+def _fingerprint(scene: str, objective, spread: Spread, base) -> str:
     from msea_drake.config import scenario_to_yaml
 
+    # One objective keeps the text its studies were written with.
+    names = objective_names(objective)
+    key = names[0] if len(names) == 1 else list(names)
     text = json.dumps(
-        {"scene": scene, "objective": objective, "spread": spread.to_data()}, sort_keys=True
+        {"scene": scene, "objective": key, "spread": spread.to_data()}, sort_keys=True
     ) + scenario_to_yaml(base)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def open_study(out_dir: Path, name: str, sampler, fingerprint: str, resume: bool):
+def open_study(
+    out_dir: Path, name: str, sampler, fingerprint: str, resume: bool, num_objectives: int = 1
+):
     """The study ``name`` in ``out_dir/study.journal`` (module doc).
 
     Raises:
@@ -309,9 +334,17 @@ def open_study(out_dir: Path, name: str, sampler, fingerprint: str, resume: bool
                 "scenario; it is left as it was (use another --out)"
             )
         return study
-    study = optuna.create_study(
-        study_name=name, storage=storage, sampler=sampler, direction="maximize"
-    )
+    if num_objectives == 1:
+        study = optuna.create_study(
+            study_name=name, storage=storage, sampler=sampler, direction="maximize"
+        )
+    else:
+        study = optuna.create_study(
+            study_name=name,
+            storage=storage,
+            sampler=sampler,
+            directions=["maximize"] * num_objectives,
+        )
     study.set_user_attr("fingerprint", fingerprint)
     return study
 
@@ -344,6 +377,7 @@ def search(
     import optuna
 
     distributions = optuna_distributions(spread)
+    multi = len(objective_names(objective)) > 1
     batch = 1 if client is None else max(1, len(client.scheduler_info()["workers"]))
     while (done := len(_completed(study))) < budget:
         trials, runs = [], []
@@ -366,31 +400,40 @@ def search(
             records = client.gather(futures)
         for trial, record in zip(trials, records, strict=True):
             for key, value in record.items():
-                if key != "value":
+                if key not in ("value", "values"):
                     trial.set_user_attr(key, value)
-            study.tell(trial, record["value"])
+            study.tell(trial, record["values"] if multi else record["value"])
         if progress is not None:
-            best = max((trial.value for trial in _completed(study)), default=float("nan"))
-            progress.write(
-                f"\r{label}: {len(_completed(study))}/{budget} evaluations, best {best:.4g}"
-            )
+            if multi:
+                shown = f"Pareto set of {len(study.best_trials)}"
+            else:
+                best = max((trial.value for trial in _completed(study)), default=float("nan"))
+                shown = f"best {best:.4g}"
+            progress.write(f"\r{label}: {len(_completed(study))}/{budget} evaluations, {shown}")
             progress.flush()
     if progress is not None:
         progress.write("\n")
 
 
-def _safe_evaluate(run_sample, scenario, objective: str) -> dict:
+def _safe_evaluate(run_sample, scenario, objective) -> dict:
     try:
         return evaluate(run_sample, scenario, objective)
     except Exception as error:  # a run that fails is a finding, not the end
-        return {"value": 0.0, "error": f"{type(error).__name__}: {error}", "all_finite": False}
+        names = objective_names(objective)
+        values = {"value": 0.0} if len(names) == 1 else {"values": [0.0] * len(names)}
+        return {**values, "error": f"{type(error).__name__}: {error}", "all_finite": False}
 
 
-def best_curve(study) -> list:
-    """The best value after each complete trial, in trial order."""
+def best_curve(study, index: int | None = None) -> list:
+    """The best value after each complete trial, in trial order.
+
+    Args:
+        study: the study.
+        index: None for a single-objective study; else which objective.
+    """
     best, curve = -math.inf, []
     for trial in sorted(_completed(study), key=lambda item: item.number):
-        best = max(best, trial.value)
+        best = max(best, trial.value if index is None else trial.values[index])
         curve.append(best)
     return curve
 
@@ -400,6 +443,19 @@ def write_results(
 ) -> dict:
     """``falsify.json``, ``worst_K.yaml`` and ``convergence.png`` (module doc)."""
     from msea_drake.config import scenario_to_yaml
+
+    if len(objective_names(objective)) > 1:
+        return _write_pareto_results(
+            out_dir,
+            study,
+            random_study,
+            base=base,
+            spread=spread,
+            objectives=objective_names(objective),
+            sampler=sampler,
+            seed=seed,
+            scene=scene,
+        )
 
     worst = []
     ranked = sorted(_completed(study), key=lambda trial: (-trial.value, trial.number))
@@ -442,29 +498,84 @@ def write_results(
     return result
 
 
-def _convergence_figure(path: Path, study, random_study, objective: str, sampler: str) -> None:
+def _write_pareto_results(
+    out_dir: Path, study, random_study, *, base, spread, objectives, sampler, seed, scene
+) -> dict:
+    """Several objectives: the Pareto set (``pareto_K.yaml``) and each one's worst."""
+    from msea_drake.config import scenario_to_yaml
+
+    def entry(trial, path):
+        scenario = trial_scenario(base, spread, trial.params, seed, trial.number)
+        path.write_text(scenario_to_yaml(scenario))
+        return {
+            "values": dict(zip(objectives, trial.values, strict=True)),
+            "params": {key: _plain(value) for key, value in trial.params.items()},
+            "scenario_file": path.name,
+            "case": None,
+            "trial": trial.number,
+            **{
+                key: trial.user_attrs[key] for key in ("extras", "error") if key in trial.user_attrs
+            },
+        }
+
+    front = sorted(study.best_trials, key=lambda trial: (-trial.values[0], trial.number))
+    pareto = [entry(trial, out_dir / f"pareto_{rank}.yaml") for rank, trial in enumerate(front, 1)]
+    completed = _completed(study)
+    worst = {}
+    for index, name in enumerate(objectives):
+        trial = max(completed, key=lambda item: (item.values[index], -item.number))
+        worst[name] = entry(trial, out_dir / f"worst_{name}.yaml")
+    random_trials = _completed(random_study) if random_study else []
+    result = {
+        "scene": scene,
+        "objectives": list(objectives),
+        "formulas": {name: OBJECTIVES[name].formula for name in objectives},
+        "evaluations": len(completed),
+        "refused": len(study.trials) - len(completed),
+        "sampler": sampler,
+        "seed": seed,
+        "pareto": pareto,
+        "worst_by_objective": worst,
+        "random_baseline": {
+            "worst_values": {
+                name: max((trial.values[index] for trial in random_trials), default=None)
+                for index, name in enumerate(objectives)
+            },
+            "evaluations": len(random_trials),
+            "how": "RandomSampler, seed S + 1, same space (study.journal: random_baseline)",
+        },
+    }
+    (out_dir / "falsify.json").write_text(json.dumps(result, indent=2) + "\n")
+    _convergence_figure(out_dir / "convergence.png", study, random_study, objectives, sampler)
+    return result
+
+
+def _convergence_figure(path: Path, study, random_study, objective, sampler: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(figsize=(6.0, 3.6))
-    curve = best_curve(study)
-    axes.plot(range(1, len(curve) + 1), curve, label=f"search ({sampler})", color="#009E73")
-    if random_study is not None:
-        random_curve = best_curve(random_study)
-        axes.plot(
-            range(1, len(random_curve) + 1),
-            random_curve,
-            label="random draws",
-            color="#999999",
-            linestyle="--",
-        )
-    axes.set_xlabel("evaluations")
-    axes.set_ylabel(f"best {objective}")
-    axes.set_title("Falsification: the worst value found so far")
-    axes.legend()
-    axes.grid(alpha=0.3)
+    names = objective_names(objective)
+    figure, panels = plt.subplots(len(names), 1, figsize=(6.0, 3.6 * len(names)), squeeze=False)
+    for index, (name, axes) in enumerate(zip(names, panels[:, 0], strict=True)):
+        which = None if len(names) == 1 else index
+        curve = best_curve(study, which)
+        axes.plot(range(1, len(curve) + 1), curve, label=f"search ({sampler})", color="#009E73")
+        if random_study is not None:
+            random_curve = best_curve(random_study, which)
+            axes.plot(
+                range(1, len(random_curve) + 1),
+                random_curve,
+                label="random draws",
+                color="#999999",
+                linestyle="--",
+            )
+        axes.set_xlabel("evaluations")
+        axes.set_ylabel(f"best {name}")
+        axes.set_title("Falsification: the worst value found so far")
+        axes.legend()
+        axes.grid(alpha=0.3)
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
@@ -491,16 +602,29 @@ def run_falsify(
         ValueError: bad input (objective, budget, sampler, a study to resume
             that is not this one), before anything runs.
     """
-    if objective not in OBJECTIVES:
+    names = objective_names(objective)
+    if not names or len(set(names)) != len(names):
         raise ValueError(
-            f"--objective {objective!r} is not allowed: it must be one of {', '.join(OBJECTIVES)}"
+            f"--objective {objective!r} is not allowed: it must name one objective or several"
+            " different ones"
         )
-    scenes = OBJECTIVES[objective].scenes
-    if scenes is not None and scene_spec.name not in scenes:
+    for name in names:
+        if name not in OBJECTIVES:
+            raise ValueError(
+                f"--objective {name!r} is not allowed: it must be one of {', '.join(OBJECTIVES)}"
+            )
+        scenes = OBJECTIVES[name].scenes
+        if scenes is not None and scene_spec.name not in scenes:
+            raise ValueError(
+                f"--objective {name!r} is not allowed on --scene {scene_spec.name}: its runs do"
+                f" not carry what it reads (it is for {', '.join(scenes)})"
+            )
+    if len(names) > 1 and sampler == "cmaes":
         raise ValueError(
-            f"--objective {objective!r} is not allowed on --scene {scene_spec.name}: its runs do"
-            f" not carry what it reads (it is for {', '.join(scenes)})"
+            "--sampler cmaes is not allowed with several objectives: CMA-ES searches one;"
+            " use tpe (multi-objective) or random"
         )
+    objective = names[0] if len(names) == 1 else names
     if not isinstance(budget, int) or budget < 1:
         raise ValueError(f"--budget = {budget!r} is out of range: it must be >= 1")
     if sampler not in SAMPLERS:
@@ -509,7 +633,9 @@ def run_falsify(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fingerprint = _fingerprint(scene_spec.name, objective, spread, base)
-    study = open_study(out_dir, _STUDY, _sampler(sampler, seed), fingerprint, resume)
+    study = open_study(
+        out_dir, _STUDY, _sampler(sampler, seed), fingerprint, resume, num_objectives=len(names)
+    )
     common = dict(
         base=base,
         spread=spread,
@@ -531,6 +657,7 @@ def run_falsify(
             _sampler("random", seed + 1),
             fingerprint,
             resume=True,
+            num_objectives=len(names),
         )
         search(random_study, label="random baseline", **common)
     return write_results(

@@ -47,7 +47,9 @@ def add_falsify_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument(
         "--objective",
         required=True,
-        help="what to maximise: "
+        action="append",
+        help="what to maximise; several (repeated, or joined by commas) make the study"
+        " multi-objective and the output its Pareto set: "
         + "; ".join(f"{name} ({objective.formula})" for name, objective in OBJECTIVES.items()),
     )
     parser.add_argument("--budget", type=int, required=True, help="evaluations N (>= 1)")
@@ -134,6 +136,13 @@ def run_falsify_command(args) -> int:
             client.close()
         if cluster is not None:
             cluster.close()
+    if "pareto" in result:
+        print(
+            f"falsify: {result['evaluations']} evaluations of {', '.join(result['objectives'])} "
+            f"({result['sampler']}): a Pareto set of {len(result['pareto'])} "
+            f"(pareto_K.yaml); wrote {Path(args.out) / 'falsify.json'}"
+        )
+        return 0
     worst = result["worst"][0] if result["worst"] else None
     baseline = result["random_baseline"]["worst_value"]
     print(

@@ -237,3 +237,35 @@ def test_cmaes_with_several_objectives_is_refused(tmp_path, capsys):
     assert code == EXIT_BAD_INPUT
     assert "--sampler cmaes is not allowed with several objectives" in capsys.readouterr().err
     assert not (tmp_path / "cma" / "study.journal").exists()
+
+
+def test_a_spread_with_cases_is_searched_one_case_at_a_time(tmp_path, capsys):
+    vary = tmp_path / "cases.yaml"
+    vary.write_text(
+        "parameters:\n"
+        "  msea.safe_energy_J: {distribution: uniform, low: 0.5, high: 1.0}\n"
+        "cases:\n"
+        "  low: {scenario: paper.yaml,"
+        " parameters: {ic.stiffness_N_per_m: {distribution: uniform, low: 80, high: 120}}}\n"
+        "  high: {scenario: paper.yaml,"
+        " parameters: {ic.stiffness_N_per_m: {distribution: uniform, low: 150, high: 200}}}\n"
+    )
+
+    def falsify(out, *extra):
+        head = ["falsify", "--scene", "slider", "--objective", "peak_over_ic", "--budget", "2"]
+        options = ["--duration", DURATION_S, "--serial", "--no-progress", "--vary", str(vary)]
+        return main([*head, *options, "--no-random-baseline", "--out", str(out), *extra])
+
+    # Without a case: one line naming the cases, exit 2, no study.
+    assert falsify(tmp_path / "none") == EXIT_BAD_INPUT
+    assert "one of low, high" in capsys.readouterr().err
+    assert not (tmp_path / "none" / "study.journal").exists()
+    out = tmp_path / "high"
+    assert falsify(out, "--case", "high") == 0
+    result = json.loads((out / "falsify.json").read_text())
+    assert result["case"] == "high"
+    for entry in result["worst"]:
+        assert entry["case"] == "high"
+        # The case's own parameter and the shared one are searched, in their bounds.
+        assert 150.0 <= entry["params"]["ic.stiffness_N_per_m"] <= 200.0
+        assert 0.5 <= entry["params"]["msea.safe_energy_J"] <= 1.0

@@ -52,7 +52,11 @@ objective and its ``pareto_K.yaml``), ``worst_by_objective`` (each
 objective's worst trial, ``worst_<name>.yaml``) and the random baseline's
 worst value per objective; ``convergence.png`` has one panel per objective.
 
-Scope: spreads without cases.
+A spread with cases (the arm's ``hard_cases``) is searched one case at a
+time: ``--case NAME`` takes that case's base scenario and its parameters
+with the shared ones; without it (or with a case the spread does not have)
+the command is refused with the cases listed. ``falsify.json`` and its worst
+entries carry the case.
 """
 
 import dataclasses
@@ -198,24 +202,32 @@ OBJECTIVES = {
 }
 
 
-def optuna_distributions(spread: Spread) -> dict:
-    """The spread's parameters as optuna distributions (the search bounds).
+def optuna_distributions(spread: Spread, case: str | None = None) -> dict:
+    """The spread's parameters (of ``case``) as optuna distributions (the search bounds).
 
     Uniform and log-uniform keep their bounds; a normal its truncation, or
     mean +- 4 std where it has none; a choice is categorical.
 
+    Args:
+        spread: the spread.
+        case: for a spread with cases, the case searched (its parameters and
+            the shared ones); None for a spread without.
+
     Raises:
-        ValueError: for a spread with cases (not searched in this version).
+        ValueError: a spread with cases and no case, or a case it does not
+            have, or a case for a spread without cases.
     """
     import optuna
 
-    if spread.cases:
+    if spread.cases and case not in spread.cases:
         raise ValueError(
-            "a spread with cases is not allowed for falsify yet: search one case at a time "
-            "(--vary a spread without cases, --scenario that case's base)"
+            f"--case {case!r} is not allowed: a spread with cases is searched one case at a "
+            f"time, one of {', '.join(spread.cases)}"
         )
+    if not spread.cases and case is not None:
+        raise ValueError(f"--case {case!r} is not allowed: the spread has no cases")
     distributions = {}
-    for key, distribution in sorted(spread.parameters_for(None).items()):
+    for key, distribution in sorted(spread.parameters_for(case).items()):
         if isinstance(distribution, Uniform):
             distributions[key] = optuna.distributions.FloatDistribution(
                 distribution.low, distribution.high
@@ -292,15 +304,16 @@ def _sampler(name: str, seed: int):
     return optuna.samplers.RandomSampler(seed=seed)
 
 
-def _fingerprint(scene: str, objective, spread: Spread, base) -> str:
+def _fingerprint(scene: str, objective, spread: Spread, base, case: str | None = None) -> str:
     from msea_drake.config import scenario_to_yaml
 
     # One objective keeps the text its studies were written with.
     names = objective_names(objective)
     key = names[0] if len(names) == 1 else list(names)
-    text = json.dumps(
-        {"scene": scene, "objective": key, "spread": spread.to_data()}, sort_keys=True
-    ) + scenario_to_yaml(base)
+    identity = {"scene": scene, "objective": key, "spread": spread.to_data()}
+    if case is not None:
+        identity["case"] = case
+    text = json.dumps(identity, sort_keys=True) + scenario_to_yaml(base)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -367,6 +380,7 @@ def search(
     client=None,
     progress=None,
     label: str = "search",
+    case: str | None = None,
 ) -> None:
     """Asks and tells until ``budget`` trials of ``study`` are complete.
 
@@ -376,7 +390,7 @@ def search(
     """
     import optuna
 
-    distributions = optuna_distributions(spread)
+    distributions = optuna_distributions(spread, case)
     multi = len(objective_names(objective)) > 1
     batch = 1 if client is None else max(1, len(client.scheduler_info()["workers"]))
     while (done := len(_completed(study))) < budget:
@@ -439,7 +453,17 @@ def best_curve(study, index: int | None = None) -> list:
 
 
 def write_results(
-    out_dir: Path, study, random_study, *, base, spread, objective, sampler, seed, scene
+    out_dir: Path,
+    study,
+    random_study,
+    *,
+    base,
+    spread,
+    objective,
+    sampler,
+    seed,
+    scene,
+    case: str | None = None,
 ) -> dict:
     """``falsify.json``, ``worst_K.yaml`` and ``convergence.png`` (module doc)."""
     from msea_drake.config import scenario_to_yaml
@@ -455,6 +479,7 @@ def write_results(
             sampler=sampler,
             seed=seed,
             scene=scene,
+            case=case,
         )
 
     worst = []
@@ -468,7 +493,7 @@ def write_results(
                 "value": trial.value,
                 "params": {key: _plain(value) for key, value in trial.params.items()},
                 "scenario_file": path.name,
-                "case": None,
+                "case": case,
                 "trial": trial.number,
                 **{
                     key: trial.user_attrs[key]
@@ -480,6 +505,7 @@ def write_results(
     random_values = [trial.value for trial in _completed(random_study)] if random_study else []
     result = {
         "scene": scene,
+        "case": case,
         "objective": objective,
         "formula": OBJECTIVES[objective].formula,
         "evaluations": len(_completed(study)),
@@ -499,7 +525,7 @@ def write_results(
 
 
 def _write_pareto_results(
-    out_dir: Path, study, random_study, *, base, spread, objectives, sampler, seed, scene
+    out_dir: Path, study, random_study, *, base, spread, objectives, sampler, seed, scene, case
 ) -> dict:
     """Several objectives: the Pareto set (``pareto_K.yaml``) and each one's worst."""
     from msea_drake.config import scenario_to_yaml
@@ -511,7 +537,7 @@ def _write_pareto_results(
             "values": dict(zip(objectives, trial.values, strict=True)),
             "params": {key: _plain(value) for key, value in trial.params.items()},
             "scenario_file": path.name,
-            "case": None,
+            "case": case,
             "trial": trial.number,
             **{
                 key: trial.user_attrs[key] for key in ("extras", "error") if key in trial.user_attrs
@@ -528,6 +554,7 @@ def _write_pareto_results(
     random_trials = _completed(random_study) if random_study else []
     result = {
         "scene": scene,
+        "case": case,
         "objectives": list(objectives),
         "formulas": {name: OBJECTIVES[name].formula for name in objectives},
         "evaluations": len(completed),
@@ -586,7 +613,7 @@ def run_falsify(
     scene_spec,
     base,
     spread: Spread,
-    objective: str,
+    objective,
     budget: int,
     seed: int,
     out_dir: Path,
@@ -595,6 +622,7 @@ def run_falsify(
     random_baseline: bool = True,
     client=None,
     progress=sys.stderr,
+    case: str | None = None,
 ) -> dict:
     """Runs the search and its random baseline, writes the results (module doc).
 
@@ -629,10 +657,10 @@ def run_falsify(
         raise ValueError(f"--budget = {budget!r} is out of range: it must be >= 1")
     if sampler not in SAMPLERS:
         raise ValueError(f"--sampler {sampler!r} is not allowed: it must be one of {SAMPLERS}")
-    optuna_distributions(spread)  # refuses a spread it cannot search
+    optuna_distributions(spread, case)  # refuses a spread (or case) it cannot search
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fingerprint = _fingerprint(scene_spec.name, objective, spread, base)
+    fingerprint = _fingerprint(scene_spec.name, objective, spread, base, case)
     study = open_study(
         out_dir, _STUDY, _sampler(sampler, seed), fingerprint, resume, num_objectives=len(names)
     )
@@ -645,6 +673,7 @@ def run_falsify(
         run_sample=scene_spec.run_sample,
         client=client,
         progress=progress,
+        case=case,
     )
     search(study, label=f"search ({sampler})", **common)
     random_study = None
@@ -670,4 +699,5 @@ def run_falsify(
         sampler=sampler,
         seed=seed,
         scene=scene_spec.name,
+        case=case,
     )

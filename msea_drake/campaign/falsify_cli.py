@@ -17,7 +17,7 @@ from pathlib import Path
 
 from msea_drake.campaign.engine import default_workers, start_local_cluster
 from msea_drake.campaign.falsify import OBJECTIVES, SAMPLERS, run_falsify
-from msea_drake.campaign.sampling import load_spread
+from msea_drake.campaign.sampling import load_case_bases, load_spread
 from msea_drake.controllers.registry import IC, MSEA
 from msea_drake.scenes.registry import default_scene, get_scene, scene_specs, scene_spread
 
@@ -58,6 +58,12 @@ def add_falsify_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--spread", default=None, help="a named spread of the scene")
     parser.add_argument("--vary", type=Path, default=None, help="spread YAML (the search bounds)")
     parser.add_argument("--scenario", type=Path, default=None, help="base scenario YAML")
+    parser.add_argument(
+        "--case",
+        default=None,
+        help="with a spread that has cases (e.g. --spread hard_cases): the case searched, on"
+        " its own base scenario and its parameters",
+    )
     parser.add_argument("--duration", type=float, default=None, help="simulated time per run in s")
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument(
@@ -95,7 +101,13 @@ def run_falsify_command(args) -> int:
         spread = scene_spread(scene, args.spread)
         if args.vary is not None:
             spread = load_spread(args.vary, default=scene.default_spread)
-        base = scene.load_scenario(args.scenario)
+        if spread.cases and args.case in spread.cases:
+            if args.scenario is not None:
+                raise ValueError("--scenario and --case are exclusive: the case names its base")
+            base = load_case_bases(spread, scene.load_scenario)[args.case]
+        else:
+            # A missing or unknown case is refused with the cases listed.
+            base = scene.load_scenario(args.scenario)
         duration_s = scene.default_duration_s if args.duration is None else args.duration
         if duration_s is not None:
             base = base.with_values({"duration_s": duration_s})
@@ -126,6 +138,7 @@ def run_falsify_command(args) -> int:
             random_baseline=not args.no_random_baseline,
             client=client,
             progress=None if args.no_progress else sys.stderr,
+            case=args.case,
         )
     except ValueError as error:
         return _error(error)

@@ -14,8 +14,7 @@ entered.
 
 ``python benchmarks/scenario_travel.py`` prints JSON: the places per file
 and their totals (a structure measure, not a speed one; issue 26 counted
-57 places in 26 files at cac2c68 by hand, with another definition: by this
-one cac2c68 had 134 places in 8 files).
+57 places in 26 files at cac2c68 by hand, with another definition).
 
 By this definition: 134 places in 8 files at cac2c68, 132 in 13 after the
 station split (the reads spread over more modules), 63 in 7 once the builder

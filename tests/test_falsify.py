@@ -18,16 +18,16 @@ from msea_drake.scenes.registry import get_scene
 DURATION_S = "2.0"
 
 
-def _falsify(out, *extra) -> int:
+def _falsify(out, *extra, objective: str = "peak_over_ic", budget: str = "6") -> int:
     return main(
         [
             "falsify",
             "--scene",
             "slider",
             "--objective",
-            "peak_over_ic",
+            objective,
             "--budget",
-            "6",
+            budget,
             "--seed",
             "3",
             "--duration",
@@ -169,26 +169,8 @@ def test_the_stage2_time_and_near_energy_objectives_read_their_figures():
 
 def test_several_objectives_give_the_pareto_set(tmp_path, capsys):
     out = tmp_path / "pareto"
-    code = main(
-        [
-            "falsify",
-            "--scene",
-            "slider",
-            "--objective",
-            "peak_over_ic,rmse_over_ic",
-            "--objective",
-            "stage2_time_s",
-            "--budget",
-            "4",
-            "--seed",
-            "3",
-            "--duration",
-            DURATION_S,
-            "--serial",
-            "--no-progress",
-            "--out",
-            str(out),
-        ]
+    code = _falsify(
+        out, "--objective", "stage2_time_s", objective="peak_over_ic,rmse_over_ic", budget="4"
     )
     assert code == 0, capsys.readouterr().err
     result = json.loads((out / "falsify.json").read_text())
@@ -217,22 +199,8 @@ def test_several_objectives_give_the_pareto_set(tmp_path, capsys):
 
 
 def test_cmaes_with_several_objectives_is_refused(tmp_path, capsys):
-    code = main(
-        [
-            "falsify",
-            "--scene",
-            "slider",
-            "--objective",
-            "peak_over_ic,rmse_over_ic",
-            "--budget",
-            "2",
-            "--sampler",
-            "cmaes",
-            "--serial",
-            "--no-progress",
-            "--out",
-            str(tmp_path / "cma"),
-        ]
+    code = _falsify(
+        tmp_path / "cma", "--sampler", "cmaes", objective="peak_over_ic,rmse_over_ic", budget="2"
     )
     assert code == EXIT_BAD_INPUT
     assert "--sampler cmaes is not allowed with several objectives" in capsys.readouterr().err
@@ -252,9 +220,7 @@ def test_a_spread_with_cases_is_searched_one_case_at_a_time(tmp_path, capsys):
     )
 
     def falsify(out, *extra):
-        head = ["falsify", "--scene", "slider", "--objective", "peak_over_ic", "--budget", "2"]
-        options = ["--duration", DURATION_S, "--serial", "--no-progress", "--vary", str(vary)]
-        return main([*head, *options, "--no-random-baseline", "--out", str(out), *extra])
+        return _falsify(out, "--vary", str(vary), "--no-random-baseline", *extra, budget="2")
 
     # Without a case: one line naming the cases, exit 2, no study.
     assert falsify(tmp_path / "none") == EXIT_BAD_INPUT

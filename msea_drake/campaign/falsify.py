@@ -452,6 +452,22 @@ def best_curve(study, index: int | None = None) -> list:
     return curve
 
 
+def _trial_entry(trial, path: Path, base, spread: Spread, seed: int, case) -> dict:
+    """Writes a trial's scenario to ``path``; its entry of ``falsify.json`` (but its value)."""
+    from msea_drake.config import scenario_to_yaml
+
+    path.write_text(
+        scenario_to_yaml(trial_scenario(base, spread, trial.params, seed, trial.number))
+    )
+    return {
+        "params": {key: _plain(value) for key, value in trial.params.items()},
+        "scenario_file": path.name,
+        "case": case,
+        "trial": trial.number,
+        **{key: trial.user_attrs[key] for key in ("extras", "error") if key in trial.user_attrs},
+    }
+
+
 def write_results(
     out_dir: Path,
     study,
@@ -466,8 +482,6 @@ def write_results(
     case: str | None = None,
 ) -> dict:
     """``falsify.json``, ``worst_K.yaml`` and ``convergence.png`` (module doc)."""
-    from msea_drake.config import scenario_to_yaml
-
     if len(objective_names(objective)) > 1:
         return _write_pareto_results(
             out_dir,
@@ -482,26 +496,14 @@ def write_results(
             case=case,
         )
 
-    worst = []
     ranked = sorted(_completed(study), key=lambda trial: (-trial.value, trial.number))
-    for rank, trial in enumerate(ranked[:WORST_COUNT], start=1):
-        scenario = trial_scenario(base, spread, trial.params, seed, trial.number)
-        path = out_dir / f"worst_{rank}.yaml"
-        path.write_text(scenario_to_yaml(scenario))
-        worst.append(
-            {
-                "value": trial.value,
-                "params": {key: _plain(value) for key, value in trial.params.items()},
-                "scenario_file": path.name,
-                "case": case,
-                "trial": trial.number,
-                **{
-                    key: trial.user_attrs[key]
-                    for key in ("extras", "error")
-                    if key in trial.user_attrs
-                },
-            }
-        )
+    worst = [
+        {
+            "value": trial.value,
+            **_trial_entry(trial, out_dir / f"worst_{rank}.yaml", base, spread, seed, case),
+        }
+        for rank, trial in enumerate(ranked[:WORST_COUNT], start=1)
+    ]
     random_values = [trial.value for trial in _completed(random_study)] if random_study else []
     result = {
         "scene": scene,
@@ -528,20 +530,11 @@ def _write_pareto_results(
     out_dir: Path, study, random_study, *, base, spread, objectives, sampler, seed, scene, case
 ) -> dict:
     """Several objectives: the Pareto set (``pareto_K.yaml``) and each one's worst."""
-    from msea_drake.config import scenario_to_yaml
 
     def entry(trial, path):
-        scenario = trial_scenario(base, spread, trial.params, seed, trial.number)
-        path.write_text(scenario_to_yaml(scenario))
         return {
             "values": dict(zip(objectives, trial.values, strict=True)),
-            "params": {key: _plain(value) for key, value in trial.params.items()},
-            "scenario_file": path.name,
-            "case": case,
-            "trial": trial.number,
-            **{
-                key: trial.user_attrs[key] for key in ("extras", "error") if key in trial.user_attrs
-            },
+            **_trial_entry(trial, path, base, spread, seed, case),
         }
 
     front = sorted(study.best_trials, key=lambda trial: (-trial.values[0], trial.number))

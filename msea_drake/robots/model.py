@@ -352,7 +352,7 @@ def _distinct_materials(root) -> bool:
     return renamed
 
 
-def _unwelded_urdf(path: Path, model: str):
+def _urdf_text_for_drake(path: Path, model: str):
     """(URDF text Drake accepts, X_W_root of the removed world joint or None), or None.
 
     The text is the file's without its ``world`` link and joint, with
@@ -446,8 +446,8 @@ def _parse_model(plant, config: RobotModelConfig, model_text: str | None):
         # Visual geometry is registered only with a SceneGraph.
         prepared = model_file_for_drake(config, visuals=plant.geometry_source_is_registered())
         file_type = prepared.suffix.lower().lstrip(".")
-        unwelded = _unwelded_urdf(prepared, config.model) if file_type == "urdf" else None
-        text, offset = unwelded if unwelded is not None else (None, None)
+        rewritten = _urdf_text_for_drake(prepared, config.model) if file_type == "urdf" else None
+        text, offset = rewritten if rewritten is not None else (None, None)
     constraints_before = set(plant.GetConstraintIds())
     # Drake names the copy it parses; its messages are said again naming
     # the user's file (msea_drake.robots.parser_messages).

@@ -12,6 +12,11 @@ DIR/<scenario>``) instead of running. About a minute per robot. ``--seeds``
 writes the second block instead: every transient claim over the sensor seeds
 :data:`CLAIM_SEEDS`, its median and its worst (eight runs per robot).
 
+``--gains`` writes docs/robots.md's "Gains from the model" block: per
+shipped robot its smallest effective inertias at q(0) and the six task gains
+it runs with, each marked as nominal, capped by the model, or set by its
+file (``msea_drake.scenes.arm.model_gains``). No simulation: seconds.
+
 ``--arms`` writes the block of docs/arms_judged.md (its default ``--docs``):
 one row per robot, judged with IC and MSEA (:data:`ARM_CONTROLLERS`) over
 the seeds :data:`CLAIM_SEEDS`: its health on every seed, and each of the
@@ -383,6 +388,68 @@ def _arms_block(folder: Path | None) -> str:
     return arms_table(rows, holding)
 
 
+GAINS_BLOCK_NAME = "gains-table"
+
+#: The task gains' columns: (key, header).
+GAIN_COLUMNS = (
+    ("stiffness_N_per_m", "k_p (N/m)"),
+    ("damping_N_s_per_m", "b_p (N s/m)"),
+    ("rotational_stiffness_N_m_per_rad", "K_r (N m/rad)"),
+    ("rotational_damping_N_m_s_per_rad", "B_r (N m s/rad)"),
+    ("posture_stiffness_N_m_per_rad", "k_q (N m/rad)"),
+    ("posture_damping_N_m_s_per_rad", "b_q (N m s/rad)"),
+)
+
+
+def _gain_cell(key: str, gains) -> str:
+    """A gain's value, marked: plain nominal, ``**capped**`` by the model, ``file``-set."""
+    value = f"{gains.values[key]:.4g}"
+    if key in gains.given:
+        return f"{value} (file; rule {gains.rules[key].value:.3g})"
+    return f"**{value}** (cap)" if gains.derived[key].capped else value
+
+
+def gains_row(name: str, gains) -> str:
+    """One robot's row of the gains table (value per gain, the inertias)."""
+    inertias = gains.inertias
+    posture = inertias.posture_kg_m2
+    cells = [
+        name,
+        f"{inertias.translational_kg:.3g}",
+        f"{inertias.rotational_kg_m2 * 1e3:.3g}",
+        "none" if posture == float("inf") else f"{posture * 1e3:.3g}",
+        *(_gain_cell(key, gains) for key, _ in GAIN_COLUMNS),
+    ]
+    return "| " + " | ".join(cells) + " |"
+
+
+def gains_table(rows: list[str]) -> str:
+    """The gains block: header, rows and the legend."""
+    header = (
+        "| robot | m_min (kg) | I_min (g m^2) | null-space I_min (g m^2) | "
+        + " | ".join(title for _, title in GAIN_COLUMNS)
+        + " |"
+    )
+    rule = "|" + "---|" * (4 + len(GAIN_COLUMNS))
+    legend = (
+        "Plain: the nominal value (no cap active). **Bold** (cap): the model's cap "
+        "sets it. (file; rule X): the scenario file sets it, the rule would give X. "
+        "Inertias: the smallest over the 16 postures, of M + T_R D; null-space none: "
+        "six joints or fewer."
+    )
+    return "\n".join([header, rule, *rows, "", legend])
+
+
+def _gains_block() -> str:
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
+
+    rows = [
+        gains_row(Path(name).stem, load_arm_scenario(name).task_gains())
+        for name in robot_scenarios()
+    ]
+    return gains_table(rows)
+
+
 def robot_scenarios() -> tuple[str, ...]:
     """The shipped arm scenarios that each bring a robot.
 
@@ -430,9 +497,17 @@ def main(argv: list[str] | None = None) -> int:
         " (health, each arm claim's median and worst seed) into docs/arms_judged.md;"
         " --summaries then reads DIR/<name>_seed<S>/summary.json; 8 runs per robot",
     )
+    which.add_argument(
+        "--gains",
+        action="store_true",
+        help="the task gains each robot runs with (nominal, capped by its model, or set"
+        " by its file) into docs/robots.md; no simulation",
+    )
     args = parser.parse_args(argv)
     if args.docs is None:
         args.docs = Path("docs/arms_judged.md" if args.arms else "docs/robots.md")
+    if args.gains:
+        return _write_block(args, GAINS_BLOCK_NAME, _gains_block())
     if args.arms:
         return _write_block(args, ARMS_BLOCK_NAME, _arms_block(args.summaries))
     if args.seeds:

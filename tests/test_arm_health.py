@@ -1,7 +1,8 @@
 """The arm job's health verdict (msea_drake.scenes.arm.health).
 
-A UR10 given the UR5's home folds through the table (the scene filters the
-robot's collisions with the table and itself) and misses its task: the run
+A UR10 given the UR5's home and base (0.25 m nearer the sweep than
+arm_ur10.yaml's) folds into itself and through the table (the scene filters
+the robot's collisions with the table and itself) and misses its task: the run
 must be judged unhealthy, with named reasons, and ``msea-drake arm`` must
 exit with its own code instead of 0. The shipped arms' runs are judged
 healthy in tests/test_robot_claims.py and test_arm_control.py.
@@ -60,7 +61,10 @@ def test_a_folded_ur10_is_unhealthy_and_the_command_says_so(tmp_path, capsys):
     assert verdict["verdict"] == "unhealthy"
     reasons = "\n".join(verdict["reasons"])
     assert "the task was not tracked" in reasons
-    assert "the arm touched the table" in reasons
+    # With the gains from its model (docs/robots.md) the wrist no longer
+    # spins, but the arm still folds: into itself within 1.5 s, and onto the
+    # table later (0.84 s under MSEA over 6 s, measured).
+    assert "the arm touched itself" in reasons or "the arm touched the table" in reasons
     printed = [
         line for line in capsys.readouterr().out.splitlines() if line.startswith("unhealthy")
     ]

@@ -81,12 +81,12 @@ reference:                    # y sweep +-0.2 m, period 2 s (0.63 m/s at y = 0)
   phase_rad: [0.0, -1.5707963267948966, -1.5707963267948966]
   orientation_rpy_rad: [3.141592653589793, 0.0, 1.5707963267948966]
 task:
-  stiffness_N_per_m: 1000.0
-  damping_N_s_per_m: 100.0
-  rotational_stiffness_N_m_per_rad: 60.0
-  rotational_damping_N_m_s_per_rad: 4.0
-  posture_stiffness_N_m_per_rad: 5.0
-  posture_damping_N_m_s_per_rad: 2.0
+  # The six task gains (stiffness_N_per_m, damping_N_s_per_m, rotational_* and
+  # posture_*) are not set here: each is its nominal value (1000 N/m, 100 N s/m,
+  # 60 N m/rad, 4 N m s/rad, 5 N m/rad, 2 N m s/rad) capped for the arm's own
+  # inertia at q(0), so a file that extends this one with another robot.model gets
+  # gains its model can take. On this Panda no cap is active. `msea-drake describe`
+  # prints them; docs/robots.md, "Gains from the model", gives the rules.
   orthogonal_law: sea
   neighbour_guard:              # MSEA only: a damper on the approach towards the other parts in reach (docs/interpretation.md)
     enabled: true

@@ -10,6 +10,12 @@ robot:
   base_rpy_rad: [0.0, 0.0, 0.0]
   home_position_rad: [0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0]   # TCP above the table, down
   collision: convex_hull           # its STL collision meshes, as convex hulls
+task:
+  # arm.yaml's nominal 4 N m s/rad, the value all eight seeds were judged at
+  # (docs/arms_judged.md). The model's cap would give 1.55 (docs/robots.md, "Gains
+  # from the model"): on seed 0 the claims hold with it too (MSEA/IC peak 0.29,
+  # closing speed 0.34, E_III 1.00), but it has not been judged over the seeds.
+  rotational_damping_N_m_s_per_rad: 4.0
 msea:
   # Remark 5's exteroception-adjusted E_max over the perception range d_P: without
   # it the return to Stage I next to the hand springs this heavier arm back into

@@ -50,7 +50,8 @@ def run_arm_command(args, scenario) -> int:
 
 
 def describe_lines(scenario) -> list:
-    """What the arm's model says, for ``describe``: its joints, the locked ones, torque limits."""
+    """What the arm's model says, for ``describe``: its joints, the locked ones, torque
+    limits and the task gains (each the scenario's or the model's, docs/robots.md)."""
     from msea_drake.robots.model import joint_plan
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
@@ -65,4 +66,5 @@ def describe_lines(scenario) -> list:
         f"joints = {', '.join(info.joint_names)}",
         f"locked joints = {locked or 'none'} (robot.locked_joints_rad; docs/robot_checks.md)",
         f"torque limits = {[float(v) for v in info.torque_limits_N_m]} N m",
+        *scenario.task_gains().lines(),
     ]

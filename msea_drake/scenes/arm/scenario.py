@@ -44,6 +44,7 @@ from msea_drake.core.validation import (
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.cases import CASE_NAMES
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
+from msea_drake.scenes.arm.model_gains import NOMINAL_TASK_GAINS, TaskGains, task_gains
 from msea_drake.scenes.arm.world_config import ArmSceneSection
 from msea_drake.stack_config import SensorConfig, StackConfig
 
@@ -232,15 +233,22 @@ class CartesianReference:
 class TaskImpedanceConfig:
     """The task-space impedance at the TCP and the null-space posture term.
 
+    The six gains may be left unset (None, YAML ``null`` or absent, as in
+    ``arm.yaml``): each then gets its nominal value capped for the arm's own
+    inertia at q(0) (:func:`msea_drake.scenes.arm.model_gains.task_gains`,
+    docs/robots.md "Gains from the model"). :meth:`ArmScenario.controller_config`
+    hands the controller the values applied.
+
     Attributes:
         stiffness_N_per_m: k_p (N/m), the nominal translational stiffness
-            orthogonal to u, in (0, 1e5].
-        damping_N_s_per_m: b_p (N s/m), >= 0.
+            orthogonal to u, in (0, 1e5]; None: from the model.
+        damping_N_s_per_m: b_p (N s/m), >= 0; None: from the model.
         rotational_stiffness_N_m_per_rad: K_r (N m/rad), >= 0: holds the
-            reference orientation.
-        rotational_damping_N_m_s_per_rad: B_r (N m s/rad), >= 0.
+            reference orientation; None: from the model.
+        rotational_damping_N_m_s_per_rad: B_r (N m s/rad), >= 0; None: from
+            the model.
         posture_stiffness_N_m_per_rad: k_q (N m/rad), >= 0, toward q(0),
-            projected into the task's null space.
+            projected into the task's null space; None: from the model.
         posture_damping_N_m_s_per_rad: b_q (N m s/rad), >= 0, likewise.
         orthogonal_law: "nominal": (k_p, b_p) orthogonal to u for every
             controller. "sea": for the SEA baseline, the orthogonal
@@ -253,27 +261,28 @@ class TaskImpedanceConfig:
             never get it: they are the baselines.
     """
 
-    stiffness_N_per_m: float = 1000.0
-    damping_N_s_per_m: float = 100.0
-    rotational_stiffness_N_m_per_rad: float = 60.0
-    rotational_damping_N_m_s_per_rad: float = 4.0
-    posture_stiffness_N_m_per_rad: float = 5.0
-    posture_damping_N_m_s_per_rad: float = 2.0
+    stiffness_N_per_m: float | None = None
+    damping_N_s_per_m: float | None = None
+    rotational_stiffness_N_m_per_rad: float | None = None
+    rotational_damping_N_m_s_per_rad: float | None = None
+    posture_stiffness_N_m_per_rad: float | None = None
+    posture_damping_N_m_s_per_rad: float | None = None
     orthogonal_law: str = "sea"
     neighbour_guard: NeighbourGuardParams = NeighbourGuardParams()
 
     def __post_init__(self) -> None:
-        require_in_range("stiffness_N_per_m", self.stiffness_N_per_m, 0.0, 1e5, low_inclusive=False)
-        require_non_negative("damping_N_s_per_m", self.damping_N_s_per_m)
-        require_non_negative(
-            "rotational_stiffness_N_m_per_rad", self.rotational_stiffness_N_m_per_rad
-        )
-        require_non_negative(
-            "rotational_damping_N_m_s_per_rad", self.rotational_damping_N_m_s_per_rad
-        )
-        require_non_negative("posture_stiffness_N_m_per_rad", self.posture_stiffness_N_m_per_rad)
-        require_non_negative("posture_damping_N_m_s_per_rad", self.posture_damping_N_m_s_per_rad)
+        if self.stiffness_N_per_m is not None:
+            require_in_range(
+                "stiffness_N_per_m", self.stiffness_N_per_m, 0.0, 1e5, low_inclusive=False
+            )
+        for key in NOMINAL_TASK_GAINS:
+            if key != "stiffness_N_per_m" and getattr(self, key) is not None:
+                require_non_negative(key, getattr(self, key))
         require_choice("orthogonal_law", self.orthogonal_law, ORTHOGONAL_LAWS)
+
+    def given_gains(self) -> dict:
+        """Gain key -> the value set, None where it comes from the model."""
+        return {key: getattr(self, key) for key in NOMINAL_TASK_GAINS}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -397,15 +406,27 @@ class ArmScenario:
         the controller can be built from these values alone (e.g. for a
         station in another process).
         """
+        gains = self.task_gains()
         return ArmControllerConfig(
             control_period_s=self.robot.control_period_s,
             robot=self.robot.model_config(),
             reference=self.reference,
-            task=self.task,
+            # Every gain a number: the scenario's, or the model's (task_gains).
+            task=dataclasses.replace(self.task, **gains.values),
             estimator=self.estimator,
             sea=self.sea,
             ssm=self.ssm.params(),
             ssm_path=self.ssm.path(),
+        )
+
+    def task_gains(self) -> TaskGains:
+        """The task gains applied, each the scenario's or derived from the arm's
+        model at q(0) (:func:`msea_drake.scenes.arm.model_gains.task_gains`)."""
+        return task_gains(
+            self.robot.model_config(),
+            self.reference,
+            self.task.given_gains(),
+            self.robot.control_period_s,
         )
 
     def with_values(self, values: dict) -> "ArmScenario":

@@ -22,6 +22,15 @@ derives the controller side's config once (``ArmScenario.controller_config``)
 and hands that down instead of the scenario. What is left is mostly the
 derivations themselves (``stack_config``, ``controller_config``,
 ``scene_config``: one read per field they take) and the viewer.
+
+Then 104 in 9 files, once the ``robot`` and ``ssm`` sections stopped copying
+their fields into the types they are (``ArmRobotSection`` is a
+``RobotModelConfig`` and a ``RobotLimits``): the robot section now reaches
+the model loader as itself, and the tracer follows it there (38 places in
+``robots/model.py``), where the copy (a new object, untracked) had hidden
+it. The Meshcat framing takes the reference and the scene config, not the
+scenario. ``--places`` lists every place as ``file:line function(parameter)
+name``.
 """
 
 import ast
@@ -62,6 +71,9 @@ class _Module:
 
 
 _MODULES = {}
+
+#: "file:line function(parameter) name" per place, for --places.
+LINES = []
 
 
 def _module(path: Path) -> _Module:
@@ -141,6 +153,7 @@ def trace(start_path: Path, function: str, parameter: str) -> dict:
             if isinstance(sub, ast.Name) and isinstance(sub.ctx, ast.Load) and sub.id in tracked:
                 relative = module.path.relative_to(PACKAGE.parent).as_posix()
                 places[relative] = places.get(relative, 0) + 1
+                LINES.append(f"{relative}:{sub.lineno} {node.name}({name}) {sub.id}")
             if not isinstance(sub, ast.Call):
                 continue
             targets = []
@@ -175,5 +188,7 @@ def arm_builder_travel() -> dict:
 if __name__ == "__main__":
     travel = arm_builder_travel()
     per_file = dict(sorted(travel.items(), key=lambda item: -item[1]))
+    if "--places" in sys.argv[1:]:
+        print("\n".join(sorted(LINES)))
     print(json.dumps({"places": sum(travel.values()), "files": len(travel), "per_file": per_file}))
     sys.exit(0)

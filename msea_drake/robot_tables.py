@@ -48,7 +48,7 @@ def robot_mass_kg(scenario) -> float:
     """The arm's total mass (kg), from its model."""
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     plant = control.plant
     return float(
         sum(
@@ -382,7 +382,7 @@ def _arms_block(folder: Path | None) -> str:
     for name in robot_scenarios():
         scenario = load_arm_scenario(name)
         summaries = _arm_summaries(name, CLAIM_SEEDS, folder)
-        joints = make_arm_control_plant(scenario.robot.model_config()).info.num_joints
+        joints = make_arm_control_plant(scenario.robot).info.num_joints
         rows.append(arm_row(Path(name).stem, summaries, joints, robot_mass_kg(scenario)))
         holding += arm_claims_failing(summaries) == ([], [])
     return arms_table(rows, holding)
@@ -517,7 +517,7 @@ def main(argv: list[str] | None = None) -> int:
         return _write_block(args, SEEDS_BLOCK_NAME, "\n".join([SEEDS_TABLE_HEADER, *rows]))
     rows = []
     for name, scenario, summary in _summaries(robot_scenarios(), args.summaries):
-        joints = make_arm_control_plant(scenario.robot.model_config()).info.num_joints
+        joints = make_arm_control_plant(scenario.robot).info.num_joints
         rows.append(robot_row(Path(name).stem, summary, joints, robot_mass_kg(scenario)))
     return _write_block(args, BLOCK_NAME, table(rows))
 

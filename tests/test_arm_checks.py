@@ -118,7 +118,7 @@ def test_every_shipped_scenario_passes_every_check(name):
 
 def test_joints_off_the_chain_are_locked_at_the_documented_default(tmp_path):
     scenario = load_arm_scenario(gripper_arm_yaml(tmp_path))
-    config = scenario.robot.model_config()
+    config = scenario.robot
     control = make_arm_control_plant(config)
     assert control.info.joint_names == ("j1", "j2", "j3")
     plan = joint_plan(config)
@@ -142,7 +142,7 @@ def test_a_locked_value_from_the_yaml_is_used(tmp_path):
     path = gripper_arm_yaml(
         tmp_path, "  locked_joints_rad: {finger_left: 0.03, finger_right: 0.02}\n"
     )
-    plan = joint_plan(load_arm_scenario(path).robot.model_config())
+    plan = joint_plan(load_arm_scenario(path).robot)
     assert plan.locked_joints_rad == (("finger_left", 0.03), ("finger_right", 0.02))
     assert plan.defaulted == ()
 
@@ -194,8 +194,8 @@ def test_the_z1s_gripper_is_locked_and_needs_no_home_value(tmp_path, capsys):
         tcp_frame="gripperStator",
         home_position_rad=(0.0, 1.5, -1.0, -0.5, 0.0, 0.0),
     )
-    assert joint_plan(scenario.robot.model_config()).locked_joints_rad == (("jointGripper", 0.0),)
-    assert make_arm_control_plant(scenario.robot.model_config()).info.num_joints == 6
+    assert joint_plan(scenario.robot).locked_joints_rad == (("jointGripper", 0.0),)
+    assert make_arm_control_plant(scenario.robot).info.num_joints == 6
     # Seven values (the gripper's too) name it, through the command line.
     file = tmp_path / "z1.yaml"
     file.write_text(

@@ -171,7 +171,7 @@ def test_the_replay_opens_on_the_first_contact(recorded):
     assert not blocked(view.position_m, [contact.point_m, contact.tcp_m], boxes).any()
     # The robot and the person stay in view, and the legend.
     points, _ = scene_framing.scene_basis(
-        scenario, found["config"], built.scene.arm.plant, built.scene.arm.robot_model
+        scenario.reference, found["config"], built.scene.arm.plant, built.scene.arm.robot_model
     )
     assert in_view(view, points).all()
     pose, width = framing.legend_pose, framing.legend_width_m

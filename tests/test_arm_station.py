@@ -96,7 +96,7 @@ def test_the_station_alone_holds_the_robot_and_senses_the_person():
     builder = DiagramBuilder()
     station = add_arm_station(builder, scenario)
     ports = station.ports
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     joints = control.info.num_joints
     gravity = builder.AddNamedSystem(
         "gravity_compensation",

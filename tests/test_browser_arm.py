@@ -295,7 +295,7 @@ def test_the_xarm7s_links_are_drawn_in_its_replay(page, tmp_path):
     require_robot_data()
     scenario = load_arm_scenario("arm_xarm7").with_values({"duration_s": 0.3})
     plant = MultibodyPlant(0.0)
-    robot = plant.GetModelInstanceName(add_robot_model(plant, scenario.robot.model_config()))
+    robot = plant.GetModelInstanceName(add_robot_model(plant, scenario.robot))
     model = ElementTree.parse(resolve_model_path(scenario.robot.model)).getroot()
     links = [
         f"/drake/visualizer/{robot}/{link.get('name')}"

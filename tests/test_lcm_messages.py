@@ -200,7 +200,7 @@ def test_the_contract_from_the_scenario_is_the_stations(name):
 
 def test_the_brake_stops_a_moving_arm_and_holds_it_within_the_limits():
     scenario = load_arm_scenario("arm")
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     brake = Brake(control)
     builder = DiagramBuilder()
     station = add_arm_station(builder, scenario)

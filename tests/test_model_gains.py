@@ -151,7 +151,7 @@ def test_a_ur10_given_only_by_its_model_gets_its_wrists_damping():
     )
     assert 0.2 < damping.value < 1.0
     # Its q(0) inertia is no lighter than the smallest along the task.
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     reference = scenario.reference
     start = tcp_inverse_kinematics(
         control, reference.position_m(0.0), reference.orientation_rpy_rad

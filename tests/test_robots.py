@@ -94,7 +94,7 @@ def test_scene_and_control_plant_agree_on_a_moved_base():
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = scene.plant.GetMyContextFromRoot(context)
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     tcp_in_scene = scene.plant.GetFrameByName("panda_tcp", scene.robot_model).CalcPoseInWorld(
         plant_context
     )
@@ -223,7 +223,7 @@ def test_a_users_own_urdf_loads_from_a_relative_path(tmp_path, collision, monkey
         f"  collision: {collision}\n"
     )
     scenario = load_arm_scenario(scenario_file)
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     info = control.info
     assert info.joint_names == ("j1", "j2", "j3")
     # The URDF's effort limits became the actuators' (no transmissions given).
@@ -235,7 +235,7 @@ def test_a_users_own_urdf_loads_from_a_relative_path(tmp_path, collision, monkey
     np.testing.assert_allclose(base.translation(), [0.0, 0.0, 0.05], atol=1e-12)
     builder = DiagramBuilder()
     # (A 3-joint arm cannot hold a 6-D TCP pose: the scene at its home.)
-    config = ArmSceneConfig(robot=scenario.robot.model_config())
+    config = ArmSceneConfig(robot=scenario.robot)
     scene = add_arm_scene(builder, config)
     inspector = scene.scene_graph.model_inspector()
     shapes = {type(inspector.GetShape(g)).__name__ for g in scene.robot_geometry_ids}
@@ -265,7 +265,7 @@ def test_extends_merges_sections_key_by_key(tmp_path):
 def test_each_shipped_robot_loads_with_its_own_limits(name):
     require_robot_data()
     scenario = load_arm_scenario(name)
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     info = control.info
     assert info.num_joints == len(scenario.robot.home_position_rad)
     assert np.all(info.torque_limits_N_m > 0.0) and np.all(np.isfinite(info.torque_limits_N_m))

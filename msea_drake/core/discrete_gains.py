@@ -7,7 +7,8 @@ removes all of it; above 1 it reverses the velocity every tick, and above 2
 the motion grows (the explicit Euler limit). A spring k on m rings at
 omega_n = sqrt(k / m); once ``omega_n T_R`` nears 2 the sampled spring is
 unstable too. Which inertia matters is the smallest one the term acts on:
-a 10 g fingertip, or a wrist about its own axis (a UR3's 0.9 g m^2).
+a 10 g fingertip, or a wrist about its own axis (under 1 g m^2 on a six-joint
+arm's bare flange).
 
 So the arm's task-space gains, when a scenario does not set them, are the
 nominal values capped by the model's inertia at the start posture:
@@ -45,8 +46,8 @@ __all__ = [
 
 #: b T_R / m_min at most: below 1, where the sampled damper starts to reverse
 #: the velocity it damps within a tick, with 20 % left for the coupling to
-#: the other terms (the hand-tuned UR3, UR10, z1, Kinova and SO-ARM100 files
-#: sit at 0.39-0.47 of it; a UR3 at 4.4 spun its wrist and folded).
+#: the other terms (the shipped files that set B_r by hand sit at 0.39-0.47
+#: of it; at 4.4 a six-joint arm spun its wrist and folded; docs/robots.md).
 DAMPING_TICK_RATIO = 0.8
 
 #: omega_n T_R at most: at 1 the sampled spring resolves its own period with

@@ -205,7 +205,7 @@ def run_control(
     bubble_port = controller.GetInputPort("bubble_shape") if contract.bubble_shape else None
     torque_port = controller.GetOutputPort("joint_torque")
     fault_port = controller.GetOutputPort("fault")
-    brake = Brake(make_arm_control_plant(scenario.robot.model_config()))
+    brake = Brake(make_arm_control_plant(scenario.robot))
     stale_after_s = max(2.0 * scenario.estimator.sample_period_s, 3.0 * period_s)
     no_reading = np.zeros(count)
     # Until the first messages: no reading, no force, the robot at rest at

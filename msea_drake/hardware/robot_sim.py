@@ -226,7 +226,7 @@ def run_robot_sim(
     period_s = scenario.robot.control_period_s
     lcm = DrakeLcm(lcm_url)
     diagram, station, publisher, loggers = _world(scenario, lcm)
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     brake = Brake(control)
     joints = control.info.num_joints
     inbox = _CommandInbox(joints, np.asarray(control.torque_limits_N_m, dtype=float))

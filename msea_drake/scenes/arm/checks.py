@@ -96,7 +96,7 @@ def check_joints(scenario: ArmScenario):
         ScenarioError: ``robot.model`` if the controller's q is not the
             plan's task joints (a model this library reads wrongly).
     """
-    config = scenario.robot.model_config()
+    config = scenario.robot
     plan = joint_plan(config)
     names = make_arm_control_plant(config).info.joint_names
     if tuple(names) != plan.task_joints:
@@ -138,7 +138,7 @@ def check_waypoints(scenario: ArmScenario) -> list:
         ScenarioError: ``reference``, naming the waypoint that the TCP
             cannot reach.
     """
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     reference = scenario.reference
     home = control.info.home_position_rad
     postures = []
@@ -195,7 +195,7 @@ def check_gravity(scenario: ArmScenario, postures=()) -> float:
             home) or ``reference`` (at a waypoint), naming the joint, the
             torque gravity needs and the limit.
     """
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     plant = control.plant
     context = plant.CreateDefaultContext()
     limits = np.asarray(control.torque_limits_N_m)
@@ -283,7 +283,7 @@ def check_collision_free(scenario: ArmScenario, postures=()) -> None:
         ScenarioError: ``robot.home_position_rad`` (at the home) or
             ``reference`` (at q(0)), naming the two bodies and the depth.
     """
-    robot = scenario.robot.model_config()
+    robot = scenario.robot
     try:
         diagram, plant, scene_graph, model = _collision_world(
             robot, scenario.scene.table_size_m, scenario.scene.table_center_xy_m

@@ -55,7 +55,7 @@ def describe_lines(scenario) -> list:
     from msea_drake.robots.model import joint_plan
     from msea_drake.scenes.arm.world import make_arm_control_plant
 
-    config = scenario.robot.model_config()
+    config = scenario.robot
     info = make_arm_control_plant(config).info
     plan = joint_plan(config)
     locked = ", ".join(

@@ -381,7 +381,9 @@ def first_contact_framing(built, log, config, legend_aspect: float | None = None
     if contact is None:
         return None
     arm = built.scene.arm
-    points, (_, _, forward) = scene_basis(built.scenario, config, arm.plant, arm.robot_model)
+    points, (_, _, forward) = scene_basis(
+        built.scenario.reference, config, arm.plant, arm.robot_model
+    )
     state = log.plant_state[:, contact.tick]
     boxes = scene_boxes(built, state)
     part = scene_boxes(built, state, arm.obstacles[contact.obstacle_index].geometry_ids)

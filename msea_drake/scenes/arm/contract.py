@@ -48,7 +48,7 @@ def robot_sensor_geometries(scenario: ArmScenario) -> tuple:
     """
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    robot_model = add_robot_model(plant, scenario.robot.model_config())
+    robot_model = add_robot_model(plant, scenario.robot)
     plant.Finalize()
     inspector = scene_graph.model_inspector()
     geometries = []

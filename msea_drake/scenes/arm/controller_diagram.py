@@ -105,7 +105,7 @@ def build_arm_controller_diagram(
     if count < 1:
         raise ValueError(f"body_regions = {body_regions!r} is not allowed: at least 1 obstacle")
     # The robot's size comes from the controller's own model.
-    joints = make_arm_control_plant(scenario.robot.model_config()).info.num_joints
+    joints = make_arm_control_plant(scenario.robot).info.num_joints
     builder = DiagramBuilder()
 
     def pass_through(name: str, size: int):

@@ -34,7 +34,7 @@ def joint_reference_trajectory(scenario: ArmScenario, duration_s: float, rate_hz
     """
     from pydrake.trajectories import PiecewisePolynomial
 
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     plant = control.plant
     context = plant.CreateDefaultContext()
     reference = scenario.reference
@@ -91,7 +91,7 @@ def build_arm_cpp_reference_diagram(scenario: ArmScenario, *, contact_model: str
     sensor = station.sensor
     count = len(arm.obstacles)
     add_cartesian_reference(builder, scenario.reference)
-    control = make_arm_control_plant(scenario.robot.model_config())
+    control = make_arm_control_plant(scenario.robot)
     joints = control.info.num_joints
     controller = builder.AddNamedSystem(
         "cpp_inverse_dynamics",

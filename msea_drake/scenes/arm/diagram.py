@@ -177,7 +177,7 @@ def build_arm_diagram(
 
         visualizer, _, _ = add_arm_visualization(
             builder,
-            scenario,
+            controller_config.reference,
             scene_config(scenario, contact_model),
             arm,
             stack,

@@ -67,40 +67,25 @@ ARM_DEFAULT_CONTROLLERS = tuple(
 
 
 @dataclasses.dataclass(frozen=True)
-class ArmSsmSection(SsmParams):
+class ArmSsmSection(SsmPathParams, SsmParams):
     """The YAML ``ssm`` section on the arm: S_p's closed form and the path's time scaling.
 
-    The keys of :class:`msea_drake.core.ssm.SsmParams` (T_r, a, C, Z_d, Z_r,
+    Both an :class:`msea_drake.core.ssm.SsmParams` (T_r, a, C, Z_d, Z_r,
     the nominal impedance k_0, b_0 along u, the tick; the governor's
-    ``max_speed_m_per_s`` caps only the logged v_allowed on the arm) plus
-    those of :class:`msea_drake.core.ssm.SsmPathParams` (the time-scaled
-    reference, ``PathTimeScaling``).
-
-    Attributes:
-        max_rate_increase_per_s: r_dot (1/s), > 0: the path rate returns
-            towards 1 at most this fast once the human leaves.
-        human_speed_margin_m_per_s: Z_v (m/s), >= 0, added to the
-            estimated human speed (3 sigma of the line-fit closing speed).
+    ``max_speed_m_per_s`` caps only the logged v_allowed on the arm) and an
+    :class:`msea_drake.core.ssm.SsmPathParams` (the time-scaled reference,
+    ``PathTimeScaling``: ``max_rate_increase_per_s``,
+    ``human_speed_margin_m_per_s``). The stack and the controller side take
+    the section itself as either; nothing copies its fields.
     """
 
     stiffness_N_per_m: float = 1000.0
     damping_N_s_per_m: float = 100.0
     sensor_uncertainty_m: float = 0.006
-    max_rate_increase_per_s: float = 2.0
-    human_speed_margin_m_per_s: float = 0.19
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        self.path()  # validates the path keys
-
-    def params(self) -> SsmParams:
-        """The SsmParams keys alone (what the controller along u reads)."""
-        names = [field.name for field in dataclasses.fields(SsmParams)]
-        return SsmParams(**{name: getattr(self, name) for name in names})
-
-    def path(self) -> SsmPathParams:
-        """The SsmPathParams keys alone (the time scaling)."""
-        return SsmPathParams(self.max_rate_increase_per_s, self.human_speed_margin_m_per_s)
+        SsmParams.__post_init__(self)
+        SsmPathParams.__post_init__(self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,14 +103,16 @@ class ObstacleBubbleSection:
 
 
 @dataclasses.dataclass(frozen=True)
-class ArmRobotSection(RobotModelConfig):
+class ArmRobotSection(RobotLimits, RobotModelConfig):
     """The YAML ``robot`` section: which arm (the model keys) and the stack's timing.
 
-    The model keys are :class:`msea_drake.robots.model.RobotModelConfig`'s
-    (``model``, ``tcp_frame``, ``tcp_offset_m``, ``base_position_m``,
-    ``base_rpy_rad``, ``home_position_rad``, ``torque_limits_N_m``,
-    ``velocity_limits_rad_per_s``, ``collision``); docs/robots.md explains
-    them. The rest is what the MSEA stack reads of the robot.
+    Both a :class:`msea_drake.robots.model.RobotModelConfig` (``model``,
+    ``tcp_frame``, ``tcp_offset_m``, ``base_position_m``, ``base_rpy_rad``,
+    ``home_position_rad``, ``locked_joints_rad``, ``torque_limits_N_m``,
+    ``velocity_limits_rad_per_s``, ``collision``; docs/robots.md explains
+    them) and the stack's :class:`msea_drake.core.params.RobotLimits`, with
+    the arm's defaults below. The scene, the control plant and the stack take
+    the section itself as either; nothing copies its fields.
 
     Attributes:
         max_jerk_m_per_s3: j_m (m/s^3) of the Stage II profile (eqs. 8-9).
@@ -143,22 +130,8 @@ class ArmRobotSection(RobotModelConfig):
     max_force_N: float = 100.0
 
     def __post_init__(self) -> None:
-        super().__post_init__()
-        self.limits()  # validates the timing values with the stack's own checks
-
-    def limits(self) -> RobotLimits:
-        """The stack's :class:`RobotLimits` (mass, force, jerk, period)."""
-        return RobotLimits(
-            mass_kg=self.mass_kg,
-            max_force_N=self.max_force_N,
-            max_jerk_m_per_s3=self.max_jerk_m_per_s3,
-            control_period_s=self.control_period_s,
-        )
-
-    def model_config(self) -> RobotModelConfig:
-        """The model keys alone (what the scene and the control plant read)."""
-        names = [field.name for field in dataclasses.fields(RobotModelConfig)]
-        return RobotModelConfig(**{name: getattr(self, name) for name in names})
+        RobotModelConfig.__post_init__(self)
+        RobotLimits.__post_init__(self)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -373,7 +346,7 @@ class ArmScenario:
         # with the representative m_u of robot.mass_kg).
         self.msea.check_reference_speed(self.robot.mass_kg, self.reference.max_speed_m_per_s)
         # The keys only the model can check (joint count, limits, frames).
-        make_arm_control_plant(self.robot.model_config())
+        make_arm_control_plant(self.robot)
 
     def stack_config(self, body_regions: tuple = ()) -> StackConfig:
         """What the MSEA stack reads: robot timing and limits, sensor,
@@ -385,17 +358,17 @@ class ArmScenario:
                 for PFL's cap; empty: PFL caps nothing.
         """
         return StackConfig(
-            robot=self.robot.limits(),
+            robot=self.robot,
             sensor=self.sensor,
             estimator=self.estimator,
             bubbles=(self.obstacle.bubble,),
             ic=self.ic,
             sea=self.sea,
             msea=self.msea,
-            ssm=self.ssm.params(),
+            ssm=self.ssm,
             pfl=self.pfl,
             # The arm time-scales the TCP's reference (PathTimeScaling).
-            ssm_path=self.ssm.path(),
+            ssm_path=self.ssm,
             body_regions=tuple(body_regions),
         )
 
@@ -409,21 +382,21 @@ class ArmScenario:
         gains = self.task_gains()
         return ArmControllerConfig(
             control_period_s=self.robot.control_period_s,
-            robot=self.robot.model_config(),
+            robot=self.robot,
             reference=self.reference,
             # Every gain a number: the scenario's, or the model's (task_gains).
             task=dataclasses.replace(self.task, **gains.values),
             estimator=self.estimator,
             sea=self.sea,
-            ssm=self.ssm.params(),
-            ssm_path=self.ssm.path(),
+            ssm=self.ssm,
+            ssm_path=self.ssm,
         )
 
     def task_gains(self) -> TaskGains:
         """The task gains applied, each the scenario's or derived from the arm's
         model at q(0) (:func:`msea_drake.scenes.arm.model_gains.task_gains`)."""
         return task_gains(
-            self.robot.model_config(),
+            self.robot,
             self.reference,
             self.task.given_gains(),
             self.robot.control_period_s,

@@ -36,7 +36,7 @@ def scene_config(scenario: ArmScenario, contact_model: str | None = None) -> Arm
     if contact_model:
         section = dataclasses.replace(section, contact_model=contact_model)
     reference = scenario.reference
-    robot = scenario.robot.model_config()
+    robot = scenario.robot
     control = make_arm_control_plant(robot)
     q0 = tcp_inverse_kinematics(control, reference.position_m(0.0), reference.orientation_rpy_rad)
     return ArmSceneConfig(

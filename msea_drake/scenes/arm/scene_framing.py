@@ -187,14 +187,14 @@ def sweep_points_m(reference) -> np.ndarray:
     return box_corners(centre - amplitude, centre + amplitude)
 
 
-def view_points_m(scenario, config, plant, robot_model) -> tuple[np.ndarray, np.ndarray]:
+def view_points_m(reference, config, plant, robot_model) -> tuple[np.ndarray, np.ndarray]:
     """(robot side, person) points (m) that must be in view (module doc)."""
-    base = np.array(scenario.robot.base_position_m)
+    base = np.array(config.robot.base_position_m)
     links = robot_points_m(plant, robot_model)
     padded = np.concatenate(
         [box_corners(p - ROBOT_LINK_PADDING_M, p + ROBOT_LINK_PADDING_M) for p in links]
     )
-    robot = np.vstack([base, padded, sweep_points_m(scenario.reference)])
+    robot = np.vstack([base, padded, sweep_points_m(reference)])
     return robot, person_points_m(config)
 
 
@@ -338,30 +338,29 @@ class SceneFraming(NamedTuple):
     legend_width_m: float
 
 
-def frame_scene(scenario, config, plant, robot_model, legend_aspect: float) -> SceneFraming:
+def frame_scene(reference, config, plant, robot_model, legend_aspect: float) -> SceneFraming:
     """The camera and the legend's place for an arm scene (module doc).
 
     Args:
-        scenario: the ArmScenario (robot base, reference sweep).
-        config: the scene's ArmSceneConfig (the person's parts and path).
+        reference: the TCP's CartesianReference (its sweep).
+        config: the scene's ArmSceneConfig (the robot's base, the person's
+            parts and path).
         plant: the scene's finalized plant (its default state is q(0)).
         robot_model: the robot's model instance.
         legend_aspect: the legend image's height / width.
     """
-    points, basis = scene_basis(scenario, config, plant, robot_model)
+    points, basis = scene_basis(reference, config, plant, robot_model)
     return framed(points, basis, legend_aspect)
 
 
-def scene_basis(scenario, config, plant, robot_model) -> tuple[np.ndarray, tuple]:
+def scene_basis(reference, config, plant, robot_model) -> tuple[np.ndarray, tuple]:
     """The scene's points that must be in view (m) and its view's (right, up, forward).
 
     Args as :func:`frame_scene` (without the legend).
     """
-    robot_m, person_m = view_points_m(scenario, config, plant, robot_model)
+    robot_m, person_m = view_points_m(reference, config, plant, robot_model)
     points = np.vstack([robot_m, person_m])
-    occluders = robot_occluders_m(
-        robot_points_m(plant, robot_model), sweep_points_m(scenario.reference)
-    )
+    occluders = robot_occluders_m(robot_points_m(plant, robot_model), sweep_points_m(reference))
     basis = choose_basis(
         points, robot_m, person_m, occluders, person_samples_m(config), CAMERA_ELEVATION_DEG
     )

@@ -67,7 +67,7 @@ def scenario_framing(scenario, contact_model: str | None = None) -> SceneFraming
 
     config = scene_config(scenario, contact_model)
     arm = add_arm_scene(DiagramBuilder(), config)
-    return frame_scene(scenario, config, arm.plant, arm.robot_model, legend_aspect())
+    return frame_scene(scenario.reference, config, arm.plant, arm.robot_model, legend_aspect())
 
 
 def legend_aspect() -> float:
@@ -79,13 +79,14 @@ def legend_aspect() -> float:
     return height_px / width_px
 
 
-def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: Meshcat):
+def add_arm_visualization(builder, reference, config, arm, stack, task, meshcat: Meshcat):
     """Adds the arm's Meshcat visualisation (module doc) to an unbuilt diagram.
 
     Args:
         builder: the DiagramBuilder.
-        scenario: the ArmScenario (robot base, reference sweep).
-        config: the scene's ArmSceneConfig (the person's parts and path).
+        reference: the TCP's CartesianReference (its sweep, for the camera).
+        config: the scene's ArmSceneConfig (the robot's base, the person's
+            parts and path).
         arm: the ArmScene (plant, scene graph, robot model, obstacles).
         stack: the MSEA stack's handles (sensor, FSM, controller).
         task: the ArmTaskController.
@@ -122,7 +123,7 @@ def add_arm_visualization(builder, scenario, config, arm, stack, task, meshcat: 
         force_rgb=CONTACT_FORCE_RGBA[:3],
         moment_rgb=CONTACT_MOMENT_RGBA[:3],
     )
-    framing = frame_scene(scenario, config, arm.plant, arm.robot_model, bubbles.legend_aspect())
+    framing = frame_scene(reference, config, arm.plant, arm.robot_model, bubbles.legend_aspect())
     bubbles.set_legend_pose(framing.legend_pose, framing.legend_width_m)
     frame_view(meshcat, framing.view)
     builder.AddNamedSystem(BUBBLES_SYSTEM_NAME, bubbles)

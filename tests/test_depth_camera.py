@@ -396,7 +396,8 @@ def test_the_fitted_capsule_sees_the_hand_the_robot_hides_from_above():
         truth = ground_truth_gaps_m(built.scene, context)[0]
         frame = sensor.GetOutputPort("point_cloud").Eval(sensor_context)
         points = frame.points_W[frame.point_parts == 0]
-        if truth > 0.01 or frame.valid[0] < 0.5:
+        # Only frames that saw the hand (an unseen one's range is inferred).
+        if truth > 0.01 or frame.valid[0] < 0.5 or frame.unseen_time_s[0] > 0.0:
             continue
         query = query_port.Eval(graph_context)
         poses = [query.GetPoseInWorld(g) for g in sensor.robot_geometry_ids]
@@ -423,7 +424,9 @@ def test_drakes_depth_image_to_point_cloud_gives_the_numpy_points():
         camera_pose,
     )
 
-    camera = DepthCameraConfig(width_px=64, height_px=48, position_m=(1.3, 0.9, 0.9))
+    camera = DepthCameraConfig(
+        width_px=64, height_px=48, position_m=(1.3, 0.9, 0.9), target_m=(0.5, 0.2, 0.3)
+    )
     info = camera_info(camera)
     X_WC = camera_pose(camera)
     generator = np.random.default_rng(5)

@@ -15,15 +15,18 @@ pytestmark = pytest.mark.slow
 
 def test_the_cameras_defaults_on_arm_yaml_keep_the_claims():
     """What a user gets by default (issue 29, "Unseen is not free"):
-    ``sensor.kind: depth_camera`` on arm.yaml and nothing else set, the
-    overhead camera of ``DepthCameraConfig``'s defaults. With the range to
-    the visible points only, the hidden side of the hand read as free and
-    MSEA peaked at 126.9 N against IC's 63.4 N (2.0 x), E_III 1.64 E_SAFE;
-    the default range model is now the remembered capsule: measured 16.8 N
-    against 55.1 N (0.30 x) and E_III = E_SAFE."""
+    ``sensor.kind: depth_camera`` on arm.yaml and nothing else set. With an
+    overhead constant pose and the range to the visible points only, the
+    hidden side of the hand read as free and MSEA peaked at 126.9 N against
+    IC's 63.4 N (2.0 x), E_III 1.64 E_SAFE. The defaults now: the remembered
+    capsule, a lost part's range closing in at 2 m/s, and the camera placed
+    from the scene (docs/perception.md): measured MSEA/IC 0.19-0.22 and
+    E_III = E_SAFE on seeds 0-3."""
     require_egl()
     scenario = load_arm_scenario().with_values({"sensor.kind": "depth_camera"})
-    assert scenario.sensor.camera.range_model == "capsule"
+    camera = scenario.sensor.camera
+    assert camera.range_model == "capsule" and camera.unseen_human_speed_m_per_s == 2.0
+    assert not camera.is_placed  # the scene places it
     ic = _metrics(scenario, "IC")
     msea = _metrics(scenario, "MSEA")
     assert ic["contacts"] and msea["contacts"]

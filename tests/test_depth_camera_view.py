@@ -28,13 +28,18 @@ def meshcat():
     return Meshcat(MeshcatParams(host="localhost", port=0))
 
 
+#: A camera 1.2 m above the table, looking down (the poses are the scene's to
+#: give: DepthCameraConfig's default is placed by the arm scenario).
+OVERHEAD_POSE = dict(position_m=(0.5, 0.2, 1.5), target_m=(0.5, 0.2, 0.3))
+
+
 def _frame(capture_s: float, count: int = 30) -> DepthFrame:
     points = np.column_stack([np.linspace(0.0, 0.3, count), np.zeros(count), np.zeros(count)])
     return DepthFrame(capture_s, np.zeros(2), np.ones(2), np.zeros(2), points, np.arange(count) % 2)
 
 
 def test_frustum_spans_the_field_of_view():
-    camera = DepthCameraConfig(width_px=320, height_px=240, fov_y_rad=0.9)
+    camera = DepthCameraConfig(width_px=320, height_px=240, fov_y_rad=0.9, **OVERHEAD_POSE)
     X_WC = camera_pose(camera)
     start, end = frustum_segments_m(camera, X_WC, 1.0)
     assert start.shape == end.shape == (3, 8)
@@ -72,7 +77,7 @@ def test_cloud_is_coloured_by_part_and_subsampled():
 
 
 def _visualizer(meshcat, prefix):
-    camera = DepthCameraConfig()
+    camera = DepthCameraConfig(**OVERHEAD_POSE)
     system = PointCloudVisualizer(meshcat, camera, camera_pose(camera), prefix=prefix)
     context = system.CreateDefaultContext()
     return system, context
@@ -94,7 +99,7 @@ def test_live_view_adds_the_cloud_and_the_frustum(meshcat):
     from pydrake.systems.primitives import ConstantValueSource
 
     builder = DiagramBuilder()
-    camera = DepthCameraConfig()
+    camera = DepthCameraConfig(**OVERHEAD_POSE)
     cloud = builder.AddSystem(
         PointCloudVisualizer(meshcat, camera, RigidTransform(), prefix="/test/init")
     )

@@ -42,10 +42,15 @@ class DepthCameraConfig:
         width_px: image width (pixels), in [16, 1920].
         height_px: image height (pixels), in [16, 1080].
         fov_y_rad: vertical field of view (rad), in [0.1, 3.0].
-        position_m: the camera's optical centre in world (m).
+        position_m: the camera's optical centre in world (m); None (the
+            default): placed from the scene's geometry, looking across the
+            line from the robot's sweep to the person's hand from 45 deg up,
+            at ``target_m`` (``msea_drake.core.camera_placement``; the arm
+            scenario places it, docs/perception.md).
         target_m: a world point (m) on the optical axis (+z of the camera
             frame, which looks along +z, x right, y down); at least 1 cm
-            from ``position_m``.
+            from ``position_m``; None (the default): the centre of the
+            workspace, as the scene gives it.
         min_depth_m: nearest measurable depth (m), in [0.01, 10).
         max_depth_m: farthest measurable depth (m), in (min_depth_m, 20].
         noise_sigma_m: a of sigma_z(z) (m), in [0, 0.1].
@@ -99,6 +104,15 @@ class DepthCameraConfig:
             to a world point cloud, of which the person's pixels are taken.
             The same points to float32 rounding (``tests/test_depth_camera.py``);
             docs/perception.md has what each costs.
+        unseen_human_speed_m_per_s: a part seen before and not now (occluded,
+            out of view) keeps its last points, and its range is their
+            distance from the robot's current pose less this speed (m/s)
+            times the time unseen, never below 0 (unseen is not free:
+            the part may have come closer at up to this speed). In [0.1, 5];
+            default 2.0, ISO 13855's approach speed of a hand or arm within
+            0.5 m (1.6 m/s is its walking speed). None: an unseen part is
+            invalid, and after ``estimator.max_sample_age_s`` the estimator
+            reads it as adjacent (its fail-safe 0 m).
         bubble_shape: "perceived": the StageFsm's bubble (eq. 10) takes the
             curvature C_r = 1 / r and the meeting angle phi of each part from
             its fitted shape (the scenario's where the part is not seen or
@@ -108,8 +122,8 @@ class DepthCameraConfig:
     width_px: int = 320
     height_px: int = 240
     fov_y_rad: float = 0.9
-    position_m: tuple[float, float, float] = (0.5, 0.2, 1.5)
-    target_m: tuple[float, float, float] = (0.5, 0.2, 0.3)
+    position_m: tuple[float, float, float] | None = None
+    target_m: tuple[float, float, float] | None = None
     min_depth_m: float = 0.1
     max_depth_m: float = 4.0
     noise_sigma_m: float = 0.0012
@@ -124,6 +138,7 @@ class DepthCameraConfig:
     range_model: str = "capsule"
     fit_min_points: int = 30
     bubble_shape: str = "perceived"
+    unseen_human_speed_m_per_s: float | None = 2.0
     min_label_neighbors: int = 0
     label_neighbor_depth_step_m: float | None = None
     deprojection: str = "numpy"
@@ -139,16 +154,7 @@ class DepthCameraConfig:
         require_in_range(prefix + "width_px", self.width_px, 16, 1920)
         require_in_range(prefix + "height_px", self.height_px, 16, 1080)
         require_in_range(prefix + "fov_y_rad", self.fov_y_rad, 0.1, 3.0)
-        position = require_vector(prefix + "position_m", self.position_m, 3)
-        target = require_vector(prefix + "target_m", self.target_m, 3)
-        object.__setattr__(self, "position_m", position)
-        object.__setattr__(self, "target_m", target)
-        gap_m = sum((a - b) ** 2 for a, b in zip(position, target, strict=True)) ** 0.5
-        if gap_m < 0.01:
-            raise ValueError(
-                f"{prefix}target_m = {target!r} is not allowed: it must lie at least 0.01 m "
-                f"from {prefix}position_m = {position!r} (it sets the optical axis)"
-            )
+        self._check_pose(prefix)
         require_in_range(prefix + "min_depth_m", self.min_depth_m, 0.01, 10.0, high_inclusive=False)
         require_in_range(
             prefix + "max_depth_m", self.max_depth_m, self.min_depth_m, 20.0, low_inclusive=False
@@ -190,6 +196,10 @@ class DepthCameraConfig:
             require_int_at_least(prefix + "fit_min_points", self.fit_min_points, 3),
         )
         require_choice(prefix + "bubble_shape", self.bubble_shape, BUBBLE_SHAPE_SOURCES)
+        if self.unseen_human_speed_m_per_s is not None:
+            require_in_range(
+                prefix + "unseen_human_speed_m_per_s", self.unseen_human_speed_m_per_s, 0.1, 5.0
+            )
         require_choice(prefix + "deprojection", self.deprojection, DEPROJECTIONS)
         object.__setattr__(
             self,
@@ -204,6 +214,29 @@ class DepthCameraConfig:
                 0.0,
                 1.0,
                 low_inclusive=False,
+            )
+
+    @property
+    def is_placed(self) -> bool:
+        """True when the pose is given (False: the scene places the camera or aims it)."""
+        return self.position_m is not None and self.target_m is not None
+
+    def _check_pose(self, prefix: str) -> None:
+        if self.position_m is not None:
+            position = require_vector(prefix + "position_m", self.position_m, 3)
+            object.__setattr__(self, "position_m", position)
+        if self.target_m is not None:
+            target = require_vector(prefix + "target_m", self.target_m, 3)
+            object.__setattr__(self, "target_m", target)
+        if self.position_m is None or self.target_m is None:
+            return
+        gap_m = (
+            sum((a - b) ** 2 for a, b in zip(self.position_m, self.target_m, strict=True)) ** 0.5
+        )
+        if gap_m < 0.01:
+            raise ValueError(
+                f"{prefix}target_m = {self.target_m!r} is not allowed: it must lie at least "
+                f"0.01 m from {prefix}position_m = {self.position_m!r} (it sets the optical axis)"
             )
 
     def depth_sigma_m(self, depth_m):

@@ -24,9 +24,14 @@ Per frame (every T_s, just before the estimator samples):
    collision capsules to the part's points (``depth_geometry.closest_to_capsules``,
    vectorised numpy), which also gives the robot's closest point (and its
    capsule), and u from it towards the person's point. Fewer than
-   ``min_points`` points (occluded, out of view): ``valid`` = 0 and the
-   part's geometry row is held from the last frame that saw it (NaN before
-   any), so the estimator's staleness fail-safe reads "collision expected".
+   ``min_points`` points (occluded, out of view) on a part seen before: its
+   last points are kept, and the range is their distance from the robot's
+   pose now, less ``unseen_human_speed_m_per_s`` times the time unseen (not
+   below 0): unseen is not free, the part may have come that much closer
+   (``unseen_time_s`` says which parts are inferred so). A part never seen,
+   or with that speed None: ``valid`` = 0 and the part's geometry row is held
+   (NaN before any), so the estimator's staleness fail-safe reads "collision
+   expected".
 5. per part with at least ``fit_min_points`` points: a capsule fitted to
    them (``depth_geometry.fit_capsule``) updates the part's remembered shape
    (axis, radius, visible length; ``depth_geometry.update_shape_memory``), which
@@ -108,6 +113,16 @@ class DepthFrame:
             NaN where the scenario's values apply; None: all NaN.
         capsules: per part the placed capsule [centre (3), axis (3), half
             length, radius] (N, 8) (m), NaN where none; None: none.
+        seen_points: per part the points (M_i, 3) (m, world) of the last
+            frame that saw it (at most ``SEEN_POINTS_KEPT``), None where
+            never seen; None: none yet.
+        seen_time_s: per part the capture time (s) of that frame (N,), NaN
+            where never seen; None: none yet.
+        capsule_correction_m: per part the range (m) the placed capsule took
+            off the points' range in that frame (<= 0) (N,); None: zeros.
+        unseen_time_s: per part the time (s) since it was last seen (N):
+            0 where seen in this frame, NaN where never seen; its range is
+            then inferred (``DepthCameraConfig.unseen_human_speed_m_per_s``).
     """
 
     capture_time_s: float
@@ -121,10 +136,29 @@ class DepthFrame:
     shape_memory: np.ndarray | None = None
     bubble_shape: np.ndarray | None = None
     capsules: np.ndarray | None = None
+    seen_points: tuple | None = None
+    seen_time_s: np.ndarray | None = None
+    capsule_correction_m: np.ndarray | None = None
+    unseen_time_s: np.ndarray | None = None
+
+
+#: At most this many points of a part are kept from the last frame that saw
+#: it (a regular subsample), for its inferred range while unseen.
+SEEN_POINTS_KEPT = 500
 
 
 def camera_pose(camera: DepthCameraConfig) -> RigidTransform:
-    """X_WC of the camera (``position_m`` looking at ``target_m``)."""
+    """X_WC of the camera (``position_m`` looking at ``target_m``).
+
+    Raises:
+        ValueError: for a camera the scene has not placed (``position_m``
+            None): the scenario places it first (``ArmScenario.sensor_config``).
+    """
+    if not camera.is_placed:
+        raise ValueError(
+            "sensor.camera.position_m = None is not allowed here: this scene does not place "
+            "the camera; give sensor.camera.position_m and target_m"
+        )
     rotation = look_at_rotation(camera.position_m, camera.target_m)
     return RigidTransform(RotationMatrix(rotation), np.asarray(camera.position_m))
 
@@ -278,6 +312,7 @@ class DepthRangeSensor(LeafSystem):
         ):
             vector(name, 3 * count, lambda frame, o=offset: rows(frame)[:, o : o + 3].ravel())
         vector("capture_time_s", 1, lambda frame: [frame.capture_time_s])
+        vector("unseen_time_s", count, self._unseen_time_of)
         vector("bubble_shape", 2 * count, self._bubble_shape_of)
         self.DeclareAbstractOutputPort(
             "point_cloud",
@@ -310,6 +345,12 @@ class DepthRangeSensor(LeafSystem):
     def part_labels(self) -> tuple[tuple[int, ...], ...]:
         """Per person part its RenderLabels (ints), in the obstacles' order."""
         return self._part_labels
+
+    def _unseen_time_of(self, frame: DepthFrame) -> np.ndarray:
+        count = len(self._part_labels)
+        if frame.unseen_time_s is None:
+            return np.full(count, math.nan)
+        return frame.unseen_time_s
 
     def _bubble_shape_of(self, frame: DepthFrame) -> np.ndarray:
         count = len(self._part_labels)
@@ -428,9 +469,31 @@ class DepthRangeSensor(LeafSystem):
         )
         bubble_shape = np.full((count, 2), math.nan)
         capsules = np.full((count, 8), math.nan)
+        seen_points = list(previous.seen_points or (None,) * count)
+        seen_time_s = (
+            np.full(count, math.nan)
+            if previous.seen_time_s is None
+            else previous.seen_time_s.copy()
+        )
+        correction_m = (
+            np.zeros(count)
+            if previous.capsule_correction_m is None
+            else previous.capsule_correction_m.copy()
+        )
+        unseen_time_s = time_s - seen_time_s
         for index in range(count):
             points = points_W[point_parts == index]
             if points.shape[0] < camera.min_points:
+                inferred = self._inferred_row(
+                    seen_points[index],
+                    unseen_time_s[index],
+                    correction_m[index],
+                    rotations,
+                    origins,
+                )
+                if inferred is not None:
+                    ranges[index], rows[index] = inferred[0], inferred
+                    valid[index] = 1.0
                 continue
             if points.shape[0] > camera.max_points_per_part:
                 stride = math.ceil(points.shape[0] / camera.max_points_per_part)
@@ -439,6 +502,7 @@ class DepthRangeSensor(LeafSystem):
                 points, rotations, origins, self._half_lengths, self._radii
             )
             row = [gap, *direction, *surface_W, *points[point], float(capsule), *surface_G]
+            points_gap_m = gap
             memory[index] = self._remember(memory[index], points)
             if camera.range_model == "capsule":
                 placed = place_remembered_capsule(
@@ -468,6 +532,11 @@ class DepthRangeSensor(LeafSystem):
             ranges[index] = gap
             valid[index] = 1.0
             rows[index] = row
+            stride = max(1, math.ceil(points.shape[0] / SEEN_POINTS_KEPT))
+            seen_points[index] = points[::stride].copy()
+            seen_time_s[index] = time_s
+            unseen_time_s[index] = 0.0
+            correction_m[index] = min(gap - points_gap_m, 0.0)
         return DepthFrame(
             capture_time_s=time_s,
             ranges_m=ranges,
@@ -478,6 +547,30 @@ class DepthRangeSensor(LeafSystem):
             shape_memory=memory,
             bubble_shape=bubble_shape,
             capsules=capsules,
+            seen_points=tuple(seen_points),
+            seen_time_s=seen_time_s,
+            capsule_correction_m=correction_m,
+            unseen_time_s=unseen_time_s,
+        )
+
+    def _inferred_row(self, points, unseen_s, correction_m, rotations, origins):
+        """The closest-pair row of a part seen before and not now, or None.
+
+        Its last points, from the robot's pose of this frame: the range less
+        ``unseen_human_speed_m_per_s`` times the time unseen (and the placed
+        capsule's correction of that frame), but not below 0 once the
+        points' own range is above it: the part may have come closer at up
+        to that speed, and 0 is the fail-safe's "possibly adjacent".
+        """
+        speed = self._camera.unseen_human_speed_m_per_s
+        if speed is None or points is None or not math.isfinite(unseen_s):
+            return None
+        gap, capsule, point, surface_G, surface_W, direction = closest_to_capsules(
+            points, rotations, origins, self._half_lengths, self._radii
+        )
+        inferred_m = max(gap + correction_m - speed * unseen_s, min(gap, 0.0))
+        return np.array(
+            [inferred_m, *direction, *surface_W, *points[point], float(capsule), *surface_G]
         )
 
     def _remember(self, memory, points):

@@ -420,7 +420,8 @@ def check_camera_view(scenario: ArmScenario, postures=()) -> None:
     """
     if scenario.sensor.kind != "depth_camera":
         return
-    camera = scenario.sensor.camera
+    # As the run places it (the file's pose, or the scene's placement).
+    camera = scenario.sensor_config().camera
     rotation = look_at_rotation(camera.position_m, camera.target_m)
     # The pinhole of Drake's CameraInfo(width, height, fov_y): square pixels.
     focal_px = 0.5 * camera.height_px / math.tan(0.5 * camera.fov_y_rad)

@@ -29,6 +29,7 @@ from msea_drake.config import (
 )
 from msea_drake.controllers.registry import CONTROLLER_NAMES, CONTROLLERS
 from msea_drake.core.bubble import ObstacleBubbleParams
+from msea_drake.core.camera_placement import place_camera
 from msea_drake.core.estimator import EstimatorParams
 from msea_drake.core.neighbour_guard import NeighbourGuardParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
@@ -359,7 +360,7 @@ class ArmScenario:
         """
         return StackConfig(
             robot=self.robot,
-            sensor=self.sensor,
+            sensor=self.sensor_config(),
             estimator=self.estimator,
             bubbles=(self.obstacle.bubble,),
             ic=self.ic,
@@ -371,6 +372,39 @@ class ArmScenario:
             ssm_path=self.ssm,
             body_regions=tuple(body_regions),
         )
+
+    def sensor_config(self) -> SensorConfig:
+        """The ``sensor`` section, with a depth camera the file does not place
+        (or aim) placed from the scene
+        (:func:`msea_drake.core.camera_placement.place_camera`: across the line
+        from the reference's sweep to the hand's path), and a given position
+        aimed at the workspace's centre when ``target_m`` is not given."""
+        camera = self.sensor.camera
+        if self.sensor.kind != "depth_camera" or camera.is_placed:
+            return self.sensor
+        centre = np.asarray(self.reference.center_m, dtype=float)
+        amplitude = np.abs(np.asarray(self.reference.amplitude_m, dtype=float))
+        corners = [
+            centre + amplitude * np.array([sx, sy, sz])
+            for sx in (-1, 1)
+            for sy in (-1, 1)
+            for sz in (-1, 1)
+        ]
+        path = self.scene.human_path
+        position_m, target_m = place_camera(
+            corners,
+            [path.hand_retracted_position_m, path.hand_extended_position_m],
+            self.robot.base_position_m,
+            fov_y_rad=camera.fov_y_rad,
+            aspect=camera.width_px / camera.height_px,
+            min_depth_m=camera.min_depth_m,
+            target_m=camera.target_m,
+        )
+        if camera.position_m is not None:
+            # Given: only aimed at the workspace.
+            position_m = camera.position_m
+        placed = dataclasses.replace(camera, position_m=position_m, target_m=target_m)
+        return dataclasses.replace(self.sensor, camera=placed)
 
     def controller_config(self) -> "ArmControllerConfig":
         """What the arm's controller side reads (``ArmMseaScene``): derived once.

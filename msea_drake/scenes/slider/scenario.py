@@ -256,6 +256,12 @@ class Scenario:
                     f"{field.name} = {value!r} is not allowed: it must be a {expected.__name__}"
                 )
         self._apply_body_region()
+        if self.sensor.kind == "depth_camera" and not self.sensor.camera.is_placed:
+            # The default placement needs an arm's sweep and a person's path.
+            raise ValueError(
+                "sensor.camera.position_m = None is not allowed on the slider: give "
+                "sensor.camera.position_m and target_m (only the arm places its camera)"
+            )
         if not isinstance(self.extra_obstacles, tuple) or not all(
             isinstance(extra, ObstacleConfig) for extra in self.extra_obstacles
         ):

@@ -26,7 +26,7 @@ from pydrake.multibody.tree import PrismaticJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
-from test_depth_camera import require_egl
+from test_depth_camera import OVERHEAD, require_egl
 
 from msea_drake.core.depth_camera import DepthCameraConfig
 from msea_drake.systems.depth_range_sensor import (
@@ -39,15 +39,14 @@ from msea_drake.systems.depth_range_sensor import (
 FRAME_PERIOD_S = 0.05
 #: Slow enough that a few frames unseen stay above 0 from a 0.1 m gap.
 HUMAN_SPEED_M_PER_S = 0.25
-CAMERA = dict(
-    width_px=160,
-    height_px=120,
-    position_m=(0.1, 0.0, 0.8),
-    target_m=(0.1, 0.0, 0.0),
-    range_model="points",
-    noise_sigma_m=0.0,
-    noise_quadratic_per_m=0.0,
-)
+#: test_depth_camera's overhead camera, over the sphere, without noise.
+CAMERA = {
+    **OVERHEAD,
+    "position_m": (0.1, 0.0, 0.8),
+    "target_m": (0.1, 0.0, 0.0),
+    "noise_sigma_m": 0.0,
+    "noise_quadratic_per_m": 0.0,
+}
 #: Where the occluder and the sphere are moved to leave the camera's view (m).
 AWAY_M = 3.0
 
@@ -123,6 +122,22 @@ class _Run:
         return read("range_m"), read("valid"), read("unseen_time_s")
 
 
+def _unseen_ranges(run, frames) -> np.ndarray:
+    """The ranges (m) of frames ``frames`` (k T_s), each valid and unseen since t = 0."""
+    ranges = []
+    for frame in frames:
+        range_m, valid, unseen_s = run.at(frame * FRAME_PERIOD_S)
+        assert valid == 1.0 and unseen_s == pytest.approx(frame * FRAME_PERIOD_S)
+        ranges.append(range_m)
+    return np.array(ranges)
+
+
+def _assert_measured_again(run, frame, seen_m):
+    range_m, valid, unseen_s = run.at(frame * FRAME_PERIOD_S)
+    assert valid == 1.0 and unseen_s == 0.0
+    assert range_m == pytest.approx(seen_m, abs=1e-9)
+
+
 def test_an_occluded_part_keeps_a_range_that_shrinks_at_the_human_speed():
     require_egl()
     run = _Run(HUMAN_SPEED_M_PER_S)
@@ -131,18 +146,16 @@ def test_an_occluded_part_keeps_a_range_that_shrinks_at_the_human_speed():
     assert seen_m == pytest.approx(0.1, abs=0.01)
     # The plate slides over the sphere: hidden from the next frame on.
     run.place(sphere_m=0.2, occluder_m=0.2)
-    for frame in (1, 2, 3):
-        time_s = frame * FRAME_PERIOD_S
-        range_m, valid, unseen_s = run.at(time_s)
-        assert valid == 1.0
-        assert unseen_s == pytest.approx(time_s)
-        # The same points from the same robot pose: exactly v_h t nearer.
-        assert range_m == pytest.approx(seen_m - HUMAN_SPEED_M_PER_S * time_s, abs=1e-9)
+    frames = np.arange(1, 4)
+    # The same points from the same robot pose: exactly v_h t nearer.
+    np.testing.assert_allclose(
+        _unseen_ranges(run, frames),
+        seen_m - HUMAN_SPEED_M_PER_S * FRAME_PERIOD_S * frames,
+        atol=1e-9,
+    )
     # The plate leaves: measured again, as before.
     run.place(sphere_m=0.2, occluder_m=AWAY_M)
-    range_m, valid, unseen_s = run.at(4 * FRAME_PERIOD_S)
-    assert valid == 1.0 and unseen_s == 0.0
-    assert range_m == pytest.approx(seen_m, abs=1e-9)
+    _assert_measured_again(run, 4, seen_m)
 
 
 def test_a_person_who_walks_out_of_view_and_back():
@@ -150,18 +163,13 @@ def test_a_person_who_walks_out_of_view_and_back():
     run = _Run(HUMAN_SPEED_M_PER_S)
     seen_m, _, _ = run.at(0.0)
     run.place(sphere_m=AWAY_M, occluder_m=AWAY_M)
-    ranges = []
-    for frame in range(1, 11):
-        range_m, valid, unseen_s = run.at(frame * FRAME_PERIOD_S)
-        assert valid == 1.0 and unseen_s == pytest.approx(frame * FRAME_PERIOD_S)
-        ranges.append(range_m)
-    expected = np.maximum(seen_m - HUMAN_SPEED_M_PER_S * FRAME_PERIOD_S * np.arange(1, 11), 0.0)
+    frames = np.arange(1, 11)
+    ranges = _unseen_ranges(run, frames)
+    expected = np.maximum(seen_m - HUMAN_SPEED_M_PER_S * FRAME_PERIOD_S * frames, 0.0)
     np.testing.assert_allclose(ranges, expected, atol=1e-9)
     assert ranges[-1] == 0.0  # possibly adjacent, and no lower
     run.place(sphere_m=0.2, occluder_m=AWAY_M)
-    range_m, valid, unseen_s = run.at(11 * FRAME_PERIOD_S)
-    assert valid == 1.0 and unseen_s == 0.0
-    assert range_m == pytest.approx(seen_m, abs=1e-9)
+    _assert_measured_again(run, 11, seen_m)
 
 
 def test_without_a_human_speed_a_lost_part_is_invalid():

@@ -312,7 +312,10 @@ def test_the_arm_scenario_has_ssm_and_pfl_sections():
 
     scenario = load_arm_scenario()
     stack = scenario.stack_config()
-    assert stack.ssm_path == SsmPathParams(2.0, 0.19)
+    # The ssm section is itself the SsmPathParams (nothing copies its fields).
+    assert isinstance(stack.ssm_path, SsmPathParams)
+    path = (stack.ssm_path.max_rate_increase_per_s, stack.ssm_path.human_speed_margin_m_per_s)
+    assert path == (2.0, 0.19)
     assert (stack.ssm.stiffness_N_per_m, stack.ssm.damping_N_s_per_m) == (
         scenario.ic.stiffness_N_per_m,
         scenario.ic.damping_N_s_per_m,

@@ -7,9 +7,12 @@ built object needs ``diagram``, ``scene`` (with ``set_initial_state``) and
 ``visualizer`` (a MeshcatVisualizer or None).
 """
 
+import time
+
 import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
 
 
 def start_run(built, seed: int, record: bool) -> Simulator:
@@ -30,6 +33,40 @@ def start_run(built, seed: int, record: bool) -> Simulator:
     if record and built.visualizer is not None:
         built.visualizer.StartRecording()
     return simulator
+
+
+def limit_wall_time(simulator: Simulator, wall_time_limit_s: float | None) -> None:
+    """Stops a run whose wall time passes a limit, with an error naming it.
+
+    A campaign's or a search's trial must not hold a worker for ever: a
+    sampled scenario can make the contact solver crawl (issue 29's whole-body
+    search met two draws that ran for over 15 minutes at 10 GB). Drake's
+    Simulator calls the monitor after every step; past the limit it returns
+    a failed status, and ``AdvanceTo`` raises a RuntimeError whose message
+    names the limit, which the campaign records as the trial's error.
+
+    Args:
+        simulator: the run's Simulator.
+        wall_time_limit_s: the limit (s) from this call on, > 0; None: none.
+    """
+    if wall_time_limit_s is None:
+        return
+    if not wall_time_limit_s > 0.0:
+        raise ValueError(
+            f"wall_time_limit_s = {wall_time_limit_s!r} is out of range: it must be > 0 or None"
+        )
+    deadline = time.perf_counter() + wall_time_limit_s
+    failed = (
+        f"the run passed its wall-time limit of {wall_time_limit_s:g} s "
+        "(wall_time_limit_s) and was stopped"
+    )
+
+    def monitor(context):
+        if time.perf_counter() > deadline:
+            return EventStatus.Failed(None, failed)
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
 
 
 def finish_recording(built, record: bool) -> None:

@@ -260,6 +260,13 @@ def arm_run_violations(scenario: ArmScenario, controller_name: str, metrics: dic
     return violations
 
 
+#: A sample's run past this wall time (s) is stopped and recorded as the
+#: sample's error: 5-10 x a whole-body or depth-camera run's 30-60 s on
+#: these machines, so that one draw that makes the contact solver crawl
+#: cannot hold a worker (issue 29's search met two over 15 minutes).
+SAMPLE_WALL_TIME_LIMIT_S = 300.0
+
+
 def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
     """Simulates one controller on the arm scene and returns its metrics.
 
@@ -286,7 +293,7 @@ def run_sample(scenario: ArmScenario, controller_name: str) -> dict:
 
     model = scenario.scene.contact_model
     built = build_arm_diagram(scenario, controller_name, contact_model=model)
-    log = simulate_arm(built)
+    log = simulate_arm(built, wall_time_limit_s=SAMPLE_WALL_TIME_LIMIT_S)
     metrics = arm_metrics(built, log, model)
     # A region without a permitted contact has a limit of 0 N: any contact
     # with it is the worst (ratio inf) and breaks iso_within_limit.

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from msea_drake.diagrams.msea_stack import input_fault_counts
-from msea_drake.diagrams.run import align_latched, finish_recording, start_run
+from msea_drake.diagrams.run import align_latched, finish_recording, limit_wall_time, start_run
 from msea_drake.scenes.arm.handles import ArmDiagram
 from msea_drake.systems.arm_task_controller import TASK_TELEMETRY_FIELDS
 from msea_drake.systems.controller import TELEMETRY_FIELDS
@@ -107,6 +107,7 @@ def simulate_arm(
     record: bool = False,
     probe=None,
     probe_window_s: tuple[float, float] = (0.0, 0.0),
+    wall_time_limit_s: float | None = None,
 ) -> ArmRunLog:
     """Runs a built arm diagram from its initial state.
 
@@ -119,6 +120,9 @@ def simulate_arm(
             step within ``probe_window_s`` (for checks that need the
             Context, e.g. the ContactResults).
         probe_window_s: (start, end) times (s) of the probe.
+        wall_time_limit_s: stop the run with a RuntimeError naming the limit
+            once its wall time passes this (s); None: no limit
+            (``msea_drake.diagrams.run.limit_wall_time``).
 
     Returns:
         The logs.
@@ -127,6 +131,7 @@ def simulate_arm(
     seed = scenario.seed if seed is None else seed
     duration_s = scenario.duration_s if duration_s is None else duration_s
     simulator = start_run(built, seed, record)
+    limit_wall_time(simulator, wall_time_limit_s)
     context = simulator.get_mutable_context()
     controller = built.stack.controller
     ticks_before = controller.num_ticks_computed

@@ -13,8 +13,8 @@ robot:
 task:
   # arm.yaml's nominal 4 N m s/rad, the value all eight seeds were judged at
   # (docs/arms_judged.md). The model's cap would give 1.55 (docs/robots.md, "Gains
-  # from the model"): on seed 0 the claims hold with it too (MSEA/IC peak 0.29,
-  # closing speed 0.34, E_III 1.00), but it has not been judged over the seeds.
+  # from the model"): the claims hold with it on seeds 0-7 too (worst MSEA/IC
+  # peak 0.303, closing speed 0.412), but the docs' tables were judged at 4.0.
   rotational_damping_N_m_s_per_rad: 4.0
 msea:
   # Remark 5's exteroception-adjusted E_max over the perception range d_P: without

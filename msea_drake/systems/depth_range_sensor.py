@@ -120,9 +120,6 @@ class DepthFrame:
             where never seen; None: none yet.
         capsule_correction_m: per part the range (m) the placed capsule took
             off the points' range in that frame (<= 0) (N,); None: zeros.
-        unseen_time_s: per part the time (s) since it was last seen (N):
-            0 where seen in this frame, NaN where never seen; its range is
-            then inferred (``DepthCameraConfig.unseen_human_speed_m_per_s``).
     """
 
     capture_time_s: float
@@ -139,7 +136,15 @@ class DepthFrame:
     seen_points: tuple | None = None
     seen_time_s: np.ndarray | None = None
     capsule_correction_m: np.ndarray | None = None
-    unseen_time_s: np.ndarray | None = None
+
+    @property
+    def unseen_time_s(self) -> np.ndarray | None:
+        """Per part the time (s) since it was last seen (N): 0 where seen in
+        this frame, NaN where never seen (its range then inferred,
+        ``DepthCameraConfig.unseen_human_speed_m_per_s``); None: none yet."""
+        if self.seen_time_s is None:
+            return None
+        return self.capture_time_s - self.seen_time_s
 
 
 #: At most this many points of a part are kept from the last frame that saw
@@ -535,7 +540,6 @@ class DepthRangeSensor(LeafSystem):
             stride = max(1, math.ceil(points.shape[0] / SEEN_POINTS_KEPT))
             seen_points[index] = points[::stride].copy()
             seen_time_s[index] = time_s
-            unseen_time_s[index] = 0.0
             correction_m[index] = min(gap - points_gap_m, 0.0)
         return DepthFrame(
             capture_time_s=time_s,
@@ -550,7 +554,6 @@ class DepthRangeSensor(LeafSystem):
             seen_points=tuple(seen_points),
             seen_time_s=seen_time_s,
             capsule_correction_m=correction_m,
-            unseen_time_s=unseen_time_s,
         )
 
     def _inferred_row(self, points, unseen_s, correction_m, rotations, origins):

@@ -48,8 +48,8 @@ from msea_drake.config import ScenarioError
 from msea_drake.core.depth_geometry import look_at_rotation
 from msea_drake.robots.model import RobotModelConfig, add_robot_model, joint_plan
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
+from msea_drake.scenes.arm.inverse_kinematics import tcp_path_postures
 from msea_drake.scenes.arm.scenario import ArmScenario, load_arm_scenario
-from msea_drake.scenes.arm.scene_config import tcp_inverse_kinematics
 
 #: The points of the reference checked for reach, over one period (or the
 #: run, if shorter): 16 resolve a sweep's turning points to 1/16 of its
@@ -139,24 +139,10 @@ def check_waypoints(scenario: ArmScenario) -> list:
             cannot reach.
     """
     control = make_arm_control_plant(scenario.robot)
-    reference = scenario.reference
-    home = control.info.home_position_rad
-    postures = []
-    seed = home
-    for time_s in reference_times_s(scenario):
-        position = reference.position_m(float(time_s))
-        try:
-            q = tcp_inverse_kinematics(control, position, reference.orientation_rpy_rad, seed)
-        except ValueError as error:
-            if seed is home:
-                raise _unreachable(scenario, control, time_s, position, error) from error
-            # The chain lost the branch: start again from the home, as q(0) does.
-            try:
-                q = tcp_inverse_kinematics(control, position, reference.orientation_rpy_rad, home)
-            except ValueError as error:
-                raise _unreachable(scenario, control, time_s, position, error) from error
-        postures.append((float(time_s), position, q))
-        seed = q
+    postures = tcp_path_postures(control, scenario.reference, reference_times_s(scenario))
+    for time_s, position, q in postures:
+        if isinstance(q, ValueError):
+            raise _unreachable(scenario, control, time_s, position, q) from q
     return postures
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.math import RollPitchYaw
 from pydrake.multibody.tree import JacobianWrtVariable
 
-__all__ = ["tcp_inverse_kinematics"]
+__all__ = ["tcp_inverse_kinematics", "tcp_path_postures"]
 
 
 def tcp_inverse_kinematics(
@@ -83,3 +83,43 @@ def tcp_inverse_kinematics(
             f"with orientation {tuple(orientation_rpy_rad)!r} (pose error {error_norm:.3g})"
         )
     return q
+
+
+def tcp_path_postures(control_plant, reference, times_s) -> list:
+    """The joint angles along a reference, each IK seeded from the last one reached.
+
+    The pre-run checks' waypoints and the model-derived gains' postures: the
+    first from the robot's home posture, each next from the posture before
+    (so the chain keeps its branch), and from the home again when that
+    misses (the chain lost the branch).
+
+    Args:
+        control_plant: an ``ArmControlPlant``.
+        reference: a ``CartesianReference`` (``position_m(t)``,
+            ``orientation_rpy_rad``).
+        times_s: the times (s) of the postures.
+
+    Returns:
+        (t (s), p_ref (m), q (rad) or the ValueError of a pose out of reach)
+        per time.
+    """
+    home = control_plant.info.home_position_rad
+    rpy = reference.orientation_rpy_rad
+    postures = []
+    seed = home
+    for time_s in times_s:
+        position = reference.position_m(float(time_s))
+        try:
+            q = tcp_inverse_kinematics(control_plant, position, rpy, seed)
+        except ValueError as error:
+            if seed is home:
+                postures.append((float(time_s), position, error))
+                continue
+            try:
+                q = tcp_inverse_kinematics(control_plant, position, rpy, home)
+            except ValueError as error:
+                postures.append((float(time_s), position, error))
+                continue
+        postures.append((float(time_s), position, q))
+        seed = q
+    return postures

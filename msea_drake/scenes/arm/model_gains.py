@@ -24,7 +24,7 @@ from msea_drake.core.discrete_gains import CappedGain, EffectiveInertias, cap_ga
 from msea_drake.core.discrete_gains import effective_inertias as inertias_from_matrices
 from msea_drake.robots.model import RobotModelConfig
 from msea_drake.scenes.arm.control_plant import ArmControlPlant, make_arm_control_plant
-from msea_drake.scenes.arm.inverse_kinematics import tcp_inverse_kinematics
+from msea_drake.scenes.arm.inverse_kinematics import tcp_path_postures
 
 __all__ = [
     "GAIN_WAYPOINT_COUNT",
@@ -67,8 +67,6 @@ class TaskGains:
 
     Attributes:
         values: gain key -> the value applied.
-        derived: gain key -> the model's :class:`CappedGain`, for the keys
-            the scenario left unset.
         given: the keys the scenario set (applied as given).
         inertias: the arm's smallest effective inertias along the task.
         rules: gain key -> what the model's rule gives, for every key
@@ -76,10 +74,15 @@ class TaskGains:
     """
 
     values: dict
-    derived: dict
     given: tuple
     inertias: EffectiveInertias
     rules: dict
+
+    @property
+    def derived(self) -> dict:
+        """Gain key -> the model's :class:`CappedGain`, for the keys the
+        scenario left unset."""
+        return {key: rule for key, rule in self.rules.items() if key not in self.given}
 
     def lines(self) -> list:
         """One line per gain, for ``describe`` (value, source, the rule's value)."""
@@ -141,18 +144,10 @@ def _task_postures(control: ArmControlPlant, reference) -> list:
         if omegas
         else np.zeros(1)
     )
-    rpy = reference.orientation_rpy_rad
-    postures = [tcp_inverse_kinematics(control, reference.position_m(0.0), rpy)]
-    for time_s in times_s[1:]:
-        try:
-            postures.append(
-                tcp_inverse_kinematics(
-                    control, reference.position_m(float(time_s)), rpy, postures[-1]
-                )
-            )
-        except ValueError:
-            continue
-    return postures
+    postures = [q for _, _, q in tcp_path_postures(control, reference, times_s)]
+    if isinstance(postures[0], ValueError):
+        raise postures[0]
+    return [q for q in postures if not isinstance(q, ValueError)]
 
 
 @functools.lru_cache(maxsize=32)
@@ -179,7 +174,6 @@ def _cached_task_gains(robot, reference, given: tuple, control_period_s: float) 
             key: rules[key].value if key in unset else float(given[key])
             for key in NOMINAL_TASK_GAINS
         },
-        derived={key: rules[key] for key in unset},
         given=tuple(key for key in NOMINAL_TASK_GAINS if key not in unset),
         inertias=inertias,
         rules=rules,

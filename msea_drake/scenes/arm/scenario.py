@@ -196,6 +196,13 @@ class CartesianReference:
         angle = omega * time_s + self.phase_rad
         return np.multiply(self.amplitude_m, omega * np.cos(angle))
 
+    def sweep_box_corners_m(self) -> np.ndarray:
+        """The 8 corners (8, 3) (m) of the box c +- |a| that holds the reference."""
+        centre = np.asarray(self.center_m, dtype=float)
+        amplitude = np.abs(np.asarray(self.amplitude_m, dtype=float))
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return centre + signs * amplitude
+
     @property
     def max_speed_m_per_s(self) -> float:
         """An upper bound of |dp_ref/dt| (m/s): the norm of the per-axis peaks."""
@@ -382,17 +389,9 @@ class ArmScenario:
         camera = self.sensor.camera
         if self.sensor.kind != "depth_camera" or camera.is_placed:
             return self.sensor
-        centre = np.asarray(self.reference.center_m, dtype=float)
-        amplitude = np.abs(np.asarray(self.reference.amplitude_m, dtype=float))
-        corners = [
-            centre + amplitude * np.array([sx, sy, sz])
-            for sx in (-1, 1)
-            for sy in (-1, 1)
-            for sz in (-1, 1)
-        ]
         path = self.scene.human_path
         position_m, target_m = place_camera(
-            corners,
+            self.reference.sweep_box_corners_m(),
             [path.hand_retracted_position_m, path.hand_extended_position_m],
             self.robot.base_position_m,
             fov_y_rad=camera.fov_y_rad,

@@ -182,9 +182,7 @@ def occlusion(camera_m, robot_m, person_m, person_radii_m) -> float:
 
 def sweep_points_m(reference) -> np.ndarray:
     """The 8 corners (m) of the box that holds the TCP reference c +- |a|."""
-    centre = np.array(reference.center_m)
-    amplitude = np.abs(np.array(reference.amplitude_m))
-    return box_corners(centre - amplitude, centre + amplitude)
+    return reference.sweep_box_corners_m()
 
 
 def view_points_m(reference, config, plant, robot_model) -> tuple[np.ndarray, np.ndarray]:

@@ -127,6 +127,14 @@ UNSTATED_PARAMETERS = (
         "fastest approach (Remark 5).",
     ),
     UnstatedParameter(
+        "v_h (stale)",
+        "estimator.unseen_human_speed_m_per_s",
+        "m/s",
+        "past `estimator.max_sample_age_s` (3 T_s) an estimate reads its last distance less "
+        "(v_h + the robot's approach speed) x its age, down to 0: ISO 13855's hand speed "
+        '(interpretation.md, "A stale estimate"); null reads it as adjacent at once.',
+    ),
+    UnstatedParameter(
         "eq. (11) mode",
         "estimator.mode",
         "",

@@ -191,6 +191,24 @@ def test_missing_samples_hold_then_stale_data_fails_safe():
     assert estimator.estimate(float("nan")) == FAIL_SAFE_ESTIMATE
 
 
+def test_held_estimate_ignores_staleness_and_keeps_the_sample_time():
+    estimator = RangeEstimator()
+    assert estimator.held_estimate() == (FAIL_SAFE_ESTIMATE, -math.inf)
+    for k in range(5):
+        estimator.push(k * 0.02, 1.0)
+    held, newest_s = estimator.held_estimate()
+    assert newest_s == 0.08
+    assert held == estimator.estimate(0.08)
+    assert estimator.estimate(10.0) == FAIL_SAFE_ESTIMATE  # stale by then
+    assert estimator.held_estimate() == (held, newest_s)
+
+
+@pytest.mark.parametrize("speed", [-0.1, math.nan, math.inf])
+def test_unseen_human_speed_is_validated(speed):
+    with pytest.raises(ValueError, match="unseen_human_speed_m_per_s"):
+        EstimatorParams(unseen_human_speed_m_per_s=speed)
+
+
 def test_empty_and_reset_give_fail_safe():
     estimator = RangeEstimator()
     assert estimator.estimate(0.0) == FAIL_SAFE_ESTIMATE

@@ -65,27 +65,78 @@ def test_single_sample_uses_own_velocity():
     assert metric.approach_speed_m_per_s == 0.7
 
 
+IMMEDIATE_FAIL_SAFE = SafetyMetricParams(
+    braking=BRAKING, estimator=EstimatorParams(unseen_human_speed_m_per_s=None)
+)
+
+
 @pytest.mark.parametrize(
-    "samples, age, distance",
+    "samples, age, distance, params",
     [
-        (0, 0.0, 1.0),  # no estimate yet
-        (5, 3.0 * T_S + 1e-6, 1.0),  # stale: older than max_sample_age_s
-        (5, math.nan, 1.0),  # unknown age
-        (5, 0.0, math.nan),  # unusable estimate
-        (5, 0.0, math.inf),
-        (5, 0.0, -math.inf),
+        (0, 0.0, 1.0, PARAMS),  # no estimate yet
+        (5, 3.0 * T_S + 1e-6, 1.0, IMMEDIATE_FAIL_SAFE),  # stale, v_h None
+        (5, math.nan, 1.0, PARAMS),  # unknown age
+        (5, math.inf, 1.0, PARAMS),
+        (5, 0.0, math.nan, PARAMS),  # unusable estimate
+        (5, 0.0, math.inf, PARAMS),
+        (5, 0.0, -math.inf, PARAMS),
+        (5, 1.0, 1.0, PARAMS),  # stale for 1 s: (2.0 + 0.6) m/s x 1 s > 1 m
     ],
 )
-def test_fail_safe_without_fresh_data(samples, age, distance):
+def test_fail_safe_without_fresh_data(samples, age, distance, params):
     # d_S is treated as 0 (obstacle adjacent): d < 0, so the FSM expects a
     # collision; the bubble is eq. (10) at the robot's speed, not nominal.
-    metric = _metric(distance, 1.0, samples=samples, age=age, velocity=0.6)
+    metric = safety_metric(distance, 1.0, samples, age, 0.6, 0.0, params)
     assert not metric.perceived
     assert metric.perceived_distance_m == 0.0
     assert metric.approach_speed_m_per_s == 0.6
     assert metric.obstacle_bubble_m == obstacle_bubble_m(0.6, T_S, PARAMS.bubble)
     assert metric.safety_metric_m < 0.0
     assert metric.available_distance_m < 0.0
+
+
+def test_a_stale_estimate_keeps_its_distance_less_the_closable_gap():
+    # Issue 29, "Unseen is not free": past max_sample_age_s the held d_S is
+    # read less (v_h + the robot's approach speed) x age, not as 0 at once.
+    age = 3.0 * T_S + 1e-6
+    metric = _metric(1.0, 1.0, age=age, velocity=0.6)
+    expected = 1.0 - (ESTIMATOR.unseen_human_speed_m_per_s + 0.6) * age
+    assert not metric.perceived
+    assert metric.perceived_distance_m == pytest.approx(expected, abs=1e-12)
+    assert metric.approach_speed_m_per_s == 0.6  # Remark 4: not perceived
+    # A receding robot adds nothing; the estimate beyond d_P starts at d_P.
+    receding = _metric(1.0, 1.0, age=age, velocity=-0.6)
+    assert receding.perceived_distance_m == pytest.approx(
+        1.0 - ESTIMATOR.unseen_human_speed_m_per_s * age, abs=1e-12
+    )
+    far = _metric(10.0, 0.0, age=age, velocity=0.0)
+    assert far.perceived_distance_m == pytest.approx(
+        D_P - ESTIMATOR.unseen_human_speed_m_per_s * age, abs=1e-12
+    )
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    true_gap_m=st.floats(0.0, 2.0),
+    human_speed=st.floats(0.0, 2.0),
+    robot_speed=st.floats(-1.0, 1.0),
+    noise_m=st.floats(0.0, 0.015),
+    age_s=st.floats(3.0 * T_S + 1e-6, 0.5),
+)
+def test_a_stale_distance_never_exceeds_the_true_gap(
+    true_gap_m, human_speed, robot_speed, noise_m, age_s
+):
+    # The estimate at the last sample is a 3-sigma lower bound (here: the
+    # true gap then, less noise); since, the person approached at most at
+    # v_h and the robot at its (constant) speed. The distance eq. (7) reads
+    # is then never above the gap now, and never below 0.
+    gap_now = true_gap_m - (human_speed + robot_speed) * age_s
+    if gap_now < 0.0:
+        return  # the two would have met: nothing to bound
+    estimate = true_gap_m - noise_m
+    metric = _metric(estimate, 0.0, age=age_s, velocity=robot_speed)
+    assert 0.0 <= metric.perceived_distance_m <= gap_now + 1e-12
+    assert metric.perceived_distance_m <= max(min(estimate, D_P), 0.0)
 
 
 def test_sample_at_the_age_limit_is_fresh():

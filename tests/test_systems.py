@@ -90,19 +90,42 @@ def test_perception_estimator_sample_and_hold_and_closing_speed():
     assert data[1, -1] == pytest.approx(0.5 * math.cos(0.3 - 0.04), rel=0.02)
 
 
-def test_perception_estimator_fails_safe_on_dropped_samples():
-    system = PerceptionEstimator(ESTIMATOR)
+def _dropped_after(params, valid_until_s=0.1, end_s=0.2):
+    system = PerceptionEstimator(params)
     context = system.CreateDefaultContext()
     system.GetInputPort("range_m").FixValue(context, [0.8])
     system.GetInputPort("range_valid").FixValue(context, [1.0])
-    simulator = _advance(system, context, 0.1)
+    simulator = _advance(system, context, valid_until_s)
     system.GetInputPort("range_valid").FixValue(context, [0.0])
     system.GetInputPort("range_m").FixValue(context, [math.nan])
-    simulator.AdvanceTo(0.2)
-    estimate = system.GetOutputPort("estimate").Eval(context)
-    # The newest valid sample is 100 ms old (> 3 T_s): fail-safe, distance 0.
+    simulator.AdvanceTo(end_s)
+    return system.GetOutputPort("estimate").Eval(context)
+
+
+def test_perception_estimator_fails_safe_on_dropped_samples():
+    # With unseen_human_speed_m_per_s None: the newest valid sample is
+    # 120 ms old (> 3 T_s), so the estimate is the fail-safe, distance 0.
+    estimate = _dropped_after(dataclasses.replace(ESTIMATOR, unseen_human_speed_m_per_s=None))
     assert estimate[0] == 0.0 and estimate[3] == 0.0
     assert np.all(np.isfinite(estimate))
+
+
+def test_perception_estimator_holds_a_stale_estimate_for_the_metric_to_age():
+    # By default the stale window's last estimate is held with its sample
+    # time; eq. (7) reads it less (v_h + robot speed) x age (issue 29).
+    estimate = _dropped_after(ESTIMATOR)
+    newest_s = estimate[ESTIMATE_FIELDS.index("newest_sample_time_s")]
+    # The sample due at 0.1 s is the first one dropped (AdvanceTo(0.1) leaves
+    # the event at 0.1 s to the next step).
+    assert newest_s == pytest.approx(0.08)
+    assert estimate[3] == ESTIMATOR.window_size
+    assert estimate[0] == pytest.approx(0.8 - 3 * ESTIMATOR.noise_sigma_floor_m, abs=1e-12)
+    age_s = 0.2 - newest_s
+    metric = safety_metric(estimate[0], estimate[1], estimate[3], age_s, 0.3, 0.0, METRIC)
+    assert not metric.perceived
+    assert metric.perceived_distance_m == pytest.approx(
+        estimate[0] - (ESTIMATOR.unseen_human_speed_m_per_s + 0.3) * age_s, abs=1e-12
+    )
 
 
 # -------------------------------------------------------------------- StageFsm
@@ -147,6 +170,30 @@ def test_stage_fsm_computes_eq7_and_switches():
     context = _fsm_context(system, 0.0, 0.0, 0.0, contact_N=-1.0)
     _advance(system, context, 0.002)
     assert system.GetOutputPort("stage").Eval(context)[0] == Stage.AT_CONTACT
+
+
+@pytest.mark.parametrize("unseen_speed, critical", [(2.0, 0), (None, 1)])
+def test_a_stale_far_obstacle_does_not_take_the_axis_from_a_near_one(unseen_speed, critical):
+    """Obstacle 0 fresh at 0.3 m; obstacle 1 last read at 1.0 m, 70 ms ago.
+
+    Read as adjacent (the immediate fail-safe, v_h None), the stale one is
+    critical and the law would act along its axis; read as 1.0 m less what
+    the gap can have closed in 70 ms (issue 29), the near one stays critical.
+    """
+    estimator = dataclasses.replace(ESTIMATOR, unseen_human_speed_m_per_s=unseen_speed)
+    params = dataclasses.replace(METRIC, estimator=estimator)
+    system = StageFsm(params, StageSwitchingParams(), 1e-3, num_obstacles=2)
+    context = system.CreateDefaultContext()
+    stale_age_s = 0.07
+    assert stale_age_s > estimator.max_sample_age_s
+    system.GetInputPort("perception").FixValue(
+        context, [0.3, 0.0, 0.005, 5.0, 0.0, 1.0, 0.0, 0.005, 5.0, -stale_age_s]
+    )
+    system.GetInputPort("contact_axes").FixValue(context, _axis(0.2) + _axis(0.2))
+    system.GetInputPort("approach_acceleration_m_per_s2").FixValue(context, [0.0, 0.0])
+    system.GetInputPort("interaction_force_N").FixValue(context, [0.0])
+    _advance(system, context, 0.0005)
+    assert system.GetOutputPort("critical_obstacle").Eval(context)[0] == critical
 
 
 def test_stage_fsm_takes_the_norm_of_a_vector_interaction_force():

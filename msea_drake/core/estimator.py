@@ -69,6 +69,21 @@ the estimate is ``FAIL_SAFE_ESTIMATE``: distance 0.0 m (an unknown obstacle may
 be adjacent, so the safety metric drives the robot to brake), closing speed
 0.0 m/s, num_samples 0. Any non-finite intermediate result also gives the
 fail-safe estimate, so the output is never NaN or infinite.
+
+Unseen is not free, but bounded (``unseen_distance_m``, issue 29): an
+estimate whose newest sample is stale is not read as "adjacent" at once. Its
+distance is the last one, at most d_P, less what the gap can have closed
+since that sample: (v_h + the robot's approach speed) times the sample's age,
+never below 0, with v_h = ``EstimatorParams.unseen_human_speed_m_per_s``
+(ISO 13855's 2.0 m/s bound on a hand's approach speed by default). Without
+an estimate (an empty window, a non-finite one) the distance is 0 as before.
+Measured why (docs/interpretation.md, "A stale estimate"): with one sample
+lost in ten at T_s = 24 ms and a staleness limit of 30 ms, parts of the
+person 0.3 m away read as adjacent for 18 ms at a time; each became the
+critical obstacle and took the law's axis from the hand it was pressing
+(the whole-body search's worst trial: 98.2 N against IC's 60.9 N, E_III
+18.6 E_SAFE along the abdomen's axis). ``unseen_human_speed_m_per_s=None``
+restores the immediate fail-safe.
 """
 
 import dataclasses
@@ -156,6 +171,11 @@ class EstimatorParams:
             estimate falls back to the fail-safe, in s (>= sample_period_s).
             None (default) means 3 * sample_period_s: two consecutive missing
             samples are tolerated, the third one is not.
+        unseen_human_speed_m_per_s: v_h (m/s, finite, >= 0) of
+            ``unseen_distance_m``: a stale estimate's distance shrinks at
+            v_h plus the robot's approach speed from its newest sample on.
+            Default 2.0 (ISO 13855's hand and arm approach speed). None: a
+            stale estimate reads 0 m (adjacent) at once.
     """
 
     sample_period_s: float = 0.02
@@ -164,6 +184,7 @@ class EstimatorParams:
     perception_range_m: float = 1.5
     mode: str = "line_fit"
     max_sample_age_s: float | None = None
+    unseen_human_speed_m_per_s: float | None = 2.0
 
     def __post_init__(self) -> None:
         sample_period_s = require_positive("sample_period_s", self.sample_period_s)
@@ -194,6 +215,12 @@ class EstimatorParams:
                     f" be >= sample_period_s = {sample_period_s!r}"
                 )
         object.__setattr__(self, "max_sample_age_s", max_sample_age_s)
+        if self.unseen_human_speed_m_per_s is not None:
+            object.__setattr__(
+                self,
+                "unseen_human_speed_m_per_s",
+                require_non_negative("unseen_human_speed_m_per_s", self.unseen_human_speed_m_per_s),
+            )
 
     @functools.cached_property
     def range_cap_m(self) -> float:
@@ -387,6 +414,48 @@ def estimate_at_time(
     return estimate_from_window(times_s, ranges_m, count, params)
 
 
+def unseen_distance_m(
+    distance_estimate_m: float,
+    num_samples: float,
+    sample_age_s: float,
+    robot_speed_m_per_s: float,
+    params: EstimatorParams,
+) -> float:
+    """The distance (m) read from an estimate that is not fresh (module doc).
+
+    For a held estimate older than ``params.max_sample_age_s``: max(0,
+    min(d_S, d_P) - (v_h + max(v_R, 0)) age), v_h =
+    ``params.unseen_human_speed_m_per_s``. The robot's approach speed is
+    this tick's, standing in for its mean over the unseen time (the sample
+    ages this applies to are a few sensor periods).
+
+    Args:
+        distance_estimate_m: the held d_S (m).
+        num_samples: samples behind it (< 1, NaN or inf: no estimate).
+        sample_age_s: time since its newest sample (s).
+        robot_speed_m_per_s: the robot's velocity towards the obstacle (m/s);
+            a non-finite value counts as 1000 m/s.
+        params: d_P and v_h.
+
+    Returns:
+        The distance, in [0, d_P]: 0 without a usable estimate, without a
+        finite age, or with ``unseen_human_speed_m_per_s`` None.
+    """
+    speed_bound = params.unseen_human_speed_m_per_s
+    if (
+        speed_bound is None
+        or not 1 <= num_samples < math.inf
+        or not math.isfinite(distance_estimate_m)
+        or not 0.0 <= sample_age_s < math.inf
+    ):
+        return 0.0
+    # NaN and +inf count as 1000 m/s (the metric's clip), a receding robot as 0.
+    approach = robot_speed_m_per_s if robot_speed_m_per_s < 1000.0 else 1000.0
+    closing = speed_bound + (approach if approach > 0.0 else 0.0)
+    distance = min(distance_estimate_m, params.perception_range_m) - closing * sample_age_s
+    return distance if distance > 0.0 else 0.0
+
+
 def empty_window(window_size: int) -> Window:
     """Returns an empty window of ``window_size`` slots (all filler 0.0)."""
     filler = (0.0,) * int(window_size)
@@ -567,3 +636,18 @@ class RangeEstimator:
             now_s: current time in s.
         """
         return estimate_at_time(self._times_s, self._ranges_m, self._count, now_s, self._params)
+
+    def held_estimate(self) -> tuple[RangeEstimate, float]:
+        """The window's eq. (11) estimate without the staleness check.
+
+        What the PerceptionEstimator holds: with the newest sample's time,
+        the safety metric reads a stale one by ``unseen_distance_m``.
+
+        Returns:
+            (estimate, newest sample time in s); ``FAIL_SAFE_ESTIMATE`` and
+            -inf for an empty window.
+        """
+        if self._count <= 0:
+            return FAIL_SAFE_ESTIMATE, -math.inf
+        estimate = estimate_from_window(self._times_s, self._ranges_m, self._count, self._params)
+        return estimate, self._times_s[-1]

@@ -10,10 +10,14 @@ d(t_k) = dbar(t_k) - (d_R(t_k) + d_O(t_k)), dbar = min(d_S, d_P).
   perceived, its nominal dbar_O otherwise (Remark 4).
 - d_S is the held 3-sigma estimate (``msea_drake.core.estimator``, eq. 11).
 
-Fault policy (safe side): with no sample, or a sample older than the
-estimator's ``max_sample_age_s``, or a non-finite d_S, or a NaN or infinite
-sample count, the obstacle is assumed adjacent (d_S = 0), so d < 0 and the
-FSM expects a collision. Speeds beyond 1000 m/s and accelerations beyond
+Fault policy (safe side): with no sample, or a non-finite d_S, or a NaN or
+infinite sample count, the obstacle is assumed adjacent (d_S = 0), so d < 0
+and the FSM expects a collision. A sample older than the estimator's
+``max_sample_age_s`` is read as its estimate less what the gap can have
+closed since it, (v_h + the robot's approach speed) times its age, never
+below 0 (``msea_drake.core.estimator.unseen_distance_m``; adjacent at once
+with ``unseen_human_speed_m_per_s`` None). Either way it is not perceived:
+d_R and d_O take the robot's own speed (Remark 4). Speeds beyond 1000 m/s and accelerations beyond
 1000 a_m (glitches) are clipped, and d_S below -d_P is raised to -d_P, so
 every output is finite for any input, including any finite a_m > 0 (d_R
 saturates at ``MAX_BRAKING_DISTANCE_M``, at least d_P, and d at the most
@@ -32,7 +36,7 @@ from msea_drake.core.braking import (
     braking_distance_m,
 )
 from msea_drake.core.bubble import ObstacleBubbleParams, obstacle_bubble_m
-from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.estimator import EstimatorParams, unseen_distance_m
 
 _MAX_SPEED_M_PER_S = 1000.0
 _MOST_NEGATIVE_M = -sys.float_info.max
@@ -165,7 +169,14 @@ def safety_metric(
     )
     # A distance below -d_P carries no more information than "adjacent"; the
     # clip keeps d finite for any finite glitch.
-    distance = max(distance_estimate_m, -range_m) if fresh else 0.0
+    if fresh:
+        distance = max(distance_estimate_m, -range_m)
+    else:
+        # Stale: the last estimate less what the gap can have closed since
+        # (0 without one, the fail-safe). Robot speed as clipped above.
+        distance = unseen_distance_m(
+            distance_estimate_m, num_samples, sample_age_s, robot_velocity_m_per_s, estimator
+        )
     perceived = fresh and distance < range_m
     if perceived and num_samples >= 2 and math.isfinite(closing_speed_m_per_s):
         # Remark 2; an impossible closing speed is clipped like the robot's.

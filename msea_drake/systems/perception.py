@@ -10,6 +10,7 @@ from msea_drake.core.estimator import (
     EstimatorParams,
     empty_window,
     estimate_at_time,
+    estimate_from_window,
     push_to_window,
     window_from_vector,
     window_to_vector,
@@ -65,7 +66,11 @@ class PerceptionEstimator(LeafSystem):
             one (size N).
 
     Output ports (size N each, obstacle i at index i):
-        distance_estimate_m: held d_S (m), 0.0 (fail-safe) without fresh data.
+        distance_estimate_m: held d_S (m). 0.0 (fail-safe) without data;
+            when the newest sample is stale, the window's last estimate
+            while ``params.unseen_human_speed_m_per_s`` is set (the metric
+            reads it by its age: ``msea_drake.core.estimator``,
+            ``unseen_distance_m``), else 0.0.
         closing_speed_m_per_s: held closing speed (m/s), positive when the
             gap shrinks.
         sigma_m: the sigma used in eq. (11) (m).
@@ -183,6 +188,7 @@ class PerceptionEstimator(LeafSystem):
         windows = context.get_discrete_state(self._window_index).get_value().tolist()
         size = self._window_size
         min_range_m = self._min_range_m
+        hold_stale = params.unseen_human_speed_m_per_s is not None
         new_windows = []
         held = []
         flags = []
@@ -203,6 +209,10 @@ class PerceptionEstimator(LeafSystem):
                     times, ranges, count, now_s, range_m, params, valid=is_valid
                 )
                 estimate = estimate_at_time(times, ranges, count, now_s, params)
+                if count > 0 and estimate.num_samples == 0 and hold_stale:
+                    # Stale: hold the window's last estimate; eq. (7) reads
+                    # it by its age (core.estimator.unseen_distance_m).
+                    estimate = estimate_from_window(times, ranges, count, params)
             newest_s = times[-1] if count > 0 else -NO_SAMPLE_AGE_S
             new_windows.extend(window_to_vector(times, ranges, count))
             held.extend(

@@ -37,7 +37,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from msea_drake.core.axis import AXIS_FIELDS, AXIS_SIZE
-from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.estimator import EstimatorParams, unseen_distance_m
 from msea_drake.core.ssm import PathTimeScaling, PathTimeScalingState
 from msea_drake.core.validation import require_int_at_least
 from msea_drake.systems.perception import ESTIMATE_FIELDS, ESTIMATE_SIZE
@@ -90,6 +90,7 @@ class TimeScaledReference(LeafSystem):
             )
         self._range_m = estimator.perception_range_m
         self._max_age_s = estimator.max_sample_age_s
+        self._estimator = estimator
         if not isinstance(time_scaling, PathTimeScaling):
             raise ValueError(
                 f"time_scaling = {time_scaling!r} is not allowed: it must be a PathTimeScaling"
@@ -148,9 +149,15 @@ class TimeScaledReference(LeafSystem):
                 and now_s - estimates[e + _NEWEST] <= self._max_age_s
                 and math.isfinite(distance)
             )
-            # As eq. (7) reads the estimate: stale or missing is adjacent.
-            separation = min(distance, self._range_m) if fresh else 0.0
             robot_speed = axes[AXIS_SIZE * i + _VELOCITY]
+            # As eq. (7) reads the estimate: missing is adjacent, stale is
+            # the last estimate less what the gap can have closed since.
+            if fresh:
+                separation = min(distance, self._range_m)
+            else:
+                separation = unseen_distance_m(
+                    distance, samples, now_s - estimates[e + _NEWEST], robot_speed, self._estimator
+                )
             closing = estimates[e + _CLOSING]
             if not (fresh and samples >= 2 and distance < self._range_m):
                 closing = robot_speed  # no speed estimate (Remark 4): v_h = 0

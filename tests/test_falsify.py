@@ -235,3 +235,46 @@ def test_a_spread_with_cases_is_searched_one_case_at_a_time(tmp_path, capsys):
         # The case's own parameter and the shared one are searched, in their bounds.
         assert 150.0 <= entry["params"]["ic.stiffness_N_per_m"] <= 200.0
         assert 0.5 <= entry["params"]["msea.safe_energy_J"] <= 1.0
+
+
+def test_a_trial_the_scenes_checks_refuse_is_not_counted(tmp_path):
+    """The arm's pre-run checks (CampaignSpec.check_sample) reach the search.
+
+    A searched scenario that the scene's job would refuse (on the arm, an
+    unreachable reference) is not a finding: its trial fails with the
+    refusal, nothing runs, and the budget counts only checked trials, so
+    every worst file reruns with the job.
+    """
+    from msea_drake.config import ScenarioError
+
+    scene = get_scene("slider")
+    assert get_scene("arm").check_sample is not None
+    checked, ran = [], []
+
+    def check(scenario):
+        checked.append(scenario)
+        if len(checked) % 2 == 0:
+            raise ScenarioError("reference", "every second draw", "a stand-in refusal")
+
+    def counted(scenario, controller):
+        ran.append(scenario)
+        return scene.run_sample(scenario, controller)
+
+    spec = types.SimpleNamespace(name=scene.name, run_sample=counted, check_sample=check)
+    base = scene.load_scenario(None).with_values({"duration_s": float(DURATION_S)})
+    result = run_falsify(
+        scene_spec=spec,
+        base=base,
+        spread=scene.default_spread,
+        objective="stage3_energy_over_safe",
+        budget=3,
+        seed=2,
+        out_dir=tmp_path,
+        random_baseline=False,
+        progress=None,
+    )
+    assert result["evaluations"] == 3
+    assert result["refused"] == 2  # draws 2 and 4 of 5
+    assert len(checked) == 5
+    assert len(ran) == 2 * 3  # IC and MSEA of the three checked draws only
+    assert all(scenario in checked[0::2] for scenario in ran)

@@ -381,12 +381,14 @@ def search(
     progress=None,
     label: str = "search",
     case: str | None = None,
+    check_sample=None,
 ) -> None:
     """Asks and tells until ``budget`` trials of ``study`` are complete.
 
-    A trial whose scenario the validation refuses fails (optuna's FAIL) and
-    does not count; one that raises in the simulation counts as value 0 with
-    its error.
+    A trial whose scenario the validation refuses, or ``check_sample`` (the
+    scene's pre-run checks: ``CampaignSpec.check_sample``), fails (optuna's
+    FAIL, its reason in the trial's ``refusal``) and does not count; one that
+    raises in the simulation counts as value 0 with its error.
     """
     import optuna
 
@@ -399,6 +401,8 @@ def search(
             trial = study.ask(distributions)
             try:
                 scenario = trial_scenario(base, spread, trial.params, seed, trial.number)
+                if check_sample is not None:
+                    check_sample(scenario)
             except ValueError as error:
                 trial.set_user_attr("refusal", str(error))
                 study.tell(trial, state=optuna.trial.TrialState.FAIL)
@@ -667,6 +671,7 @@ def run_falsify(
         client=client,
         progress=progress,
         case=case,
+        check_sample=getattr(scene_spec, "check_sample", None),
     )
     search(study, label=f"search ({sampler})", **common)
     random_study = None

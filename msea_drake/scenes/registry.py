@@ -354,6 +354,10 @@ class CampaignSpec:
             ``controllers``.
         spreads: name -> Spread, the scene's named spreads besides the
             default (``--spread NAME``).
+        check_sample: ``check_sample(scenario)``, raising ``ScenarioError``
+            for a drawn scenario that the scene's job would refuse (the
+            arm's pre-run checks); None: none. The falsify search does not
+            count a refused trial, so its worst files rerun with the job.
     """
 
     name: str
@@ -366,6 +370,7 @@ class CampaignSpec:
     default_duration_s: float | None = None
     default_controllers: tuple | None = None
     spreads: dict = dataclasses.field(default_factory=dict)
+    check_sample: Callable | None = None
 
     def __post_init__(self):
         if self.default_controllers is not None and not set(self.default_controllers) <= set(
@@ -397,6 +402,7 @@ def register_scene(
     default_duration_s: float | None = None,
     default_controllers: tuple | None = None,
     spreads: dict | None = None,
+    check_sample: Callable | None = None,
 ) -> CampaignSpec:
     """Registers (or replaces) a scene's campaign hooks; returns them (fields as in CampaignSpec).
 
@@ -414,6 +420,7 @@ def register_scene(
         default_duration_s,
         None if default_controllers is None else tuple(default_controllers),
         dict(spreads or {}),
+        check_sample,
     )
     _SCENES[name] = spec
     return spec

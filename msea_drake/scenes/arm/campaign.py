@@ -90,7 +90,7 @@ import numpy as np
 from msea_drake.controllers.registry import MSEA
 from msea_drake.core.spread import spread_from_data
 from msea_drake.run_records import job_reproduce_command
-from msea_drake.scenes.arm.checks import load_checked_arm_scenario
+from msea_drake.scenes.arm.checks import check_arm_scenario, load_checked_arm_scenario
 from msea_drake.scenes.arm.diagram import build_arm_diagram, simulate_arm
 from msea_drake.scenes.arm.scenario import (
     ARM_CONTROLLER_NAMES,
@@ -402,4 +402,6 @@ SCENE = register_scene(
     " forearm or whole body, hydroelastic contact",
     reproduce_command=reproduce_command,
     spreads={"hard_cases": HARD_CASES_SPREAD},
+    # A searched scenario that `msea-drake arm` would refuse is not a finding.
+    check_sample=check_arm_scenario,
 )

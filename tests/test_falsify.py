@@ -278,3 +278,27 @@ def test_a_trial_the_scenes_checks_refuse_is_not_counted(tmp_path):
     assert len(checked) == 5
     assert len(ran) == 2 * 3  # IC and MSEA of the three checked draws only
     assert all(scenario in checked[0::2] for scenario in ran)
+
+
+def test_vector_choices_are_searched_as_their_json_text():
+    """optuna stores plain choices only: a vector one is its JSON text, decoded back."""
+    import functools
+    import warnings
+
+    from msea_drake.campaign.falsify import optuna_distributions, trial_scenario
+    from msea_drake.campaign.sampling import load_case_bases
+    from msea_drake.scenes.arm.campaign import HARD_CASES_SPREAD
+    from msea_drake.scenes.arm.scenario import load_arm_scenario
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # optuna's "Choices for a categorical ..." warning
+        distributions = optuna_distributions(HARD_CASES_SPREAD, "whole_body")
+    choices = {key: d.choices for key, d in distributions.items() if hasattr(d, "choices")}
+    vectors = [key for key, c in choices.items() if any(str(x).startswith("[") for x in c)]
+    assert vectors  # the sweep's amplitude and centre choices
+    params = {key: d.choices[-1] if key in choices else d.low for key, d in distributions.items()}
+    base = load_case_bases(HARD_CASES_SPREAD, load_arm_scenario)["whole_body"]
+    scenario = trial_scenario(base, HARD_CASES_SPREAD, params, 0, 0)
+    for key in vectors:
+        value = functools.reduce(getattr, key.split("."), scenario)
+        assert [float(x) for x in value] == json.loads(params[key])

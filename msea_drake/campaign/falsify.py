@@ -242,20 +242,50 @@ def optuna_distributions(spread: Spread, case: str | None = None) -> dict:
             distributions[key] = optuna.distributions.FloatDistribution(low, high)
         elif isinstance(distribution, Choice):
             distributions[key] = optuna.distributions.CategoricalDistribution(
-                list(distribution.values)
+                [_choice_label(value) for value in distribution.values]
             )
         else:
             raise ValueError(f"{key}: {distribution!r} has no search bounds")
     return distributions
 
 
+#: The types optuna stores as a categorical choice as they are.
+_PLAIN_CHOICE_TYPES = (type(None), bool, int, float, str)
+
+
+def _choice_label(value):
+    """A choice as optuna stores it: itself if plain, else its JSON text.
+
+    optuna's storages keep only None, bool, int, float and str choices (it
+    warns once per choice otherwise); a vector choice such as a reference
+    amplitude [0.22, 0.1, -0.03] is searched as the text "[0.22, 0.1, -0.03]".
+    """
+    return value if isinstance(value, _PLAIN_CHOICE_TYPES) else json.dumps(value)
+
+
+def _choice_values(spread: Spread, params: dict) -> dict:
+    """``params`` with each choice's label turned back into its value."""
+    choices = {}
+    for parameters in (spread.parameters, *(case.parameters for case in spread.cases.values())):
+        for key, distribution in parameters.items():
+            if isinstance(distribution, Choice):
+                choices.setdefault(key, {}).update(
+                    {_choice_label(value): value for value in distribution.values}
+                )
+    return {
+        key: choices[key].get(value, value) if key in choices and isinstance(value, str) else value
+        for key, value in params.items()
+    }
+
+
 def trial_scenario(base, spread: Spread, params: dict, seed: int, number: int):
     """The scenario of a trial: its parameters (body region expanded) on ``base``.
 
     The sensor seed is the campaign's for sample ``number`` of seed ``seed``,
-    so trial k and campaign sample k share it.
+    so trial k and campaign sample k share it. A vector choice arrives as
+    its label (``_choice_label``) and is turned back into its value.
     """
-    values = with_body_region(spread, params)
+    values = with_body_region(spread, _choice_values(spread, params))
     _, simulation = sample_seed_sequences(seed, number)
     scenario_seed = int(simulation.generate_state(1, dtype=np.uint32)[0])
     return base.with_values({**values, "seed": scenario_seed})

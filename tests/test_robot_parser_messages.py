@@ -113,6 +113,29 @@ def test_the_xarm7s_gear_ratios_are_said_once_with_their_transmissions(tmp_path,
     assert "the <mechanicalReduction> of transmissions tran1, tran2 is ignored" in geared
 
 
+def test_transmissions_on_fixed_joints_are_one_sentence(tmp_path, caplog):
+    """The Kinova's fingers: Drake skips a transmission per fixed finger joint."""
+    path = tmp_path / "fingers.urdf"
+    fingers = "".join(
+        f'<link name="finger{index}">{INERTIAL}</link>'
+        f'<joint name="finger{index}_joint" type="fixed"><parent link="tool"/>'
+        f'<child link="finger{index}"/></joint>\n'
+        f'<transmission name="finger{index}_trans"><type>transmission_interface/'
+        f'SimpleTransmission</type><joint name="finger{index}_joint"><hardwareInterface>x'
+        f'</hardwareInterface></joint><actuator name="finger{index}_motor">'
+        "<mechanicalReduction>1</mechanicalReduction></actuator></transmission>\n"
+        for index in (1, 2, 3)
+    )
+    path.write_text(ARM.format(extra=fingers))
+    caplog.set_level(logging.WARNING)
+    _load(path)
+    said = _said(caplog)
+    (skipped,) = [message for message in said if "fixed joint" in message]
+    assert f"{str(path)!r}" in skipped
+    assert "finger1_trans, finger2_trans, finger3_trans are left out" in skipped
+    assert not any("Skipping transmission" in message for message in said)
+
+
 def test_an_error_names_the_model_file_and_the_element(tmp_path):
     """A joint of a type Drake does not know: Drake refuses the model, and the
     message names the user's file and the element, not Drake's copy.

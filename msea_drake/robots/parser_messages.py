@@ -11,7 +11,8 @@ naming the model file (``robot.model``'s path) and, instead of a line of the
 copy, the element the line is in (``joint 'joint1'``).
 
 Messages that published arm models give and that change nothing here
-(:data:`EXPECTED`: joint friction, gear ratios, ROS-only tags) are said as
+(:data:`EXPECTED`: joint friction, gear ratios, transmissions on fixed joints,
+ROS-only tags) are said as
 one plain sentence per model and kind, naming every element concerned
 (a published six-joint arm gave 7 identical friction warnings per parse,
 at least two parses a run). Every sentence is said once per process: the arm
@@ -69,6 +70,11 @@ EXPECTED = (
         "Drake leaves out gear ratios: the <mechanicalReduction> of {elements} is ignored "
         "(the controller commands the joints' torques, within the joints' effort limits, "
         "and no motor inertia is reflected to the joints)",
+    ),
+    Expected(
+        re.compile(r"Skipping transmission since it's attached to a fixed joint"),
+        "Drake skips a transmission on a fixed joint (nothing there to actuate): "
+        "{elements} are left out",
     ),
     Expected(
         re.compile(

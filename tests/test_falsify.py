@@ -278,6 +278,19 @@ def test_a_trial_the_scenes_checks_refuse_is_not_counted(tmp_path):
     assert len(checked) == 5
     assert len(ran) == 2 * 3  # IC and MSEA of the three checked draws only
     assert all(scenario in checked[0::2] for scenario in ran)
+    # Told as harmless (value 0, complete), so a sampler learns to leave the
+    # region; TPE ignores failed trials and kept asking there.
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    storage = JournalStorage(JournalFileBackend(str(tmp_path / "study.journal")))
+    trials = optuna.load_study(study_name="falsify", storage=storage).trials
+    refused = [trial for trial in trials if "refusal" in trial.user_attrs]
+    assert len(refused) == 2
+    assert all(trial.state == optuna.trial.TrialState.COMPLETE for trial in refused)
+    assert all(trial.value == 0.0 for trial in refused)
+    assert len(result["worst"]) == 3  # the evaluated trials only
 
 
 def test_vector_choices_are_searched_as_their_json_text():

@@ -393,9 +393,19 @@ def open_study(
 
 
 def _completed(study) -> list:
+    """The evaluated trials: complete, and not refused (``search``)."""
     import optuna
 
-    return [trial for trial in study.trials if trial.state == optuna.trial.TrialState.COMPLETE]
+    return [
+        trial
+        for trial in study.trials
+        if trial.state == optuna.trial.TrialState.COMPLETE and "refusal" not in trial.user_attrs
+    ]
+
+
+def _refused(study) -> int:
+    """How many of the study's trials were refused before running (``search``)."""
+    return sum("refusal" in trial.user_attrs for trial in study.trials)
 
 
 def search(
@@ -416,11 +426,12 @@ def search(
     """Asks and tells until ``budget`` trials of ``study`` are complete.
 
     A trial whose scenario the validation refuses, or ``check_sample`` (the
-    scene's pre-run checks: ``CampaignSpec.check_sample``), fails (optuna's
-    FAIL, its reason in the trial's ``refusal``) and does not count; one that
-    raises in the simulation counts as value 0 with its error.
+    scene's pre-run checks: ``CampaignSpec.check_sample``), runs nothing: it
+    is told the value 0 (every objective's least, so the sampler learns to
+    leave the region), its reason in the trial's ``refusal``, and it does not
+    count towards the budget or the results. One that raises in the
+    simulation counts as value 0 with its error.
     """
-    import optuna
 
     distributions = optuna_distributions(spread, case)
     multi = len(objective_names(objective)) > 1
@@ -434,8 +445,12 @@ def search(
                 if check_sample is not None:
                     check_sample(scenario)
             except ValueError as error:
+                # Told as harmless (0, every objective's least value) rather
+                # than failed: TPE ignores failed trials, so near the edge of
+                # the arm's reach, where the worst cases are, it kept asking
+                # for refused scenarios (316 refusals to 18 evaluations).
                 trial.set_user_attr("refusal", str(error))
-                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                study.tell(trial, [0.0] * len(objective_names(objective)) if multi else 0.0)
                 continue
             trials.append(trial)
             runs.append(scenario)
@@ -453,7 +468,8 @@ def search(
             study.tell(trial, record["values"] if multi else record["value"])
         if progress is not None:
             if multi:
-                shown = f"Pareto set of {len(study.best_trials)}"
+                front = [t for t in study.best_trials if "refusal" not in t.user_attrs]
+                shown = f"Pareto set of {len(front)}"
             else:
                 best = max((trial.value for trial in _completed(study)), default=float("nan"))
                 shown = f"best {best:.4g}"
@@ -545,7 +561,7 @@ def write_results(
         "objective": objective,
         "formula": OBJECTIVES[objective].formula,
         "evaluations": len(_completed(study)),
-        "refused": len(study.trials) - len(_completed(study)),
+        "refused": _refused(study),
         "sampler": sampler,
         "seed": seed,
         "worst": worst,
@@ -571,7 +587,10 @@ def _write_pareto_results(
             **_trial_entry(trial, path, base, spread, seed, case),
         }
 
-    front = sorted(study.best_trials, key=lambda trial: (-trial.values[0], trial.number))
+    front = sorted(
+        (trial for trial in study.best_trials if "refusal" not in trial.user_attrs),
+        key=lambda trial: (-trial.values[0], trial.number),
+    )
     pareto = [entry(trial, out_dir / f"pareto_{rank}.yaml") for rank, trial in enumerate(front, 1)]
     completed = _completed(study)
     worst = {}
@@ -585,7 +604,7 @@ def _write_pareto_results(
         "objectives": list(objectives),
         "formulas": {name: OBJECTIVES[name].formula for name in objectives},
         "evaluations": len(completed),
-        "refused": len(study.trials) - len(completed),
+        "refused": _refused(study),
         "sampler": sampler,
         "seed": seed,
         "pareto": pareto,

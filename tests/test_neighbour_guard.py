@@ -10,6 +10,12 @@
   measurement): with the guard off, the hand is touched at 0.28 m/s from
   Stage III 60 ms after the forearm; with it on the touch is slower by at
   least a third and the guard is seen acting.
+- The press limit: on a touching part that is not the critical one the
+  command's press is capped at eq. (20)'s bound; the change is a torque
+  along that part's J_u^T that only removes press, and none where the part
+  does not touch, is critical, or the press is below the limit. Closed
+  loop, the search's clamp trial (two parts touching) stays within the
+  quasi-static limit.
 """
 
 import math
@@ -21,11 +27,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from msea_drake.controllers.registry import press_limits_N
 from msea_drake.core.fsm import Stage
 from msea_drake.core.neighbour_guard import (
     NeighbourGuardParams,
     allowed_approach_speed_m_per_s,
     neighbour_guard_force_N,
+    press_excess_N,
+    press_limit_N,
 )
 from msea_drake.scenes.arm.diagram import build_arm_diagram
 from msea_drake.scenes.arm.job import run_arm
@@ -82,6 +91,7 @@ def test_nan_gap_gets_no_guard():
         ("touch_speed_m_per_s", 3.0, "[0.0, 2.0]"),
         ("approach_time_s", 0.0, "(0.0, 10.0]"),
         ("response_time_s", math.nan, "finite"),
+        ("touch_gap_m", 0.1, "[0.0, 0.05]"),
     ],
 )
 def test_bad_parameters_are_refused_by_name(key, value, allowed):
@@ -93,6 +103,35 @@ def test_bad_parameters_are_refused_by_name(key, value, allowed):
 def test_bad_enabled_is_refused():
     with pytest.raises(ValueError, match="enabled"):
         NeighbourGuardParams(enabled="yes")
+    with pytest.raises(ValueError, match="limit_press"):
+        NeighbourGuardParams(limit_press=1)
+
+
+@given(gap=_any_float, press=_any_float, limit=st.floats(0.0, 1e3))
+def test_press_excess_is_finite_non_negative_and_only_for_a_touching_part(gap, press, limit):
+    excess = press_excess_N(gap, press, limit, PARAMS)
+    assert math.isfinite(excess) and excess >= 0.0
+    if not gap <= PARAMS.touch_gap_m:
+        assert excess == 0.0
+    if excess > 0.0:
+        assert excess == press - limit
+    off = NeighbourGuardParams(limit_press=False)
+    assert press_excess_N(gap, press, limit, off) == 0.0
+
+
+def test_the_press_limit_is_eq20s_steady_bound_and_the_keep_out_parts_own():
+    scenario = load_arm_scenario("arm_whole_body.yaml")
+    built = build_arm_diagram(scenario, "MSEA")
+    stack = scenario.stack_config(body_regions=built.scene.ports.body_regions)
+    limits = press_limits_N(stack)
+    msea = scenario.msea
+    names = [region.name if region else None for region in stack.body_regions]
+    assert len(limits) == len(names) == built.scene.task.num_obstacles
+    for name, limit in zip(names, limits, strict=True):
+        energy = msea.keep_out_energy_J if name in msea.keep_out_regions else msea.safe_energy_J
+        assert limit == press_limit_N(msea.contact_stiffness_N_per_m, energy)
+    assert press_limit_N(1000.0, 0.2) == pytest.approx(20.0)  # sqrt(2 k_0 E_SAFE)
+    assert min(limits) < 2.0  # a keep-out part: sqrt(2 x 1000 x 0.001) = 1.4 N
 
 
 def test_response_faster_than_a_tick_is_refused_at_construction():
@@ -125,7 +164,7 @@ def task_at_home():
     return task, nominal
 
 
-def _evaluate(task, nominal, *, stage, critical, gaps, velocity):
+def _evaluate(task, nominal, *, stage, critical, gaps, velocity, axis_force_N=0.0):
     context = task.CreateDefaultContext()
     values = dict(nominal)
     count = task.num_obstacles
@@ -140,8 +179,8 @@ def _evaluate(task, nominal, *, stage, critical, gaps, velocity):
     decision[_STAGE] = float(stage)
     decision[_CRITICAL] = float(critical)
     values["decision"] = decision
-    values["axis_force_N"] = np.zeros(1)
-    values["applied_axis_force_N"] = np.zeros(1)
+    values["axis_force_N"] = np.array([axis_force_N])
+    values["applied_axis_force_N"] = np.array([axis_force_N])
     for name, value in values.items():
         task.GetInputPort(name).FixValue(context, value)
     axes = task.GetOutputPort("contact_axes").Eval(context).reshape(count, -1)
@@ -188,6 +227,81 @@ def test_guard_opposes_a_fast_approach_to_the_other_obstacle(task_at_home):
         assert own_force == 0.0
         checked += 1
     assert checked >= 5
+
+
+@pytest.fixture(scope="module")
+def task_without_press_limit():
+    scenario = load_arm_scenario().with_values({"task.neighbour_guard.limit_press": False})
+    built = build_arm_diagram(scenario, "MSEA")
+    root = built.diagram.CreateDefaultContext()
+    built.scene.set_initial_state(root)
+    task = built.scene.task
+    context = task.GetMyContextFromRoot(root)
+    nominal = {
+        task.get_input_port(i).get_name(): task.get_input_port(i).Eval(context).copy()
+        for i in range(task.num_input_ports())
+    }
+    return task, nominal
+
+
+def test_the_press_limit_only_removes_press_on_a_touching_neighbour(
+    task_at_home, task_without_press_limit
+):
+    """Hand (0) critical in Stage III, F_u 200 N toward it; the forearm (1) touches.
+
+    The law's force presses the forearm through the arm's coupling; capped,
+    the torque changes by -e J_u,1^T with e > 0: for any velocity v the
+    change's power is -e times v's approach speed toward the forearm, the
+    same e for every v.
+    """
+    task, nominal = task_at_home
+    free, free_nominal = task_without_press_limit
+    n = nominal["robot_state"].size // 2
+    touching = dict(stage=Stage.AT_CONTACT, critical=0, gaps=[0.0, -0.001])
+    zero = np.zeros(n)
+    _, capped, _ = _evaluate(task, nominal, velocity=zero, axis_force_N=200.0, **touching)
+    _, uncapped, _ = _evaluate(free, free_nominal, velocity=zero, axis_force_N=200.0, **touching)
+    change = capped - uncapped
+    rng = np.random.default_rng(3)
+    excesses = []
+    for _ in range(5):
+        velocity = rng.normal(size=n)
+        axes, _, _ = _evaluate(task, nominal, velocity=velocity, **touching)
+        excesses.append(-float(velocity @ change) / axes[1, 3])  # axes[1, 3]: J_u,1 v
+    assert excesses[0] > 1.0  # newtons of press removed
+    np.testing.assert_allclose(excesses, excesses[0], rtol=1e-9)
+    # No cap: pulling away, the part not touching, the part critical, Stage I.
+    for args in (
+        dict(axis_force_N=-200.0, **touching),
+        dict(axis_force_N=200.0, stage=Stage.AT_CONTACT, critical=0, gaps=[0.0, 0.01]),
+        dict(axis_force_N=200.0, stage=Stage.AT_CONTACT, critical=1, gaps=[0.05, -0.001]),
+        dict(axis_force_N=200.0, stage=Stage.FREE_MOTION, critical=0, gaps=[0.0, -0.001]),
+    ):
+        _, capped, _ = _evaluate(task, nominal, velocity=zero, **args)
+        _, uncapped, _ = _evaluate(free, free_nominal, velocity=zero, **args)
+        np.testing.assert_array_equal(capped, uncapped)
+
+
+@pytest.mark.slow
+def test_the_clamp_trials_two_touching_parts_stay_within_the_quasi_static_limit(tmp_path):
+    """The clamp search's worst trial (docs/falsify/clamp_peak_over_limit.yaml).
+
+    The hand and the forearm touch at once and the critical part alternates
+    between them: with the press limit off the hand carried 140.3 N against
+    the quasi-static limit of 140 N (1.002, after the stale-estimate fix;
+    1.209 before it), with it 120.5 N (0.86).
+    """
+    path = Path(__file__).resolve().parents[1] / "docs" / "falsify" / "clamp_peak_over_limit.yaml"
+    summary = run_arm(
+        load_arm_scenario(path),
+        tmp_path,
+        controllers=("IC", "MSEA"),
+        replay=False,
+        figures=False,
+        printer=lambda *_: None,
+    ).summary
+    assert summary["claims"]["msea_peak_force_over_quasi_static_limit"] <= 0.95
+    assert summary["claims"]["ic_peak_force_over_quasi_static_limit"] > 1.2  # it still clamps
 
 
 def _hand_touches_from_stage3(guard_enabled: bool):

@@ -96,7 +96,7 @@ JUDGED_ARMS = (
     ),
     (
         "arm_kinova.yaml",
-        1,  # free RMSE 0.209 x IC's (and E_III 19 E_SAFE, a claim it fails)
+        1,  # free RMSE 0.227 x IC's (and its peak 1.393 x IC's, a claim it fails)
         (
             "msea_free_rmse_over_ic",
             "msea_stage1_near_energy_over_ic",

@@ -22,6 +22,7 @@ import dataclasses
 from collections.abc import Callable
 
 from msea_drake.core.controllers import ImpedanceController, MseaController, SeaController
+from msea_drake.core.neighbour_guard import press_limit_N
 from msea_drake.core.pfl import PflController
 from msea_drake.core.ssm import SsmController
 from msea_drake.core.validation import require_choice
@@ -132,6 +133,26 @@ def keep_out_flags(stack) -> tuple[bool, ...]:
     """
     keep_out = set(stack.msea.keep_out_regions)
     return tuple(region is not None and region.name in keep_out for region in stack.body_regions)
+
+
+def press_limits_N(stack) -> tuple[float, ...]:
+    """Per obstacle MSEA's press limit on a touching non-critical part (N).
+
+    Eq. (20)'s steady bound sqrt(2 k_0 E): E_SAFE, or ``keep_out_energy_J``
+    for a keep-out part (``msea_drake.core.neighbour_guard``, "The press
+    limit").
+
+    Args:
+        stack: a ``StackConfig`` (its ``msea`` and ``body_regions``).
+    """
+    msea = stack.msea
+    return tuple(
+        press_limit_N(
+            msea.contact_stiffness_N_per_m,
+            msea.keep_out_energy_J if keep_out else msea.safe_energy_J,
+        )
+        for keep_out in keep_out_flags(stack)
+    )
 
 
 #: The controllers, in table order: the baselines first (IC, SEA, the

@@ -37,6 +37,27 @@ is not decoupled from the critical axis: along u it acts as an external
 damping of the law's model (eq. 1), so the law's force and the tank's
 account (eq. 22) are the law's own.
 
+The press limit (``limit_press``). The damper bounds a speed, not a force:
+an arm that rests on a second part of the person can press it as hard as
+the task and posture torques push. Measured where two parts touch at once
+(a hand and a forearm under one link; the whole-body search's clamp trial,
+docs/campaigns.md), the critical part alternated between the two every
+0.1 s, and while the forearm was critical the hand carried 85 N against the
+20-24 N of eq. (20)'s Stage III bound. So for every other obstacle i whose
+sensed gap is at most ``touch_gap_m`` (touching), the command's press on it
+along u_i,
+
+    P_i = m_u,i J_u,i M^-1 tau_net     (N; tau_net: the command less the
+                                         bias and gravity compensation)
+
+is capped at eq. (20)'s steady bound sqrt(2 k_0 E_i) (E_i = E_SAFE, or the
+keep-out energy of a keep-out part): tau -= max(P_i - limit_i, 0) J_u,i^T,
+which lowers P_i by exactly its excess (m_u,i J_u,i M^-1 J_u,i^T = 1). The
+parts are capped one after the other in obstacle order; where two touching
+axes couple, a later cap can raise an earlier press by the coupling (not
+iterated: at most a few touching parts). It only ever removes a press
+toward a touching part: it adds no force away from one.
+
 An extension of the paper, which has one obstacle: docs/interpretation.md,
 "Several parts in reach: the neighbour guard (extension)".
 """
@@ -67,6 +88,11 @@ class NeighbourGuardParams:
             be at least the control period (checked where the period is
             known): the one-tick update of m v' = -m v / t is stable for
             t > T_R / 2. 0.005 s: 5 ticks at 1 kHz.
+        limit_press: cap the command's press on every other touching part
+            at eq. (20)'s steady bound (module doc, "The press limit").
+        touch_gap_m: the sensed gap (m), in [0, 0.05], at or below which a
+            part counts as touching for the press limit; 0.002: the gap of
+            a resting contact on the shipped scenes is 0 to -10 mm.
     """
 
     enabled: bool = True
@@ -74,6 +100,8 @@ class NeighbourGuardParams:
     touch_speed_m_per_s: float = 0.05
     approach_time_s: float = 0.1
     response_time_s: float = 0.005
+    limit_press: bool = True
+    touch_gap_m: float = 0.002
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -82,6 +110,11 @@ class NeighbourGuardParams:
         require_in_range("touch_speed_m_per_s", self.touch_speed_m_per_s, 0.0, 2.0)
         require_in_range("approach_time_s", self.approach_time_s, 0.0, 10.0, low_inclusive=False)
         require_in_range("response_time_s", self.response_time_s, 0.0, 1.0, low_inclusive=False)
+        if not isinstance(self.limit_press, bool):
+            raise ValueError(
+                f"limit_press = {self.limit_press!r} is not allowed: it must be true or false"
+            )
+        require_in_range("touch_gap_m", self.touch_gap_m, 0.0, 0.05)
 
 
 def allowed_approach_speed_m_per_s(gap_m: float, params: NeighbourGuardParams) -> float:
@@ -128,3 +161,35 @@ def neighbour_guard_force_N(
     if max_force_N >= 0.0:  # False for NaN: then the force alone
         force = min(force, max_force_N)
     return max(force, 0.0)
+
+
+def press_limit_N(contact_stiffness_N_per_m: float, energy_J: float) -> float:
+    """Eq. (20)'s steady force bound sqrt(2 k_0 E) (N): the spring k_0 holding E.
+
+    Args:
+        contact_stiffness_N_per_m: k_0 (N/m), >= 0.
+        energy_J: E_SAFE, or a keep-out part's energy (J), >= 0.
+    """
+    return math.sqrt(2.0 * contact_stiffness_N_per_m * energy_J)
+
+
+def press_excess_N(gap_m: float, press_N: float, limit_N: float, params: NeighbourGuardParams):
+    """How far the command's press on a non-critical part exceeds its limit (N, >= 0).
+
+    Args:
+        gap_m: the part's sensed gap g_i (m).
+        press_N: P_i (N), the command's force toward the part along u_i.
+        limit_N: its bound (``press_limit_N``).
+        params: the guard's parameters.
+
+    Returns:
+        P_i - limit_i where the part touches (g_i <= ``touch_gap_m``), the
+        limit is on and the press exceeds it; else 0 (also for a NaN or an
+        infinite excess: no torque is better than an unbounded one).
+    """
+    if not params.limit_press or not gap_m <= params.touch_gap_m:
+        return 0.0
+    excess = press_N - limit_N
+    if not 0.0 < excess < math.inf:
+        return 0.0
+    return excess

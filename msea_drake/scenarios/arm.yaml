@@ -94,6 +94,8 @@ task:
     touch_speed_m_per_s: 0.05   # v_touch: the approach speed allowed at contact
     approach_time_s: 0.1        # allowed speed = v_touch + gap / t_approach
     response_time_s: 0.005      # the excess is removed in about this time (>= the control period)
+    limit_press: true           # cap the command's press on another touching part at sqrt(2 k_0 E_SAFE)
+    touch_gap_m: 0.002          # a part whose sensed gap is at most this touches (for the press limit)
 ssm:                          # ISO/TS 15066 speed and separation monitoring (docs/arm.md, "SSM on the arm")
   reaction_time_s: 0.1        # T_r: sensor period, estimator window, controller and stop latency
   deceleration_m_per_s2: 10.0 # a, the braking S_p assumes and the protective stop applies (< a_m = F_m,u / m_u)

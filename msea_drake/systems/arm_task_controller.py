@@ -51,7 +51,9 @@ adds, in Stages II and III, - F_i J_u,i^T for every obstacle i other than
 the critical one: a damper on C_i's approach along u_i above the allowed
 speed. It is added after the decoupling, which would cancel it along u where
 u_i and u are nearly parallel (the measured case); its sum is the
-``neighbour_guard_force_N`` of ``task_telemetry``.
+``neighbour_guard_force_N`` of ``task_telemetry``. Its press limit caps, once
+F_u is known (the actuation output), the command's press on every other
+obstacle that touches at eq. (20)'s steady bound (``press_limits_N``).
 
 The decoupling is dynamic: it cancels an acceleration. In Stage III at rest
 (a part pressed against the table, the orthogonal error held by friction)
@@ -114,7 +116,11 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from msea_drake.core import laws
 from msea_drake.core.axis import AXIS_SIZE
 from msea_drake.core.fsm import Stage
-from msea_drake.core.neighbour_guard import NeighbourGuardParams, neighbour_guard_force_N
+from msea_drake.core.neighbour_guard import (
+    NeighbourGuardParams,
+    neighbour_guard_force_N,
+    press_excess_N,
+)
 from msea_drake.core.projection import ContactAxisProjector, project_axes
 from msea_drake.core.validation import require_int_at_least, require_positive
 from msea_drake.systems.range_sensor import CLOSEST_PAIR_FIELDS, CLOSEST_PAIR_SIZE
@@ -175,9 +181,11 @@ class _Tick:
     __slots__ = (
         "acceleration",
         "axis_jacobian",
+        "base_torque",
         "fault",
         "gravity_torque",
         "next_state",
+        "presses",
         "rows",
         "safe_torque",
         "telemetry",
@@ -241,6 +249,7 @@ class ArmTaskController(LeafSystem):
         reference_orientation_rpy_rad=(math.pi, 0.0, 0.0),
         sea_limits=None,
         neighbour_guard: NeighbourGuardParams | None = None,
+        press_limits_N=None,
     ):
         """Builds the system.
 
@@ -265,6 +274,10 @@ class ArmTaskController(LeafSystem):
             neighbour_guard: None, or the guard's parameters
                 (``msea_drake.core.neighbour_guard``; MSEA's, module doc);
                 its response time must be at least ``control_period_s``.
+            press_limits_N: with a guard whose ``limit_press`` is on, per
+                obstacle the press limit (N, finite, >= 0) on it while it
+                touches and is not the critical one (``press_limit_N``:
+                MSEA's eq. (20) bound); None: no press limit.
 
         Raises:
             ValueError: a neighbour guard whose response time is shorter
@@ -319,6 +332,16 @@ class ArmTaskController(LeafSystem):
                 "one-tick damper is unstable below half a period)"
             )
         self._guard = neighbour_guard
+        self._press_limits = None
+        guarded = neighbour_guard is not None and neighbour_guard.limit_press
+        if guarded and press_limits_N is not None:
+            limits = tuple(float(limit) for limit in press_limits_N)
+            if len(limits) != count or not all(0.0 <= limit < math.inf for limit in limits):
+                raise ValueError(
+                    f"press_limits_N = {press_limits_N!r} is not allowed: it must be {count} "
+                    "finite forces >= 0 (one per obstacle)"
+                )
+            self._press_limits = limits
         n = self._num_joints
 
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
@@ -458,6 +481,7 @@ class ArmTaskController(LeafSystem):
         row = int(index) if 0 <= index < count else 0
         reference_list = np.nan_to_num(reference[:3], nan=0.0, posinf=0.0, neginf=0.0).tolist()
         tick.fault = True
+        tick.presses = None
         tick.rows = np.array(rows)
         tick.next_state = held.copy()
         tick.axis_jacobian = self._zero_joints
@@ -609,7 +633,9 @@ class ArmTaskController(LeafSystem):
         guard_torque = None
         guard_force_N = 0.0
         guard = self._guard
+        presses = None
         if guard is not None and decision[_STAGE] >= _GUARDED_FROM:
+            press_limits = self._press_limits
             for i in range(count):
                 if i == row:
                     continue
@@ -620,6 +646,17 @@ class ArmTaskController(LeafSystem):
                     term = force_i * projection.axis_jacobians[i]
                     guard_torque = term if guard_torque is None else guard_torque + term
                     guard_force_N += force_i
+                if press_limits is not None and gaps[i] <= guard.touch_gap_m:
+                    # Touching: its press is capped once F_u is known
+                    # (_calc_command; msea_drake.core.neighbour_guard).
+                    entry = (
+                        gaps[i],
+                        masses[i],
+                        projection.mobilities[i],
+                        projection.axis_jacobians[i],
+                        press_limits[i],
+                    )
+                    presses = [entry] if presses is None else [*presses, entry]
         if decision[_STAGE] == _AT_CONTACT:
             # At rest in contact there is no acceleration to cancel: the
             # term would only add a static force on the person (module doc).
@@ -633,6 +670,8 @@ class ArmTaskController(LeafSystem):
         tick.next_state = np.array(positions + [c for n in normal_rows for c in n])
         tick.axis_jacobian = axis_jacobian
         tick.torque_without_axis_force = other - along_N * axis_jacobian + base_torque
+        tick.base_torque = base_torque
+        tick.presses = presses
         if guard_torque is not None:
             tick.torque_without_axis_force -= guard_torque
         # m_u is 0 only if J_u M^-1 J_u^T overflowed: a float division must
@@ -695,6 +734,8 @@ class ArmTaskController(LeafSystem):
             return
         force_u = self._force_port.Eval(context).item(0)
         torque = tick.torque_without_axis_force + force_u * tick.axis_jacobian
+        if tick.presses is not None:
+            torque = self._limit_presses(torque, tick)
         command.fault = not math.isfinite(float(torque.sum()))  # NaN F_u, or an overflow
         if command.fault:
             # The safe action (module doc); q was finite, so tau_g is too.
@@ -702,6 +743,18 @@ class ArmTaskController(LeafSystem):
         # Two ufuncs instead of np.clip: its Python wrapper cost 15 us a tick
         # in the simulation (line-profiled), the pair ~4 us.
         command.torque = np.minimum(np.maximum(torque, self._negative_limits), self._limits)
+
+    def _limit_presses(self, torque: np.ndarray, tick: _Tick) -> np.ndarray:
+        """The press limit on every touching non-critical part (neighbour_guard doc)."""
+        guard = self._guard
+        net = torque - tick.base_torque
+        for gap_m, mass, mobility, jacobian, limit_N in tick.presses:
+            excess = press_excess_N(gap_m, mass * float(mobility @ net), limit_N, guard)
+            if excess > 0.0:
+                # Both changed alike (torque itself: no rounding where no cap acts).
+                net = net - excess * jacobian
+                torque = torque - excess * jacobian
+        return torque
 
     def fault_latched(self, root_context) -> bool:
         """Whether the fault flag is latched in a Context (as of its last update).

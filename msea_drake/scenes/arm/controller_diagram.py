@@ -28,7 +28,7 @@ import dataclasses
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import PassThrough
 
-from msea_drake.controllers.registry import controller_spec
+from msea_drake.controllers.registry import controller_spec, press_limits_N
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.msea_scene import ArmMseaScene
@@ -135,6 +135,7 @@ def build_arm_controller_diagram(
         robot_geometries=tuple(robot_geometries),
         body_regions=tuple(body_regions),
     )
+    stack_config = scenario.stack_config(body_regions=ports.body_regions)
     scene = ArmMseaScene(
         builder,
         ports,
@@ -143,8 +144,8 @@ def build_arm_controller_diagram(
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,
         neighbour_guard="neighbour_guard" in spec.uses,
+        press_limits_N=press_limits_N(stack_config),
     )
-    stack_config = scenario.stack_config(body_regions=ports.body_regions)
     stack = add_msea_stack(
         builder,
         scene,

@@ -36,7 +36,7 @@ modules of their own, whose names it re-exports: the shared blocks
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
-from msea_drake.controllers.registry import controller_spec
+from msea_drake.controllers.registry import controller_spec, press_limits_N
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.arm.blocks import (
     HELD_REFERENCE_KNOT_S,
@@ -120,6 +120,9 @@ def build_arm_diagram(
     # station's ports (msea_drake.scenes.arm.station).
     station = add_arm_station(builder, scenario, contact_model=contact_model)
     arm = station.arm
+    # PFL's cap and MSEA's press limits read the body region of each
+    # obstacle: the built scene's regions, in its obstacle order (the stack's).
+    stack_config = scenario.stack_config(body_regions=station.ports.body_regions)
     scene = ArmMseaScene(
         builder,
         station,
@@ -128,10 +131,8 @@ def build_arm_diagram(
         wrap_system=wrap_system,
         time_scaled="path_time_scaling" in spec.uses,
         neighbour_guard="neighbour_guard" in spec.uses,
+        press_limits_N=press_limits_N(stack_config),
     )
-    # PFL's cap reads the body region of the obstacle in reach: the built
-    # scene's regions, in its obstacle order (the stack's).
-    stack_config = scenario.stack_config(body_regions=station.ports.body_regions)
     stack = add_msea_stack(
         builder,
         scene,

@@ -62,6 +62,7 @@ class ArmMseaScene:
         wrap_system=None,
         time_scaled: bool = False,
         neighbour_guard: bool = False,
+        press_limits_N: tuple | None = None,
     ):
         # In process the station's handles come along (logging, replays,
         # contact analysis); a remote station is its port contract only
@@ -136,6 +137,8 @@ class ArmMseaScene:
             # MSEA's speed limit towards the other obstacles in reach
             # (msea_drake.core.neighbour_guard).
             neighbour_guard=task.neighbour_guard if neighbour_guard else None,
+            # ... and its press limit on the touching ones: eq. (20)'s bound.
+            press_limits_N=press_limits_N if neighbour_guard else None,
         )
         wrap = wrap_system or (lambda system: system)
         self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))

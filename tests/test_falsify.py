@@ -97,26 +97,30 @@ def test_the_worst_scenario_reruns_to_the_same_value(study, tmp_path):
     assert ratio == pytest.approx(worst["value"], rel=1e-6)
 
 
-def test_resume_continues_the_study_and_recomputes_nothing(tmp_path):
+def _counted_slider_search(out_dir, calls: list, *, seed: int, check_sample=None) -> dict:
+    """``run_falsify``'s arguments on the slider, every run appended to ``calls``."""
     scene = get_scene("slider")
-    calls = []
 
     def counted(scenario, controller):
-        calls.append(controller)
+        calls.append((scenario, controller))
         return scene.run_sample(scenario, controller)
 
-    spec = types.SimpleNamespace(name=scene.name, run_sample=counted)
-    base = scene.load_scenario(None).with_values({"duration_s": float(DURATION_S)})
-    arguments = dict(
+    spec = types.SimpleNamespace(name=scene.name, run_sample=counted, check_sample=check_sample)
+    return dict(
         scene_spec=spec,
-        base=base,
+        base=scene.load_scenario(None).with_values({"duration_s": float(DURATION_S)}),
         spread=scene.default_spread,
         objective="stage3_energy_over_safe",
-        seed=5,
-        out_dir=tmp_path,
+        seed=seed,
+        out_dir=out_dir,
         random_baseline=False,
         progress=None,
     )
+
+
+def test_resume_continues_the_study_and_recomputes_nothing(tmp_path):
+    calls = []
+    arguments = _counted_slider_search(tmp_path, calls, seed=5)
     first = run_falsify(budget=2, **arguments)
     assert len(calls) == 4  # IC and MSEA per evaluation
     second = run_falsify(budget=4, resume=True, **arguments)
@@ -241,38 +245,23 @@ def test_a_trial_the_scenes_checks_refuse_is_not_counted(tmp_path):
     """The arm's pre-run checks (CampaignSpec.check_sample) reach the search.
 
     A searched scenario that the scene's job would refuse (on the arm, an
-    unreachable reference) is not a finding: its trial fails with the
-    refusal, nothing runs, and the budget counts only checked trials, so
-    every worst file reruns with the job.
+    unreachable reference) is not a finding: its trial runs nothing, the
+    budget counts only checked trials, and so every worst file reruns with
+    the job.
     """
     from msea_drake.config import ScenarioError
 
-    scene = get_scene("slider")
     assert get_scene("arm").check_sample is not None
-    checked, ran = [], []
+    checked, calls = [], []
 
     def check(scenario):
         checked.append(scenario)
         if len(checked) % 2 == 0:
             raise ScenarioError("reference", "every second draw", "a stand-in refusal")
 
-    def counted(scenario, controller):
-        ran.append(scenario)
-        return scene.run_sample(scenario, controller)
-
-    spec = types.SimpleNamespace(name=scene.name, run_sample=counted, check_sample=check)
-    base = scene.load_scenario(None).with_values({"duration_s": float(DURATION_S)})
-    result = run_falsify(
-        scene_spec=spec,
-        base=base,
-        spread=scene.default_spread,
-        objective="stage3_energy_over_safe",
-        budget=3,
-        seed=2,
-        out_dir=tmp_path,
-        random_baseline=False,
-        progress=None,
-    )
+    arguments = _counted_slider_search(tmp_path, calls, seed=2, check_sample=check)
+    result = run_falsify(budget=3, **arguments)
+    ran = [scenario for scenario, _ in calls]
     assert result["evaluations"] == 3
     assert result["refused"] == 2  # draws 2 and 4 of 5
     assert len(checked) == 5

@@ -96,15 +96,19 @@ def test_the_warnings_name_the_model_file_and_are_said_once(tmp_path, caplog):
     assert len(_said(caplog)) == 3
 
 
+def _transmission(name: str, joint: str, reduction: float) -> str:
+    """A ROS SimpleTransmission on ``joint``, one line (Drake's messages give a line)."""
+    return (
+        f'<transmission name="{name}"><type>transmission_interface/SimpleTransmission'
+        f'</type><joint name="{joint}"><hardwareInterface>x</hardwareInterface></joint>'
+        f'<actuator name="{name}_motor"><mechanicalReduction>{reduction}</mechanicalReduction>'
+        "</actuator></transmission>\n"
+    )
+
+
 def test_the_xarm7s_gear_ratios_are_said_once_with_their_transmissions(tmp_path, caplog):
     path = tmp_path / "geared.urdf"
-    transmissions = "".join(
-        f'<transmission name="tran{index}"><type>transmission_interface/SimpleTransmission'
-        f'</type><joint name="j{index}"><hardwareInterface>x</hardwareInterface></joint>'
-        f'<actuator name="motor{index}"><mechanicalReduction>100</mechanicalReduction>'
-        "</actuator></transmission>\n"
-        for index in (1, 2)
-    )
+    transmissions = "".join(_transmission(f"tran{index}", f"j{index}", 100) for index in (1, 2))
     path.write_text(ARM.format(extra=transmissions))
     caplog.set_level(logging.WARNING)
     _load(path)
@@ -120,10 +124,7 @@ def test_transmissions_on_fixed_joints_are_one_sentence(tmp_path, caplog):
         f'<link name="finger{index}">{INERTIAL}</link>'
         f'<joint name="finger{index}_joint" type="fixed"><parent link="tool"/>'
         f'<child link="finger{index}"/></joint>\n'
-        f'<transmission name="finger{index}_trans"><type>transmission_interface/'
-        f'SimpleTransmission</type><joint name="finger{index}_joint"><hardwareInterface>x'
-        f'</hardwareInterface></joint><actuator name="finger{index}_motor">'
-        "<mechanicalReduction>1</mechanicalReduction></actuator></transmission>\n"
+        + _transmission(f"finger{index}_trans", f"finger{index}_joint", 1)
         for index in (1, 2, 3)
     )
     path.write_text(ARM.format(extra=fingers))

@@ -31,6 +31,13 @@ the model loader as itself, and the tracer follows it there (38 places in
 it. The Meshcat framing takes the reference and the scene config, not the
 scenario. ``--places`` lists every place as ``file:line function(parameter)
 name``.
+
+Then 131 in 10 files (2026-12-25): the task gains derived
+from the model (``model_gains.py`` 7, ``inverse_kinematics.py`` 6) and the
+camera placed from the scene (``camera_placement.py`` 6, the sensor
+derivation in ``scenario.py``) read the robot, reference and camera
+sections where a constant stood before. Issue 26 asks for at most 28; the
+derivations alone (one read per field they take) are more than that.
 """
 
 import ast

@@ -7,8 +7,8 @@ person 0.3 m away became the critical obstacle for 18 ms at a time and took
 the law's axis from the hand the arm was pressing: MSEA 98.2 N against IC's
 60.9 N, and E_III 18.6 E_SAFE along the abdomen's axis. Read as their last
 distance less what the gap can have closed since (docs/interpretation.md, "A
-stale estimate"), the same scenario gives 13.8 N against 37.6 N and E_III
-1.00 E_SAFE.
+stale estimate"), the same scenario gave 13.8 N against 37.6 N and E_III
+1.00 E_SAFE (13.3 N since the neighbour guard's press limit).
 """
 
 import dataclasses

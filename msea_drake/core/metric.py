@@ -17,11 +17,11 @@ and the FSM expects a collision. A sample older than the estimator's
 closed since it, (v_h + the robot's approach speed) times its age, never
 below 0 (``msea_drake.core.estimator.unseen_distance_m``; adjacent at once
 with ``unseen_human_speed_m_per_s`` None). Either way it is not perceived:
-d_R and d_O take the robot's own speed (Remark 4). Speeds beyond 1000 m/s and accelerations beyond
-1000 a_m (glitches) are clipped, and d_S below -d_P is raised to -d_P, so
-every output is finite for any input, including any finite a_m > 0 (d_R
-saturates at ``MAX_BRAKING_DISTANCE_M``, at least d_P, and d at the most
-negative float).
+d_R and d_O take the robot's own speed (Remark 4). Speeds beyond 1000 m/s
+and accelerations beyond 1000 a_m (glitches) are clipped, and d_S below -d_P
+is raised to -d_P, so every output is finite for any input, including any
+finite a_m > 0 (d_R saturates at ``MAX_BRAKING_DISTANCE_M``, at least d_P,
+and d at the most negative float).
 """
 
 import dataclasses

@@ -633,7 +633,7 @@ class ArmTaskController(LeafSystem):
         guard_torque = None
         guard_force_N = 0.0
         guard = self._guard
-        presses = None
+        presses = []
         if guard is not None and decision[_STAGE] >= _GUARDED_FROM:
             press_limits = self._press_limits
             for i in range(count):
@@ -649,14 +649,15 @@ class ArmTaskController(LeafSystem):
                 if press_limits is not None and gaps[i] <= guard.touch_gap_m:
                     # Touching: its press is capped once F_u is known
                     # (_calc_command; msea_drake.core.neighbour_guard).
-                    entry = (
-                        gaps[i],
-                        masses[i],
-                        projection.mobilities[i],
-                        projection.axis_jacobians[i],
-                        press_limits[i],
+                    presses.append(
+                        (
+                            gaps[i],
+                            masses[i],
+                            projection.mobilities[i],
+                            projection.axis_jacobians[i],
+                            press_limits[i],
+                        )
                     )
-                    presses = [entry] if presses is None else [*presses, entry]
         if decision[_STAGE] == _AT_CONTACT:
             # At rest in contact there is no acceleration to cancel: the
             # term would only add a static force on the person (module doc).
@@ -671,7 +672,7 @@ class ArmTaskController(LeafSystem):
         tick.axis_jacobian = axis_jacobian
         tick.torque_without_axis_force = other - along_N * axis_jacobian + base_torque
         tick.base_torque = base_torque
-        tick.presses = presses
+        tick.presses = presses or None
         if guard_torque is not None:
             tick.torque_without_axis_force -= guard_torque
         # m_u is 0 only if J_u M^-1 J_u^T overflowed: a float division must

@@ -46,6 +46,7 @@ import threading
 import time
 import traceback
 
+from msea_drake.campaign.sample_process import call_in_sample_process
 from msea_drake.controllers.registry import IC, MSEA
 from msea_drake.run_records import check_pair_violations
 
@@ -452,7 +453,9 @@ def run_samples(
             completed = as_completed()
             try:
                 for chunk in chunks:
-                    future = client.submit(run_runs_task, run_sample, chunk, pure=False)
+                    future = client.submit(
+                        call_in_sample_process, run_runs_task, run_sample, chunk, pure=False
+                    )
                     chunk_of[future.key] = chunk
                     completed.add(future)
                 del future  # as_completed and chunk_of hold what is pending

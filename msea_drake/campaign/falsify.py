@@ -69,6 +69,7 @@ from pathlib import Path
 
 import numpy as np
 
+from msea_drake.campaign.sample_process import call_in_sample_process
 from msea_drake.campaign.sampling import sample_seed_sequences, with_body_region
 from msea_drake.controllers.registry import IC, MSEA
 from msea_drake.core.spread import Choice, LogUniform, Normal, Spread, Uniform
@@ -458,7 +459,12 @@ def search(
             records = [_safe_evaluate(run_sample, scenario, objective) for scenario in runs]
         else:
             futures = client.map(
-                _safe_evaluate, [run_sample] * len(runs), runs, [objective] * len(runs), pure=False
+                call_in_sample_process,
+                [_safe_evaluate] * len(runs),
+                [run_sample] * len(runs),
+                runs,
+                [objective] * len(runs),
+                pure=False,
             )
             records = client.gather(futures)
         for trial, record in zip(trials, records, strict=True):

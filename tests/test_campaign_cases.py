@@ -291,6 +291,33 @@ def test_one_short_sample_per_case_runs_end_to_end(tmp_path, capsys):
 HARD_CASES_CAMPAIGN_SEED = 1
 
 
+def test_a_campaign_redraws_a_sample_that_the_arm_checks_refuse():
+    """Seed 1's whole-body sample 21 puts the reference out of the Panda's reach.
+
+    Drawn by the validation alone (as campaigns did before) it is a scenario
+    that ``msea-drake arm`` refuses; the campaign passes the scene's checks,
+    so the sample is drawn again from its own generator (same case) until
+    one passes, and the refusal is counted and kept.
+    """
+    spec = get_scene("arm")
+    bases = load_case_bases(HARD_CASES_SPREAD, load_arm_scenario)
+    unchecked = draw_sample(bases, HARD_CASES_SPREAD, HARD_CASES_CAMPAIGN_SEED, 21)
+    with pytest.raises(ValueError, match="must be reachable"):
+        spec.check_sample(unchecked.scenario)
+    checked = draw_sample(bases, HARD_CASES_SPREAD, HARD_CASES_CAMPAIGN_SEED, 21, spec.check_sample)
+    spec.check_sample(checked.scenario)  # passes
+    assert checked.case == unchecked.case == "whole_body"
+    assert checked.refused_draws >= unchecked.refused_draws + 1
+    assert "must be reachable" in checked.refusal
+    assert checked.values != unchecked.values
+    # The seed (sensor noise) is the sample's, whatever was redrawn.
+    assert checked.seed == unchecked.seed
+    # A sample that passes is not redrawn: the checks change nothing else.
+    first = draw_sample(bases, HARD_CASES_SPREAD, HARD_CASES_CAMPAIGN_SEED, 20)
+    again = draw_sample(bases, HARD_CASES_SPREAD, HARD_CASES_CAMPAIGN_SEED, 20, spec.check_sample)
+    assert again.values == first.values and again.refused_draws == first.refused_draws
+
+
 @functools.cache
 def _residual_sample_37_msea():
     """MSEA on the hard-case campaign's sample 37, as the campaign runs it (2.5 s, ~6 s)."""

@@ -227,7 +227,7 @@ def _run_campaign(args) -> int:
         print(yaml.safe_dump(spread.to_data(), sort_keys=False), end="")
         return 0
     try:
-        samples = draw_samples(base, spread, args.samples, args.seed)
+        samples = draw_samples(base, spread, args.samples, args.seed, scene.check_sample)
         manifest = manifest_for(
             scene.name,
             args.seed,

@@ -13,7 +13,12 @@ order in which samples are drawn or finish. Keys are drawn in sorted order
 expanded by :func:`msea_drake.campaign.regions.body_region_values`. A draw
 that the Scenario validation refuses (``ValueError``, e.g. E_SAFE >= E_max)
 is drawn again from the same generator, up to ``max_attempts`` times; the
-refusals are counted per sample.
+refusals are counted per sample. So is a draw that the scene's pre-run
+checks refuse (``check_sample``: on the arm, an unreachable reference, a
+collision at home, sensing that cannot see the task), when the campaign
+passes them: such a draw is a scenario that the scene's job would refuse
+(``msea-drake arm --scenario`` exits 2), and a run of it, an arm that cannot
+follow its reference, says nothing about the controller.
 
 A spread with ``cases`` draws a *case* per sample first (``case_draw:
 random``: from the first generator with the cases' weights; ``cycle``: sample
@@ -104,7 +109,8 @@ class Sample:
             and those a body region implies), without ``seed``.
         drawn_keys: the keys drawn from the spread (the parameter columns).
         scenario: the validated Scenario.
-        refused_draws: draws the validation refused before this one.
+        refused_draws: draws the validation (or the scene's checks) refused
+            before this one.
         refusal: the message of the last refusal, or None.
         case: the spread's case of this sample (None without cases).
     """
@@ -146,7 +152,7 @@ def with_body_region(spread: Spread, values: dict) -> dict:
     return values
 
 
-def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
+def draw_sample(base, spread: Spread, campaign_seed: int, index: int, check_sample=None) -> Sample:
     """Sample ``index`` of a campaign: drawn values applied to ``base`` and validated.
 
     Args:
@@ -155,6 +161,9 @@ def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
         spread: what to vary.
         campaign_seed: S, an integer >= 0.
         index: i >= 0.
+        check_sample: ``check_sample(scenario)``, raising ``ValueError``
+            for a draw the scene's job would refuse (``CampaignSpec
+            .check_sample``); None: the validation alone.
 
     Returns:
         The sample.
@@ -181,6 +190,8 @@ def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
         values = draw_values(spread, rng, case)
         try:
             scenario = base.with_values({**values, "seed": seed})
+            if check_sample is not None:
+                check_sample(scenario)
         except ValueError as error:
             refusal = str(error)
             continue
@@ -198,11 +209,13 @@ def draw_sample(base, spread: Spread, campaign_seed: int, index: int) -> Sample:
         f"sample {index}"
         + (f" (case {case})" if case else "")
         + f": all {spread.max_attempts} draws were refused by the scenario "
-        f"validation; the last refusal: {refusal}"
+        f"validation or the scene's checks; the last refusal: {refusal}"
     )
 
 
-def draw_samples(base, spread: Spread, count: int, campaign_seed: int) -> list[Sample]:
+def draw_samples(
+    base, spread: Spread, count: int, campaign_seed: int, check_sample=None
+) -> list[Sample]:
     """Samples 0 .. count-1 of a campaign (see ``draw_sample``)."""
     require_int_at_least("samples", count, 0)
-    return [draw_sample(base, spread, campaign_seed, index) for index in range(count)]
+    return [draw_sample(base, spread, campaign_seed, index, check_sample) for index in range(count)]

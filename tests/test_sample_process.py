@@ -72,6 +72,8 @@ def test_a_child_past_its_limit_is_replaced_and_memory_stays_bounded():
     rss = [value for _, value in seen]
     assert len(set(pids)) >= 3, pids
     assert process.starts == len(set(pids))
+    # What the child reported after the last call is that call's memory.
+    assert abs(process.last_rss_bytes - rss[-1]) < 0.5 * LEAK_BYTES
     # No child ever holds more than the limit plus one call's growth.
     assert max(rss) <= limit + 1.5 * LEAK_BYTES, (rss, limit)
     # Without the replacement the ninth call's process would hold 9 leaks.

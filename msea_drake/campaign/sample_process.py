@@ -127,6 +127,8 @@ class SampleProcess:
 
     Attributes:
         starts: how many children were started so far.
+        last_rss_bytes: the child's resident memory after the last call
+            [bytes] (0 before the first).
     """
 
     def __init__(self, max_rss_bytes: int):
@@ -134,6 +136,7 @@ class SampleProcess:
             raise ValueError(f"max_rss_bytes = {max_rss_bytes!r} is out of range: it must be > 0")
         self.max_rss_bytes = int(max_rss_bytes)
         self.starts = 0
+        self.last_rss_bytes = 0
         self._child = None
         self._answers = None
         self._lock = threading.Lock()
@@ -185,12 +188,18 @@ class SampleProcess:
             except (BrokenPipeError, OSError):
                 answer = None
             if answer is None:
-                code = self._child.poll()
+                # The pipe closes as the child exits, a moment before its
+                # exit status can be read: wait for it (poll() raced here).
+                try:
+                    code = self._child.wait(timeout=10.0)
+                except subprocess.TimeoutExpired:
+                    code = None
                 self.close()
                 raise SampleProcessError(
                     f"the sample process died during the call (exit code {code})"
                 )
             ok, value, rss = pickle.loads(answer)
+            self.last_rss_bytes = rss
             if rss > self.max_rss_bytes:
                 self.close()
             if not ok:

@@ -8,6 +8,7 @@ that holds still at 0.78 m/s, pushes it back and retracts.
 import numpy as np
 import pytest
 
+from msea_drake.campaign.falsify import OBJECTIVES
 from msea_drake.core import push
 from msea_drake.core.fsm import Stage
 from msea_drake.scenes.arm.cases import case_claims
@@ -55,6 +56,21 @@ def test_the_push_case_claims_hold(runs, scenario):
     # Stage III is well above E_SAFE (the push's kinetic energy).
     msea = controllers["MSEA"]
     assert msea["max_energy_stage3_J"] > 1.5 * scenario.msea.safe_energy_J
+
+
+def test_the_search_objective_of_the_push_claim_reads_the_robots_share(runs, scenario):
+    """``robot_stage3_energy_over_safe`` is the push claim's figure; the whole energy is not."""
+    controllers = {name: metrics for name, (_, metrics) in runs.items()}
+    claims, _, _ = case_claims(controllers, scenario)
+    robot, extras = OBJECTIVES["robot_stage3_energy_over_safe"].value(controllers, scenario)
+    assert robot == pytest.approx(claims["msea_robot_energy_stage3_over_safe"], rel=1e-12)
+    assert robot <= 1.05
+    assert extras["person_injected_work_J"] > 10 * scenario.msea.safe_energy_J
+    whole, _ = OBJECTIVES["stage3_energy_over_safe"].value(controllers, scenario)
+    assert whole > 1.5 and whole == pytest.approx(
+        extras["stage3_energy_J"] / scenario.msea.safe_energy_J
+    )
+    assert OBJECTIVES["robot_stage3_energy_over_safe"].scenes == ("arm",)
 
 
 def test_the_books_balance(runs):

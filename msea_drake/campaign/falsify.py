@@ -26,6 +26,10 @@ Objectives (maximised), from the two runs' metrics (the campaign's
   largest peak / limit over its contacts); 0 without a region;
 - ``stage3_energy_over_safe``: MSEA's largest energy along u in Stage III
   over the scenario's E_SAFE;
+- ``robot_stage3_energy_over_safe`` (arm): the same for the robot's share
+  of it (the push books, docs/interpretation.md "A person who pushes"), the
+  push case's claim: a person who pushes adds energy along u that is theirs,
+  so on the push case the whole energy is the wrong measure;
 - ``rmse_over_ic``: MSEA's free-motion tracking RMSE over IC's.
 - ``keep_out_peak_N``: MSEA's largest contact force (N) on a keep-out body
   region (``msea.keep_out_regions``; the claim is 0 N).
@@ -127,6 +131,17 @@ def _stage3_energy_over_safe(metrics: dict, scenario) -> tuple[float, dict]:
     return (0.0 if energy is None else float(energy) / safe), {"safe_energy_J": safe}
 
 
+def _robot_stage3_energy_over_safe(metrics: dict, scenario) -> tuple[float, dict]:
+    energy = metrics[MSEA].get("robot_energy_stage3_J")
+    whole = metrics[MSEA].get("max_energy_stage3_J")
+    safe = scenario.msea.safe_energy_J
+    return (0.0 if energy is None else float(energy) / safe), {
+        "safe_energy_J": safe,
+        "stage3_energy_J": whole,
+        "person_injected_work_J": metrics[MSEA].get("person_injected_work_J"),
+    }
+
+
 def _rmse_over_ic(metrics: dict, scenario) -> tuple[float, dict]:
     msea = metrics[MSEA].get("tracking_rmse_free_m")
     ic = metrics[IC].get("tracking_rmse_free_m")
@@ -180,6 +195,13 @@ OBJECTIVES = {
             "stage3_energy_over_safe",
             "MSEA's max energy along u in Stage III / E_SAFE",
             _stage3_energy_over_safe,
+        ),
+        Objective(
+            "robot_stage3_energy_over_safe",
+            "the robot's share of MSEA's max energy along u in Stage III (the push books)"
+            " / E_SAFE (arm)",
+            _robot_stage3_energy_over_safe,
+            scenes=("arm",),
         ),
         Objective("rmse_over_ic", "MSEA's free-motion TCP RMSE / IC's", _rmse_over_ic),
         Objective(

@@ -28,13 +28,13 @@ are equal in both modes (only ``wall_time_s``, a measurement, may differ).
 
 import argparse
 import json
-import math
 import os
 import statistics
 import time
 
 import numpy as np
 
+from msea_drake.campaign.engine import records_equal
 from msea_drake.campaign.sample_process import SampleProcess
 
 
@@ -47,21 +47,6 @@ def _run_arm_sample(scenario_name: str, seed: int, duration_s: float) -> dict:
         {"seed": seed, "duration_s": duration_s}
     )
     return run_sample(scenario, "MSEA")
-
-
-def _comparable(metrics: dict) -> str:
-    def plain(value):
-        if isinstance(value, dict):
-            return {k: plain(v) for k, v in value.items() if "wall_time" not in k}
-        if isinstance(value, (list, tuple)):
-            return [plain(v) for v in value]
-        if isinstance(value, float) and math.isnan(value):
-            return "nan"
-        if isinstance(value, np.generic):
-            return plain(value.item())
-        return value
-
-    return json.dumps(plain(metrics), sort_keys=True, default=str)
 
 
 def main() -> None:
@@ -86,7 +71,7 @@ def main() -> None:
                 metrics = process.call(_run_arm_sample, args.scenario, seed, args.duration)
                 wall[name].append(time.perf_counter() - start)
                 rss[name].append(process.last_rss_bytes / 1e9)
-                results[name].append(_comparable(metrics))
+                results[name].append(metrics)
     finally:
         for process in modes.values():
             process.close()
@@ -102,7 +87,7 @@ def main() -> None:
         "limit_gb": args.limit_gb,
         "load_average": os.getloadavg(),
         "kept_growth_per_sample_MB": growth_mb,
-        "identical": results["kept"] == results["recycled"],
+        "identical": records_equal(results["kept"], results["recycled"]),
     }
     for name, process in modes.items():
         report[name] = {

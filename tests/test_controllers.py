@@ -652,3 +652,46 @@ def test_tank_gate_holds_the_floor_when_the_robot_starts_from_rest(gap_m):
         assert tank_J >= eps - 1e-15, k
         position = new_position
     assert position > 0.0  # the gate let some force through
+
+
+def _close_on_a_wall(params, stage, start_speed_m_per_s=0.6, wall_m=0.05):
+    """A point mass m_R closing on a wall ``wall_m`` ahead from 0.6 m/s, the
+    reference 5 cm past the robot, the FSM held at ``stage``; returns the
+    speed at the wall (m/s)."""
+    controller = MseaController(ROBOT, params)
+    state = controller.initial_state()
+    position, velocity = 0.0, start_speed_m_per_s
+    for k in range(2000):
+        inputs = slider_input(
+            ROBOT, k * PERIOD, position, velocity, position + 0.05, stage, wall_m - position
+        )
+        state, output = controller.step(state, inputs)
+        velocity += output.force_N / MASS * PERIOD
+        position += velocity * PERIOD
+        if position >= wall_m or velocity <= 0.0:
+            break
+    return max(velocity, 0.0)
+
+
+@pytest.mark.parametrize(("stage", "safe_energy_J"), [(2, 1.0), (3, 0.5), (3, 0.1)])
+def test_the_contact_speed_limit_brings_the_touch_down_to_it(stage, safe_energy_J):
+    """Stages II and III with v_c = 0.15 m/s: the robot reaches the wall at
+    most about v_c (the brake is re-planned every tick, so it lags by one
+    period), where the paper's law arrives at 0.27-0.6 m/s: after Stage II's
+    profile nothing brakes below the E_SAFE speed sqrt(2 E_SAFE / m_R), and in
+    Stage III eq. (20) switches the spring off above E_SAFE while eq. (21)'s
+    critical damping of k = 0 is 0, so the mass coasts."""
+    params = dataclasses.replace(MseaParams(), safe_energy_J=safe_energy_J)
+    limited = dataclasses.replace(params, contact_speed_limit_m_per_s=0.15)
+    free_speed = _close_on_a_wall(params, stage)
+    limited_speed = _close_on_a_wall(limited, stage)
+    assert free_speed > 0.25
+    assert limited_speed <= 0.15 * 1.02
+    assert limited_speed < 0.55 * free_speed
+
+
+def test_the_contact_speed_limit_is_checked_at_construction():
+    for bad in (0.0, -0.1, math.nan, 11.0):
+        with pytest.raises(ValueError, match="contact_speed_limit_m_per_s"):
+            MseaParams(contact_speed_limit_m_per_s=bad)
+    assert MseaParams(contact_speed_limit_m_per_s=None).contact_speed_limit_m_per_s is None

@@ -288,3 +288,16 @@ def test_a_point_mass_braked_tick_by_tick_arrives_with_at_most_e_safe(
         position_m += velocity * period_s
     arrival_J = 0.5 * mass_kg * max(velocity, 0.0) ** 2
     assert arrival_J <= 1.02 * safe_energy_J
+
+
+def test_residual_braking_with_a_contact_speed_limit_brakes_to_the_lesser_speed():
+    brake = laws.residual_braking_damping_N_s_per_m
+    # 2 kg, E_SAFE 0.1 J: v_s = 0.316 m/s. At 0.3 m/s only a limit below it brakes.
+    assert brake(2.0, 0.3, 0.1, 0.05, 100.0) == 0.0
+    assert brake(2.0, 0.3, 0.1, 0.05, 100.0, speed_limit_m_per_s=0.4) == 0.0
+    assert brake(2.0, 0.3, 0.1, 0.05, 100.0, speed_limit_m_per_s=0.3) == 0.0
+    b = brake(2.0, 0.3, 0.1, 0.05, 100.0, speed_limit_m_per_s=0.2)
+    # a = (0.3^2 - 0.2^2) / (2 0.05) = 0.5 m/s^2; b = m a / v.
+    assert b == pytest.approx(2.0 * 0.5 / 0.3, rel=1e-12)
+    # No room: the whole force, as without the limit.
+    assert brake(2.0, 0.3, 0.1, 0.0, 100.0, speed_limit_m_per_s=0.2) == pytest.approx(100.0 / 0.3)

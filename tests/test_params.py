@@ -42,6 +42,7 @@ def test_section_v_defaults():
     assert msea.free_motion_stiffness_N_per_m == 400.0
     assert msea.contact_stiffness_N_per_m == 100.0
     assert (msea.max_energy_J, msea.safe_energy_J, msea.safe_power_W) == (10.0, 1.0, 0.5)
+    assert msea.contact_speed_limit_m_per_s is None  # the paper: no speed limit
     assert msea.initial_tank_energy_J == 12.5  # H(0) = s(0)^2 / 2, s(0) = 5
     assert msea.tank_capacity_J == 12.5  # H_max defaults to H(0)
     assert MseaParams(max_tank_energy_J=20.0).tank_capacity_J == 20.0
@@ -81,7 +82,7 @@ def test_non_finite_parameter_is_refused(cls, name, bad):
 
 def test_every_float_field_is_covered():
     # Guards the enumeration above: a new float field is picked up.
-    assert len(_float_fields(MseaParams)) == 14
+    assert len(_float_fields(MseaParams)) == 15
     assert len(_float_fields(RobotLimits)) == 4
 
 

@@ -504,6 +504,8 @@ class MseaController(_ControllerBase):
         self._proximity_range_m = params.proximity_energy_range_m
         self._blend_s = params.stiffness_blend_time_s
         self._tank_capacity_J = params.tank_capacity_J
+        limit = params.contact_speed_limit_m_per_s
+        self._contact_speed_limit_m_per_s = math.inf if limit is None else limit
 
     @property
     def robot(self) -> RobotLimits:
@@ -776,6 +778,7 @@ class MseaController(_ControllerBase):
                     params.safe_energy_J,
                     inputs.available_distance_m,
                     inputs.max_force_N,
+                    self._contact_speed_limit_m_per_s,
                 ),
             )
         damping = min(damping, self._max_damping(inputs))
@@ -822,6 +825,20 @@ class MseaController(_ControllerBase):
                 velocity,
                 self._max_damping(inputs),
             )  # eq. (21)
+        if velocity > self._contact_speed_limit_m_per_s:
+            # Closing in faster than v_c (MseaParams.contact_speed_limit_m_per_s):
+            # brake the excess, as Stage II does, whatever eq. (21) allows.
+            damping = max(
+                damping,
+                laws.residual_braking_damping_N_s_per_m(
+                    mass,
+                    velocity,
+                    params.safe_energy_J,
+                    inputs.available_distance_m,
+                    inputs.max_force_N,
+                    self._contact_speed_limit_m_per_s,
+                ),
+            )
         damping = min(
             max(damping, self._damping_floor(state, inputs.time_s)), self._max_damping(inputs)
         )

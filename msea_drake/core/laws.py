@@ -216,6 +216,7 @@ def residual_braking_damping_N_s_per_m(
     safe_energy_J: float,
     available_distance_m: float,
     max_force_N: float,
+    speed_limit_m_per_s: float = math.inf,
 ) -> float:
     """Stage II's damping once its braking profile is over (or was never made).
 
@@ -238,15 +239,18 @@ def residual_braking_damping_N_s_per_m(
         available_distance_m: D = dbar - d_O (m), the metric's; <= 0 or
             NaN: brake at F_m,u; +inf: nothing ahead, no braking.
         max_force_N: F_m,u > 0 (N).
+        speed_limit_m_per_s: v_c > 0 (m/s), the contact speed limit
+            (``MseaParams.contact_speed_limit_m_per_s``): the target speed is
+            min(v_s, v_c); +inf: v_s alone, as above.
 
     Returns:
-        b >= 0 (N s/m); 0 when the robot moves away or carries at most
-        E_SAFE.
+        b >= 0 (N s/m); 0 when the robot moves away or is no faster than
+        the target speed.
     """
     if not velocity_m_per_s > 0.0:
         return 0.0
     speed_sq = velocity_m_per_s * velocity_m_per_s
-    safe_speed_sq = 2.0 * safe_energy_J / mass_kg
+    safe_speed_sq = min(2.0 * safe_energy_J / mass_kg, speed_limit_m_per_s * speed_limit_m_per_s)
     if speed_sq <= safe_speed_sq:
         return 0.0
     max_deceleration = max_force_N / mass_kg

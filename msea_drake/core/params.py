@@ -163,6 +163,15 @@ class MseaParams:
         keep_out_energy_J: the energy (J) in (0, E_SAFE] MSEA allows along u
             toward a keep-out part; 1 mJ (0.03 m/s at 2 kg; an eq. (20)
             force of sqrt(2 k_0 E) = 1.4 N at k_0 = 1000 N/m).
+        contact_speed_limit_m_per_s: v_c (m/s) in (0, 10], or None (the
+            paper's law: no limit). An extension (docs/interpretation.md,
+            "The contact speed limit"): in Stages II and III, once the
+            robot closes in faster than v_c along u, MSEA brakes the excess
+            (``laws.residual_braking_damping_N_s_per_m`` with the lesser of
+            the E_SAFE speed sqrt(2 E_SAFE / m_u) and v_c). Eq. (20) bounds
+            the energy a contact starts with, and at an effective mass below
+            2 E_SAFE / v_c^2 the same energy is a faster touch; this bounds
+            the speed as well.
         switching: Remark 8 thresholds for the FSM.
     """
 
@@ -184,6 +193,7 @@ class MseaParams:
     push_memory_s: float = 0.2
     keep_out_regions: tuple[str, ...] = ("skull", "face", "neck")
     keep_out_energy_J: float = 0.001
+    contact_speed_limit_m_per_s: float | None = None
     switching: StageSwitchingParams = dataclasses.field(default_factory=StageSwitchingParams)
 
     def __post_init__(self):
@@ -235,6 +245,14 @@ class MseaParams:
         require_in_range(
             "keep_out_energy_J", self.keep_out_energy_J, 0.0, E_safe, low_inclusive=False
         )
+        if self.contact_speed_limit_m_per_s is not None:
+            require_in_range(
+                "contact_speed_limit_m_per_s",
+                self.contact_speed_limit_m_per_s,
+                0.0,
+                10.0,
+                low_inclusive=False,
+            )
         if not isinstance(self.switching, StageSwitchingParams):
             raise ValueError(
                 f"switching = {self.switching!r} is not allowed: it must be a StageSwitchingParams"

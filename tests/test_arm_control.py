@@ -172,7 +172,11 @@ def test_head_on_impacts_follow_the_iso_transient_model(runs):
         for contact in metrics_of(runs, name)["contacts"]
         if contact["head_on_impact"]
     ]
-    assert len(impacts) >= 3  # IC's, SEA's and MSEA's strikes on the hand
+    # IC's and SEA's strikes on the hand. MSEA's touch is no impact: arm.yaml's
+    # contact speed limit (0.2 m/s, docs/interpretation.md) brings it below
+    # the 0.2 m/s an impact is judged from.
+    assert len(impacts) >= 2
+    assert not any(c["head_on_impact"] for c in metrics_of(runs, "MSEA")["contacts"])
     for contact in impacts:
         assert contact["closing_speed_m_per_s"] >= MIN_IMPACT_SPEED_M_PER_S
         assert (

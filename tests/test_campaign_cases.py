@@ -392,9 +392,10 @@ def test_residual_braking_sample_37_sheds_energy_above_e_safe_at_the_laws_rate()
     decelerates at a = (v^2 - v_s^2) / (2 D), at most F_m,u / m_u (all of
     it for D <= 0), v_s = sqrt(2 E_SAFE / m_u): the excess is gone after
     (v_0 - v_s) / a, from the first tick's m_u, v_0, D and F_m,u (7.2 and
-    4.9 ms here). Measured 9 and 6 ticks: a tick for the force of a tick to
-    act (zero-order hold), one for the logged state after it, and m_u and
-    F_m,u change while the closest point slides; 3 ticks are allowed. Half
+    4.9 ms here, before arm.yaml's contact speed limit; with it the law
+    brakes toward min(v_s, v_c), a larger a where D > 0). Measured 9 and 6
+    ticks: a tick for the force of a tick to act (zero-order hold), one for
+    the logged state after it, and m_u and F_m,u change while the closest point slides; 3 ticks are allowed. Half
     that damping takes 15 and 10 ticks; without it the excess lasts until
     the touch (198 N).
     """
@@ -404,15 +405,25 @@ def test_residual_braking_sample_37_sheds_energy_above_e_safe_at_the_laws_rate()
     episodes = _energy_above_safe_episodes(log, safe_J)
     assert len(episodes) >= 2, episodes  # the two flips back onto the hand
     stage2 = (np.rint(log.telemetry["applied_stage"]) == 2) & (log.contact_force_N == 0.0)
+    critical = np.rint(log.task["critical_obstacle"])
     for first, end in episodes:
+        # The plan is made from the episode's axis: where the critical part
+        # changes within the episode (since the contact speed limit the
+        # second one starts on the forearm's axis for one tick, then the
+        # hand's), from the last change on.
+        changes = [k for k in range(first + 1, end) if critical[k] != critical[k - 1]]
+        first = changes[-1] if changes else first
         mass = log.task["effective_mass_kg"][first]
         speed = log.task["approach_speed_m_per_s"][first]
         room_m = log.metric["available_distance_m"][first]
         max_deceleration = log.task["max_force_N"][first] / mass
         safe_speed = math.sqrt(2.0 * safe_J / mass)
+        # The law brakes toward the lesser of v_s and the contact speed limit.
+        limit = sample.scenario.msea.contact_speed_limit_m_per_s
+        target_speed = safe_speed if limit is None else min(safe_speed, limit)
         deceleration = max_deceleration
         if room_m > 0.0:
-            deceleration = min((speed**2 - safe_speed**2) / (2.0 * room_m), max_deceleration)
+            deceleration = min((speed**2 - target_speed**2) / (2.0 * room_m), max_deceleration)
         planned_s = (speed - safe_speed) / deceleration
         at = f"{log.time_s[first]:.3f} s"
         # Back at E_SAFE in Stage II, before any touch: no coasting in.

@@ -39,11 +39,16 @@ def test_msea_with_the_camera_halves_ics_peak_and_keeps_e_safe(name):
     assert scenario.sensor.kind == "depth_camera"
     ic = _metrics(scenario, "IC")
     msea = _metrics(scenario, "MSEA")
-    # Both meet the person: the claim is about contact, not about avoiding it.
-    assert ic["contacts"] and msea["contacts"]
+    # IC meets the person, and MSEA approaches them: it brakes in Stage II.
+    # With arm.yaml's contact speed limit (0.2 m/s) it may stop short and
+    # touch nothing (measured on the whole-body scene); where it touches, in
+    # Stage III at E_SAFE.
+    assert ic["contacts"]
+    assert msea["stage_time_s"]["II"] > 0.5
     assert msea["peak_interaction_force_N"] <= 0.5 * ic["peak_interaction_force_N"]
-    assert msea["stage_time_s"]["III"] > 0.0
-    assert msea["max_energy_stage3_J"] <= scenario.msea.safe_energy_J + 1e-9
+    if msea["contacts"]:
+        assert msea["stage_time_s"]["III"] > 0.0
+        assert msea["max_energy_stage3_J"] <= scenario.msea.safe_energy_J + 1e-9
     # Every contact within its own region's transient limit.
     assert msea["all_contacts_respect_transient_limit"]
     # No contact on a keep-out part (msea.keep_out_regions: skull, face, neck).

@@ -21,7 +21,8 @@ def test_the_cameras_defaults_on_arm_yaml_keep_the_claims():
     IC's 63.4 N (2.0 x), E_III 1.64 E_SAFE. The defaults now: the remembered
     capsule, a lost part's range closing in at 2 m/s, and the camera placed
     from the scene (docs/perception.md): measured MSEA/IC 0.19-0.22 and
-    E_III = E_SAFE on seeds 0-3."""
+    E_III = E_SAFE on seeds 0-3. With arm.yaml's contact speed limit
+    (0.2 m/s) MSEA stops short of the hand on seed 0: no contact."""
     require_egl()
     scenario = load_arm_scenario().with_values({"sensor.kind": "depth_camera"})
     camera = scenario.sensor.camera
@@ -29,6 +30,11 @@ def test_the_cameras_defaults_on_arm_yaml_keep_the_claims():
     assert not camera.is_placed  # the scene places it
     ic = _metrics(scenario, "IC")
     msea = _metrics(scenario, "MSEA")
-    assert ic["contacts"] and msea["contacts"]
+    # IC meets the person; MSEA brakes in Stage II and, with arm.yaml's
+    # contact speed limit, stops short of them on seed 0 (before it: one
+    # touch at 0.22 m/s, 16.4 N, E_III = E_SAFE).
+    assert ic["contacts"]
+    assert msea["stage_time_s"]["II"] > 0.5
     assert msea["peak_interaction_force_N"] <= 0.5 * ic["peak_interaction_force_N"]
-    assert msea["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J
+    if msea["contacts"]:
+        assert msea["max_energy_stage3_J"] <= 1.05 * scenario.msea.safe_energy_J

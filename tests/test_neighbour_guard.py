@@ -305,8 +305,16 @@ def test_the_clamp_trials_two_touching_parts_stay_within_the_quasi_static_limit(
 
 
 def _hand_touches_from_stage3(guard_enabled: bool):
+    # Without arm.yaml's contact speed limit (docs/interpretation.md): it
+    # also slows this touch (to 0.275 x IC's over the UR5's seeds), and the
+    # guard's own mechanism is what is tested here.
     scenario = load_arm_scenario("arm_ur5.yaml").with_values(
-        {"seed": 5, "duration_s": 3.5, "task.neighbour_guard.enabled": guard_enabled}
+        {
+            "seed": 5,
+            "duration_s": 3.5,
+            "task.neighbour_guard.enabled": guard_enabled,
+            "msea.contact_speed_limit_m_per_s": None,
+        }
     )
     with tempfile.TemporaryDirectory() as out:
         summary = run_arm(

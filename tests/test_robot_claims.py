@@ -47,28 +47,34 @@ from msea_drake.scenes.arm.scenario import load_arm_scenario
 CLAIMED_ROBOTS = ("arm_ur5.yaml", "arm_xarm7.yaml")
 
 #: (scenario, seed) runs: the worst seed of docs/robots.md's claims over
-#: seeds 0-7 for the claim nearest its bound. UR5 seed 1: closing speed 0.281
-#: x IC's (bound 0.5; its seed 5, 0.472 before MSEA's neighbour guard and
-#: 0.273 with it, is tests/test_neighbour_guard.py's mechanism); xArm7 seed 0:
-#: the flip (free RMSE 1.27 x IC's before the fix), seed 3: closing speed
-#: 0.336 (peak 0.41 x IC's before the guard); Panda seed 1: catch-up closing
-#: speed 0.88 x IC's (1.16 on its first approach).
+#: seeds 0-7 for the claim nearest its bound, now and before the contact
+#: speed limit (docs/interpretation.md). UR5 seed 1: closing speed 0.281 x
+#: IC's before (bound 0.5; its seed 5, 0.472 before MSEA's neighbour guard and
+#: 0.273 with it, is tests/test_neighbour_guard.py's mechanism), seed 7 now
+#: (0.275); xArm7 seed 0: the flip (free RMSE 1.27 x IC's before its fix),
+#: seed 3: closing speed 0.336 before, seed 4 now (0.325, and catch-up
+#: closing speed 0.840); Panda seed 1: catch-up closing speed 0.88 x IC's
+#: (1.16 on its first approach).
 SEEDS = (
     *((name, 0) for name in CLAIMED_ROBOTS),
     ("arm_ur5.yaml", 1),
+    ("arm_ur5.yaml", 7),
     ("arm_xarm7.yaml", 3),
+    ("arm_xarm7.yaml", 4),
     ("arm.yaml", 1),
 )
 
-#: The shipped robots judged in docs/arms_judged.md that fail an arm claim:
-#: (scenario, its worst seed among the claims that hold, the claims that
-#: hold on every seed 0-7). The failing ones, and why, are in that file.
+#: The shipped robots judged in docs/arms_judged.md that fail a claim (an arm
+#: claim, or one of the catch-up's): (scenario, its worst seed among the
+#: claims that hold, the claims that hold on every seed 0-7). The failing
+#: ones, and why, are in that file.
 JUDGED_ARMS = (
     (
         "arm_ur3.yaml",
-        5,  # peak force 0.478 x IC's
+        6,  # closing speed 0.416 x IC's (0.707 on seed 3 before the contact speed limit)
         (
             "msea_peak_force_over_ic",
+            "msea_closing_speed_over_ic",
             "msea_stage3_energy_over_safe",
             "msea_free_rmse_over_ic",
             "msea_stage1_near_energy_over_ic",
@@ -76,9 +82,10 @@ JUDGED_ARMS = (
     ),
     (
         "arm_ur10.yaml",
-        5,  # peak force 0.319 and free RMSE 0.662 x IC's
+        2,  # closing speed 0.334 and peak force 0.187 x IC's
         (
             "msea_peak_force_over_ic",
+            "msea_closing_speed_over_ic",
             "msea_stage3_energy_over_safe",
             "msea_free_rmse_over_ic",
             "msea_stage1_near_energy_over_ic",
@@ -86,9 +93,10 @@ JUDGED_ARMS = (
     ),
     (
         "arm_z1.yaml",
-        2,  # peak force 0.461 x IC's
+        4,  # closing speed 0.403 x IC's
         (
             "msea_peak_force_over_ic",
+            "msea_closing_speed_over_ic",
             "msea_stage3_energy_over_safe",
             "msea_free_rmse_over_ic",
             "msea_stage1_near_energy_over_ic",
@@ -96,8 +104,10 @@ JUDGED_ARMS = (
     ),
     (
         "arm_kinova.yaml",
-        1,  # free RMSE 0.227 x IC's (and its peak 1.393 x IC's, a claim it fails)
+        4,  # closing speed 0.339 x IC's (and its E_III 1.100 on seed 3, a claim it fails)
         (
+            "msea_peak_force_over_ic",
+            "msea_closing_speed_over_ic",
             "msea_free_rmse_over_ic",
             "msea_stage1_near_energy_over_ic",
             "msea_stage1_near_closing_speed_over_ic",
@@ -247,3 +257,13 @@ def test_every_shipped_robot_is_claimed_or_judged():
     judged = {name for name, _, _ in JUDGED_ARMS}
     assert {"arm.yaml", *CLAIMED_ROBOTS, *judged} == set(robot_scenarios())
     assert not judged & set(CLAIMED_ROBOTS)
+    # Issue 27's bar: the four arm claims hold on at least six of the eight
+    # (each judged arm's list is asserted by its run above).
+    arm_claims = {
+        "msea_peak_force_over_ic",
+        "msea_closing_speed_over_ic",
+        "msea_stage3_energy_over_safe",
+        "msea_free_rmse_over_ic",
+    }
+    holding_all = [name for name, _, holding in JUDGED_ARMS if arm_claims <= set(holding)]
+    assert 1 + len(CLAIMED_ROBOTS) + len(holding_all) >= 6

@@ -54,6 +54,7 @@ msea:
   proximity_energy_range_m: 0.25         # Stage I's E_max falls to E_SAFE within 25 cm (Remark 5)
   keep_out_regions: [skull, face, neck]  # no contact permitted: stop at the bubble (docs/interpretation.md)
   keep_out_energy_J: 0.001               # E_SAFE's stand-in toward a keep-out part
+  contact_speed_limit_m_per_s: 0.2       # v_c: Stages II-III brake an approach faster than this (docs/interpretation.md)
   switching:
     distance_margin_m: 0.03               # d_delta
     force_margin_N: 0.5

@@ -389,15 +389,16 @@ def test_residual_braking_sample_37_sheds_energy_above_e_safe_at_the_laws_rate()
     axis the robot closes in at 2.5-3.4 E_SAFE with D <= 0 (the metric's
     room is gone). That is the moment the arm coasted into the hand before
     the fix. The residual braking (``laws.residual_braking_damping_N_s_per_m``)
-    decelerates at a = (v^2 - v_s^2) / (2 D), at most F_m,u / m_u (all of
-    it for D <= 0), v_s = sqrt(2 E_SAFE / m_u): the excess is gone after
-    (v_0 - v_s) / a, from the first tick's m_u, v_0, D and F_m,u (7.2 and
-    4.9 ms here, before arm.yaml's contact speed limit; with it the law
-    brakes toward min(v_s, v_c), a larger a where D > 0). Measured 9 and 6
-    ticks: a tick for the force of a tick to act (zero-order hold), one for
-    the logged state after it, and m_u and F_m,u change while the closest point slides; 3 ticks are allowed. Half
-    that damping takes 15 and 10 ticks; without it the excess lasts until
-    the touch (198 N).
+    decelerates at a = (v^2 - v_t^2) / (2 D), at most F_m,u / m_u (all of
+    it for D <= 0), toward v_t = min(v_s, v_c), v_s = sqrt(2 E_SAFE / m_u)
+    and v_c arm.yaml's contact speed limit: the excess over E_SAFE is gone
+    after (v_0 - v_s) / a, from m_u, v_0, D and F_m,u on the episode's
+    first tick on its axis. Measured 8 and 5 ticks against 5.7 and 3.6 ms
+    planned (9 and 6 ticks against 7.2 and 4.9 ms before the speed limit): a
+    tick for the force of a tick to act (zero-order hold), one for the
+    logged state after it, and m_u and F_m,u change while the closest point
+    slides; 3 ticks are allowed. Half that damping took 15 and 10 ticks;
+    without it the excess lasts until the touch (198 N).
     """
     sample, log, _ = _residual_sample_37_msea()
     safe_J = sample.scenario.msea.safe_energy_J

@@ -52,6 +52,7 @@ SCENE_OFFERS = (
     "path_time_scaling",
     "orthogonal_damping",
     "neighbour_guard",
+    "kinetic_guard",
 )
 
 
@@ -202,7 +203,7 @@ CONTROLLERS: tuple[ControllerSpec, ...] = (
         params_key="msea",
         factory=lambda stack: MseaController(stack.robot, stack.msea, keep_out_flags(stack)),
         needs=_BASE_NEEDS,
-        uses=("neighbour_guard",),
+        uses=("neighbour_guard", "kinetic_guard"),
         style=PlotStyle("#009E73", "tab:green"),
         summary="the paper's multi-stage energy-aware controller",
     ),

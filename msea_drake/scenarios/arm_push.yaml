@@ -58,6 +58,7 @@ msea:
   proximity_energy_range_m: 0.0          # Stage I keeps E_max at any distance (eq. 12 as printed)
   push_response: yield                   # Stage III yields to the push (docs/interpretation.md, "A person who pushes")
   push_memory_s: 0.2                     # a contact that flickers within 0.2 s goes on yielding
+  contact_speed_limit_m_per_s: 0.2       # v_c, as arm.yaml (docs/interpretation.md)
   switching:
     distance_margin_m: 0.02
     force_margin_N: 0.5

@@ -116,6 +116,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from msea_drake.core import laws
 from msea_drake.core.axis import AXIS_SIZE
 from msea_drake.core.fsm import Stage
+from msea_drake.core.kinetic_guard import KineticGuardParams, guard_rate_per_s
 from msea_drake.core.neighbour_guard import (
     NeighbourGuardParams,
     neighbour_guard_force_N,
@@ -146,6 +147,8 @@ TASK_TELEMETRY_FIELDS = (
     "axis_error_m",
     "critical_obstacle",
     "neighbour_guard_force_N",
+    "kinetic_energy_J",
+    "kinetic_guard_rate_per_s",
 )
 #: The ``decision`` row's critical-obstacle index.
 _CRITICAL = DECISION_FIELDS.index("critical_obstacle")
@@ -250,6 +253,8 @@ class ArmTaskController(LeafSystem):
         sea_limits=None,
         neighbour_guard: NeighbourGuardParams | None = None,
         press_limits_N=None,
+        kinetic_guard: KineticGuardParams | None = None,
+        kinetic_energy_limit_J: float | None = None,
     ):
         """Builds the system.
 
@@ -278,6 +283,10 @@ class ArmTaskController(LeafSystem):
                 obstacle the press limit (N, finite, >= 0) on it while it
                 touches and is not the critical one (``press_limit_N``:
                 MSEA's eq. (20) bound); None: no press limit.
+            kinetic_guard: None, or the Stage III kinetic guard's parameters
+                (``msea_drake.core.kinetic_guard``; MSEA's, module doc).
+            kinetic_energy_limit_J: E_SAFE (J), > 0: the arm's kinetic
+                energy the guard allows in Stage III; needed with a guard.
 
         Raises:
             ValueError: a neighbour guard whose response time is shorter
@@ -332,6 +341,19 @@ class ArmTaskController(LeafSystem):
                 "one-tick damper is unstable below half a period)"
             )
         self._guard = neighbour_guard
+        if kinetic_guard is not None and not kinetic_guard.enabled:
+            kinetic_guard = None
+        self._kinetic_guard = kinetic_guard
+        self._kinetic_limit_J = None
+        if kinetic_guard is not None:
+            if kinetic_energy_limit_J is None:
+                raise ValueError(
+                    "kinetic_energy_limit_J = None is not allowed with a kinetic guard: it "
+                    "must be E_SAFE > 0 (J)"
+                )
+            self._kinetic_limit_J = require_positive(
+                "kinetic_energy_limit_J", kinetic_energy_limit_J
+            )
         self._press_limits = None
         guarded = neighbour_guard is not None and neighbour_guard.limit_press
         if guarded and press_limits_N is not None:
@@ -493,7 +515,7 @@ class ArmTaskController(LeafSystem):
             + reference_list
             + normals[row]
             + [0.0, 0.0, 0.0]
-            + [cap_kg, max_force_N, 0.0, 0.0, float(row), 0.0]
+            + [cap_kg, max_force_N, 0.0, 0.0, float(row), 0.0, 0.0, 0.0]
         )
 
     def _calc_law_tick(self, context, x, reference, held, applied_N, tick):
@@ -664,6 +686,16 @@ class ArmTaskController(LeafSystem):
             speed = math.sqrt(velocity[0] ** 2 + velocity[1] ** 2 + velocity[2] ** 2)
             if speed < _REST_SPEED_M_PER_S:
                 along_N *= speed / _REST_SPEED_M_PER_S
+        # The kinetic guard (MSEA; msea_drake.core.kinetic_guard): in Stage III,
+        # tau = -beta M qdot while T = 1/2 qdot^T M qdot > E_SAFE.
+        momentum = mass_matrix @ v
+        kinetic_J = 0.5 * float(v @ momentum)
+        guard_rate = 0.0
+        kinetic_guard = self._kinetic_guard
+        if kinetic_guard is not None and decision[_STAGE] == _AT_CONTACT:
+            guard_rate = guard_rate_per_s(
+                kinetic_J, self._kinetic_limit_J, kinetic_guard.response_time_s, period_s
+            )
         tick.fault = False
         tick.gravity_torque = gravity
         tick.safe_torque = None
@@ -675,6 +707,8 @@ class ArmTaskController(LeafSystem):
         tick.presses = presses or None
         if guard_torque is not None:
             tick.torque_without_axis_force -= guard_torque
+        if guard_rate > 0.0:
+            tick.torque_without_axis_force -= guard_rate * momentum
         # m_u is 0 only if J_u M^-1 J_u^T overflowed: a float division must
         # not raise there (numpy's gave inf).
         tick.acceleration = np.array(
@@ -693,7 +727,7 @@ class ArmTaskController(LeafSystem):
                 for c in pair_rows[row][_ROBOT_POINT : _ROBOT_POINT + 3]
             ]
             + [masses[row], max_forces[row], velocities[row], axis_errors[row], float(row)]
-            + [guard_force_N]
+            + [guard_force_N, kinetic_J if math.isfinite(kinetic_J) else 0.0, guard_rate]
         )
 
     def _orthogonal_gains(self, error, velocity, u, mass_kg) -> tuple[float, float]:

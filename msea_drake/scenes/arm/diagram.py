@@ -132,6 +132,9 @@ def build_arm_diagram(
         time_scaled="path_time_scaling" in spec.uses,
         neighbour_guard="neighbour_guard" in spec.uses,
         press_limits_N=press_limits_N(stack_config),
+        kinetic_energy_limit_J=(
+            stack_config.msea.safe_energy_J if "kinetic_guard" in spec.uses else None
+        ),
     )
     stack = add_msea_stack(
         builder,

@@ -35,6 +35,8 @@ class ArmMseaScene:
         time_scaled: SSM's time-scaled reference.
         neighbour_guard: the task controller's neighbour guard
             (``task.neighbour_guard``; MSEA).
+        kinetic_energy_limit_J: E_SAFE for the task controller's Stage III
+            kinetic guard (``task.kinetic_guard``; MSEA); None: no guard.
         station: the in-process :class:`~msea_drake.scenes.arm.station.ArmStation`,
             or only its port contract (a
             :class:`~msea_drake.scenes.arm.station.StationPorts`) when the
@@ -63,6 +65,7 @@ class ArmMseaScene:
         time_scaled: bool = False,
         neighbour_guard: bool = False,
         press_limits_N: tuple | None = None,
+        kinetic_energy_limit_J: float | None = None,
     ):
         # In process the station's handles come along (logging, replays,
         # contact analysis); a remote station is its port contract only
@@ -139,6 +142,9 @@ class ArmMseaScene:
             neighbour_guard=task.neighbour_guard if neighbour_guard else None,
             # ... and its press limit on the touching ones: eq. (20)'s bound.
             press_limits_N=press_limits_N if neighbour_guard else None,
+            # ... and its Stage III kinetic guard (msea_drake.core.kinetic_guard).
+            kinetic_guard=task.kinetic_guard if kinetic_energy_limit_J is not None else None,
+            kinetic_energy_limit_J=kinetic_energy_limit_J,
         )
         wrap = wrap_system or (lambda system: system)
         self.task = builder.AddNamedSystem("arm_task_controller", wrap(task_controller))

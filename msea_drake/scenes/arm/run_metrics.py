@@ -214,6 +214,12 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
         # and how hard it held back an approach to a non-critical obstacle.
         "neighbour_guard_time_s": float(np.count_nonzero(guard_force > 0.0) * period_s),
         "neighbour_guard_peak_force_N": float(guard_force.max()) if guard_force.size else 0.0,
+        # MSEA's Stage III kinetic guard (msea_drake.core.kinetic_guard): how
+        # long it damped the arm, and the arm's largest kinetic energy there.
+        "kinetic_guard_time_s": float(
+            np.count_nonzero(log.task["kinetic_guard_rate_per_s"] > 0.0) * period_s
+        ),
+        "max_kinetic_energy_stage3_J": None,
     }
     if log.time_scaling is not None:
         # SSM: how much of the path it gave up (sigma behind t at the end),
@@ -223,6 +229,10 @@ def arm_metrics(built: ArmDiagram, log: ArmRunLog, contact_model: str) -> dict:
         metrics["path_stopped_s"] = float(np.count_nonzero(scaling["rate"] <= 0.0) * period_s)
     if has_stages:
         in_stage3 = applied_stage == int(Stage.AT_CONTACT)
+        if in_stage3.any():
+            metrics["max_kinetic_energy_stage3_J"] = float(
+                log.task["kinetic_energy_J"][in_stage3].max()
+            )
         metrics["max_energy_stage3_J"] = float(energy[in_stage3].max()) if in_stage3.any() else None
         metrics["stage_time_s"] = {
             name: float(np.count_nonzero(applied_stage == value) * period_s)

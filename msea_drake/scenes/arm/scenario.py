@@ -31,6 +31,7 @@ from msea_drake.controllers.registry import CONTROLLER_NAMES, CONTROLLERS
 from msea_drake.core.bubble import ObstacleBubbleParams
 from msea_drake.core.camera_placement import place_camera
 from msea_drake.core.estimator import EstimatorParams
+from msea_drake.core.kinetic_guard import KineticGuardParams
 from msea_drake.core.neighbour_guard import NeighbourGuardParams
 from msea_drake.core.params import ImpedanceGains, MseaParams, RobotLimits, SeaLimits
 from msea_drake.core.pfl import PflParams
@@ -240,6 +241,13 @@ class TaskImpedanceConfig:
             (:class:`msea_drake.core.neighbour_guard.NeighbourGuardParams`;
             docs/interpretation.md, "Several parts in reach"). The other controllers
             never get it: they are the baselines.
+        kinetic_guard: MSEA's Stage III kinetic guard: while the arm's
+            kinetic energy 1/2 qdot^T M qdot exceeds E_SAFE, every joint's
+            velocity is damped alike, which bounds the energy along every
+            axis u can turn to
+            (:class:`msea_drake.core.kinetic_guard.KineticGuardParams`;
+            docs/interpretation.md, "The kinetic guard"). MSEA's only; off
+            by default.
     """
 
     stiffness_N_per_m: float | None = None
@@ -250,6 +258,7 @@ class TaskImpedanceConfig:
     posture_damping_N_m_s_per_rad: float | None = None
     orthogonal_law: str = "sea"
     neighbour_guard: NeighbourGuardParams = NeighbourGuardParams()
+    kinetic_guard: KineticGuardParams = KineticGuardParams()
 
     def __post_init__(self) -> None:
         if self.stiffness_N_per_m is not None:

@@ -9,7 +9,6 @@ Kinova's seed 3 (1.100 E_SAFE), both back at E_SAFE with the guard.
 
 import itertools
 import math
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,7 @@ from hypothesis import strategies as st
 from test_depth_camera import require_egl
 
 from msea_drake.core.kinetic_guard import KineticGuardParams, guard_rate_per_s, kinetic_energy_J
-from msea_drake.scenes.arm.job import run_arm
+from msea_drake.robot_tables import run_summary
 from msea_drake.scenes.arm.scenario import load_arm_scenario
 
 FALSIFY_FILES = Path(__file__).resolve().parents[1] / "docs" / "falsify"
@@ -92,15 +91,7 @@ def test_bad_parameters_are_refused_by_name():
 
 
 def _msea_summary(scenario) -> dict:
-    with tempfile.TemporaryDirectory() as out:
-        return run_arm(
-            scenario,
-            Path(out),
-            controllers=("MSEA",),
-            replay=False,
-            figures=False,
-            printer=lambda *_: None,
-        ).summary
+    return run_summary(scenario, ("MSEA",))
 
 
 @pytest.mark.slow

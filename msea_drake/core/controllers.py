@@ -770,19 +770,21 @@ class MseaController(_ControllerBase):
             # The profile is over (or none was made) and the robot may still
             # close in too fast: keep braking to E_SAFE within D (an
             # extension, ``laws.residual_braking_damping_N_s_per_m``).
-            damping = max(
-                damping,
-                laws.residual_braking_damping_N_s_per_m(
-                    mass,
-                    velocity,
-                    params.safe_energy_J,
-                    inputs.available_distance_m,
-                    inputs.max_force_N,
-                    self._contact_speed_limit_m_per_s,
-                ),
-            )
+            damping = max(damping, self._residual_braking_damping(inputs))
         damping = min(damping, self._max_damping(inputs))
         return self._finish(state, inputs, stiffness, damping, error_m)
+
+    def _residual_braking_damping(self, inputs: ControllerInput) -> float:
+        """``laws.residual_braking_damping_N_s_per_m`` on this tick, toward
+        min(sqrt(2 E_SAFE / m_u), v_c) (N s/m)."""
+        return laws.residual_braking_damping_N_s_per_m(
+            inputs.effective_mass_kg,
+            inputs.velocity_m_per_s,
+            self.params.safe_energy_J,
+            inputs.available_distance_m,
+            inputs.max_force_N,
+            self._contact_speed_limit_m_per_s,
+        )
 
     def at_contact_step(self, state: ControllerState, inputs: ControllerInput, error_m: float):
         """Stage III: eqs. (19)-(21), then the tank, eqs. (23)-(24).
@@ -828,17 +830,7 @@ class MseaController(_ControllerBase):
         if velocity > self._contact_speed_limit_m_per_s:
             # Closing in faster than v_c (MseaParams.contact_speed_limit_m_per_s):
             # brake the excess, as Stage II does, whatever eq. (21) allows.
-            damping = max(
-                damping,
-                laws.residual_braking_damping_N_s_per_m(
-                    mass,
-                    velocity,
-                    params.safe_energy_J,
-                    inputs.available_distance_m,
-                    inputs.max_force_N,
-                    self._contact_speed_limit_m_per_s,
-                ),
-            )
+            damping = max(damping, self._residual_braking_damping(inputs))
         damping = min(
             max(damping, self._damping_floor(state, inputs.time_s)), self._max_damping(inputs)
         )

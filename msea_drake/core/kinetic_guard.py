@@ -50,9 +50,9 @@ class KineticGuardParams:
     Attributes:
         enabled: True: the guard acts (MSEA's, on the arm); False, the
             default: the paper's laws alone. Off by default because it slows
-            every Stage III on the task, and on the xArm7 (seed 1) the lag
-            that left made the Stage I catch-up reach 4.6 J and a later
-            approach touch at 0.61 m/s with 2.48 E_SAFE along u
+            every Stage III on the task, and on one shipped arm the lag that
+            left made the Stage I catch-up reach 4.6 J and a later approach
+            touch at 0.61 m/s with 2.48 E_SAFE along u
             (docs/interpretation.md, "The kinetic guard").
         response_time_s: t_r (s), in (0, 1]: the time constant of
             ln(T / E_SAFE) (module doc); 0.01 s: 10 ticks at 1 kHz.

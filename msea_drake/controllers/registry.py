@@ -136,6 +136,17 @@ def keep_out_flags(stack) -> tuple[bool, ...]:
     return tuple(region is not None and region.name in keep_out for region in stack.body_regions)
 
 
+def kinetic_guard_limit_J(spec, stack) -> float | None:
+    """E_SAFE for the arm's Stage III kinetic guard, or None for a controller
+    that does not use it (``msea_drake.core.kinetic_guard``).
+
+    Args:
+        spec: the controller's ``ControllerSpec``.
+        stack: a ``StackConfig`` (its ``msea``).
+    """
+    return stack.msea.safe_energy_J if "kinetic_guard" in spec.uses else None
+
+
 def press_limits_N(stack) -> tuple[float, ...]:
     """Per obstacle MSEA's press limit on a touching non-critical part (N).
 

@@ -229,7 +229,9 @@ class ArmTaskController(LeafSystem):
         actuation: joint torques (7) (N m), clamped to the limits; the safe
             action (module doc) on a faulted tick.
         task_telemetry: ``TASK_TELEMETRY_FIELDS`` of this tick, along the
-            critical axis.
+            critical axis; ``kinetic_energy_J`` (the arm's T) and
+            ``kinetic_guard_rate_per_s`` (beta) in the FSM's Stage III, 0
+            elsewhere.
         fault: 1 from the first tick whose robot state, reference, axis
             state or axis forces were not finite (or overflowed) on, else 0;
             latched in a discrete state (module doc).
@@ -687,15 +689,18 @@ class ArmTaskController(LeafSystem):
             if speed < _REST_SPEED_M_PER_S:
                 along_N *= speed / _REST_SPEED_M_PER_S
         # The kinetic guard (MSEA; msea_drake.core.kinetic_guard): in Stage III,
-        # tau = -beta M qdot while T = 1/2 qdot^T M qdot > E_SAFE.
-        momentum = mass_matrix @ v
-        kinetic_J = 0.5 * float(v @ momentum)
+        # tau = -beta M qdot while T = 1/2 qdot^T M qdot > E_SAFE. T is only
+        # computed there (the guard and the Stage III metric read it).
+        kinetic_J = 0.0
         guard_rate = 0.0
-        kinetic_guard = self._kinetic_guard
-        if kinetic_guard is not None and decision[_STAGE] == _AT_CONTACT:
-            guard_rate = guard_rate_per_s(
-                kinetic_J, self._kinetic_limit_J, kinetic_guard.response_time_s, period_s
-            )
+        if decision[_STAGE] == _AT_CONTACT:
+            momentum = mass_matrix @ v
+            kinetic_J = 0.5 * float(v @ momentum)
+            kinetic_guard = self._kinetic_guard
+            if kinetic_guard is not None:
+                guard_rate = guard_rate_per_s(
+                    kinetic_J, self._kinetic_limit_J, kinetic_guard.response_time_s, period_s
+                )
         tick.fault = False
         tick.gravity_torque = gravity
         tick.safe_torque = None

@@ -28,7 +28,11 @@ import dataclasses
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import PassThrough
 
-from msea_drake.controllers.registry import controller_spec, press_limits_N
+from msea_drake.controllers.registry import (
+    controller_spec,
+    kinetic_guard_limit_J,
+    press_limits_N,
+)
 from msea_drake.diagrams.msea_stack import MseaStack, add_msea_stack
 from msea_drake.scenes.arm.control_plant import make_arm_control_plant
 from msea_drake.scenes.arm.msea_scene import ArmMseaScene
@@ -145,9 +149,7 @@ def build_arm_controller_diagram(
         time_scaled="path_time_scaling" in spec.uses,
         neighbour_guard="neighbour_guard" in spec.uses,
         press_limits_N=press_limits_N(stack_config),
-        kinetic_energy_limit_J=(
-            stack_config.msea.safe_energy_J if "kinetic_guard" in spec.uses else None
-        ),
+        kinetic_energy_limit_J=kinetic_guard_limit_J(spec, stack_config),
     )
     stack = add_msea_stack(
         builder,

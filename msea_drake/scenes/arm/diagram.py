@@ -36,7 +36,11 @@ modules of their own, whose names it re-exports: the shared blocks
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, ZeroOrderHold
 
-from msea_drake.controllers.registry import controller_spec, press_limits_N
+from msea_drake.controllers.registry import (
+    controller_spec,
+    kinetic_guard_limit_J,
+    press_limits_N,
+)
 from msea_drake.diagrams.msea_stack import add_msea_stack
 from msea_drake.scenes.arm.blocks import (
     HELD_REFERENCE_KNOT_S,
@@ -132,9 +136,7 @@ def build_arm_diagram(
         time_scaled="path_time_scaling" in spec.uses,
         neighbour_guard="neighbour_guard" in spec.uses,
         press_limits_N=press_limits_N(stack_config),
-        kinetic_energy_limit_J=(
-            stack_config.msea.safe_energy_J if "kinetic_guard" in spec.uses else None
-        ),
+        kinetic_energy_limit_J=kinetic_guard_limit_J(spec, stack_config),
     )
     stack = add_msea_stack(
         builder,
